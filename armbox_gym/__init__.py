@@ -1,0 +1,33 @@
+"""armbox: redundant planar arms in enclosures, and Gymnasium envs for control and design search.
+
+The layers, each importing only those before it:
+kinematics -> controller -> metrics -> scene / world -> evaluation -> envs.
+
+Units throughout: centimetres, radians, control steps.
+
+>>> import armbox_gym
+>>> armbox_gym.list_scenes()[:2]
+['example1', 'figure7']
+"""
+
+from __future__ import annotations
+
+from armbox_gym import envs  # noqa: F401  (registers ArmBox-v0)
+from armbox_gym.evaluation import TestTrajectory, evaluate_design
+from armbox_gym.policies import NullSpacePolicy
+from armbox_gym.scenes import list_scenes, load_scene
+from armbox_gym.types import Evaluation, Outcome, Trajectory
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "Evaluation",
+    "NullSpacePolicy",
+    "Outcome",
+    "TestTrajectory",
+    "Trajectory",
+    "__version__",
+    "evaluate_design",
+    "list_scenes",
+    "load_scene",
+]

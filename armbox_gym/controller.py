@@ -1,0 +1,400 @@
+"""The baseline policy's math: multi-point null-space obstacle avoidance, eqs. (19)-(24).
+
+Independent of any simulator: a step takes the arm state, the desired end-effector velocity and,
+for each obstacle-avoidance point, its clearance to the nearest surface with that surface's
+normal, tangent and repelling field; it returns joint velocities and diagnostics.
+
+Units: cm, rad, control steps (velocities are per step; one step integrates theta += theta_dot).
+
+Repelling direction (eq. 23). The paper repels "in a direction related to the end-effector TCP
+trajectory" with angles of 0, +-45 or +-90 degrees. Our reading: the angle a is measured from the
+surface tangent t (the wall's direction as written in the scene file) toward the surface normal n
+pointing into free space; a negative angle leans toward the reverse tangent:
+
+    u = cos|a| * sign(a) * t + sin|a| * n        (sign(0) = +1)
+
+so 90 degrees pushes straight away from the wall and 0 degrees pushes along it. With a goal in a
+primitive the paper sets the angles to 90 degrees (note to its Fig. 8).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from typing import Literal
+
+import numba as nb
+import numpy as np
+
+from armbox_gym.kinematics import (
+    _fk_kernel,
+    _gram,
+    _jacobian_kernel,
+    _pinv_kernel,
+    _truncated_pinv_kernel,
+    validate_lengths,
+)
+from armbox_gym.types import FloatArray
+
+Law = Literal["multipoint", "single"]
+"""``"multipoint"``: eq. (20), the paper's law. ``"single"``: eq. (19) (Maciejewski and Klein)
+applied to the one obstacle-avoidance point nearest the enclosure."""
+
+
+def repelling_direction(angle: float | FloatArray, tangent: FloatArray, normal: FloatArray):
+    """Unit repelling direction u_j for repelling angle ``angle`` (rad); see the module docstring.
+
+    Shapes broadcast: angle (...,), tangent and normal (..., 2).
+    """
+    a = np.asarray(angle, dtype=np.float64)[..., None]
+    s = np.where(a < 0, -1.0, 1.0)
+    return np.cos(np.abs(a)) * s * tangent + np.sin(np.abs(a)) * normal
+
+
+def repelling_speed(
+    distance: float | FloatArray,
+    thickness: float | FloatArray,
+    strength: float | FloatArray,
+    exponent: float | FloatArray,
+    d_abort: float,
+    ee_speed: float,
+) -> FloatArray:
+    """Repelling-velocity magnitude K_j of eq. (24), cm per step.
+
+    K_j = V_j V_e [1 - ((d_j - d_ABORT) / t_j)^E] inside the field
+    (d_ABORT <= d_j <= d_ABORT + t_j), zero outside it; at or below d_ABORT (a crash) it is
+    V_j V_e, the value at the surface of the field.
+    """
+    d = np.asarray(distance, dtype=np.float64)
+    t = np.asarray(thickness, dtype=np.float64)
+    ratio = np.clip((d - d_abort) / t, 0.0, 1.0)
+    k = np.asarray(strength) * ee_speed * (1.0 - ratio ** np.asarray(exponent))
+    return np.where(d <= d_abort + t, k, 0.0)
+
+
+def end_effector_velocity(
+    position: FloatArray, target: FloatArray, speed: float, goal_radius: float
+) -> FloatArray:
+    """Desired end-effector velocity toward an attractive pole, goal or subgoal, cm per step.
+
+    Speed V_e toward the target; within ``goal_radius`` the target counts as reached and the
+    command is zero. Near it the step is shortened so as never to overshoot the target.
+    """
+    delta = np.asarray(target, dtype=np.float64) - np.asarray(position, dtype=np.float64)
+    dist = math.hypot(delta[0], delta[1])
+    if dist <= goal_radius:
+        return np.zeros(2)
+    return delta * (min(speed, dist) / dist)
+
+
+# --------------------------------------------------------------------------- compiled step
+
+
+@nb.njit(cache=True, fastmath=False)
+def _step_kernel(
+    lengths,
+    angles,
+    x_dot,
+    lam,
+    active,
+    single,
+    pts,
+    Jp,
+    Jinv,
+    G,
+    Ginv,
+    theta_dot,
+    null,
+):  # pragma: no cover - compiled
+    """Eq. (20) (or (19) when ``single``) in place; returns (coar, damped, min_rank).
+
+    lam (N, 2): commanded obstacle-avoidance velocities Lambda_dot_i for points 2..n-1 (with
+    ``single``, the desired point velocities x_dot_o of eq. (19) instead);
+    active (N,) bool: which points are in a field (others contribute nothing).
+    """
+    n = lengths.shape[0]
+    _fk_kernel(lengths, angles, 0.0, 0.0, pts)
+    _jacobian_kernel(pts, n, Jp)
+    damped, _ = _pinv_kernel(Jp, Jinv)
+    # Range-space part J_e^# x_dot_e.
+    base_norm2 = 0.0
+    for i in range(n):
+        v = Jinv[i, 0] * x_dot[0] + Jinv[i, 1] * x_dot[1]
+        theta_dot[i] = v
+        null[i] = 0.0
+        base_norm2 += v * v
+    min_rank = 2
+    n_obs = lam.shape[0]
+    Jo = np.empty((2, n))
+    for p in range(n_obs):
+        if not active[p]:
+            continue
+        k = p + 2
+        _jacobian_kernel(pts, k, Jo)
+        # G = J_o (I - J_e^# J_e) = J_o - (J_o J_e^#) J_e, computed without forming the n x n P.
+        m00 = 0.0
+        m01 = 0.0
+        m10 = 0.0
+        m11 = 0.0
+        for i in range(k):  # J_o is zero beyond column k
+            m00 += Jo[0, i] * Jinv[i, 0]
+            m01 += Jo[0, i] * Jinv[i, 1]
+            m10 += Jo[1, i] * Jinv[i, 0]
+            m11 += Jo[1, i] * Jinv[i, 1]
+        for i in range(n):
+            G[0, i] = Jo[0, i] - (m00 * Jp[0, i] + m01 * Jp[1, i])
+            G[1, i] = Jo[1, i] - (m10 * Jp[0, i] + m11 * Jp[1, i])
+        rank = _truncated_pinv_kernel(G, Ginv)
+        if rank < min_rank:
+            min_rank = rank
+        l0 = lam[p, 0]
+        l1 = lam[p, 1]
+        if single:
+            # Eq. (19): Lambda_dot = x_dot_o - J_o J_e^# x_dot_e, with x_dot_o = K u.
+            l0 -= m00 * x_dot[0] + m01 * x_dot[1]
+            l1 -= m10 * x_dot[0] + m11 * x_dot[1]
+        for i in range(n):
+            null[i] += Ginv[i, 0] * l0 + Ginv[i, 1] * l1
+    null_norm2 = 0.0
+    for i in range(n):
+        theta_dot[i] += null[i]
+        null_norm2 += null[i] * null[i]
+    if base_norm2 > 0.0:
+        coar = math.sqrt(null_norm2 / base_norm2)
+    else:
+        coar = 0.0
+    return coar, damped, min_rank
+
+
+@nb.njit(cache=True, fastmath=False)
+def _coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover - compiled
+    """COAR of an applied joint velocity: ||(I - J^# J) theta_dot|| / ||J^# J theta_dot||."""
+    n = lengths.shape[0]
+    _fk_kernel(lengths, angles, 0.0, 0.0, pts)
+    _jacobian_kernel(pts, n, Jp)
+    _pinv_kernel(Jp, Jinv)
+    xd0 = 0.0
+    xd1 = 0.0
+    for i in range(n):
+        xd0 += Jp[0, i] * theta_dot[i]
+        xd1 += Jp[1, i] * theta_dot[i]
+    r2 = 0.0
+    q2 = 0.0
+    for i in range(n):
+        r = Jinv[i, 0] * xd0 + Jinv[i, 1] * xd1
+        q = theta_dot[i] - r
+        r2 += r * r
+        q2 += q * q
+    a, b, c = _gram(Jp)
+    w = math.sqrt(max(a * c - b * b, 0.0))
+    coar = math.sqrt(q2 / r2) if r2 > 0.0 else 0.0
+    return coar, w
+
+
+# --------------------------------------------------------------------------- public API
+
+
+@dataclass(frozen=True)
+class ObstacleState:
+    """Clearances of the obstacle-avoidance points and their fields (arrays of length N).
+
+    Attributes:
+        distance: (N,) distance of each point to the nearest surface, cm (inf if none near).
+        normal: (N, 2) unit outward normal of that surface at the nearest point (into free space).
+        tangent: (N, 2) unit tangent of that surface (the wall's direction).
+        thickness: (N,) t_j of the field the point is in, cm.
+        strength: (N,) V_j, dimensionless.
+        angle: (N,) repelling angle u_j, rad.
+        exponent: (N,) E.
+    """
+
+    distance: FloatArray
+    normal: FloatArray
+    tangent: FloatArray
+    thickness: FloatArray
+    strength: FloatArray
+    angle: FloatArray
+    exponent: FloatArray
+
+
+@dataclass(frozen=True)
+class ControlStep:
+    """The result of :func:`controller_step`.
+
+    Attributes:
+        theta_dot: (n,) joint velocities, rad per step.
+        coar: consumption of available redundancy, eq. (22) (eq. (21) for one point).
+        repel: (N, 2) commanded repelling velocities Lambda_dot_i of eq. (23), cm per step.
+        active: (N,) which obstacle-avoidance points are inside a repelling field.
+        damped: J_e was near-singular and the damped inverse was used.
+        min_rank: the lowest numerical rank among the active G_i (2 when none is active).
+    """
+
+    theta_dot: FloatArray
+    coar: float
+    repel: FloatArray
+    active: np.ndarray
+    damped: bool
+    min_rank: int
+
+
+class NullSpaceController:
+    """The multi-point null-space law, eq. (20), for one arm, with preallocated buffers.
+
+    theta_dot = J_e^# x_dot_e + sum_i [J_oi (I - J_e^# J_e)]^# Lambda_dot_i
+
+    Obstacle-avoidance points are the joints from the third on (points 2..n-1, N = n - 2).
+    Lambda_dot_i = K_j u_j (eqs. 23-24) for a point inside repelling field j, else zero.
+
+    Args:
+        lengths: (n,) link lengths, cm (no zero-length links: reduce the design first).
+        d_abort: crash distance d_ABORT, cm.
+        ee_speed: end-effector speed V_e, cm per step (scales K_j, eq. 24).
+        law: ``"multipoint"`` (eq. 20) or ``"single"`` (eq. 19 on the nearest point).
+    """
+
+    def __init__(
+        self, lengths: FloatArray, d_abort: float, ee_speed: float, law: Law = "multipoint"
+    ) -> None:
+        self.lengths = validate_lengths(lengths)
+        if np.any(self.lengths == 0):
+            raise ValueError("the controller needs the reduced arm: remove zero-length links")
+        if law not in ("multipoint", "single"):
+            raise ValueError(f"law must be 'multipoint' or 'single', got {law!r}")
+        self.d_abort = float(d_abort)
+        self.ee_speed = float(ee_speed)
+        self.law: Law = law
+        n = self.lengths.size
+        self.n = n
+        self.n_obstacle_points = max(n - 2, 0)
+        self._pts = np.empty((n + 1, 2))
+        self._Jp = np.empty((2, n))
+        self._Jinv = np.empty((n, 2))
+        self._G = np.empty((2, n))
+        self._Ginv = np.empty((n, 2))
+        self._null = np.empty(n)
+
+    def repel(self, obstacles: ObstacleState) -> tuple[FloatArray, np.ndarray]:
+        """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,)."""
+        d = obstacles.distance
+        active = d <= self.d_abort + obstacles.thickness
+        k = repelling_speed(
+            np.where(active, d, 0.0),
+            obstacles.thickness,
+            obstacles.strength,
+            obstacles.exponent,
+            self.d_abort,
+            self.ee_speed,
+        )
+        u = repelling_direction(obstacles.angle, obstacles.tangent, obstacles.normal)
+        lam = np.where(active[:, None], k[:, None] * u, 0.0)
+        if self.law == "single" and np.count_nonzero(active) > 1:
+            nearest = int(np.argmin(np.where(active, d, np.inf)))
+            keep = np.zeros_like(active)
+            keep[nearest] = True
+            active = keep
+            lam = np.where(active[:, None], lam, 0.0)
+        return lam, active
+
+    def step(
+        self, angles: FloatArray, x_dot_e: FloatArray, obstacles: ObstacleState | None
+    ) -> ControlStep:
+        """One control step (eq. 20, or eq. 19 for ``law="single"``).
+
+        Args:
+            angles: (n,) relative joint angles, rad.
+            x_dot_e: (2,) desired end-effector velocity, cm per step.
+            obstacles: clearances of the N obstacle-avoidance points, or None for none.
+
+        Returns:
+            The joint velocities and diagnostics.
+        """
+        N = self.n_obstacle_points
+        if obstacles is None or N == 0:
+            lam = np.zeros((N, 2))
+            active = np.zeros(N, dtype=np.bool_)
+        else:
+            lam, active = self.repel(obstacles)
+        return self.step_with_repel(angles, x_dot_e, lam, active)
+
+    def step_with_repel(
+        self, angles: FloatArray, x_dot_e: FloatArray, lam: FloatArray, active: np.ndarray
+    ) -> ControlStep:
+        """Eq. (20) with the repelling velocities already computed; see :meth:`step`."""
+        theta_dot = np.empty(self.n)
+        coar, damped, min_rank = _step_kernel(
+            self.lengths,
+            np.ascontiguousarray(angles, dtype=np.float64),
+            np.ascontiguousarray(x_dot_e, dtype=np.float64),
+            np.ascontiguousarray(lam, dtype=np.float64),
+            np.ascontiguousarray(active, dtype=np.bool_),
+            self.law == "single",
+            self._pts,
+            self._Jp,
+            self._Jinv,
+            self._G,
+            self._Ginv,
+            theta_dot,
+            self._null,
+        )
+        return ControlStep(theta_dot, float(coar), lam, active, bool(damped), int(min_rank))
+
+    def coar_of(self, angles: FloatArray, theta_dot: FloatArray) -> tuple[float, float]:
+        """COAR of any applied joint velocity, and the manipulability w at ``angles``.
+
+        COAR = ||(I - J_e^# J_e) theta_dot|| / ||J_e^# J_e theta_dot||: the null-space part of
+        the motion over its end-effector part. For the output of eq. (20) the null-space part is
+        exactly the sum of eq. (22), so this equals the controller's own COAR; it also scores a
+        learned policy's actions on the same scale.
+        """
+        coar, w = _coar_kernel(
+            self.lengths,
+            np.ascontiguousarray(angles, dtype=np.float64),
+            np.ascontiguousarray(theta_dot, dtype=np.float64),
+            self._pts,
+            self._Jp,
+            self._Jinv,
+        )
+        return float(coar), float(w)
+
+
+def controller_step(
+    lengths: FloatArray,
+    angles: FloatArray,
+    x_dot_e: FloatArray,
+    obstacles: ObstacleState | None,
+    *,
+    d_abort: float,
+    ee_speed: float,
+    law: Law = "multipoint",
+) -> ControlStep:
+    """One step of eq. (20) as a function (builds a :class:`NullSpaceController` each call)."""
+    return NullSpaceController(lengths, d_abort, ee_speed, law).step(angles, x_dot_e, obstacles)
+
+
+def controller_step_reference(
+    lengths: FloatArray,
+    angles: FloatArray,
+    x_dot_e: FloatArray,
+    lam: FloatArray,
+    active: np.ndarray,
+    rcond: float = 1e-3,
+) -> tuple[FloatArray, float]:
+    """Eq. (20) written directly with ``numpy.linalg.pinv``: the reference for tests/benchmarks.
+
+    Returns (theta_dot, coar). Slow (an SVD per pseudo-inverse) but obviously right.
+    """
+    from armbox_gym.kinematics import point_jacobians
+
+    J = point_jacobians(lengths, angles)
+    n = len(lengths)
+    Je = J[n]
+    Je_pinv = np.linalg.pinv(Je)
+    P = np.eye(n) - Je_pinv @ Je
+    base = Je_pinv @ x_dot_e
+    null = np.zeros(n)
+    for p in range(lam.shape[0]):
+        if active[p]:
+            null += np.linalg.pinv(J[p + 2] @ P, rcond=rcond) @ lam[p]
+    b = np.linalg.norm(base)
+    return base + null, float(np.linalg.norm(null) / b) if b > 0 else 0.0

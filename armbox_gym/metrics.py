@@ -1,0 +1,146 @@
+"""The paper's measures of a test trajectory (eqs. 26-30) and the selection score P (eq. 25).
+
+Units: steps for S02, rad for R02, dimensionless COAR and normalised manipulability.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from armbox_gym.types import FloatArray
+
+SCORE_COLUMNS = ("dof", "coar", "joint_displacement", "manipulability", "steps")
+"""The columns of eq. (25): DOF, mean COAR02, R02, normalised mean manipulability, S02."""
+
+
+@dataclass(frozen=True)
+class TrajectoryMeasures:
+    """The measures of one completed test trajectory (paper section 5).
+
+    Attributes:
+        steps: S02, control steps from t0 to t2.
+        joint_displacement: R02 (eq. 27), rad.
+        coar: mean COAR from t0 to t2 (eq. 26).
+        manipulability: mean manipulability from t1 to t2 (eq. 29), cm^2.
+        normalized_manipulability: eq. (30), the mean divided by the design's w_max, in [0, 1].
+        dof: degrees of freedom.
+    """
+
+    steps: int
+    joint_displacement: float
+    coar: float
+    manipulability: float
+    normalized_manipulability: float
+    dof: int
+
+
+def trajectory_measures(
+    angles: FloatArray,
+    coar: FloatArray,
+    manipulability: FloatArray,
+    t0: int,
+    t1: int,
+    t2: int,
+    w_max: float,
+) -> TrajectoryMeasures:
+    """S02, R02, mean COAR02 and normalised mean manipulability over a recorded trajectory.
+
+    Step s (0-based) takes the arm from ``angles[s]`` to ``angles[s + 1]``; ``coar[s]`` and
+    ``manipulability[s]`` belong to step s. Event times are step counts: t0 steps had been taken
+    when the end effector entered the enclosure, and so on; the interval t0..t2 covers steps
+    t0, ..., t2 - 1. Integrals are sums over steps (dt = 1 step).
+
+    Args:
+        angles: (T+1, n) joint angles, rad.
+        coar: (T,) COAR per step (eq. 22).
+        manipulability: (T,) manipulability w per step (eq. 28), cm^2.
+        t0: steps taken when the end effector entered the enclosure.
+        t1: steps taken when it reached the target workspace.
+        t2: steps taken when it completed the target-workspace task.
+        w_max: the design's maximum manipulability (eqs. 31-32), cm^2.
+
+    Returns:
+        The measures.
+    """
+    if not 0 <= t0 <= t1 <= t2 <= len(coar):
+        raise ValueError(f"need 0 <= t0 <= t1 <= t2 <= {len(coar)}, got {t0}, {t1}, {t2}")
+    steps = t2 - t0
+    r02 = float(np.sum(np.abs(np.diff(angles[t0 : t2 + 1], axis=0))))  # eq. (27)
+    coar02 = float(np.mean(coar[t0:t2])) if steps else 0.0  # eq. (26)
+    w12 = float(np.mean(manipulability[t1:t2])) if t2 > t1 else float(manipulability[t1 - 1])
+    return TrajectoryMeasures(
+        steps=steps,
+        joint_displacement=r02,
+        coar=coar02,
+        manipulability=w12,  # eq. (29)
+        normalized_manipulability=w12 / w_max if w_max > 0 else 0.0,  # eq. (30)
+        dof=int(angles.shape[1]),
+    )
+
+
+def performance_scores(
+    table: Mapping[str, Sequence[float] | FloatArray],
+    weights: Mapping[str, float] | None = None,
+) -> FloatArray:
+    """The selection score P of eq. (25) for a set of designs; lower is better.
+
+    P = k_DOF DOF/DOF_max + k_COAR COAR02/COAR02_max + k_R R02/R02_max
+        - k_w w12/w12_max + k_S S02/S02_max
+
+    Each column is divided by its maximum over the table (the paper's "maximum measured values
+    for successful designs during a search").
+
+    Args:
+        table: maps "dof", "coar", "joint_displacement", "manipulability" (the normalised mean
+            manipulability of eq. 30) and "steps" to equal-length sequences.
+        weights: the k's by the same names; missing ones default to 1.
+
+    Returns:
+        (m,) scores P.
+
+    Raises:
+        ValueError: for a missing or unknown column, unequal lengths, a non-finite or negative
+            value, or an unknown or non-finite weight.
+
+    >>> performance_scores({"dof": [4, 5], "coar": [0.2, 0.4], "joint_displacement": [10, 10],
+    ...                     "manipulability": [0.5, 1.0], "steps": [100, 100]}).round(3)
+    array([2.8, 3. ])
+    """
+    missing = [c for c in SCORE_COLUMNS if c not in table]
+    unknown = [c for c in table if c not in SCORE_COLUMNS]
+    if missing or unknown:
+        raise ValueError(
+            f"performance_scores needs columns {list(SCORE_COLUMNS)}; "
+            f"missing {missing}, unknown {unknown}"
+        )
+    w = {c: 1.0 for c in SCORE_COLUMNS}
+    for key, value in (weights or {}).items():
+        if key not in w:
+            raise ValueError(f"unknown weight {key!r}; weights are named {list(SCORE_COLUMNS)}")
+        if not np.isfinite(value):
+            raise ValueError(f"weight {key!r} is {value}: weights must be finite")
+        w[key] = float(value)
+    cols = {c: np.asarray(table[c], dtype=np.float64) for c in SCORE_COLUMNS}
+    sizes = {c: v.shape for c, v in cols.items()}
+    if len(set(sizes.values())) != 1 or cols["dof"].ndim != 1:
+        raise ValueError(f"columns must be equal-length 1-D sequences, got shapes {sizes}")
+    for c, v in cols.items():
+        if not np.all(np.isfinite(v)) or np.any(v < 0):
+            raise ValueError(f"column {c!r} must hold finite non-negative values")
+    if cols["dof"].size == 0:
+        return np.zeros(0)
+
+    def normalised(c: str) -> FloatArray:
+        top = cols[c].max()
+        return cols[c] / top if top > 0 else np.zeros_like(cols[c])
+
+    return (
+        w["dof"] * normalised("dof")
+        + w["coar"] * normalised("coar")
+        + w["joint_displacement"] * normalised("joint_displacement")
+        - w["manipulability"] * normalised("manipulability")
+        + w["steps"] * normalised("steps")
+    )

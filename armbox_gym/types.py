@@ -1,0 +1,121 @@
+"""Type aliases and the value types shared by every layer of armbox.
+
+Units throughout: centimetres (cm) for lengths and positions, radians (rad) for joint angles,
+control steps for time (one step is one controller update, so velocities are "per step").
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from enum import Enum
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+FloatArray = npt.NDArray[np.float64]
+"""A float64 array; shapes are given where it is used."""
+
+Design = tuple[float, ...]
+"""Link lengths in cm, base to end effector. A zero entry is a removed link (one DOF less)."""
+
+
+class Outcome(str, Enum):
+    """How a design's test trajectory ended (paper sections 3.1 and 4)."""
+
+    SUCCESS = "success"
+    """Completed the test trajectory with no contact."""
+    MINOR_HIT = "minor_hit"
+    """Completed without any obstacle-avoidance point crashing, but a link touched mid-link."""
+    CRASH = "crash"
+    """An obstacle-avoidance point came within d_ABORT of the enclosure."""
+    STUCK = "stuck"
+    """A local minimum (no progress toward the target) or the step limit."""
+    SINGULAR = "singular"
+    """Excessive joint velocity or a numerical failure (a reduced-rank Jacobian)."""
+    UNREACHABLE = "unreachable"
+    """Rejected before simulating: the design cannot reach the task (a position singularity)."""
+
+    @property
+    def completed(self) -> bool:
+        """Whether the test trajectory was completed (success or minor hit)."""
+        return self in (Outcome.SUCCESS, Outcome.MINOR_HIT)
+
+    def __str__(self) -> str:
+        return self.value
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """A recorded test trajectory (``evaluate_design(..., record=True)``).
+
+    Attributes:
+        angles: (T+1, n) joint angles in rad, from the initial pose on (of the reduced arm,
+            zero-length links removed).
+        points: (T+1, n+1, 2) base, joints and end effector in cm at every step.
+        coar: (T,) consumption of available redundancy per step (eq. 22).
+        manipulability: (T,) manipulability per step (eq. 28), cm^2.
+        phase: (T,) phase after each step: 0 approaching, 1 in the target workspace, 2 done.
+        targets: (T, 2) the end-effector target (pole, goal or subgoal) used at each step, cm.
+        events: (step, kind, detail) tuples: "t0", "t1", "t2", "minor_hit", "crash", ...
+    """
+
+    angles: FloatArray
+    points: FloatArray
+    coar: FloatArray
+    manipulability: FloatArray
+    phase: npt.NDArray[np.int8]
+    targets: FloatArray
+    events: tuple[tuple[int, str, str], ...] = ()
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """The result of running a design's test trajectory, with the paper's measures.
+
+    Measures not defined for an incomplete trajectory are NaN.
+
+    Attributes:
+        lengths: the design as given (cm), zero-length links included.
+        outcome: how the trajectory ended.
+        steps: S02, control steps from t0 (entering the enclosure) to t2 (task done); for an
+            incomplete trajectory, the steps simulated.
+        joint_displacement: R02 (eq. 27), rad: sum over steps t0..t2 of sum_i |delta theta_i|.
+        coar: mean COAR from t0 to t2 (eq. 26), dimensionless.
+        manipulability: normalised mean manipulability from t1 to t2 (eqs. 29-30), in [0, 1].
+        dof: degrees of freedom (non-zero links).
+        t0: step at which the end effector entered the enclosure, or None.
+        t1: step at which it reached the target workspace, or None.
+        t2: step at which it completed the target-workspace task, or None.
+        minor_hits: steps on which a link touched the enclosure mid-link.
+        message: a short human-readable reason for the outcome.
+        trajectory: the recorded trajectory when ``record=True``, else None.
+    """
+
+    lengths: Design
+    outcome: Outcome
+    steps: int
+    joint_displacement: float = math.nan
+    coar: float = math.nan
+    manipulability: float = math.nan
+    dof: int = 0
+    t0: int | None = None
+    t1: int | None = None
+    t2: int | None = None
+    minor_hits: int = 0
+    message: str = ""
+    trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
+
+    @property
+    def completed(self) -> bool:
+        """Whether the test trajectory was completed (success or minor hit)."""
+        return self.outcome.completed
+
+    def measures(self) -> dict[str, Any]:
+        """The scalar fields as a flat dict (for tables and databases); outcome as its string."""
+        d = asdict(self)
+        d.pop("trajectory")
+        d["outcome"] = self.outcome.value
+        d["lengths"] = list(self.lengths)
+        return d
