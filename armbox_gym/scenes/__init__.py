@@ -1,0 +1,45 @@
+"""The shipped scenes (``*.toml`` in this folder) and the scene loader.
+
+>>> "example1" in list_scenes()
+True
+>>> load_scene("figure7").initial_design
+(40.0, 40.0, 40.0, 40.0, 40.0)
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+from armbox_gym.scene import Scene, SceneError, read_scene
+
+__all__ = ["SCENE_DIR", "Scene", "SceneError", "list_scenes", "load_scene"]
+
+SCENE_DIR = Path(__file__).resolve().parent
+"""Where the shipped scene files live."""
+
+
+def list_scenes() -> list[str]:
+    """Names of the shipped scenes (file stems), sorted."""
+    return sorted(p.stem for p in SCENE_DIR.glob("*.toml"))
+
+
+def load_scene(name_or_path: str | Path | Scene) -> Scene:
+    """Load a shipped scene by name, a scene file by path, or pass a Scene through.
+
+    A string without a path separator or ``.toml`` suffix is a shipped scene's name.
+
+    Raises:
+        SceneError: if there is no such scene or the file is invalid.
+    """
+    if isinstance(name_or_path, Scene):
+        return name_or_path
+    if isinstance(name_or_path, str) and not (
+        name_or_path.endswith(".toml") or "/" in name_or_path or "\\" in name_or_path
+    ):
+        path = SCENE_DIR / f"{name_or_path}.toml"
+        if not path.is_file():
+            raise SceneError(
+                f"{name_or_path}: no shipped scene of that name; known: {', '.join(list_scenes())}"
+            )
+        return read_scene(path)
+    return read_scene(Path(name_or_path))

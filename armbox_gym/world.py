@@ -1,0 +1,328 @@
+"""The pymunk world: a scene's enclosure as static segments and the arm as kinematic links.
+
+The world answers geometric questions (how far is each obstacle-avoidance point from the
+enclosure, does a link touch a wall); the task (:mod:`armbox_gym.evaluation`) scores them.
+
+Collision filtering: walls are in category ``WALL_CATEGORY`` and only match links; links are
+in category ``LINK_CATEGORY``, match only walls, and share ``ShapeFilter(group=1)`` so that an
+arm's links never collide with each other (the pymunk idiom for composite bodies).
+
+Poses: each link is a KINEMATIC body (fixed order, base to end effector) whose segment shape is
+moved with ``Segment.unsafe_set_endpoints`` in world coordinates followed by
+``Space.reindex_shape``; measured faster (about 0.7 us per link) than setting the body's
+position and angle and reindexing its shapes (about 1.2 us). The bodies therefore stay at the
+origin with angle 0; read link poses from the points, not from the bodies. Nothing here is
+dynamic: :meth:`World.step` exists for consumers that want ``space.step`` with the fixed
+``DT``, and does not move anything.
+
+Distances: with ``wall_radius = 0`` (the default) walls are infinitely thin, so distances are
+>= 0; with a positive radius a point inside a wall's thickness has a negative distance.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+import pymunk
+
+from armbox_gym.scene import Scene
+from armbox_gym.types import FloatArray
+
+try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nearest.
+    from pymunk._chipmunk_cffi import ffi as _ffi
+    from pymunk._chipmunk_cffi import lib as _lib
+except ImportError:  # pragma: no cover
+    _ffi = _lib = None
+
+__all__ = ["DT", "LINK_CATEGORY", "LINK_GROUP", "WALL_CATEGORY", "Clearance", "World"]
+
+WALL_CATEGORY = 0b01
+"""Collision category bit of enclosure walls."""
+LINK_CATEGORY = 0b10
+"""Collision category bit of arm links."""
+LINK_GROUP = 1
+"""Shape group of all links: shapes of one non-zero group never collide."""
+DT = 1.0
+"""The fixed step of :meth:`World.step` (one control step)."""
+
+_MAGIC_EPSILON = 1e-5  # Chipmunk uses the segment normal below this distance.
+
+
+@dataclass(frozen=True)
+class Clearance:
+    """Nearest-wall information for k query points.
+
+    Points farther than the world's ``max_distance`` from every wall have ``distance = inf``,
+    ``wall = -1``, ``nearest = nan`` and zero ``normal`` and ``tangent``.
+
+    Attributes:
+        distance: (k,) distance to the nearest enclosure surface, cm.
+        nearest: (k, 2) nearest point on that surface, cm.
+        normal: (k, 2) unit normal at the nearest point, pointing into free space (toward the
+            query point).
+        tangent: (k, 2) unit tangent of the nearest wall, along its orientation a -> b.
+        wall: (k,) index of the nearest wall in ``scene.walls`` (its field is
+            ``scene.walls[i].field``).
+    """
+
+    distance: FloatArray
+    nearest: FloatArray
+    normal: FloatArray
+    tangent: FloatArray
+    wall: np.ndarray
+
+
+class World:
+    """A pymunk space holding a scene's enclosure and an arm of the given link lengths.
+
+    Args:
+        scene: the scene (walls in ``scene.walls`` order).
+        lengths: (n,) link lengths in cm, base to end effector. A zero-length link gets a body
+            but no shape (it never touches anything).
+        max_distance: clearance query range in cm; default: the largest field thickness plus
+            ``d_abort`` plus 1 cm.
+        wall_radius: thickness radius of the wall segments, cm.
+        use_cffi: use the raw Chipmunk call for point queries (same results, about 2x faster);
+            falls back to ``Space.point_query_nearest`` when False or unavailable.
+    """
+
+    def __init__(
+        self,
+        scene: Scene,
+        lengths: FloatArray | tuple[float, ...],
+        *,
+        max_distance: float | None = None,
+        wall_radius: float = 0.0,
+        use_cffi: bool = True,
+    ) -> None:
+        self.scene = scene
+        self.lengths = np.array(lengths, dtype=np.float64).reshape(-1)
+        walls = scene.walls
+        if max_distance is None:
+            thick = max((w.field.thickness for w in walls), default=0.0)
+            max_distance = thick + scene.d_abort + 1.0
+        self.max_distance = float(max_distance)
+        self.wall_radius = float(wall_radius)
+
+        self.space = pymunk.Space()
+        self.wall_filter = pymunk.ShapeFilter(mask=WALL_CATEGORY)
+        """Query filter matching walls only."""
+        self.wall_shapes: list[pymunk.Segment] = []
+        self.wall_index: dict[pymunk.Shape, int] = {}
+        """Wall shape -> index in ``scene.walls``."""
+        static = self.space.static_body
+        for i, w in enumerate(walls):
+            seg = pymunk.Segment(static, tuple(w.a), tuple(w.b), self.wall_radius)
+            seg.filter = pymunk.ShapeFilter(categories=WALL_CATEGORY, mask=LINK_CATEGORY)
+            self.space.add(seg)
+            self.wall_shapes.append(seg)
+            self.wall_index[seg] = i
+        self._wall_a = np.array([w.a for w in walls]).reshape(-1, 2)
+        self._wall_b = np.array([w.b for w in walls]).reshape(-1, 2)
+        self._wall_tangent = np.array([w.tangent for w in walls]).reshape(-1, 2)
+        self._tangent_rows = [tuple(t) for t in self._wall_tangent.tolist()]
+
+        link_filter = pymunk.ShapeFilter(
+            group=LINK_GROUP, categories=LINK_CATEGORY, mask=WALL_CATEGORY
+        )
+        self.link_bodies: list[pymunk.Body] = []
+        self.link_shapes: list[pymunk.Segment | None] = []
+        for length in self.lengths.tolist():
+            body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+            self.space.add(body)
+            self.link_bodies.append(body)
+            shape = None
+            if length > 0.0:
+                shape = pymunk.Segment(body, (0.0, 0.0), (length, 0.0), scene.link_radius)
+                shape.filter = link_filter
+                self.space.add(shape)
+            self.link_shapes.append(shape)
+        self._live = [(i, s) for i, s in enumerate(self.link_shapes) if s is not None]
+
+        self._fast = bool(use_cffi and _lib is not None)
+        if self._fast:
+            self._cp_space = self.space._space
+            self._cp_filter = tuple(self.wall_filter)
+            self._info = _ffi.new("cpPointQueryInfo *")
+            self._cp_index = {s._shape: i for s, i in self.wall_index.items()}
+        self.space.reindex_static()
+
+    @property
+    def n_links(self) -> int:
+        """Number of links n (including zero-length ones)."""
+        return int(self.lengths.size)
+
+    def set_pose(self, points: FloatArray) -> None:
+        """Place the links for the given base, joints and end effector.
+
+        Args:
+            points: (n+1, 2) base, joint and end-effector positions, cm.
+        """
+        pts = np.asarray(points, dtype=np.float64).tolist()
+        reindex = self.space.reindex_shape
+        for i, shape in self._live:
+            shape.unsafe_set_endpoints(pts[i], pts[i + 1])
+            reindex(shape)
+
+    def step(self) -> None:
+        """Advance the space by the fixed step ``DT`` (kinematic links do not move)."""
+        self.space.step(DT)
+
+    def clearance(self, points: FloatArray) -> Clearance:
+        """Nearest enclosure surface for each point, via pymunk's spatial index.
+
+        Args:
+            points: (k, 2) query points, cm.
+
+        Returns:
+            The :class:`Clearance` of the k points.
+        """
+        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2).tolist()
+        rows: list[float] = []
+        tangents = self._tangent_rows
+        maxd = self.max_distance
+        if self._fast:
+            info = self._info
+            query = _lib.cpSpacePointQueryNearest
+            index = self._cp_index
+            space, filt = self._cp_space, self._cp_filter
+            for p in pts:
+                shape = query(space, p, maxd, filt, info)
+                if shape == _ffi.NULL:
+                    rows += _MISS
+                    continue
+                i = index[shape]
+                pt, g = info.point, info.gradient
+                rows += (info.distance, pt.x, pt.y, g.x, g.y, *tangents[i], i)
+        else:
+            query = self.space.point_query_nearest
+            wall_filter = self.wall_filter
+            wall_index = self.wall_index
+            for p in pts:
+                hit = query((p[0], p[1]), maxd, wall_filter)
+                if hit is None:
+                    rows += _MISS
+                    continue
+                i = wall_index[hit.shape]
+                pt, g = hit.point, hit.gradient
+                rows += (hit.distance, pt.x, pt.y, g.x, g.y, *tangents[i], i)
+        a = np.array(rows, dtype=np.float64).reshape(-1, 8)
+        return Clearance(a[:, 0], a[:, 1:3], a[:, 3:5], a[:, 5:7], a[:, 7].astype(np.intp))
+
+    def clearance_reference(self, points: FloatArray) -> Clearance:
+        """Closed-form point-to-segment clearance over all walls (plain NumPy).
+
+        The independent check of :meth:`clearance` (same conventions, including Chipmunk's
+        choice of the segment normal ``(t_y, -t_x)`` for a point on a wall). On an exact tie
+        between walls the lowest index wins, which pymunk need not match.
+
+        Args:
+            points: (k, 2) query points, cm.
+
+        Returns:
+            The :class:`Clearance` of the k points.
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        k = len(p)
+        out_d = np.full(k, np.inf)
+        out_q = np.full((k, 2), np.nan)
+        out_n = np.zeros((k, 2))
+        out_t = np.zeros((k, 2))
+        out_w = np.full(k, -1, dtype=np.intp)
+        if k == 0 or len(self._wall_a) == 0:
+            return Clearance(out_d, out_q, out_n, out_t, out_w)
+        a, ab = self._wall_a, self._wall_b - self._wall_a  # (W, 2)
+        ap = p[:, None, :] - a[None, :, :]  # (k, W, 2)
+        t = np.clip(np.einsum("kwi,wi->kw", ap, ab) / np.einsum("wi,wi->w", ab, ab), 0.0, 1.0)
+        q = a[None] + t[..., None] * ab[None]  # (k, W, 2)
+        delta = p[:, None, :] - q
+        dist = np.hypot(delta[..., 0], delta[..., 1])
+        w = np.argmin(dist, axis=1)
+        rows = np.arange(k)
+        d = dist[rows, w]
+        hit = d - self.wall_radius < self.max_distance
+        tan = self._wall_tangent[w]
+        seg_normal = np.column_stack([tan[:, 1], -tan[:, 0]])
+        with np.errstate(invalid="ignore", divide="ignore"):
+            g = delta[rows, w] / d[:, None]
+        g = np.where((d > _MAGIC_EPSILON)[:, None], g, seg_normal)
+        out_d[hit] = d[hit] - self.wall_radius
+        out_q[hit] = q[rows, w][hit] + self.wall_radius * g[hit]
+        out_n[hit] = g[hit]
+        out_t[hit] = tan[hit]
+        out_w[hit] = w[hit]
+        return Clearance(out_d, out_q, out_n, out_t, out_w)
+
+    def link_contacts(self, points: FloatArray) -> np.ndarray:
+        """Which links touch a wall (a "minor hit" when mid-link, section 4).
+
+        Places the links at ``points`` (as :meth:`set_pose`) and asks pymunk for overlaps of
+        each link segment (radius ``scene.link_radius``) with the walls.
+
+        Args:
+            points: (n+1, 2) base, joint and end-effector positions, cm.
+
+        Returns:
+            (n,) bool, True where the link overlaps a wall.
+        """
+        self.set_pose(points)
+        out = np.zeros(self.n_links, dtype=bool)
+        query = self.space.shape_query
+        for i, shape in self._live:
+            if query(shape):
+                out[i] = True
+        return out
+
+    def link_contacts_reference(self, points: FloatArray) -> np.ndarray:
+        """Closed-form segment-to-segment version of :meth:`link_contacts` (plain NumPy).
+
+        A link touches a wall when their centre lines are closer than
+        ``link_radius + wall_radius``.
+
+        Args:
+            points: (n+1, 2) base, joint and end-effector positions, cm.
+
+        Returns:
+            (n,) bool.
+        """
+        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        out = np.zeros(self.n_links, dtype=bool)
+        reach = self.scene.link_radius + self.wall_radius
+        for i, _ in self._live:
+            for a, b in zip(self._wall_a, self._wall_b, strict=True):
+                if segment_distance(p[i], p[i + 1], a, b) < reach:
+                    out[i] = True
+                    break
+        return out
+
+    def crossed_gate(self, p_prev: FloatArray, p_new: FloatArray) -> bool:
+        """Whether a point moving p_prev -> p_new entered through the gate (see Scene)."""
+        return self.scene.crossed_gate(p_prev, p_new)
+
+
+_MISS = (np.inf, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0, -1.0)
+
+
+def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    ab = b - a
+    den = float(ab @ ab)
+    t = 0.0 if den == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / den))
+    return float(np.hypot(*(p - (a + t * ab))))
+
+
+def segment_distance(a1: FloatArray, b1: FloatArray, a2: FloatArray, b2: FloatArray) -> float:
+    """Shortest distance between segments a1-b1 and a2-b2 (0 if they cross), cm."""
+    d1, d2, r = b1 - a1, b2 - a2, a2 - a1
+    den = float(d1[0] * d2[1] - d1[1] * d2[0])
+    if den != 0.0:
+        t = float(r[0] * d2[1] - r[1] * d2[0]) / den
+        u = float(r[0] * d1[1] - r[1] * d1[0]) / den
+        if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
+            return 0.0
+    return min(
+        _point_segment(a1, a2, b2),
+        _point_segment(b1, a2, b2),
+        _point_segment(a2, a1, b1),
+        _point_segment(b2, a1, b1),
+    )

@@ -1,0 +1,375 @@
+"""Tests for armbox_gym.scene and the shipped scenes."""
+
+from __future__ import annotations
+
+import copy
+import math
+import sys
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+
+from armbox_gym.scene import (
+    Field,
+    Scene,
+    load_scene_bytes,
+    parse_scene,
+    read_scene,
+    segments_conflict,
+)
+from armbox_gym.scenes import SCENE_DIR, SceneError, list_scenes, load_scene
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+SHIPPED = ("example1", "unibody", "hyperredundant", "figure7")
+
+
+def base_dict() -> dict[str, Any]:
+    return tomllib.loads((SCENE_DIR / "example1.toml").read_text())
+
+
+def write(tmp_path: Path, text: str | bytes) -> Path:
+    p = tmp_path / "bad.toml"
+    if isinstance(text, str):
+        text = text.encode()
+    p.write_bytes(text)
+    return p
+
+
+def dump(d: dict[str, Any]) -> str:
+    """A TOML writer good enough for scene dicts (uses Scene.to_toml's value writer)."""
+    from armbox_gym.scene import _toml_value
+
+    lines = []
+    tables = {}
+    for k, v in d.items():
+        if isinstance(v, dict) or (isinstance(v, list) and v and isinstance(v[0], dict)):
+            tables[k] = v
+        else:
+            lines.append(f"{k} = {_toml_value(v)}")
+    for k, v in tables.items():
+        for t in v if isinstance(v, list) else [v]:
+            lines.append(f"[[{k}]]" if isinstance(v, list) else f"[{k}]")
+            lines += [f"{kk} = {_toml_value(vv)}" for kk, vv in t.items()]
+    return "\n".join(lines) + "\n"
+
+
+# ------------------------------------------------------------------ shipped scenes
+
+
+def test_list_scenes_has_the_four() -> None:
+    names = list_scenes()
+    assert set(SHIPPED) <= set(names)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_shipped_scene_loads_and_is_sensible(name: str) -> None:
+    s = load_scene(name)
+    assert s.name == name
+    assert s.path == SCENE_DIR / f"{name}.toml"
+    assert len(s.source_hash) == 64
+    assert len(s.initial_angles) == len(s.initial_design)
+    assert s.reach_required() <= s.total_length
+    sub = s.target.subgoals()
+    assert np.allclose(sub[0], s.target.path[0])
+    assert np.allclose(sub[-1], s.target.path[-1])
+    if len(sub) > 1:
+        steps = np.hypot(*np.diff(sub, axis=0).T)
+        assert steps.max() <= s.target.spacing + 1e-9
+    assert s.route.shape[1] == 2
+    for p in s.primitives:
+        if p.holds_target:
+            assert p.pole is None
+            assert all(w.field.angle_deg == 90.0 for w in p.walls)
+    if name != "figure7":
+        gate = s.gate
+        assert gate is not None
+        assert gate.shape == (2, 2)
+        # The opening's default pole (first on the route) is inside: crossing to it counts.
+        assert s.crossed_gate(s.base, s.route[0])
+        assert not s.crossed_gate(s.route[0], s.base)
+    else:
+        assert s.gate is None
+        assert not s.crossed_gate(s.base, s.target.path[0])
+    assert load_scene(s) is s
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_to_toml_round_trip(name: str) -> None:
+    s = load_scene(name)
+    again = load_scene_bytes(s.to_toml().encode())
+    assert again == s
+    assert hash(again) == hash(s)
+    assert again.to_toml() == s.to_toml()
+
+
+def test_load_by_path_and_unknown_name(tmp_path: Path) -> None:
+    s = load_scene(SCENE_DIR / "figure7.toml")
+    assert s.name == "figure7"
+    assert load_scene(str(SCENE_DIR / "figure7.toml")) == s
+    with pytest.raises(SceneError, match="no shipped scene"):
+        load_scene("nope")
+    with pytest.raises(SceneError, match="cannot read"):
+        load_scene(tmp_path / "missing.toml")
+
+
+def test_replace_and_with_field() -> None:
+    s = load_scene("example1")
+    t = s.with_field(1, strength=0.9)
+    assert t.primitives[1].field.strength == 0.9
+    assert all(w.field.strength == 0.9 for w in t.primitives[1].walls)
+    assert t != s
+    assert t.path is None
+    assert t.source_hash != s.source_hash
+    assert t.replace(primitives=s.primitives) == s
+    moved = s.replace(base=np.array([-50.0, 100.0]))
+    assert moved.base.tolist() == [-50.0, 100.0]
+    with pytest.raises(SceneError, match="base"):
+        s.replace(base=np.array([50.0, 100.0]))
+
+
+def test_geometry_arrays_are_read_only() -> None:
+    s = load_scene("example1")
+    with pytest.raises(ValueError):
+        s.base[0] = 1.0
+    with pytest.raises(ValueError):
+        s.walls[0].a[0] = 1.0
+
+
+def test_example1_layout() -> None:
+    s = load_scene("example1")
+    kinds = [p.kind for p in s.primitives]
+    assert {"opening", "ceiling", "ledge"} <= set(kinds)
+    assert len(kinds) >= 4
+    ledge = s.primitives[kinds.index("ledge")]
+    assert len(ledge.walls) == 3
+    # The ledge's two root corners lie on the right wall x = 250 (T-junctions, allowed).
+    assert ledge.walls[0].a[0] == 250.0
+    assert ledge.walls[2].b[0] == 250.0
+    assert s.initial_design == (100.0, 110.0, 75.0, 60.0, 50.0)
+    opening = s.primitives[0]
+    assert np.allclose(opening.pole, [25.0, 100.0])  # pole_depth inside the gap's middle
+
+
+def test_field_direction() -> None:
+    t, n = np.array([1.0, 0.0]), np.array([0.0, 1.0])
+    r = math.sqrt(0.5)
+    assert np.allclose(Field(1, 1, 90, 1).direction(t, n), [0, 1])
+    assert np.allclose(Field(1, 1, -90, 1).direction(t, n), [0, 1])
+    assert np.allclose(Field(1, 1, 0, 1).direction(t, n), [1, 0])
+    assert np.allclose(Field(1, 1, 45, 1).direction(t, n), [r, r])
+    assert np.allclose(Field(1, 1, -45, 1).direction(t, n), [-r, r])
+    many = Field(1, 1, 45, 1).direction(np.tile(t, (3, 1)), np.tile(n, (3, 1)))
+    assert many.shape == (3, 2)
+
+
+def test_segments_conflict() -> None:
+    a = np.array
+    assert segments_conflict(a([0, 0.0]), a([10, 0.0]), a([5, -5.0]), a([5, 5.0]))  # cross
+    assert not segments_conflict(a([0, 0.0]), a([10, 0.0]), a([10, 0.0]), a([10, 5.0]))  # end
+    assert not segments_conflict(a([0, 0.0]), a([10, 0.0]), a([5, 0.0]), a([5, 5.0]))  # T
+    assert segments_conflict(a([0, 0.0]), a([10, 0.0]), a([5, 0.0]), a([15, 0.0]))  # overlap
+    assert not segments_conflict(a([0, 0.0]), a([10, 0.0]), a([10, 0.0]), a([15, 0.0]))
+    assert not segments_conflict(a([0, 0.0]), a([10, 0.0]), a([0, 1.0]), a([10, 1.0]))
+
+
+def test_subgoals_spacing() -> None:
+    s = load_scene("example1")
+    sub = s.target.subgoals()
+    seg = np.hypot(*np.diff(sub, axis=0).T)
+    assert np.allclose(seg[:-1], s.target.spacing, atol=1e-9) or seg.max() <= 6.0 + 1e-9
+
+
+# ------------------------------------------------------------------ malformed files
+
+
+def _mutated(tmp_path: Path, mutate: Any) -> Path:
+    d = base_dict()
+    mutate(d)
+    return write(tmp_path, dump(d))
+
+
+CASES: list[tuple[str, Any, str]] = [
+    ("missing field", lambda d: d.pop("d_abort"), r"d_abort: missing required field"),
+    ("missing prim field", lambda d: d["primitive"][1].pop("vertex"), r"primitive\[1\]\.vertex"),
+    (
+        "unknown key",
+        lambda d: d.update(goal_radus=3.0),
+        r"goal_radus: unknown key \(did you mean 'goal_radius'\?\)",
+    ),
+    (
+        "unknown prim key",
+        lambda d: d["primitive"][3].update(depht=5.0),
+        r"primitive\[3\]\.depht: unknown key \(did you mean 'depth'",
+    ),
+    ("unknown kind", lambda d: d["primitive"][0].update(kind="openin"), r"did you mean 'opening'"),
+    ("wrong type", lambda d: d.update(ee_speed="fast"), r"ee_speed: expected a number"),
+    ("bool number", lambda d: d.update(max_steps=True), r"max_steps: expected an integer"),
+    ("point type", lambda d: d["primitive"][3].update(at=[1.0]), r"primitive\[3\]\.at"),
+    ("nan", lambda d: d.update(d_abort=math.nan), r"d_abort: must be finite"),
+    ("inf length", lambda d: d["initial_design"].__setitem__(1, math.inf), r"initial_design\[1\]"),
+    ("neg length", lambda d: d["initial_design"].__setitem__(0, -5.0), r"initial_design\[0\]"),
+    ("negative", lambda d: d["fields"].update(thickness=-1.0), r"fields\.thickness: must be >"),
+    ("angles count", lambda d: d["initial_angles_deg"].pop(), r"initial_angles_deg: need one"),
+    ("no links", lambda d: d.update(initial_design=[], initial_angles_deg=[]), r"1\.\.10"),
+    (
+        "11 links",
+        lambda d: d.update(initial_design=[40.0] * 11, initial_angles_deg=[0.0] * 11),
+        r"1\.\.10",
+    ),
+    ("bad angle", lambda d: d["primitive"][1].update(angle_deg=30), r"primitive\[1\]\.angle_deg"),
+    ("pole nan", lambda d: d["primitive"][1].update(pole=[math.nan, 0.0]), r"pole\[0\]"),
+    (
+        "overlapping walls",
+        lambda d: d["primitive"].append(
+            {"kind": "wall", "from": [100.0, -10.0], "to": [100.0, 10.0]}
+        ),
+        r"primitive\[4\]: wall 0 crosses or overlaps wall 0 of primitive\[1\]",
+    ),
+    (
+        "collinear overlap",
+        lambda d: d["primitive"].append(
+            {"kind": "wall", "from": [0.0, 200.0], "to": [100.0, 200.0]}
+        ),
+        r"primitive\[4\]: wall 0 crosses or overlaps",
+    ),
+    ("base inside", lambda d: d.update(base=[100.0, 100.0]), r"base: .* outside the enclosure"),
+    (
+        "unreachable",
+        lambda d: d.update(initial_design=[50.0] * 5),
+        r"(target\.path\[\d+\]|primitive\[\d\]\.pole): .*unreachable",
+    ),
+    (
+        "two openings",
+        lambda d: d["primitive"].append(dict(d["primitive"][0])),
+        r"primitive\[4\]: a scene has at most one opening",
+    ),
+    (
+        "holds_target angle",
+        lambda d: d["primitive"][2].update(angle_deg=0),
+        r"primitive\[2\]\.angle_deg: holds_target",
+    ),
+    (
+        "attractor no pole",
+        lambda d: d["primitive"].append({"kind": "attractor"}),
+        r"primitive\[4\]\.pole",
+    ),
+]
+
+
+@pytest.mark.parametrize(("label", "mutate", "pattern"), CASES, ids=[c[0] for c in CASES])
+def test_malformed_file(tmp_path: Path, label: str, mutate: Any, pattern: str) -> None:
+    path = _mutated(tmp_path, mutate)
+    with pytest.raises(SceneError, match=pattern) as info:
+        read_scene(path)
+    assert str(path) in str(info.value)
+
+
+def test_unmodified_dump_loads(tmp_path: Path) -> None:
+    assert read_scene(write(tmp_path, dump(base_dict()))) == load_scene("example1")
+
+
+@pytest.mark.parametrize(
+    ("raw", "pattern"),
+    [
+        (b"", "empty file"),
+        (b"  \n\n", "empty file"),
+        (b"# only a comment\n", "empty file"),
+        (b"\xff\xfe\x00garbage\x80", "not UTF-8"),
+        (b"name = [1, 2\nbase = ", "invalid TOML"),
+        (b"name = 'x'\nname = 'y'\n", "invalid TOML"),
+    ],
+)
+def test_empty_and_garbage(tmp_path: Path, raw: bytes, pattern: str) -> None:
+    path = write(tmp_path, raw)
+    with pytest.raises(SceneError, match=pattern) as info:
+        read_scene(path)
+    assert str(path) in str(info.value)
+
+
+# ------------------------------------------------------------------ fuzzing
+
+
+def _only_scene_error(load: Any) -> None:
+    """Run a loader: it returns a Scene or raises SceneError from a real check, nothing else."""
+    message = ""
+    try:
+        result = load()
+    except SceneError as exc:
+        message = str(exc)
+    else:
+        assert isinstance(result, Scene)
+    assert "unexpected invalid content" not in message, message
+
+
+_junk = st.one_of(
+    st.none(),
+    st.booleans(),
+    st.integers(min_value=-(10**30), max_value=10**30),
+    st.floats(allow_nan=True, allow_infinity=True),
+    st.text(max_size=5),
+    st.lists(st.floats(allow_nan=True), max_size=4),
+    st.lists(st.lists(st.integers(-500, 500), max_size=3), max_size=3),
+    st.dictionaries(st.text(max_size=4), st.integers(), max_size=2),
+)
+
+
+def _paths(d: Any, prefix: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+    out = []
+    if isinstance(d, dict):
+        for k, v in d.items():
+            out.append((*prefix, k))
+            out += _paths(v, (*prefix, k))
+    elif isinstance(d, list):
+        for i, v in enumerate(d):
+            out.append((*prefix, i))
+            out += _paths(v, (*prefix, i))
+    return out
+
+
+BASE = base_dict()
+PATHS = _paths(BASE)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(
+    edits=st.lists(
+        st.tuples(st.sampled_from(PATHS), st.sampled_from(["delete", "replace"]), _junk),
+        min_size=1,
+        max_size=3,
+    )
+)
+def test_fuzz_dict_only_scene_error(edits: list[tuple[tuple[Any, ...], str, Any]]) -> None:
+    d = copy.deepcopy(BASE)
+    for path, action, value in edits:
+        parent = d
+        try:
+            for key in path[:-1]:
+                parent = parent[key]
+            if action == "delete":
+                del parent[path[-1]]
+            else:
+                parent[path[-1]] = value
+        except (KeyError, IndexError, TypeError):
+            continue  # the path no longer exists after an earlier edit
+    _only_scene_error(lambda: parse_scene(d, source="fuzz"))
+
+
+@settings(max_examples=200, deadline=None)
+@given(raw=st.one_of(st.binary(max_size=200), st.text(max_size=200).map(str.encode)))
+def test_fuzz_bytes_only_scene_error(raw: bytes) -> None:
+    _only_scene_error(lambda: load_scene_bytes(raw, source="fuzz"))
+
+
+@settings(max_examples=100, deadline=None)
+@given(cut=st.integers(min_value=0, max_value=3000))
+def test_fuzz_truncated_file_only_scene_error(cut: int) -> None:
+    raw = (SCENE_DIR / "example1.toml").read_bytes()[:cut]
+    _only_scene_error(lambda: load_scene_bytes(raw, source="fuzz"))

@@ -1,0 +1,232 @@
+"""Tests for armbox_gym.world: pymunk queries against closed-form NumPy references."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+
+from armbox_gym.scenes import list_scenes, load_scene
+from armbox_gym.world import World, segment_distance
+
+
+@pytest.fixture(scope="module")
+def fig7() -> World:
+    s = load_scene("figure7")  # one wall y = 95 from x = -20 to 200, oriented +x
+    return World(s, s.initial_design)
+
+
+@pytest.fixture(scope="module")
+def ex1() -> World:
+    s = load_scene("example1")
+    return World(s, s.initial_design)
+
+
+def test_point_at_known_distance(fig7: World) -> None:
+    c = fig7.clearance(np.array([[50.0, 80.0], [50.0, 110.0]]))
+    assert np.allclose(c.distance, [15.0, 15.0])
+    assert np.allclose(c.nearest, [[50.0, 95.0], [50.0, 95.0]])
+    assert np.allclose(c.normal, [[0.0, -1.0], [0.0, 1.0]])  # into free space, toward point
+    assert np.allclose(c.tangent, [[1.0, 0.0], [1.0, 0.0]])  # the wall's orientation
+    assert c.wall.tolist() == [0, 0]
+    assert c.wall.dtype.kind == "i"
+
+
+def test_near_endpoint(fig7: World) -> None:
+    c = fig7.clearance(np.array([[203.0, 99.0]]))  # beyond the wall's end (200, 95)
+    assert np.allclose(c.distance, [5.0])
+    assert np.allclose(c.nearest, [[200.0, 95.0]])
+    assert np.allclose(c.normal, [[0.6, 0.8]])
+    assert np.allclose(c.tangent, [[1.0, 0.0]])
+
+
+def test_out_of_range_is_inf(fig7: World) -> None:
+    c = fig7.clearance(np.array([[50.0, -200.0]]))
+    assert c.distance[0] == math.inf
+    assert c.wall[0] == -1
+    assert np.all(c.normal == 0.0)
+    assert np.all(c.tangent == 0.0)
+    r = fig7.clearance_reference(np.array([[50.0, -200.0]]))
+    assert r.distance[0] == math.inf
+    assert r.wall[0] == -1
+
+
+def test_corner_and_ledge(ex1: World) -> None:
+    pts = np.array([[245.0, 20.0], [195.0, 110.0], [220.0, 120.0], [230.0, 100.0]])
+    c = ex1.clearance(pts)
+    r = ex1.clearance_reference(pts)
+    assert np.allclose(c.distance, r.distance)
+    assert np.allclose(c.distance, [5.0, 5.0, 7.0, 7.0])
+    assert np.allclose(c.nearest, r.nearest)
+    assert np.allclose(c.normal, r.normal)
+    walls = ex1.scene.walls
+    # Above the shelf: nearest is the shelf's top side; its field is the ledge's (angle 90).
+    assert walls[c.wall[2]].primitive == 3
+    assert walls[c.wall[2]].field.angle_deg == 90.0
+    assert np.allclose(c.normal[2], [0.0, 1.0])
+    assert np.allclose(c.normal[3], [0.0, -1.0])
+
+
+def test_wall_radius_gives_negative_penetration() -> None:
+    s = load_scene("figure7")
+    w = World(s, s.initial_design, wall_radius=2.0)
+    pts = np.array([[50.0, 96.0], [50.0, 80.0]])
+    for c in (w.clearance(pts), w.clearance_reference(pts)):
+        assert np.allclose(c.distance, [-1.0, 13.0])
+        assert np.allclose(c.nearest, [[50.0, 97.0], [50.0, 93.0]])
+
+
+def _near_ties(w: World, pts: np.ndarray) -> np.ndarray:
+    """Mask of points whose two nearest walls are (almost) equally near, or that lie on one."""
+    a, b = w._wall_a, w._wall_b
+    d = np.array(
+        [[segment_distance(p, p, aa, bb) for aa, bb in zip(a, b, strict=True)] for p in pts]
+    )
+    d.sort(axis=1)
+    gap = d[:, 1] - d[:, 0] if d.shape[1] > 1 else np.full(len(pts), np.inf)
+    return (gap < 1e-6) | (d[:, 0] < 1e-4)
+
+
+@pytest.mark.parametrize("name", ["example1", "unibody", "hyperredundant", "figure7"])
+@pytest.mark.parametrize("use_cffi", [True, False])
+def test_random_points_match_reference(name: str, use_cffi: bool) -> None:
+    s = load_scene(name)
+    w = World(s, s.initial_design, use_cffi=use_cffi)
+    rng = np.random.default_rng(0)
+    lo, hi = np.min([x.a for x in s.walls], axis=0) - 40, np.max([x.b for x in s.walls], axis=0)
+    pts = rng.uniform(lo, hi + 40, size=(400, 2))
+    c, r = w.clearance(pts), w.clearance_reference(pts)
+    assert np.array_equal(np.isinf(c.distance), np.isinf(r.distance))
+    ok = ~np.isinf(c.distance)
+    assert np.allclose(c.distance[ok], r.distance[ok], atol=1e-6)
+    clear = ok & ~_near_ties(w, pts)
+    assert np.allclose(c.nearest[clear], r.nearest[clear], atol=1e-6)
+    assert np.allclose(c.normal[clear], r.normal[clear], atol=1e-6)
+    assert np.array_equal(c.wall[clear], r.wall[clear])
+    assert np.allclose(c.tangent[clear], r.tangent[clear])
+    assert np.allclose(np.hypot(*c.normal[ok].T), 1.0)
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    x=st.floats(min_value=-80.0, max_value=330.0),
+    y=st.floats(min_value=-60.0, max_value=260.0),
+)
+def test_hypothesis_points_match_reference(x: float, y: float) -> None:
+    w = _EX1
+    p = np.array([[x, y]])
+    c, r = w.clearance(p), w.clearance_reference(p)
+    if math.isinf(r.distance[0]) or math.isinf(c.distance[0]):
+        # Only the query-range boundary may disagree.
+        assert abs(min(c.distance[0], r.distance[0]) - w.max_distance) < 1e-6 or (
+            c.distance[0] == r.distance[0]
+        )
+        return
+    assert abs(c.distance[0] - r.distance[0]) < 1e-6
+    if not _near_ties(w, p)[0]:  # on a tie the nearest wall (and point) may differ
+        assert np.allclose(c.nearest, r.nearest, atol=1e-6)
+        assert np.allclose(c.normal, r.normal, atol=1e-6)
+        assert c.wall[0] == r.wall[0]
+
+
+_EX1 = World(load_scene("example1"), load_scene("example1").initial_design)
+
+
+def test_link_contacts(ex1: World) -> None:
+    n = ex1.n_links
+    # A pose whose 4th link crosses the floor (y = 0) and 5th lies in free space.
+    pts = np.array(
+        [[-60.0, 100.0], [-10.0, 100.0], [40.0, 100.0], [60.0, 40.0], [80.0, -10.0], [120.0, 40]]
+    )
+    assert pts.shape == (n + 1, 2)
+    hits = ex1.link_contacts(pts)
+    assert hits.tolist() == [False, False, False, True, True]
+    assert np.array_equal(hits, ex1.link_contacts_reference(pts))
+    # Clear of everything.
+    pts2 = np.array([[-60.0, 100.0], [-10.0, 100.0], [40, 100], [80, 100], [120, 100], [150, 90]])
+    assert not ex1.link_contacts(pts2).any()
+    # A link within link_radius of a wall (not crossing) touches.
+    pts3 = pts2.copy()
+    pts3[4:] = [[100.0, 1.5], [150.0, 1.5]]
+    assert ex1.link_contacts(pts3)[4]
+
+
+def test_link_contacts_random_match_reference(ex1: World) -> None:
+    rng = np.random.default_rng(1)
+    r = ex1.scene.link_radius
+    for _ in range(300):
+        pts = rng.uniform([-50, -20], [270, 220], size=(ex1.n_links + 1, 2))
+        ref = ex1.link_contacts_reference(pts)
+        got = ex1.link_contacts(pts)
+        # Skip links whose distance sits on the contact threshold.
+        for i in range(ex1.n_links):
+            d = min(
+                segment_distance(pts[i], pts[i + 1], a, b)
+                for a, b in zip(ex1._wall_a, ex1._wall_b, strict=True)
+            )
+            if abs(d - r) > 1e-6:
+                assert got[i] == ref[i], (i, d)
+
+
+def test_links_do_not_collide_with_each_other(ex1: World) -> None:
+    # All links crossing each other in free space, away from walls.
+    pts = np.array([[60.0, 60.0], [140, 140], [60, 140], [140, 60], [60, 100], [140, 100]])
+    ex1.set_pose(pts)
+    shapes = [s for s in ex1.link_shapes if s is not None]
+    for s in shapes:
+        assert ex1.space.shape_query(s) == []
+        for t in shapes:
+            assert s.filter.rejects_collision(t.filter)
+    for s, wall in zip(shapes, ex1.wall_shapes, strict=False):
+        assert not s.filter.rejects_collision(wall.filter)
+    # A point query among the links with the wall filter sees walls only.
+    hit = ex1.space.point_query_nearest((100.0, 100.0), 500.0, ex1.wall_filter)
+    assert hit is not None
+    assert hit.shape in ex1.wall_index
+    ex1.step()  # kinematic links with zero velocity stay put
+    assert shapes[0].a == (60.0, 60.0)
+    assert shapes[0].b == (140.0, 140.0)
+
+
+def test_link_bodies_kinematic_and_zero_length_skipped() -> None:
+    s = load_scene("example1")
+    w = World(s, (100.0, 0.0, 110.0, 75.0, 110.0))
+    assert all(b.body_type == pymunk.Body.KINEMATIC for b in w.link_bodies)
+    assert w.link_shapes[1] is None
+    assert len(w.link_bodies) == 5
+    pts = np.array([[-60.0, 100.0], [40, 100], [40, 100], [150, 110], [225, 110], [300, 100]])
+    hits = w.link_contacts(pts)
+    assert hits.tolist() == [False, False, False, True, True]
+
+
+def test_determinism() -> None:
+    s = load_scene("hyperredundant")
+    rng = np.random.default_rng(3)
+    pts = rng.uniform([-40, -10], [310, 210], size=(50, 2))
+    poses = rng.uniform([-40, -10], [310, 210], size=(20, 11, 2))
+    out = []
+    for _ in range(2):
+        w = World(s, s.initial_design)
+        res = [w.clearance(pts).distance.tolist()]
+        res += [w.link_contacts(p).tolist() for p in poses]
+        res += [w.clearance(pts).wall.tolist()]
+        out.append(res)
+    assert out[0] == out[1]
+
+
+def test_crossed_gate(ex1: World) -> None:
+    assert ex1.crossed_gate(np.array([-5.0, 100.0]), np.array([5.0, 100.0]))
+    assert not ex1.crossed_gate(np.array([5.0, 100.0]), np.array([-5.0, 100.0]))
+    assert not ex1.crossed_gate(np.array([-5.0, 20.0]), np.array([5.0, 20.0]))  # through a stub
+    assert not ex1.crossed_gate(np.array([-5.0, 100.0]), np.array([-1.0, 100.0]))
+
+
+@pytest.mark.parametrize("name", list_scenes())
+def test_every_scene_builds(name: str) -> None:
+    s = load_scene(name)
+    w = World(s, s.initial_design)
+    assert len(w.wall_shapes) == len(s.walls)
