@@ -1,0 +1,147 @@
+"""Link-length permutations for the heuristic design search (paper section 4).
+
+A design is a tuple of link lengths in cm, base to end effector (:data:`armbox_gym.types.Design`).
+A zero entry is a removed link: one degree of freedom (DOF) less. The search changes only two
+links at a time and keeps the total length constant, so a new design never differs much from
+its parent. **Once removed, a DOF stays removed**: no length is ever moved into a zero link, so
+permutations are over the non-zero links only.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from armbox_gym.types import Design
+
+_DECIMALS = 9
+"""Lengths are rounded to 1e-9 cm so repeated +/- step moves never drift (75 + 10 - 10 == 75)."""
+
+
+def normalize(lengths: Iterable[float]) -> Design:
+    """The canonical form of a design: floats rounded to 1e-9 cm, never ``-0.0``.
+
+    Two designs are the same design exactly when their normalised tuples are equal, which is
+    what the search's duplicate elimination and the result store rely on.
+
+    Args:
+        lengths: link lengths in cm.
+
+    Returns:
+        The design as a tuple of floats.
+
+    >>> normalize([100, 110.0000000000001, -0.0])
+    (100.0, 110.0, 0.0)
+    """
+    # Adding 0.0 turns -0.0 into 0.0 (IEEE 754, round to nearest).
+    return tuple(round(float(x), _DECIMALS) + 0.0 for x in lengths)
+
+
+def dof(design: Design) -> int:
+    """Degrees of freedom of a design: the number of non-zero links.
+
+    >>> dof((100.0, 0.0, 60.0))
+    2
+    """
+    return sum(1 for x in design if x > 0.0)
+
+
+def two_link_permutations(
+    design: Design,
+    step: float = 10.0,
+    *,
+    min_length: float = 0.0,
+    reduce_link: int | None = None,
+) -> list[Design]:
+    """The designs one two-link move away, total length constant (paper section 4).
+
+    For every ordered pair of links ``(i, j)``, ``i != j``, in lexicographic order, ``step`` cm
+    is moved from link ``j`` to link ``i``. A candidate is dropped if link ``j`` would become
+    shorter than ``min_length`` (and it is never allowed to become negative). With
+    ``min_length=0`` a link may reach exactly 0: the link is removed, and the design has one DOF
+    less. Zero links take part in no move (once removed, a DOF stays removed), so an ``n``-link
+    design with ``m`` non-zero links yields at most ``m * (m - 1)`` candidates: 20 for 5 DOF.
+
+    Args:
+        design: link lengths in cm.
+        step: length moved per permutation, cm (> 0).
+        min_length: shortest allowed link after a move, cm (>= 0). Zero allows a link to be
+            removed; a positive value keeps the DOF.
+        reduce_link: the paper's *reduced heuristic search*: if given (0-based index), only
+            moves that take length *from* this link are made, which quickly reaches designs
+            with this link removed.
+
+    Returns:
+        The candidate designs, normalised (see :func:`normalize`), in deterministic order
+        (receiving link ``i`` outer, giving link ``j`` inner). Duplicates are not removed here;
+        the search eliminates designs it has already generated.
+
+    Raises:
+        ValueError: if ``step <= 0``, ``min_length < 0`` or ``reduce_link`` is out of range.
+
+    >>> len(two_link_permutations((100, 110, 75, 60, 50)))
+    20
+    >>> two_link_permutations((20, 10), reduce_link=1)
+    [(30.0, 0.0)]
+    """
+    if not step > 0.0:
+        raise ValueError(f"step must be > 0 cm, got {step}")
+    if not min_length >= 0.0:
+        raise ValueError(f"min_length must be >= 0 cm, got {min_length}")
+    base = normalize(design)
+    n = len(base)
+    if reduce_link is not None and not 0 <= reduce_link < n:
+        raise ValueError(f"reduce_link={reduce_link} is out of range for a {n}-link design")
+    if any(x < 0.0 for x in base):
+        raise ValueError(f"link lengths must be >= 0 cm, got {base}")
+    givers = range(n) if reduce_link is None else (reduce_link,)
+    tolerance = 0.5 * 10.0**-_DECIMALS
+    out: list[Design] = []
+    for i in range(n):
+        if base[i] == 0.0:
+            continue
+        for j in givers:
+            if j == i or base[j] == 0.0:
+                continue
+            shorter = base[j] - step
+            if shorter < min_length - tolerance or shorter < -tolerance:
+                continue
+            new = list(base)
+            new[i] = base[i] + step
+            new[j] = shorter
+            out.append(normalize(new))
+    return out
+
+
+def add_link(design: Design, length: float | None = None) -> Design:
+    """A design with one link more, for when no initial design works (paper section 4).
+
+    The documented choice: with ``length=None`` the last non-zero link is split into two equal
+    halves, so the total length (the reach) is unchanged and the arm gains one DOF near the end
+    effector, where it needs dexterity most. With a ``length`` the new link is appended at the
+    end effector and the total length grows by ``length``.
+
+    Args:
+        design: link lengths in cm.
+        length: length of a link to append, cm (> 0), or None to split the last link.
+
+    Returns:
+        The new design, normalised, with ``len(design) + 1`` links.
+
+    Raises:
+        ValueError: if the design has no non-zero link (nothing to split) or ``length <= 0``.
+
+    >>> add_link((100, 110, 75, 60, 50))
+    (100.0, 110.0, 75.0, 60.0, 25.0, 25.0)
+    >>> add_link((100, 50), length=30)
+    (100.0, 50.0, 30.0)
+    """
+    base = normalize(design)
+    if length is not None:
+        if not length > 0.0:
+            raise ValueError(f"an added link must be longer than 0 cm, got {length}")
+        return normalize((*base, length))
+    last = max((k for k, x in enumerate(base) if x > 0.0), default=None)
+    if last is None:
+        raise ValueError(f"design {base} has no non-zero link to split")
+    half = base[last] / 2.0
+    return normalize((*base[:last], half, half, *base[last + 1 :]))

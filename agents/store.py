@@ -1,0 +1,497 @@
+"""A durable SQLite store for design-search results.
+
+Every finished evaluation is committed in its own transaction as it arrives, so an
+interrupted search (Ctrl-C, a killed process, a power cut) keeps everything reported so far
+and can be resumed. The database runs in WAL mode with ``synchronous=FULL``: in WAL mode
+``FULL`` syncs the log on every commit, so a committed result survives power loss (``NORMAL``
+would keep the database consistent but could lose the last commits).
+
+The file is marked as ours twice: ``PRAGMA application_id`` (:data:`APPLICATION_ID`) and a
+``meta`` row ``schema = armbox-results``. A file that is not SQLite, or a SQLite database of
+another application, is refused with :class:`StoreError` and never written to.
+
+Schema (version :data:`SCHEMA_VERSION`)::
+
+    meta(key, value)
+    runs(id, scene, scene_hash, settings, armbox_version, created, finished)
+    designs(run_id, seq, lengths, parent, generation, outcome, steps, joint_displacement,
+            coar, manipulability, dof, t0, t1, t2, minor_hits, message)
+
+``designs.lengths`` is the canonical JSON of the normalised design (cm); measures that are NaN
+(undefined for an incomplete trajectory) are stored as NULL.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sqlite3
+from collections.abc import Sequence
+from dataclasses import dataclass
+from datetime import datetime, timezone
+from pathlib import Path
+from typing import Any
+
+from agents.permutations import normalize
+from armbox_gym.types import Design, Evaluation, Outcome
+
+APPLICATION_ID = 0x41524D42
+"""``PRAGMA application_id`` of an armbox results database ("ARMB")."""
+SCHEMA_NAME = "armbox-results"
+"""The ``meta`` row ``schema`` of an armbox results database."""
+SCHEMA_VERSION = 1
+"""The schema version this module reads and writes (``PRAGMA user_version`` and ``meta``)."""
+
+_SQLITE_HEADER = b"SQLite format 3\x00"
+_MEMORY = ":memory:"
+
+_SCHEMA = """
+CREATE TABLE meta (
+    key   TEXT PRIMARY KEY,
+    value TEXT NOT NULL
+);
+CREATE TABLE runs (
+    id             INTEGER PRIMARY KEY,
+    scene          TEXT NOT NULL,
+    scene_hash     TEXT NOT NULL,
+    settings       TEXT NOT NULL,
+    armbox_version TEXT NOT NULL,
+    created        TEXT NOT NULL,
+    finished       TEXT
+);
+CREATE TABLE designs (
+    run_id             INTEGER NOT NULL REFERENCES runs(id),
+    seq                INTEGER NOT NULL,
+    lengths            TEXT NOT NULL,
+    parent             INTEGER,
+    generation         INTEGER NOT NULL,
+    outcome            TEXT NOT NULL,
+    steps              INTEGER NOT NULL,
+    joint_displacement REAL,
+    coar               REAL,
+    manipulability     REAL,
+    dof                INTEGER NOT NULL,
+    t0                 INTEGER,
+    t1                 INTEGER,
+    t2                 INTEGER,
+    minor_hits         INTEGER NOT NULL,
+    message            TEXT NOT NULL,
+    PRIMARY KEY (run_id, seq),
+    UNIQUE (run_id, lengths)
+);
+"""
+
+_DESIGN_COLUMNS = (
+    "seq, lengths, parent, generation, outcome, steps, joint_displacement, coar, "
+    "manipulability, dof, t0, t1, t2, minor_hits, message"
+)
+
+
+class StoreError(RuntimeError):
+    """A results database that cannot be used as asked (foreign, corrupt or mismatched)."""
+
+
+@dataclass(frozen=True)
+class RunInfo:
+    """One search run in the store.
+
+    Attributes:
+        id: the run id.
+        scene: the scene name.
+        scene_hash: sha256 hex of the scene file the run used.
+        settings: the search settings as canonical JSON.
+        armbox_version: the armbox version that created the run.
+        created: ISO 8601 UTC time the run was created.
+        finished: ISO 8601 UTC time the search completed, or None if it has not (yet).
+    """
+
+    id: int
+    scene: str
+    scene_hash: str
+    settings: str
+    armbox_version: str
+    created: str
+    finished: str | None
+
+
+@dataclass(frozen=True)
+class DesignRecord:
+    """One tested design of a search.
+
+    Attributes:
+        seq: 0-based position in the search's deterministic test order.
+        design: the normalised link lengths, cm.
+        parent: ``seq`` of the design it was permuted from, or None for the initial design.
+        generation: search generation (0 is the initial design and an added-link design).
+        evaluation: the result of its test trajectory (without a recorded trajectory).
+    """
+
+    seq: int
+    design: Design
+    parent: int | None
+    generation: int
+    evaluation: Evaluation
+
+
+def armbox_version() -> str:
+    """The installed armbox version, or ``"0+unknown"`` when running from a source tree."""
+    from importlib.metadata import PackageNotFoundError, version
+
+    try:
+        return version("armbox")
+    except PackageNotFoundError:
+        return "0+unknown"
+
+
+def canonical_json(value: Any) -> str:
+    """Compact JSON with sorted keys: one string per value, safe to compare."""
+    return json.dumps(value, sort_keys=True, separators=(",", ":"), allow_nan=False)
+
+
+def design_json(design: Sequence[float]) -> str:
+    """The canonical JSON of a design (as stored in ``designs.lengths``)."""
+    return canonical_json([float(x) for x in normalize(design)])
+
+
+def _now() -> str:
+    return datetime.now(timezone.utc).isoformat(timespec="seconds")
+
+
+def _nan_to_none(x: float) -> float | None:
+    return None if math.isnan(x) else float(x)
+
+
+def _none_to_nan(x: float | None) -> float:
+    return math.nan if x is None else float(x)
+
+
+class ResultStore:
+    """A results database (SQLite); see the module docstring for the schema and durability.
+
+    Args:
+        path: the database file (created if missing or empty), or ``":memory:"`` for a
+            throw-away store.
+
+    Raises:
+        StoreError: if the file is not an armbox results database; the file is left untouched.
+
+    >>> store = ResultStore(":memory:")
+    >>> run = store.create_run("demo", "0" * 64, "{}")
+    >>> store.results(run)
+    []
+    >>> store.close()
+    """
+
+    def __init__(self, path: str | Path) -> None:
+        self.path = str(path)
+        memory = self.path == _MEMORY
+        if not memory:
+            p = Path(self.path)
+            if p.is_dir():
+                raise StoreError(f"{p} is a directory, not a results database")
+            if p.exists() and p.stat().st_size > 0:
+                _check_ours(p)
+        self._conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+        try:
+            self._conn.execute("PRAGMA busy_timeout = 30000")
+            if not memory:
+                self._conn.execute("PRAGMA journal_mode = WAL")
+            self._conn.execute("PRAGMA synchronous = FULL")
+            self._conn.execute("PRAGMA foreign_keys = ON")
+            self._initialise()
+        except BaseException:
+            self._conn.close()
+            raise
+
+    def _initialise(self) -> None:
+        conn = self._conn
+        conn.execute("BEGIN IMMEDIATE")
+        try:
+            tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master")}
+            if not tables:
+                # One statement at a time: executescript() would COMMIT mid-transaction.
+                for statement in _SCHEMA.split(";"):
+                    if statement.strip():
+                        conn.execute(statement)
+                conn.executemany(
+                    "INSERT INTO meta (key, value) VALUES (?, ?)",
+                    [
+                        ("schema", SCHEMA_NAME),
+                        ("version", str(SCHEMA_VERSION)),
+                        ("created_by", f"armbox {armbox_version()}"),
+                    ],
+                )
+                conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
+                conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            conn.execute("COMMIT")
+        except BaseException:
+            conn.execute("ROLLBACK")
+            raise
+        _check_connection(conn, self.path)
+
+    # -- runs -------------------------------------------------------------------------------
+
+    def create_run(self, scene: str, scene_hash: str, settings: str) -> int:
+        """Record a new search run.
+
+        Args:
+            scene: the scene name.
+            scene_hash: sha256 hex of the scene file.
+            settings: the search settings as canonical JSON.
+
+        Returns:
+            The new run id.
+        """
+        with self._transaction():
+            cur = self._conn.execute(
+                "INSERT INTO runs (scene, scene_hash, settings, armbox_version, created) "
+                "VALUES (?, ?, ?, ?, ?)",
+                (scene, scene_hash, settings, armbox_version(), _now()),
+            )
+        assert cur.lastrowid is not None
+        return int(cur.lastrowid)
+
+    def get_run(self, run_id: int) -> RunInfo:
+        """The run with this id.
+
+        Raises:
+            StoreError: if there is no such run.
+        """
+        row = self._conn.execute(
+            "SELECT id, scene, scene_hash, settings, armbox_version, created, finished "
+            "FROM runs WHERE id = ?",
+            (run_id,),
+        ).fetchone()
+        if row is None:
+            raise StoreError(f"{self.path} has no run with id {run_id}")
+        return RunInfo(*row)
+
+    def runs(self, scene: str | None = None) -> list[RunInfo]:
+        """All runs (of one scene, if given), oldest first."""
+        sql = "SELECT id, scene, scene_hash, settings, armbox_version, created, finished FROM runs"
+        args: tuple[Any, ...] = ()
+        if scene is not None:
+            sql += " WHERE scene = ?"
+            args = (scene,)
+        return [RunInfo(*row) for row in self._conn.execute(sql + " ORDER BY id", args)]
+
+    def find_run(
+        self,
+        scene: str,
+        settings: str,
+        scene_hash: str | None = None,
+        *,
+        compare: Sequence[str] | None = None,
+    ) -> RunInfo | None:
+        """The latest run of ``scene`` to resume, checked against what the caller will do.
+
+        Args:
+            scene: the scene name.
+            settings: the caller's settings as canonical JSON.
+            scene_hash: the caller's scene file hash; None skips the check.
+            compare: the settings keys that must agree (the rest, e.g. an evaluation budget,
+                may change on resume). None compares the whole settings string.
+
+        Returns:
+            The latest run of the scene, or None if the store has none.
+
+        Raises:
+            StoreError: if the latest run used a different scene file or different settings;
+                the message names what differs.
+        """
+        runs = self.runs(scene)
+        if not runs:
+            return None
+        run = runs[-1]
+        problems: list[str] = []
+        if scene_hash is not None and run.scene_hash != scene_hash:
+            problems.append(
+                f"the scene file changed (stored sha256 {run.scene_hash[:12]}..., "
+                f"now {scene_hash[:12]}...)"
+            )
+        if compare is None:
+            if run.settings != settings:
+                problems.append(f"settings differ (stored {run.settings}, now {settings})")
+        else:
+            stored = json.loads(run.settings)
+            ours = json.loads(settings)
+            for key in compare:
+                if stored.get(key) != ours.get(key):
+                    problems.append(
+                        f"setting {key!r} differs (stored {stored.get(key)!r}, "
+                        f"now {ours.get(key)!r})"
+                    )
+        if problems:
+            raise StoreError(
+                f"cannot resume run {run.id} of scene {scene!r} in {self.path}: "
+                + "; ".join(problems)
+                + ". Start a new run (resume=False) or use another results file."
+            )
+        return run
+
+    def mark_finished(self, run_id: int) -> None:
+        """Record that the run's search completed."""
+        with self._transaction():
+            self._conn.execute("UPDATE runs SET finished = ? WHERE id = ?", (_now(), run_id))
+
+    # -- results ----------------------------------------------------------------------------
+
+    def add_result(
+        self,
+        run_id: int,
+        seq: int,
+        design: Design,
+        parent: int | None,
+        generation: int,
+        evaluation: Evaluation,
+    ) -> DesignRecord:
+        """Commit one result (its own transaction, durable when this returns).
+
+        Args:
+            run_id: the run.
+            seq: the design's position in the search order.
+            design: link lengths, cm (stored normalised).
+            parent: ``seq`` of the parent design, or None.
+            generation: search generation.
+            evaluation: the design's evaluation.
+
+        Returns:
+            The record as stored (the form :meth:`results` returns it in).
+
+        Raises:
+            StoreError: if ``seq`` or the design is already stored for this run.
+        """
+        ev = evaluation
+        row = (
+            seq,
+            design_json(design),
+            parent,
+            generation,
+            Outcome(ev.outcome).value,
+            int(ev.steps),
+            _nan_to_none(ev.joint_displacement),
+            _nan_to_none(ev.coar),
+            _nan_to_none(ev.manipulability),
+            int(ev.dof),
+            ev.t0,
+            ev.t1,
+            ev.t2,
+            int(ev.minor_hits),
+            ev.message,
+        )
+        try:
+            with self._transaction():
+                self._conn.execute(
+                    f"INSERT INTO designs (run_id, {_DESIGN_COLUMNS}) "
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    (run_id, *row),
+                )
+        except sqlite3.IntegrityError as exc:
+            raise StoreError(
+                f"run {run_id} already has seq {seq} or design {row[1]} stored: {exc}"
+            ) from exc
+        return self._record(row)
+
+    def results(self, run_id: int) -> list[DesignRecord]:
+        """The run's stored results ordered by ``seq``."""
+        rows = self._conn.execute(
+            f"SELECT {_DESIGN_COLUMNS} FROM designs WHERE run_id = ? ORDER BY seq", (run_id,)
+        )
+        return [self._record(row) for row in rows]
+
+    @staticmethod
+    def _record(row: Sequence[Any]) -> DesignRecord:
+        (seq, lengths, parent, generation, outcome, steps, r02, coar, w12, n_dof) = row[:10]
+        t0, t1, t2, minor_hits, message = row[10:]
+        design = tuple(float(x) for x in json.loads(lengths))
+        evaluation = Evaluation(
+            lengths=design,
+            outcome=Outcome(outcome),
+            steps=int(steps),
+            joint_displacement=_none_to_nan(r02),
+            coar=_none_to_nan(coar),
+            manipulability=_none_to_nan(w12),
+            dof=int(n_dof),
+            t0=t0,
+            t1=t1,
+            t2=t2,
+            minor_hits=int(minor_hits),
+            message=message,
+        )
+        return DesignRecord(int(seq), design, parent, int(generation), evaluation)
+
+    # -- plumbing ---------------------------------------------------------------------------
+
+    def _transaction(self) -> _Transaction:
+        return _Transaction(self._conn)
+
+    def close(self) -> None:
+        """Close the database (everything is already committed)."""
+        self._conn.close()
+
+    def __enter__(self) -> ResultStore:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def __repr__(self) -> str:
+        return f"ResultStore({self.path!r})"
+
+
+class _Transaction:
+    """``BEGIN IMMEDIATE`` ... ``COMMIT`` (or ``ROLLBACK`` on any exception, Ctrl-C included)."""
+
+    def __init__(self, conn: sqlite3.Connection) -> None:
+        self._conn = conn
+
+    def __enter__(self) -> None:
+        self._conn.execute("BEGIN IMMEDIATE")
+
+    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
+        self._conn.execute("ROLLBACK" if exc_type is not None else "COMMIT")
+
+
+def _check_ours(path: Path) -> None:
+    """Refuse a non-empty file that is not an armbox results database, without writing to it."""
+    with path.open("rb") as f:
+        header = f.read(len(_SQLITE_HEADER))
+    if header != _SQLITE_HEADER:
+        raise StoreError(
+            f"{path} is not a SQLite database (unrecognised header); refusing to use it as "
+            "an armbox results file. It was not modified."
+        )
+    try:
+        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+    except sqlite3.Error as exc:
+        raise StoreError(f"{path} could not be opened as SQLite ({exc}); not modified.") from exc
+    try:
+        _check_connection(conn, str(path))
+    except sqlite3.DatabaseError as exc:
+        raise StoreError(f"{path} is a corrupt SQLite database ({exc}); not modified.") from exc
+    finally:
+        conn.close()
+
+
+def _check_connection(conn: sqlite3.Connection, path: str) -> None:
+    app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+    if app_id != APPLICATION_ID:
+        tables = sorted(
+            r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
+        )
+        raise StoreError(
+            f"{path} is a SQLite database of another application (application_id "
+            f"{app_id:#x}, tables {tables}), not an armbox results file; it was not modified."
+        )
+    try:
+        meta = dict(conn.execute("SELECT key, value FROM meta").fetchall())
+    except sqlite3.OperationalError as exc:
+        raise StoreError(f"{path} is marked as armbox but has no meta table ({exc})") from exc
+    if meta.get("schema") != SCHEMA_NAME:
+        raise StoreError(f"{path}: meta schema is {meta.get('schema')!r}, not {SCHEMA_NAME!r}")
+    version = int(meta.get("version", "-1"))
+    if version != SCHEMA_VERSION:
+        raise StoreError(
+            f"{path} has armbox results schema version {version}; this armbox reads version "
+            f"{SCHEMA_VERSION}. Use a matching armbox version or a new results file."
+        )

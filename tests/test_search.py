@@ -1,0 +1,365 @@
+import os
+import pickle
+import signal
+import sqlite3
+import subprocess
+import sys
+import time
+
+import _fake_evaluator as fake
+import numpy as np
+import pytest
+
+from agents.backends import (
+    RAY_MISSING,
+    ProcessPoolBackend,
+    RayBackend,
+    SceneEvaluator,
+    SerialBackend,
+    make_backend,
+)
+from agents.heuristic_search import SearchSettings, heuristic_search, load_result
+from agents.permutations import add_link
+from agents.store import ResultStore, StoreError
+from armbox_gym.types import Outcome
+
+SCENE = fake.FakeScene()
+COMPLETED = (Outcome.SUCCESS, Outcome.MINOR_HIT)
+
+
+def _search(**kwargs):
+    kwargs.setdefault("evaluator", fake.FakeEvaluator())
+    kwargs.setdefault("progress", False)
+    settings = kwargs.pop("settings", SearchSettings())
+    return heuristic_search(kwargs.pop("scene", SCENE), settings, **kwargs)
+
+
+# -- an independent reference: integer-cm BFS written from the paper's description -----------
+
+
+def _moves(design, step):
+    """All two-link moves of `step` cm over non-zero links (ints, so no rounding questions)."""
+    live = [k for k, x in enumerate(design) if x > 0]
+    out = []
+    for i in live:
+        for j in live:
+            if i != j and design[j] >= step:
+                new = list(design)
+                new[i] += step
+                new[j] -= step
+                out.append(tuple(new))
+    return out
+
+
+def _outcome(design):
+    return fake.FakeEvaluator().classify(tuple(float(x) for x in design))
+
+
+def _reference_generations(initial, step=10):
+    """Generation lists: permute successes and minor hits, drop anything seen, stop on a
+    generation (after the first) without a success."""
+    generations = [[initial]]
+    seen = {initial}
+    while True:
+        last = generations[-1]
+        if len(generations) > 1 and not any(_outcome(d) is Outcome.SUCCESS for d in last):
+            return generations
+        new = []
+        for design in last:
+            if _outcome(design) in COMPLETED:
+                for child in _moves(design, step):
+                    if child not in seen:
+                        seen.add(child)
+                        new.append(child)
+        if not new:
+            return generations
+        generations.append(new)
+
+
+def _flood_fill_successes(initial, step=10):
+    """Every success connected to the initial design through successes and minor hits."""
+    reached, stack = {initial}, [initial]
+    while stack:
+        design = stack.pop()
+        if _outcome(design) in COMPLETED:
+            for child in _moves(design, step):
+                if child not in reached:
+                    reached.add(child)
+                    stack.append(child)
+    return {d for d in reached if _outcome(d) is Outcome.SUCCESS}
+
+
+def _as_int(design):
+    return tuple(int(round(x)) for x in design)
+
+
+def test_search_matches_reference_bfs():
+    result = _search()
+    initial = _as_int(fake.INITIAL)
+    expected = _reference_generations(initial)
+    got = [[] for _ in expected]
+    for record in result.records:
+        got[record.generation].append(_as_int(record.design))
+    assert got == expected
+    assert [r.seq for r in result.records] == list(range(len(result.records)))
+    assert result.stop_reason == "converged"
+    # every success the region holds is found (true for this fake: the stop rule never cuts)
+    found = {_as_int(r.design) for r in result.successes()}
+    assert found == _flood_fill_successes(initial)
+    assert any(r.evaluation.dof == 4 for r in result.successes())
+    for record in result.records[1:]:
+        parent = result.records[record.parent]
+        assert parent.generation == record.generation - 1
+        assert parent.evaluation.outcome in COMPLETED
+        assert sum(abs(a - b) for a, b in zip(parent.design, record.design, strict=True)) == 20
+
+
+def test_duplicates_are_eliminated_before_testing():
+    calls = []
+    inner = fake.FakeEvaluator()
+
+    def counting(lengths):
+        calls.append(tuple(lengths))
+        return inner(lengths)
+
+    result = _search(evaluator=counting)
+    assert len(calls) == len(result.records) == len(set(calls))
+    generated = sum(
+        len(_moves(_as_int(r.design), 10))
+        for r in result.records
+        if r.evaluation.outcome in COMPLETED and r.generation < result.records[-1].generation
+    )
+    assert generated > len(calls)  # there were duplicates to eliminate
+
+
+def test_budget_is_respected_and_can_grow_on_resume(tmp_path):
+    db = tmp_path / "r.sqlite"
+    part = _search(settings=SearchSettings(budget=37), store=db)
+    assert len(part.records) == 37
+    assert part.stop_reason == "budget"
+    full = _search(store=db, resume=True)
+    assert full.run_id == part.run_id
+    assert full.records[:37] == part.records
+    assert full.records == _search().records
+
+
+def test_reduced_search_only_shortens_the_target_link():
+    result = _search(settings=SearchSettings(reduce_link=3))
+    assert len(result.records) > 1
+    assert all(r.design[3] <= fake.INITIAL[3] for r in result.records)
+    assert any(r.design[3] == 0.0 for r in result.successes())
+
+
+def test_failed_initial_design_gets_a_link_added():
+    evaluator = fake.FakeEvaluator(center=(150.0, 150.0, 45.0, 0.0, 50.0))
+    assert evaluator(fake.INITIAL).outcome not in COMPLETED
+    result = _search(evaluator=evaluator)
+    assert result.records[1].design == add_link(fake.INITIAL)
+    assert (result.records[1].parent, result.records[1].generation) == (0, 0)
+    no_add = _search(evaluator=evaluator, settings=SearchSettings(add_link_if_initial_fails=False))
+    assert len(no_add.records) == 1
+
+
+def test_ranking_is_eq25_ascending_with_ties_by_seq():
+    result = _search()
+    ok = result.successes()
+    cols = {
+        k: np.array([getattr(r.evaluation, k) for r in ok], dtype=float)
+        for k in ("dof", "coar", "joint_displacement", "manipulability", "steps")
+    }
+    p = {k: v / v.max() for k, v in cols.items()}
+    score = p["dof"] + p["coar"] + p["joint_displacement"] - p["manipulability"] + p["steps"]
+    by_seq = {r.seq: s for r, s in zip(ok, score, strict=True)}
+    ranked = result.ranked()
+    assert len(ranked) == len(ok)
+    for item in ranked:
+        assert item.score == pytest.approx(by_seq[item.record.seq])
+    keys = [(round(x.score, 12), x.record.seq) for x in ranked]
+    assert keys == sorted(keys)
+    assert result.ranked(top=3) == ranked[:3]
+    heavy = result.ranked(weights={"dof": 10.0})
+    assert heavy[0].record.evaluation.dof == 4
+
+
+def test_table_exports(tmp_path):
+    result = _search()
+    md = result.to_markdown(top=3).splitlines()
+    lengths = " | ".join(f"L{i} (cm)" for i in range(1, 6))
+    assert md[0] == f"| # | {lengths} | S02 | R02 | ŵ12 | DOF | COAR02 | P |"
+    assert len(md) == 2 + 3
+    assert md[2].startswith("| 1 | 100 | 110 | 75 | 10 | 100 | 100 |")
+    text = result.to_csv(tmp_path / "t.csv", order="seq")
+    assert (tmp_path / "t.csv").read_text(encoding="utf-8") == text
+    lines = text.splitlines()
+    assert lines[0].split(",")[-6:] == ["S02", "R02", "ŵ12", "DOF", "COAR02", "P"]
+    assert len(lines) == 1 + len(result.successes())
+    assert lines[1].split(",")[1:6] == ["100", "110", "75", "30", "80"]  # the initial design
+
+
+def test_load_result_reopens_a_run(tmp_path):
+    db = tmp_path / "r.sqlite"
+    result = _search(store=db, settings=SearchSettings(budget=200))
+    loaded = load_result(db)
+    assert loaded.records == result.records
+    assert loaded.settings == result.settings
+    assert loaded.initial_design == fake.INITIAL
+    assert loaded.finished
+    assert loaded.ranked() == result.ranked()
+    with pytest.raises(StoreError, match="does not exist"):
+        load_result(tmp_path / "missing.sqlite")
+
+
+def test_resume_refuses_other_settings_scene_or_initial_design(tmp_path):
+    db = tmp_path / "r.sqlite"
+    _search(store=db, settings=SearchSettings(budget=5))
+    with pytest.raises(StoreError, match="'step' differs"):
+        _search(store=db, resume=True, settings=SearchSettings(step=5.0, budget=5))
+    changed = fake.FakeScene(source_hash="0" * 64)
+    with pytest.raises(StoreError, match="scene file changed"):
+        _search(store=db, resume=True, scene=changed, settings=SearchSettings(budget=5))
+    with pytest.raises(StoreError, match="'initial_design' differs"):
+        _search(store=db, resume=True, initial_design=fake.CENTER)
+    with ResultStore(db) as store:
+        assert len(store.runs()) == 1
+
+
+class _InterruptAfter:
+    def __init__(self, n):
+        self.n = n
+        self.inner = fake.FakeEvaluator()
+
+    def __call__(self, lengths):
+        self.n -= 1
+        if self.n < 0:
+            raise KeyboardInterrupt
+        return self.inner(lengths)
+
+
+def test_ctrl_c_keeps_committed_results_and_resumes(tmp_path, capsys):
+    db = tmp_path / "r.sqlite"
+    with pytest.raises(KeyboardInterrupt):
+        _search(store=db, evaluator=_InterruptAfter(50))
+    assert "resume=True" in capsys.readouterr().err
+    with ResultStore(db) as store:
+        (run,) = store.runs()
+        assert run.finished is None
+        assert len(store.results(run.id)) == 50
+    resumed = _search(store=db, resume=True)
+    assert resumed.records == _search().records
+
+
+def _env():
+    env = dict(os.environ)
+    env["PYTHONPATH"] = os.pathsep.join(
+        [str(fake.REPO_ROOT), str(fake.TESTS_DIR), env.get("PYTHONPATH", "")]
+    )
+    return env
+
+
+def _count(db):
+    try:
+        conn = sqlite3.connect(f"file:{db}?mode=ro", uri=True)
+        try:
+            return conn.execute("SELECT count(*) FROM designs").fetchone()[0]
+        finally:
+            conn.close()
+    except sqlite3.Error:
+        return 0
+
+
+def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
+    db = tmp_path / "killed.sqlite"
+    code = f"import _fake_evaluator as f; f.run_search({str(db)!r}, delay=0.01)"
+    proc = subprocess.Popen([sys.executable, "-c", code], env=_env())
+    try:
+        deadline = time.monotonic() + 60
+        while _count(db) < 40:
+            assert proc.poll() is None, "the search subprocess ended early"
+            assert time.monotonic() < deadline, "no results committed in 60 s"
+            time.sleep(0.05)
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(10)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    committed = _count(db)
+    reference = _search()
+    assert 40 <= committed < len(reference.records)
+    resumed = _search(store=db, resume=True)
+    assert resumed.records == reference.records
+    with ResultStore(db) as store:
+        (run,) = store.runs()
+        assert run.finished is not None
+        assert store.results(run.id) == list(reference.records)
+
+
+def _stored(db, backend):
+    with backend:
+        _search(store=db, backend=backend, settings=SearchSettings(budget=150))
+    with ResultStore(db) as store:
+        return store.results(store.runs()[-1].id)
+
+
+def test_backends_store_identical_results(tmp_path, monkeypatch):
+    serial = _stored(tmp_path / "serial.sqlite", SerialBackend())
+    pool = _stored(tmp_path / "pool.sqlite", ProcessPoolBackend(workers=2))
+    assert len(serial) == 150
+    assert pool == serial
+
+
+def test_ray_backend_stores_identical_results(tmp_path, monkeypatch):
+    pytest.importorskip("ray")
+    monkeypatch.setenv("PYTHONPATH", _env()["PYTHONPATH"])
+    serial = _stored(tmp_path / "serial.sqlite", SerialBackend())
+    ray_results = _stored(tmp_path / "ray.sqlite", RayBackend(num_cpus=2))
+    assert ray_results == serial
+
+
+def test_ray_missing_gives_install_hint(monkeypatch):
+    monkeypatch.setitem(sys.modules, "ray", None)
+    with pytest.raises(ImportError, match=r"armbox\[ray\]"):
+        list(RayBackend().map(fake.FakeEvaluator(), [fake.INITIAL]))
+    assert "pip install 'armbox[ray]'" in RAY_MISSING
+
+
+def test_make_backend():
+    assert isinstance(make_backend("serial"), SerialBackend)
+    assert make_backend("process", workers=3).workers == 3
+    assert isinstance(make_backend("ray", address="auto"), RayBackend)
+    with pytest.raises(ValueError, match="unknown backend"):
+        make_backend("dask")
+    with pytest.raises(ValueError, match="ray backend only"):
+        make_backend("process", address="auto")
+
+
+def test_scene_evaluator_pickles_without_its_scene(monkeypatch):
+    monkeypatch.setattr("agents.backends._load_scene_cached", lambda path: SCENE)
+    evaluator = SceneEvaluator("fake-box.toml", expected_hash=SCENE.source_hash)
+    assert evaluator._loaded() is SCENE
+    clone = pickle.loads(pickle.dumps(evaluator))
+    assert clone._scene is None
+    assert (clone.scene, clone.expected_hash) == ("fake-box.toml", SCENE.source_hash)
+    wrong = SceneEvaluator("fake-box.toml", expected_hash="0" * 64)
+    with pytest.raises(RuntimeError, match="differs between processes"):
+        wrong._loaded()
+
+
+def test_progress_bar_reports_designs_and_successes(capsys):
+    result = _search(progress=True, settings=SearchSettings(budget=30))
+    err = capsys.readouterr().err
+    assert "designs" in err
+    assert f"successes={len(result.successes())}" in err
+
+
+def test_extend_scene_keeps_the_initial_pose():
+    scenes = pytest.importorskip("armbox_gym.scenes")
+    from agents.backends import extend_scene
+
+    scene = scenes.load_scene("example1")
+    extended = extend_scene(scene)
+    n = len(scene.initial_design)
+    assert extended.initial_design == add_link(scene.initial_design)
+    assert len(extended.initial_angles) == n + 1
+    assert extended.initial_angles[n] == 0.0  # the new joint between the halves is straight
+    assert list(extended.initial_angles[:n]) == list(scene.initial_angles)
+    assert SceneEvaluator(scene).scene_for(n + 1).initial_design == extended.initial_design
