@@ -121,9 +121,9 @@ class SceneEvaluator:
 
     def __call__(self, lengths: Design) -> Evaluation:
         """Evaluate one design (link lengths in cm)."""
-        from armbox_gym.evaluation import evaluate_design
+        from armbox_gym.evaluation import evaluate_design_cached
 
-        return evaluate_design(self.scene_for(len(lengths)), tuple(lengths))
+        return evaluate_design_cached(self.scene_for(len(lengths)), tuple(lengths))
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()

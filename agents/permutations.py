@@ -9,32 +9,10 @@ permutations are over the non-zero links only.
 
 from __future__ import annotations
 
-from collections.abc import Iterable
-
+from armbox_gym.design_space import apply_move, move_pairs, normalize
 from armbox_gym.types import Design
 
-_DECIMALS = 9
-"""Lengths are rounded to 1e-9 cm so repeated +/- step moves never drift (75 + 10 - 10 == 75)."""
-
-
-def normalize(lengths: Iterable[float]) -> Design:
-    """The canonical form of a design: floats rounded to 1e-9 cm, never ``-0.0``.
-
-    Two designs are the same design exactly when their normalised tuples are equal, which is
-    what the search's duplicate elimination and the result store rely on.
-
-    Args:
-        lengths: link lengths in cm.
-
-    Returns:
-        The design as a tuple of floats.
-
-    >>> normalize([100, 110.0000000000001, -0.0])
-    (100.0, 110.0, 0.0)
-    """
-    # Adding 0.0 turns -0.0 into 0.0 (IEEE 754, round to nearest).
-    return tuple(round(float(x), _DECIMALS) + 0.0 for x in lengths)
-
+__all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
 
 def dof(design: Design) -> int:
     """Degrees of freedom of a design: the number of non-zero links.
@@ -93,22 +71,13 @@ def two_link_permutations(
         raise ValueError(f"reduce_link={reduce_link} is out of range for a {n}-link design")
     if any(x < 0.0 for x in base):
         raise ValueError(f"link lengths must be >= 0 cm, got {base}")
-    givers = range(n) if reduce_link is None else (reduce_link,)
-    tolerance = 0.5 * 10.0**-_DECIMALS
     out: list[Design] = []
-    for i in range(n):
-        if base[i] == 0.0:
+    for i, j in move_pairs(n):
+        if reduce_link is not None and j != reduce_link:
             continue
-        for j in givers:
-            if j == i or base[j] == 0.0:
-                continue
-            shorter = base[j] - step
-            if shorter < min_length - tolerance or shorter < -tolerance:
-                continue
-            new = list(base)
-            new[i] = base[i] + step
-            new[j] = shorter
-            out.append(normalize(new))
+        moved = apply_move(base, i, j, step, min_length=min_length)
+        if moved is not None:
+            out.append(moved)
     return out
 
 

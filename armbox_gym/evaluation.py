@@ -25,10 +25,11 @@ from typing import NamedTuple
 import numpy as np
 
 from armbox_gym.controller import NullSpaceController, end_effector_velocity
+from armbox_gym.design_space import normalize
 from armbox_gym.kinematics import _fk_kernel, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.metrics import trajectory_measures
 from armbox_gym.scene import Scene
-from armbox_gym.types import Evaluation, FloatArray, Outcome, Trajectory
+from armbox_gym.types import Design, Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.world import World
 
 MAX_JOINT_SPEED = 0.25
@@ -488,3 +489,24 @@ def evaluate_design(
     while not task.done:
         task.step(task.baseline_velocity())
     return task.result()
+
+
+_CACHE: dict[tuple[str, Design], Evaluation] = {}
+_CACHE_LIMIT = 200_000
+
+
+def evaluate_design_cached(scene: Scene, lengths: Sequence[float]) -> Evaluation:
+    """:func:`evaluate_design`, memoised per process: a design is never simulated twice.
+
+    The key is the scene's content hash and the normalised design, so two scenes that differ in
+    any setting never share an entry. The design env and the heuristic search both evaluate
+    through here.
+    """
+    key = (scene.source_hash, normalize(lengths))
+    hit = _CACHE.get(key)
+    if hit is None:
+        hit = evaluate_design(scene, key[1])
+        if len(_CACHE) >= _CACHE_LIMIT:
+            _CACHE.clear()
+        _CACHE[key] = hit
+    return hit

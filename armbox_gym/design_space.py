@@ -1,0 +1,67 @@
+"""The space of arm designs the search moves through (paper section 4).
+
+A design is a tuple of link lengths in cm, base to end effector. A *move* takes ``step`` cm from
+link j and gives it to link i (i != j): two links change, the total length stays constant. A
+link that reaches zero is removed (one DOF less); **once removed, a DOF stays removed**: no move
+gives length to, or takes it from, a zero link. Both the heuristic search
+(:func:`agents.permutations.two_link_permutations`) and the ``ArmBoxDesign-v0`` env's actions
+are built on :func:`apply_move`, in the order of :func:`move_pairs`.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable
+
+from armbox_gym.types import Design
+
+DECIMALS = 9
+"""Lengths are rounded to 1e-9 cm so repeated +/- step moves never drift (75 + 10 - 10 == 75)."""
+
+_TOLERANCE = 0.5 * 10.0**-DECIMALS
+
+
+def normalize(lengths: Iterable[float]) -> Design:
+    """The canonical form of a design: floats rounded to 1e-9 cm, never ``-0.0``.
+
+    Two designs are the same design exactly when their normalised tuples are equal, which is
+    what duplicate elimination, caches and the result store rely on.
+
+    >>> normalize([100, 110.0000000000001, -0.0])
+    (100.0, 110.0, 0.0)
+    """
+    # Adding 0.0 turns -0.0 into 0.0 (IEEE 754, round to nearest).
+    return tuple(round(float(x), DECIMALS) + 0.0 for x in lengths)
+
+
+def move_pairs(n: int) -> list[tuple[int, int]]:
+    """Every ordered pair (i, j), i != j, of an n-link design: receiving i outer, giving j inner.
+
+    >>> move_pairs(3)
+    [(0, 1), (0, 2), (1, 0), (1, 2), (2, 0), (2, 1)]
+    """
+    return [(i, j) for i in range(n) for j in range(n) if i != j]
+
+
+def apply_move(
+    design: Design, i: int, j: int, step: float, *, min_length: float = 0.0
+) -> Design | None:
+    """Move ``step`` cm from link j to link i, or None if the move is not allowed.
+
+    Not allowed: a zero link taking part (a removed DOF stays removed), or link j becoming
+    shorter than ``min_length`` (never negative; with ``min_length=0`` it may reach exactly 0,
+    which removes it).
+
+    >>> apply_move((100.0, 10.0), 0, 1, 10.0)
+    (110.0, 0.0)
+    >>> apply_move((100.0, 10.0), 0, 1, 10.0, min_length=5.0) is None
+    True
+    """
+    if design[i] == 0.0 or design[j] == 0.0:
+        return None
+    shorter = design[j] - step
+    if shorter < min_length - _TOLERANCE or shorter < -_TOLERANCE:
+        return None
+    new = list(design)
+    new[i] = design[i] + step
+    new[j] = shorter
+    return normalize(new)

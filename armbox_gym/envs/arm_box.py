@@ -1,0 +1,450 @@
+"""``ArmBox-v0``: control a redundant planar arm through an enclosure's opening to its task.
+
+The env only adapts: the task (:class:`armbox_gym.evaluation.TestTrajectory`) owns the world,
+the targets and the scoring, and the env maps actions to joint velocities, task state to
+observations and step reports to rewards. A policy that commands the null-space controller's
+velocity (:class:`armbox_gym.policies.NullSpacePolicy`) therefore scores exactly as
+:func:`armbox_gym.evaluation.evaluate_design`.
+
+Units: cm, rad, control steps.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+from gymnasium.wrappers import TimeLimit
+
+from armbox_gym.evaluation import APPROACH, DONE, MAX_JOINT_SPEED, TestTrajectory
+from armbox_gym.kinematics import reduce_design, validate_lengths
+from armbox_gym.scene import MAX_LINKS, Scene
+from armbox_gym.scenes import load_scene
+from armbox_gym.types import FloatArray, Outcome
+
+__all__ = ["CLEARANCE_CLIP", "EE_CLIP", "ArmBoxEnv", "make_arm_box"]
+
+CLEARANCE_CLIP = 2.0
+"""Upper clip of the normalised clearance (distance / field thickness); also "no wall near"."""
+
+EE_CLIP = 2.0
+"""Clip of the end effector's offset to its target in total arm lengths (|offset| <= 2 L)."""
+
+RESET_OPTIONS = frozenset({"lengths", "angles"})
+"""The keys ``reset(options=...)`` accepts."""
+
+
+class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Drive a redundant planar arm into an enclosure and along its target workspace.
+
+    ## Description
+    A planar arm of ``n`` revolute joints stands outside an enclosure (paper: "Simulating a
+    Robotic Arm in a Box", Figs. 9-12). Its end effector must enter through the opening, follow
+    the scene's attractive poles to the target workspace and then trace the workspace's closely
+    spaced subgoals, while the joints from the third on (the obstacle-avoidance points) keep out
+    of the walls. A zero-length link removes a degree of freedom: the env runs the reduced arm.
+    The null-space controller of the paper (eq. 20) is the baseline
+    (:class:`armbox_gym.policies.NullSpacePolicy`).
+
+    ## Action Space
+    ``Box(-1, 1, (n,), float32)``, one entry per link of the design (``n = len(lengths)``, or
+    ``pad_to`` when padding). The joint velocity is ``clip(action, -1, 1) * max_joint_speed``
+    rad per step, computed in float64 (a float64 action is used exactly). Entries of zero-length
+    (removed) links and of padding are ignored. Non-finite actions or a wrong shape raise
+    ``ValueError``. Because of the clip a step is never "singular" here (unlike
+    :func:`~armbox_gym.evaluation.evaluate_design`, which ends on a velocity above the limit).
+
+    ## Observation Space
+    ``Box(float32)`` of size ``6n + 5`` (``7n + 5`` with ``pad_to``), with ``n`` slots per link
+    as above; slots of removed links and of padding hold 0 (clearance: ``2`` and normal 0):
+
+    | Index        | Observation                                            | Min | Max | Unit     |
+    |--------------|--------------------------------------------------------|-----|-----|----------|
+    | 0 .. n-1     | sin of relative joint angle i                          | -1  | 1   | unitless |
+    | n .. 2n-1    | cos of relative joint angle i                          | -1  | 1   | unitless |
+    | 2n, 2n+1     | (end effector - current target) / total length, x, y   | -2  | 2   | cm / cm  |
+    | 2n+2 .. 3n+1 | clearance of joint i to nearest wall / its field's t   | 0   | 2   | cm / cm  |
+    | 3n+2 .. 5n+1 | that wall's unit normal into free space (x_i, y_i)     | -1  | 1   | unitless |
+    | 5n+2 .. 5n+4 | phase one-hot: approach, target workspace, done        | 0   | 1   | unitless |
+    | 5n+5 .. 6n+4 | link length i / total length                           | 0   | 1   | cm / cm  |
+    | 6n+5 .. 7n+4 | joint mask, 1 for a live joint (``pad_to`` only)       | 0   | 1   | unitless |
+
+    Joint i is the start of link i. Only obstacle-avoidance points (joints from the third on,
+    counted on the reduced arm) have a clearance; other slots, and points farther than the
+    world's query range, read ``2`` with normal ``(0, 0)``.
+
+    ## Rewards
+    ``r = w_progress * progress / V_e + w_subgoal * reached + w_complete * [completed]
+    - w_depth * field_depth - w_minor_hit * [minor hit] - w_crash * [crash]``,
+    where progress (cm) is the end effector's approach to its current target this step, V_e the
+    scene's ``ee_speed``, ``reached`` the poles and subgoals reached this step, and field_depth
+    the sum over obstacle-avoidance points of their depth into repelling fields (0 to 1 each).
+    The six signed terms are in ``info`` as ``reward_progress``, ``reward_subgoal``,
+    ``reward_complete``, ``reward_depth``, ``reward_minor_hit`` and ``reward_crash``; the reward
+    is their sum. ``info`` also has ``coar`` (eq. 22), ``manipulability`` (cm^2),
+    ``field_depth``, ``clearances`` ((N,) cm), ``phase``, ``outcome`` (the outcome's string when
+    the task ended, else None), ``target_index`` and ``is_success``.
+
+    ## Starting State
+    The scene's initial pose (``initial_angles``), or ``options["angles"]``, plus Gaussian noise
+    of std ``angle_noise`` rad on each live joint (from ``self.np_random``; none by default).
+    ``options["lengths"]`` runs another design for that episode (the same number of links, or at
+    most ``pad_to``); a reset without it goes back to the constructor's ``lengths``.
+
+    ## Episode End
+    Terminated when an obstacle-avoidance point or the end effector comes within d_ABORT of a
+    wall (a crash) or when the last subgoal is reached (completed). The env never truncates, and
+    the task's own "stuck" verdicts are off: ``gymnasium.make("ArmBox-v0")`` wraps the env in
+    ``TimeLimit(scene.max_steps)``, so an episode truncates at the scene's step limit.
+
+    ## Arguments
+    ```python
+    import gymnasium as gym
+    import armbox_gym
+    env = gym.make("ArmBox-v0", scene="figure7", pad_to=10)
+    ```
+
+    | Parameter          | Type            | Default      | Description                            |
+    |--------------------|-----------------|--------------|----------------------------------------|
+    | `scene`            | **str or Scene**| `'example1'` | Shipped scene name, file path or Scene |
+    | `lengths`          | **list[float]** | `None`       | Link lengths, cm (None: the scene's)   |
+    | `render_mode`      | **str or None** | `None`       | `"human"` or `"rgb_array"`             |
+    | `pad_to`           | **int or None** | `None`       | Pad to this many links (e.g. 10), mask |
+    | `max_joint_speed`  | **float**       | `0.25`       | Joint speed of action 1, rad per step  |
+    | `progress_weight`  | **float**       | `1.0`        | w_progress, per V_e of approach        |
+    | `subgoal_weight`   | **float**       | `1.0`        | w_subgoal, per pole or subgoal reached |
+    | `complete_weight`  | **float**       | `10.0`       | w_complete, once on completion         |
+    | `depth_weight`     | **float**       | `0.1`        | w_depth, per unit of field depth       |
+    | `minor_hit_weight` | **float**       | `1.0`        | w_minor_hit, per step a link touches   |
+    | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
+    | `angle_noise`      | **float**       | `0.0`        | Std of noise on initial angles, rad    |
+
+    ``scene`` may also be a ``pathlib.Path``. ``lengths`` has the scene's number of links (zeros
+    remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
+
+    ## Version History
+    * v0: Initial version.
+    """
+
+    metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
+
+    def __init__(
+        self,
+        scene: str | Path | Scene = "example1",
+        lengths: Sequence[float] | FloatArray | None = None,
+        render_mode: str | None = None,
+        pad_to: int | None = None,
+        max_joint_speed: float = MAX_JOINT_SPEED,
+        progress_weight: float = 1.0,
+        subgoal_weight: float = 1.0,
+        complete_weight: float = 10.0,
+        depth_weight: float = 0.1,
+        minor_hit_weight: float = 1.0,
+        crash_weight: float = 10.0,
+        angle_noise: float = 0.0,
+    ) -> None:
+        self.scene = load_scene(scene)
+        design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
+        n_links = int(design.size)
+        if pad_to is not None:
+            if isinstance(pad_to, bool) or not isinstance(pad_to, int | np.integer):
+                raise ValueError(f"pad_to must be None or an int, got {pad_to!r}")
+            if not n_links <= pad_to <= MAX_LINKS:
+                raise ValueError(f"pad_to must be in {n_links}..{MAX_LINKS} (links), got {pad_to}")
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        if not (np.isfinite(max_joint_speed) and max_joint_speed > 0):
+            raise ValueError(f"max_joint_speed must be > 0 rad/step, got {max_joint_speed}")
+        if not (np.isfinite(angle_noise) and angle_noise >= 0):
+            raise ValueError(f"angle_noise must be >= 0 rad, got {angle_noise}")
+        weights = {
+            "progress_weight": progress_weight,
+            "subgoal_weight": subgoal_weight,
+            "complete_weight": complete_weight,
+            "depth_weight": depth_weight,
+            "minor_hit_weight": minor_hit_weight,
+            "crash_weight": crash_weight,
+        }
+        for name, value in weights.items():
+            if not np.isfinite(value):
+                raise ValueError(f"{name} must be finite, got {value}")
+        self.render_mode = render_mode
+        self.pad_to = None if pad_to is None else int(pad_to)
+        self.n_slots = n_links if pad_to is None else int(pad_to)
+        self.max_joint_speed = float(max_joint_speed)
+        self.progress_weight = float(progress_weight)
+        self.subgoal_weight = float(subgoal_weight)
+        self.complete_weight = float(complete_weight)
+        self.depth_weight = float(depth_weight)
+        self.minor_hit_weight = float(minor_hit_weight)
+        self.crash_weight = float(crash_weight)
+        self.angle_noise = float(angle_noise)
+
+        n = self.n_slots
+        self._obs_size = 6 * n + 5 + (n if self.pad_to is not None else 0)
+        low = np.zeros(self._obs_size, dtype=np.float32)
+        high = np.ones(self._obs_size, dtype=np.float32)
+        low[: 2 * n] = -1.0
+        low[2 * n : 2 * n + 2], high[2 * n : 2 * n + 2] = -EE_CLIP, EE_CLIP
+        high[2 * n + 2 : 3 * n + 2] = CLEARANCE_CLIP
+        low[3 * n + 2 : 5 * n + 2] = -1.0
+        self.observation_space = spaces.Box(low, high, dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
+
+        # Field thickness per wall, with a sentinel last entry for "no wall near" (index -1).
+        self._thickness = np.array([w.field.thickness for w in self.scene.walls] + [1.0])
+        self._default_task = self._make_task(design, self.scene.initial_angles)
+        self.task = self._default_task
+        self.live_slots: np.ndarray = np.empty(0, dtype=np.intp)
+        """(dof,) the action/observation slot of each joint of the reduced arm."""
+        self._bind()
+        self._renderer: Any = None
+
+    # ------------------------------------------------------------------ design set-up
+
+    def _make_task(self, design: FloatArray, angles: FloatArray) -> TestTrajectory:
+        """A TestTrajectory for ``design`` with the task's own stuck verdicts off."""
+        return TestTrajectory(
+            self.scene, design, angles, max_joint_speed=self.max_joint_speed, stop_when_stuck=False
+        )
+
+    @property
+    def design(self) -> tuple[float, ...]:
+        """The current episode's link lengths, cm (zero-length links included)."""
+        return self.task.design
+
+    # ------------------------------------------------------------------ action mapping
+
+    def joint_velocity(self, action: Any) -> FloatArray:
+        """The reduced arm's joint velocity for an action (rad per step).
+
+        Raises:
+            ValueError: for a wrong shape or non-finite entries.
+        """
+        a = np.asarray(action, dtype=np.float64)
+        if a.shape != self.action_space.shape:
+            raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
+        if not np.all(np.isfinite(a)):
+            raise ValueError(f"action must be finite, got {a}")
+        return np.minimum(np.maximum(a[self.live_slots], -1.0), 1.0) * self.max_joint_speed
+
+    def action_for(self, theta_dot: FloatArray) -> FloatArray:
+        """The float64 action that commands the reduced arm's ``theta_dot`` (rad per step).
+
+        Not clipped: entries beyond +-1 exceed ``max_joint_speed``. Removed links and padding
+        get 0.
+        """
+        action = np.zeros(self.n_slots, dtype=np.float64)
+        action[self.live_slots] = np.asarray(theta_dot, dtype=np.float64) / self.max_joint_speed
+        return action
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start an episode (see the class docstring's Starting State)."""
+        super().reset(seed=seed)
+        options = {} if options is None else options
+        if not isinstance(options, dict):
+            raise ValueError(f"options must be a dict or None, got {type(options).__name__}")
+        unknown = set(options) - RESET_OPTIONS
+        if unknown:
+            raise ValueError(
+                f"unknown reset option(s) {sorted(unknown)}; known: {sorted(RESET_OPTIONS)}"
+            )
+        design = self._default_task.design
+        if options.get("lengths") is not None:
+            design = self._design_option(options["lengths"])
+        n_scene = len(self.scene.initial_angles)
+        if options.get("angles") is not None:
+            angles = self._angles_option(options["angles"], len(design))
+        elif len(design) == n_scene:
+            angles = self.scene.initial_angles
+        else:
+            raise ValueError(
+                f"a {len(design)}-link design in a {n_scene}-link scene needs options['angles'] "
+                f"(one relative angle per link, rad)"
+            )
+        if design == self._default_task.design:
+            task = self._default_task
+        elif design == self.task.design:
+            task = self.task
+        else:
+            task = self._make_task(np.array(design), angles)
+        start = reduce_design(design, angles)[1]
+        if self.angle_noise > 0.0:
+            start = start + self.np_random.normal(0.0, self.angle_noise, size=start.shape)
+        task.reset(start)
+        if task is not self.task:
+            self.task = task
+            self._bind()
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), self._reset_info()
+
+    def _design_option(self, lengths: Any) -> tuple[float, ...]:
+        try:
+            design = validate_lengths(lengths, name="options['lengths']")
+        except ValueError as exc:
+            raise ValueError(f"bad reset option: {exc}") from None
+        if self.pad_to is None and design.size != self.n_slots:
+            raise ValueError(
+                f"options['lengths'] must have {self.n_slots} links (the action space), got "
+                f"{design.size}; use pad_to for designs of other sizes"
+            )
+        if design.size > self.n_slots:
+            raise ValueError(
+                f"options['lengths'] has {design.size} links, more than pad_to={self.n_slots}"
+            )
+        return tuple(float(v) for v in design)
+
+    @staticmethod
+    def _angles_option(angles: Any, n_links: int) -> FloatArray:
+        try:
+            arr = np.asarray(angles, dtype=np.float64)
+        except (TypeError, ValueError):
+            raise ValueError(f"options['angles'] must be numbers (rad), got {angles!r}") from None
+        if arr.shape != (n_links,):
+            raise ValueError(
+                f"options['angles'] must have shape ({n_links},), one relative angle per link "
+                f"of the design (rad), got {arr.shape}"
+            )
+        if not np.all(np.isfinite(arr)):
+            raise ValueError(f"options['angles'] must be finite (rad), got {arr}")
+        return arr
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply one action (see the class docstring); never truncates."""
+        report = self.task.step(self.joint_velocity(action))
+        completed = report.outcome is not None and report.outcome.completed
+        terms = {
+            "reward_progress": self.progress_weight * report.progress / self.scene.ee_speed,
+            "reward_subgoal": self.subgoal_weight * report.targets_reached,
+            "reward_complete": self.complete_weight * float(completed),
+            "reward_depth": -self.depth_weight * report.field_depth,
+            "reward_minor_hit": -self.minor_hit_weight * float(report.minor_hit),
+            "reward_crash": -self.crash_weight * float(report.crashed),
+        }
+        reward = float(sum(terms.values()))
+        info: dict[str, Any] = {
+            **terms,
+            "coar": report.coar,
+            "manipulability": report.manipulability,
+            "field_depth": report.field_depth,
+            **self._reset_info(),
+        }
+        terminated = report.outcome is not None
+        if self.render_mode == "human":
+            self.render()
+        return self._observation(), reward, terminated, False, info
+
+    def _reset_info(self) -> dict[str, Any]:
+        task = self.task
+        outcome: Outcome | None = task.outcome
+        return {
+            "clearances": task.clearance.distance.copy(),
+            "phase": int(task.phase),
+            "outcome": None if outcome is None else outcome.value,
+            "target_index": int(task.target_index),
+            "is_success": bool(outcome is not None and outcome.completed),
+        }
+
+    def _bind(self) -> None:
+        """Per-design index maps and the observation's constant part (lengths, mask)."""
+        n = self.n_slots
+        design = np.asarray(self.task.design)
+        live = np.flatnonzero(design > 0.0)
+        self.live_slots = live
+        pts = live[2:]  # obstacle-avoidance points: joints 2..dof-1 of the reduced arm
+        self._inv_total = 1.0 / float(np.sum(self.task.lengths))
+        self._sin_idx, self._cos_idx = live, n + live
+        self._clear_idx = 2 * n + 2 + pts
+        self._normal_x_idx = 3 * n + 2 + 2 * pts
+        self._normal_y_idx = self._normal_x_idx + 1
+        template = np.zeros(self._obs_size, dtype=np.float32)
+        template[2 * n + 2 : 3 * n + 2] = CLEARANCE_CLIP
+        template[5 * n + 5 + live] = self.task.lengths * self._inv_total
+        if self.pad_to is not None:
+            template[6 * n + 5 + live] = 1.0
+        self._template = template
+
+    def _observation(self) -> np.ndarray:
+        task = self.task
+        n = self.n_slots
+        obs = self._template.copy()
+        obs[self._sin_idx] = np.sin(task.angles)
+        obs[self._cos_idx] = np.cos(task.angles)
+        ee, target, inv = task.points[-1], task.target, self._inv_total
+        obs[2 * n] = min(max((ee[0] - target[0]) * inv, -EE_CLIP), EE_CLIP)
+        obs[2 * n + 1] = min(max((ee[1] - target[1]) * inv, -EE_CLIP), EE_CLIP)
+        if self._clear_idx.size:
+            c = task.clearance
+            # A point with no wall in range has wall -1 (sentinel thickness 1), distance inf
+            # and a zero normal (World.clearance), so it reads CLEARANCE_CLIP and (0, 0).
+            ratio = c.distance / self._thickness[c.wall]
+            obs[self._clear_idx] = np.minimum(np.maximum(ratio, 0.0), CLEARANCE_CLIP)
+            obs[self._normal_x_idx] = c.normal[:, 0]
+            obs[self._normal_y_idx] = c.normal[:, 1]
+        obs[5 * n + 2 + min(max(task.phase, APPROACH), DONE)] = 1.0
+        return obs
+
+    # ------------------------------------------------------------------ rendering
+
+    def render(self) -> np.ndarray | None:
+        """Draw the arena: an HxWx3 uint8 frame for "rgb_array", a window for "human"."""
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; "
+                'pass render_mode="rgb_array" or "human" to the env'
+            )
+            return None
+        if self._renderer is None:
+            from armbox_gym.envs.rendering import ArenaRenderer
+
+            self._renderer = ArenaRenderer(self.scene)
+        task = self.task
+        text = f"step {task.steps}  phase {task.phase}  target {task.target_index}"
+        if task.outcome is not None:
+            text += f"  {task.outcome.value}"
+        return self._renderer.render(
+            task.points, task.target, mode=self.render_mode, info_text=text
+        )
+
+    def close(self) -> None:
+        """Close the renderer's window, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The pygame renderer does not pickle; a copy makes its own on the first render().
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
+
+
+def make_arm_box(**kwargs: Any) -> TimeLimit:
+    """Entry point of ``ArmBox-v0``: an :class:`ArmBoxEnv` in ``TimeLimit(scene.max_steps)``.
+
+    ``gymnasium.make`` allows an entry point to add its own wrappers; this one does so because
+    the step limit is the scene's (``scene.max_steps``), which the registration cannot know.
+    ``env.spec.max_episode_steps`` reports it. ``gymnasium.make(..., max_episode_steps=k)``
+    adds an outer ``TimeLimit(k)`` (the episode ends at the earlier of the two); for a longer
+    limit, pass a Scene with a larger ``max_steps`` (``scene.replace(max_steps=...)``).
+
+    Args:
+        **kwargs: the keyword arguments of :class:`ArmBoxEnv`.
+    """
+    env = ArmBoxEnv(**kwargs)
+    return TimeLimit(env, max_episode_steps=env.scene.max_steps)
+
+
+make_arm_box.metadata = ArmBoxEnv.metadata  # type: ignore[attr-defined]  # make() reads modes

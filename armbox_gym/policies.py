@@ -1,0 +1,117 @@
+"""Policies for the armbox envs that go through SB3's ``PolicyPredictor`` protocol.
+
+:class:`NullSpacePolicy` is the paper's null-space controller (eq. 20) as a policy, so the
+baseline, the heuristic agent and a trained PPO model can all be scored by the same code
+(``stable_baselines3.common.evaluation.evaluate_policy``). It imports neither SB3 nor torch.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+
+from armbox_gym.types import FloatArray
+
+__all__ = ["NullSpacePolicy"]
+
+
+class NullSpacePolicy:
+    """The null-space controller of the paper (eq. 20) as an SB3-style policy.
+
+    A privileged expert: it ignores the observation and reads the unwrapped env's task
+    (:class:`~armbox_gym.evaluation.TestTrajectory`) and world, returning the action that
+    commands :meth:`~armbox_gym.evaluation.TestTrajectory.baseline_velocity`, i.e.
+    ``baseline_velocity() / max_joint_speed`` on the env's action layout (one entry per link of
+    the design; removed links and padding get 0), as float64. Since ``max_joint_speed`` is a
+    power of two, the env's ``action * max_joint_speed`` recovers the controller's velocity
+    exactly, and an episode reproduces :func:`~armbox_gym.evaluation.evaluate_design` bit for
+    bit. Only where the controller commands more than ``max_joint_speed`` (a step that
+    ``evaluate_design`` ends as "singular") is the action clipped to [-1, 1], and the env goes
+    on where ``evaluate_design`` would have stopped.
+
+    Because it reads env state, it must be given the env(s) it acts in: a single
+    ``gymnasium.Env`` (wrappers allowed), a vector env that holds its envs in-process and
+    exposes them as ``.envs`` (SB3 ``DummyVecEnv``, Gymnasium ``SyncVectorEnv``; SB3 VecEnv
+    wrappers such as ``VecMonitor`` are looked through), but not a subprocess vector env
+    (``SubprocVecEnv``, ``AsyncVectorEnv``), whose envs live in other processes.
+
+    Args:
+        env: the env or in-process vector env the policy will act in.
+
+    Raises:
+        TypeError: if the env's state cannot be read from this process.
+
+    >>> import gymnasium as gym
+    >>> import armbox_gym
+    >>> env = gym.make("ArmBox-v0", scene="figure7")
+    >>> obs, _ = env.reset(seed=0)
+    >>> action, _ = NullSpacePolicy(env).predict(obs)
+    >>> action.shape, action.dtype
+    ((5,), dtype('float64'))
+    """
+
+    def __init__(self, env: Any) -> None:
+        self.env = env
+        self._envs = _in_process_envs(env)
+        for e in self._envs:
+            if not (hasattr(e, "task") and hasattr(e, "action_for")):
+                raise TypeError(
+                    f"NullSpacePolicy needs an armbox env (with .task and .action_for), "
+                    f"got {type(e).__name__}"
+                )
+
+    def action(self, index: int = 0) -> FloatArray:
+        """The controller's action for env ``index`` at its current state (float64).
+
+        Zeros once that env's episode has ended (before its reset).
+        """
+        env = self._envs[index]
+        task = env.task
+        if task.done:
+            return np.zeros(env.action_space.shape, dtype=np.float64)
+        action = env.action_for(task.baseline_velocity())
+        if np.max(np.abs(action), initial=0.0) > 1.0:
+            action = np.clip(action, -1.0, 1.0)  # evaluate_design: "singular"
+        return action
+
+    def predict(
+        self,
+        observation: np.ndarray | dict[str, np.ndarray],
+        state: tuple[np.ndarray, ...] | None = None,
+        episode_start: np.ndarray | None = None,
+        deterministic: bool = True,
+    ) -> tuple[np.ndarray, tuple[np.ndarray, ...] | None]:
+        """The controller's actions (SB3 ``PolicyPredictor.predict``).
+
+        Args:
+            observation: the observation(s); only their batch shape is used.
+            state: passed through (the controller has no hidden state).
+            episode_start: ignored.
+            deterministic: ignored (the controller is deterministic).
+
+        Returns:
+            (actions, state): (n_envs, action_dim) float64 for batched observations (a vector
+            env, or SB3's ``evaluate_policy`` on a single env), else (action_dim,).
+        """
+        actions = np.stack([self.action(i) for i in range(len(self._envs))])
+        obs = np.asarray(observation)
+        single_shape = self._envs[0].observation_space.shape
+        if len(self._envs) == 1 and obs.shape == single_shape:
+            return actions[0], state
+        return actions, state
+
+
+def _in_process_envs(env: Any) -> list[Any]:
+    """The unwrapped envs behind a gymnasium env or an in-process vector env."""
+    venv = env
+    while not hasattr(venv, "envs") and hasattr(venv, "venv"):  # SB3 VecEnvWrapper chain
+        venv = venv.venv
+    if hasattr(venv, "envs"):
+        return [e.unwrapped for e in venv.envs]
+    if hasattr(venv, "num_envs") or hasattr(venv, "remotes"):
+        raise TypeError(
+            f"NullSpacePolicy reads each env's state, which a {type(venv).__name__} keeps in "
+            f"other processes; use a DummyVecEnv / SyncVectorEnv or a single env"
+        )
+    return [env.unwrapped]
