@@ -91,6 +91,42 @@ def end_effector_velocity(
 
 
 @nb.njit(cache=True, fastmath=False)
+def _repel_kernel(
+    distance, wall, thickness, strength, exponent, w_t, w_n, normal, tangent, d_abort, ee_speed,
+    lam, active,
+):  # pragma: no cover - compiled
+    """Eqs. (23)-(24) for every obstacle-avoidance point, in place; returns the field depth.
+
+    Point p is in the field of wall ``wall[p]`` (-1: none near); the per-wall tables give t_j,
+    V_j, E and the direction weights (u = w_t t + w_n n). Writes lam (N, 2) and active (N,);
+    returns sum_p of the depth into the field as a fraction of its thickness.
+    """
+    depth = 0.0
+    for p in range(distance.shape[0]):
+        j = wall[p]
+        lam[p, 0] = 0.0
+        lam[p, 1] = 0.0
+        active[p] = False
+        if j < 0:
+            continue
+        t = thickness[j]
+        d = distance[p]
+        if d > d_abort + t:
+            continue
+        ratio = (d - d_abort) / t
+        if ratio < 0.0:
+            ratio = 0.0
+        active[p] = True
+        depth += 1.0 - ratio
+        k = strength[j] * ee_speed * (1.0 - ratio ** exponent[j])
+        lam[p, 0] = k * (w_t[j] * tangent[p, 0] + w_n[j] * normal[p, 0])
+        lam[p, 1] = k * (w_t[j] * tangent[p, 1] + w_n[j] * normal[p, 1])
+    return depth
+
+
+
+
+@nb.njit(cache=True, fastmath=False)
 def _step_kernel(
     lengths,
     angles,
@@ -238,6 +274,13 @@ class ControlStep:
     min_rank: int
 
 
+def _f64(a: FloatArray) -> FloatArray:
+    """``a`` as a contiguous float64 array, without a copy when it already is one."""
+    if type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous:
+        return a
+    return np.ascontiguousarray(a, dtype=np.float64)
+
+
 class NullSpaceController:
     """The multi-point null-space law, eq. (20), for one arm, with preallocated buffers.
 
@@ -276,20 +319,27 @@ class NullSpaceController:
 
     def repel(self, obstacles: ObstacleState) -> tuple[FloatArray, np.ndarray]:
         """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,)."""
-        d = obstacles.distance
-        active = d <= self.d_abort + obstacles.thickness
-        k = repelling_speed(
-            np.where(active, d, 0.0),
-            obstacles.thickness,
-            obstacles.strength,
-            obstacles.exponent,
+        N = obstacles.distance.shape[0]
+        a = np.asarray(obstacles.angle, dtype=np.float64)
+        lam = np.empty((N, 2))
+        active = np.empty(N, dtype=np.bool_)
+        _repel_kernel(
+            np.ascontiguousarray(obstacles.distance, dtype=np.float64),
+            np.arange(N),
+            np.ascontiguousarray(obstacles.thickness, dtype=np.float64),
+            np.ascontiguousarray(obstacles.strength, dtype=np.float64),
+            np.ascontiguousarray(obstacles.exponent, dtype=np.float64),
+            np.where(a < 0, -1.0, 1.0) * np.cos(np.abs(a)),
+            np.sin(np.abs(a)),
+            np.ascontiguousarray(obstacles.normal, dtype=np.float64),
+            np.ascontiguousarray(obstacles.tangent, dtype=np.float64),
             self.d_abort,
             self.ee_speed,
+            lam,
+            active,
         )
-        u = repelling_direction(obstacles.angle, obstacles.tangent, obstacles.normal)
-        lam = np.where(active[:, None], k[:, None] * u, 0.0)
         if self.law == "single" and np.count_nonzero(active) > 1:
-            nearest = int(np.argmin(np.where(active, d, np.inf)))
+            nearest = int(np.argmin(np.where(active, obstacles.distance, np.inf)))
             keep = np.zeros_like(active)
             keep[nearest] = True
             active = keep
@@ -324,10 +374,10 @@ class NullSpaceController:
         theta_dot = np.empty(self.n)
         coar, damped, min_rank = _step_kernel(
             self.lengths,
-            np.ascontiguousarray(angles, dtype=np.float64),
-            np.ascontiguousarray(x_dot_e, dtype=np.float64),
-            np.ascontiguousarray(lam, dtype=np.float64),
-            np.ascontiguousarray(active, dtype=np.bool_),
+            _f64(angles),
+            _f64(x_dot_e),
+            _f64(lam),
+            active if active.dtype == np.bool_ else active.astype(np.bool_),
             self.law == "single",
             self._pts,
             self._Jp,
@@ -349,8 +399,8 @@ class NullSpaceController:
         """
         coar, w = _coar_kernel(
             self.lengths,
-            np.ascontiguousarray(angles, dtype=np.float64),
-            np.ascontiguousarray(theta_dot, dtype=np.float64),
+            _f64(angles),
+            _f64(theta_dot),
             self._pts,
             self._Jp,
             self._Jinv,

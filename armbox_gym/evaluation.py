@@ -24,7 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
-from armbox_gym.controller import NullSpaceController, end_effector_velocity
+from armbox_gym.controller import NullSpaceController, _repel_kernel, end_effector_velocity
 from armbox_gym.design_space import normalize
 from armbox_gym.kinematics import _fk_kernel, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.metrics import trajectory_measures
@@ -102,6 +102,8 @@ class TestTrajectory:
         max_joint_speed: joint speed above which a velocity is excessive (singular), rad/step.
         stop_when_stuck: end the trajectory as STUCK at a local minimum or at the scene's step
             limit. An env turns this off: there ``TimeLimit`` truncates instead.
+        world: a :class:`World` of this scene with ``dof`` links to reuse (it holds no state
+            between steps but the pose, which every step sets); None builds one.
 
     Raises:
         ValueError: for bad lengths or angles.
@@ -118,6 +120,7 @@ class TestTrajectory:
         record: bool = False,
         max_joint_speed: float = MAX_JOINT_SPEED,
         stop_when_stuck: bool = True,
+        world: World | None = None,
     ) -> None:
         self.scene = scene
         self.design = tuple(float(v) for v in validate_lengths(lengths))
@@ -132,7 +135,9 @@ class TestTrajectory:
         self.record = record
         self.max_joint_speed = float(max_joint_speed)
         self.stop_when_stuck = bool(stop_when_stuck)
-        self.world = World(scene, self.lengths)
+        if world is not None and (world.scene is not scene or world.n_links != self.n):
+            raise ValueError("the shared world belongs to another scene or arm size")
+        self.world = World(scene, self.lengths) if world is None else world
         self.controller = NullSpaceController(self.lengths, scene.d_abort, scene.ee_speed)
         walls = scene.walls
         # Field parameters per wall, with a sentinel entry (index -1) for "no wall near".
@@ -141,6 +146,9 @@ class TestTrajectory:
         self._exponent = np.array([w.field.exponent for w in walls] + [1.0])
         weights = np.array([w.field.weights for w in walls] + [(0.0, 0.0)])
         self._w_tangent, self._w_normal = weights[:, 0], weights[:, 1]
+        n_obs = max(self.n - 2, 0)
+        self._lam = np.zeros((n_obs, 2))
+        self._active = np.zeros(n_obs, dtype=np.bool_)
         self.targets = np.vstack([scene.route, scene.target.subgoals()])
         self.first_subgoal = len(scene.route)
         self.reset()
@@ -195,6 +203,22 @@ class TestTrajectory:
         c = self.world.clearance(self.points[2:])
         self.ee_clearance = float(c.distance[-1])
         self.clearance = PointClearance(c.distance[:-1], c.normal[:-1], c.tangent[:-1], c.wall[:-1])
+        # Eqs. (23)-(24) at this pose, once: the baseline's repelling and the env's penalty.
+        self._field_depth_now = _repel_kernel(
+            self.clearance.distance,
+            self.clearance.wall,
+            self._thickness,
+            self._strength,
+            self._exponent,
+            self._w_tangent,
+            self._w_normal,
+            self.clearance.normal,
+            self.clearance.tangent,
+            self.scene.d_abort,
+            self.scene.ee_speed,
+            self._lam,
+            self._active,
+        )
 
     @property
     def end_effector(self) -> FloatArray:
@@ -243,16 +267,7 @@ class TestTrajectory:
         Returns:
             ((N, 2) velocities in cm per step, (N,) mask of points inside a field).
         """
-        c = self.clearance
-        wall = c.wall  # -1 -> sentinel entry
-        t = self._thickness[wall]
-        d_abort = self.scene.d_abort
-        active = (wall >= 0) & (c.distance <= d_abort + t)
-        ratio = np.clip((c.distance - d_abort) / t, 0.0, 1.0)
-        k = self._strength[wall] * self.scene.ee_speed * (1.0 - ratio ** self._exponent[wall])
-        u = self._w_tangent[wall, None] * c.tangent + self._w_normal[wall, None] * c.normal
-        lam = np.where(active[:, None], k[:, None] * u, 0.0)
-        return lam, active
+        return self._lam.copy(), self._active.copy()
 
     def desired_ee_velocity(self) -> FloatArray:
         """V_e toward the current target, no overshoot (cm per step)."""
@@ -284,15 +299,14 @@ class TestTrajectory:
         if self.outcome is not None:
             raise RuntimeError(f"the test trajectory has ended ({self.outcome}); reset it")
         theta_dot = np.asarray(theta_dot, dtype=np.float64)
-        if not np.all(np.isfinite(theta_dot)):
-            return self._finish(Outcome.SINGULAR, "non-finite joint velocity", 0.0, 0.0)
-        if float(np.max(np.abs(theta_dot))) > self.max_joint_speed:
-            return self._finish(
-                Outcome.SINGULAR,
-                f"excessive joint velocity {np.max(np.abs(theta_dot)):.3f} rad/step",
-                0.0,
-                0.0,
+        fastest = float(np.max(np.abs(theta_dot)))
+        if not fastest <= self.max_joint_speed:  # also catches NaN
+            why = (
+                f"excessive joint velocity {fastest:.3f} rad/step"
+                if math.isfinite(fastest)
+                else "non-finite joint velocity"
             )
+            return self._finish(Outcome.SINGULAR, why, 0.0, 0.0)
         coar, w = self.controller.coar_of(self.angles, theta_dot)
         before = self.target_distance()
         prev_ee = self.end_effector.copy()
@@ -324,7 +338,7 @@ class TestTrajectory:
             )
             self.events.append((self.steps, "crash", which))
             return self._finish(Outcome.CRASH, f"{which} within d_ABORT", coar, w, depth)
-        hit = bool(np.any(self.world.link_contacts(self.points)))
+        hit = bool(np.any(self.world.link_contacts()))
         if hit:
             self.minor_hits += 1
             self.events.append((self.steps, "minor_hit", "a link touched the enclosure"))
@@ -366,12 +380,8 @@ class TestTrajectory:
         return StepReport(None, False, hit, reached, progress, depth, coar, w)
 
     def _field_depth(self) -> float:
-        c = self.clearance
-        wall = c.wall
-        t = self._thickness[wall]
-        inside = (wall >= 0) & (c.distance <= self.scene.d_abort + t)
-        depth = np.clip(1.0 - (c.distance - self.scene.d_abort) / t, 0.0, 1.0)
-        return float(np.sum(np.where(inside, depth, 0.0)))
+        """Sum over obstacle-avoidance points of their depth into fields (fraction of t_j)."""
+        return float(self._field_depth_now)
 
     def _finish(
         self,
@@ -435,6 +445,25 @@ class TestTrajectory:
         )
 
 
+_WORLDS: dict[tuple[int, str, int], World] = {}
+
+
+def _shared_world(scene: Scene, n: int) -> World:
+    """One pymunk world per scene and arm size, reused by successive evaluations.
+
+    Building a space costs about as much as 30 control steps; a world depends on the design
+    only through its number of (non-zero) links, since every step sets the links' endpoints.
+    Evaluations in a process run one at a time, so sharing is safe.
+    """
+    key = (id(scene), scene.source_hash, n)
+    world = _WORLDS.get(key)
+    if world is None or world.scene is not scene:
+        if len(_WORLDS) >= 32:
+            _WORLDS.clear()
+        world = _WORLDS[key] = World(scene, np.ones(n))
+    return world
+
+
 @lru_cache(maxsize=4096)
 def design_max_manipulability(lengths: tuple[float, ...]) -> float:
     """w_max of a (reduced) design by eqs. (31)-(32), cached per design (cm^2)."""
@@ -485,7 +514,9 @@ def evaluate_design(
         return Evaluation(
             design, Outcome.UNREACHABLE, 0, dof=int(np.count_nonzero(arr)), message=why
         )
-    task = TestTrajectory(scene, arr, record=record)
+    task = TestTrajectory(
+        scene, arr, record=record, world=_shared_world(scene, int(np.count_nonzero(arr)))
+    )
     while not task.done:
         task.step(task.baseline_velocity())
     return task.result()

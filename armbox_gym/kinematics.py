@@ -395,6 +395,36 @@ def _manipulability_gradient(lengths, angles, pts, Je, grad):  # pragma: no cove
     return w
 
 
+
+@nb.njit(cache=True, fastmath=False)
+def _gradient_ascent(lengths, theta, grad, w, eta, xtol, max_iter, pts, Je):  # pragma: no cover
+    """Eq. (32) in place on theta: theta += eta * grad w, eta halved while a step would lose w.
+
+    Stops when a step moves no joint by more than xtol rad; returns the final w.
+    """
+    n = theta.shape[0]
+    candidate = np.empty(n)
+    new_grad = np.empty(n)
+    for _ in range(max_iter):
+        step = eta
+        while True:
+            for k in range(n):
+                candidate[k] = theta[k] + step * grad[k]
+            w_new = _manipulability_gradient(lengths, candidate, pts, Je, new_grad)
+            if w_new >= w or step < 1e-12 * eta:
+                break
+            step *= 0.5
+        moved = 0.0
+        for k in range(n):
+            moved = max(moved, abs(candidate[k] - theta[k]))
+            theta[k] = candidate[k]
+            grad[k] = new_grad[k]
+        w = w_new
+        if moved <= xtol:
+            break
+    return w
+
+
 def manipulability_gradient(
     lengths: Sequence[float] | FloatArray, angles: Sequence[float] | FloatArray
 ) -> tuple[float, FloatArray]:
@@ -458,18 +488,5 @@ def max_manipulability(
         # Start at a singularity: the gradient vanishes there, nudge off it.
         theta = theta + 0.3
         w = _manipulability_gradient(red_l, theta, pts, Je, grad)
-    for _ in range(max_iter):
-        # Backtracking keeps each step an ascent step (eq. 32 with eta halved if it overshoots).
-        step = eta
-        while True:
-            candidate = theta + step * grad
-            new_grad = np.empty(n)
-            w_new = _manipulability_gradient(red_l, candidate, pts, Je, new_grad)
-            if w_new >= w or step < 1e-12 * eta:
-                break
-            step *= 0.5
-        moved = float(np.max(np.abs(candidate - theta)))
-        theta, grad, w = candidate, new_grad, w_new
-        if moved <= xtol:
-            break
+    w = _gradient_ascent(red_l, theta, grad, w, eta, xtol, max_iter, pts, Je)
     return float(w), theta

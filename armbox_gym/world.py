@@ -254,19 +254,20 @@ class World:
         out_w[hit] = w[hit]
         return Clearance(out_d, out_q, out_n, out_t, out_w)
 
-    def link_contacts(self, points: FloatArray) -> np.ndarray:
+    def link_contacts(self, points: FloatArray | None = None) -> np.ndarray:
         """Which links touch a wall (a "minor hit" when mid-link, section 4).
 
-        Places the links at ``points`` (as :meth:`set_pose`) and asks pymunk for overlaps of
-        each link segment (radius ``scene.link_radius``) with the walls.
+        Asks pymunk for overlaps of each link segment (radius ``scene.link_radius``) with the
+        walls, at the pose of the last :meth:`set_pose` or, if given, at ``points``.
 
         Args:
-            points: (n+1, 2) base, joint and end-effector positions, cm.
+            points: (n+1, 2) base, joint and end-effector positions, cm; None keeps the pose.
 
         Returns:
             (n,) bool, True where the link overlaps a wall.
         """
-        self.set_pose(points)
+        if points is not None:
+            self.set_pose(points)
         out = np.zeros(self.n_links, dtype=bool)
         query = self.space.shape_query
         for i, shape in self._live:

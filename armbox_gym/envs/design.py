@@ -1,0 +1,267 @@
+"""ArmBoxDesign-v0: arm-design search as a Gymnasium env (paper sections 4-5)."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from armbox_gym.design_space import apply_move, move_pairs, normalize
+from armbox_gym.evaluation import evaluate_design_cached
+from armbox_gym.metrics import SCORE_COLUMNS
+from armbox_gym.scene import Scene
+from armbox_gym.scenes import load_scene
+from armbox_gym.types import Design, Evaluation, Outcome
+
+OUTCOMES = tuple(Outcome)
+"""The outcome one-hot's order in the observation."""
+
+MEASURE_CAP = 5.0
+"""Upper bound of a measure relative to the initial design's in the observation."""
+
+
+class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
+    """Search arm designs for an enclosure, one two-link move at a time.
+
+    ## Description
+    The state is an arm design: link lengths in cm. Each action moves ``step`` cm from one link
+    to another (total length constant, lengths never below ``min_length``; a link that reaches
+    zero removes a DOF, and a removed DOF stays removed), and the new design is evaluated on the
+    scene's test trajectory with :func:`armbox_gym.evaluation.evaluate_design_cached` - the
+    same cached evaluation the heuristic search uses, so a design is never simulated twice in
+    a process.
+
+    ## Action Space
+    ``Discrete(n * (n - 1))``: action ``a`` is the ordered pair ``(i, j) = move_pairs(n)[a]``,
+    "move ``step`` cm from link j to link i". :meth:`action_masks` marks the moves that are not
+    allowed (a length would fall below ``min_length`` or a zero link takes part) or that would
+    revisit a design already seen this episode, for sb3-contrib's ``MaskablePPO``.
+
+    ## Observation Space
+    A float32 ``Box`` of size ``n + 6 + 5``:
+
+    | index | observation | unit / range |
+    |---|---|---|
+    | 0..n-1 | link length / total length | [0, 1] |
+    | n..n+5 | one-hot outcome of the last evaluation, in the order of ``Outcome`` | {0, 1} |
+    | n+6.. | last S02, R02, COAR02, normalised manipulability, DOF, each divided by the initial design's (0 if not measured) | [0, 5] |
+
+    ## Rewards
+    Eq. (25) cannot be normalised by a finished search's maxima inside an episode, so the
+    reference values are the scene's initial design's own (it must complete its test
+    trajectory). For a successful design
+
+        P = k_DOF DOF/DOF_0 + k_COAR COAR/COAR_0 + k_R R02/R02_0 - k_w w/w_0 + k_S S02/S02_0
+
+    and the reward is ``P_0 - P`` (``P_0`` = the sum of the k's with k_w negated: the initial
+    design's own score), positive for designs better than the initial one. A ``minor_hit``
+    earns ``minor_hit_reward``, every other failure ``failure_reward``; a disallowed move leaves
+    the design unchanged and earns ``failure_reward``; revisiting a design already seen in the
+    episode earns 0 (nothing new was learnt). ``info`` carries ``design``, ``outcome``,
+    ``score`` (P, None unless successful), ``measures`` (None where not measured), ``revisit``,
+    ``invalid_move`` and ``is_success``.
+
+    ## Starting State
+    The scene's initial design, or ``options["design"]`` (evaluated on reset).
+
+    ## Episode End
+    Terminates when no allowed, unseen move is left; truncated by ``TimeLimit`` after
+    ``max_episode_steps`` evaluations (registered: 50; ``gym.make(..., max_episode_steps=N)``).
+
+    ## Arguments
+    | argument | default | meaning |
+    |---|---|---|
+    | ``scene`` | ``"example1"`` | a shipped scene's name, a path, or a ``Scene`` |
+    | ``step`` | ``10.0`` | cm moved per action |
+    | ``min_length`` | ``0.0`` | shortest allowed link, cm (0 allows removing a DOF) |
+    | ``weights`` | ``None`` | the k's of eq. (25) by column name; missing ones are 1 |
+    | ``failure_reward`` | ``-1.0`` | reward of a failed design or a disallowed move |
+    | ``minor_hit_reward`` | ``-0.5`` | reward of a minor-hit design |
+
+    ## Version History
+    * v0: initial version.
+    """
+
+    metadata = {"render_modes": []}
+
+    def __init__(
+        self,
+        scene: str | Scene = "example1",
+        step: float = 10.0,
+        min_length: float = 0.0,
+        weights: Mapping[str, float] | None = None,
+        failure_reward: float = -1.0,
+        minor_hit_reward: float = -0.5,
+    ) -> None:
+        self.scene = load_scene(scene)
+        if not (math.isfinite(step) and step > 0):
+            raise ValueError(f"step must be a positive number of cm, got {step}")
+        if not (math.isfinite(min_length) and min_length >= 0):
+            raise ValueError(f"min_length must be >= 0 cm, got {min_length}")
+        self.step_size = float(step)
+        self.min_length = float(min_length)
+        self.weights = {c: 1.0 for c in SCORE_COLUMNS}
+        for key, value in (weights or {}).items():
+            if key not in self.weights or not math.isfinite(value):
+                raise ValueError(
+                    f"bad weight {key!r}={value!r}; weights are finite, named {SCORE_COLUMNS}"
+                )
+            self.weights[key] = float(value)
+        self.failure_reward = float(failure_reward)
+        self.minor_hit_reward = float(minor_hit_reward)
+        self.n = len(self.scene.initial_design)
+        if self.n < 2:
+            raise ValueError("a design search needs at least two links")
+        self.pairs = move_pairs(self.n)
+        self.action_space = spaces.Discrete(len(self.pairs))
+        size = self.n + len(OUTCOMES) + 5
+        high = np.concatenate(
+            [np.ones(self.n + len(OUTCOMES)), np.full(5, MEASURE_CAP)]
+        ).astype(np.float32)
+        self.observation_space = spaces.Box(np.zeros(size, np.float32), high, dtype=np.float32)
+        initial = evaluate_design_cached(self.scene, self.scene.initial_design)
+        if initial.outcome is not Outcome.SUCCESS:
+            raise ValueError(
+                f"scene {self.scene.name!r}: its initial design {self.scene.initial_design} "
+                f"ends {initial.outcome} ({initial.message}); the reward needs a reference "
+                "design that succeeds: calibrate the scene first (armbox calibrate)"
+            )
+        self.reference = self._measures(initial)
+        self.design: Design = normalize(self.scene.initial_design)
+        self.seen: set[Design] = set()
+        self.last: Evaluation = initial
+
+    # ------------------------------------------------------------------ helpers
+
+    @staticmethod
+    def _measures(ev: Evaluation) -> dict[str, float]:
+        return {
+            "steps": float(ev.steps),
+            "joint_displacement": ev.joint_displacement,
+            "coar": ev.coar,
+            "manipulability": ev.manipulability,
+            "dof": float(ev.dof),
+        }
+
+    def score(self, ev: Evaluation) -> float:
+        """P of a successful design against the initial design's measures (NaN otherwise)."""
+        if ev.outcome is not Outcome.SUCCESS:
+            return math.nan
+        m, ref, k = self._measures(ev), self.reference, self.weights
+        total = 0.0
+        for c in SCORE_COLUMNS:
+            term = k[c] * (m[c] / ref[c] if ref[c] > 0 else 0.0)
+            total += -term if c == "manipulability" else term
+        return total
+
+    @property
+    def reference_score(self) -> float:
+        """P_0: the initial design's own score."""
+        k = self.weights
+        return sum(-k[c] if c == "manipulability" else k[c] for c in SCORE_COLUMNS)
+
+    def _obs(self) -> np.ndarray:
+        lengths = np.asarray(self.design)
+        onehot = np.array([self.last.outcome is o for o in OUTCOMES], dtype=float)
+        rel = []
+        for c in ("steps", "joint_displacement", "coar", "manipulability", "dof"):
+            v, r = self._measures(self.last)[c], self.reference[c]
+            rel.append(0.0 if not math.isfinite(v) or r <= 0 else min(v / r, MEASURE_CAP))
+        obs = np.concatenate([lengths / lengths.sum(), onehot, rel])
+        return obs.astype(np.float32)
+
+    def _info(self, revisit: bool = False, invalid: bool = False) -> dict[str, Any]:
+        score, measures = self.score(self.last), self._measures(self.last)
+        return {
+            "design": self.design,
+            "outcome": self.last.outcome.value,
+            # None, not NaN, for "not measured": NaN != NaN would make equal infos compare
+            # unequal (Gymnasium's determinism checks, vector-env info stacking).
+            "score": None if math.isnan(score) else score,
+            "measures": {k: None if math.isnan(v) else v for k, v in measures.items()},
+            "revisit": revisit,
+            "invalid_move": invalid,
+            "is_success": self.last.outcome is Outcome.SUCCESS,
+        }
+
+    def _moved(self, action: int) -> Design | None:
+        i, j = self.pairs[action]
+        return apply_move(self.design, i, j, self.step_size, min_length=self.min_length)
+
+    def action_masks(self) -> np.ndarray:
+        """(n(n-1),) bool: True for moves that are allowed and reach a design not seen yet."""
+        out = np.zeros(len(self.pairs), dtype=bool)
+        for a in range(len(self.pairs)):
+            moved = self._moved(a)
+            out[a] = moved is not None and moved not in self.seen
+        return out
+
+    # ------------------------------------------------------------------ gym API
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Start from the scene's initial design or ``options["design"]``."""
+        super().reset(seed=seed)
+        options = dict(options or {})
+        design = options.pop("design", None)
+        if options:
+            raise ValueError(f"unknown reset options {sorted(options)}; only 'design' is known")
+        if design is None:
+            design = self.scene.initial_design
+        design = self._check_design(design)
+        self.design = design
+        self.seen = {design}
+        self.last = evaluate_design_cached(self.scene, design)
+        return self._obs(), self._info()
+
+    def _check_design(self, design: Sequence[float]) -> Design:
+        try:
+            arr = np.asarray(design, dtype=np.float64)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(
+                f"options['design'] must be link lengths in cm, got {design!r}"
+            ) from exc
+        if arr.shape != (self.n,):
+            raise ValueError(
+                f"options['design'] must have {self.n} link lengths, got shape {arr.shape}"
+            )
+        bad = [k for k, v in enumerate(arr) if not (math.isfinite(v) and v >= 0)]
+        if bad:
+            raise ValueError(f"options['design'][{bad[0]}] = {arr[bad[0]]} is not a length >= 0")
+        if not np.any(arr > 0):
+            raise ValueError("options['design'] has no non-zero link")
+        return normalize(arr)
+
+    def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
+        """Apply one move and evaluate the new design."""
+        try:
+            a = int(action)
+        except (TypeError, ValueError) as exc:
+            raise ValueError(f"action must be an integer move index, got {action!r}") from exc
+        if not self.action_space.contains(np.int64(a)) or a != action:
+            raise ValueError(f"action {action!r} is not in {self.action_space}")
+        moved = self._moved(a)
+        if moved is None:
+            reward = self.failure_reward
+            info = self._info(invalid=True)
+        else:
+            revisit = moved in self.seen
+            self.design = moved
+            self.seen.add(moved)
+            self.last = evaluate_design_cached(self.scene, moved)
+            if revisit:
+                reward = 0.0
+            elif self.last.outcome is Outcome.SUCCESS:
+                reward = self.reference_score - self.score(self.last)
+            elif self.last.outcome is Outcome.MINOR_HIT:
+                reward = self.minor_hit_reward
+            else:
+                reward = self.failure_reward
+            info = self._info(revisit=revisit)
+        terminated = not self.action_masks().any()
+        return self._obs(), float(reward), terminated, False, info

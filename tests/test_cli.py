@@ -1,0 +1,266 @@
+"""The ``armbox`` command line end to end on example1, in-process and as a subprocess.
+
+Searches use ``--budget`` so they stay at a few dozen designs; ``evaluate_design_cached`` makes
+repeated in-process searches of the same designs cheap.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import os
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from agents.heuristic_search import load_result
+from armbox_gym.cli import main
+
+REPO = Path(__file__).resolve().parents[1]
+PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
+BUDGET = 25
+
+
+def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
+    code = main(list(argv))
+    out, err = capsys.readouterr()
+    return code, out, err
+
+
+def assert_one_line_error(code: int, err: str, *needles: str) -> None:
+    assert code == 2, err
+    lines = err.splitlines()
+    assert len(lines) == 1, f"expected one stderr line, got:\n{err}"
+    assert lines[0].startswith("armbox: error:"), lines[0]
+    for needle in needles:
+        assert needle in lines[0], (needle, lines[0])
+
+
+def rows(db: Path) -> list[tuple]:
+    """(seq, design, parent, generation, outcome, steps) of the latest run in ``db``."""
+    result = load_result(db)
+    return [
+        (r.seq, r.design, r.parent, r.generation, r.evaluation.outcome, r.evaluation.steps)
+        for r in result.records
+    ]
+
+
+@pytest.fixture(scope="module")
+def searched(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """The database of one budgeted example1 search."""
+    db = tmp_path_factory.mktemp("search") / "tmp.sqlite"
+    argv = ["search", "example1", "--budget", str(BUDGET), "--workers", "1"]
+    code = main([*argv, "--db", str(db), "--quiet"])
+    assert code == 0
+    return db
+
+
+# --------------------------------------------------------------------------- happy paths
+
+
+def test_scenes_lists_the_shipped_scenes(capsys: pytest.CaptureFixture[str]) -> None:
+    code, out, err = run(capsys, "scenes")
+    assert code == 0, err
+    names = [line.split()[0] for line in out.splitlines()]
+    assert "example1" in names
+    assert "figure7" in names
+    assert "100, 110, 75, 60, 50" in out  # example1's initial design
+
+
+def test_show_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    png = tmp_path / "tmp.png"
+    code, out, err = run(capsys, "show", "example1", "--out", str(png))
+    assert code == 0, err
+    assert "success" in out
+    assert png.read_bytes()[:8] == PNG_MAGIC
+
+
+def test_search_prints_a_table_and_writes_outputs(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    db = tmp_path / "tmp.sqlite"
+    argv = ["search", "example1", "--budget", str(BUDGET), "--workers", "1", "--quiet"]
+    code, out, err = run(capsys, *argv, "--db", str(db))
+    assert code == 0, err
+    assert f"{BUDGET} designs tested" in out
+    assert "| # | L1 (cm) |" in out
+    table_rows = [line for line in out.splitlines() if line.startswith("| 1 |")]
+    assert len(table_rows) == 1
+    md = tmp_path / "tmp-example1.md"
+    csv_path = tmp_path / "tmp-example1.csv"
+    gallery = tmp_path / "tmp-example1-gallery.png"
+    assert md.read_text().startswith("| # | L1 (cm) |")
+    header = next(csv.reader(io.StringIO(csv_path.read_text())))
+    assert header[:2] == ["#", "L1 (cm)"]
+    assert gallery.read_bytes()[:8] == PNG_MAGIC
+    assert len(rows(db)) == BUDGET
+    assert not err  # --quiet: no progress bar
+
+
+def test_resume_continues_and_ends_with_the_same_rows(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, searched: Path
+) -> None:
+    full_db = searched
+    db = tmp_path / "part.sqlite"
+    base = ["search", "example1", "--workers", "1", "--quiet", "--db", str(db)]
+    code, _, err = run(capsys, *base, "--budget", "10")
+    assert code == 0, err
+    assert len(rows(db)) == 10
+    # Resuming with a larger budget continues the same run up to it ...
+    code, out, err = run(capsys, *base, "--budget", str(BUDGET), "--resume")
+    assert code == 0, err
+    assert f"{BUDGET} designs tested" in out
+    assert rows(db) == rows(full_db)
+    assert len(load_result(db).records) == BUDGET
+    # ... and resuming a finished budget adds nothing.
+    code, _, err = run(capsys, *base, "--budget", str(BUDGET), "--resume")
+    assert code == 0, err
+    assert rows(db) == rows(full_db)
+
+
+def test_select_reranks(capsys: pytest.CaptureFixture[str], searched: Path) -> None:
+    db = searched
+    code, out, err = run(capsys, "select", str(db), "--top", "3", "--weights", "dof=2")
+    assert code == 0, err
+    numbered = [line for line in out.splitlines() if line.startswith("| ") and "---" not in line]
+    assert len(numbered) == 1 + 3  # header + top 3
+    # dof=2 adds one DOF/DOF_max (= 1 for 5-DOF designs) to every P of the default weights
+    code, default, _ = run(capsys, "select", str(db), "--top", "3")
+    assert code == 0
+    p_default = [float(line.rsplit("|", 2)[1]) for line in default.splitlines()[2:5]]
+    p_dof2 = [float(line.rsplit("|", 2)[1]) for line in out.splitlines()[2:5]]
+    assert p_dof2 == pytest.approx([p + 1 for p in p_default], abs=0.011)
+
+
+def test_export_csv_and_md(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, searched: Path
+) -> None:
+    db = searched
+    code, out, err = run(capsys, "export", str(db), "--format", "csv")
+    assert code == 0, err
+    table = list(csv.reader(io.StringIO(out)))
+    assert table[0][:2] == ["#", "L1 (cm)"]
+    n_success = len(load_result(db).successes())
+    assert len(table) == 1 + n_success
+    md = tmp_path / "out.md"
+    code, out, err = run(capsys, "export", str(db), "--format", "md", "--out", str(md))
+    assert code == 0, err
+    assert str(md) in out
+    text = md.read_text()
+    assert text.startswith("| # | L1 (cm) |")
+    assert len(text.splitlines()) == 2 + n_success
+
+
+# --------------------------------------------------------------------------- user errors
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["show", "nosuchscene"], "nosuchscene"),
+        (["search", "nosuchscene", "--budget", "2"], "nosuchscene"),
+        (["show", "example1", "--design", "1,x"], "design"),
+        (["show", "example1", "--design", "100,-110,75,60,50"], ">= 0"),
+        (["show", "example1", "--design", "100,nan,75,60,50"], "finite"),
+        (["show", "example1", "--design", "100,110,75"], "5 links"),
+        (["show", "example1", "--design", "0,0,0,0,0"], "non-zero"),
+        (["search", "example1", "--reduce-link", "9", "--budget", "2"], "--reduce-link"),
+        (["search", "example1", "--reduce-link", "0", "--budget", "2"], "1..5"),
+        (["search", "example1", "--budget", "0"], "--budget"),
+        (["select", "DB", "--weights", "foo=1"], "foo=1"),
+        (["select", "DB", "--weights", "dof=x"], "dof"),
+        (["export", "DB", "--format", "xml"], "--format"),
+        (["nosuchcommand"], "nosuchcommand"),
+        ([], "command"),
+    ],
+)
+def test_bad_arguments_are_one_line_errors(
+    capsys: pytest.CaptureFixture[str],
+    tmp_path: Path,
+    searched: Path,
+    argv: list[str],
+    needle: str,
+) -> None:
+    db = searched
+    argv = [str(db) if a == "DB" else a for a in argv]
+    if argv and argv[0] == "search":
+        argv += ["--db", str(tmp_path / "never.sqlite"), "--quiet"]
+    code, out, err = run(capsys, *argv)
+    assert_one_line_error(code, err, needle)
+    assert not (tmp_path / "never.sqlite").exists()
+
+
+@pytest.mark.parametrize("command", ["select", "export"])
+def test_missing_database(capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str) -> None:
+    missing = tmp_path / "missing.sqlite"
+    code, _, err = run(capsys, command, str(missing))
+    assert_one_line_error(code, err, "missing.sqlite")
+    assert not missing.exists()
+
+
+@pytest.mark.parametrize(
+    "content",
+    [b"\x00not a database" + os.urandom(64), b"SQLite format 3\x00" + b"\xde\xad\xbe\xef" * 64],
+    ids=["garbage", "bad-sqlite-body"],
+)
+@pytest.mark.parametrize("command", ["select", "export", "search"])
+def test_corrupt_database_is_refused_and_untouched(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, command: str, content: bytes
+) -> None:
+    db = tmp_path / "corrupt.sqlite"
+    db.write_bytes(content)
+    argv = [command, str(db)]
+    if command == "search":
+        argv = ["search", "example1", "--db", str(db), "--budget", "2", "--quiet"]
+    code, _, err = run(capsys, *argv)
+    assert_one_line_error(code, err, "corrupt.sqlite")
+    assert db.read_bytes() == content
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["corrupt.sqlite"]  # no -journal etc.
+
+
+def test_calibrate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    try:
+        import armbox_gym.calibrate  # noqa: F401
+    except ImportError:
+        pytest.skip("armbox_gym.calibrate is not written yet (another engineer's module)")
+    out_toml = tmp_path / "cal.toml"
+    code, out, err = run(capsys, "calibrate", "figure7", "--out", str(out_toml), "--quiet")
+    assert code == 0, err
+    assert out_toml.exists()
+    assert out.strip()
+
+
+# --------------------------------------------------------------------------- as a program
+
+
+def test_subprocess_end_to_end(tmp_path: Path) -> None:
+    """``python -m armbox_gym.cli`` (what the ``armbox`` script runs): search, export, error."""
+    script = shutil.which("armbox", path=str(Path(sys.executable).parent))
+    prog = [script] if script else [sys.executable, "-m", "armbox_gym.cli"]
+    env = {
+        **os.environ,
+        "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
+    }
+
+    def armbox(*argv: str) -> subprocess.CompletedProcess[str]:
+        return subprocess.run(
+            [*prog, *argv], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240
+        )
+
+    db = tmp_path / "sub.sqlite"
+    done = armbox(
+        "search", "example1", "--budget", "8", "--workers", "1", "--db", str(db), "--quiet"
+    )
+    assert done.returncode == 0, done.stderr
+    assert "8 designs tested" in done.stdout
+    assert (tmp_path / "sub-example1.csv").exists()
+    done = armbox("export", str(db), "--format", "csv")
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.startswith("#,L1 (cm)")
+    done = armbox("show", "example1", "--design", "1,x")
+    assert done.returncode == 2
+    assert len(done.stderr.splitlines()) == 1
+    assert done.stderr.startswith("armbox: error:")
