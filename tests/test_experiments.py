@@ -1,0 +1,111 @@
+"""Each experiment script run end to end with a tiny budget (CleanRL / RL Zoo habit)."""
+
+from __future__ import annotations
+
+import csv
+import json
+
+import pytest
+
+pytest.importorskip("stable_baselines3")
+pytest.importorskip("sb3_contrib")
+
+
+def test_paper_searches_end_to_end(tmp_path):
+    from experiments.paper_searches import main
+
+    summaries = main(
+        ["--searches", "example1", "--budget", "20", "--out", str(tmp_path), "--gallery-top", "2"]
+    )
+    (s,) = summaries
+    out = tmp_path / "example1"
+    for name in ("config.json", "summary.json", "table.md", "table.csv", "gallery.png"):
+        assert (out / name).is_file(), name
+    assert s["tested"] == 20
+    assert s["stop_reason"] == "budget"
+    assert 0 <= s["new_successes"] <= s["successes"] <= s["tested"]
+    assert s["minor_hits"] + s["successes"] <= s["tested"]
+    assert s["dof_reduced"] <= s["successes"]
+    config = json.loads((out / "config.json").read_text())
+    assert config["settings"]["budget"] == 20
+    assert config["settings"]["step"] == 10.0
+    with (out / "table.csv").open() as f:
+        rows = list(csv.reader(f))
+    header = rows[0]
+    assert header[0] == "#"
+    assert header[-6:] == ["S02", "R02", "ŵ12", "DOF", "COAR02", "P"]
+    assert len(rows) - 1 == s["successes"]
+    scores = [float(r[-1]) for r in rows[1:]]
+    assert scores == sorted(scores)  # ranked by P
+    assert (out / "table.md").read_text().count("\n") == s["successes"] + 2
+
+
+def test_compare_search_rl_end_to_end(tmp_path):
+    from experiments.compare_search_rl import main
+
+    budget = 30
+    runs = main(
+        [
+            "--budget",
+            str(budget),
+            "--seeds",
+            "0",
+            "--max-train-timesteps",
+            "300",
+            "--out",
+            str(tmp_path),
+        ]
+    )
+    assert [r.method for r in runs] == ["heuristic", "random", "maskable_ppo"]
+    for name in ("config.json", "table.md", "runs.csv", "successes_vs_evaluations.png"):
+        assert (tmp_path / name).is_file(), name
+    for r in runs:
+        designs = [d for d, _ in r.pairs]
+        assert len(designs) == len(set(designs))  # distinct evaluations only
+        assert r.metrics["evaluations"] == len(designs) <= budget
+        assert 1 <= r.metrics["successes"] <= r.metrics["evaluations"]  # initial succeeds
+        assert r.metrics["best_P"] > 0
+    rl = runs[-1]
+    assert 1 <= rl.train_evaluations <= round(budget * 0.6)
+    assert rl.test_successes <= rl.test_evaluations <= budget - rl.train_evaluations
+    table = (tmp_path / "table.md").read_text().splitlines()
+    assert table[0].startswith("| method | seed | evaluations (train + test)")
+    assert len(table) == 2 + len(runs)
+    assert json.loads((tmp_path / "config.json").read_text())["budget"] == budget
+
+
+def test_rl_rollouts_are_reproducible():
+    from agents.rl import random_design_search, run_design_agent, train_design_agent
+
+    model = train_design_agent("example1", total_timesteps=64, seed=0, n_steps=32)
+    a = run_design_agent(model, "example1", 8, seed=3)
+    b = run_design_agent(model, "example1", 8, seed=3)
+    assert [d for d, _ in a] == [d for d, _ in b]
+    assert len({d for d, _ in a}) == 8
+    assert random_design_search("example1", 8, seed=1) == random_design_search(
+        "example1", 8, seed=1
+    )
+
+
+def test_train_design_agent_rejects_unknown_algo():
+    from agents.rl import train_design_agent
+
+    with pytest.raises(ValueError, match="algo must be one of"):
+        train_design_agent("example1", algo="dqn")
+
+
+def test_train_armbox_ppo_end_to_end(tmp_path):
+    from experiments.train_armbox_ppo import main
+
+    results = main(
+        ["--timesteps", "256", "--n-steps", "128", "--episodes", "2", "--out", str(tmp_path)]
+    )
+    assert (tmp_path / "results.json").is_file()
+    assert (tmp_path / "config.json").is_file()
+    assert results["timesteps"] >= 256
+    for name in ("ppo", "null_space"):
+        r = results[name]
+        assert r["episodes"] == 2
+        assert 0.0 <= r["success_rate"] <= 1.0
+    # the paper's controller completes the scene's test trajectory (the env's reference)
+    assert results["null_space"]["success_rate"] == 1.0
