@@ -198,7 +198,7 @@ def _mutated(tmp_path: Path, mutate: Any) -> Path:
 
 CASES: list[tuple[str, Any, str]] = [
     ("missing field", lambda d: d.pop("d_abort"), r"d_abort: missing required field"),
-    ("missing prim field", lambda d: d["primitive"][1].pop("vertex"), r"primitive\[1\]\.vertex"),
+    ("missing prim field", lambda d: d["primitive"][1].pop("to"), r"primitive\[1\]\.to"),
     (
         "unknown key",
         lambda d: d.update(goal_radus=3.0),
@@ -206,13 +206,13 @@ CASES: list[tuple[str, Any, str]] = [
     ),
     (
         "unknown prim key",
-        lambda d: d["primitive"][3].update(depht=5.0),
-        r"primitive\[3\]\.depht: unknown key \(did you mean 'depth'",
+        lambda d: d["primitive"][4].update(depht=5.0),
+        r"primitive\[4\]\.depht: unknown key \(did you mean 'depth'",
     ),
     ("unknown kind", lambda d: d["primitive"][0].update(kind="openin"), r"did you mean 'opening'"),
     ("wrong type", lambda d: d.update(ee_speed="fast"), r"ee_speed: expected a number"),
     ("bool number", lambda d: d.update(max_steps=True), r"max_steps: expected an integer"),
-    ("point type", lambda d: d["primitive"][3].update(at=[1.0]), r"primitive\[3\]\.at"),
+    ("point type", lambda d: d["primitive"][4].update(at=[1.0]), r"primitive\[4\]\.at"),
     ("nan", lambda d: d.update(d_abort=math.nan), r"d_abort: must be finite"),
     ("inf length", lambda d: d["initial_design"].__setitem__(1, math.inf), r"initial_design\[1\]"),
     ("neg length", lambda d: d["initial_design"].__setitem__(0, -5.0), r"initial_design\[0\]"),
@@ -231,14 +231,14 @@ CASES: list[tuple[str, Any, str]] = [
         lambda d: d["primitive"].append(
             {"kind": "wall", "from": [100.0, -10.0], "to": [100.0, 10.0]}
         ),
-        r"primitive\[4\]: wall 0 crosses or overlaps wall 0 of primitive\[1\]",
+        r"primitive\[5\]: wall 0 crosses or overlaps wall 0 of primitive\[1\]",
     ),
     (
         "collinear overlap",
         lambda d: d["primitive"].append(
             {"kind": "wall", "from": [0.0, 200.0], "to": [100.0, 200.0]}
         ),
-        r"primitive\[4\]: wall 0 crosses or overlaps",
+        r"primitive\[5\]: wall 0 crosses or overlaps",
     ),
     ("base inside", lambda d: d.update(base=[100.0, 100.0]), r"base: .* outside the enclosure"),
     (
@@ -249,17 +249,17 @@ CASES: list[tuple[str, Any, str]] = [
     (
         "two openings",
         lambda d: d["primitive"].append(dict(d["primitive"][0])),
-        r"primitive\[4\]: a scene has at most one opening",
+        r"primitive\[5\]: a scene has at most one opening",
     ),
     (
         "holds_target angle",
-        lambda d: d["primitive"][2].update(angle_deg=0),
-        r"primitive\[2\]\.angle_deg: holds_target",
+        lambda d: d["primitive"][3].update(angle_deg=0),
+        r"primitive\[3\]\.angle_deg: holds_target",
     ),
     (
         "attractor no pole",
         lambda d: d["primitive"].append({"kind": "attractor"}),
-        r"primitive\[4\]\.pole",
+        r"primitive\[5\]\.pole",
     ),
 ]
 

@@ -65,7 +65,7 @@ def test_corner_and_ledge(ex1: World) -> None:
     assert np.allclose(c.normal, r.normal)
     walls = ex1.scene.walls
     # Above the shelf: nearest is the shelf's top side; its field is the ledge's (angle 90).
-    assert walls[c.wall[2]].primitive == 3
+    assert walls[c.wall[2]].primitive == 4
     assert walls[c.wall[2]].field.angle_deg == 90.0
     assert np.allclose(c.normal[2], [0.0, 1.0])
     assert np.allclose(c.normal[3], [0.0, -1.0])

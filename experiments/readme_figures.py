@@ -1,0 +1,42 @@
+"""Regenerate the README's pictures: every shipped scene with its initial design's trajectory.
+
+Run: ``python -m experiments.readme_figures`` (writes ``docs/img/*.png``; needs the ``render``
+extra). The pictures are small PNGs committed with the README.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from armbox_gym.evaluation import evaluate_design
+from armbox_gym.render import draw_evaluation, draw_scene
+from armbox_gym.scenes import list_scenes, load_scene
+
+
+def main(out: str = "docs/img") -> list[Path]:
+    """Write one trajectory picture per shipped scene, plus example1's labelled primitives."""
+    from matplotlib.figure import Figure
+
+    folder = Path(out)
+    folder.mkdir(parents=True, exist_ok=True)
+    written = []
+    for name in list_scenes():
+        scene = load_scene(name)
+        ev = evaluate_design(scene, scene.initial_design, record=True)
+        written.append(draw_evaluation(scene, ev, folder / f"{name}.png"))
+        print(f"{name}: {ev.outcome}, S02 {ev.steps} -> {written[-1]}")
+    fig = Figure(figsize=(7.5, 5.5))
+    ax = fig.add_subplot()
+    draw_scene(load_scene("example1"), ax, labels=True)
+    ax.set_title("example1 assembled from primitives: opening, corner, ceiling, ledge")
+    path = folder / "primitives.png"
+    fig.savefig(path, dpi=90, bbox_inches="tight")
+    written.append(path)
+    return written
+
+
+if __name__ == "__main__":
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--out", default="docs/img")
+    main(parser.parse_args().out)

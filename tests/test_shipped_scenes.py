@@ -1,0 +1,95 @@
+"""The shipped scenes: they load, their initial designs succeed, and they discriminate designs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from agents.permutations import two_link_permutations
+from armbox_gym.evaluation import evaluate_design
+from armbox_gym.scenes import list_scenes, load_scene
+from armbox_gym.types import Outcome
+
+SHIPPED = list_scenes()
+
+
+def test_the_expected_scenes_are_shipped():
+    assert {"example1", "figure7", "unibody", "hyperredundant"} <= set(SHIPPED)
+
+
+@pytest.fixture(scope="module", params=SHIPPED)
+def scene(request):
+    return load_scene(request.param)
+
+
+def test_initial_design_succeeds(scene):
+    ev = evaluate_design(scene, scene.initial_design)
+    assert ev.outcome is Outcome.SUCCESS, ev.message
+    assert ev.t0 is not None
+    assert ev.t1 is not None
+    assert ev.t2 is not None
+    assert np.isfinite(ev.coar)
+
+
+def test_initial_pose_is_outside(scene):
+    from armbox_gym.kinematics import forward_kinematics
+
+    if scene.name == "figure7":
+        pytest.skip("figure7 has no enclosure to be outside of")
+    pts = forward_kinematics(scene.initial_design, scene.initial_angles, scene.base)
+    assert np.all(pts[:, 0] < 0.0)
+
+
+def test_evaluation_is_deterministic(scene):
+    a = evaluate_design(scene, scene.initial_design)
+    b = evaluate_design(scene, scene.initial_design)
+    assert a == b
+
+
+def test_a_design_too_short_is_unreachable(scene):
+    n = len(scene.initial_design)
+    short = (scene.reach_required() * 0.9 / n,) * n
+    ev = evaluate_design(scene, short)
+    assert ev.outcome is Outcome.UNREACHABLE
+    assert ev.steps == 0
+
+
+@pytest.mark.parametrize("name", ["example1", "unibody"])
+def test_some_first_permutations_succeed_and_some_fail(name):
+    scene = load_scene(name)
+    perms = two_link_permutations(scene.initial_design, 10.0)
+    assert len(perms) == 20
+    outcomes = [evaluate_design(scene, p).outcome for p in perms]
+    n_success = sum(o is Outcome.SUCCESS for o in outcomes)
+    n_failed = sum(not o.completed for o in outcomes)
+    assert n_success >= 3, outcomes
+    assert n_failed >= 3, outcomes
+
+
+def test_hyperredundant_needs_its_ten_dof():
+    scene = load_scene("hyperredundant")
+    assert len(scene.initial_design) == 10
+    assert evaluate_design(scene, scene.initial_design).outcome is Outcome.SUCCESS
+    for reduced in [(80.0, 0.0) * 5, (0.0, 80.0) * 5, (100.0,) * 4 + (0.0,) * 6]:
+        assert sum(reduced) == scene.total_length
+        ev = evaluate_design(scene, reduced)
+        assert ev.dof < 10
+        assert ev.outcome is not Outcome.SUCCESS, (reduced, ev.outcome)
+        assert not ev.completed, (reduced, ev.outcome)
+
+
+def test_links_through_a_wall_never_succeed():
+    scene = load_scene("example1")
+    # Link 2 runs from outside (-23, 50) through the opening's lower stub (x = 0, y < 45) and
+    # under the floor: the arm starts passing through a wall.
+    angles = np.radians([-30.0, 0.0, 150.0, 60.0, 60.0])
+    bad = scene.replace(initial_angles=angles)
+    from armbox_gym.kinematics import forward_kinematics
+
+    pts = forward_kinematics(bad.initial_design, bad.initial_angles, bad.base)
+    (x0, y0), (x1, y1) = pts[1], pts[2]
+    assert x0 < 0.0 < x1
+    assert 0.0 < y0 + (y1 - y0) * (0.0 - x0) / (x1 - x0) < 45.0  # crosses the lower stub
+    ev = evaluate_design(bad, bad.initial_design)
+    assert ev.outcome is not Outcome.SUCCESS, ev
+    assert not ev.completed, ev
