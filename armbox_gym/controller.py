@@ -92,8 +92,19 @@ def end_effector_velocity(
 
 @nb.njit(cache=True, fastmath=False)
 def _repel_kernel(
-    distance, wall, thickness, strength, exponent, w_t, w_n, normal, tangent, d_abort, ee_speed,
-    lam, active,
+    distance,
+    wall,
+    thickness,
+    strength,
+    exponent,
+    w_t,
+    w_n,
+    normal,
+    tangent,
+    d_abort,
+    ee_speed,
+    lam,
+    active,
 ):  # pragma: no cover - compiled
     """Eqs. (23)-(24) for every obstacle-avoidance point, in place; returns the field depth.
 
@@ -122,8 +133,6 @@ def _repel_kernel(
         lam[p, 0] = k * (w_t[j] * tangent[p, 0] + w_n[j] * normal[p, 0])
         lam[p, 1] = k * (w_t[j] * tangent[p, 1] + w_n[j] * normal[p, 1])
     return depth
-
-
 
 
 @nb.njit(cache=True, fastmath=False)

@@ -28,15 +28,16 @@ from armbox_gym.controller import NullSpaceController, _repel_kernel, end_effect
 from armbox_gym.design_space import normalize
 from armbox_gym.kinematics import _fk_kernel, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.metrics import trajectory_measures
-from armbox_gym.scene import Scene
+from armbox_gym.scene import DEFAULT_MAX_JOINT_SPEED, Scene
 from armbox_gym.types import Design, Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.world import World
 
-MAX_JOINT_SPEED = 0.25
-"""Joint speed above which a commanded velocity is "excessive" (singular), rad per step.
+MAX_JOINT_SPEED = DEFAULT_MAX_JOINT_SPEED
+"""The default joint speed limit, rad per step; each scene sets its own (``max_joint_speed``).
 
-Also the ``ArmBox-v0`` action scale. A power of two, so that scaling an action by it and back is
-exact in floating point (the baseline policy reproduces :func:`evaluate_design` bit for bit).
+Above it a commanded velocity is "excessive" (singular). It is also the ``ArmBox-v0`` action
+scale: a power of two, so that scaling an action by it and back is exact in floating point (the
+baseline policy reproduces :func:`evaluate_design` bit for bit).
 """
 
 STUCK_WINDOW = 40
@@ -99,7 +100,8 @@ class TestTrajectory:
         lengths: (n,) link lengths, cm; zero-length links are removed (a DOF less).
         angles: (n,) initial relative joint angles, rad (default: the scene's).
         record: keep the whole trajectory for :meth:`result`.
-        max_joint_speed: joint speed above which a velocity is excessive (singular), rad/step.
+        max_joint_speed: joint speed above which a velocity is excessive (singular), rad/step;
+            default the scene's.
         stop_when_stuck: end the trajectory as STUCK at a local minimum or at the scene's step
             limit. An env turns this off: there ``TimeLimit`` truncates instead.
         world: a :class:`World` of this scene with ``dof`` links to reuse (it holds no state
@@ -118,7 +120,7 @@ class TestTrajectory:
         angles: Sequence[float] | FloatArray | None = None,
         *,
         record: bool = False,
-        max_joint_speed: float = MAX_JOINT_SPEED,
+        max_joint_speed: float | None = None,
         stop_when_stuck: bool = True,
         world: World | None = None,
     ) -> None:
@@ -133,7 +135,9 @@ class TestTrajectory:
         self.lengths, self.initial_angles = reduce_design(self.design, start)
         self.n = self.lengths.size
         self.record = record
-        self.max_joint_speed = float(max_joint_speed)
+        self.max_joint_speed = float(
+            scene.max_joint_speed if max_joint_speed is None else max_joint_speed
+        )
         self.stop_when_stuck = bool(stop_when_stuck)
         if world is not None and (world.scene is not scene or world.n_links != self.n):
             raise ValueError("the shared world belongs to another scene or arm size")

@@ -395,7 +395,6 @@ def _manipulability_gradient(lengths, angles, pts, Je, grad):  # pragma: no cove
     return w
 
 
-
 @nb.njit(cache=True, fastmath=False)
 def _gradient_ascent(lengths, theta, grad, w, eta, xtol, max_iter, pts, Je):  # pragma: no cover
     """Eq. (32) in place on theta: theta += eta * grad w, eta halved while a step would lose w.

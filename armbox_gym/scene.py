@@ -93,6 +93,9 @@ REPELLING_ANGLES_DEG = (-90.0, -45.0, 0.0, 45.0, 90.0)
 MAX_LINKS = 10
 """The most links an initial design may have."""
 
+DEFAULT_MAX_JOINT_SPEED = 0.25
+"""Default ``max_joint_speed`` of a scene, rad per step (a power of two)."""
+
 _EPS = 1e-6
 """Geometric tolerance in cm (touching, collinearity, zero length)."""
 
@@ -289,6 +292,9 @@ class Scene(_ArrayEq):
         goal_radius: a goal or subgoal is reached within this distance, cm.
         max_steps: step limit of a test trajectory.
         link_radius: half thickness of the links, cm.
+        max_joint_speed: joint speed above which a commanded velocity is excessive (the
+            "singular" outcome) and the ``ArmBox-v0`` action scale, rad per step. Optional in a
+            file (default 0.25); a power of two keeps action scaling exact.
         primitives: the enclosure's primitives in file order.
         target: the target workspace.
         fields: the ``[fields]`` defaults.
@@ -309,6 +315,7 @@ class Scene(_ArrayEq):
     primitives: tuple[Primitive, ...]
     target: Target
     fields: Field
+    max_joint_speed: float = DEFAULT_MAX_JOINT_SPEED
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -383,7 +390,14 @@ class Scene(_ArrayEq):
             f"  # deg: {_toml_value(np.round(np.degrees(self.initial_angles), 6))}",
             f"initial_design = {_toml_value(self.initial_design)}",
         ]
-        for key in ("d_abort", "ee_speed", "goal_radius", "max_steps", "link_radius"):
+        for key in (
+            "d_abort",
+            "ee_speed",
+            "goal_radius",
+            "max_steps",
+            "link_radius",
+            "max_joint_speed",
+        ):
             out.append(f"{key} = {_toml_value(getattr(self, key))}")
         out += ["", "[fields]"]
         for f in dataclasses.fields(Field):
@@ -506,6 +520,7 @@ _TOP_KEYS = (
     "goal_radius",
     "max_steps",
     "link_radius",
+    "max_joint_speed",
     "fields",
     "primitive",
     "target",
@@ -743,6 +758,12 @@ def _parse(data: Any, c: _Checker, path: Path | None, source_hash: str, source: 
     goal_radius = c.number(c.get(d, "goal_radius", ""), "goal_radius", minimum=0.0, strict=True)
     max_steps = c.integer(c.get(d, "max_steps", ""), "max_steps", minimum=1)
     link_radius = c.number(c.get(d, "link_radius", ""), "link_radius", minimum=0.0)
+    max_joint_speed = c.number(
+        d.get("max_joint_speed", DEFAULT_MAX_JOINT_SPEED),
+        "max_joint_speed",
+        minimum=0.0,
+        strict=True,
+    )
     fd = c.table(c.get(d, "fields", ""), "fields")
     c.keys(fd, _FIELD_KEYS, "fields")
     defaults = _read_field(c, fd, "fields", None)
@@ -868,6 +889,7 @@ def _parse(data: Any, c: _Checker, path: Path | None, source_hash: str, source: 
         goal_radius=goal_radius,
         max_steps=max_steps,
         link_radius=link_radius,
+        max_joint_speed=max_joint_speed,
         primitives=tuple(primitives),
         target=target,
         fields=defaults,

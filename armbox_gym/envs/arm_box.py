@@ -20,7 +20,7 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 
-from armbox_gym.evaluation import APPROACH, DONE, MAX_JOINT_SPEED, TestTrajectory
+from armbox_gym.evaluation import APPROACH, DONE, TestTrajectory
 from armbox_gym.kinematics import reduce_design, validate_lengths
 from armbox_gym.scene import MAX_LINKS, Scene
 from armbox_gym.scenes import load_scene
@@ -114,7 +114,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     | `lengths`          | **list[float]** | `None`       | Link lengths, cm (None: the scene's)   |
     | `render_mode`      | **str or None** | `None`       | `"human"` or `"rgb_array"`             |
     | `pad_to`           | **int or None** | `None`       | Pad to this many links (e.g. 10), mask |
-    | `max_joint_speed`  | **float**       | `0.25`       | Joint speed of action 1, rad per step  |
+    | `max_joint_speed`  | **float**       | `None`       | Action-1 joint speed, rad/step (None: the scene's `max_joint_speed`) |
     | `progress_weight`  | **float**       | `1.0`        | w_progress, per V_e of approach        |
     | `subgoal_weight`   | **float**       | `1.0`        | w_subgoal, per pole or subgoal reached |
     | `complete_weight`  | **float**       | `10.0`       | w_complete, once on completion         |
@@ -138,7 +138,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         lengths: Sequence[float] | FloatArray | None = None,
         render_mode: str | None = None,
         pad_to: int | None = None,
-        max_joint_speed: float = MAX_JOINT_SPEED,
+        max_joint_speed: float | None = None,
         progress_weight: float = 1.0,
         subgoal_weight: float = 1.0,
         complete_weight: float = 10.0,
@@ -160,6 +160,8 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "
                 f"got {render_mode!r}"
             )
+        if max_joint_speed is None:
+            max_joint_speed = self.scene.max_joint_speed
         if not (np.isfinite(max_joint_speed) and max_joint_speed > 0):
             raise ValueError(f"max_joint_speed must be > 0 rad/step, got {max_joint_speed}")
         if not (np.isfinite(angle_noise) and angle_noise >= 0):

@@ -119,9 +119,9 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
         self.pairs = move_pairs(self.n)
         self.action_space = spaces.Discrete(len(self.pairs))
         size = self.n + len(OUTCOMES) + 5
-        high = np.concatenate(
-            [np.ones(self.n + len(OUTCOMES)), np.full(5, MEASURE_CAP)]
-        ).astype(np.float32)
+        high = np.concatenate([np.ones(self.n + len(OUTCOMES)), np.full(5, MEASURE_CAP)]).astype(
+            np.float32
+        )
         self.observation_space = spaces.Box(np.zeros(size, np.float32), high, dtype=np.float32)
         initial = evaluate_design_cached(self.scene, self.scene.initial_design)
         if initial.outcome is not Outcome.SUCCESS:
