@@ -154,6 +154,7 @@ class TestTrajectory:
         self._lam = np.zeros((n_obs, 2))
         self._active = np.zeros(n_obs, dtype=np.bool_)
         self.targets = np.vstack([scene.route, scene.target.subgoals()])
+        self._target_rows = [tuple(t) for t in self.targets.tolist()]
         self.first_subgoal = len(scene.route)
         self.reset()
 
@@ -201,6 +202,7 @@ class TestTrajectory:
     def _update_pose(self) -> None:
         base = self.scene.base
         _fk_kernel(self.lengths, self.angles, float(base[0]), float(base[1]), self.points)
+        self._ee = (float(self.points[-1, 0]), float(self.points[-1, 1]))
         self.world.set_pose(self.points)
         # Obstacle-avoidance points are the joints from the third on (points 2..n-1); the end
         # effector (point n) is queried in the same call, for the crash test only.
@@ -241,8 +243,9 @@ class TestTrajectory:
 
     def target_distance(self) -> float:
         """Distance of the end effector to the current target, cm."""
-        d = self.target - self.end_effector
-        return math.hypot(d[0], d[1])
+        tx, ty = self._target_rows[min(self.target_index, len(self._target_rows) - 1)]
+        ex, ey = self._ee
+        return math.hypot(tx - ex, ty - ey)
 
     def _skip_reached(self) -> int:
         """Advance past every target already within the goal radius; returns how many."""
@@ -334,15 +337,16 @@ class TestTrajectory:
         # Crash: an obstacle-avoidance point within d_ABORT; the end effector too (it is the
         # tool: driving it into a wall is no success either).
         clear = self.clearance.distance
-        if np.any(clear < self.scene.d_abort) or self.ee_clearance < self.scene.d_abort:
+        nearest = float(clear.min()) if clear.size else math.inf
+        if nearest < self.scene.d_abort or self.ee_clearance < self.scene.d_abort:
             which = (
                 f"joint {int(np.argmin(clear)) + 3}"
-                if clear.size and clear.min() < self.scene.d_abort
+                if nearest < self.scene.d_abort
                 else "end effector"
             )
             self.events.append((self.steps, "crash", which))
             return self._finish(Outcome.CRASH, f"{which} within d_ABORT", coar, w, depth)
-        hit = bool(np.any(self.world.link_contacts()))
+        hit = bool(self.world.link_contacts().any())
         if hit:
             self.minor_hits += 1
             self.events.append((self.steps, "minor_hit", "a link touched the enclosure"))
@@ -474,7 +478,7 @@ def design_max_manipulability(lengths: tuple[float, ...]) -> float:
     return max_manipulability(np.array(lengths))[0]
 
 
-def check_reachable(scene: Scene, lengths: Sequence[float]) -> str | None:
+def check_reachable(scene: Scene, lengths: Sequence[float] | FloatArray) -> str | None:
     """Why a design cannot reach the scene's task (a position singularity), or None."""
     total = float(np.sum(lengths))
     need = scene.reach_required()

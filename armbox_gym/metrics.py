@@ -70,7 +70,10 @@ def trajectory_measures(
     steps = t2 - t0
     r02 = float(np.sum(np.abs(np.diff(angles[t0 : t2 + 1], axis=0))))  # eq. (27)
     coar02 = float(np.mean(coar[t0:t2])) if steps else 0.0  # eq. (26)
-    w12 = float(np.mean(manipulability[t1:t2])) if t2 > t1 else float(manipulability[t1 - 1])
+    if t2 > t1:
+        w12 = float(np.mean(manipulability[t1:t2]))
+    else:  # the task was done on reaching the workspace: the pose of that moment
+        w12 = float(manipulability[max(t1 - 1, 0)]) if len(manipulability) else 0.0
     return TrajectoryMeasures(
         steps=steps,
         joint_displacement=r02,

@@ -214,16 +214,17 @@ def test_unreachable_is_a_failure() -> None:
     assert reward == -3.0
 
 
-def test_minor_hit_reward_if_one_is_found() -> None:
-    """A minor hit earns minor_hit_reward (if one of the initial design's moves is one)."""
+def test_minor_hit_reward() -> None:
+    """A minor hit earns minor_hit_reward: from a design next to one, move onto it."""
     env = ArmBoxDesignEnv("example1", minor_hit_reward=-0.25)
+    parent = [100.0, 110.0, 75.0, 50.0, 60.0]
     for a in range(len(PAIRS)):
-        env.reset()
+        env.reset(options={"design": parent})
         _, reward, _, _, info = env.step(a)
         if info["outcome"] == "minor_hit":
             assert reward == -0.25
             return
-    pytest.skip("no single move of example1's initial design is a minor hit")
+    pytest.fail(f"no move from {parent} is a minor hit in example1 any more: pick another")
 
 
 # --------------------------------------------------------------------------- the cache

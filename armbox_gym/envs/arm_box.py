@@ -114,7 +114,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     | `lengths`          | **list[float]** | `None`       | Link lengths, cm (None: the scene's)   |
     | `render_mode`      | **str or None** | `None`       | `"human"` or `"rgb_array"`             |
     | `pad_to`           | **int or None** | `None`       | Pad to this many links (e.g. 10), mask |
-    | `max_joint_speed`  | **float**       | `None`       | Action-1 joint speed, rad/step (None: the scene's `max_joint_speed`) |
+    | `max_joint_speed`  | **float**       | `None`       | Action 1 in rad/step (None: scene)   |
     | `progress_weight`  | **float**       | `1.0`        | w_progress, per V_e of approach        |
     | `subgoal_weight`   | **float**       | `1.0`        | w_subgoal, per pole or subgoal reached |
     | `complete_weight`  | **float**       | `10.0`       | w_complete, once on completion         |

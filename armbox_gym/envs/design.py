@@ -48,7 +48,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
     |---|---|---|
     | 0..n-1 | link length / total length | [0, 1] |
     | n..n+5 | one-hot outcome of the last evaluation, in the order of ``Outcome`` | {0, 1} |
-    | n+6.. | last S02, R02, COAR02, normalised manipulability, DOF, each divided by the initial design's (0 if not measured) | [0, 5] |
+    | n+6.. | last S02, R02, COAR02, ŵ12, DOF over the initial design's (0: unmeasured) | [0, 5] |
 
     ## Rewards
     Eq. (25) cannot be normalised by a finished search's maxima inside an episode, so the
