@@ -59,7 +59,11 @@ def bench(cfg: BenchConfig) -> list[tuple[str, str, float]]:
     """(env label, policy, steps per second) rows."""
     rows: list[tuple[str, str, float]] = []
     for env_id in cfg.others:
-        env = gym.make(env_id)
+        try:
+            env = gym.make(env_id)
+        except gym.error.DependencyNotInstalled as exc:  # Reacher-v5 needs gymnasium[mujoco]
+            print(f"skipping {env_id}: {exc}")
+            continue
         rows.append(
             (env_id, "random", time_env(env, lambda _o, e=env: e.action_space.sample(), cfg))
         )
