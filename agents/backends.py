@@ -19,6 +19,7 @@ resumable.
 from __future__ import annotations
 
 import functools
+import itertools
 import os
 import signal
 from collections import deque
@@ -218,7 +219,7 @@ class ProcessPoolBackend(Backend):
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
         """See :meth:`Backend.map` (``Pool.imap``, one design per task, ordered)."""
         pool = self._started()
-        yield from pool.imap(_call, ((evaluator, tuple(d)) for d in designs), chunksize=1)
+        yield from pool.imap(_call, ((evaluator, tuple(d)) for d in designs), chunksize=4)
 
     def close(self) -> None:
         """Terminate the worker processes (results not yet yielded are discarded)."""
@@ -231,8 +232,8 @@ class ProcessPoolBackend(Backend):
         return f"ProcessPoolBackend(workers={self.workers})"
 
 
-def _ray_call(evaluator: Evaluator, design: Design) -> Evaluation:
-    return evaluator(design)
+def _ray_call(evaluator: Evaluator, designs: list[Design]) -> list[Evaluation]:
+    return [evaluator(d) for d in designs]
 
 
 class RayBackend(Backend):
@@ -248,6 +249,9 @@ class RayBackend(Backend):
         num_cpus: CPUs for a local instance; None lets Ray detect them. Not allowed together
             with ``address`` (a cluster's size is set where it was started).
         max_in_flight: outstanding tasks; None for twice the cluster's CPUs.
+        chunk: designs per Ray task. A task costs about a millisecond of scheduling, about
+            what one evaluation takes, so several designs share one; results still come back
+            (and are committed) in submission order, a chunk at a time.
 
     Raises:
         ImportError: if ray is not installed (on first use).
@@ -261,12 +265,16 @@ class RayBackend(Backend):
         address: str | None = None,
         num_cpus: int | None = None,
         max_in_flight: int | None = None,
+        chunk: int = 8,
     ) -> None:
         if address is not None and num_cpus is not None:
             raise ValueError("num_cpus applies to a local Ray instance; omit it with address")
+        if chunk < 1:
+            raise ValueError(f"chunk must be >= 1 design per task, got {chunk}")
         self.address = address
         self.num_cpus = num_cpus
         self.max_in_flight = max_in_flight
+        self.chunk = int(chunk)
         self._started_ray = False
         self._remote: Any = None
 
@@ -300,13 +308,13 @@ class RayBackend(Backend):
         try:
             while True:
                 while len(pending) < window:
-                    design = next(todo, None)
-                    if design is None:
+                    batch = [tuple(d) for d in itertools.islice(todo, self.chunk)]
+                    if not batch:
                         break
-                    pending.append(self._remote.remote(evaluator_ref, tuple(design)))
+                    pending.append(self._remote.remote(evaluator_ref, batch))
                 if not pending:
                     return
-                yield ray.get(pending.popleft())
+                yield from ray.get(pending.popleft())
         finally:
             for ref in pending:  # interrupted or closed early: drop the remaining tasks
                 ray.cancel(ref)

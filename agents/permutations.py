@@ -14,6 +14,7 @@ from armbox_gym.types import Design
 
 __all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
 
+
 def dof(design: Design) -> int:
     """Degrees of freedom of a design: the number of non-zero links.
 
