@@ -197,6 +197,9 @@ class TestTrajectory:
         if self.scene.gate is None:  # no opening: the arm starts inside the enclosure
             self.t0 = 0
             self.events.append((0, "t0", "no opening: starts inside"))
+        elif self.scene.beyond_gate(self._ee):  # this design's initial pose already reaches in
+            self.t0 = 0
+            self.events.append((0, "t0", "the end effector starts inside the enclosure"))
         self._skip_reached()
 
     def _update_pose(self) -> None:
@@ -316,7 +319,6 @@ class TestTrajectory:
             return self._finish(Outcome.SINGULAR, why, 0.0, 0.0)
         coar, w = self.controller.coar_of(self.angles, theta_dot)
         before = self.target_distance()
-        prev_ee = self.end_effector.copy()
         self.angles = self.angles + theta_dot
         self._update_pose()
         self._angles_log.append(self.angles.copy())
@@ -326,7 +328,7 @@ class TestTrajectory:
             self._points_log.append(self.points.copy())
             self._target_log.append(self.target.copy())
         self.steps += 1
-        if self.t0 is None and self.scene.crossed_gate(prev_ee, self.end_effector):
+        if self.t0 is None and self.scene.beyond_gate(self._ee):
             self.t0 = self.steps
             self.events.append((self.steps, "t0", "entered the enclosure"))
         progress = before - self.target_distance()

@@ -361,6 +361,20 @@ class Scene(_ArrayEq):
             return False
         return _crosses_gate(gate, self.base, np.asarray(p_prev), np.asarray(p_new))
 
+    def beyond_gate(self, p: FloatArray | tuple[float, float]) -> bool:
+        """Whether point p is strictly on the enclosure's side of the gate line (not the base's).
+
+        The test trajectory's t0 is the first pose whose end effector is beyond the gate: it
+        entered through the opening, or (for a design whose initial pose already reaches in)
+        started inside. Always False without an opening.
+        """
+        gate = self.gate
+        if gate is None:
+            return False
+        a, b = gate[0], gate[1]
+        outer = _side(a, b, self.base)
+        return outer * _side(a, b, np.asarray(p, dtype=np.float64)) < 0.0
+
     def replace(self, **changes: Any) -> Scene:
         """A modified, re-validated copy (``path=None``; ``source_hash`` of its TOML text).
 

@@ -93,3 +93,28 @@ def test_links_through_a_wall_never_succeed():
     ev = evaluate_design(bad, bad.initial_design)
     assert ev.outcome is not Outcome.SUCCESS, ev
     assert not ev.completed, ev
+
+
+def test_a_design_that_starts_inside_is_measured_from_step_zero() -> None:
+    """A design whose initial pose already puts the end effector inside has t0 = 0 and finite
+    measures when it completes (found by the Example 2 search: a 230 cm first link)."""
+    scene = load_scene("unibody")
+    design = (230.0, 80.0, 15.0, 30.0, 40.0)
+    ev = evaluate_design(scene, design)
+    assert ev.t0 == 0
+    if ev.completed:
+        assert np.isfinite([ev.coar, ev.joint_displacement, ev.manipulability]).all()
+        assert ev.steps == ev.t2
+
+
+def test_completed_designs_always_have_finite_measures() -> None:
+    scene = load_scene("unibody")
+    for design in [
+        (230.0, 80.0, 15.0, 30.0, 40.0),
+        (210.0, 70.0, 45.0, 50.0, 20.0),
+        scene.initial_design,
+    ]:
+        ev = evaluate_design(scene, design)
+        if ev.completed:
+            assert None not in (ev.t0, ev.t1, ev.t2)
+            assert np.isfinite([ev.coar, ev.joint_displacement, ev.manipulability]).all()
