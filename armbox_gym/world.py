@@ -146,6 +146,9 @@ class World:
             self._cp_filter = tuple(self.wall_filter)
             self._info = _ffi.new("cpPointQueryInfo *")
             self._cp_index = {s._shape: i for s, i in self.wall_index.items()}
+            self._cp_live = [(i, shape._shape) for i, shape in self._live]
+            self._set_ends = _lib.cpSegmentShapeSetEndpoints
+            self._reindex = _lib.cpSpaceReindexShape
         self.space.reindex_static()
 
     @property
@@ -160,6 +163,12 @@ class World:
             points: (n+1, 2) base, joint and end-effector positions, cm.
         """
         pts = np.asarray(points, dtype=np.float64).tolist()
+        if self._fast:  # the same two Chipmunk calls as pymunk's wrappers, without them
+            set_ends, reindex_cp, space = self._set_ends, self._reindex, self._cp_space
+            for i, cp_shape in self._cp_live:
+                set_ends(cp_shape, pts[i], pts[i + 1])
+                reindex_cp(space, cp_shape)
+            return
         reindex = self.space.reindex_shape
         for i, shape in self._live:
             shape.unsafe_set_endpoints(pts[i], pts[i + 1])
