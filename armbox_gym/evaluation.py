@@ -209,7 +209,7 @@ class TestTrajectory:
         self.world.set_pose(self.points)
         # Obstacle-avoidance points are the joints from the third on (points 2..n-1); the end
         # effector (point n) is queried in the same call, for the crash test only.
-        c = self.world.clearance(self.points[2:])
+        c = self.world.clearance(self.points[min(2, self.n) :])  # n = 1: the end effector only
         self.ee_clearance = float(c.distance[-1])
         self.clearance = PointClearance(c.distance[:-1], c.normal[:-1], c.tangent[:-1], c.wall[:-1])
         # Eqs. (23)-(24) at this pose, once: the baseline's repelling and the env's penalty.
