@@ -118,3 +118,32 @@ def test_completed_designs_always_have_finite_measures() -> None:
         if ev.completed:
             assert None not in (ev.t0, ev.t1, ev.t2)
             assert np.isfinite([ev.coar, ev.joint_displacement, ev.manipulability]).all()
+
+
+@pytest.mark.parametrize("name", ["example1", "unibody", "hyperredundant"])
+def test_random_designs_never_raise_and_completed_ones_are_measured(name: str) -> None:
+    """Any non-negative design (zeros remove DOF) ends in an outcome, never an exception."""
+    from hypothesis import HealthCheck, given, settings
+    from hypothesis import strategies as st
+
+    scene = load_scene(name)
+    n = len(scene.initial_design)
+    total = sum(scene.initial_design)
+
+    @settings(
+        max_examples=25,
+        deadline=None,
+        derandomize=True,
+        suppress_health_check=[HealthCheck.too_slow],
+    )
+    @given(st.lists(st.integers(0, 20), min_size=n, max_size=n).filter(any))
+    def check(weights: list[int]) -> None:
+        design = tuple(total * w / sum(weights) for w in weights)
+        ev = evaluate_design(scene, design)
+        assert isinstance(ev.outcome, Outcome)
+        if ev.completed:
+            assert None not in (ev.t0, ev.t1, ev.t2)
+            assert np.isfinite([ev.coar, ev.joint_displacement, ev.manipulability]).all()
+            assert 0.0 <= ev.manipulability <= 1.0 + 1e-9
+
+    check()
