@@ -213,8 +213,19 @@ def _step_kernel(
 
 @nb.njit(cache=True, fastmath=False)
 def _coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover - compiled
-    """COAR of an applied joint velocity: ||(I - J^# J) theta_dot|| / ||J^# J theta_dot||."""
+    """COAR of an applied joint velocity: ||(I - J^# J) theta_dot|| / ||J^# J theta_dot||.
+
+    Returns (coar, w, fastest): also the manipulability at ``angles`` and max_i |theta_dot_i|
+    (inf if any entry is not finite).
+    """
     n = lengths.shape[0]
+    fastest = 0.0
+    for i in range(n):
+        v = abs(theta_dot[i])
+        if not v < math.inf:  # NaN or inf
+            return math.nan, math.nan, math.inf
+        if v > fastest:
+            fastest = v
     _fk_kernel(lengths, angles, 0.0, 0.0, pts)
     _jacobian_kernel(pts, n, Jp)
     _pinv_kernel(Jp, Jinv)
@@ -233,7 +244,7 @@ def _coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover
     a, b, c = _gram(Jp)
     w = math.sqrt(max(a * c - b * b, 0.0))
     coar = math.sqrt(q2 / r2) if r2 > 0.0 else 0.0
-    return coar, w
+    return coar, w, fastest
 
 
 # --------------------------------------------------------------------------- public API
@@ -406,15 +417,18 @@ class NullSpaceController:
         exactly the sum of eq. (22), so this equals the controller's own COAR; it also scores a
         learned policy's actions on the same scale.
         """
-        coar, w = _coar_kernel(
-            self.lengths,
-            _f64(angles),
-            _f64(theta_dot),
-            self._pts,
-            self._Jp,
-            self._Jinv,
+        coar, w, _ = self.measure(angles, theta_dot)
+        return coar, w
+
+    def measure(self, angles: FloatArray, theta_dot: FloatArray) -> tuple[float, float, float]:
+        """(COAR, w, max_i |theta_dot_i|) of a joint velocity in one compiled pass.
+
+        The last is inf when an entry is not finite (then COAR and w are NaN).
+        """
+        coar, w, fastest = _coar_kernel(
+            self.lengths, _f64(angles), _f64(theta_dot), self._pts, self._Jp, self._Jinv
         )
-        return float(coar), float(w)
+        return float(coar), float(w), float(fastest)
 
 
 def controller_step(

@@ -309,15 +309,18 @@ class TestTrajectory:
         if self.outcome is not None:
             raise RuntimeError(f"the test trajectory has ended ({self.outcome}); reset it")
         theta_dot = np.asarray(theta_dot, dtype=np.float64)
-        fastest = float(np.max(np.abs(theta_dot)))
-        if not fastest <= self.max_joint_speed:  # also catches NaN
+        if theta_dot.shape != self.angles.shape:
+            raise ValueError(
+                f"theta_dot must have shape {self.angles.shape}, got {theta_dot.shape}"
+            )
+        coar, w, fastest = self.controller.measure(self.angles, theta_dot)
+        if not fastest <= self.max_joint_speed:
             why = (
                 f"excessive joint velocity {fastest:.3f} rad/step"
                 if math.isfinite(fastest)
                 else "non-finite joint velocity"
             )
             return self._finish(Outcome.SINGULAR, why, 0.0, 0.0)
-        coar, w = self.controller.coar_of(self.angles, theta_dot)
         before = self.target_distance()
         self.angles = self.angles + theta_dot
         self._update_pose()
