@@ -33,6 +33,10 @@ def main(out: str = "docs/img") -> list[Path]:
     path = folder / "primitives.png"
     fig.savefig(path, dpi=90, bbox_inches="tight")
     written.append(path)
+    for png in written:  # a 256-colour palette keeps the committed pictures small
+        from PIL import Image
+
+        Image.open(png).convert("RGB").quantize(256).save(png, optimize=True)
     return written
 
 
