@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 from functools import lru_cache
 from typing import NamedTuple
 
@@ -66,9 +65,8 @@ class PointClearance(NamedTuple):
     wall: np.ndarray
 
 
-@dataclass(frozen=True)
-class StepReport:
-    """What happened in one :meth:`TestTrajectory.step`.
+class StepReport(NamedTuple):
+    """What happened in one :meth:`TestTrajectory.step` (an immutable record).
 
     Attributes:
         outcome: the final outcome if the trajectory ended this step, else None.

@@ -11,6 +11,7 @@ Units: cm, rad, control steps.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -233,7 +234,9 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         a = np.asarray(action, dtype=np.float64)
         if a.shape != self.action_space.shape:
             raise ValueError(f"action must have shape {self.action_space.shape}, got {a.shape}")
-        if not np.all(np.isfinite(a)):
+        # One scalar test in the common case: a sum of finite entries is finite (or overflows,
+        # which the elementwise test then clears).
+        if not math.isfinite(sum(a.tolist())) and not np.all(np.isfinite(a)):
             raise ValueError(f"action must be finite, got {a}")
         return np.minimum(np.maximum(a[self.live_slots], -1.0), 1.0) * self.max_joint_speed
 
@@ -367,10 +370,11 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         self.live_slots = live
         pts = live[2:]  # obstacle-avoidance points: joints 2..dof-1 of the reduced arm
         self._inv_total = 1.0 / float(np.sum(self.task.lengths))
-        self._sin_idx, self._cos_idx = live, n + live
-        self._clear_idx = 2 * n + 2 + pts
-        self._normal_x_idx = 3 * n + 2 + 2 * pts
-        self._normal_y_idx = self._normal_x_idx + 1
+        self._sin_idx, self._cos_idx = _index(live), _index(n + live)
+        self._clear_idx = _index(2 * n + 2 + pts)
+        self._normal_x_idx = _index(3 * n + 2 + 2 * pts)
+        self._normal_y_idx = _index(3 * n + 3 + 2 * pts)
+        self._has_clearance = pts.size > 0
         template = np.zeros(self._obs_size, dtype=np.float32)
         template[2 * n + 2 : 3 * n + 2] = CLEARANCE_CLIP
         template[5 * n + 5 + live] = self.task.lengths * self._inv_total
@@ -387,7 +391,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         ee, target, inv = task.points[-1], task.target, self._inv_total
         obs[2 * n] = min(max((ee[0] - target[0]) * inv, -EE_CLIP), EE_CLIP)
         obs[2 * n + 1] = min(max((ee[1] - target[1]) * inv, -EE_CLIP), EE_CLIP)
-        if self._clear_idx.size:
+        if self._has_clearance:
             c = task.clearance
             # A point with no wall in range has wall -1 (sentinel thickness 1), distance inf
             # and a zero normal (World.clearance), so it reads CLEARANCE_CLIP and (0, 0).
@@ -431,6 +435,15 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         state = self.__dict__.copy()
         state["_renderer"] = None
         return state
+
+
+def _index(positions: np.ndarray) -> slice | np.ndarray:
+    """An arithmetic progression of indices as a slice (cheaper to assign through), else as is."""
+    if positions.size >= 2:
+        step = int(positions[1] - positions[0])
+        if step > 0 and np.array_equal(np.diff(positions), np.full(positions.size - 1, step)):
+            return slice(int(positions[0]), int(positions[-1]) + 1, step)
+    return positions
 
 
 def make_arm_box(**kwargs: Any) -> TimeLimit:
