@@ -368,12 +368,24 @@ class Scene(_ArrayEq):
         entered through the opening, or (for a design whose initial pose already reaches in)
         started inside. Always False without an opening.
         """
+        frame = self._gate_frame
+        if frame is None:
+            return False
+        ax, ay, nx, ny = frame
+        return (float(p[0]) - ax) * nx + (float(p[1]) - ay) * ny > 0.0
+
+    @cached_property
+    def _gate_frame(self) -> tuple[float, float, float, float] | None:
+        """(ax, ay, nx, ny): a point on the gate line and its normal pointing away from the base."""
         gate = self.gate
         if gate is None:
-            return False
+            return None
         a, b = gate[0], gate[1]
-        outer = _side(a, b, self.base)
-        return outer * _side(a, b, np.asarray(p, dtype=np.float64)) < 0.0
+        d = b - a
+        normal = np.array([-d[1], d[0]]) / float(np.hypot(d[0], d[1]))
+        if float(np.dot(self.base - a, normal)) > 0.0:
+            normal = -normal
+        return float(a[0]), float(a[1]), float(normal[0]), float(normal[1])
 
     def replace(self, **changes: Any) -> Scene:
         """A modified, re-validated copy (``path=None``; ``source_hash`` of its TOML text).
