@@ -1,0 +1,56 @@
+"""The test trajectory's per-step pieces against the scene's own definitions."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from armbox_gym.controller import repelling_speed
+from armbox_gym.evaluation import TestTrajectory, evaluate_design
+from armbox_gym.scenes import load_scene
+
+
+def test_repelling_velocities_are_eqs_23_24_of_each_points_wall() -> None:
+    """Along example1's trajectory, Lambda_dot of every obstacle-avoidance point is
+    K_j(d) * u_j of the wall pymunk says is nearest, from the scene's Field of that wall."""
+    scene = load_scene("example1")
+    task = TestTrajectory(scene, scene.initial_design)
+    checked = 0
+    while not task.done:
+        lam, active = task.repelling_velocities()
+        c = task.clearance
+        for p in range(len(c.distance)):
+            if (
+                c.wall[p] < 0
+                or c.distance[p] > scene.d_abort + scene.walls[c.wall[p]].field.thickness
+            ):
+                assert not active[p]
+                np.testing.assert_array_equal(lam[p], 0.0)
+                continue
+            f = scene.walls[c.wall[p]].field
+            k = repelling_speed(
+                c.distance[p], f.thickness, f.strength, f.exponent, scene.d_abort, scene.ee_speed
+            )
+            np.testing.assert_allclose(
+                lam[p], k * f.direction(c.tangent[p], c.normal[p]), atol=1e-12
+            )
+            assert active[p]
+            checked += 1
+        task.step(task.baseline_velocity())
+    assert checked > 20  # the trajectory really goes through repelling fields
+
+
+def test_recorded_trajectory_is_consistent_with_the_measures() -> None:
+    """R02 and S02 recomputed from the recorded angles and event steps (eq. 27)."""
+    scene = load_scene("unibody")
+    ev = evaluate_design(scene, scene.initial_design, record=True)
+    tr = ev.trajectory
+    assert tr is not None
+    assert ev.completed
+    assert ev.steps == ev.t2 - ev.t0
+    r02 = np.abs(np.diff(tr.angles[ev.t0 : ev.t2 + 1], axis=0)).sum()
+    assert np.isclose(ev.joint_displacement, r02)
+    assert np.isclose(ev.coar, tr.coar[ev.t0 : ev.t2].mean())
+    kinds = [e[1] for e in tr.events]
+    assert kinds.index("t0") < kinds.index("t1") < kinds.index("t2")
+    # the end effector ends on the last subgoal
+    assert np.linalg.norm(tr.points[-1, -1] - scene.target.subgoals()[-1]) <= scene.goal_radius
