@@ -416,14 +416,7 @@ class Scene(_ArrayEq):
             f"  # deg: {_toml_value(np.round(np.degrees(self.initial_angles), 6))}",
             f"initial_design = {_toml_value(self.initial_design)}",
         ]
-        for key in (
-            "d_abort",
-            "ee_speed",
-            "goal_radius",
-            "max_steps",
-            "link_radius",
-            "max_joint_speed",
-        ):
+        for key in _SCALAR_KEYS:
             out.append(f"{key} = {_toml_value(getattr(self, key))}")
         out += ["", "[fields]"]
         for f in dataclasses.fields(Field):
@@ -534,6 +527,15 @@ _GEOMETRY: dict[str, tuple[str, ...]] = {
     "ledge": ("at", "direction", "depth", "shelf_thickness"),
     "attractor": (),
 }
+_SCALAR_KEYS = (
+    "d_abort",
+    "ee_speed",
+    "goal_radius",
+    "max_steps",
+    "link_radius",
+    "max_joint_speed",
+)
+"""The scene's scalar settings, in file order (read and written by the same list)."""
 _TOP_KEYS = (
     "name",
     "description",
@@ -541,12 +543,7 @@ _TOP_KEYS = (
     "initial_angles_deg",
     "initial_angles",
     "initial_design",
-    "d_abort",
-    "ee_speed",
-    "goal_radius",
-    "max_steps",
-    "link_radius",
-    "max_joint_speed",
+    *_SCALAR_KEYS,
     "fields",
     "primitive",
     "target",
