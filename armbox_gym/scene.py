@@ -349,18 +349,6 @@ class Scene(_ArrayEq):
         pts = np.vstack([self.route, self.target.path])
         return float(np.max(np.hypot(*(pts - self.base).T)))
 
-    def crossed_gate(self, p_prev: FloatArray, p_new: FloatArray) -> bool:
-        """Whether a point moving p_prev -> p_new crossed the gate from outside to inside.
-
-        Outside is the base's side of the gate line (a point on the line counts as outside);
-        the move must end strictly inside and cross the line within the gate segment.
-        Always False without an opening.
-        """
-        gate = self.gate
-        if gate is None:
-            return False
-        return _crosses_gate(gate, self.base, np.asarray(p_prev), np.asarray(p_new))
-
     def beyond_gate(self, p: FloatArray | tuple[float, float]) -> bool:
         """Whether point p is strictly on the enclosure's side of the gate line (not the base's).
 
@@ -468,19 +456,6 @@ def _side(a: FloatArray, b: FloatArray, p: FloatArray) -> float:
     """Signed distance of p from the line a -> b (positive to the left)."""
     d = b - a
     return _cross(d, p - a) / float(np.hypot(d[0], d[1]))
-
-
-def _crosses_gate(gate: FloatArray, base: FloatArray, p0: FloatArray, p1: FloatArray) -> bool:
-    a, b = gate[0], gate[1]
-    outer = 1.0 if _side(a, b, base) > 0 else -1.0
-    s0 = outer * _side(a, b, p0)
-    s1 = outer * _side(a, b, p1)
-    if not (s0 >= 0.0 > s1):
-        return False
-    x = p0 + (p1 - p0) * (s0 / (s0 - s1))  # where the move crosses the gate line
-    d = b - a
-    t = float(np.dot(x - a, d) / np.dot(d, d))
-    return 0.0 <= t <= 1.0
 
 
 def segments_conflict(a1: FloatArray, b1: FloatArray, a2: FloatArray, b2: FloatArray) -> bool:

@@ -306,10 +306,6 @@ class World:
                     break
         return out
 
-    def crossed_gate(self, p_prev: FloatArray, p_new: FloatArray) -> bool:
-        """Whether a point moving p_prev -> p_new entered through the gate (see Scene)."""
-        return self.scene.crossed_gate(p_prev, p_new)
-
 
 _MISS = (np.inf, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0, -1.0)
 

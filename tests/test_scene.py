@@ -92,12 +92,12 @@ def test_shipped_scene_loads_and_is_sensible(name: str) -> None:
         gate = s.gate
         assert gate is not None
         assert gate.shape == (2, 2)
-        # The opening's default pole (first on the route) is inside: crossing to it counts.
-        assert s.crossed_gate(s.base, s.route[0])
-        assert not s.crossed_gate(s.route[0], s.base)
+        # The opening's default pole (first on the route) is beyond the gate, the base is not.
+        assert s.beyond_gate(s.route[0])
+        assert not s.beyond_gate(s.base)
     else:
         assert s.gate is None
-        assert not s.crossed_gate(s.base, s.target.path[0])
+        assert not s.beyond_gate(s.target.path[0])
     assert load_scene(s) is s
 
 

@@ -218,11 +218,12 @@ def test_determinism() -> None:
     assert out[0] == out[1]
 
 
-def test_crossed_gate(ex1: World) -> None:
-    assert ex1.crossed_gate(np.array([-5.0, 100.0]), np.array([5.0, 100.0]))
-    assert not ex1.crossed_gate(np.array([5.0, 100.0]), np.array([-5.0, 100.0]))
-    assert not ex1.crossed_gate(np.array([-5.0, 20.0]), np.array([5.0, 20.0]))  # through a stub
-    assert not ex1.crossed_gate(np.array([-5.0, 100.0]), np.array([-1.0, 100.0]))
+def test_beyond_gate(ex1: World) -> None:
+    scene = ex1.scene
+    assert scene.beyond_gate((5.0, 100.0))  # just inside the opening
+    assert scene.beyond_gate((100.0, 300.0))  # the far side of the gate line, wherever
+    assert not scene.beyond_gate((-5.0, 100.0))
+    assert not scene.beyond_gate((0.0, 100.0))  # on the line counts as outside
 
 
 @pytest.mark.parametrize("name", list_scenes())
