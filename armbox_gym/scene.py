@@ -15,8 +15,9 @@ Primitives (paper section 3, Fig. 8), each a piece of enclosure made of wall seg
 ``opening``
     The gap the arm enters through: ``from`` and ``to`` are the ends of the gap, ``stub``
     (cm, >= 0) the length of the wall stub on each side, on the same line. The gap segment
-    ``from`` -> ``to`` is the *gate*: the end effector crossing it inward is t0. Its default pole
-    lies ``pole_depth`` cm (default a quarter of the gap width) inside the gap's midpoint.
+    ``from`` -> ``to`` is the *gate*: the end effector's first pose beyond its line is t0.
+    Its default pole lies ``pole_depth`` cm (default a quarter of the gap width) inside the
+    gap's midpoint.
 ``corner``
     Two walls ``from`` -> ``vertex`` -> ``to``.
 ``ledge``
