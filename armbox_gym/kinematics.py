@@ -464,7 +464,7 @@ def max_manipulability(
         (w_max in cm^2, the angles (of the reduced arm) at which it is reached).
 
     >>> w, th = max_manipulability([2.0, 3.0])
-    >>> round(w, 9), round(abs(th[1]), 6)  # L1*L2 at theta2 = 90 degrees
+    >>> round(w, 9), round(float(abs(th[1])), 6)  # L1*L2 at theta2 = 90 degrees
     (6.0, 1.570796)
     """
     lengths_a = validate_lengths(lengths)
