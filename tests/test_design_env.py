@@ -373,3 +373,31 @@ def test_maskable_ppo_short_run() -> None:
     masks = get_action_masks(env)
     action, _ = model.predict(obs, action_masks=masks, deterministic=True)
     assert masks[int(action)]
+
+
+def test_docstring_sections_and_argument_table_match_the_signature() -> None:
+    import ast
+    import inspect
+    import re
+
+    doc = inspect.getdoc(ArmBoxDesignEnv) or ""
+    assert re.findall(r"^## (.+)$", doc, re.M) == [
+        "Description",
+        "Action Space",
+        "Observation Space",
+        "Rewards",
+        "Starting State",
+        "Episode End",
+        "Arguments",
+        "Version History",
+    ]
+    section = doc.split("## Arguments", 1)[1].split("## ", 1)[0]
+    rows = dict(re.findall(r"^\|\s*``(\w+)``\s*\|\s*``([^`]*)``\s*\|", section, re.M))
+    params = {
+        name: p.default
+        for name, p in inspect.signature(ArmBoxDesignEnv.__init__).parameters.items()
+        if name != "self"
+    }
+    assert list(rows) == list(params)
+    for name, default in params.items():
+        assert ast.literal_eval(rows[name]) == default, name
