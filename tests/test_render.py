@@ -20,7 +20,8 @@ import numpy as np
 import pytest
 
 from armbox_gym.kinematics import forward_kinematics
-from armbox_gym.scene import Scene, read_scene
+from armbox_gym.scene import Scene
+from armbox_gym.scene_file import read_scene
 from armbox_gym.types import Evaluation, Outcome, Trajectory
 
 pytest.importorskip("matplotlib")

@@ -13,14 +13,8 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from armbox_gym.scene import (
-    Field,
-    Scene,
-    load_scene_bytes,
-    parse_scene,
-    read_scene,
-    segments_conflict,
-)
+from armbox_gym.scene import Field, Scene
+from armbox_gym.scene_file import load_scene_bytes, parse_scene, read_scene, segments_conflict
 from armbox_gym.scenes import SCENE_DIR, SceneError, list_scenes, load_scene
 
 if sys.version_info >= (3, 11):

@@ -10,7 +10,8 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from armbox_gym.scene import Scene, SceneError, read_scene
+from armbox_gym.scene import Scene, SceneError
+from armbox_gym.scene_file import read_scene
 
 __all__ = ["SCENE_DIR", "Scene", "SceneError", "list_scenes", "load_scene"]
 
