@@ -273,7 +273,7 @@ class Target(_ArrayEq):
 
 @dataclass(frozen=True, eq=False)
 class Scene(_ArrayEq):
-    """A validated scene; build with ``armbox_gym.scenes.load_scene`` (or ``scene_file.read_scene``).
+    """A validated scene; build one with ``armbox_gym.scenes.load_scene``.
 
     Equality ignores ``path`` and ``source_hash``.
 
