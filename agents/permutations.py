@@ -18,6 +18,9 @@ __all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
 def dof(design: Design) -> int:
     """Degrees of freedom of a design: the number of non-zero links.
 
+    Unlike :func:`armbox_gym.kinematics.dof` it validates nothing: the search counts DOF of raw
+    candidate tuples, all-zero or over-long ones included.
+
     >>> dof((100.0, 0.0, 60.0))
     2
     """

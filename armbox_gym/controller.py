@@ -41,14 +41,28 @@ Law = Literal["multipoint", "single"]
 applied to the one obstacle-avoidance point nearest the enclosure."""
 
 
+def repelling_weights(angle: float | FloatArray) -> tuple[FloatArray, FloatArray]:
+    """(w_t, w_n) with u_j = w_t t + w_n n for repelling angle ``angle`` (rad), eq. (23).
+
+    ``w_t = sign(a) cos|a|`` and ``w_n = sin|a|`` (see the module docstring), exact at the
+    paper's angles: 0 at +-90 degrees for w_t and at 0 degrees for w_n (cos(pi/2) is not 0 in
+    floating point).
+    """
+    a = np.abs(np.asarray(angle, dtype=np.float64))
+    w_t = (
+        np.where(np.asarray(angle) < 0, -1.0, 1.0) * np.where(a == np.pi / 2, 0.0, np.cos(a)) + 0.0
+    )
+    w_n = np.where(a == 0.0, 0.0, np.sin(a))
+    return w_t, w_n
+
+
 def repelling_direction(angle: float | FloatArray, tangent: FloatArray, normal: FloatArray):
     """Unit repelling direction u_j for repelling angle ``angle`` (rad); see the module docstring.
 
     Shapes broadcast: angle (...,), tangent and normal (..., 2).
     """
-    a = np.asarray(angle, dtype=np.float64)[..., None]
-    s = np.where(a < 0, -1.0, 1.0)
-    return np.cos(np.abs(a)) * s * tangent + np.sin(np.abs(a)) * normal
+    w_t, w_n = repelling_weights(angle)
+    return w_t[..., None] * tangent + w_n[..., None] * normal
 
 
 def repelling_speed(
@@ -340,7 +354,7 @@ class NullSpaceController:
     def repel(self, obstacles: ObstacleState) -> tuple[FloatArray, np.ndarray]:
         """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,)."""
         N = obstacles.distance.shape[0]
-        a = np.asarray(obstacles.angle, dtype=np.float64)
+        w_t, w_n = repelling_weights(obstacles.angle)
         lam = np.empty((N, 2))
         active = np.empty(N, dtype=np.bool_)
         _repel_kernel(
@@ -349,8 +363,8 @@ class NullSpaceController:
             np.ascontiguousarray(obstacles.thickness, dtype=np.float64),
             np.ascontiguousarray(obstacles.strength, dtype=np.float64),
             np.ascontiguousarray(obstacles.exponent, dtype=np.float64),
-            np.where(a < 0, -1.0, 1.0) * np.cos(np.abs(a)),
-            np.sin(np.abs(a)),
+            np.ascontiguousarray(w_t),
+            np.ascontiguousarray(w_n),
             np.ascontiguousarray(obstacles.normal, dtype=np.float64),
             np.ascontiguousarray(obstacles.tangent, dtype=np.float64),
             self.d_abort,

@@ -27,17 +27,9 @@ from armbox_gym.controller import NullSpaceController, _repel_kernel, end_effect
 from armbox_gym.design_space import normalize
 from armbox_gym.kinematics import _fk_kernel, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.metrics import trajectory_measures
-from armbox_gym.scene import DEFAULT_MAX_JOINT_SPEED, Scene
+from armbox_gym.scene import Scene
 from armbox_gym.types import Design, Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.world import World
-
-MAX_JOINT_SPEED = DEFAULT_MAX_JOINT_SPEED
-"""The default joint speed limit, rad per step; each scene sets its own (``max_joint_speed``).
-
-Above it a commanded velocity is "excessive" (singular). It is also the ``ArmBox-v0`` action
-scale: a power of two, so that scaling an action by it and back is exact in floating point (the
-baseline policy reproduces :func:`evaluate_design` bit for bit).
-"""
 
 STUCK_WINDOW = 40
 """Steps over which the end effector must get closer to its target (local-minimum test)."""
@@ -285,9 +277,9 @@ class TestTrajectory:
 
     def baseline_velocity(self) -> FloatArray:
         """The null-space controller's joint velocity at this state, eq. (20), rad per step."""
-        lam, active = self.repelling_velocities()
+        # The repelling velocities of this pose were computed once, in _update_pose.
         return self.controller.step_with_repel(
-            self.angles, self.desired_ee_velocity(), lam, active
+            self.angles, self.desired_ee_velocity(), self._lam, self._active
         ).theta_dot
 
     # ------------------------------------------------------------------ stepping

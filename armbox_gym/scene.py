@@ -58,6 +58,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.controller import repelling_weights
 from armbox_gym.types import Design, FloatArray
 
 __all__ = [
@@ -74,11 +75,14 @@ __all__ = [
 REPELLING_ANGLES_DEG = (-90.0, -45.0, 0.0, 45.0, 90.0)
 """The only repelling angles used (paper section 3: 0, +-45, +-90 degrees)."""
 
-MAX_LINKS = 10
-"""The most links an initial design may have."""
 
 DEFAULT_MAX_JOINT_SPEED = 0.25
-"""Default ``max_joint_speed`` of a scene, rad per step (a power of two)."""
+"""Default ``max_joint_speed`` of a scene, rad per step.
+
+Above it a commanded joint velocity is "excessive" (the singular outcome). It is also the
+``ArmBox-v0`` action scale: a power of two, so that scaling an action by it and back is exact in
+floating point (the baseline policy reproduces ``evaluate_design`` bit for bit).
+"""
 
 _EPS = 1e-6
 """Geometric tolerance in cm (touching, collinearity, zero length)."""
@@ -158,12 +162,8 @@ class Field:
     @property
     def weights(self) -> tuple[float, float]:
         """(tangent weight, normal weight): u = w_t * t + w_n * n (see module docstring)."""
-        a = math.radians(abs(self.angle_deg))
-        s = 1.0 if self.angle_deg >= 0 else -1.0
-        # Exact values for the five allowed angles (cos 90 deg is not exactly 0 in floats).
-        w_t = 0.0 if abs(self.angle_deg) == 90.0 else s * math.cos(a)
-        w_n = 0.0 if self.angle_deg == 0.0 else math.sin(a)
-        return w_t, w_n
+        w_t, w_n = repelling_weights(math.radians(self.angle_deg))
+        return float(w_t), float(w_n)
 
     def direction(self, tangent: FloatArray, normal: FloatArray) -> FloatArray:
         """Unit repelling direction u (eq. 23) from a wall's tangent and free-space normal.

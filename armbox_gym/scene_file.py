@@ -23,12 +23,12 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.kinematics import MAX_LINKS
 from armbox_gym.scene import (
     _EPS,
     _SCALAR_KEYS,
     DEFAULT_MAX_JOINT_SPEED,
     KINDS,
-    MAX_LINKS,
     REPELLING_ANGLES_DEG,
     Field,
     Primitive,

@@ -181,8 +181,9 @@ def test_fast_kernel_matches_numpy_reference(n):
         np.testing.assert_allclose(out.theta_dot, ref_td, atol=1e-8 * scale)
         assert math.isclose(out.coar, ref_coar, rel_tol=1e-7, abs_tol=1e-10)
         np.testing.assert_allclose(out.repel, lam, atol=1e-12)
-        # step_with_repel with the same Lambda gives the same result.
-        again = ctrl.step_with_repel(angles, x_dot, lam, np.ones(n - 2, dtype=bool))
+        # step_with_repel with the same Lambda gives the same result, bit for bit. (The
+        # controller's Lambda is exact at +-90 degrees, where cos(pi/2) above is 6e-17.)
+        again = ctrl.step_with_repel(angles, x_dot, out.repel, np.ones(n - 2, dtype=bool))
         np.testing.assert_array_equal(again.theta_dot, out.theta_dot)
 
 

@@ -22,8 +22,8 @@ from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 
 from armbox_gym.evaluation import APPROACH, DONE, TestTrajectory
-from armbox_gym.kinematics import reduce_design, validate_lengths
-from armbox_gym.scene import MAX_LINKS, Scene
+from armbox_gym.kinematics import MAX_LINKS, reduce_design, validate_lengths
+from armbox_gym.scene import Scene
 from armbox_gym.scenes import load_scene
 from armbox_gym.types import FloatArray, Outcome
 
