@@ -231,7 +231,12 @@ def test_manipulability_gradient_matches_finite_differences(arm):
     lengths, angles = arm
     w, grad = manipulability_gradient(lengths, angles)
     J = end_effector_jacobian(lengths, angles)
-    assert math.isclose(w, math.sqrt(max(np.linalg.det(J @ J.T), 0.0)), rel_tol=1e-6, abs_tol=1e-3)
+    scale = (1.0 + lengths.sum()) ** 4
+    # w^2 against det(J J^T): both carry cancellation error of order eps * scale at a singular
+    # pose (w itself then differs by its square root, about 1e-3 cm^2 for a 1.5 m arm).
+    assert math.isclose(
+        w * w, max(np.linalg.det(J @ J.T), 0.0), rel_tol=1e-6, abs_tol=1e-12 * scale
+    )
     h = 1e-6
     fd = np.empty(len(angles))
     for i in range(len(angles)):
@@ -240,7 +245,6 @@ def test_manipulability_gradient_matches_finite_differences(arm):
         Jp = end_effector_jacobian(lengths, angles + e)
         Jm = end_effector_jacobian(lengths, angles - e)
         fd[i] = (np.linalg.det(Jp @ Jp.T) - np.linalg.det(Jm @ Jm.T)) / (2 * h)
-    scale = (1.0 + lengths.sum()) ** 4
     np.testing.assert_allclose(2 * w * grad, fd, atol=1e-7 * scale)
 
 
