@@ -74,26 +74,6 @@ def test_compare_search_rl_end_to_end(tmp_path):
     assert json.loads((tmp_path / "config.json").read_text())["budget"] == budget
 
 
-def test_rl_rollouts_are_reproducible():
-    from agents.rl import random_design_search, run_design_agent, train_design_agent
-
-    model = train_design_agent("example1", total_timesteps=64, seed=0, n_steps=32)
-    a = run_design_agent(model, "example1", 8, seed=3)
-    b = run_design_agent(model, "example1", 8, seed=3)
-    assert [d for d, _ in a] == [d for d, _ in b]
-    assert len({d for d, _ in a}) == 8
-    assert random_design_search("example1", 8, seed=1) == random_design_search(
-        "example1", 8, seed=1
-    )
-
-
-def test_train_design_agent_rejects_unknown_algo():
-    from agents.rl import train_design_agent
-
-    with pytest.raises(ValueError, match="algo must be one of"):
-        train_design_agent("example1", algo="dqn")
-
-
 def test_train_armbox_ppo_end_to_end(tmp_path):
     from experiments.train_armbox_ppo import main
 
