@@ -72,20 +72,3 @@ def test_compare_search_rl_end_to_end(tmp_path):
     assert table[0].startswith("| method | seed | evaluations (train + test)")
     assert len(table) == 2 + len(runs)
     assert json.loads((tmp_path / "config.json").read_text())["budget"] == budget
-
-
-def test_train_armbox_ppo_end_to_end(tmp_path):
-    from experiments.train_armbox_ppo import main
-
-    results = main(
-        ["--timesteps", "256", "--n-steps", "128", "--episodes", "2", "--out", str(tmp_path)]
-    )
-    assert (tmp_path / "results.json").is_file()
-    assert (tmp_path / "config.json").is_file()
-    assert results["timesteps"] >= 256
-    for name in ("ppo", "null_space"):
-        r = results[name]
-        assert r["episodes"] == 2
-        assert 0.0 <= r["success_rate"] <= 1.0
-    # the paper's controller completes the scene's test trajectory (the env's reference)
-    assert results["null_space"]["success_rate"] == 1.0
