@@ -184,6 +184,7 @@ def train_design_agent(
     log: DesignLog | None = None,
     max_evaluations: int | None = None,
     policy_kwargs: dict[str, Any] | None = None,
+    env_kwargs: dict[str, Any] | None = None,
     **hyper: Any,
 ) -> Any:
     """Train MaskablePPO (masks from the env's ``action_masks``) or PPO (no masks).
@@ -199,6 +200,7 @@ def train_design_agent(
         max_evaluations: stop training once this many distinct designs were evaluated (the
             training's share of an evaluation budget); None trains for ``total_timesteps``.
         policy_kwargs: SB3 ``policy_kwargs`` (default: two hidden layers of 64).
+        env_kwargs: further arguments of the design env (e.g. ``{"step": 20.0}``, cm).
         **hyper: PPO keyword arguments overriding :data:`DEFAULT_HYPER`.
 
     Returns:
@@ -219,7 +221,7 @@ def train_design_agent(
     torch.set_num_threads(1)
     log = DesignLog() if log is None else log
     log.limit = max_evaluations
-    env = make_design_env(scene, episode_budget, log)
+    env = make_design_env(scene, episode_budget, log, **(env_kwargs or {}))
     env.reset(seed=seed)
     env.action_space.seed(seed)
     settings = {**DEFAULT_HYPER, **hyper}
@@ -247,12 +249,13 @@ def _rollout(
     seed: int,
     episode_budget: int,
     max_steps: int | None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> list[tuple[Design, Evaluation]]:
     """Run ``choose(obs, masks) -> action`` until ``n_evaluations`` distinct designs."""
     if n_evaluations < 1:
         raise ValueError(f"n_evaluations must be >= 1, got {n_evaluations}")
     log = DesignLog(limit=n_evaluations)
-    env = make_design_env(scene, episode_budget, log)
+    env = make_design_env(scene, episode_budget, log, **(env_kwargs or {}))
     max_steps = 50 * n_evaluations + 1000 if max_steps is None else max_steps
     obs, _ = env.reset(seed=seed)
     steps = 0
@@ -274,6 +277,7 @@ def run_design_agent(
     *,
     episode_budget: int = 50,
     max_steps: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> list[tuple[Design, Evaluation]]:
     """Roll a trained policy (sampling, masks applied) until n distinct designs are evaluated.
 
@@ -288,6 +292,7 @@ def run_design_agent(
         episode_budget: moves per episode.
         max_steps: give up after this many moves (None: 50 per evaluation + 1000), for a
             policy that keeps revisiting.
+        env_kwargs: further arguments of the design env (e.g. ``{"step": 20.0}``, cm).
 
     Returns:
         (design, evaluation) pairs in first-seen order (fewer than ``n_evaluations`` only if
@@ -306,7 +311,7 @@ def run_design_agent(
             action, _ = model.predict(obs, deterministic=False)
         return int(action)
 
-    return _rollout(choose, scene, n_evaluations, seed, episode_budget, max_steps)
+    return _rollout(choose, scene, n_evaluations, seed, episode_budget, max_steps, env_kwargs)
 
 
 def random_design_search(
@@ -316,6 +321,7 @@ def random_design_search(
     *,
     episode_budget: int = 50,
     max_steps: int | None = None,
+    env_kwargs: dict[str, Any] | None = None,
 ) -> list[tuple[Design, Evaluation]]:
     """Uniformly random allowed, unseen-in-episode moves: the baseline an RL agent must beat.
 
@@ -328,6 +334,7 @@ def random_design_search(
         seed: seeds the move choice.
         episode_budget: moves per episode.
         max_steps: give up after this many moves (None: 50 per evaluation + 1000).
+        env_kwargs: further arguments of the design env (e.g. ``{"step": 20.0}``, cm).
 
     Returns:
         (design, evaluation) pairs in first-seen order.
@@ -338,4 +345,4 @@ def random_design_search(
         allowed = np.flatnonzero(masks)
         return int(rng.choice(allowed)) if allowed.size else 0
 
-    return _rollout(choose, scene, n_evaluations, seed, episode_budget, max_steps)
+    return _rollout(choose, scene, n_evaluations, seed, episode_budget, max_steps, env_kwargs)
