@@ -160,7 +160,7 @@ class DesignLogWrapper(gym.Wrapper):
         self.log = log
 
     def _record(self) -> None:
-        inner = self.env.unwrapped
+        inner: Any = self.env.unwrapped
         self.log.add(inner.design, inner.last)
 
     def reset(self, **kwargs: Any) -> tuple[Any, dict[str, Any]]:
@@ -171,13 +171,14 @@ class DesignLogWrapper(gym.Wrapper):
 
     def step(self, action: Any) -> tuple[Any, float, bool, bool, dict[str, Any]]:
         """Step and record the design reached."""
-        out = self.env.step(action)
+        out: Any = self.env.step(action)
         self._record()
         return out
 
     def action_masks(self) -> np.ndarray:
         """The design env's masks (MaskablePPO looks for this on the outermost env)."""
-        return self.env.unwrapped.action_masks()
+        inner: Any = self.env.unwrapped
+        return inner.action_masks()
 
 
 def make_design_env(
@@ -269,9 +270,12 @@ def train_design_agent(
         cls = _require("stable_baselines3").PPO
     model = cls("MlpPolicy", env, device="cpu", **kwargs, **settings)
 
-    class _StopWhenFull(callbacks.BaseCallback):
+    base: Any = callbacks.BaseCallback
+    full_log: DesignLog = log
+
+    class _StopWhenFull(base):
         def _on_step(self) -> bool:
-            return not log.full
+            return not full_log.full
 
     model.learn(total_timesteps=total_timesteps, callback=_StopWhenFull())
     model.design_log = log
@@ -291,7 +295,7 @@ def _rollout(
     if n_evaluations < 1:
         raise ValueError(f"n_evaluations must be >= 1, got {n_evaluations}")
     log = DesignLog(limit=n_evaluations)
-    env = make_design_env(scene, episode_budget, log, **(env_kwargs or {}))
+    env: Any = make_design_env(scene, episode_budget, log, **(env_kwargs or {}))
     max_steps = 50 * n_evaluations + 1000 if max_steps is None else max_steps
     obs, _ = env.reset(seed=seed)
     steps = 0
@@ -439,7 +443,7 @@ def read_config_file(path: str | Path) -> dict[str, dict[str, Any]]:
         try:
             import tomllib
         except ImportError:  # pragma: no cover - Python 3.10
-            import tomli as tomllib  # type: ignore[no-redef]
+            import tomli as tomllib
         try:
             data: Any = tomllib.loads(text)
         except tomllib.TOMLDecodeError as exc:
@@ -769,7 +773,9 @@ def _progress_callback() -> Any:
 
     callbacks = _require("stable_baselines3.common.callbacks")
 
-    class TqdmProgress(callbacks.BaseCallback):  # type: ignore[misc, name-defined]
+    base: Any = callbacks.BaseCallback
+
+    class TqdmProgress(base):
         def _on_training_start(self) -> None:
             total = self.locals["total_timesteps"] - self.model.num_timesteps
             self.bar = tqdm(total=total, unit="step", desc="training", dynamic_ncols=True)
@@ -994,7 +1000,8 @@ def _run_episodes(
     """Episodes i = 0..n-1 from ``env.reset(seed=seed + i)``, scored."""
     if n_episodes < 1:
         raise ValueError(f"n_episodes must be >= 1, got {n_episodes}")
-    control = hasattr(env.unwrapped, "task")
+    inner: Any = env.unwrapped
+    control = hasattr(inner, "task")
     episodes: list[dict[str, Any]] = []
     for i in range(n_episodes):
         obs, info = env.reset(seed=seed + i)
@@ -1011,7 +1018,7 @@ def _run_episodes(
             "is_success": bool(info.get("is_success", False)),
         }
         if control:
-            ev = env.unwrapped.task.result()
+            ev = inner.task.result()
             episode.update(
                 outcome=info.get("outcome") or "timeout",
                 s02=ev.steps if ev.completed else None,
@@ -1072,10 +1079,11 @@ def evaluate_agent(
     if env_kwargs:
         config = dataclasses.replace(config, env_kwargs={**config.env_kwargs, **env_kwargs})
     env = make_env(config)
+    inner: Any = env.unwrapped
     masked = config.algo == "maskable_ppo"
 
     def choose(obs: np.ndarray) -> np.ndarray:
-        masks = env.unwrapped.action_masks() if masked else None
+        masks = inner.action_masks() if masked else None
         action, _ = agent.predict(obs, deterministic=deterministic, action_masks=masks)
         return action
 

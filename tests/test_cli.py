@@ -264,3 +264,110 @@ def test_subprocess_end_to_end(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert len(done.stderr.splitlines()) == 1
     assert done.stderr.startswith("armbox: error:")
+
+
+# --------------------------------------------------------------------------- RL agents
+
+TINY_PPO = """\
+["ArmBox-v0"]
+n_timesteps = 128
+n_envs = 2
+n_steps = 32
+batch_size = 32
+n_epochs = 2
+env_kwargs = { scene = "figure7" }
+policy_kwargs = { net_arch = [16] }
+"""
+
+
+@pytest.fixture
+def tiny_config(tmp_path: Path) -> Path:
+    path = tmp_path / "ppo.toml"
+    path.write_text(TINY_PPO)
+    return path
+
+
+def test_train_then_evaluate(capsys: pytest.CaptureFixture[str], tmp_path: Path, tiny_config):
+    pytest.importorskip("stable_baselines3")
+    out = tmp_path / "agent"
+    argv = ["train", "ArmBox-v0", "--config", str(tiny_config), "--seed", "2", "--out", str(out)]
+    code, stdout, err = run(capsys, *argv, "--timesteps", "96", "--quiet")
+    assert code == 0, err
+    assert "training ppo on ArmBox-v0" in stdout
+    assert "trained 128 steps" in stdout  # 96 rounded up to one 2 x 32-step rollout
+    assert {p.name for p in out.iterdir()} == {"config.json", "model.zip", "monitor"}
+    assert '"seed": 2' in (out / "config.json").read_text()
+
+    code, first, err = run(capsys, "evaluate", str(out), "--episodes", "3", "--seed", "7")
+    assert code == 0, err
+    assert "3 episodes from seed 7" in first
+    assert "crashes" in first
+    assert "S02" in first
+    code, again, _ = run(
+        capsys, "evaluate", str(out / "model.zip"), "--episodes", "3", "--seed", "7"
+    )
+    assert (code, again) == (0, first)  # seeded: the same episodes again
+
+
+@pytest.mark.parametrize(
+    ("argv", "needle"),
+    [
+        (["train", "Foo-v0"], "unknown env id 'Foo-v0'"),
+        (["train", "ArmBox-v0", "--algo", "dqn"], "unknown algo 'dqn'"),
+        (["train", "ArmBox-v0", "--algo", "maskable_ppo"], "does not run on ArmBox-v0"),
+        (["train", "ArmBox-v0", "--timesteps", "-5"], "--timesteps"),
+        (["train", "ArmBox-v0", "--seed", "x"], "--seed"),
+        (["train", "ArmBox-v0", "--config", "MISSING.toml"], "does not exist"),
+        (["train", "ArmBox-v0", "--config", "BAD.toml"], "malformed TOML"),
+        (["train", "ArmBox-v0", "--config", "TINY", "--tensorboard", "TB"], "tensorboard"),
+        (["evaluate", "NOWHERE"], "is not a saved agent"),
+        (["evaluate", "NOWHERE", "--episodes", "0"], "--episodes"),
+    ],
+)
+def test_rl_bad_arguments_are_one_line_errors(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path, tiny_config, argv, needle
+) -> None:
+    pytest.importorskip("stable_baselines3")
+    if "TB" in argv:
+        import importlib.util
+
+        if importlib.util.find_spec("tensorboard") is not None:
+            pytest.skip("tensorboard is installed")
+    (tmp_path / "BAD.toml").write_text('["ArmBox-v0"]\nn_timesteps = [\n')
+    names = {
+        "MISSING.toml": tmp_path / "missing.toml",
+        "BAD.toml": tmp_path / "BAD.toml",
+        "TINY": tiny_config,
+        "TB": tmp_path / "tb",
+        "NOWHERE": tmp_path / "nowhere",
+    }
+    argv = [str(names.get(a, a)) for a in argv]
+    if argv[0] == "train":
+        argv += ["--out", str(tmp_path / "never"), "--quiet"]
+    code, _, err = run(capsys, *argv)
+    assert_one_line_error(code, err, needle)
+    assert not (tmp_path / "never").exists()
+    assert not (tmp_path / "tb").exists()
+
+
+@pytest.mark.parametrize("command", [["train", "ArmBox-v0"], ["evaluate", "somewhere"]])
+def test_rl_commands_without_the_rl_extra(
+    capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch, command: list[str]
+) -> None:
+    monkeypatch.setitem(sys.modules, "stable_baselines3", None)  # import raises ImportError
+    code, _, err = run(capsys, *command)
+    assert_one_line_error(code, err, "pip install 'armbox[rl]'")
+
+
+def test_cli_starts_without_torch() -> None:
+    code = (
+        "import sys; from armbox_gym.cli import main; main(['scenes']); "
+        "heavy = [m for m in ('torch', 'stable_baselines3') if m in sys.modules]; "
+        "assert not heavy, heavy"
+    )
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    done = subprocess.run(
+        [sys.executable, "-c", code], cwd=REPO, env=env, capture_output=True, text=True, timeout=60
+    )
+    assert done.returncode == 0, done.stderr
+    assert "example1" in done.stdout
