@@ -34,6 +34,7 @@ RESULTS_DIR = Path(__file__).resolve().parent / "results"
 __all__ = [
     "RESULTS_DIR",
     "Output",
+    "compact_png",
     "experiment_parser",
     "fmt",
     "markdown_table",
@@ -210,3 +211,13 @@ def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]], digits:
     for row in rows:
         lines.append("| " + " | ".join(fmt(c, digits) for c in row) + " |")
     return "\n".join(lines) + "\n"
+
+
+def compact_png(*paths: str | Path) -> None:
+    """Re-save PNGs with a 256-colour palette (about 3x smaller), so results stay committable."""
+    from PIL import Image  # a dependency of matplotlib
+
+    for path in paths:
+        with Image.open(path) as image:
+            small = image.convert("RGB").quantize(256)
+        small.save(path, optimize=True)
