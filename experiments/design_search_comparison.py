@@ -112,13 +112,29 @@ class Run:
 # ----------------------------------------------------------------------------- the searchers
 
 
-def run_heuristic(cfg: ComparisonConfig, scene: str, step: float) -> Run:
-    """The paper's heuristic search with the budget and step of the comparison."""
+def run_heuristic(
+    cfg: ComparisonConfig,
+    scene: str,
+    step: float,
+    budget: int | None,
+    workers: int = 1,
+) -> Run:
+    """The paper's heuristic search with the given step and budget.
+
+    Args:
+        cfg: the comparison's settings.
+        scene: the scene.
+        step: cm per move.
+        budget: evaluations at most; None runs it to its own stop rule.
+        workers: evaluation processes (the result does not depend on them).
+    """
     from agents.heuristic_search import SearchSettings, heuristic_search
+    from experiments.search_report import make_backend
 
     t = time.perf_counter()
-    settings = SearchSettings(step=step, budget=cfg.budget)
-    result = heuristic_search(scene, settings, progress=False)
+    settings = SearchSettings(step=step, budget=budget)
+    with make_backend(workers) as backend:
+        result = heuristic_search(scene, settings, backend=backend, progress=False)
     pairs = [(normalize(r.design), r.evaluation) for r in result.records]
     return Run(scene, step, "heuristic", None, pairs, time.perf_counter() - t)
 
@@ -442,10 +458,12 @@ def summary_table(runs: list[Run], optima: dict[Case, float], cfg: ComparisonCon
     return markdown_table(header, rows)
 
 
-def optimum_table(space: dict[Case, dict[Design, float]]) -> str:
-    """Per (step, scene): designs in the space, successes, the optimum design and its P."""
+def optimum_table(space: dict[Case, dict[Design, float]], converged: dict[Case, Run]) -> str:
+    """Per (step, scene): the space, its optimum, and the unbudgeted heuristic search's gap."""
     rows = []
     for (scene, step), scores in space.items():
+        full = converged.get((scene, step))
+        full_best = full.best_curve[-1] if full is not None else math.nan
         ok = {d: p for d, p in scores.items() if not math.isnan(p)}
         best = min(ok, key=lambda d: (ok[d], d)) if ok else None
         rows.append(
@@ -457,13 +475,14 @@ def optimum_table(space: dict[Case, dict[Design, float]]) -> str:
                 "-" if best is None else "(" + ", ".join(f"{x:g}" for x in best) + ")",
                 math.nan if best is None else ok[best],
                 "-" if best is None else sum(1 for x in best if x > 0),
+                "-" if full is None else len(full.pairs),
+                full_best,
+                full_best - ok[best] if best is not None else math.nan,
             ]
         )
-    return markdown_table(
-        ["step", "scene", "reachable designs", "successes", "optimum design (cm)", "P*", "DOF"],
-        rows,
-        digits=3,
-    )
+    header = ["step", "scene", "reachable designs", "successes", "optimum design (cm)", "P*"]
+    header += ["DOF", "heuristic to convergence: tested", "its best P", "its gap"]
+    return markdown_table(header, rows, digits=3)
 
 
 def run_comparison(
@@ -479,6 +498,7 @@ def run_comparison(
     torch.set_num_threads(1)
     space: dict[Case, dict[Design, float]] = {}
     optima: dict[Case, float] = {}
+    converged: dict[Case, Run] = {}
     runs: list[Run] = []
     for step, scene in itertools.product(cfg.steps, cfg.scenes):
         scorer = design_scorer(scene, step)
@@ -486,7 +506,10 @@ def run_comparison(
             space[scene, step] = exhaustive(scene, step, scorer, out, workers, cfg.max_exhaustive)
             ok = [p for p in space[scene, step].values() if not math.isnan(p)]
             optima[scene, step] = min(ok) if ok else math.nan
-        case_runs = [run_heuristic(cfg, scene, step)]
+            full = run_heuristic(cfg, scene, step, budget=None, workers=workers)
+            full.best_curve = best_curve(full, scorer)
+            converged[scene, step] = full
+        case_runs = [run_heuristic(cfg, scene, step, cfg.budget)]
         case_runs += [run_random(cfg, scene, step, s) for s in cfg.seeds]
         case_runs += [run_maskable_ppo(cfg, scene, step, s) for s in cfg.seeds]
         for r in case_runs:
@@ -516,7 +539,7 @@ def run_comparison(
             ],
         },
     )
-    return runs, space, optima
+    return runs, space, optima, converged
 
 
 def main(argv: list[str] | None = None) -> list[Run]:
@@ -550,7 +573,7 @@ def main(argv: list[str] | None = None) -> list[Run]:
     )
     out = Output(NAME, args.out, args.quick)
     out.save_config(cfg, seeds=cfg.seeds, argv=argv)
-    runs, space, optima = run_comparison(cfg, out, args.workers)
+    runs, space, optima, converged = run_comparison(cfg, out, args.workers)
     summary = summary_table(runs, optima, cfg)
     sections = [
         f"Every searcher gets {cfg.budget} distinct evaluations on `ArmBoxDesign-v0` "
@@ -566,7 +589,10 @@ def main(argv: list[str] | None = None) -> list[Run]:
     ]
     if space:
         sections.append(
-            "## The true optimum (every reachable design evaluated)\n\n" + optimum_table(space)
+            "## The true optimum (every reachable design evaluated)\n\n"
+            + optimum_table(space, converged)
+            + "\nThe last three columns run the heuristic search without a budget, to its own "
+            "stop, as the paper does: how close its rule gets to the optimum, at what cost."
         )
     sections.append(
         "The paper has no such comparison: it runs the heuristic search only. Per-run figures "
