@@ -19,7 +19,7 @@ from __future__ import annotations
 from typing import Any
 
 from experiments import search_report as sr
-from experiments.common import Output, experiment_parser
+from experiments.common import Output, experiment_parser, markdown_table
 
 NAME = "example_search_2"
 SEARCH_NAMES = ("unibody", "unibody_reduced")
@@ -36,6 +36,22 @@ def _link_removed(result: Any, link: int) -> int:
         for r in result.successes()
         if len(r.design) > link and r.design[link] == 0 and r.evaluation.dof < 5
     )
+
+
+def outcomes_by_length(result: Any, link: int) -> str:
+    """Markdown: how the designs tested fared, by the length of one link (0-based), cm."""
+    from armbox_gym.types import Outcome
+
+    counts: dict[float, dict[str, int]] = {}
+    for r in result.records:
+        row = counts.setdefault(r.design[link], {})
+        row[r.evaluation.outcome.value] = row.get(r.evaluation.outcome.value, 0) + 1
+    names = [o.value for o in Outcome if any(o.value in c for c in counts.values())]
+    rows = [
+        [f"{length:g}", *(c.get(n, 0) for n in names)]
+        for length, c in sorted(counts.items(), reverse=True)
+    ]
+    return markdown_table([f"L{link + 1} (cm)", *names], rows)
 
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
@@ -100,10 +116,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         sections += part
     sections.append(
         "## Reading the reduced search\n\nThe reduced search moves 10 cm out of link 4 per "
-        "generation and, like the full search, stops after a generation without a new success "
-        "(section 4). Where it stopped before link 4 reached 0 cm, the DOF count above shows "
-        "it: the last generations near link 4 = 10 cm (joints 4 and 5 close together, both "
-        "repelled) crash or only hit."
+        "generation and, like the full search, stops when no new permutation succeeds (section "
+        "4). The designs it tested, by the length of link 4:\n\n"
+        + outcomes_by_length(results["unibody_reduced"], LINK)
+        + f"\nThe full search found {full['link4_removed']} successful designs with link 4 "
+        "removed, so they exist; the reduced search can only reach them through designs with "
+        "a short link 4, where joints 4 and 5 (both obstacle-avoidance points, both repelled) "
+        "sit close together, and those crash or only hit."
     )
     out.write_report("Example 2: heuristic design search in the unibody interior", sections)
     print(sr.counts_table(columns), end="")
