@@ -83,7 +83,9 @@ class OrientationsConfig:
     """Cases drawn side by side in ``orientations.png``."""
     fold_sweep_deg: tuple[float, ...] = (180.0, 178.0, 175.0, 170.0, 165.0, 160.0, 150.0)
     """Fold angles of the contracted zigzag (0, f, -f, f, -f), degrees."""
-    random_poses: int = 300
+    contracted_directions_deg: tuple[float, ...] = tuple(float(a) for a in range(-150, 181, 30))
+    """First-link directions of the fully contracted pose (a, 180, -180, 180, -180), degrees."""
+    random_poses: int = 1000
     """Random start poses evaluated (accepted ones: the arm outside the opening's wall)."""
     clearance: float = 10.0
     """Least distance of every joint to the left of the opening's wall (x = 0), cm."""
@@ -95,8 +97,13 @@ class OrientationsConfig:
     """Seed of the random start poses and perturbations (``numpy.random.default_rng``)."""
 
 
-QUICK = OrientationsConfig(fold_sweep_deg=(180.0, 170.0), random_poses=10, perturbations=3)
-"""``--quick``: every named case, a two-point sweep, ten random poses, three perturbations."""
+QUICK = OrientationsConfig(
+    fold_sweep_deg=(180.0, 170.0),
+    contracted_directions_deg=(0.0, 90.0),
+    random_poses=10,
+    perturbations=3,
+)
+"""``--quick``: every named case, two-point sweeps, ten random poses, three perturbations."""
 
 
 def scene_with_angles(scene: Scene, angles_deg: Sequence[float] | None) -> Scene:
@@ -191,6 +198,20 @@ def draw(cases: Sequence[tuple[str, Scene, Evaluation]], path: Any) -> Any:
     return path
 
 
+def wilson_interval(successes: int, n: int, z: float = 1.96) -> tuple[float, float]:
+    """Wilson score interval of a binomial proportion (95% for z = 1.96).
+
+    >>> [round(x, 3) for x in wilson_interval(40, 300)]
+    [0.099, 0.176]
+    """
+    if n == 0:
+        return 0.0, 1.0
+    p = successes / n
+    centre = (p + z * z / (2 * n)) / (1 + z * z / n)
+    half = z * math.sqrt(p * (1 - p) / n + z * z / (4 * n * n)) / (1 + z * z / n)
+    return max(0.0, centre - half), min(1.0, centre + half)
+
+
 def _angles_text(a: Sequence[float]) -> str:
     return "(" + ", ".join(f"{x:g}" for x in a) + ")"
 
@@ -199,6 +220,7 @@ def report_sections(
     cfg: OrientationsConfig,
     rows: list[dict[str, Any]],
     sweep: list[dict[str, Any]],
+    directions: list[dict[str, Any]],
     rand: dict[str, Any],
 ) -> list[str]:
     """The sections of ``results.md``."""
@@ -240,6 +262,7 @@ def report_sections(
             return f"{r['outcome']} ({r['message']}, step {r['steps']})"
         return f"{r['outcome']}, COAR02 {r['COAR02']:.2f}, R02 {r['R02']:.2f} rad"
 
+    lo, hi = wilson_interval(rand["successes"], rand["count"])
     paper = "## The paper and us\n\n" + markdown_table(
         ["", "paper", "ours (same fields)"],
         [
@@ -254,8 +277,9 @@ def report_sections(
             [
                 "almost any other orientation",
                 "can succeed with the proper field settings",
-                f"{rand['successes']} of {rand['count']} random poses succeed with the "
-                f"scene's fields ({rand['completed']} complete)",
+                f"{rand['successes']} of {rand['count']} random poses succeed "
+                f"({100 * lo:.0f}-{100 * hi:.0f}% at 95%) with the scene's fields; "
+                f"{rand['completed']} complete",
             ],
         ],
     )
@@ -279,6 +303,15 @@ def report_sections(
         + markdown_table(
             ["fold f (deg)", "outcome", "S02", "COAR02", "R02 (rad)", "message"], sweep_rows
         )
+        + "\nFully contracted (a, 180, -180, 180, -180) with other first-link directions a "
+        f"(those keeping the arm {cfg.clearance:g} cm outside):\n\n"
+        + markdown_table(
+            ["direction a (deg)", "outcome", "steps", "message"],
+            [
+                [f"{d['direction_deg']:g}", d["outcome"], d["steps"], d["message"]]
+                for d in directions
+            ],
+        )
     )
     outcome_rows = [[k, v] for k, v in rand["outcomes"].items()]
     ok = rand["success_measures"]
@@ -294,7 +327,47 @@ def report_sections(
             else ""
         )
     )
-    return [paper, cases, fold, rnd]
+    c = by.get("(c) fully contracted")
+    reading = ""
+    if c is not None:
+        if c["S02"] is None:
+            verdict = (
+                f"does not reach the goal in our model ({c['outcome']}: {c['message']} at step "
+                f"{c['steps']}), where the paper's Fig. 14 pose reached it with an undesirable "
+                "trajectory; we report this rather than tune it away. With every link folded "
+                "back onto the previous one the arm is collinear and J_e has rank 1: its end "
+                "effector cannot move along its own line, which is where the first pole lies. "
+                "The minimum-norm solution of eq. (20) is then zero; once round-off moves the "
+                "pose off the singularity, the pseudo-inverse commands excessive joint speeds"
+            )
+        else:
+            verdict = f"completes in our model too ({c['outcome']}, COAR02 {c['COAR02']:.2f})"
+        failed_dirs = sum(1 for d in directions if d["S02"] is None)
+        verdict += (
+            f". Fully contracted toward other directions: {failed_dirs} of {len(directions)} fail."
+        )
+        ok_folds = [x["fold_deg"] for x in sweep if x["outcome"] == "success"]
+        bad_folds = [x["fold_deg"] for x in sweep if x["S02"] is None]
+        if ok_folds and bad_folds:
+            open_coar = [r["COAR02"] for r in rows if r["case"] in (DRAWN[0], DRAWN[1])]
+            tight = max(ok_folds)
+            tight_coar = next(x["COAR02"] for x in sweep if x["fold_deg"] == tight)
+            verdict += (
+                f" Folds of {tight:g} degrees or looser complete the task (the tighter "
+                + ", ".join(f"{b:g}" for b in sorted(bad_folds))
+                + f" fail), at COAR02 {tight_coar:.2f} against "
+                + " and ".join(f"{v:.2f}" for v in open_coar if v is not None)
+                + " for the two open poses: the costlier trajectory we take for the paper's "
+                "'not with a desirable trajectory'."
+            )
+        reading = (
+            "## Reading\n\n"
+            f"The fully contracted pose {verdict} Outcomes are sensitive to the exact start "
+            "pose with fixed fields (the perturbation column, the exact mirror image of (a), "
+            "and the random poses), in line with the paper's remark that initial orientation "
+            "and the required field strengths are correlated.\n"
+        )
+    return [paper, cases, fold, rnd, reading]
 
 
 def run(cfg: OrientationsConfig, out: Output, argv: Sequence[str] | None = None) -> dict[str, Any]:
@@ -330,6 +403,16 @@ def run(cfg: OrientationsConfig, out: Output, argv: Sequence[str] | None = None)
         scene = scene_with_angles(base, (0.0, f, -f, f, -f))
         r = row(f"fold {f:g}", scene, evaluate_design(scene, scene.initial_design))
         sweep.append({"fold_deg": f, **r})
+    directions = []
+    for a in cfg.contracted_directions_deg:
+        scene = scene_with_angles(base, (a, 180.0, -180.0, 180.0, -180.0))
+        points = forward_kinematics(
+            np.asarray(scene.initial_design), scene.initial_angles, scene.base
+        )
+        if float(points[:, 0].max()) > -cfg.clearance:
+            continue  # the folded bundle would reach into the opening
+        r = row(f"direction {a:g}", scene, evaluate_design(scene, scene.initial_design))
+        directions.append({"direction_deg": a, **r})
 
     outcomes: Counter[str] = Counter()
     good: list[dict[str, Any]] = []
@@ -355,10 +438,16 @@ def run(cfg: OrientationsConfig, out: Output, argv: Sequence[str] | None = None)
         ),
     }
     print(f"random poses: {rand['outcomes']}")
-    summary = {"cases": rows, "fold_sweep": sweep, "random": rand}
+    summary = {
+        "cases": rows,
+        "fold_sweep": sweep,
+        "contracted_directions": directions,
+        "random": rand,
+    }
     out.write_json("summary.json", summary)
     out.write_report(
-        "Initial orientations (paper Figs. 13-14)", report_sections(cfg, rows, sweep, rand)
+        "Initial orientations (paper Figs. 13-14)",
+        report_sections(cfg, rows, sweep, directions, rand),
     )
     return summary
 

@@ -97,6 +97,9 @@ def test_sweep_and_random_counts(run):
     assert list(sweep) == [180.0, 170.0]
     assert sweep[180.0]["outcome"] == "singular"
     assert sweep[170.0]["outcome"] == "success"
+    directions = summary["contracted_directions"]
+    assert [d["direction_deg"] for d in directions] == [0.0, 90.0]
+    assert all(d["outcome"] not in ("success", "minor_hit") for d in directions)
     rand = summary["random"]
     assert sum(rand["outcomes"].values()) == rand["count"] == 10
     assert 0 <= rand["successes"] <= rand["completed"] <= rand["count"]
@@ -113,6 +116,18 @@ def test_report_and_png(run):
     assert "| (c) fully contracted | (0, 180, -180, 180, -180) | singular | " in text
     assert "not with a desirable trajectory" in text  # the paper's statement beside ours
     assert "](orientations.png)" in text
+    assert "Fully contracted toward other directions: 2 of 2 fail." in text
     data = (out / "orientations.png").read_bytes()
     assert data[:8] == PNG
     assert len(data) < 250_000
+
+
+def test_wilson_interval():
+    from experiments.initial_orientations import wilson_interval
+
+    lo, hi = wilson_interval(40, 300)
+    assert lo == pytest.approx(0.0995, abs=1e-4)
+    assert hi == pytest.approx(0.1765, abs=1e-4)
+    assert wilson_interval(0, 10)[0] == 0.0
+    assert wilson_interval(10, 10)[1] == pytest.approx(1.0)
+    assert wilson_interval(0, 0) == (0.0, 1.0)
