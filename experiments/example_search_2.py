@@ -109,7 +109,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             f"## {name}: best in each measure\n\n" + sr.best_by_measure(result),
             f"## {name}: ranking (Table 1 format, eq. 25, all k = 1)\n\n"
             + result.to_markdown(top=args.top)
-            + f"\nEvery success is in `{name}_table.csv`.",
+            + f"\nEvery success is in `{name}_table.csv` (written by each run; not committed "
+            "for the full search, 2,500 rows).",
         ]
         if gallery:
             part.append(f"![{name} gallery]({gallery})\n\n![{name} chosen]({chosen})")
