@@ -337,7 +337,9 @@ def cmd_evaluate(args: argparse.Namespace) -> int:
         agent = rl.load_agent(args.model)
     except rl.ConfigError as exc:
         raise CliError(_one_line(exc)) from None
-    r = rl.evaluate_agent(agent, n_episodes=args.episodes, seed=args.seed)
+    r = rl.evaluate_agent(
+        agent, n_episodes=args.episodes, seed=args.seed, deterministic=not args.stochastic
+    )
     cfg = agent.config
     print(
         f"{cfg.algo} on {cfg.env_id} {cfg.env_kwargs}, {r['episodes']} episodes from seed "
@@ -425,6 +427,9 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("model", help="the folder armbox train wrote (or its model.zip)")
     s.add_argument("--episodes", type=_positive_int, default=10, help="episodes (default 10)")
     s.add_argument("--seed", type=_nonnegative_int, default=0, help="first episode's seed")
+    s.add_argument(
+        "--stochastic", action="store_true", help="sample actions (seeded) instead of the mean"
+    )
     s.set_defaults(func=cmd_evaluate)
     return p
 

@@ -49,12 +49,13 @@ class ControlComparisonConfig:
     """Shipped scenes; each runs its own initial design."""
     angle_noise: float = 0.05
     """Std of the Gaussian noise on each initial joint angle, rad, in training and evaluation."""
-    ppo_timesteps: int = 300_000
+    ppo_timesteps: int = 200_000
     """Training steps of PPO from scratch (control steps, summed over its envs)."""
     residual_timesteps: int = 200_000
     """Training steps of the residual PPO."""
-    residual_scale: float = 0.3
-    """The residual's scale: at most 0.3 x max_joint_speed rad/step of correction."""
+    residual_scale: float = 0.1
+    """The residual's scale: at most 0.1 x max_joint_speed rad/step of correction (0.3 made
+    the initial exploration crash nearly every hyperredundant episode, so PPO never learned)."""
     residual_log_std_init: float = -1.0
     """Initial log std of the residual policy's Gaussian (explores near the baseline)."""
     train_seeds: tuple[int, ...] = (0, 1)
@@ -195,6 +196,17 @@ def run_all(cfg: ControlComparisonConfig, models: Path, workers: int) -> list[di
 
 
 # --------------------------------------------------------------------------- report
+
+
+def compact(run: dict[str, Any]) -> dict[str, Any]:
+    """A run for ``results.json``: its summaries without per-episode lists or curve."""
+    out = {k: v for k, v in run.items() if k != "curve"}
+    for key in ("noisy", "nominal"):
+        out[key] = {k: v for k, v in run[key].items() if not k.endswith("_per_episode")}
+        out[key]["outcomes"] = {
+            o: run[key]["outcomes"].count(o) for o in sorted(set(run[key]["outcomes"]))
+        }
+    return out
 
 
 def aggregate(results: list[dict[str, Any]], scene: str, method: str) -> dict[str, Any]:
@@ -351,7 +363,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     workers = 1 if args.quick else max(1, args.workers)
     results = run_all(cfg, out.path("models"), workers)
     rows = [aggregate(results, s, m) for s in cfg.scenes for m in METHODS]
-    out.write_json("results.json", {"aggregate": rows, "runs": results})
+    out.write_json("results.json", {"aggregate": rows, "runs": [compact(r) for r in results]})
     plot_curves(cfg, results, rows, out.path("training_curves.png"))
 
     noise = cfg.angle_noise

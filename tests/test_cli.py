@@ -307,6 +307,13 @@ def test_train_then_evaluate(capsys: pytest.CaptureFixture[str], tmp_path: Path,
         capsys, "evaluate", str(out / "model.zip"), "--episodes", "3", "--seed", "7"
     )
     assert (code, again) == (0, first)  # seeded: the same episodes again
+    sampled = [
+        run(capsys, "evaluate", str(out), "--episodes", "3", "--seed", "7", "--stochastic")
+        for _ in range(2)
+    ]
+    assert sampled[0] == sampled[1]  # sampling is seeded too
+    assert sampled[0][0] == 0
+    assert sampled[0][1] != first  # and it is not the mean action
 
 
 @pytest.mark.parametrize(
