@@ -297,3 +297,15 @@ def test_tensorboard_without_the_package_is_a_clear_error(tmp_path):
     with pytest.raises(ImportError, match="pip install tensorboard"):
         train(tiny_config(timesteps=64), tensorboard_log=tmp_path / "tb")
     assert not (tmp_path / "tb").exists()
+
+
+def test_yaml_without_pyyaml_names_the_package(tmp_path, monkeypatch):
+    import sys
+
+    from agents.rl import read_config_file
+
+    path = tmp_path / "ppo.yml"
+    path.write_text("ArmBox-v0: {n_timesteps: 1}\n")
+    monkeypatch.setitem(sys.modules, "yaml", None)  # import yaml raises ImportError
+    with pytest.raises(ImportError, match=r"needs pyyaml \(pip install pyyaml\)"):
+        read_config_file(path)
