@@ -88,10 +88,11 @@ def versions() -> dict[str, str]:
     return out
 
 
-def _git_commit() -> str | None:
+def _git(*args: str) -> str | None:
+    """Output of a git command in this checkout, or None (no git, not a checkout)."""
     try:
         done = subprocess.run(
-            ["git", "rev-parse", "HEAD"],
+            ["git", *args],
             cwd=Path(__file__).resolve().parent,
             capture_output=True,
             text=True,
@@ -100,9 +101,17 @@ def _git_commit() -> str | None:
         )
     except (OSError, subprocess.SubprocessError):
         return None
-    if done.returncode != 0:
-        return None
-    return done.stdout.strip() or None
+    return done.stdout if done.returncode == 0 else None
+
+
+def _git_commit() -> dict[str, Any]:
+    """The checkout's commit, and whether tracked files differed from it (a dirty tree)."""
+    head = _git("rev-parse", "HEAD")
+    status = _git("status", "--porcelain", "--untracked-files=no")
+    return {
+        "git_commit": head.strip() if head else None,
+        "git_dirty": None if status is None else bool(status.strip()),
+    }
 
 
 def _plain(value: Any) -> Any:
@@ -173,7 +182,7 @@ class Output:
             **{k: _plain(v) for k, v in extra.items()},
             "command": " ".join(["python", "-m", f"experiments.{self.name}", *args]),
             "versions": versions(),
-            "git_commit": _git_commit(),
+            **_git_commit(),
         }
         return self.write_json("config.json", record)
 

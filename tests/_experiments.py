@@ -35,4 +35,5 @@ def run_quick(name: str, out: Path, *extra: str, timeout: float = 240) -> dict[s
     config = json.loads((out / "config.json").read_text())
     assert config["experiment"] == name
     assert config["quick"] is True
+    assert {"settings", "seeds", "command", "versions", "git_commit", "git_dirty"} <= set(config)
     return config
