@@ -49,7 +49,7 @@ from armbox_gym.evaluation import TestTrajectory, evaluate_design
 from armbox_gym.metrics import performance_scores
 from armbox_gym.scene import Scene
 from armbox_gym.types import Design, Evaluation, Outcome
-from experiments.common import Output, experiment_parser, fmt, markdown_table
+from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
 
 NAME = "hyperredundant"
 
@@ -305,6 +305,7 @@ def draw_design(scene: Scene, ev: Evaluation, path: Path, title: str) -> Path:
     draw_trajectory(scene, ev, ax=ax)
     ax.set_title(title, fontsize=9, loc="left")
     fig.savefig(path, dpi=PNG_DPI, facecolor="white")
+    compact_png(path)
     return path
 
 
@@ -328,6 +329,7 @@ def draw_coar(ev: Evaluation, active: np.ndarray, path: Path) -> Path:
         loc="left",
     )
     fig.savefig(path, dpi=PNG_DPI, facecolor="white")
+    compact_png(path)
     return path
 
 

@@ -46,7 +46,7 @@ from armbox_gym.evaluation import evaluate_design
 from armbox_gym.kinematics import forward_kinematics
 from armbox_gym.scene import Scene
 from armbox_gym.types import Evaluation
-from experiments.common import Output, experiment_parser, markdown_table
+from experiments.common import Output, compact_png, experiment_parser, markdown_table
 
 NAME = "initial_orientations"
 
@@ -195,6 +195,7 @@ def draw(cases: Sequence[tuple[str, Scene, Evaluation]], path: Any) -> Any:
         ax.xaxis.label.set_size(8)
         ax.yaxis.label.set_size(8)
     fig.savefig(path, dpi=PNG_DPI, facecolor="white")
+    compact_png(path)
     return path
 
 
