@@ -172,19 +172,12 @@ class SearchResult:
         Returns:
             The ranked designs with their scores.
         """
-        from armbox_gym.metrics import performance_scores
+        from armbox_gym.metrics import evaluation_scores
 
         ok = self.successes()
         if not ok:
             return []
-        table: dict[str, list[float]] = {
-            "dof": [float(r.evaluation.dof) for r in ok],
-            "coar": [r.evaluation.coar for r in ok],
-            "joint_displacement": [r.evaluation.joint_displacement for r in ok],
-            "manipulability": [r.evaluation.manipulability for r in ok],
-            "steps": [float(r.evaluation.steps) for r in ok],
-        }
-        scores = performance_scores(table, weights)
+        scores = evaluation_scores([r.evaluation for r in ok], weights)
         ranked = sorted(
             (RankedDesign(r, float(p)) for r, p in zip(ok, scores, strict=True)),
             key=lambda x: (x.score, x.record.seq),

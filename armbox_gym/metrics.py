@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armbox_gym.types import FloatArray
+from armbox_gym.types import Evaluation, FloatArray
 
 SCORE_COLUMNS = ("dof", "coar", "joint_displacement", "manipulability", "steps")
 """The columns of eq. (25): DOF, mean COAR02, R02, normalised mean manipulability, S02."""
@@ -147,3 +147,27 @@ def performance_scores(
         - w["manipulability"] * normalised("manipulability")
         + w["steps"] * normalised("steps")
     )
+
+
+def score_measures(evaluation: Evaluation) -> dict[str, float]:
+    """An evaluation's columns of eq. (25), by the names of :data:`SCORE_COLUMNS`.
+
+    >>> from armbox_gym.types import Outcome
+    >>> score_measures(Evaluation((1.0, 2.0), Outcome.SUCCESS, 90, 11.3, 0.36, 0.46, 2))
+    {'dof': 2.0, 'coar': 0.36, 'joint_displacement': 11.3, 'manipulability': 0.46, 'steps': 90.0}
+    """
+    return {
+        "dof": float(evaluation.dof),
+        "coar": evaluation.coar,
+        "joint_displacement": evaluation.joint_displacement,
+        "manipulability": evaluation.manipulability,
+        "steps": float(evaluation.steps),
+    }
+
+
+def evaluation_scores(
+    evaluations: Sequence[Evaluation], weights: Mapping[str, float] | None = None
+) -> FloatArray:
+    """P of eq. (25) of successful evaluations, each column normalised over them."""
+    rows = [score_measures(ev) for ev in evaluations]
+    return performance_scores({c: [r[c] for r in rows] for c in SCORE_COLUMNS}, weights)

@@ -46,7 +46,7 @@ from agents.heuristic_search import DesignRecord, SearchResult, SearchSettings, 
 from agents.permutations import dof as design_dof
 from agents.store import ResultStore
 from armbox_gym.evaluation import TestTrajectory, evaluate_design
-from armbox_gym.metrics import performance_scores
+from armbox_gym.metrics import evaluation_scores
 from armbox_gym.scene import Scene
 from armbox_gym.types import Design, Evaluation, Outcome
 from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
@@ -194,16 +194,7 @@ def summarize(result: SearchResult) -> dict[str, Any]:
 
 def pick_lowest_p(records: Sequence[DesignRecord]) -> DesignRecord:
     """The record with the lowest P (eq. 25, all k = 1) among ``records``; ties: first."""
-    evs = [r.evaluation for r in records]
-    scores = performance_scores(
-        {
-            "dof": [float(e.dof) for e in evs],
-            "coar": [e.coar for e in evs],
-            "joint_displacement": [e.joint_displacement for e in evs],
-            "manipulability": [e.manipulability for e in evs],
-            "steps": [float(e.steps) for e in evs],
-        }
-    )
+    scores = evaluation_scores([r.evaluation for r in records])
     return records[int(np.argmin(scores))]
 
 

@@ -12,7 +12,7 @@ from gymnasium import spaces
 
 from armbox_gym.design_space import apply_move, move_pairs, normalize
 from armbox_gym.evaluation import evaluate_design_cached
-from armbox_gym.metrics import SCORE_COLUMNS
+from armbox_gym.metrics import SCORE_COLUMNS, score_measures
 from armbox_gym.scene import Scene
 from armbox_gym.scenes import load_scene
 from armbox_gym.types import Design, Evaluation, Outcome
@@ -130,28 +130,18 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
                 f"ends {initial.outcome} ({initial.message}); the reward needs a reference "
                 "design that succeeds: calibrate the scene first (armbox calibrate)"
             )
-        self.reference = self._measures(initial)
+        self.reference = score_measures(initial)
         self.design: Design = normalize(self.scene.initial_design)
         self.seen: set[Design] = set()
         self.last: Evaluation = initial
 
     # ------------------------------------------------------------------ helpers
 
-    @staticmethod
-    def _measures(ev: Evaluation) -> dict[str, float]:
-        return {
-            "steps": float(ev.steps),
-            "joint_displacement": ev.joint_displacement,
-            "coar": ev.coar,
-            "manipulability": ev.manipulability,
-            "dof": float(ev.dof),
-        }
-
     def score(self, ev: Evaluation) -> float:
         """P of a successful design against the initial design's measures (NaN otherwise)."""
         if ev.outcome is not Outcome.SUCCESS:
             return math.nan
-        m, ref, k = self._measures(ev), self.reference, self.weights
+        m, ref, k = score_measures(ev), self.reference, self.weights
         total = 0.0
         for c in SCORE_COLUMNS:
             term = k[c] * (m[c] / ref[c] if ref[c] > 0 else 0.0)
@@ -169,13 +159,13 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
         onehot = np.array([self.last.outcome is o for o in OUTCOMES], dtype=float)
         rel = []
         for c in ("steps", "joint_displacement", "coar", "manipulability", "dof"):
-            v, r = self._measures(self.last)[c], self.reference[c]
+            v, r = score_measures(self.last)[c], self.reference[c]
             rel.append(0.0 if not math.isfinite(v) or r <= 0 else min(v / r, MEASURE_CAP))
         obs = np.concatenate([lengths / lengths.sum(), onehot, rel])
         return obs.astype(np.float32)
 
     def _info(self, revisit: bool = False, invalid: bool = False) -> dict[str, Any]:
-        score, measures = self.score(self.last), self._measures(self.last)
+        score, measures = self.score(self.last), score_measures(self.last)
         return {
             "design": self.design,
             "outcome": self.last.outcome.value,
