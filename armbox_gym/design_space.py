@@ -33,6 +33,15 @@ def normalize(lengths: Iterable[float]) -> Design:
     return tuple(round(float(x), DECIMALS) + 0.0 for x in lengths)
 
 
+def format_design(lengths: Iterable[float]) -> str:
+    """A design as text for tables and titles, lengths in cm without the unit.
+
+    >>> format_design((100.0, 110.0, 75.5, 0.0))
+    '(100, 110, 75.5, 0)'
+    """
+    return "(" + ", ".join(f"{x:g}" for x in lengths) + ")"
+
+
 def move_pairs(n: int) -> list[tuple[int, int]]:
     """Every ordered pair (i, j), i != j, of an n-link design: receiving i outer, giving j inner.
 

@@ -23,6 +23,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from armbox_gym.design_space import format_design
 from armbox_gym.kinematics import forward_kinematics, reduce_design
 from armbox_gym.scene import Scene
 from armbox_gym.types import Evaluation, FloatArray, Outcome
@@ -376,7 +377,7 @@ def _fmt(x: float | None, digits: int = 2, unit: str = "") -> str:
 
 
 def _design_text(lengths: Sequence[float]) -> str:
-    return "(" + ", ".join(f"{v:g}" for v in lengths) + ") cm"
+    return format_design(lengths) + " cm"
 
 
 def _measures_text(ev: Evaluation) -> str:

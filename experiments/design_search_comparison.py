@@ -36,7 +36,7 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from armbox_gym.design_space import normalize
+from armbox_gym.design_space import format_design, normalize
 from armbox_gym.types import Design, Evaluation, Outcome
 from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
 
@@ -113,7 +113,6 @@ class Run:
 
 
 def run_heuristic(
-    cfg: ComparisonConfig,
     scene: str,
     step: float,
     budget: int | None,
@@ -122,7 +121,6 @@ def run_heuristic(
     """The paper's heuristic search with the given step and budget.
 
     Args:
-        cfg: the comparison's settings.
         scene: the scene.
         step: cm per move.
         budget: evaluations at most; None runs it to its own stop rule.
@@ -472,7 +470,7 @@ def optimum_table(space: dict[Case, dict[Design, float]], converged: dict[Case, 
                 scene,
                 len(scores),
                 len(ok),
-                "-" if best is None else "(" + ", ".join(f"{x:g}" for x in best) + ")",
+                "-" if best is None else format_design(best),
                 math.nan if best is None else ok[best],
                 "-" if best is None else sum(1 for x in best if x > 0),
                 "-" if full is None else len(full.pairs),
@@ -506,10 +504,10 @@ def run_comparison(
             space[scene, step] = exhaustive(scene, step, scorer, out, workers, cfg.max_exhaustive)
             ok = [p for p in space[scene, step].values() if not math.isnan(p)]
             optima[scene, step] = min(ok) if ok else math.nan
-            full = run_heuristic(cfg, scene, step, budget=None, workers=workers)
+            full = run_heuristic(scene, step, budget=None, workers=workers)
             full.best_curve = best_curve(full, scorer)
             converged[scene, step] = full
-        case_runs = [run_heuristic(cfg, scene, step, cfg.budget)]
+        case_runs = [run_heuristic(scene, step, cfg.budget)]
         case_runs += [run_random(cfg, scene, step, s) for s in cfg.seeds]
         case_runs += [run_maskable_ppo(cfg, scene, step, s) for s in cfg.seeds]
         for r in case_runs:

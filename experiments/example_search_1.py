@@ -19,6 +19,7 @@ from __future__ import annotations
 
 from typing import Any
 
+from armbox_gym.design_space import format_design
 from experiments import search_report as sr
 from experiments.common import Output, experiment_parser
 
@@ -51,7 +52,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     gallery, chosen = sr.draw_best(result, out, "example1", top=4 if args.quick else 8)
     ranked = result.ranked(top=1)
     pick = (
-        f"With eq. (25), all k = 1, rank 1 is {sr._design(ranked[0].record.design)} cm "
+        f"With eq. (25), all k = 1, rank 1 is {format_design(ranked[0].record.design)} cm "
         f"(P = {ranked[0].score:.2f}); the paper chose its design 22, a 4-DOF design "
         "(P = 1.97). P is normalised by each search's own maxima, so the two P values are "
         "not on one scale."

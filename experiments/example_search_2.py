@@ -30,12 +30,8 @@ LINK = 3
 
 
 def _link_removed(result: Any, link: int) -> int:
-    """Successful designs whose given link (0-based) is 0 cm."""
-    return sum(
-        1
-        for r in result.successes()
-        if len(r.design) > link and r.design[link] == 0 and r.evaluation.dof < 5
-    )
+    """Successful designs whose given link (0-based) is 0 cm: that link's DOF removed."""
+    return sum(1 for r in result.successes() if len(r.design) > link and r.design[link] == 0)
 
 
 def outcomes_by_length(result: Any, link: int) -> str:

@@ -45,6 +45,7 @@ import numpy as np
 from agents.heuristic_search import DesignRecord, SearchResult, SearchSettings, heuristic_search
 from agents.permutations import dof as design_dof
 from agents.store import ResultStore
+from armbox_gym.design_space import format_design
 from armbox_gym.evaluation import TestTrajectory, evaluate_design
 from armbox_gym.metrics import evaluation_scores
 from armbox_gym.scene import Scene
@@ -327,14 +328,10 @@ def draw_coar(ev: Evaluation, active: np.ndarray, path: Path) -> Path:
 # --------------------------------------------------------------------------- the report
 
 
-def _design_text(design: Sequence[float]) -> str:
-    return "(" + ", ".join(f"{x:g}" for x in design) + ")"
-
-
 def _measure_row(label: str, m: dict[str, Any], p: float | None = None) -> list[Any]:
     return [
         label,
-        _design_text(m["design"]),
+        format_design(m["design"]),
         m["outcome"],
         m["S02"],
         m["R02"],
@@ -400,7 +397,7 @@ def report_sections(
     )
     design = (
         "## The 10-DOF design (Fig. 18)\n\n"
-        f"Scene `{cfg.scene}`, initial design {_design_text(m['design'])} cm; "
+        f"Scene `{cfg.scene}`, initial design {format_design(m['design'])} cm; "
         f"t0 = {m['t0']}, t1 = {m['t1']}, t2 = {m['t2']} steps. P is eq. (25) with all k = 1, "
         "relative to the full search's successes (it has no meaning for one design alone). "
         "The same total length (400 cm) with fewer DOF, as named in the scene file:\n\n"
@@ -427,7 +424,7 @@ def report_sections(
         + "\n"
         + markdown_table(["DOF", "tested", "successes"], dof_rows)
         + f"\nFewest-DOF success: {fmt(s['fewest_dof'])} DOF, "
-        f"{_design_text(s['fewest_dof_design'] or [])} cm.\n\n"
+        f"{format_design(s['fewest_dof_design'] or [])} cm.\n\n"
         f"Best {cfg.top} successes by P (eq. 25, all k = 1), format of Table 1:\n\n" + ranked_table
     )
     chain_rows = []
@@ -435,7 +432,7 @@ def report_sections(
         links = ", ".join(
             f"{x['link'] + 1}: {x['fewer_dof_successes']}/{x['tested']}" for x in r["links"]
         )
-        chosen = "-" if r["chosen"] is None else _design_text(r["chosen"])
+        chosen = "-" if r["chosen"] is None else format_design(r["chosen"])
         chain_rows.append([k, r["dof"], links, chosen])
     reduced = (
         "## One link targeted at a time (section 4's variation)\n\n"
@@ -444,7 +441,7 @@ def report_sections(
         "are pooled and the one with the lowest P continues. Per link: fewer-DOF successes / "
         "designs tested (links numbered from 1 at the base).\n\n"
         + markdown_table(["round", "DOF at start", "link: fewer-DOF/tested", "chosen"], chain_rows)
-        + f"\nFinal: {_design_text(chain['final'])} cm, {chain['final_dof']} DOF, after "
+        + f"\nFinal: {format_design(chain['final'])} cm, {chain['final_dof']} DOF, after "
         f"{chain['tested']} evaluations.\n\n"
         "![the fewest-DOF design](fewest_dof.png)\n"
     )
@@ -506,7 +503,7 @@ def run(
         scene,
         final_ev,
         out.path("fewest_dof.png"),
-        f"fewest DOF found: {final_ev.dof} DOF {_design_text(final)} cm",
+        f"fewest DOF found: {final_ev.dof} DOF {format_design(final)} cm",
     )
     summary = {
         "initial": initial,

@@ -15,6 +15,7 @@ from typing import Any
 
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search
 from agents.store import DesignRecord
+from armbox_gym.design_space import format_design
 from armbox_gym.types import Evaluation, Outcome
 from experiments.common import Output, compact_png, markdown_table
 
@@ -173,14 +174,10 @@ def best_by_measure(result: SearchResult) -> str:
     for label, attr, pick, form in _MEASURES:
         best = pick(getattr(r.evaluation, attr) for r in ok)
         which = [r for r in ok if getattr(r.evaluation, attr) == best]
-        designs = ", ".join(_design(r.design) for r in which[:3])
+        designs = ", ".join(format_design(r.design) for r in which[:3])
         more = f" and {len(which) - 3} more" if len(which) > 3 else ""
         rows.append([label, form.format(best), f"{len(which)}: {designs}{more}"])
     return markdown_table(["measure", "best", "designs (cm)"], rows)
-
-
-def _design(lengths: tuple[float, ...]) -> str:
-    return "(" + ", ".join(f"{x:g}" for x in lengths) + ")"
 
 
 def _evaluate(scene: Any, design: tuple[float, ...]) -> tuple[Any, Evaluation]:
