@@ -7,7 +7,7 @@ interrupted search always leaves a prefix of its test order in the store. Backen
 managers; leaving the ``with`` block shuts down the workers they started.
 
 An exception raised by an evaluator is a bug, not a design outcome (a design that fails its
-test trajectory returns an :class:`~armbox_gym.types.Evaluation` with a failing outcome): it
+test trajectory returns an :class:`~armbox_gym.core.types.Evaluation` with a failing outcome): it
 propagates out of :meth:`Backend.map` and stops the search, whose committed results stay
 resumable.
 
@@ -27,7 +27,7 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any
 
-from armbox_gym.types import Design, Evaluation
+from armbox_gym.core.types import Design, Evaluation
 
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
@@ -38,7 +38,7 @@ RAY_MISSING = "the ray backend needs the `ray` extra: pip install 'armbox[ray]'"
 @functools.lru_cache(maxsize=8)
 def _load_scene_cached(path: str) -> Any:
     """Load a scene once per process (workers evaluate many designs of the same scene)."""
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
 
     return load_scene(path)
 
@@ -51,7 +51,7 @@ def extend_scene(scene: Any, split_link: int | None = None) -> Any:
     scene's initial configuration (and its tuned repelling fields, paper section 4) still apply.
 
     Args:
-        scene: an ``armbox_gym.scene.Scene``.
+        scene: an ``armbox_gym.scene.model.Scene``.
         split_link: the 0-based link that was split; None for the scene's initial design's last
             non-zero link.
 
@@ -70,7 +70,7 @@ def extend_scene(scene: Any, split_link: int | None = None) -> Any:
 
 
 class SceneEvaluator:
-    """Evaluate designs in a scene with :func:`armbox_gym.evaluation.evaluate_design`.
+    """Evaluate designs in a scene with :func:`armbox_gym.sim.evaluation.evaluate_design`.
 
     Picklable. Given a scene name or file, only that reference travels to a worker, which loads
     the scene itself on first use (once per process) and keeps it on the instance. Given a
@@ -122,7 +122,7 @@ class SceneEvaluator:
 
     def __call__(self, lengths: Design) -> Evaluation:
         """Evaluate one design (link lengths in cm)."""
-        from armbox_gym.evaluation import evaluate_design_cached
+        from armbox_gym.sim.evaluation import evaluate_design_cached
 
         return evaluate_design_cached(self.scene_for(len(lengths)), tuple(lengths))
 

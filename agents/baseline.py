@@ -1,8 +1,8 @@
 """The paper's null-space controller (eq. 20) on every shipped scene's initial design.
 
 Run ``python -m agents.baseline``: one row per scene from
-:func:`armbox_gym.evaluation.evaluate_design`, then the same design of one scene run through
-``ArmBox-v0`` with :class:`armbox_gym.policies.NullSpacePolicy`, to show that the env scores
+:func:`armbox_gym.sim.evaluation.evaluate_design`, then the same design of one scene run through
+``ArmBox-v0`` with :class:`armbox_gym.envs.policies.NullSpacePolicy`, to show that the env scores
 the baseline identically.
 
 Units: S02 in control steps, R02 in rad, COAR02 dimensionless, w-hat12 in [0, 1].
@@ -18,7 +18,7 @@ import gymnasium as gym
 
 import armbox_gym
 from armbox_gym import NullSpacePolicy, evaluate_design, list_scenes, load_scene
-from armbox_gym.types import Evaluation
+from armbox_gym.core.types import Evaluation
 
 COLUMNS = ("scene", "design (cm)", "outcome", "S02", "R02", "COAR02", "w^12", "DOF")
 

@@ -38,7 +38,7 @@ from typing import Any, NamedTuple, Protocol
 from agents.backends import Backend, Evaluator, SceneEvaluator, SerialBackend
 from agents.permutations import add_link, normalize, two_link_permutations
 from agents.store import DesignRecord, ResultStore, StoreError, canonical_json
-from armbox_gym.types import Design, Evaluation, Outcome
+from armbox_gym.core.types import Design, Evaluation, Outcome
 
 __all__ = [
     "DesignRecord",
@@ -98,7 +98,7 @@ class SearchSettings:
 
 
 class SceneLike(Protocol):
-    """What the search needs of a scene (``armbox_gym.scenes.Scene`` has it)."""
+    """What the search needs of a scene (``armbox_gym.scene.library.Scene`` has it)."""
 
     @property
     def name(self) -> str:
@@ -172,7 +172,7 @@ class SearchResult:
         Returns:
             The ranked designs with their scores.
         """
-        from armbox_gym.metrics import evaluation_scores
+        from armbox_gym.core.metrics import evaluation_scores
 
         ok = self.successes()
         if not ok:
@@ -329,7 +329,7 @@ def heuristic_search(
     nothing left to permute, or when the budget is spent.
 
     Args:
-        scene: a scene name or file (loaded with ``armbox_gym.scenes.load_scene``) or a loaded
+        scene: a scene name or file (loaded with ``armbox_gym.scene.load_scene``) or a loaded
             scene: anything with ``name``, ``source_hash`` and ``initial_design``.
         settings: the search settings.
         evaluator: ``evaluator(lengths) -> Evaluation``; None evaluates in the scene with
@@ -353,7 +353,7 @@ def heuristic_search(
             message on stderr says how to resume.
     """
     if isinstance(scene, (str, Path)):
-        from armbox_gym.scenes import load_scene
+        from armbox_gym.scene.library import load_scene
 
         scene = load_scene(scene)
     initial = normalize(scene.initial_design if initial_design is None else initial_design)

@@ -1,6 +1,7 @@
 """Link-length permutations for the heuristic design search (paper section 4).
 
-A design is a tuple of link lengths in cm, base to end effector (:data:`armbox_gym.types.Design`).
+A design is a tuple of link lengths in cm, base to end effector
+(:data:`armbox_gym.core.types.Design`).
 A zero entry is a removed link: one degree of freedom (DOF) less. The search changes only two
 links at a time and keeps the total length constant, so a new design never differs much from
 its parent. **Once removed, a DOF stays removed**: no length is ever moved into a zero link, so
@@ -9,8 +10,8 @@ permutations are over the non-zero links only.
 
 from __future__ import annotations
 
-from armbox_gym.design_space import apply_move, move_pairs, normalize
-from armbox_gym.types import Design
+from armbox_gym.core.design_space import apply_move, move_pairs, normalize
+from armbox_gym.core.types import Design
 
 __all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
 
@@ -18,7 +19,7 @@ __all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
 def dof(design: Design) -> int:
     """Degrees of freedom of a design: the number of non-zero links.
 
-    Unlike :func:`armbox_gym.kinematics.dof` it validates nothing: the search counts DOF of raw
+    Unlike :func:`armbox_gym.core.kinematics.dof` it validates nothing: the search counts DOF of raw
     candidate tuples, all-zero or over-long ones included.
 
     >>> dof((100.0, 0.0, 60.0))

@@ -33,7 +33,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.permutations import normalize
-from armbox_gym.types import Design, Evaluation, Outcome
+from armbox_gym.core.types import Design, Evaluation, Outcome
 
 APPLICATION_ID = 0x41524D42
 """``PRAGMA application_id`` of an armbox results database ("ARMB")."""

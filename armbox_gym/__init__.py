@@ -13,10 +13,10 @@ Units throughout: centimetres, radians, control steps.
 from __future__ import annotations
 
 from armbox_gym import envs  # noqa: F401  (registers ArmBox-v0)
-from armbox_gym.evaluation import TestTrajectory, evaluate_design
-from armbox_gym.policies import NullSpacePolicy
-from armbox_gym.scenes import list_scenes, load_scene
-from armbox_gym.types import Evaluation, Outcome, Trajectory
+from armbox_gym.core.types import Evaluation, Outcome, Trajectory
+from armbox_gym.envs.policies import NullSpacePolicy
+from armbox_gym.scene import list_scenes, load_scene
+from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
 
 __version__ = "0.1.0"
 

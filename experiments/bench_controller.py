@@ -20,7 +20,7 @@ import timeit
 
 import numpy as np
 
-from armbox_gym.controller import NullSpaceController, ObstacleState, controller_step_reference
+from armbox_gym.core.controller import NullSpaceController, ObstacleState, controller_step_reference
 
 D_ABORT = 2.0
 """Crash distance, cm."""

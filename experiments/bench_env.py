@@ -2,7 +2,7 @@
 
 All envs are measured in the same run, made with ``gymnasium.make`` (same wrapper stack), with
 random actions (``action_space.sample()`` each step, resets included); ArmBox-v0 also under
-:class:`armbox_gym.policies.NullSpacePolicy` (the controller's eq. 20 computed every step).
+:class:`armbox_gym.envs.policies.NullSpacePolicy` (the controller's eq. 20 computed every step).
 
 Run: ``python -m experiments.bench_env`` (``--steps`` to change the budget).
 """

@@ -26,12 +26,12 @@ from collections import defaultdict
 import numpy as np
 
 from agents.backends import ProcessPoolBackend, SceneEvaluator
-from armbox_gym.controller import NullSpaceController
-from armbox_gym.design_space import apply_move, move_pairs
-from armbox_gym.evaluation import TestTrajectory, evaluate_design
-from armbox_gym.scenes import load_scene
-from armbox_gym.types import Design
-from armbox_gym.world import World
+from armbox_gym.core.controller import NullSpaceController
+from armbox_gym.core.design_space import apply_move, move_pairs
+from armbox_gym.core.types import Design
+from armbox_gym.scene.library import load_scene
+from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
+from armbox_gym.sim.world import World
 
 TARGET_PER_CORE = 100.0
 """Evaluations per second per core the issue asks for."""

@@ -20,7 +20,7 @@ from pathlib import Path
 
 from agents.backends import ProcessPoolBackend, RayBackend, SerialBackend
 from agents.heuristic_search import SearchSettings, heuristic_search, load_result
-from armbox_gym import evaluation
+from armbox_gym.sim import evaluation
 
 
 def record_key(rec) -> tuple:

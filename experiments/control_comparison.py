@@ -2,7 +2,7 @@
 
 On each scene (example1, unibody, hyperredundant) three controllers drive the scene's initial
 design through its test trajectory: the paper's null-space controller (eq. 20, as
-:class:`armbox_gym.policies.NullSpacePolicy`), PPO trained from scratch, and a *residual* PPO
+:class:`armbox_gym.envs.policies.NullSpacePolicy`), PPO trained from scratch, and a *residual* PPO
 whose action corrects the controller's (:class:`agents.rl.ResidualWrapper`: applied action =
 controller's + ``residual_scale`` x agent's, clipped), so it starts from the baseline. Every
 episode starts from the scene's initial angles plus Gaussian noise of ``angle_noise`` rad per

@@ -36,8 +36,8 @@ from collections.abc import Iterator, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-from armbox_gym.design_space import format_design, normalize
-from armbox_gym.types import Design, Evaluation, Outcome
+from armbox_gym.core.design_space import format_design, normalize
+from armbox_gym.core.types import Design, Evaluation, Outcome
 from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
 
 NAME = "design_search_comparison"

@@ -19,7 +19,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from armbox_gym.design_space import format_design
+from armbox_gym.core.design_space import format_design
 from experiments import search_report as sr
 from experiments.common import Output, experiment_parser
 

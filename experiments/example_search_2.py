@@ -36,7 +36,7 @@ def _link_removed(result: Any, link: int) -> int:
 
 def outcomes_by_length(result: Any, link: int) -> str:
     """Markdown: how the designs tested fared, by the length of one link (0-based), cm."""
-    from armbox_gym.types import Outcome
+    from armbox_gym.core.types import Outcome
 
     counts: dict[float, dict[str, int]] = {}
     for r in result.records:

@@ -54,9 +54,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from armbox_gym.controller import NullSpaceController, ObstacleState, end_effector_velocity
-from armbox_gym.kinematics import forward_kinematics
-from armbox_gym.types import FloatArray
+from armbox_gym.core.controller import NullSpaceController, ObstacleState, end_effector_velocity
+from armbox_gym.core.kinematics import forward_kinematics
+from armbox_gym.core.types import FloatArray
 
 CASES: dict[str, float | None] = {
     "no repelling": None,

@@ -45,11 +45,11 @@ import numpy as np
 from agents.heuristic_search import DesignRecord, SearchResult, SearchSettings, heuristic_search
 from agents.permutations import dof as design_dof
 from agents.store import ResultStore
-from armbox_gym.design_space import format_design
-from armbox_gym.evaluation import TestTrajectory, evaluate_design
-from armbox_gym.metrics import evaluation_scores
-from armbox_gym.scene import Scene
-from armbox_gym.types import Design, Evaluation, Outcome
+from armbox_gym.core.design_space import format_design
+from armbox_gym.core.metrics import evaluation_scores
+from armbox_gym.core.types import Design, Evaluation, Outcome
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
 from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
 
 NAME = "hyperredundant"
@@ -121,7 +121,7 @@ class Replay:
 def replay(scene: Scene, lengths: Sequence[float]) -> Replay:
     """Run the paper's controller (eq. 20) on ``lengths`` and log the active fields per step.
 
-    This is :func:`armbox_gym.evaluation.evaluate_design`'s loop, with the mask of points inside
+    This is :func:`armbox_gym.sim.evaluation.evaluate_design`'s loop, with the mask of points inside
     a field (``TestTrajectory.repelling_velocities``) read before each step.
 
     Args:
@@ -290,7 +290,7 @@ def _figure(size: tuple[float, float]) -> Any:
 
 def draw_design(scene: Scene, ev: Evaluation, path: Path, title: str) -> Path:
     """The stroboscope of a design's test trajectory (Fig. 18b style), as a small PNG."""
-    from armbox_gym.render import draw_trajectory
+    from armbox_gym.render.figures import draw_trajectory
 
     fig = _figure((7.0, 4.3))
     ax = fig.add_subplot()
@@ -303,7 +303,7 @@ def draw_design(scene: Scene, ev: Evaluation, path: Path, title: str) -> Path:
 
 def draw_coar(ev: Evaluation, active: np.ndarray, path: Path) -> Path:
     """COAR per step (eq. 22) and the number of obstacle-avoidance points inside fields."""
-    from armbox_gym.render import plot_coar
+    from armbox_gym.render.figures import plot_coar
 
     fig = _figure((7.0, 4.6))
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[1.6, 1.0])
@@ -453,7 +453,7 @@ def run(
 ) -> dict[str, Any]:
     """Run the experiment and write its outputs; returns the summary written to summary.json."""
     from agents.backends import ProcessPoolBackend
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
 
     scene = load_scene(cfg.scene)
     search_settings = SearchSettings(step=cfg.step, min_length=cfg.min_length, budget=cfg.budget)

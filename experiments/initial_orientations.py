@@ -42,10 +42,10 @@ from typing import Any
 
 import numpy as np
 
-from armbox_gym.evaluation import evaluate_design
-from armbox_gym.kinematics import forward_kinematics
-from armbox_gym.scene import Scene
-from armbox_gym.types import Evaluation
+from armbox_gym.core.kinematics import forward_kinematics
+from armbox_gym.core.types import Evaluation
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import evaluate_design
 from experiments.common import Output, compact_png, experiment_parser, markdown_table
 
 NAME = "initial_orientations"
@@ -178,7 +178,7 @@ def draw(cases: Sequence[tuple[str, Scene, Evaluation]], path: Any) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from armbox_gym.render import draw_trajectory
+    from armbox_gym.render.figures import draw_trajectory
 
     fig = Figure(figsize=(3.3 * len(cases), 3.3), dpi=PNG_DPI, layout="constrained")
     FigureCanvasAgg(fig)
@@ -373,7 +373,7 @@ def report_sections(
 
 def run(cfg: OrientationsConfig, out: Output, argv: Sequence[str] | None = None) -> dict[str, Any]:
     """Evaluate every case, draw the chosen ones and write the report; returns the summary."""
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
 
     base = load_scene(cfg.scene)
     out.save_config(

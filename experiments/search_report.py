@@ -15,8 +15,8 @@ from typing import Any
 
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search
 from agents.store import DesignRecord
-from armbox_gym.design_space import format_design
-from armbox_gym.types import Evaluation, Outcome
+from armbox_gym.core.design_space import format_design
+from armbox_gym.core.types import Evaluation, Outcome
 from experiments.common import Output, compact_png, markdown_table
 
 __all__ = [
@@ -187,7 +187,7 @@ def _evaluate(scene: Any, design: tuple[float, ...]) -> tuple[Any, Evaluation]:
     extended by one link, as in the search.
     """
     from agents.backends import extend_scene
-    from armbox_gym.evaluation import evaluate_design
+    from armbox_gym.sim.evaluation import evaluate_design
 
     where = scene if len(design) == len(scene.initial_design) else extend_scene(scene)
     return where, evaluate_design(where, design, record=True)
@@ -201,8 +201,8 @@ def draw_best(
     Returns:
         The gallery's and the chosen design's file names in ``out`` (None without successes).
     """
-    from armbox_gym.render import draw_evaluation, draw_gallery
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.render.figures import draw_evaluation, draw_gallery
+    from armbox_gym.scene.library import load_scene
 
     ranked = result.ranked(top=top)
     if not ranked:

@@ -21,7 +21,7 @@ REPO_ROOT = TESTS_DIR.parent
 if str(REPO_ROOT) not in sys.path:
     sys.path.insert(0, str(REPO_ROOT))
 
-from armbox_gym.types import Design, Evaluation, Outcome  # noqa: E402
+from armbox_gym.core.types import Design, Evaluation, Outcome  # noqa: E402
 
 INITIAL = (100.0, 110.0, 75.0, 30.0, 80.0)
 """The fake scene's initial design, cm (total length 395 cm, as the paper's example 1)."""
@@ -31,7 +31,7 @@ CENTER = (100.0, 110.0, 75.0, 10.0, 100.0)
 
 @dataclass(frozen=True)
 class FakeScene:
-    """Stands in for ``armbox_gym.scenes.Scene``: what the search needs of a scene."""
+    """Stands in for ``armbox_gym.scene.library.Scene``: what the search needs of a scene."""
 
     name: str = "fake-box"
     source_hash: str = hashlib.sha256(b"fake-box v1").hexdigest()

@@ -1,4 +1,4 @@
-"""Calibrating the repelling fields by repeated trial trajectories (armbox_gym.calibrate)."""
+"""Calibrating the repelling fields by repeated trial trajectories (armbox_gym.sim.calibrate)."""
 
 from __future__ import annotations
 
@@ -8,10 +8,10 @@ import shutil
 import numpy as np
 import pytest
 
-from armbox_gym.calibrate import apply_fields, calibrate, main
-from armbox_gym.evaluation import evaluate_design
-from armbox_gym.scenes import SCENE_DIR, load_scene, read_scene
-from armbox_gym.types import Outcome
+from armbox_gym.core.types import Outcome
+from armbox_gym.scene.library import SCENE_DIR, load_scene, read_scene
+from armbox_gym.sim.calibrate import apply_fields, calibrate, main
+from armbox_gym.sim.evaluation import evaluate_design
 
 GRID = dict(strengths=(0.2, 0.3, 0.5), exponents=(1.0, 2.0))
 

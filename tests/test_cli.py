@@ -16,8 +16,8 @@ from pathlib import Path
 
 import pytest
 
+from agents.cli import main
 from agents.heuristic_search import load_result
-from armbox_gym.cli import main
 
 REPO = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -223,9 +223,9 @@ def test_corrupt_database_is_refused_and_untouched(
 
 def test_calibrate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     try:
-        import armbox_gym.calibrate  # noqa: F401
+        import armbox_gym.sim.calibrate  # noqa: F401
     except ImportError:
-        pytest.skip("armbox_gym.calibrate is not written yet (another engineer's module)")
+        pytest.skip("armbox_gym.sim.calibrate is not written yet (another engineer's module)")
     out_toml = tmp_path / "cal.toml"
     code, out, err = run(capsys, "calibrate", "figure7", "--out", str(out_toml), "--quiet")
     assert code == 0, err
@@ -237,9 +237,9 @@ def test_calibrate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
 
 
 def test_subprocess_end_to_end(tmp_path: Path) -> None:
-    """``python -m armbox_gym.cli`` (what the ``armbox`` script runs): search, export, error."""
+    """``python -m agents.cli`` (what the ``armbox`` script runs): search, export, error."""
     script = shutil.which("armbox", path=str(Path(sys.executable).parent))
-    prog = [script] if script else [sys.executable, "-m", "armbox_gym.cli"]
+    prog = [script] if script else [sys.executable, "-m", "agents.cli"]
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
@@ -368,7 +368,7 @@ def test_rl_commands_without_the_rl_extra(
 
 def test_cli_starts_without_torch() -> None:
     code = (
-        "import sys; from armbox_gym.cli import main; main(['scenes']); "
+        "import sys; from agents.cli import main; main(['scenes']); "
         "heavy = [m for m in ('torch', 'stable_baselines3') if m in sys.modules]; "
         "assert not heavy, heavy"
     )

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from armbox_gym.controller import (
+from armbox_gym.core.controller import (
     NullSpaceController,
     ObstacleState,
     controller_step,
@@ -16,7 +16,7 @@ from armbox_gym.controller import (
     repelling_direction,
     repelling_speed,
 )
-from armbox_gym.kinematics import forward_kinematics, point_jacobians
+from armbox_gym.core.kinematics import forward_kinematics, point_jacobians
 
 D_ABORT = 2.0
 V_E = 5.0

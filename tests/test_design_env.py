@@ -16,11 +16,11 @@ import numpy as np
 import pytest
 
 import armbox_gym  # noqa: F401  (registers the envs)
-from armbox_gym import evaluation
-from armbox_gym.design_space import move_pairs
+from armbox_gym.core.design_space import move_pairs
+from armbox_gym.core.types import Outcome
 from armbox_gym.envs.design import ArmBoxDesignEnv
-from armbox_gym.scenes import load_scene
-from armbox_gym.types import Outcome
+from armbox_gym.scene.library import load_scene
+from armbox_gym.sim import evaluation
 
 INITIAL = (100.0, 110.0, 75.0, 60.0, 50.0)  # example1's, succeeds
 PAIRS = move_pairs(5)

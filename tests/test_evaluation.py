@@ -4,9 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from armbox_gym.controller import repelling_speed
-from armbox_gym.evaluation import TestTrajectory, evaluate_design
-from armbox_gym.scenes import load_scene
+from armbox_gym.core.controller import repelling_speed
+from armbox_gym.scene.library import load_scene
+from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
 
 
 def test_repelling_velocities_are_eqs_23_24_of_each_points_wall() -> None:

@@ -49,8 +49,8 @@ def test_initial_10_dof_design_succeeds_with_eight_points(run):
 
 
 def test_replay_is_evaluate_design():
-    from armbox_gym.evaluation import evaluate_design
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
+    from armbox_gym.sim.evaluation import evaluate_design
     from experiments.hyperredundant import replay
 
     scene = load_scene("hyperredundant")

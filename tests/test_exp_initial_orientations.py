@@ -64,7 +64,7 @@ def test_fully_contracted_fails_and_nearly_contracted_costs_more(cases):
 
 
 def test_only_the_initial_angles_change():
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
     from experiments.initial_orientations import ORIENTATIONS, scene_with_angles
 
     base = load_scene("example1")
@@ -78,8 +78,8 @@ def test_only_the_initial_angles_change():
 
 
 def test_random_poses_are_seeded_and_outside():
-    from armbox_gym.kinematics import forward_kinematics
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.core.kinematics import forward_kinematics
+    from armbox_gym.scene.library import load_scene
     from experiments.initial_orientations import random_poses
 
     scene = load_scene("example1")

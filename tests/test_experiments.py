@@ -13,7 +13,7 @@ from _experiments import run_quick
 
 from agents.permutations import two_link_permutations
 from agents.store import DesignRecord
-from armbox_gym.types import Evaluation, Outcome
+from armbox_gym.core.types import Evaluation, Outcome
 
 
 def _csv(path):

@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armbox_gym.kinematics import (
+from armbox_gym.core.kinematics import (
     dof,
     end_effector_jacobian,
     forward_kinematics,

@@ -7,7 +7,7 @@ import math
 import numpy as np
 import pytest
 
-from armbox_gym.metrics import SCORE_COLUMNS, performance_scores, trajectory_measures
+from armbox_gym.core.metrics import SCORE_COLUMNS, performance_scores, trajectory_measures
 from tests.paper_table1 import TABLE1, table1_columns
 
 

@@ -23,7 +23,7 @@ def test_ci_runs_the_readme_test_command() -> None:
 
 
 def test_readme_main_job_is_a_search_on_a_shipped_scene() -> None:
-    from armbox_gym.scenes import list_scenes
+    from armbox_gym.scene.library import list_scenes
 
     main_cmd = next(b.strip() for b in code_blocks("bash") if "armbox search" in b)
     scene = main_cmd.split("armbox search", 1)[1].split()[0]

@@ -1,4 +1,4 @@
-"""Drawing: matplotlib PNGs (armbox_gym.render) and the pygame arena (armbox_gym.envs.rendering).
+"""Drawing: matplotlib PNGs (render.figures) and the pygame arena (render.arena).
 
 Smoke tests with checks on the output: real PNGs that are not blank, arrays of the right shape
 that change with the pose. They run headless (SDL's dummy video driver, matplotlib's Agg).
@@ -19,16 +19,16 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from armbox_gym.kinematics import forward_kinematics
-from armbox_gym.scene import Scene
-from armbox_gym.scene_file import read_scene
-from armbox_gym.types import Evaluation, Outcome, Trajectory
+from armbox_gym.core.kinematics import forward_kinematics
+from armbox_gym.core.types import Evaluation, Outcome, Trajectory
+from armbox_gym.scene.model import Scene
+from armbox_gym.scene.toml_io import read_scene
 
 pytest.importorskip("matplotlib")
 pytest.importorskip("pygame")
 
-from armbox_gym import render  # noqa: E402
-from armbox_gym.envs.rendering import ArenaRenderer  # noqa: E402
+from armbox_gym.render import figures as render  # noqa: E402
+from armbox_gym.render.arena import ArenaRenderer  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
 
@@ -225,7 +225,7 @@ def test_no_figures_leak(scene: Scene, tmp_path: Path) -> None:
 
 def test_core_import_needs_no_drawing_library() -> None:
     code = (
-        "import sys, armbox_gym.render, armbox_gym.envs.rendering; "
+        "import sys, armbox_gym.render.figures, armbox_gym.render.arena; "
         "assert 'matplotlib' not in sys.modules, 'matplotlib'; "
         "assert 'pygame' not in sys.modules, 'pygame'"
     )
@@ -281,15 +281,15 @@ def test_arena_human_mode_under_dummy_driver(scene: Scene) -> None:
 
 
 def _shipped() -> list[str]:
-    from armbox_gym.scenes import list_scenes
+    from armbox_gym.scene.library import list_scenes
 
     return list_scenes()
 
 
 @pytest.mark.parametrize("name", _shipped())
 def test_shipped_scene_initial_design_renders(name: str, tmp_path: Path) -> None:
-    from armbox_gym.evaluation import evaluate_design
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
+    from armbox_gym.sim.evaluation import evaluate_design
 
     scene = load_scene(name)
     ev = evaluate_design(scene, scene.initial_design, record=True)

@@ -169,7 +169,7 @@ def test_residual_with_zero_action_is_the_baseline():
 
     import armbox_gym  # noqa: F401
     from agents.rl import ResidualWrapper
-    from armbox_gym.policies import NullSpacePolicy
+    from armbox_gym.envs.policies import NullSpacePolicy
 
     def rollout(env, choose):
         obs, _ = env.reset(seed=2)

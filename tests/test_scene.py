@@ -1,4 +1,4 @@
-"""Tests for armbox_gym.scene and the shipped scenes."""
+"""Tests for armbox_gym.scene.model and the shipped scenes."""
 
 from __future__ import annotations
 
@@ -13,9 +13,9 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
-from armbox_gym.scene import Field, Scene
-from armbox_gym.scene_file import load_scene_bytes, parse_scene, read_scene, segments_conflict
-from armbox_gym.scenes import SCENE_DIR, SceneError, list_scenes, load_scene
+from armbox_gym.scene.library import SCENE_DIR, SceneError, list_scenes, load_scene
+from armbox_gym.scene.model import Field, Scene
+from armbox_gym.scene.toml_io import load_scene_bytes, parse_scene, read_scene, segments_conflict
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -39,7 +39,7 @@ def write(tmp_path: Path, text: str | bytes) -> Path:
 
 def dump(d: dict[str, Any]) -> str:
     """A TOML writer good enough for scene dicts (uses Scene.to_toml's value writer)."""
-    from armbox_gym.scene import _toml_value
+    from armbox_gym.scene.model import _toml_value
 
     lines = []
     tables = {}

@@ -21,7 +21,7 @@ from agents.backends import (
 from agents.heuristic_search import SearchSettings, heuristic_search, load_result
 from agents.permutations import add_link
 from agents.store import ResultStore, StoreError
-from armbox_gym.types import Outcome
+from armbox_gym.core.types import Outcome
 
 SCENE = fake.FakeScene()
 COMPLETED = (Outcome.SUCCESS, Outcome.MINOR_HIT)
@@ -352,7 +352,7 @@ def test_progress_bar_reports_designs_and_successes(capsys):
 
 
 def test_extend_scene_keeps_the_initial_pose():
-    scenes = pytest.importorskip("armbox_gym.scenes")
+    scenes = pytest.importorskip("armbox_gym.scene.library")
     from agents.backends import extend_scene
 
     scene = scenes.load_scene("example1")

@@ -14,9 +14,9 @@ from pathlib import Path
 import pytest
 
 from agents.heuristic_search import SearchSettings, heuristic_search
-from armbox_gym.evaluation import evaluate_design
-from armbox_gym.scenes import load_scene
-from armbox_gym.types import Outcome
+from armbox_gym.core.types import Outcome
+from armbox_gym.scene.library import load_scene
+from armbox_gym.sim.evaluation import evaluate_design
 
 SCENE = """
 name = "small"

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from agents.permutations import two_link_permutations
-from armbox_gym.evaluation import evaluate_design
-from armbox_gym.scenes import list_scenes, load_scene
-from armbox_gym.types import Outcome
+from armbox_gym.core.types import Outcome
+from armbox_gym.scene.library import list_scenes, load_scene
+from armbox_gym.sim.evaluation import evaluate_design
 
 SHIPPED = list_scenes()
 
@@ -32,7 +32,7 @@ def test_initial_design_succeeds(scene):
 
 
 def test_initial_pose_is_outside(scene):
-    from armbox_gym.kinematics import forward_kinematics
+    from armbox_gym.core.kinematics import forward_kinematics
 
     if scene.name == "figure7":
         pytest.skip("figure7 has no enclosure to be outside of")
@@ -84,7 +84,7 @@ def test_links_through_a_wall_never_succeed():
     # under the floor: the arm starts passing through a wall.
     angles = np.radians([-30.0, 0.0, 150.0, 60.0, 60.0])
     bad = scene.replace(initial_angles=angles)
-    from armbox_gym.kinematics import forward_kinematics
+    from armbox_gym.core.kinematics import forward_kinematics
 
     pts = forward_kinematics(bad.initial_design, bad.initial_angles, bad.base)
     (x0, y0), (x1, y1) = pts[1], pts[2]

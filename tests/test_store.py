@@ -5,7 +5,7 @@ import _fake_evaluator as fake
 import pytest
 
 from agents.store import APPLICATION_ID, ResultStore, StoreError
-from armbox_gym.types import Evaluation, Outcome
+from armbox_gym.core.types import Evaluation, Outcome
 
 HASH = "ab" * 32
 

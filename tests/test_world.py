@@ -1,4 +1,4 @@
-"""Tests for armbox_gym.world: pymunk queries against closed-form NumPy references."""
+"""Tests for armbox_gym.sim.world: pymunk queries against closed-form NumPy references."""
 
 from __future__ import annotations
 
@@ -10,8 +10,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armbox_gym.scenes import list_scenes, load_scene
-from armbox_gym.world import World, segment_distance
+from armbox_gym.scene.library import list_scenes, load_scene
+from armbox_gym.sim.world import World, segment_distance
 
 
 @pytest.fixture(scope="module")

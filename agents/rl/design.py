@@ -17,9 +17,9 @@ import gymnasium as gym
 import numpy as np
 
 from agents.rl._common import _require
-from armbox_gym.design_space import normalize
-from armbox_gym.scene import Scene
-from armbox_gym.types import Design, Evaluation, Outcome
+from armbox_gym.core.design_space import normalize
+from armbox_gym.core.types import Design, Evaluation, Outcome
+from armbox_gym.scene.model import Scene
 
 ALGOS = ("maskable_ppo", "ppo")
 """Algorithms :func:`train_design_agent` knows: sb3-contrib's MaskablePPO, or SB3's PPO."""

@@ -30,7 +30,7 @@ class ResidualWrapper(gym.ActionWrapper):
     """A residual policy on ``ArmBox-v0``: the agent corrects the null-space controller.
 
     The applied action is ``clip(a_ns + scale * clip(a, -1, 1), -1, 1)``, where ``a_ns`` is
-    :class:`~armbox_gym.policies.NullSpacePolicy`'s action (eq. 20) at the current state and
+    :class:`~armbox_gym.envs.policies.NullSpacePolicy`'s action (eq. 20) at the current state and
     ``a`` the agent's. An agent that outputs 0 therefore reproduces the paper's controller
     exactly, so PPO starts from the baseline and learns corrections of at most
     ``scale * max_joint_speed`` rad per step.
@@ -48,7 +48,7 @@ class ResidualWrapper(gym.ActionWrapper):
     """
 
     def __init__(self, env: gym.Env, scale: float = 0.25) -> None:
-        from armbox_gym.policies import NullSpacePolicy
+        from armbox_gym.envs.policies import NullSpacePolicy
 
         super().__init__(env)
         if not (math.isfinite(scale) and scale > 0):
@@ -447,7 +447,7 @@ def evaluate_baseline(
     Returns:
         The same keys as :func:`evaluate_agent`'s for ``ArmBox-v0``.
     """
-    from armbox_gym.policies import NullSpacePolicy
+    from armbox_gym.envs.policies import NullSpacePolicy
 
     config = AgentConfig("ArmBox-v0", "ppo", seed, 0, env_kwargs=dict(env_kwargs or {}))
     env = make_env(config)

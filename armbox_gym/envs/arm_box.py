@@ -1,10 +1,10 @@
 """``ArmBox-v0``: control a redundant planar arm through an enclosure's opening to its task.
 
-The env only adapts: the task (:class:`armbox_gym.evaluation.TestTrajectory`) owns the world,
+The env only adapts: the task (:class:`armbox_gym.sim.evaluation.TestTrajectory`) owns the world,
 the targets and the scoring, and the env maps actions to joint velocities, task state to
 observations and step reports to rewards. A policy that commands the null-space controller's
-velocity (:class:`armbox_gym.policies.NullSpacePolicy`) therefore scores exactly as
-:func:`armbox_gym.evaluation.evaluate_design`.
+velocity (:class:`armbox_gym.envs.policies.NullSpacePolicy`) therefore scores exactly as
+:func:`armbox_gym.sim.evaluation.evaluate_design`.
 
 Units: cm, rad, control steps.
 """
@@ -21,11 +21,11 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 
-from armbox_gym.evaluation import APPROACH, DONE, TestTrajectory
-from armbox_gym.kinematics import MAX_LINKS, reduce_design, validate_lengths
-from armbox_gym.scene import Scene
-from armbox_gym.scenes import load_scene
-from armbox_gym.types import FloatArray, Outcome
+from armbox_gym.core.kinematics import MAX_LINKS, reduce_design, validate_lengths
+from armbox_gym.core.types import FloatArray, Outcome
+from armbox_gym.scene.library import load_scene
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import APPROACH, DONE, TestTrajectory
 
 __all__ = ["CLEARANCE_CLIP", "EE_CLIP", "ArmBoxEnv", "make_arm_box"]
 
@@ -49,7 +49,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     spaced subgoals, while the joints from the third on (the obstacle-avoidance points) keep out
     of the walls. A zero-length link removes a degree of freedom: the env runs the reduced arm.
     The null-space controller of the paper (eq. 20) is the baseline
-    (:class:`armbox_gym.policies.NullSpacePolicy`).
+    (:class:`armbox_gym.envs.policies.NullSpacePolicy`).
 
     ## Action Space
     ``Box(-1, 1, (n,), float32)``, one entry per link of the design (``n = len(lengths)``, or
@@ -57,7 +57,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     rad per step, computed in float64 (a float64 action is used exactly). Entries of zero-length
     (removed) links and of padding are ignored. Non-finite actions or a wrong shape raise
     ``ValueError``. Because of the clip a step is never "singular" here (unlike
-    :func:`~armbox_gym.evaluation.evaluate_design`, which ends on a velocity above the limit).
+    :func:`~armbox_gym.sim.evaluation.evaluate_design`, which ends on a velocity above the limit).
 
     ## Observation Space
     ``Box(float32)`` of size ``6n + 5`` (``7n + 5`` with ``pad_to``), with ``n`` slots per link
@@ -413,7 +413,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
             )
             return None
         if self._renderer is None:
-            from armbox_gym.envs.rendering import ArenaRenderer
+            from armbox_gym.render.arena import ArenaRenderer
 
             self._renderer = ArenaRenderer(self.scene)
         task = self.task

@@ -10,12 +10,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from armbox_gym.design_space import apply_move, move_pairs, normalize
-from armbox_gym.evaluation import evaluate_design_cached
-from armbox_gym.metrics import SCORE_COLUMNS, score_measures
-from armbox_gym.scene import Scene
-from armbox_gym.scenes import load_scene
-from armbox_gym.types import Design, Evaluation, Outcome
+from armbox_gym.core.design_space import apply_move, move_pairs, normalize
+from armbox_gym.core.metrics import SCORE_COLUMNS, score_measures
+from armbox_gym.core.types import Design, Evaluation, Outcome
+from armbox_gym.scene.library import load_scene
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import evaluate_design_cached
 
 OUTCOMES = tuple(Outcome)
 """The outcome one-hot's order in the observation."""
@@ -31,7 +31,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
     The state is an arm design: link lengths in cm. Each action moves ``step`` cm from one link
     to another (total length constant, lengths never below ``min_length``; a link that reaches
     zero removes a DOF, and a removed DOF stays removed), and the new design is evaluated on the
-    scene's test trajectory with :func:`armbox_gym.evaluation.evaluate_design_cached` - the
+    scene's test trajectory with :func:`armbox_gym.sim.evaluation.evaluate_design_cached` - the
     same cached evaluation the heuristic search uses, so a design is never simulated twice in
     a process.
 

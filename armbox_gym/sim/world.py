@@ -1,7 +1,7 @@
 """The pymunk world: a scene's enclosure as static segments and the arm as kinematic links.
 
 The world answers geometric questions (how far is each obstacle-avoidance point from the
-enclosure, does a link touch a wall); the task (:mod:`armbox_gym.evaluation`) scores them.
+enclosure, does a link touch a wall); the task (:mod:`armbox_gym.sim.evaluation`) scores them.
 
 Collision filtering: walls are in category ``WALL_CATEGORY`` and only match links; links are
 in category ``LINK_CATEGORY``, match only walls, and share ``ShapeFilter(group=1)`` so that an
@@ -26,8 +26,8 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
-from armbox_gym.scene import Scene
-from armbox_gym.types import FloatArray
+from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.model import Scene
 
 try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nearest.
     from pymunk._chipmunk_cffi import ffi as _ffi

@@ -23,7 +23,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from armbox_gym.types import FloatArray
+from armbox_gym.core.types import FloatArray
 
 MAX_LINKS = 10
 """The largest arm armbox simulates (the paper's hyperredundant design has 10 DOF)."""

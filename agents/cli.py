@@ -59,7 +59,7 @@ def _design(text: str) -> tuple[float, ...]:
 
 def _weights(text: str) -> dict[str, float]:
     """Parse ``"dof=2,coar=1"`` into eq. (25) weights."""
-    from armbox_gym.metrics import SCORE_COLUMNS
+    from armbox_gym.core.metrics import SCORE_COLUMNS
 
     out: dict[str, float] = {}
     for item in filter(None, text.split(",")):
@@ -99,7 +99,7 @@ _nonnegative_int = _int_at_least(0)
 
 
 def _load(scene_arg: str):
-    from armbox_gym.scenes import SceneError, list_scenes, load_scene
+    from armbox_gym.scene.library import SceneError, list_scenes, load_scene
 
     try:
         return load_scene(scene_arg)
@@ -133,7 +133,7 @@ def _fmt(v: float, digits: int = 2) -> str:
 
 def cmd_scenes(args: argparse.Namespace) -> int:
     """List the shipped scenes with their initial designs."""
-    from armbox_gym.scenes import list_scenes, load_scene
+    from armbox_gym.scene.library import list_scenes, load_scene
 
     for name in list_scenes():
         s = load_scene(name)
@@ -144,7 +144,7 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 def cmd_show(args: argparse.Namespace) -> int:
     """Evaluate one design and draw it."""
-    from armbox_gym.evaluation import evaluate_design
+    from armbox_gym.sim.evaluation import evaluate_design
 
     scene = _load(args.scene)
     design = _check_design(scene, args.design)
@@ -156,7 +156,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     )
     out = args.out or f"{scene.name}.png"
     try:
-        from armbox_gym.render import draw_evaluation
+        from armbox_gym.render.figures import draw_evaluation
     except ImportError as exc:  # pragma: no cover - depends on extras
         raise CliError(str(exc)) from None
     draw_evaluation(scene, ev, out)
@@ -219,8 +219,8 @@ def _write_outputs(scene, result, args: argparse.Namespace) -> None:
     result.to_csv(csv, weights=args.weights)
     print(f"table: {md}, {csv}")
     try:
-        from armbox_gym.evaluation import evaluate_design
-        from armbox_gym.render import draw_gallery
+        from armbox_gym.render.figures import draw_gallery
+        from armbox_gym.sim.evaluation import evaluate_design
     except ImportError:  # pragma: no cover - depends on extras
         return
     best = result.ranked(weights=args.weights, top=min(args.top or 8, 8))
@@ -269,7 +269,7 @@ def cmd_export(args: argparse.Namespace) -> int:
 def cmd_calibrate(args: argparse.Namespace) -> int:
     """Search field strengths for the initial design; write a tuned copy of the scene."""
     try:
-        from armbox_gym.calibrate import calibrate
+        from armbox_gym.sim.calibrate import calibrate
     except ImportError as exc:
         raise CliError(f"calibrate is not available in this installation ({exc})") from None
 

@@ -11,7 +11,7 @@ from typing import Any
 
 import numpy as np
 
-from armbox_gym.types import FloatArray
+from armbox_gym.core.types import FloatArray
 
 __all__ = ["NullSpacePolicy"]
 
@@ -20,12 +20,12 @@ class NullSpacePolicy:
     """The null-space controller of the paper (eq. 20) as an SB3-style policy.
 
     A privileged expert: it ignores the observation and reads the unwrapped env's task
-    (:class:`~armbox_gym.evaluation.TestTrajectory`) and world, returning the action that
-    commands :meth:`~armbox_gym.evaluation.TestTrajectory.baseline_velocity`, i.e.
+    (:class:`~armbox_gym.sim.evaluation.TestTrajectory`) and world, returning the action that
+    commands :meth:`~armbox_gym.sim.evaluation.TestTrajectory.baseline_velocity`, i.e.
     ``baseline_velocity() / max_joint_speed`` on the env's action layout (one entry per link of
     the design; removed links and padding get 0), as float64. Since ``max_joint_speed`` is a
     power of two, the env's ``action * max_joint_speed`` recovers the controller's velocity
-    exactly, and an episode reproduces :func:`~armbox_gym.evaluation.evaluate_design` bit for
+    exactly, and an episode reproduces :func:`~armbox_gym.sim.evaluation.evaluate_design` bit for
     bit. Only where the controller commands more than ``max_joint_speed`` (a step that
     ``evaluate_design`` ends as "singular") is the action clipped to [-1, 1], and the env goes
     on where ``evaluate_design`` would have stopped.

@@ -19,9 +19,9 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from armbox_gym.kinematics import forward_kinematics
-from armbox_gym.scene import Scene
-from armbox_gym.types import FloatArray
+from armbox_gym.core.kinematics import forward_kinematics
+from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.model import Scene
 
 if TYPE_CHECKING:
     import pygame

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 
-from armbox_gym.types import Design
+from armbox_gym.core.types import Design
 
 DECIMALS = 9
 """Lengths are rounded to 1e-9 cm so repeated +/- step moves never drift (75 + 10 - 10 == 75)."""

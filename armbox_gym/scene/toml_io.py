@@ -1,6 +1,6 @@
-"""Reading, validating and writing scene files (TOML); the format is in :mod:`armbox_gym.scene`.
+"""Reading, validating and writing scene files (TOML); the format is in :mod:`.model`.
 
-Validation raises :class:`~armbox_gym.scene.SceneError` naming the file, the key
+Validation raises :class:`~armbox_gym.scene.model.SceneError` naming the file, the key
 (``primitive[3].from``) and the problem: unknown key (with the nearest known one), wrong type,
 missing field, NaN/inf/negative values, a repelling angle outside {0, +-45, +-90}, garbage bytes
 or invalid TOML, and the geometry checks: no zero-length wall; no two walls crossing in their
@@ -23,8 +23,9 @@ from typing import Any
 
 import numpy as np
 
-from armbox_gym.kinematics import MAX_LINKS
-from armbox_gym.scene import (
+from armbox_gym.core.kinematics import MAX_LINKS
+from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.model import (
     _EPS,
     _SCALAR_KEYS,
     DEFAULT_MAX_JOINT_SPEED,
@@ -38,7 +39,6 @@ from armbox_gym.scene import (
     Wall,
     _readonly,
 )
-from armbox_gym.types import FloatArray
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -1,7 +1,7 @@
 """Scenes: an enclosure built from simulation primitives, an arm's start, and a target workspace.
 
 A scene is data (a TOML file in ``armbox_gym/scenes/``); this module reads, validates and
-writes it back. It knows neither pymunk nor gymnasium: :mod:`armbox_gym.world` builds the
+writes it back. It knows neither pymunk nor gymnasium: :mod:`armbox_gym.sim.world` builds the
 physics world from a :class:`Scene`.
 
 Units: centimetres (cm) for every length and position, radians for angles held in memory.
@@ -42,7 +42,7 @@ the wall toward the obstacle-avoidance point). For a repelling angle ``a`` (degr
 away from the wall, 0 along the wall's direction, 45 half away and half along it, and -45 half
 away and half against the wall's direction.
 
-Reading, validating and writing files is :mod:`armbox_gym.scene_file`; it raises
+Reading, validating and writing files is :mod:`armbox_gym.scene.toml_io`; it raises
 :class:`SceneError` naming the file, the key and the problem.
 """
 
@@ -58,8 +58,8 @@ from typing import Any
 
 import numpy as np
 
-from armbox_gym.controller import repelling_weights
-from armbox_gym.types import Design, FloatArray
+from armbox_gym.core.controller import repelling_weights
+from armbox_gym.core.types import Design, FloatArray
 
 __all__ = [
     "KINDS",
@@ -273,7 +273,7 @@ class Target(_ArrayEq):
 
 @dataclass(frozen=True, eq=False)
 class Scene(_ArrayEq):
-    """A validated scene; build one with ``armbox_gym.scenes.load_scene``.
+    """A validated scene; build one with ``armbox_gym.scene.library.load_scene``.
 
     Equality ignores ``path`` and ``source_hash``.
 
@@ -379,7 +379,7 @@ class Scene(_ArrayEq):
         Raises:
             SceneError: if the changed scene is invalid.
         """
-        from armbox_gym.scene_file import load_scene_bytes
+        from armbox_gym.scene.toml_io import load_scene_bytes
 
         changed = dataclasses.replace(self, **changes)
         return load_scene_bytes(changed.to_toml().encode(), source=f"{self.name} (modified)")
@@ -395,7 +395,7 @@ class Scene(_ArrayEq):
     def to_toml(self) -> str:
         """The scene as TOML text that loads back to an equal :class:`Scene`."""
         out = [
-            f"# Scene {self.name!r}, written by armbox_gym.scene.Scene.to_toml.",
+            f"# Scene {self.name!r}, written by armbox_gym.scene.model.Scene.to_toml.",
             "# Units: cm; angles in radians unless the key ends in _deg.",
             f"name = {_toml_value(self.name)}",
             f"description = {_toml_value(self.description)}",

@@ -10,12 +10,12 @@ from __future__ import annotations
 
 from pathlib import Path
 
-from armbox_gym.scene import Scene, SceneError
-from armbox_gym.scene_file import read_scene
+from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.scene.toml_io import read_scene
 
 __all__ = ["SCENE_DIR", "Scene", "SceneError", "list_scenes", "load_scene"]
 
-SCENE_DIR = Path(__file__).resolve().parent
+SCENE_DIR = Path(__file__).resolve().parent / "shipped"
 """Where the shipped scene files live."""
 
 

@@ -10,7 +10,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armbox_gym.types import Evaluation, FloatArray
+from armbox_gym.core.types import Evaluation, FloatArray
 
 SCORE_COLUMNS = ("dof", "coar", "joint_displacement", "manipulability", "steps")
 """The columns of eq. (25): DOF, mean COAR02, R02, normalised mean manipulability, S02."""
@@ -152,7 +152,7 @@ def performance_scores(
 def score_measures(evaluation: Evaluation) -> dict[str, float]:
     """An evaluation's columns of eq. (25), by the names of :data:`SCORE_COLUMNS`.
 
-    >>> from armbox_gym.types import Outcome
+    >>> from armbox_gym.core.types import Outcome
     >>> score_measures(Evaluation((1.0, 2.0), Outcome.SUCCESS, 90, 11.3, 0.36, 0.46, 2))
     {'dof': 2.0, 'coar': 0.36, 'joint_displacement': 11.3, 'manipulability': 0.46, 'steps': 90.0}
     """

@@ -23,13 +23,18 @@ from typing import NamedTuple
 
 import numpy as np
 
-from armbox_gym.controller import NullSpaceController, _repel_kernel, end_effector_velocity
-from armbox_gym.design_space import normalize
-from armbox_gym.kinematics import _fk_kernel, max_manipulability, reduce_design, validate_lengths
-from armbox_gym.metrics import trajectory_measures
-from armbox_gym.scene import Scene
-from armbox_gym.types import Design, Evaluation, FloatArray, Outcome, Trajectory
-from armbox_gym.world import World
+from armbox_gym.core.controller import NullSpaceController, _repel_kernel, end_effector_velocity
+from armbox_gym.core.design_space import normalize
+from armbox_gym.core.kinematics import (
+    _fk_kernel,
+    max_manipulability,
+    reduce_design,
+    validate_lengths,
+)
+from armbox_gym.core.metrics import trajectory_measures
+from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome, Trajectory
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.world import World
 
 STUCK_WINDOW = 40
 """Steps over which the end effector must get closer to its target (local-minimum test)."""
@@ -503,7 +508,7 @@ def evaluate_design(
         ValueError: for malformed lengths (negative, NaN, wrong count), or an unknown scene.
     """
     if not isinstance(scene, Scene):
-        from armbox_gym.scenes import load_scene
+        from armbox_gym.scene.library import load_scene
 
         scene = load_scene(scene)
     arr = validate_lengths(lengths)

@@ -17,7 +17,7 @@ exponents. Each grid point sets the fields of *all* primitives together:
 A grid dimension given as None keeps the scene's own values. Grid order is
 ``itertools.product(strengths, thicknesses, angles, exponents)``; ties in COAR go to the first.
 
-Usage: ``python -m armbox_gym.calibrate SCENE [--out FILE]``.
+Usage: ``python -m armbox_gym.sim.calibrate SCENE [--out FILE]``.
 """
 
 from __future__ import annotations
@@ -31,9 +31,9 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
-from armbox_gym.evaluation import evaluate_design
-from armbox_gym.scene import REPELLING_ANGLES_DEG, Field, Scene
-from armbox_gym.types import Evaluation, Outcome
+from armbox_gym.core.types import Evaluation, Outcome
+from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Scene
+from armbox_gym.sim.evaluation import evaluate_design
 
 __all__ = ["CalibrationResult", "CalibrationRow", "apply_fields", "calibrate", "main"]
 
@@ -196,7 +196,7 @@ def calibrate(
         ValueError: for an empty or invalid grid, or if ``out`` is the input scene's file.
     """
     if not isinstance(scene, Scene):
-        from armbox_gym.scenes import load_scene
+        from armbox_gym.scene.library import load_scene
 
         scene = load_scene(scene)
     out_path = Path(out) if out is not None else None
@@ -271,7 +271,7 @@ def calibrate(
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Command line: calibrate a scene, print the report; exit 1 if nothing succeeded."""
-    ap = argparse.ArgumentParser(prog="python -m armbox_gym.calibrate", description=__doc__)
+    ap = argparse.ArgumentParser(prog="python -m armbox_gym.sim.calibrate", description=__doc__)
     ap.add_argument("scene", help="a shipped scene's name or a scene file")
     ap.add_argument("--out", help="write the best scene here (never the input file)")
     ap.add_argument("--strengths", type=float, nargs="+", default=[0.2, 0.3, 0.5, 0.8, 1.0])
@@ -280,7 +280,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     ap.add_argument("--exponents", type=float, nargs="+", default=[1.0, 2.0])
     ap.add_argument("--progress", action="store_true")
     args = ap.parse_args(argv)
-    from armbox_gym.scenes import load_scene
+    from armbox_gym.scene.library import load_scene
 
     res = calibrate(
         load_scene(args.scene),

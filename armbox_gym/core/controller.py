@@ -26,7 +26,7 @@ from typing import Literal
 import numba as nb
 import numpy as np
 
-from armbox_gym.kinematics import (
+from armbox_gym.core.kinematics import (
     _fk_kernel,
     _gram,
     _jacobian_kernel,
@@ -34,7 +34,7 @@ from armbox_gym.kinematics import (
     _truncated_pinv_kernel,
     validate_lengths,
 )
-from armbox_gym.types import FloatArray
+from armbox_gym.core.types import FloatArray
 
 Law = Literal["multipoint", "single"]
 """``"multipoint"``: eq. (20), the paper's law. ``"single"``: eq. (19) (Maciejewski and Klein)
@@ -471,7 +471,7 @@ def controller_step_reference(
 
     Returns (theta_dot, coar). Slow (an SVD per pseudo-inverse) but obviously right.
     """
-    from armbox_gym.kinematics import point_jacobians
+    from armbox_gym.core.kinematics import point_jacobians
 
     J = point_jacobians(lengths, angles)
     n = len(lengths)

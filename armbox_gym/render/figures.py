@@ -23,10 +23,10 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from armbox_gym.design_space import format_design
-from armbox_gym.kinematics import forward_kinematics, reduce_design
-from armbox_gym.scene import Scene
-from armbox_gym.types import Evaluation, FloatArray, Outcome
+from armbox_gym.core.design_space import format_design
+from armbox_gym.core.kinematics import forward_kinematics, reduce_design
+from armbox_gym.core.types import Evaluation, FloatArray, Outcome
+from armbox_gym.scene.model import Scene
 
 if TYPE_CHECKING:
     from matplotlib.axes import Axes

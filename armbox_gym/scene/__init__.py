@@ -1,0 +1,18 @@
+"""Enclosures as data: the scene model, its TOML files and the shipped scenes.
+
+- :mod:`~armbox_gym.scene.model`: :class:`Scene` and its primitives (walls, openings, corners,
+  ledges, attractors), each with repelling fields and an attractive pole.
+- :mod:`~armbox_gym.scene.toml_io`: reading and validating scene files.
+- :mod:`~armbox_gym.scene.library`: the shipped scenes (``shipped/*.toml``) and
+  :func:`load_scene`.
+
+Units: centimetres; angles in the files in degrees where a key ends in ``_deg``, radians in the
+model.
+"""
+
+from __future__ import annotations
+
+from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
+from armbox_gym.scene.model import Scene, SceneError
+
+__all__ = ["SCENE_DIR", "Scene", "SceneError", "list_scenes", "load_scene"]
