@@ -13,9 +13,10 @@ import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+from armbox_gym.core.geometry import segments_conflict
 from armbox_gym.scene.library import SCENE_DIR, SceneError, list_scenes, load_scene
 from armbox_gym.scene.model import Field, Scene
-from armbox_gym.scene.toml_io import load_scene_bytes, parse_scene, read_scene, segments_conflict
+from armbox_gym.scene.toml_io import load_scene_bytes, parse_scene, read_scene
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -10,8 +10,9 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from armbox_gym.core.geometry import segment_distance
 from armbox_gym.scene.library import list_scenes, load_scene
-from armbox_gym.sim.world import World, segment_distance
+from armbox_gym.sim.world import World
 
 
 @pytest.fixture(scope="module")

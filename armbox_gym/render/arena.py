@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
+from armbox_gym.core.geometry import point_in_polygon
 from armbox_gym.core.kinematics import forward_kinematics
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
@@ -50,18 +51,6 @@ def _import_pygame() -> Any:
     except ImportError as exc:  # pragma: no cover - depends on the environment
         raise ImportError(_HINT) from exc
     return pygame
-
-
-def _inside_polygon(px: np.ndarray, py: np.ndarray, poly: FloatArray) -> np.ndarray:
-    """Even-odd point-in-polygon test on a grid: a boolean array of px's shape."""
-    inside = np.zeros(px.shape, dtype=bool)
-    for (x1, y1), (x2, y2) in zip(poly, np.roll(poly, -1, axis=0), strict=True):
-        if y1 == y2:
-            continue
-        crosses = (y1 > py) != (y2 > py)
-        x_at = x1 + (py - y1) * (x2 - x1) / (y2 - y1)
-        inside ^= crosses & (px < x_at)
-    return inside
 
 
 class ArenaRenderer:
@@ -153,7 +142,7 @@ class ArenaRenderer:
         white = np.array(_BACKGROUND, dtype=np.float64)
         rgb = white + k[..., None] * (_FIELD - white)
         # The target region: a translucent green over whatever field lies beneath.
-        inside = _inside_polygon(px, py, s.target.region)
+        inside = point_in_polygon(px, py, s.target.region)
         rgb[inside] += 0.16 * (np.array(_TARGET, dtype=np.float64) - rgb[inside])
         return np.clip(rgb + 0.5, 0, 255).astype(np.uint8)
 

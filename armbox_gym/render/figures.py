@@ -24,6 +24,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from armbox_gym.core.design_space import format_design
+from armbox_gym.core.geometry import point_segment_distance
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
@@ -125,14 +126,6 @@ def _set_frame(ax: Axes, points: FloatArray, margin: float = 0.06) -> None:
     ax.set_aspect("equal", adjustable="box")
 
 
-def _segment_distance(px: FloatArray, py: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance of grid points (px, py) to the segment a-b, cm."""
-    d = b - a
-    t = ((px - a[0]) * d[0] + (py - a[1]) * d[1]) / float(d @ d)
-    t = np.clip(t, 0.0, 1.0)
-    return np.hypot(px - (a[0] + t * d[0]), py - (a[1] + t * d[1]))
-
-
 def field_intensity(scene: Scene, xs: FloatArray, ys: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Repelling-speed magnitude K_j (eq. 24) of the strongest wall on a grid, for shading.
 
@@ -156,7 +149,7 @@ def field_intensity(scene: Scene, xs: FloatArray, ys: FloatArray) -> tuple[Float
     v_max = max((w.field.strength for w in walls), default=0.0)
     for w in walls:
         f = w.field
-        ratio = (_segment_distance(px, py, w.a, w.b) - scene.d_abort) / f.thickness
+        ratio = (point_segment_distance(px, py, w.a, w.b) - scene.d_abort) / f.thickness
         edge = np.minimum(edge, ratio)
         strength = f.strength / v_max if v_max > 0 else 1.0
         kj = strength * (1.0 - np.clip(ratio, 0.0, 1.0) ** f.exponent)

@@ -23,6 +23,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.geometry import point_in_polygon, segments_conflict, side_of_line
 from armbox_gym.core.kinematics import MAX_LINKS
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import (
@@ -45,46 +46,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-__all__ = ["load_scene_bytes", "parse_scene", "read_scene", "segments_conflict"]
-
-
-def _cross(u: FloatArray, v: FloatArray) -> float:
-    return float(u[0] * v[1] - u[1] * v[0])
-
-
-def _side(a: FloatArray, b: FloatArray, p: FloatArray) -> float:
-    """Signed distance of p from the line a -> b (positive to the left)."""
-    d = b - a
-    return _cross(d, p - a) / float(np.hypot(d[0], d[1]))
-
-
-def segments_conflict(a1: FloatArray, b1: FloatArray, a2: FloatArray, b2: FloatArray) -> bool:
-    """Whether two segments cross in their interiors or overlap collinearly.
-
-    Touching at endpoints and T-junctions (an endpoint on the other segment) are allowed.
-    """
-    d1, d2 = b1 - a1, b2 - a2
-    l1, l2 = float(np.hypot(*d1)), float(np.hypot(*d2))
-    denom = _cross(d1, d2)
-    if abs(denom) > 1e-12 * l1 * l2:
-        t = _cross(a2 - a1, d2) / denom
-        u = _cross(a2 - a1, d1) / denom
-        e1, e2 = _EPS / l1, _EPS / l2
-        return e1 < t < 1 - e1 and e2 < u < 1 - e2
-    if abs(_cross(d1, a2 - a1)) / l1 > _EPS:
-        return False  # parallel, not collinear
-    s0 = float(np.dot(a2 - a1, d1)) / l1
-    s1 = float(np.dot(b2 - a1, d1)) / l1
-    return min(l1, max(s0, s1)) - max(0.0, min(s0, s1)) > _EPS
-
-
-def _point_in_polygon(p: FloatArray, poly: FloatArray) -> bool:
-    inside = False
-    x, y = float(p[0]), float(p[1])
-    for (x1, y1), (x2, y2) in zip(poly, np.roll(poly, -1, axis=0), strict=True):
-        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
+__all__ = ["load_scene_bytes", "parse_scene", "read_scene"]
 
 
 # --------------------------------------------------------------------------------- validation
@@ -370,7 +332,7 @@ def _parse(data: Any, c: _Checker, path: Path | None, source_hash: str, source: 
             raise c.fail(f"primitive[{i}]", f"wall {j} has zero length")
     for m, (i1, j1, a1, b1) in enumerate(flat):
         for i2, j2, a2, b2 in flat[m + 1 :]:
-            if segments_conflict(a1, b1, a2, b2):
+            if segments_conflict(a1, b1, a2, b2, eps=_EPS):
                 raise c.fail(
                     f"primitive[{i2}]",
                     f"wall {j2} crosses or overlaps wall {j1} of primitive[{i1}] "
@@ -387,8 +349,8 @@ def _parse(data: Any, c: _Checker, path: Path | None, source_hash: str, source: 
         t = (gb - ga) / float(np.hypot(*(gb - ga)))
         left = np.array([-t[1], t[0]])
         others = [p for i, _, a, b in flat if i != k for p in (a, b)]
-        side_in = _side(ga, gb, np.mean(others, axis=0)) if others else 0.0
-        side_base = _side(ga, gb, base)
+        side_in = side_of_line(ga, gb, np.mean(others, axis=0)) if others else 0.0
+        side_base = side_of_line(ga, gb, base)
         if abs(side_in) > _EPS:
             if side_base * side_in >= 0 or abs(side_base) <= _EPS:
                 raise c.fail(
@@ -443,7 +405,7 @@ def _parse(data: Any, c: _Checker, path: Path | None, source_hash: str, source: 
     if "spacing" in td:
         spacing = c.number(td["spacing"], "target.spacing", minimum=0.0, strict=True)
     target = Target(tpath, region, spacing)
-    if _point_in_polygon(base, region):
+    if point_in_polygon(base[0], base[1], region):
         raise c.fail("base", f"the base {base.tolist()} lies inside the target region")
 
     total = float(sum(design))

@@ -26,6 +26,7 @@ from dataclasses import dataclass
 import numpy as np
 import pymunk
 
+from armbox_gym.core.geometry import segment_distance
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
@@ -308,27 +309,3 @@ class World:
 
 
 _MISS = (np.inf, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0, -1.0)
-
-
-def _point_segment(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
-    ab = b - a
-    den = float(ab @ ab)
-    t = 0.0 if den == 0.0 else min(1.0, max(0.0, float((p - a) @ ab) / den))
-    return float(np.hypot(*(p - (a + t * ab))))
-
-
-def segment_distance(a1: FloatArray, b1: FloatArray, a2: FloatArray, b2: FloatArray) -> float:
-    """Shortest distance between segments a1-b1 and a2-b2 (0 if they cross), cm."""
-    d1, d2, r = b1 - a1, b2 - a2, a2 - a1
-    den = float(d1[0] * d2[1] - d1[1] * d2[0])
-    if den != 0.0:
-        t = float(r[0] * d2[1] - r[1] * d2[0]) / den
-        u = float(r[0] * d1[1] - r[1] * d1[0]) / den
-        if 0.0 <= t <= 1.0 and 0.0 <= u <= 1.0:
-            return 0.0
-    return min(
-        _point_segment(a1, a2, b2),
-        _point_segment(b1, a2, b2),
-        _point_segment(a2, a1, b1),
-        _point_segment(b2, a1, b1),
-    )
