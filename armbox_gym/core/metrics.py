@@ -84,6 +84,47 @@ def trajectory_measures(
     )
 
 
+def score_weights(weights: Mapping[str, float] | None = None) -> dict[str, float]:
+    """The k's of eq. (25) by column name, checked; missing ones are 1.
+
+    The one check of eq. (25) weights, used by the score, the design env and the command line.
+
+    Raises:
+        ValueError: for an unknown name or a non-finite value, naming it.
+
+    >>> score_weights({"dof": 2})["dof"], score_weights()["coar"]
+    (2.0, 1.0)
+    """
+    w = {c: 1.0 for c in SCORE_COLUMNS}
+    for key, value in (weights or {}).items():
+        if key not in w:
+            raise ValueError(f"unknown weight {key!r}; weights are named {list(SCORE_COLUMNS)}")
+        try:
+            w[key] = float(value)
+        except (TypeError, ValueError):
+            raise ValueError(f"weight {key!r} is {value!r}: weights are numbers") from None
+        if not np.isfinite(w[key]):
+            raise ValueError(f"weight {key!r} is {value}: weights must be finite")
+    return w
+
+
+def format_measure(value: float | int | None, digits: int = 2, unit: str = "") -> str:
+    """A measure as table or picture text: ``digits`` decimals, ``-`` for None or NaN.
+
+    The one formatter of measures for tables, reports and figures.
+
+    >>> format_measure(0.3612), format_measure(float("nan")), format_measure(11.3, 1, " rad")
+    ('0.36', '-', '11.3 rad')
+    >>> format_measure(90)
+    '90'
+    """
+    if value is None or (isinstance(value, float) and np.isnan(value)):
+        return "-"
+    if isinstance(value, (int, np.integer)) and not isinstance(value, bool):
+        return f"{value}{unit}"
+    return f"{float(value):.{digits}f}{unit}"
+
+
 def performance_scores(
     table: Mapping[str, Sequence[float] | FloatArray],
     weights: Mapping[str, float] | None = None,
@@ -119,13 +160,7 @@ def performance_scores(
             f"performance_scores needs columns {list(SCORE_COLUMNS)}; "
             f"missing {missing}, unknown {unknown}"
         )
-    w = {c: 1.0 for c in SCORE_COLUMNS}
-    for key, value in (weights or {}).items():
-        if key not in w:
-            raise ValueError(f"unknown weight {key!r}; weights are named {list(SCORE_COLUMNS)}")
-        if not np.isfinite(value):
-            raise ValueError(f"weight {key!r} is {value}: weights must be finite")
-        w[key] = float(value)
+    w = score_weights(weights)
     cols = {c: np.asarray(table[c], dtype=np.float64) for c in SCORE_COLUMNS}
     sizes = {c: v.shape for c, v in cols.items()}
     if len(set(sizes.values())) != 1 or cols["dof"].ndim != 1:
