@@ -9,7 +9,7 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
-from armbox_gym.render.figures import draw_evaluation, draw_scene
+from armbox_gym.render import draw_evaluation, draw_scene
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.sim.evaluation import evaluate_design
 
@@ -44,7 +44,7 @@ def main(out: str = "docs/img") -> list[Path]:
 def _search_gallery(path: Path) -> Path:
     """The main job's picture: the best designs of the whole example1 search (eq. 25)."""
     from agents.heuristic_search import heuristic_search
-    from armbox_gym.render.figures import draw_gallery
+    from armbox_gym.render import draw_gallery
 
     scene = load_scene("example1")
     result = heuristic_search(scene, progress=False)

@@ -1,4 +1,4 @@
-"""Drawing: matplotlib PNGs (render.figures) and the pygame arena (render.arena).
+"""Drawing: matplotlib PNGs (armbox_gym.render) and the pygame arena (render.arena).
 
 Smoke tests with checks on the output: real PNGs that are not blank, arrays of the right shape
 that change with the pose. They run headless (SDL's dummy video driver, matplotlib's Agg).
@@ -27,7 +27,7 @@ from armbox_gym.scene.toml_io import read_scene
 pytest.importorskip("matplotlib")
 pytest.importorskip("pygame")
 
-from armbox_gym.render import figures as render  # noqa: E402
+from armbox_gym import render  # noqa: E402
 from armbox_gym.render.arena import ArenaRenderer  # noqa: E402
 
 REPO = Path(__file__).resolve().parent.parent
@@ -225,7 +225,7 @@ def test_no_figures_leak(scene: Scene, tmp_path: Path) -> None:
 
 def test_core_import_needs_no_drawing_library() -> None:
     code = (
-        "import sys, armbox_gym.render.figures, armbox_gym.render.arena; "
+        "import sys, armbox_gym.render, armbox_gym.render.figures, armbox_gym.render.arena; "
         "assert 'matplotlib' not in sys.modules, 'matplotlib'; "
         "assert 'pygame' not in sys.modules, 'pygame'"
     )
