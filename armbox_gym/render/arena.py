@@ -7,21 +7,24 @@ to an off-screen surface, ``"human"`` blits it to a window, pumps events and tic
 
 The scene never changes during an episode, so its picture (repelling fields shaded by repelling
 speed, walls, gate, poles, target workspace, base) is drawn once into a background surface;
-each frame blits it and draws the arm and the current target on top.
+each frame blits it and draws the arm and the current target on top. The arena shares its
+palette (:mod:`.style`), its field and target shading (:mod:`.shading`, eq. 24) and its framing
+(:mod:`.view`) with the matplotlib figures, so an env's frame and a PNG agree.
 
 Units: scene coordinates in cm, mapped to pixels with one uniform scale (y up).
 """
 
 from __future__ import annotations
 
-import os
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
-from armbox_gym.core.geometry import point_in_polygon
-from armbox_gym.core.kinematics import forward_kinematics
 from armbox_gym.core.types import FloatArray
+from armbox_gym.render import style
+from armbox_gym.render.canvas import import_pygame
+from armbox_gym.render.shading import blend_shading, field_intensity, target_mask
+from armbox_gym.render.view import PixelView
 from armbox_gym.scene.model import Scene
 
 if TYPE_CHECKING:
@@ -29,28 +32,17 @@ if TYPE_CHECKING:
 
 __all__ = ["ArenaRenderer"]
 
-_HINT = "drawing needs the `render` extra: pip install 'armbox[render]'"
-
-_BACKGROUND = (255, 255, 255)
-_FIELD = np.array([232, 116, 59], dtype=np.float64)  # orange; alpha by repelling speed
-_WALL = (31, 35, 40)
-_GATE = (95, 107, 122)
-_POLE = (123, 63, 160)
-_TARGET = (46, 125, 50)
-_LINK = (21, 101, 192)
-_OA = (239, 108, 0)
-_HIGHLIGHT = (216, 27, 96)
-_TEXT = (33, 33, 33)
-
-
-def _import_pygame() -> Any:
-    os.environ.setdefault("PYGAME_HIDE_SUPPORT_PROMPT", "1")
-    try:
-        import pygame
-        import pygame.gfxdraw  # noqa: F401
-    except ImportError as exc:  # pragma: no cover - depends on the environment
-        raise ImportError(_HINT) from exc
-    return pygame
+# pygame's colours, from the palette the figures use.
+_WALL = style.rgb255(style.WALL)
+_GATE = style.rgb255(style.GATE)
+_POLE = style.rgb255(style.POLE)
+_TARGET = style.rgb255(style.TARGET)
+_BASE = style.rgb255(style.BASE)
+_LINK = style.rgb255(style.ARM)
+_OA = style.rgb255(style.OA_POINT)
+_HIGHLIGHT = style.rgb255(style.PATH)
+_TEXT = style.rgb255(style.TEXT)
+_WHITE = style.rgb255(style.WHITE)
 
 
 class ArenaRenderer:
@@ -78,43 +70,25 @@ class ArenaRenderer:
         self.width = int(width)
         self.height = int(height)
         self.fps = int(self.metadata["render_fps"] if fps is None else fps)
-        self._pg = _import_pygame()
+        self._pg = import_pygame()
         self.screen: pygame.Surface | None = None
         self.clock: pygame.time.Clock | None = None
         self._surf: pygame.Surface | None = None
         self._background: pygame.Surface | None = None
         self._font: pygame.font.Font | None = None
-        self._fit_view()
+        self.view = PixelView.of_scene(scene, self.width, self.height)
+        """The map from scene cm to this image's pixels."""
 
     # ------------------------------------------------------------------ view
 
-    def _fit_view(self, margin: float = 0.06) -> None:
-        s = self.scene
-        parts = [np.reshape(s.base, (1, 2)), s.target.region, s.target.path, s.route]
-        parts += [np.vstack([w.a, w.b]) for w in s.walls]
-        parts.append(forward_kinematics(s.initial_design, s.initial_angles, s.base))
-        pts = np.vstack(parts)
-        lo, hi = pts.min(axis=0), pts.max(axis=0)
-        pad = margin * float(max(hi - lo)) + 1.0
-        lo, hi = lo - pad, hi + pad
-        span = hi - lo
-        self.scale = min(self.width / span[0], self.height / span[1])
+    @property
+    def scale(self) -> float:
         """Pixels per cm."""
-        # Centre the scene; pixel y grows downward.
-        self._origin = np.array(
-            [
-                (self.width - self.scale * span[0]) / 2 - self.scale * lo[0],
-                (self.height - self.scale * span[1]) / 2 + self.scale * hi[1],
-            ]
-        )
+        return self.view.scale
 
     def to_pixels(self, points: FloatArray) -> FloatArray:
         """Scene coordinates (cm, y up) to pixel coordinates (y down), shape kept (..., 2)."""
-        p = np.asarray(points, dtype=np.float64)
-        return np.stack(
-            [self._origin[0] + self.scale * p[..., 0], self._origin[1] - self.scale * p[..., 1]],
-            axis=-1,
-        )
+        return self.view.to_pixels(points)
 
     def _px(self, point: FloatArray) -> tuple[int, int]:
         q = self.to_pixels(point)
@@ -122,35 +96,31 @@ class ArenaRenderer:
 
     # ------------------------------------------------------------------ static picture
 
-    def _field_pixels(self) -> np.ndarray:
-        """(W, H, 3) uint8: white, tinted by the repelling speed of the strongest wall."""
-        s = self.scene
-        xs = (np.arange(self.width) + 0.5 - self._origin[0]) / self.scale
-        ys = (self._origin[1] - (np.arange(self.height) + 0.5)) / self.scale
-        px, py = np.meshgrid(xs, ys, indexing="ij")  # (W, H), the surfarray layout
-        k = np.zeros_like(px)
-        v_max = max((w.field.strength for w in s.walls), default=0.0)
-        for w in s.walls:
-            d = w.b - w.a
-            t = np.clip(((px - w.a[0]) * d[0] + (py - w.a[1]) * d[1]) / float(d @ d), 0.0, 1.0)
-            dist = np.hypot(px - (w.a[0] + t * d[0]), py - (w.a[1] + t * d[1]))
-            ratio = (dist - s.d_abort) / w.field.thickness
-            strength = w.field.strength / v_max if v_max > 0 else 1.0
-            kj = strength * (1.0 - np.clip(ratio, 0.0, 1.0) ** w.field.exponent)
-            # A faint floor inside every field so weak fields still show (eq. 24 shape above it).
-            k = np.maximum(k, np.where(ratio <= 1.0, 0.08 + 0.32 * kj, 0.0))
-        white = np.array(_BACKGROUND, dtype=np.float64)
-        rgb = white + k[..., None] * (_FIELD - white)
-        # The target region: a translucent green over whatever field lies beneath.
-        inside = point_in_polygon(px, py, s.target.region)
-        rgb[inside] += 0.16 * (np.array(_TARGET, dtype=np.float64) - rgb[inside])
-        return np.clip(rgb + 0.5, 0, 255).astype(np.uint8)
+    def field_intensity(self) -> tuple[FloatArray, FloatArray]:
+        """The fields' intensity and edge ratio at the pixel centres, ((H, W), (H, W)).
+
+        :func:`~armbox_gym.render.shading.field_intensity` on
+        :meth:`~armbox_gym.render.view.PixelView.pixel_centres`: the background shades these.
+        """
+        return field_intensity(self.scene, *self.view.pixel_centres())
+
+    def background_pixels(self) -> np.ndarray:
+        """(H, W, 3) uint8: the background with the fields and the target region blended in.
+
+        The figures' blend (:func:`~armbox_gym.render.shading.blend_shading`), one value per
+        pixel centre.
+        """
+        xs, ys = self.view.pixel_centres()
+        k, edge = self.field_intensity()
+        rgb = blend_shading(k, edge, target_mask(self.scene, xs, ys))
+        return np.clip(255.0 * rgb + 0.5, 0, 255).astype(np.uint8)
 
     def _draw_background(self) -> pygame.Surface:
         pg = self._pg
         gfx = pg.gfxdraw
         s = self.scene
-        surf = pg.surfarray.make_surface(self._field_pixels())
+        # surfarray is indexed (x, y): transpose the (H, W, 3) image.
+        surf = pg.surfarray.make_surface(np.transpose(self.background_pixels(), (1, 0, 2)))
         region = [self._px(p) for p in s.target.region]
         if len(region) >= 3:
             gfx.aapolygon(surf, region, _TARGET)
@@ -172,11 +142,11 @@ class ArenaRenderer:
             gfx.filled_circle(surf, x, y, r, _POLE)
             gfx.aacircle(surf, x, y, r, _POLE)
             if font is not None:
-                label = font.render(str(i + 1), True, (255, 255, 255))
+                label = font.render(str(i + 1), True, _WHITE)
                 surf.blit(label, label.get_rect(center=(x, y + 1)))
         bx, by = self._px(s.base)
         half = max(5, int(0.016 * min(self.width, self.height)))
-        pg.draw.rect(surf, (69, 90, 100), pg.Rect(bx - half, by - half, 2 * half, 2 * half))
+        pg.draw.rect(surf, _BASE, pg.Rect(bx - half, by - half, 2 * half, 2 * half))
         pg.draw.rect(surf, _WALL, pg.Rect(bx - half, by - half, 2 * half, 2 * half), width=2)
         return surf
 
@@ -260,7 +230,7 @@ class ArenaRenderer:
         jr = max(3, int(round(0.6 * link_px)))
         for k, p in enumerate(pts[1:-1], start=1):
             x, y = self._px(p)
-            fill = _OA if k >= 2 else (255, 255, 255)  # OA points: joints from the third on
+            fill = _OA if k >= 2 else _WHITE  # OA points: joints from the third on
             gfx.filled_circle(surf, x, y, jr, fill)
             gfx.aacircle(surf, x, y, jr, _WALL)
         ex, ey = self._px(pts[-1])
