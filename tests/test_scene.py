@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 import math
 import sys
 from pathlib import Path
@@ -16,7 +17,14 @@ from hypothesis import strategies as st
 from armbox_gym.core.geometry import segments_conflict
 from armbox_gym.scene.library import SCENE_DIR, SceneError, list_scenes, load_scene
 from armbox_gym.scene.model import Field, Scene
-from armbox_gym.scene.toml_io import load_scene_bytes, parse_scene, read_scene
+from armbox_gym.scene.toml_io import (
+    load_scene_bytes,
+    parse_scene,
+    read_scene,
+    scene_to_toml,
+    toml_value,
+    write_scene,
+)
 
 if sys.version_info >= (3, 11):
     import tomllib
@@ -39,20 +47,18 @@ def write(tmp_path: Path, text: str | bytes) -> Path:
 
 
 def dump(d: dict[str, Any]) -> str:
-    """A TOML writer good enough for scene dicts (uses Scene.to_toml's value writer)."""
-    from armbox_gym.scene.model import _toml_value
-
+    """A TOML writer good enough for scene dicts (uses scene_to_toml's value writer)."""
     lines = []
     tables = {}
     for k, v in d.items():
         if isinstance(v, dict) or (isinstance(v, list) and v and isinstance(v[0], dict)):
             tables[k] = v
         else:
-            lines.append(f"{k} = {_toml_value(v)}")
+            lines.append(f"{k} = {toml_value(v)}")
     for k, v in tables.items():
         for t in v if isinstance(v, list) else [v]:
             lines.append(f"[[{k}]]" if isinstance(v, list) else f"[{k}]")
-            lines += [f"{kk} = {_toml_value(vv)}" for kk, vv in t.items()]
+            lines += [f"{kk} = {toml_value(vv)}" for kk, vv in t.items()]
     return "\n".join(lines) + "\n"
 
 
@@ -99,10 +105,11 @@ def test_shipped_scene_loads_and_is_sensible(name: str) -> None:
 @pytest.mark.parametrize("name", SHIPPED)
 def test_to_toml_round_trip(name: str) -> None:
     s = load_scene(name)
-    again = load_scene_bytes(s.to_toml().encode())
+    again = load_scene_bytes(scene_to_toml(s).encode())
     assert again == s
     assert hash(again) == hash(s)
-    assert again.to_toml() == s.to_toml()
+    assert again.source_hash == s.source_hash
+    assert scene_to_toml(again) == scene_to_toml(s)
 
 
 def test_load_by_path_and_unknown_name(tmp_path: Path) -> None:
@@ -128,6 +135,130 @@ def test_replace_and_with_field() -> None:
     assert moved.base.tolist() == [-50.0, 100.0]
     with pytest.raises(SceneError, match="base"):
         s.replace(base=np.array([50.0, 100.0]))
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+@pytest.mark.parametrize(
+    "changes",
+    [
+        {},
+        {"max_steps": 123},
+        {"initial_design": "scaled"},
+        {"fields": "stronger"},
+        {"primitives": "one field"},
+    ],
+    ids=["nothing", "max_steps", "design", "fields", "primitive field"],
+)
+def test_written_replaced_scene_reads_back_equal(
+    tmp_path: Path, name: str, changes: dict[str, Any]
+) -> None:
+    """read(write(scene.replace(...))) == scene.replace(...), source_hash included."""
+    s = load_scene(name)
+    kw = dict(changes)
+    if kw.get("initial_design") == "scaled":
+        kw["initial_design"] = tuple(1.25 * x for x in s.initial_design)
+    if kw.get("fields") == "stronger":
+        kw["fields"] = Field(s.fields.thickness, s.fields.strength + 0.1, 90.0, 2.0)
+    if kw.get("primitives") == "one field":
+        kw["primitives"] = s.with_field(len(s.primitives) - 1, strength=0.7).primitives
+    r = s.replace(**kw)
+    back = read_scene(write_scene(r, tmp_path / "r.toml"))
+    assert back == r
+    assert back.source_hash == r.source_hash == r.content_hash()
+    assert hash(back) == hash(r)
+    assert back.path == tmp_path / "r.toml"
+    assert r.path is None
+    assert (back.source_hash == s.source_hash) == (r == s)
+
+
+def test_shipped_scene_hash_is_its_content() -> None:
+    s = load_scene("example1")
+    assert s.source_hash == s.content_hash()
+    assert s.replace().source_hash == s.source_hash
+    raw = (SCENE_DIR / "example1.toml").read_bytes()
+    # comments and layout do not change the identity, content does
+    assert load_scene_bytes(b"# a comment\n" + raw).source_hash == s.source_hash
+    assert s.replace(max_steps=s.max_steps + 1).source_hash != s.source_hash
+
+
+def test_replace_rebuilds_walls_and_default_pole() -> None:
+    s = load_scene("example1")
+    f = dataclasses.replace(s.primitives[1].field, strength=0.9)
+    # a Primitive whose field changed but whose walls still hold the old one
+    prims = list(s.primitives)
+    prims[1] = dataclasses.replace(prims[1], field=f)
+    t = s.replace(primitives=tuple(prims))
+    assert all(w.field == f for w in t.primitives[1].walls)
+    assert t == s.with_field(1, strength=0.9)
+    moved = s.replace(base=s.base + np.array([-10.0, 0.0]))
+    again = load_scene_bytes(scene_to_toml(moved).encode())
+    assert np.array_equal(moved.route, again.route)
+
+
+@pytest.mark.parametrize(
+    ("changes", "pattern"),
+    [
+        ({"max_steps": 0}, r"example1 \(modified\): max_steps: must be >= 1"),
+        ({"max_steps": 5.0}, r"max_steps: expected an integer"),
+        ({"d_abort": math.nan}, r"d_abort: must be finite"),
+        ({"initial_angles": np.zeros(3)}, r"initial_angles: need one angle per link \(5\)"),
+        ({"initial_design": (40.0, -1.0, 40.0, 40.0, 40.0)}, r"initial_design\[1\]"),
+        ({"initial_design": (40.0,) * 11}, r"initial_design: need 1\.\.10 links"),
+        ({"initial_design": (1.0,) * 5}, r"unreachable"),
+        ({"name": 3}, r"name: expected a string"),
+        ({"fields": Field(-1.0, 0.5, 90.0, 1.0)}, r"fields\.thickness: must be > 0"),
+        ({"fields": Field(10.0, 0.5, 30.0, 1.0)}, r"fields\.angle_deg: repelling angle"),
+        ({"primitives": ()}, r"primitive: expected a non-empty array"),
+    ],
+)
+def test_replace_raises_the_loaders_errors(changes: dict[str, Any], pattern: str) -> None:
+    s = load_scene("example1")
+    with pytest.raises(SceneError, match=pattern):
+        s.replace(**changes)
+
+
+@pytest.mark.parametrize("name", SHIPPED)
+def test_replace_fast_path_equals_a_full_rebuild(name: str) -> None:
+    """Changes that keep the geometry skip the wall checks but give the fully rebuilt scene."""
+    from armbox_gym.scene.model import _rechecked
+    from armbox_gym.scene.validation import Checker
+
+    s = load_scene(name)
+    for changes in (
+        {"initial_angles": s.initial_angles + 0.01},
+        {"max_steps": 77, "initial_design": tuple(1.1 * x for x in s.initial_design)},
+        {"fields": Field(12.0, 0.4, 45.0, 2.0)},
+        {"primitives": s.with_field(0, thickness=7.0, angle_deg=-45.0).primitives},
+    ):
+        fast = s.replace(**changes)
+        full = _rechecked(dataclasses.replace(s, **changes), Checker("x"))
+        assert fast == full
+        assert fast.source_hash == full.source_hash
+        assert [w.field for w in fast.walls] == [w.field for w in full.walls]
+
+
+def test_replace_refuses_unknown_names() -> None:
+    with pytest.raises(TypeError):
+        load_scene("example1").replace(colour="red")
+
+
+def test_scene_modules_import_no_private_names_and_model_no_file_code() -> None:
+    """scene.model knows nothing of files, and no module imports another's ``_`` names."""
+    import ast
+
+    import armbox_gym.scene as pkg
+
+    folder = Path(pkg.__file__).parent
+    for src in folder.glob("*.py"):
+        tree = ast.parse(src.read_text())
+        for node in ast.walk(tree):
+            if isinstance(node, ast.ImportFrom) and node.module:
+                private = [a.name for a in node.names if a.name.startswith("_")]
+                assert not private, f"{src.name} imports {private} from {node.module}"
+                if src.name in ("model.py", "validation.py"):
+                    assert "toml" not in node.module, f"{src.name} imports {node.module}"
+            if isinstance(node, ast.Import) and src.name in ("model.py", "validation.py"):
+                assert not any("toml" in a.name for a in node.names), src.name
 
 
 def test_geometry_arrays_are_read_only() -> None:

@@ -2,7 +2,9 @@
 
 - :mod:`~armbox_gym.scene.model`: :class:`Scene` and its primitives (walls, openings, corners,
   ledges, attractors), each with repelling fields and an attractive pole.
-- :mod:`~armbox_gym.scene.toml_io`: reading and validating scene files.
+- :mod:`~armbox_gym.scene.validation`: the checks every scene passes, from a file or from
+  :meth:`Scene.replace`, on plain values.
+- :mod:`~armbox_gym.scene.toml_io`: reading, validating and writing scene files.
 - :mod:`~armbox_gym.scene.library`: the shipped scenes (``shipped/*.toml``) and
   :func:`load_scene`.
 
@@ -13,6 +15,20 @@ model.
 from __future__ import annotations
 
 from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
-from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.scene.model import Field, Primitive, Scene, SceneError, Target, Wall
+from armbox_gym.scene.toml_io import read_scene, scene_to_toml, write_scene
 
-__all__ = ["SCENE_DIR", "Scene", "SceneError", "list_scenes", "load_scene"]
+__all__ = [
+    "SCENE_DIR",
+    "Field",
+    "Primitive",
+    "Scene",
+    "SceneError",
+    "Target",
+    "Wall",
+    "list_scenes",
+    "load_scene",
+    "read_scene",
+    "scene_to_toml",
+    "write_scene",
+]

@@ -1,8 +1,10 @@
 """Scenes: an enclosure built from simulation primitives, an arm's start, and a target workspace.
 
-A scene is data (a TOML file in ``armbox_gym/scenes/``); this module reads, validates and
-writes it back. It knows neither pymunk nor gymnasium: :mod:`armbox_gym.sim.world` builds the
-physics world from a :class:`Scene`.
+A scene is data (a TOML file in ``armbox_gym/scene/shipped/``); this module holds it in memory
+and knows neither files, pymunk nor gymnasium: :mod:`armbox_gym.scene.toml_io` reads and
+writes the files, and :mod:`armbox_gym.sim.world` builds the physics world from a
+:class:`Scene`. Every scene is built by :func:`build_scene`, which runs the geometry checks of
+:mod:`armbox_gym.scene.validation`, whether it comes from a file or from :meth:`Scene.replace`.
 
 Units: centimetres (cm) for every length and position, radians for angles held in memory.
 Angles in files are in degrees where the key ends in ``_deg`` (``initial_angles_deg``,
@@ -43,37 +45,60 @@ away from the wall, 0 along the wall's direction, 45 half away and half along it
 away and half against the wall's direction.
 
 Reading, validating and writing files is :mod:`armbox_gym.scene.toml_io`; it raises
-:class:`SceneError` naming the file, the key and the problem.
+:class:`SceneError` naming the file, the key and the problem (and :meth:`Scene.replace` the same
+errors, naming the modified scene).
 """
 
 from __future__ import annotations
 
 import dataclasses
-import json
+import hashlib
 import math
+from collections.abc import Mapping, Sequence
+from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
 from armbox_gym.core.controller import repelling_weights
 from armbox_gym.core.types import Design, FloatArray
+from armbox_gym.scene.validation import (
+    FIELD_KEYS,
+    KINDS,
+    REPELLING_ANGLES_DEG,
+    SCALAR_KEYS,
+    Checker,
+    SceneError,
+    check_angles,
+    check_base_outside_target,
+    check_field,
+    check_geometry,
+    check_kind,
+    check_lengths,
+    check_reach,
+    check_scalar,
+    check_walls,
+    gate_inward,
+    primitive_segments,
+    readonly,
+)
 
 __all__ = [
+    "DEFAULT_MAX_JOINT_SPEED",
     "KINDS",
     "REPELLING_ANGLES_DEG",
     "Field",
     "Primitive",
+    "PrimitiveSpec",
     "Scene",
     "SceneError",
     "Target",
     "Wall",
+    "build_scene",
 ]
-
-REPELLING_ANGLES_DEG = (-90.0, -45.0, 0.0, 45.0, 90.0)
-"""The only repelling angles used (paper section 3: 0, +-45, +-90 degrees)."""
 
 
 DEFAULT_MAX_JOINT_SPEED = 0.25
@@ -83,33 +108,6 @@ Above it a commanded joint velocity is "excessive" (the singular outcome). It is
 ``ArmBox-v0`` action scale: a power of two, so that scaling an action by it and back is exact in
 floating point (the baseline policy reproduces ``evaluate_design`` bit for bit).
 """
-
-_EPS = 1e-6
-"""Geometric tolerance in cm (touching, collinearity, zero length)."""
-
-
-KINDS = ("wall", "ceiling", "opening", "corner", "ledge", "attractor")
-"""Primitive kinds."""
-
-_SCALAR_KEYS = (
-    "d_abort",
-    "ee_speed",
-    "goal_radius",
-    "max_steps",
-    "link_radius",
-    "max_joint_speed",
-)
-"""The scene's scalar settings, in file order (read and written by the same list)."""
-
-
-class SceneError(ValueError):
-    """A scene file (or dict) is invalid; the message names the file, the key and the problem."""
-
-
-def _readonly(a: Any) -> FloatArray:
-    arr = np.array(a, dtype=np.float64)
-    arr.setflags(write=False)
-    return arr
 
 
 def _key(value: Any) -> Any:
@@ -219,8 +217,9 @@ class Primitive(_ArrayEq):
         gate: (2, 2) gate segment (``opening`` only), else None.
         field: the repelling field of all its walls.
         holds_target: whether the target workspace lies in this primitive.
-        spec: the primitive's own keys from the file (geometry, ``pole``), normalised; used by
-            :meth:`Scene.to_toml`.
+        spec: the primitive's own keys from the file (geometry, ``pole``), normalised; what
+            :func:`~armbox_gym.scene.toml_io.scene_to_toml` writes and :meth:`Scene.replace`
+            rebuilds the walls and the pole from.
     """
 
     kind: str
@@ -275,12 +274,14 @@ class Target(_ArrayEq):
 class Scene(_ArrayEq):
     """A validated scene; build one with ``armbox_gym.scene.library.load_scene``.
 
-    Equality ignores ``path`` and ``source_hash``.
+    Equality ignores ``path`` and ``source_hash``; equal scenes have equal ``source_hash``.
 
     Attributes:
         name: the scene's name.
         path: the file it was read from, or None.
-        source_hash: sha256 hex digest of the source bytes.
+        source_hash: sha256 hex digest of the scene's content (:meth:`content_hash`: every
+            compared field, so independent of the file's comments and layout); the identity
+            results are stored and cached under. Built with ``""``, it is computed.
         description: free text.
         base: (2,) arm base, cm (outside the enclosure).
         initial_angles: (n,) relative joint angles, rad.
@@ -324,7 +325,7 @@ class Scene(_ArrayEq):
     def route(self) -> FloatArray:
         """(p, 2) the enabled attractive poles in file order, cm."""
         poles = [p.pole for p in self.primitives if p.pole is not None]
-        return _readonly(np.reshape(poles, (-1, 2)))
+        return readonly(np.reshape(poles, (-1, 2)))
 
     @cached_property
     def gate(self) -> FloatArray | None:
@@ -373,16 +374,37 @@ class Scene(_ArrayEq):
             normal = -normal
         return float(a[0]), float(a[1]), float(normal[0]), float(normal[1])
 
+    def __post_init__(self) -> None:
+        if not self.source_hash:
+            object.__setattr__(self, "source_hash", self.content_hash())
+
+    def content_hash(self) -> str:
+        """sha256 hex digest of the scene's content: equal scenes, equal digests.
+
+        Every compared field, a primitive by what it is given (its walls and pole follow), so
+        a scene, the same scene after :meth:`replace` and the same scene read back from its
+        written file share it. Deterministic across processes (floats as float64 bytes).
+        """
+        return hashlib.sha256(repr(_canonical(self)).encode()).hexdigest()
+
     def replace(self, **changes: Any) -> Scene:
-        """A modified, re-validated copy (``path=None``; ``source_hash`` of its TOML text).
+        """A modified, re-validated copy (``path=None``; ``source_hash`` of its content).
+
+        The changed scene passes the loader's checks (value types and ranges, walls, gate,
+        base, reach; see :mod:`armbox_gym.scene.validation`), its walls, poles and gate are
+        rebuilt from the primitives' ``spec`` and ``field``, and a holds-target primitive keeps
+        a repelling angle of 90 degrees. No file is written or read.
 
         Raises:
-            SceneError: if the changed scene is invalid.
+            SceneError: if the changed scene is invalid, naming ``"<name> (modified)"`` and the
+                key.
+            TypeError: for a name that is not a field of :class:`Scene`.
         """
-        from armbox_gym.scene.toml_io import load_scene_bytes
-
         changed = dataclasses.replace(self, **changes)
-        return load_scene_bytes(changed.to_toml().encode(), source=f"{self.name} (modified)")
+        c = Checker(f"{self.name} (modified)")
+        if "base" in changes or not _same_geometry(self.primitives, changed.primitives):
+            return _rechecked(changed, c)
+        return _rechecked_values(changed, c, changes.keys())
 
     def with_field(self, primitive: int, **changes: float) -> Scene:
         """A copy with one primitive's field changed (e.g. a tuned ``strength``)."""
@@ -392,57 +414,319 @@ class Scene(_ArrayEq):
         )
         return self.replace(primitives=tuple(prims))
 
-    def to_toml(self) -> str:
-        """The scene as TOML text that loads back to an equal :class:`Scene`."""
-        out = [
-            f"# Scene {self.name!r}, written by armbox_gym.scene.model.Scene.to_toml.",
-            "# Units: cm; angles in radians unless the key ends in _deg.",
-            f"name = {_toml_value(self.name)}",
-            f"description = {_toml_value(self.description)}",
-            f"base = {_toml_value(self.base)}",
-            f"initial_angles = {_toml_value(self.initial_angles)}"
-            f"  # deg: {_toml_value(np.round(np.degrees(self.initial_angles), 6))}",
-            f"initial_design = {_toml_value(self.initial_design)}",
-        ]
-        for key in _SCALAR_KEYS:
-            out.append(f"{key} = {_toml_value(getattr(self, key))}")
-        out += ["", "[fields]"]
-        for f in dataclasses.fields(Field):
-            out.append(f"{f.name} = {_toml_value(getattr(self.fields, f.name))}")
-        for prim in self.primitives:
-            out += ["", "[[primitive]]", f"kind = {_toml_value(prim.kind)}"]
-            out.append(f"name = {_toml_value(prim.name)}")
-            for k, v in prim.spec:
-                out.append(f"{k} = {_toml_value(v)}")
-            if prim.holds_target:
-                out.append("holds_target = true")
-            if prim.walls:
-                for f in dataclasses.fields(Field):
-                    v = getattr(prim.field, f.name)
-                    if f.name == "angle_deg" and prim.holds_target:
-                        continue
-                    if v != getattr(self.fields, f.name):
-                        out.append(f"{f.name} = {_toml_value(v)}")
-        out += ["", "[target]", f"path = {_toml_value(self.target.path)}"]
-        out.append(f"region = {_toml_value(self.target.region)}")
-        out.append(f"spacing = {_toml_value(self.target.spacing)}")
-        return "\n".join(out) + "\n"
+
+class PrimitiveSpec(NamedTuple):
+    """A primitive as given (in a file or a :class:`Primitive`), before its walls are built.
+
+    Attributes:
+        kind: one of :data:`KINDS`.
+        name: its label.
+        geometry: its checked geometry keys (points and lengths in cm).
+        field: its repelling field.
+        holds_target: whether the target workspace lies in it.
+        pole: (2,) pole in cm if given, False if disabled, None if omitted (an opening's
+            default pole is then computed).
+    """
+
+    kind: str
+    name: str
+    geometry: Mapping[str, Any]
+    field: Field
+    holds_target: bool
+    pole: FloatArray | bool | None
 
 
-def _toml_value(v: Any) -> str:
-    if isinstance(v, np.ndarray):
-        v = v.tolist()
-    if isinstance(v, bool):
-        return "true" if v else "false"
-    if isinstance(v, int):
-        return str(v)
-    if isinstance(v, float):
-        return repr(v)
-    if isinstance(v, str):
-        return json.dumps(v)
-    if isinstance(v, list | tuple):
-        return "[" + ", ".join(_toml_value(x) for x in v) + "]"
-    raise TypeError(f"cannot write {type(v).__name__} to TOML")
+def build_scene(
+    c: Checker,
+    *,
+    name: str,
+    description: str,
+    base: FloatArray,
+    initial_angles: FloatArray,
+    initial_design: Design,
+    scalars: Mapping[str, float | int],
+    fields: Field,
+    primitives: Sequence[PrimitiveSpec],
+    target: Target,
+    path: Path | None = None,
+    source_hash: str = "",
+) -> Scene:
+    """Build a :class:`Scene` from checked values, running the scene's geometry checks.
+
+    The checks: at most one opening; no zero-length wall, no two walls crossing or
+    overlapping; the base outside (beyond the opening's gate line, not in the target region);
+    every pole and target-path point within the initial design's reach. An opening's omitted
+    pole lies ``pole_depth`` cm (default a quarter of the gap) inside the gap's midpoint.
+
+    Args:
+        c: the checker naming the source in errors.
+        name: the scene's name.
+        description: free text.
+        base: (2,) arm base, cm.
+        initial_angles: (n,) relative joint angles, rad.
+        initial_design: n link lengths, cm (checked).
+        scalars: the :data:`SCALAR_KEYS` values (checked).
+        fields: the ``[fields]`` defaults.
+        primitives: the primitives in file order.
+        target: the target workspace.
+        path: the file the scene came from, if any.
+        source_hash: the identity to record; ``""`` for :meth:`Scene.content_hash`.
+
+    Raises:
+        SceneError: naming the key and the problem.
+    """
+    openings = [i for i, p in enumerate(primitives) if p.kind == "opening"]
+    if len(openings) > 1:
+        raise c.fail(f"primitive[{openings[1]}]", "a scene has at most one opening")
+    segs = [primitive_segments(c, p.kind, p.geometry, i) for i, p in enumerate(primitives)]
+    check_walls(c, segs, [p.name for p in primitives])
+    gate: FloatArray | None = None
+    inward: FloatArray | None = None
+    if openings:
+        k = openings[0]
+        gate, inward = gate_inward(c, k, primitives[k].geometry, segs, base)
+    built = tuple(_primitive(p, i, segs[i], gate, inward) for i, p in enumerate(primitives))
+    check_base_outside_target(c, base, target.region)
+    poles = [(i, p.pole) for i, p in enumerate(built) if p.pole is not None]
+    check_reach(c, poles, target.path, base, initial_design)
+    return Scene(
+        name=name,
+        path=path,
+        source_hash=source_hash,
+        description=description,
+        base=base,
+        initial_angles=initial_angles,
+        initial_design=tuple(initial_design),
+        d_abort=float(scalars["d_abort"]),
+        ee_speed=float(scalars["ee_speed"]),
+        goal_radius=float(scalars["goal_radius"]),
+        max_steps=int(scalars["max_steps"]),
+        link_radius=float(scalars["link_radius"]),
+        max_joint_speed=float(scalars["max_joint_speed"]),
+        primitives=built,
+        target=target,
+        fields=fields,
+    )
 
 
-# --------------------------------------------------------------------------- geometry helpers
+def _primitive(
+    p: PrimitiveSpec,
+    i: int,
+    segments: Sequence[tuple[FloatArray, FloatArray]],
+    gate: FloatArray | None,
+    inward: FloatArray | None,
+) -> Primitive:
+    """Primitive ``i`` with its walls and its pole (None if it holds the target)."""
+    pole: FloatArray | None = None
+    if isinstance(p.pole, np.ndarray):
+        pole = p.pole
+    elif p.pole is None and p.kind == "opening":
+        ga, gb = p.geometry["from"], p.geometry["to"]
+        depth = p.geometry.get("pole_depth", 0.25 * float(np.hypot(*(gb - ga))))
+        assert inward is not None
+        pole = readonly(0.5 * (ga + gb) + depth * inward)
+    if p.holds_target:
+        pole = None
+    spec: list[tuple[str, Any]] = list(p.geometry.items())
+    if p.pole is not None:
+        spec.append(("pole", p.pole))
+    return Primitive(
+        kind=p.kind,
+        name=p.name,
+        walls=tuple(Wall(readonly(a), readonly(b), p.field, i) for a, b in segments),
+        pole=pole,
+        gate=gate if p.kind == "opening" else None,
+        field=p.field,
+        holds_target=p.holds_target,
+        spec=tuple(spec),
+    )
+
+
+def _plain(value: Any) -> Any:
+    """Arrays and NumPy scalars as the Python lists and numbers a file would hold."""
+    if isinstance(value, np.ndarray):
+        return value.tolist()
+    if isinstance(value, np.generic):
+        return value.item()
+    if isinstance(value, list | tuple):
+        return [_plain(v) for v in value]
+    return value
+
+
+def _rechecked(s: Scene, c: Checker) -> Scene:
+    """``s`` checked like a file's content and rebuilt (the body of :meth:`Scene.replace`)."""
+    name = c.string(s.name, "name")
+    description = c.string(s.description, "description")
+    base = c.point(_plain(s.base), "base")
+    design = check_lengths(c, _plain(s.initial_design), "initial_design")
+    angles = check_angles(c, _plain(s.initial_angles), "initial_angles", len(design))
+    scalars = {k: check_scalar(c, k, _plain(getattr(s, k))) for k in SCALAR_KEYS}
+    if not isinstance(s.fields, Field):
+        raise c.fail("fields", f"expected a Field, got {type(s.fields).__name__}")
+    defaults = Field(**check_field(c, _field_values(s.fields), "fields", None))
+    if not isinstance(s.primitives, tuple | list) or not s.primitives:
+        raise c.fail("primitive", "expected a non-empty array of [[primitive]] tables")
+    prims = [_respec(c, p, i, defaults) for i, p in enumerate(s.primitives)]
+    target = _checked_target(c, s.target)
+    return build_scene(
+        c,
+        name=name,
+        description=description,
+        base=base,
+        initial_angles=readonly(angles),
+        initial_design=design,
+        scalars=scalars,
+        fields=defaults,
+        primitives=prims,
+        target=target,
+    )
+
+
+def _same_geometry(old: Sequence[Primitive], new: Any) -> bool:
+    """Whether ``new`` are primitives of the same kinds, names and specs as ``old``.
+
+    Then their walls, poles and gate are the old ones (only their fields may differ).
+    """
+    return (
+        isinstance(new, tuple | list)
+        and len(new) == len(old)
+        and all(
+            isinstance(q, Primitive)
+            and (q.kind, q.name, q.holds_target) == (p.kind, p.name, p.holds_target)
+            and _key(q.spec) == _key(p.spec)
+            for p, q in zip(old, new, strict=True)
+        )
+    )
+
+
+def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
+    """``s`` with only its ``changed`` values re-checked (the base and geometry unchanged).
+
+    The same checks :func:`_rechecked` runs for those values, so the same scene; the wall
+    segments, poles and gate are kept, the walls given their primitive's (checked) field.
+    """
+    new: dict[str, Any] = {"path": None, "source_hash": ""}
+    if changed & {"fields", "primitives"}:
+        if not isinstance(s.fields, Field):
+            raise c.fail("fields", f"expected a Field, got {type(s.fields).__name__}")
+        defaults = new["fields"] = Field(**check_field(c, _field_values(s.fields), "fields", None))
+        new["primitives"] = tuple(_refielded(c, p, i, defaults) for i, p in enumerate(s.primitives))
+    for key in changed:
+        if key == "name":
+            new[key] = c.string(s.name, "name")
+        elif key == "description":
+            new[key] = c.string(s.description, "description")
+        elif key in SCALAR_KEYS:
+            new[key] = check_scalar(c, key, _plain(getattr(s, key)))
+        elif key == "target":
+            new[key] = _checked_target(c, s.target)
+    design = s.initial_design
+    if "initial_design" in changed:
+        design = new["initial_design"] = check_lengths(c, _plain(design), "initial_design")
+    if changed & {"initial_design", "initial_angles"}:
+        angles = check_angles(c, _plain(s.initial_angles), "initial_angles", len(design))
+        new["initial_angles"] = readonly(angles)
+    target = new.get("target", s.target)
+    if "target" in changed:
+        check_base_outside_target(c, s.base, target.region)
+    if changed & {"initial_design", "target"}:
+        poles = [(i, p.pole) for i, p in enumerate(s.primitives) if p.pole is not None]
+        check_reach(c, poles, target.path, s.base, design)
+    return dataclasses.replace(s, **new)
+
+
+def _checked_target(c: Checker, target: Any) -> Target:
+    if not isinstance(target, Target):
+        raise c.fail("target", f"expected a Target, got {type(target).__name__}")
+    return Target(
+        c.points(_plain(target.path), "target.path", min_count=1),
+        c.points(_plain(target.region), "target.region", min_count=3),
+        c.number(_plain(target.spacing), "target.spacing", minimum=0.0, strict=True),
+    )
+
+
+def _field_values(f: Field) -> dict[str, Any]:
+    return {k: _plain(getattr(f, k)) for k in FIELD_KEYS}
+
+
+def _refielded(c: Checker, p: Primitive, i: int, defaults: Field) -> Primitive:
+    """Primitive ``p`` with its field re-checked (as :func:`_respec`) and given to its walls."""
+    fld = _checked_field(c, p, f"primitive[{i}]", defaults)
+    walls = tuple(dataclasses.replace(w, field=fld) for w in p.walls)
+    return dataclasses.replace(p, field=fld, walls=walls)
+
+
+def _checked_field(c: Checker, p: Primitive, where: str, defaults: Field) -> Field:
+    """A primitive's field checked as in a file.
+
+    An attractor's is the defaults, a holds-target primitive's angle is 90 degrees.
+    """
+    own = _field_values(p.field) if p.kind != "attractor" else {}
+    if p.holds_target:
+        own.pop("angle_deg", None)
+    fld = Field(**check_field(c, own, where, defaults))
+    if p.holds_target:
+        fld = dataclasses.replace(fld, angle_deg=90.0)
+    return fld
+
+
+def _respec(c: Checker, p: Any, i: int, defaults: Field) -> PrimitiveSpec:
+    """A :class:`Primitive`'s spec re-checked like a ``[[primitive]]`` table.
+
+    As in a file, an attractor has no field of its own (it gets the defaults) and a primitive
+    holding the target has a repelling angle of 90 degrees.
+    """
+    where = f"primitive[{i}]"
+    if not isinstance(p, Primitive):
+        raise c.fail(where, f"expected a Primitive, got {type(p).__name__}")
+    kind = check_kind(c, p.kind, where)
+    name = c.string(p.name, f"{where}.name")
+    holds = c.boolean(p.holds_target, f"{where}.holds_target")
+    fld = _checked_field(c, p, where, defaults)
+    spec = {k: _plain(v) for k, v in p.spec}
+    geo = check_geometry(c, kind, spec, where)
+    pole: FloatArray | bool | None = None
+    if "pole" in spec:
+        pole = False if spec["pole"] is False else c.point(spec["pole"], f"{where}.pole")
+    if kind == "attractor" and not isinstance(pole, np.ndarray):
+        raise c.fail(f"{where}.pole", "an attractor needs a pole [x, y]")
+    return PrimitiveSpec(kind, name, geo, fld, holds, pole)
+
+
+def _canonical(value: Any) -> Any:
+    """A value as nested tuples of Python scalars and bytes, for :meth:`Scene.content_hash`.
+
+    A primitive by what it is given (kind, name, spec, field, holds_target): its walls, pole
+    and gate follow from those and the base. Arrays by shape and little-endian float64 bytes,
+    -0.0 as 0.0 (they compare equal), NumPy scalars as Python ones.
+    """
+    if isinstance(value, np.ndarray):
+        arr = np.asarray(value, dtype="<f8") + 0.0
+        return ("nd", arr.shape, arr.tobytes())
+    if isinstance(value, Primitive):
+        return (
+            "Primitive",
+            value.kind,
+            value.name,
+            _canonical(value.spec),
+            _canonical(value.field),
+            value.holds_target,
+        )
+    if isinstance(value, Field | Target | Scene):
+        return (
+            type(value).__name__,
+            tuple(
+                (f.name, _canonical(getattr(value, f.name)))
+                for f in dataclasses.fields(value)
+                if f.compare
+            ),
+        )
+    if isinstance(value, bool | np.bool_):
+        return bool(value)
+    if isinstance(value, int | np.integer):
+        return int(value)
+    if isinstance(value, float | np.floating):
+        return float(value) + 0.0
+    if isinstance(value, list | tuple):
+        return tuple(_canonical(v) for v in value)
+    return value

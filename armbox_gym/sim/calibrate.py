@@ -31,8 +31,10 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Scene
+from armbox_gym.scene.toml_io import write_scene
 from armbox_gym.sim.evaluation import evaluate_design
 
 __all__ = ["CalibrationResult", "CalibrationRow", "apply_fields", "calibrate", "main"]
@@ -116,7 +118,7 @@ class CalibrationResult:
         ]
         for i, r in enumerate(self.rows):
             mark = "* " if i == self.best else "  "
-            coar = "nan" if math.isnan(r.coar) else f"{r.coar:.3f}"
+            coar = format_measure(r.coar, 3)
             lines.append(f"{mark}{r.settings():<52} {r.outcome.value:<12} {coar:>7} {r.steps:>5}")
         return "\n".join(lines) + "\n"
 
@@ -231,7 +233,8 @@ def calibrate(
         rows.append(row)
         if progress:
             print(
-                f"{row.settings()}: {row.outcome.value} COAR={row.coar:.3f} S02={row.steps}",
+                f"{row.settings()}: {row.outcome.value} COAR={format_measure(row.coar, 3)} "
+                f"S02={row.steps}",
                 file=sys.stderr,
             )
         if row.succeeded and (best is None or row.coar < rows[best].coar):
@@ -264,7 +267,7 @@ def calibrate(
         report = result.report()
         if best_scene is not None:
             header = "".join(f"# {line}\n" for line in (f"calibrated from {name!r}", message))
-            out_path.write_text(header + best_scene.to_toml())
+            write_scene(best_scene, out_path, header=header)
         Path(f"{out_path}.report.txt").write_text(report)
     return result
 
