@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 import pickle
 import warnings
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -296,8 +297,10 @@ def test_bad_constructor_arguments_raise() -> None:
         ArmBoxDesignEnv("example1", step=0.0)
     with pytest.raises(ValueError):
         ArmBoxDesignEnv("example1", min_length=-1.0)
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="'foo'"):
         ArmBoxDesignEnv("example1", weights={"foo": 1.0})
+    with pytest.raises(ValueError, match="'dof'"):
+        ArmBoxDesignEnv("example1", weights={"dof": math.inf})
 
 
 def test_min_length_masks_short_links() -> None:
@@ -401,3 +404,19 @@ def test_docstring_sections_and_argument_table_match_the_signature() -> None:
     assert list(rows) == list(params)
     for name, default in params.items():
         assert ast.literal_eval(rows[name]) == default, name
+
+
+@pytest.mark.parametrize(
+    "design",
+    [
+        [math.nan, 110, 75, 60, 50],
+        [-10, 110, 75, 60, 50],
+        [100, 110, 75, 60],
+        [0, 0, 0, 0, 0],
+        "abc",
+        [[100, 110, 75, 60, 50]],
+    ],
+)
+def test_bad_design_errors_name_the_option(env: ArmBoxDesignEnv, design: Any) -> None:
+    with pytest.raises(ValueError, match=r"options\['design'\]"):
+        env.reset(options={"design": design})

@@ -11,7 +11,8 @@ import numpy as np
 from gymnasium import spaces
 
 from armbox_gym.core.design_space import apply_move, move_pairs, normalize
-from armbox_gym.core.metrics import SCORE_COLUMNS, score_measures
+from armbox_gym.core.kinematics import validate_lengths
+from armbox_gym.core.metrics import SCORE_COLUMNS, score_measures, score_weights
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -104,13 +105,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             raise ValueError(f"min_length must be >= 0 cm, got {min_length}")
         self.step_size = float(step)
         self.min_length = float(min_length)
-        self.weights = {c: 1.0 for c in SCORE_COLUMNS}
-        for key, value in (weights or {}).items():
-            if key not in self.weights or not math.isfinite(value):
-                raise ValueError(
-                    f"bad weight {key!r}={value!r}; weights are finite, named {SCORE_COLUMNS}"
-                )
-            self.weights[key] = float(value)
+        self.weights = score_weights(weights)  # ValueError naming a bad weight
         self.failure_reward = float(failure_reward)
         self.minor_hit_reward = float(minor_hit_reward)
         self.n = len(self.scene.initial_design)
@@ -210,21 +205,12 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
         return self._obs(), self._info()
 
     def _check_design(self, design: Sequence[float]) -> Design:
-        try:
-            arr = np.asarray(design, dtype=np.float64)
-        except (TypeError, ValueError) as exc:
-            raise ValueError(
-                f"options['design'] must be link lengths in cm, got {design!r}"
-            ) from exc
+        """``options['design']``: n link lengths in cm (``validate_lengths``), one non-zero."""
+        arr = validate_lengths(design, name="options['design']")
         if arr.shape != (self.n,):
             raise ValueError(
                 f"options['design'] must have {self.n} link lengths, got shape {arr.shape}"
             )
-        bad = [k for k, v in enumerate(arr) if not (math.isfinite(v) and v >= 0)]
-        if bad:
-            raise ValueError(f"options['design'][{bad[0]}] = {arr[bad[0]]} is not a length >= 0")
-        if not np.any(arr > 0):
-            raise ValueError("options['design'] has no non-zero link")
         return normalize(arr)
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
