@@ -23,17 +23,10 @@ import math
 from dataclasses import dataclass
 from typing import Literal
 
-import numba as nb
 import numpy as np
 
-from armbox_gym.core.kinematics import (
-    _fk_kernel,
-    _gram,
-    _jacobian_kernel,
-    _pinv_kernel,
-    _truncated_pinv_kernel,
-    validate_lengths,
-)
+from armbox_gym.core.kernels import coar_kernel, repel_kernel, step_kernel
+from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.types import FloatArray
 
 Law = Literal["multipoint", "single"]
@@ -99,166 +92,6 @@ def end_effector_velocity(
     if dist <= goal_radius:
         return np.zeros(2)
     return delta * (min(speed, dist) / dist)
-
-
-# --------------------------------------------------------------------------- compiled step
-
-
-@nb.njit(cache=True, fastmath=False)
-def _repel_kernel(
-    distance,
-    wall,
-    thickness,
-    strength,
-    exponent,
-    w_t,
-    w_n,
-    normal,
-    tangent,
-    d_abort,
-    ee_speed,
-    lam,
-    active,
-):  # pragma: no cover - compiled
-    """Eqs. (23)-(24) for every obstacle-avoidance point, in place; returns the field depth.
-
-    Point p is in the field of wall ``wall[p]`` (-1: none near); the per-wall tables give t_j,
-    V_j, E and the direction weights (u = w_t t + w_n n). Writes lam (N, 2) and active (N,);
-    returns sum_p of the depth into the field as a fraction of its thickness.
-    """
-    depth = 0.0
-    for p in range(distance.shape[0]):
-        j = wall[p]
-        lam[p, 0] = 0.0
-        lam[p, 1] = 0.0
-        active[p] = False
-        if j < 0:
-            continue
-        t = thickness[j]
-        d = distance[p]
-        if d > d_abort + t:
-            continue
-        ratio = (d - d_abort) / t
-        if ratio < 0.0:
-            ratio = 0.0
-        active[p] = True
-        depth += 1.0 - ratio
-        k = strength[j] * ee_speed * (1.0 - ratio ** exponent[j])
-        lam[p, 0] = k * (w_t[j] * tangent[p, 0] + w_n[j] * normal[p, 0])
-        lam[p, 1] = k * (w_t[j] * tangent[p, 1] + w_n[j] * normal[p, 1])
-    return depth
-
-
-@nb.njit(cache=True, fastmath=False)
-def _step_kernel(
-    lengths,
-    angles,
-    x_dot,
-    lam,
-    active,
-    single,
-    pts,
-    Jp,
-    Jinv,
-    G,
-    Ginv,
-    theta_dot,
-    null,
-):  # pragma: no cover - compiled
-    """Eq. (20) (or (19) when ``single``) in place; returns (coar, damped, min_rank).
-
-    lam (N, 2): commanded obstacle-avoidance velocities Lambda_dot_i for points 2..n-1 (with
-    ``single``, the desired point velocities x_dot_o of eq. (19) instead);
-    active (N,) bool: which points are in a field (others contribute nothing).
-    """
-    n = lengths.shape[0]
-    _fk_kernel(lengths, angles, 0.0, 0.0, pts)
-    _jacobian_kernel(pts, n, Jp)
-    damped, _ = _pinv_kernel(Jp, Jinv)
-    # Range-space part J_e^# x_dot_e.
-    base_norm2 = 0.0
-    for i in range(n):
-        v = Jinv[i, 0] * x_dot[0] + Jinv[i, 1] * x_dot[1]
-        theta_dot[i] = v
-        null[i] = 0.0
-        base_norm2 += v * v
-    min_rank = 2
-    n_obs = lam.shape[0]
-    Jo = np.empty((2, n))
-    for p in range(n_obs):
-        if not active[p]:
-            continue
-        k = p + 2
-        _jacobian_kernel(pts, k, Jo)
-        # G = J_o (I - J_e^# J_e) = J_o - (J_o J_e^#) J_e, computed without forming the n x n P.
-        m00 = 0.0
-        m01 = 0.0
-        m10 = 0.0
-        m11 = 0.0
-        for i in range(k):  # J_o is zero beyond column k
-            m00 += Jo[0, i] * Jinv[i, 0]
-            m01 += Jo[0, i] * Jinv[i, 1]
-            m10 += Jo[1, i] * Jinv[i, 0]
-            m11 += Jo[1, i] * Jinv[i, 1]
-        for i in range(n):
-            G[0, i] = Jo[0, i] - (m00 * Jp[0, i] + m01 * Jp[1, i])
-            G[1, i] = Jo[1, i] - (m10 * Jp[0, i] + m11 * Jp[1, i])
-        rank = _truncated_pinv_kernel(G, Ginv)
-        if rank < min_rank:
-            min_rank = rank
-        l0 = lam[p, 0]
-        l1 = lam[p, 1]
-        if single:
-            # Eq. (19): Lambda_dot = x_dot_o - J_o J_e^# x_dot_e, with x_dot_o = K u.
-            l0 -= m00 * x_dot[0] + m01 * x_dot[1]
-            l1 -= m10 * x_dot[0] + m11 * x_dot[1]
-        for i in range(n):
-            null[i] += Ginv[i, 0] * l0 + Ginv[i, 1] * l1
-    null_norm2 = 0.0
-    for i in range(n):
-        theta_dot[i] += null[i]
-        null_norm2 += null[i] * null[i]
-    if base_norm2 > 0.0:
-        coar = math.sqrt(null_norm2 / base_norm2)
-    else:
-        coar = 0.0
-    return coar, damped, min_rank
-
-
-@nb.njit(cache=True, fastmath=False)
-def _coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover - compiled
-    """COAR of an applied joint velocity: ||(I - J^# J) theta_dot|| / ||J^# J theta_dot||.
-
-    Returns (coar, w, fastest): also the manipulability at ``angles`` and max_i |theta_dot_i|
-    (inf if any entry is not finite).
-    """
-    n = lengths.shape[0]
-    fastest = 0.0
-    for i in range(n):
-        v = abs(theta_dot[i])
-        if not v < math.inf:  # NaN or inf
-            return math.nan, math.nan, math.inf
-        if v > fastest:
-            fastest = v
-    _fk_kernel(lengths, angles, 0.0, 0.0, pts)
-    _jacobian_kernel(pts, n, Jp)
-    _pinv_kernel(Jp, Jinv)
-    xd0 = 0.0
-    xd1 = 0.0
-    for i in range(n):
-        xd0 += Jp[0, i] * theta_dot[i]
-        xd1 += Jp[1, i] * theta_dot[i]
-    r2 = 0.0
-    q2 = 0.0
-    for i in range(n):
-        r = Jinv[i, 0] * xd0 + Jinv[i, 1] * xd1
-        q = theta_dot[i] - r
-        r2 += r * r
-        q2 += q * q
-    a, b, c = _gram(Jp)
-    w = math.sqrt(max(a * c - b * b, 0.0))
-    coar = math.sqrt(q2 / r2) if r2 > 0.0 else 0.0
-    return coar, w, fastest
 
 
 # --------------------------------------------------------------------------- public API
@@ -357,7 +190,7 @@ class NullSpaceController:
         w_t, w_n = repelling_weights(obstacles.angle)
         lam = np.empty((N, 2))
         active = np.empty(N, dtype=np.bool_)
-        _repel_kernel(
+        repel_kernel(
             np.ascontiguousarray(obstacles.distance, dtype=np.float64),
             np.arange(N),
             np.ascontiguousarray(obstacles.thickness, dtype=np.float64),
@@ -406,7 +239,7 @@ class NullSpaceController:
     ) -> ControlStep:
         """Eq. (20) with the repelling velocities already computed; see :meth:`step`."""
         theta_dot = np.empty(self.n)
-        coar, damped, min_rank = _step_kernel(
+        coar, damped, min_rank = step_kernel(
             self.lengths,
             _f64(angles),
             _f64(x_dot_e),
@@ -439,7 +272,7 @@ class NullSpaceController:
 
         The last is inf when an entry is not finite (then COAR and w are NaN).
         """
-        coar, w, fastest = _coar_kernel(
+        coar, w, fastest = coar_kernel(
             self.lengths, _f64(angles), _f64(theta_dot), self._pts, self._Jp, self._Jinv
         )
         return float(coar), float(w), float(fastest)

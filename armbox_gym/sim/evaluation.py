@@ -23,14 +23,10 @@ from typing import NamedTuple
 
 import numpy as np
 
-from armbox_gym.core.controller import NullSpaceController, _repel_kernel, end_effector_velocity
+from armbox_gym.core.controller import NullSpaceController, end_effector_velocity
 from armbox_gym.core.design_space import normalize
-from armbox_gym.core.kinematics import (
-    _fk_kernel,
-    max_manipulability,
-    reduce_design,
-    validate_lengths,
-)
+from armbox_gym.core.kernels import fk_kernel, repel_kernel
+from armbox_gym.core.kinematics import max_manipulability, reduce_design, validate_lengths
 from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.scene.model import Scene
@@ -199,7 +195,7 @@ class TestTrajectory:
 
     def _update_pose(self) -> None:
         base = self.scene.base
-        _fk_kernel(self.lengths, self.angles, float(base[0]), float(base[1]), self.points)
+        fk_kernel(self.lengths, self.angles, float(base[0]), float(base[1]), self.points)
         self._ee = (float(self.points[-1, 0]), float(self.points[-1, 1]))
         self.world.set_pose(self.points)
         # Obstacle-avoidance points are the joints from the third on (points 2..n-1); the end
@@ -208,7 +204,7 @@ class TestTrajectory:
         self.ee_clearance = float(c.distance[-1])
         self.clearance = PointClearance(c.distance[:-1], c.normal[:-1], c.tangent[:-1], c.wall[:-1])
         # Eqs. (23)-(24) at this pose, once: the baseline's repelling and the env's penalty.
-        self._field_depth_now = _repel_kernel(
+        self._field_depth_now = repel_kernel(
             self.clearance.distance,
             self.clearance.wall,
             self._thickness,
