@@ -6,7 +6,8 @@ field. Three ways of taking one step are timed in the same run:
 * ``step``: :meth:`NullSpaceController.step` with an :class:`ObstacleState` (eqs. 23-24 in
   NumPy, then the compiled eq. 20);
 * ``step_with_repel``: the compiled eq. (20) with Lambda_dot already computed;
-* ``reference``: :func:`controller_step_reference`, eq. (20) written with ``numpy.linalg.pinv``.
+* ``reference``: ``tests._references.controller_step_reference``, eq. (20) written with
+  ``numpy.linalg.pinv`` (the test oracle; run from the repository root).
 
 Each is timed with ``timeit`` (several repeats, the best reported) in microseconds per step,
 with the speed-up of each fast path over the reference.
@@ -20,7 +21,8 @@ import timeit
 
 import numpy as np
 
-from armbox_gym.core.controller import NullSpaceController, ObstacleState, controller_step_reference
+from armbox_gym.core.controller import NullSpaceController, ObstacleState
+from tests._references import controller_step_reference
 
 D_ABORT = 2.0
 """Crash distance, cm."""

@@ -6,12 +6,12 @@ import math
 
 import numpy as np
 import pytest
+from _references import controller_step_reference
 
 from armbox_gym.core.controller import (
     NullSpaceController,
     ObstacleState,
     controller_step,
-    controller_step_reference,
     end_effector_velocity,
     repelling_direction,
     repelling_speed,

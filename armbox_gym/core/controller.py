@@ -20,12 +20,13 @@ primitive the paper sets the angles to 90 degrees (note to its Fig. 8).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
 import numpy as np
 
-from armbox_gym.core.kernels import coar_kernel, repel_kernel, step_kernel
+from armbox_gym.core.kernels import coar_kernel, repel_kernel, repel_points_kernel, step_kernel
 from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.types import FloatArray
 
@@ -95,6 +96,74 @@ def end_effector_velocity(
 
 
 # --------------------------------------------------------------------------- public API
+
+
+class FieldTables(NamedTuple):
+    """The repelling fields of a scene's walls as arrays indexed by wall (eqs. 23-24).
+
+    Each array has shape (W+1,) for W walls: row j is wall j's field and the last row is a
+    sentinel read by the wall index -1 ("no wall within the query range"), so that
+    ``tables.thickness[clearance.wall]`` is defined for every point. The sentinel's field has
+    zero strength and zero direction: a point near no wall is never repelled.
+
+    Attributes:
+        thickness: t_j, cm (sentinel 1, so that distance / thickness is defined).
+        strength: V_j, dimensionless (sentinel 0).
+        exponent: E (sentinel 1).
+        w_tangent: tangent weight of u_j = w_t t + w_n n, eq. (23) (sentinel 0).
+        w_normal: normal weight of u_j (sentinel 0).
+    """
+
+    thickness: FloatArray
+    strength: FloatArray
+    exponent: FloatArray
+    w_tangent: FloatArray
+    w_normal: FloatArray
+
+
+def field_tables(
+    thickness: Sequence[float] | FloatArray,
+    strength: Sequence[float] | FloatArray,
+    angle: Sequence[float] | FloatArray,
+    exponent: Sequence[float] | FloatArray,
+) -> FieldTables:
+    """Per-wall field tables, with the sentinel row for "no wall near" (see :class:`FieldTables`).
+
+    The one place the tables of eqs. (23)-(24) are built: the world
+    (:attr:`armbox_gym.sim.world.World.fields`) calls it with its scene's walls, and the task and
+    the ``ArmBox-v0`` env read them from there.
+
+    Args:
+        thickness: (W,) t_j of each wall's field, cm.
+        strength: (W,) V_j, dimensionless.
+        angle: (W,) repelling angle of each field, rad (see :func:`repelling_weights`).
+        exponent: (W,) E.
+
+    Returns:
+        The tables, each of shape (W+1,), float64.
+
+    >>> t = field_tables([30.0], [0.6], [math.pi / 2], [1.0])
+    >>> t.thickness.tolist(), t.w_tangent.tolist(), t.w_normal.tolist()
+    ([30.0, 1.0], [0.0, 0.0], [1.0, 0.0])
+    """
+    columns = [np.asarray(c, dtype=np.float64).reshape(-1) for c in (thickness, strength, angle)]
+    columns.append(np.asarray(exponent, dtype=np.float64).reshape(-1))
+    if len({c.size for c in columns}) != 1:
+        raise ValueError(
+            f"field tables need one entry per wall, got sizes {[c.size for c in columns]}"
+        )
+    t, v, a, e = columns
+    # One wall at a time, as a scene's Field.weights computes them (the same scalar cos and sin).
+    weights = [repelling_weights(float(x)) for x in a]
+    w_t = np.array([float(w[0]) for w in weights] + [0.0])
+    w_n = np.array([float(w[1]) for w in weights] + [0.0])
+    return FieldTables(
+        thickness=np.append(t, 1.0),
+        strength=np.append(v, 0.0),
+        exponent=np.append(e, 1.0),
+        w_tangent=w_t,
+        w_normal=w_n,
+    )
 
 
 @dataclass(frozen=True)
@@ -185,14 +254,17 @@ class NullSpaceController:
         self._null = np.empty(n)
 
     def repel(self, obstacles: ObstacleState) -> tuple[FloatArray, np.ndarray]:
-        """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,)."""
+        """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,).
+
+        Each point's field is given point by point in ``obstacles``; for clearances that name
+        their wall, see :meth:`repel_walls`.
+        """
         N = obstacles.distance.shape[0]
         w_t, w_n = repelling_weights(obstacles.angle)
         lam = np.empty((N, 2))
         active = np.empty(N, dtype=np.bool_)
-        repel_kernel(
+        repel_points_kernel(
             np.ascontiguousarray(obstacles.distance, dtype=np.float64),
-            np.arange(N),
             np.ascontiguousarray(obstacles.thickness, dtype=np.float64),
             np.ascontiguousarray(obstacles.strength, dtype=np.float64),
             np.ascontiguousarray(obstacles.exponent, dtype=np.float64),
@@ -212,6 +284,53 @@ class NullSpaceController:
             active = keep
             lam = np.where(active[:, None], lam, 0.0)
         return lam, active
+
+    def repel_walls(
+        self,
+        distance: FloatArray,
+        wall: np.ndarray,
+        normal: FloatArray,
+        tangent: FloatArray,
+        fields: FieldTables,
+        lam: FloatArray,
+        active: np.ndarray,
+    ) -> float:
+        """Eqs. (23)-(24) for N points from the index of each point's nearest wall, in place.
+
+        The fast path of a simulation step: no allocation, the fields looked up per wall.
+        Multi-point law only (eq. 20); the ``"single"`` law's choice of the nearest point is
+        :meth:`repel`'s.
+
+        Args:
+            distance: (N,) clearance of each obstacle-avoidance point, cm (inf: no wall near).
+            wall: (N,) integer index of the nearest wall into ``fields``, -1 for none.
+            normal: (N, 2) unit normal of that wall into free space.
+            tangent: (N, 2) unit tangent of that wall.
+            fields: the per-wall tables (:func:`field_tables`).
+            lam: (N, 2) float64, written: Lambda_dot_i, cm per step (0 outside every field).
+            active: (N,) bool, written: which points are inside a field.
+
+        Returns:
+            The summed depth of the points into their fields, each as a fraction of the
+            field's thickness (0 outside, 1 at d_ABORT).
+        """
+        return float(
+            repel_kernel(
+                distance,
+                wall,
+                fields.thickness,
+                fields.strength,
+                fields.exponent,
+                fields.w_tangent,
+                fields.w_normal,
+                normal,
+                tangent,
+                self.d_abort,
+                self.ee_speed,
+                lam,
+                active,
+            )
+        )
 
     def step(
         self, angles: FloatArray, x_dot_e: FloatArray, obstacles: ObstacleState | None
@@ -290,31 +409,3 @@ def controller_step(
 ) -> ControlStep:
     """One step of eq. (20) as a function (builds a :class:`NullSpaceController` each call)."""
     return NullSpaceController(lengths, d_abort, ee_speed, law).step(angles, x_dot_e, obstacles)
-
-
-def controller_step_reference(
-    lengths: FloatArray,
-    angles: FloatArray,
-    x_dot_e: FloatArray,
-    lam: FloatArray,
-    active: np.ndarray,
-    rcond: float = 1e-3,
-) -> tuple[FloatArray, float]:
-    """Eq. (20) written directly with ``numpy.linalg.pinv``: the reference for tests/benchmarks.
-
-    Returns (theta_dot, coar). Slow (an SVD per pseudo-inverse) but obviously right.
-    """
-    from armbox_gym.core.kinematics import point_jacobians
-
-    J = point_jacobians(lengths, angles)
-    n = len(lengths)
-    Je = J[n]
-    Je_pinv = np.linalg.pinv(Je)
-    P = np.eye(n) - Je_pinv @ Je
-    base = Je_pinv @ x_dot_e
-    null = np.zeros(n)
-    for p in range(lam.shape[0]):
-        if active[p]:
-            null += np.linalg.pinv(J[p + 2] @ P, rcond=rcond) @ lam[p]
-    b = np.linalg.norm(base)
-    return base + null, float(np.linalg.norm(null) / b) if b > 0 else 0.0
