@@ -30,7 +30,8 @@ from armbox_gym.core.controller import NullSpaceController
 from armbox_gym.core.design_space import apply_move, move_pairs
 from armbox_gym.core.types import Design
 from armbox_gym.scene.library import load_scene
-from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
+from armbox_gym.sim.evaluation import evaluate_design
+from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
 
 TARGET_PER_CORE = 100.0
@@ -59,7 +60,7 @@ def designs_around(initial: Design, count: int, step: float = 10.0) -> list[Desi
 
 def run_trajectory(scene, design: Design) -> int:
     """evaluate_design's loop; returns the number of controller steps taken."""
-    task = TestTrajectory(scene, np.array(design))
+    task = TestTrajectory.from_scene(scene, np.array(design))
     steps = 0
     while not task.done:
         task.step(task.baseline_velocity())
@@ -123,7 +124,7 @@ def breakdown(scene, designs: list[Design]) -> tuple[dict[str, float], int, floa
 
 def bare_controller_step(scene, design: Design, repeats: int) -> float:
     """Seconds per NullSpaceController.step_with_repel on inputs recorded along a trajectory."""
-    task = TestTrajectory(scene, np.array(design))
+    task = TestTrajectory.from_scene(scene, np.array(design))
     inputs = []
     while not task.done:
         lam, active = task.repelling_velocities()

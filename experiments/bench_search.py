@@ -68,7 +68,7 @@ def main() -> None:
     reference = None
     with tempfile.TemporaryDirectory(prefix="bench_search-") as tmp:
         for k, (label, make) in enumerate(backends):
-            evaluation._CACHE.clear()  # the serial run must simulate every design
+            evaluation.clear_caches()  # the serial run must simulate every design
             seconds, records, stop = run(f"b{k}", make(), settings, Path(tmp))
             same = reference is None or records == reference
             reference = reference or records

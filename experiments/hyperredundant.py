@@ -131,7 +131,7 @@ def replay(scene: Scene, lengths: Sequence[float]) -> Replay:
     Returns:
         The evaluation and the (T, N) activity mask.
     """
-    task = TestTrajectory(scene, lengths, record=True)
+    task = TestTrajectory.from_scene(scene, lengths, record=True)
     masks: list[np.ndarray] = []
     while not task.done:
         masks.append(task.repelling_velocities()[1])

@@ -6,14 +6,15 @@ import numpy as np
 
 from armbox_gym.core.controller import repelling_speed
 from armbox_gym.scene.library import load_scene
-from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
+from armbox_gym.sim.evaluation import evaluate_design
+from armbox_gym.sim.task import TestTrajectory
 
 
 def test_repelling_velocities_are_eqs_23_24_of_each_points_wall() -> None:
     """Along example1's trajectory, Lambda_dot of every obstacle-avoidance point is
     K_j(d) * u_j of the wall pymunk says is nearest, from the scene's Field of that wall."""
     scene = load_scene("example1")
-    task = TestTrajectory(scene, scene.initial_design)
+    task = TestTrajectory.from_scene(scene, scene.initial_design)
     checked = 0
     while not task.done:
         lam, active = task.repelling_velocities()

@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pymunk
 import pytest
+from _references import clearance_reference, link_contacts_reference, wall_ends
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -51,7 +52,7 @@ def test_out_of_range_is_inf(fig7: World) -> None:
     assert c.wall[0] == -1
     assert np.all(c.normal == 0.0)
     assert np.all(c.tangent == 0.0)
-    r = fig7.clearance_reference(np.array([[50.0, -200.0]]))
+    r = clearance_reference(fig7, np.array([[50.0, -200.0]]))
     assert r.distance[0] == math.inf
     assert r.wall[0] == -1
 
@@ -59,7 +60,7 @@ def test_out_of_range_is_inf(fig7: World) -> None:
 def test_corner_and_ledge(ex1: World) -> None:
     pts = np.array([[245.0, 20.0], [195.0, 110.0], [220.0, 120.0], [230.0, 100.0]])
     c = ex1.clearance(pts)
-    r = ex1.clearance_reference(pts)
+    r = clearance_reference(ex1, pts)
     assert np.allclose(c.distance, r.distance)
     assert np.allclose(c.distance, [5.0, 5.0, 7.0, 7.0])
     assert np.allclose(c.nearest, r.nearest)
@@ -76,14 +77,14 @@ def test_wall_radius_gives_negative_penetration() -> None:
     s = load_scene("figure7")
     w = World(s, s.initial_design, wall_radius=2.0)
     pts = np.array([[50.0, 96.0], [50.0, 80.0]])
-    for c in (w.clearance(pts), w.clearance_reference(pts)):
+    for c in (w.clearance(pts), clearance_reference(w, pts)):
         assert np.allclose(c.distance, [-1.0, 13.0])
         assert np.allclose(c.nearest, [[50.0, 97.0], [50.0, 93.0]])
 
 
 def _near_ties(w: World, pts: np.ndarray) -> np.ndarray:
     """Mask of points whose two nearest walls are (almost) equally near, or that lie on one."""
-    a, b = w._wall_a, w._wall_b
+    a, b = wall_ends(w)
     d = np.array(
         [[segment_distance(p, p, aa, bb) for aa, bb in zip(a, b, strict=True)] for p in pts]
     )
@@ -100,7 +101,7 @@ def test_random_points_match_reference(name: str, use_cffi: bool) -> None:
     rng = np.random.default_rng(0)
     lo, hi = np.min([x.a for x in s.walls], axis=0) - 40, np.max([x.b for x in s.walls], axis=0)
     pts = rng.uniform(lo, hi + 40, size=(400, 2))
-    c, r = w.clearance(pts), w.clearance_reference(pts)
+    c, r = w.clearance(pts), clearance_reference(w, pts)
     assert np.array_equal(np.isinf(c.distance), np.isinf(r.distance))
     ok = ~np.isinf(c.distance)
     assert np.allclose(c.distance[ok], r.distance[ok], atol=1e-6)
@@ -120,7 +121,7 @@ def test_random_points_match_reference(name: str, use_cffi: bool) -> None:
 def test_hypothesis_points_match_reference(x: float, y: float) -> None:
     w = _EX1
     p = np.array([[x, y]])
-    c, r = w.clearance(p), w.clearance_reference(p)
+    c, r = w.clearance(p), clearance_reference(w, p)
     if math.isinf(r.distance[0]) or math.isinf(c.distance[0]):
         # Only the query-range boundary may disagree.
         assert abs(min(c.distance[0], r.distance[0]) - w.max_distance) < 1e-6 or (
@@ -146,7 +147,7 @@ def test_link_contacts(ex1: World) -> None:
     assert pts.shape == (n + 1, 2)
     hits = ex1.link_contacts(pts)
     assert hits.tolist() == [False, False, False, True, True]
-    assert np.array_equal(hits, ex1.link_contacts_reference(pts))
+    assert np.array_equal(hits, link_contacts_reference(ex1, pts))
     # Clear of everything.
     pts2 = np.array([[-60.0, 100.0], [-10.0, 100.0], [40, 100], [80, 100], [120, 100], [150, 90]])
     assert not ex1.link_contacts(pts2).any()
@@ -161,13 +162,13 @@ def test_link_contacts_random_match_reference(ex1: World) -> None:
     r = ex1.scene.link_radius
     for _ in range(300):
         pts = rng.uniform([-50, -20], [270, 220], size=(ex1.n_links + 1, 2))
-        ref = ex1.link_contacts_reference(pts)
+        ref = link_contacts_reference(ex1, pts)
         got = ex1.link_contacts(pts)
         # Skip links whose distance sits on the contact threshold.
         for i in range(ex1.n_links):
             d = min(
                 segment_distance(pts[i], pts[i + 1], a, b)
-                for a, b in zip(ex1._wall_a, ex1._wall_b, strict=True)
+                for a, b in zip(*wall_ends(ex1), strict=True)
             )
             if abs(d - r) > 1e-6:
                 assert got[i] == ref[i], (i, d)
@@ -188,7 +189,7 @@ def test_links_do_not_collide_with_each_other(ex1: World) -> None:
     hit = ex1.space.point_query_nearest((100.0, 100.0), 500.0, ex1.wall_filter)
     assert hit is not None
     assert hit.shape in ex1.wall_index
-    ex1.step()  # kinematic links with zero velocity stay put
+    ex1.space.step(1.0)  # kinematic links with zero velocity stay put
     assert shapes[0].a == (60.0, 60.0)
     assert shapes[0].b == (140.0, 140.0)
 

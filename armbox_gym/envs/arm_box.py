@@ -1,8 +1,9 @@
 """``ArmBox-v0``: control a redundant planar arm through an enclosure's opening to its task.
 
-The env only adapts: the task (:class:`armbox_gym.sim.evaluation.TestTrajectory`) owns the world,
-the targets and the scoring, and the env maps actions to joint velocities, task state to
-observations and step reports to rewards. A policy that commands the null-space controller's
+The env only adapts: it builds a world (:class:`armbox_gym.sim.world.World`) and hands it to
+the task (:class:`armbox_gym.sim.task.TestTrajectory`), which owns the targets and the scoring;
+the env maps actions to joint velocities, task state to observations and step reports to
+rewards. A policy that commands the null-space controller's
 velocity (:class:`armbox_gym.envs.policies.NullSpacePolicy`) therefore scores exactly as
 :func:`armbox_gym.sim.evaluation.evaluate_design`.
 
@@ -25,7 +26,8 @@ from armbox_gym.core.kinematics import MAX_LINKS, reduce_design, validate_length
 from armbox_gym.core.types import FloatArray, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.evaluation import APPROACH, DONE, TestTrajectory
+from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
+from armbox_gym.sim.world import World
 
 __all__ = ["CLEARANCE_CLIP", "EE_CLIP", "ArmBoxEnv", "make_arm_box"]
 
@@ -201,8 +203,6 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
 
-        # Field thickness per wall, with a sentinel last entry for "no wall near" (index -1).
-        self._thickness = np.array([w.field.thickness for w in self.scene.walls] + [1.0])
         self._default_task = self._make_task(design, self.scene.initial_angles)
         self.task = self._default_task
         self.live_slots: np.ndarray = np.empty(0, dtype=np.intp)
@@ -213,9 +213,10 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     # ------------------------------------------------------------------ design set-up
 
     def _make_task(self, design: FloatArray, angles: FloatArray) -> TestTrajectory:
-        """A TestTrajectory for ``design`` with the task's own stuck verdicts off."""
+        """A TestTrajectory for ``design`` on its own world, the task's stuck verdicts off."""
+        world = World(self.scene, design[design > 0.0])
         return TestTrajectory(
-            self.scene, design, angles, max_joint_speed=self.max_joint_speed, stop_when_stuck=False
+            world, design, angles, max_joint_speed=self.max_joint_speed, stop_when_stuck=False
         )
 
     @property
@@ -369,6 +370,8 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         live = np.flatnonzero(design > 0.0)
         self.live_slots = live
         pts = live[2:]  # obstacle-avoidance points: joints 2..dof-1 of the reduced arm
+        # Field thickness per wall, with the sentinel row that wall index -1 reads.
+        self._thickness = self.task.world.fields.thickness
         self._inv_total = 1.0 / float(np.sum(self.task.lengths))
         self._sin_idx, self._cos_idx = _index(live), _index(n + live)
         self._clear_idx = _index(2 * n + 2 + pts)

@@ -20,8 +20,8 @@ class NullSpacePolicy:
     """The null-space controller of the paper (eq. 20) as an SB3-style policy.
 
     A privileged expert: it ignores the observation and reads the unwrapped env's task
-    (:class:`~armbox_gym.sim.evaluation.TestTrajectory`) and world, returning the action that
-    commands :meth:`~armbox_gym.sim.evaluation.TestTrajectory.baseline_velocity`, i.e.
+    (:class:`~armbox_gym.sim.task.TestTrajectory`) and world, returning the action that
+    commands :meth:`~armbox_gym.sim.task.TestTrajectory.baseline_velocity`, i.e.
     ``baseline_velocity() / max_joint_speed`` on the env's action layout (one entry per link of
     the design; removed links and padding get 0), as float64. Since ``max_joint_speed`` is a
     power of two, the env's ``action * max_joint_speed`` recovers the controller's velocity

@@ -1,7 +1,8 @@
 """The pymunk world: a scene's enclosure as static segments and the arm as kinematic links.
 
 The world answers geometric questions (how far is each obstacle-avoidance point from the
-enclosure, does a link touch a wall); the task (:mod:`armbox_gym.sim.evaluation`) scores them.
+enclosure, does a link touch a wall, which repelling field is that wall's); the task
+(:class:`armbox_gym.sim.task.TestTrajectory`), which is handed a world, scores them.
 
 Collision filtering: walls are in category ``WALL_CATEGORY`` and only match links; links are
 in category ``LINK_CATEGORY``, match only walls, and share ``ShapeFilter(group=1)`` so that an
@@ -12,21 +13,24 @@ moved with ``Segment.unsafe_set_endpoints`` in world coordinates followed by
 ``Space.reindex_shape``; measured faster (about 0.7 us per link) than setting the body's
 position and angle and reindexing its shapes (about 1.2 us). The bodies therefore stay at the
 origin with angle 0; read link poses from the points, not from the bodies. Nothing here is
-dynamic: :meth:`World.step` exists for consumers that want ``space.step`` with the fixed
-``DT``, and does not move anything.
+dynamic: the space is never stepped.
 
 Distances: with ``wall_radius = 0`` (the default) walls are infinitely thin, so distances are
 >= 0; with a positive radius a point inside a wall's thickness has a negative distance.
+
+Pickling: a world pickles as its scene, settings and pose, and rebuilds its pymunk space (whose
+cffi pointers do not pickle) when loaded.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
 import numpy as np
 import pymunk
 
-from armbox_gym.core.geometry import segment_distance
+from armbox_gym.core.controller import FieldTables, field_tables
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
@@ -36,7 +40,7 @@ try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nea
 except ImportError:  # pragma: no cover
     _ffi = _lib = None
 
-__all__ = ["DT", "LINK_CATEGORY", "LINK_GROUP", "WALL_CATEGORY", "Clearance", "World"]
+__all__ = ["LINK_CATEGORY", "LINK_GROUP", "WALL_CATEGORY", "Clearance", "World"]
 
 WALL_CATEGORY = 0b01
 """Collision category bit of enclosure walls."""
@@ -44,10 +48,6 @@ LINK_CATEGORY = 0b10
 """Collision category bit of arm links."""
 LINK_GROUP = 1
 """Shape group of all links: shapes of one non-zero group never collide."""
-DT = 1.0
-"""The fixed step of :meth:`World.step` (one control step)."""
-
-_MAGIC_EPSILON = 1e-5  # Chipmunk uses the segment normal below this distance.
 
 
 @dataclass(frozen=True)
@@ -105,6 +105,15 @@ class World:
             max_distance = thick + scene.d_abort + 1.0
         self.max_distance = float(max_distance)
         self.wall_radius = float(wall_radius)
+        self.use_cffi = bool(use_cffi)
+        self.fields: FieldTables = field_tables(
+            thickness=[w.field.thickness for w in walls],
+            strength=[w.field.strength for w in walls],
+            angle=[math.radians(w.field.angle_deg) for w in walls],
+            exponent=[w.field.exponent for w in walls],
+        )
+        """The walls' repelling fields in ``scene.walls`` order, with the sentinel row that
+        ``Clearance.wall == -1`` reads (:class:`~armbox_gym.core.controller.FieldTables`)."""
 
         self.space = pymunk.Space()
         self.wall_filter = pymunk.ShapeFilter(mask=WALL_CATEGORY)
@@ -119,10 +128,8 @@ class World:
             self.space.add(seg)
             self.wall_shapes.append(seg)
             self.wall_index[seg] = i
-        self._wall_a = np.array([w.a for w in walls]).reshape(-1, 2)
-        self._wall_b = np.array([w.b for w in walls]).reshape(-1, 2)
-        self._wall_tangent = np.array([w.tangent for w in walls]).reshape(-1, 2)
-        self._tangent_rows = [tuple(t) for t in self._wall_tangent.tolist()]
+        tangents = np.array([w.tangent for w in walls]).reshape(-1, 2)
+        self._tangent_rows = [tuple(t) for t in tangents.tolist()]
 
         link_filter = pymunk.ShapeFilter(
             group=LINK_GROUP, categories=LINK_CATEGORY, mask=WALL_CATEGORY
@@ -141,7 +148,7 @@ class World:
             self.link_shapes.append(shape)
         self._live = [(i, s) for i, s in enumerate(self.link_shapes) if s is not None]
 
-        self._fast = bool(use_cffi and _lib is not None)
+        self._fast = bool(self.use_cffi and _lib is not None)
         if self._fast:
             self._cp_space = self.space._space
             self._cp_filter = tuple(self.wall_filter)
@@ -151,6 +158,31 @@ class World:
             self._set_ends = _lib.cpSegmentShapeSetEndpoints
             self._reindex = _lib.cpSpaceReindexShape
         self.space.reindex_static()
+
+    def __getstate__(self) -> dict[str, object]:
+        # pymunk's space and the cffi handles do not pickle: keep what rebuilds them, and the
+        # pose (each live link's endpoints as pymunk holds them).
+        return {
+            "scene": self.scene,
+            "lengths": self.lengths,
+            "max_distance": self.max_distance,
+            "wall_radius": self.wall_radius,
+            "use_cffi": self.use_cffi,
+            "pose": [(tuple(shape.a), tuple(shape.b)) for _, shape in self._live],
+        }
+
+    def __setstate__(self, state: dict[str, object]) -> None:
+        pose = state.pop("pose")
+        self.__init__(  # type: ignore[misc]
+            state["scene"],
+            state["lengths"],
+            max_distance=state["max_distance"],
+            wall_radius=state["wall_radius"],
+            use_cffi=state["use_cffi"],
+        )
+        for (_, shape), (a, b) in zip(self._live, pose, strict=True):  # type: ignore[call-overload]
+            shape.unsafe_set_endpoints(a, b)
+            self.space.reindex_shape(shape)
 
     @property
     def n_links(self) -> int:
@@ -174,10 +206,6 @@ class World:
         for i, shape in self._live:
             shape.unsafe_set_endpoints(pts[i], pts[i + 1])
             reindex(shape)
-
-    def step(self) -> None:
-        """Advance the space by the fixed step ``DT`` (kinematic links do not move)."""
-        self.space.step(DT)
 
     def clearance(self, points: FloatArray) -> Clearance:
         """Nearest enclosure surface for each point, via pymunk's spatial index.
@@ -220,50 +248,6 @@ class World:
         a = np.array(rows, dtype=np.float64).reshape(-1, 8)
         return Clearance(a[:, 0], a[:, 1:3], a[:, 3:5], a[:, 5:7], a[:, 7].astype(np.intp))
 
-    def clearance_reference(self, points: FloatArray) -> Clearance:
-        """Closed-form point-to-segment clearance over all walls (plain NumPy).
-
-        The independent check of :meth:`clearance` (same conventions, including Chipmunk's
-        choice of the segment normal ``(t_y, -t_x)`` for a point on a wall). On an exact tie
-        between walls the lowest index wins, which pymunk need not match.
-
-        Args:
-            points: (k, 2) query points, cm.
-
-        Returns:
-            The :class:`Clearance` of the k points.
-        """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        k = len(p)
-        out_d = np.full(k, np.inf)
-        out_q = np.full((k, 2), np.nan)
-        out_n = np.zeros((k, 2))
-        out_t = np.zeros((k, 2))
-        out_w = np.full(k, -1, dtype=np.intp)
-        if k == 0 or len(self._wall_a) == 0:
-            return Clearance(out_d, out_q, out_n, out_t, out_w)
-        a, ab = self._wall_a, self._wall_b - self._wall_a  # (W, 2)
-        ap = p[:, None, :] - a[None, :, :]  # (k, W, 2)
-        t = np.clip(np.einsum("kwi,wi->kw", ap, ab) / np.einsum("wi,wi->w", ab, ab), 0.0, 1.0)
-        q = a[None] + t[..., None] * ab[None]  # (k, W, 2)
-        delta = p[:, None, :] - q
-        dist = np.hypot(delta[..., 0], delta[..., 1])
-        w = np.argmin(dist, axis=1)
-        rows = np.arange(k)
-        d = dist[rows, w]
-        hit = d - self.wall_radius < self.max_distance
-        tan = self._wall_tangent[w]
-        seg_normal = np.column_stack([tan[:, 1], -tan[:, 0]])
-        with np.errstate(invalid="ignore", divide="ignore"):
-            g = delta[rows, w] / d[:, None]
-        g = np.where((d > _MAGIC_EPSILON)[:, None], g, seg_normal)
-        out_d[hit] = d[hit] - self.wall_radius
-        out_q[hit] = q[rows, w][hit] + self.wall_radius * g[hit]
-        out_n[hit] = g[hit]
-        out_t[hit] = tan[hit]
-        out_w[hit] = w[hit]
-        return Clearance(out_d, out_q, out_n, out_t, out_w)
-
     def link_contacts(self, points: FloatArray | None = None) -> np.ndarray:
         """Which links touch a wall (a "minor hit" when mid-link, section 4).
 
@@ -283,28 +267,6 @@ class World:
         for i, shape in self._live:
             if query(shape):
                 out[i] = True
-        return out
-
-    def link_contacts_reference(self, points: FloatArray) -> np.ndarray:
-        """Closed-form segment-to-segment version of :meth:`link_contacts` (plain NumPy).
-
-        A link touches a wall when their centre lines are closer than
-        ``link_radius + wall_radius``.
-
-        Args:
-            points: (n+1, 2) base, joint and end-effector positions, cm.
-
-        Returns:
-            (n,) bool.
-        """
-        p = np.asarray(points, dtype=np.float64).reshape(-1, 2)
-        out = np.zeros(self.n_links, dtype=bool)
-        reach = self.scene.link_radius + self.wall_radius
-        for i, _ in self._live:
-            for a, b in zip(self._wall_a, self._wall_b, strict=True):
-                if segment_distance(p[i], p[i + 1], a, b) < reach:
-                    out[i] = True
-                    break
         return out
 
 

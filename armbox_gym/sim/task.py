@@ -1,0 +1,487 @@
+"""The test trajectory of a design in a world: the task that scores it (paper sections 3-5).
+
+The test trajectory (paper Fig. 12): from the scene's initial pose the end effector follows the
+attractive poles into the enclosure (t0 = it crosses the opening's gate), on to the target
+workspace (t1 = it reaches the first point of the target path), then follows the target
+workspace's walls through closely spaced subgoals (t2 = it reaches the last one).
+
+:class:`TestTrajectory` is the task. As dm_control's ``Task`` receives its ``physics``, it is handed
+a :class:`~armbox_gym.sim.world.World` built outside it, which answers the geometric questions
+(clearances, contacts, the walls' fields); the task owns the targets and the bookkeeping, and
+advances by a joint velocity. Whoever chooses that velocity - the null-space controller in
+:func:`armbox_gym.sim.evaluation.evaluate_design`, a policy in the ``ArmBox-v0`` env - goes
+through the same :meth:`TestTrajectory.step`, so both score identically: the evaluator and the
+env are two thin wirings of this task. :meth:`TestTrajectory.baseline_velocity` is the paper's
+controller (eq. 20 with eqs. 23-24), the one source of the baseline's action.
+
+Units: cm, rad, control steps.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from armbox_gym.core.controller import NullSpaceController, end_effector_velocity
+from armbox_gym.core.kernels import fk_kernel
+from armbox_gym.core.kinematics import max_manipulability, reduce_design, validate_lengths
+from armbox_gym.core.metrics import trajectory_measures
+from armbox_gym.core.types import Evaluation, FloatArray, Outcome, Trajectory
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.world import World
+
+__all__ = [
+    "APPROACH",
+    "DONE",
+    "STUCK_PROGRESS",
+    "STUCK_WINDOW",
+    "WORKSPACE",
+    "PointClearance",
+    "StepReport",
+    "TestTrajectory",
+]
+
+STUCK_WINDOW = 40
+"""Steps over which the end effector must get closer to its target (local-minimum test)."""
+
+STUCK_PROGRESS = 1.0
+"""Least approach to the target over :data:`STUCK_WINDOW` steps before "stuck", cm."""
+
+APPROACH, WORKSPACE, DONE = 0, 1, 2
+"""Phases of the test trajectory: before t1, between t1 and t2, after t2."""
+
+
+class PointClearance(NamedTuple):
+    """Clearances of the obstacle-avoidance points at the current pose (from the world).
+
+    Attributes:
+        distance: (N,) to the nearest enclosure surface, cm (inf when none is near).
+        normal: (N, 2) unit normal of that surface into free space.
+        tangent: (N, 2) unit tangent along that wall's direction.
+        wall: (N,) index of that wall in ``scene.walls``, -1 when none is near.
+    """
+
+    distance: FloatArray
+    normal: FloatArray
+    tangent: FloatArray
+    wall: np.ndarray
+
+
+class StepReport(NamedTuple):
+    """What happened in one :meth:`TestTrajectory.step` (an immutable record).
+
+    Attributes:
+        outcome: the final outcome if the trajectory ended this step, else None.
+        crashed: an obstacle-avoidance point (or the end effector) came within d_ABORT.
+        minor_hit: a link touched the enclosure this step.
+        targets_reached: poles or subgoals reached this step.
+        progress: decrease of the end effector's distance to its current target, cm.
+        field_depth: sum over obstacle-avoidance points of their depth into repelling fields,
+            each as a fraction of the field's thickness (0 outside, 1 at d_ABORT).
+        coar: COAR of the applied joint velocity (eq. 22).
+        manipulability: w at the pose the step started from, cm^2.
+    """
+
+    outcome: Outcome | None
+    crashed: bool
+    minor_hit: bool
+    targets_reached: int
+    progress: float
+    field_depth: float
+    coar: float
+    manipulability: float
+
+
+class TestTrajectory:
+    """The test trajectory of one design in one world, advanced a joint velocity at a time.
+
+    The world is built outside the task (:meth:`from_scene` builds one for you). It holds no
+    state between steps but the pose, which every step sets, so one world may serve successive
+    tasks of the same arm size (:func:`armbox_gym.sim.evaluation.evaluate_design` does), as
+    long as they do not step in turn.
+
+    Args:
+        world: the world of the scene, with one link per link of the *reduced* design
+            (``dof(lengths)`` of them; their lengths do not matter, every step sets the pose).
+        lengths: (n,) link lengths, cm; zero-length links are removed (a DOF less).
+        angles: (n,) initial relative joint angles, rad (default: the scene's).
+        record: keep the whole trajectory for :meth:`result`.
+        max_joint_speed: joint speed above which a velocity is excessive (singular), rad/step;
+            default the scene's.
+        stop_when_stuck: end the trajectory as STUCK at a local minimum or at the scene's step
+            limit. An env turns this off: there ``TimeLimit`` truncates instead.
+
+    Raises:
+        ValueError: for bad lengths or angles, or a world with another number of links.
+
+    >>> from armbox_gym.scene.library import load_scene
+    >>> task = TestTrajectory.from_scene(load_scene("figure7"), (50.0, 40.0, 40.0, 40.0, 40.0))
+    >>> while not task.done:
+    ...     _ = task.step(task.baseline_velocity())
+    >>> task.result().outcome.completed
+    True
+    """
+
+    __test__ = False  # not a pytest class
+
+    def __init__(
+        self,
+        world: World,
+        lengths: Sequence[float] | FloatArray,
+        angles: Sequence[float] | FloatArray | None = None,
+        *,
+        record: bool = False,
+        max_joint_speed: float | None = None,
+        stop_when_stuck: bool = True,
+    ) -> None:
+        if not isinstance(world, World):
+            raise TypeError(
+                f"TestTrajectory needs a World, got {type(world).__name__}; "
+                f"use TestTrajectory.from_scene(scene, lengths) to build one"
+            )
+        scene = world.scene
+        self.world = world
+        self.scene = scene
+        self.design = tuple(float(v) for v in validate_lengths(lengths))
+        start = scene.initial_angles if angles is None else angles
+        if len(start) != len(self.design):
+            raise ValueError(
+                f"the design has {len(self.design)} links but {len(start)} initial angles "
+                f"were given"
+            )
+        self.lengths, self.initial_angles = reduce_design(self.design, start)
+        self.n = self.lengths.size
+        self.record = record
+        self.max_joint_speed = float(
+            scene.max_joint_speed if max_joint_speed is None else max_joint_speed
+        )
+        self.stop_when_stuck = bool(stop_when_stuck)
+        if world.n_links != self.n:
+            raise ValueError(
+                f"the world has {world.n_links} links but the design has {self.n} non-zero ones"
+            )
+        self.controller = NullSpaceController(self.lengths, scene.d_abort, scene.ee_speed)
+        n_obs = max(self.n - 2, 0)
+        self._lam = np.zeros((n_obs, 2))
+        self._active = np.zeros(n_obs, dtype=np.bool_)
+        self.targets = np.vstack([scene.route, scene.target.subgoals()])
+        self._target_rows = [tuple(t) for t in self.targets.tolist()]
+        self.first_subgoal = len(scene.route)
+        self.reset()
+
+    @classmethod
+    def from_scene(
+        cls,
+        scene: Scene,
+        lengths: Sequence[float] | FloatArray,
+        angles: Sequence[float] | FloatArray | None = None,
+        **kwargs: Any,
+    ) -> TestTrajectory:
+        """The task of ``lengths`` in ``scene`` on a new world of the reduced arm.
+
+        Args:
+            scene: the scene.
+            lengths: (n,) link lengths, cm (zeros remove a DOF).
+            angles: (n,) initial relative joint angles, rad (default: the scene's).
+            **kwargs: the keyword arguments of :class:`TestTrajectory`.
+        """
+        arr = validate_lengths(lengths)
+        return cls(World(scene, arr[arr > 0.0]), arr, angles, **kwargs)
+
+    # ------------------------------------------------------------------ state
+
+    def reset(self, angles: FloatArray | None = None) -> None:
+        """Back to the start pose (``angles`` of the reduced arm, default the initial ones)."""
+        self.angles = self.initial_angles.copy() if angles is None else np.array(angles, float)
+        self.points = np.empty((self.n + 1, 2))
+        self._update_pose()
+        self.steps = 0
+        self.target_index = 0
+        self.phase = APPROACH
+        self.t0: int | None = None
+        self.t1: int | None = None
+        self.t2: int | None = None
+        self.outcome: Outcome | None = None
+        self.message = ""
+        self.minor_hits = 0
+        self._best_distance = self.target_distance()
+        self._best_step = 0
+        self._angles_log = [self.angles.copy()]
+        self._coar_log: list[float] = []
+        self._w_log: list[float] = []
+        self._points_log = [self.points.copy()] if self.record else []
+        self._phase_log: list[int] = []
+        self._target_log: list[FloatArray] = []
+        self.events: list[tuple[int, str, str]] = []
+        if self.scene.gate is None:  # no opening: the arm starts inside the enclosure
+            self.t0 = 0
+            self.events.append((0, "t0", "no opening: starts inside"))
+        elif self.scene.beyond_gate(self._ee):  # this design's initial pose already reaches in
+            self.t0 = 0
+            self.events.append((0, "t0", "the end effector starts inside the enclosure"))
+        self._skip_reached()
+
+    def _update_pose(self) -> None:
+        base = self.scene.base
+        fk_kernel(self.lengths, self.angles, float(base[0]), float(base[1]), self.points)
+        self._ee = (float(self.points[-1, 0]), float(self.points[-1, 1]))
+        self.world.set_pose(self.points)
+        # Obstacle-avoidance points are the joints from the third on (points 2..n-1); the end
+        # effector (point n) is queried in the same call, for the crash test only.
+        c = self.world.clearance(self.points[min(2, self.n) :])  # n = 1: the end effector only
+        self.ee_clearance = float(c.distance[-1])
+        self.clearance = PointClearance(c.distance[:-1], c.normal[:-1], c.tangent[:-1], c.wall[:-1])
+        # Eqs. (23)-(24) at this pose, once: the baseline's repelling and the env's penalty.
+        self._field_depth_now = self.controller.repel_walls(
+            self.clearance.distance,
+            self.clearance.wall,
+            self.clearance.normal,
+            self.clearance.tangent,
+            self.world.fields,
+            self._lam,
+            self._active,
+        )
+
+    @property
+    def end_effector(self) -> FloatArray:
+        """(2,) end-effector position, cm."""
+        return self.points[-1]
+
+    @property
+    def target(self) -> FloatArray:
+        """(2,) the current attractive pole or subgoal, cm."""
+        return self.targets[min(self.target_index, len(self.targets) - 1)]
+
+    @property
+    def done(self) -> bool:
+        """Whether the trajectory has ended (any outcome)."""
+        return self.outcome is not None
+
+    def target_distance(self) -> float:
+        """Distance of the end effector to the current target, cm."""
+        tx, ty = self._target_rows[min(self.target_index, len(self._target_rows) - 1)]
+        ex, ey = self._ee
+        return math.hypot(tx - ex, ty - ey)
+
+    def _skip_reached(self) -> int:
+        """Advance past every target already within the goal radius; returns how many."""
+        reached = 0
+        while self.phase != DONE and self.target_distance() <= self.scene.goal_radius:
+            reached += 1
+            if self.target_index == self.first_subgoal and self.t1 is None:
+                self.t1 = self.steps
+                self.phase = WORKSPACE
+                self.events.append((self.steps, "t1", "reached the target workspace"))
+            self.target_index += 1
+            if self.target_index >= len(self.targets):
+                self.t2 = self.steps
+                self.phase = DONE
+                self.events.append((self.steps, "t2", "completed the target-workspace task"))
+        if reached:
+            self._best_distance = self.target_distance()
+            self._best_step = self.steps
+        return reached
+
+    # ------------------------------------------------------------------ the baseline
+
+    def repelling_velocities(self) -> tuple[FloatArray, np.ndarray]:
+        """Lambda_dot_i = K_j u_j (eqs. 23-24) for the N obstacle-avoidance points at this pose.
+
+        Returns:
+            ((N, 2) velocities in cm per step, (N,) mask of points inside a field).
+        """
+        return self._lam.copy(), self._active.copy()
+
+    def desired_ee_velocity(self) -> FloatArray:
+        """V_e toward the current target, no overshoot (cm per step)."""
+        return end_effector_velocity(
+            self.end_effector, self.target, self.scene.ee_speed, self.scene.goal_radius
+        )
+
+    def baseline_velocity(self) -> FloatArray:
+        """The null-space controller's joint velocity at this state, eq. (20), rad per step."""
+        # The repelling velocities of this pose were computed once, in _update_pose.
+        return self.controller.step_with_repel(
+            self.angles, self.desired_ee_velocity(), self._lam, self._active
+        ).theta_dot
+
+    # ------------------------------------------------------------------ stepping
+
+    def step(self, theta_dot: FloatArray) -> StepReport:
+        """Apply a joint velocity for one step and classify what happened.
+
+        Args:
+            theta_dot: (n,) joint velocities of the reduced arm, rad per step.
+
+        Returns:
+            The step's report.
+
+        Raises:
+            RuntimeError: if the trajectory has already ended.
+        """
+        if self.outcome is not None:
+            raise RuntimeError(f"the test trajectory has ended ({self.outcome}); reset it")
+        theta_dot = np.asarray(theta_dot, dtype=np.float64)
+        if theta_dot.shape != self.angles.shape:
+            raise ValueError(
+                f"theta_dot must have shape {self.angles.shape}, got {theta_dot.shape}"
+            )
+        coar, w, fastest = self.controller.measure(self.angles, theta_dot)
+        if not fastest <= self.max_joint_speed:
+            why = (
+                f"excessive joint velocity {fastest:.3f} rad/step"
+                if math.isfinite(fastest)
+                else "non-finite joint velocity"
+            )
+            return self._finish(Outcome.SINGULAR, why, 0.0, 0.0)
+        before = self.target_distance()
+        self.angles = self.angles + theta_dot
+        self._update_pose()
+        self._angles_log.append(self.angles.copy())
+        self._coar_log.append(coar)
+        self._w_log.append(w)
+        if self.record:
+            self._points_log.append(self.points.copy())
+            self._target_log.append(self.target.copy())
+        self.steps += 1
+        if self.t0 is None and self.scene.beyond_gate(self._ee):
+            self.t0 = self.steps
+            self.events.append((self.steps, "t0", "entered the enclosure"))
+        progress = before - self.target_distance()
+        reached = self._skip_reached()
+        if self.record:
+            self._phase_log.append(self.phase)
+        depth = self._field_depth()
+        # Crash: an obstacle-avoidance point within d_ABORT; the end effector too (it is the
+        # tool: driving it into a wall is no success either).
+        clear = self.clearance.distance
+        nearest = float(clear.min()) if clear.size else math.inf
+        if nearest < self.scene.d_abort or self.ee_clearance < self.scene.d_abort:
+            which = (
+                f"joint {int(np.argmin(clear)) + 3}"
+                if nearest < self.scene.d_abort
+                else "end effector"
+            )
+            self.events.append((self.steps, "crash", which))
+            return self._finish(Outcome.CRASH, f"{which} within d_ABORT", coar, w, depth)
+        hit = bool(self.world.link_contacts().any())
+        if hit:
+            self.minor_hits += 1
+            self.events.append((self.steps, "minor_hit", "a link touched the enclosure"))
+        if self.phase == DONE:
+            outcome = Outcome.MINOR_HIT if self.minor_hits else Outcome.SUCCESS
+            msg = "completed" + (
+                f" with {self.minor_hits} mid-link hits" if self.minor_hits else ""
+            )
+            return self._finish(outcome, msg, coar, w, depth, hit, reached, progress)
+        if not self.stop_when_stuck:
+            return StepReport(None, False, hit, reached, progress, depth, coar, w)
+        dist = self.target_distance()
+        if dist < self._best_distance - STUCK_PROGRESS:
+            self._best_distance = dist
+            self._best_step = self.steps
+        elif self.steps - self._best_step >= STUCK_WINDOW:
+            return self._finish(
+                Outcome.STUCK,
+                f"local minimum: no progress toward target {self.target_index} "
+                f"in {STUCK_WINDOW} steps",
+                coar,
+                w,
+                depth,
+                hit,
+                reached,
+                progress,
+            )
+        if self.steps >= self.scene.max_steps:
+            return self._finish(
+                Outcome.STUCK,
+                f"step limit {self.scene.max_steps}",
+                coar,
+                w,
+                depth,
+                hit,
+                reached,
+                progress,
+            )
+        return StepReport(None, False, hit, reached, progress, depth, coar, w)
+
+    def _field_depth(self) -> float:
+        """Sum over obstacle-avoidance points of their depth into fields (fraction of t_j)."""
+        return float(self._field_depth_now)
+
+    def _finish(
+        self,
+        outcome: Outcome,
+        message: str,
+        coar: float,
+        w: float,
+        depth: float = 0.0,
+        hit: bool = False,
+        reached: int = 0,
+        progress: float = 0.0,
+    ) -> StepReport:
+        self.outcome = outcome
+        self.message = message
+        return StepReport(outcome, outcome is Outcome.CRASH, hit, reached, progress, depth, coar, w)
+
+    # ------------------------------------------------------------------ results
+
+    def result(
+        self, max_manipulability: Callable[[tuple[float, ...]], float] | None = None
+    ) -> Evaluation:
+        """The evaluation of the trajectory so far (measures are NaN unless it completed).
+
+        Args:
+            max_manipulability: w_max of the reduced design (eqs. 31-32, cm^2) from its link
+                lengths, called only when the trajectory completed (to normalise eq. 30); the
+                evaluator passes its per-process cache. Default: computed afresh.
+        """
+        outcome = self.outcome if self.outcome is not None else Outcome.STUCK
+        trajectory = None
+        if self.record:
+            trajectory = Trajectory(
+                angles=np.array(self._angles_log),
+                points=np.array(self._points_log),
+                coar=np.array(self._coar_log),
+                manipulability=np.array(self._w_log),
+                phase=np.array(self._phase_log, dtype=np.int8),
+                targets=np.array(self._target_log).reshape(-1, 2),
+                events=tuple(self.events),
+            )
+        common = dict(
+            lengths=self.design,
+            outcome=outcome,
+            dof=self.n,
+            t0=self.t0,
+            t1=self.t1,
+            t2=self.t2,
+            minor_hits=self.minor_hits,
+            message=self.message or "not finished",
+            trajectory=trajectory,
+        )
+        if not outcome.completed or self.t0 is None or self.t1 is None or self.t2 is None:
+            return Evaluation(steps=self.steps, **common)  # type: ignore[arg-type]
+        m = trajectory_measures(
+            np.array(self._angles_log),
+            np.array(self._coar_log),
+            np.array(self._w_log),
+            self.t0,
+            self.t1,
+            self.t2,
+            (max_manipulability or _max_manipulability)(tuple(self.lengths)),
+        )
+        return Evaluation(
+            steps=m.steps,
+            joint_displacement=m.joint_displacement,
+            coar=m.coar,
+            manipulability=m.normalized_manipulability,
+            **common,  # type: ignore[arg-type]
+        )
+
+
+def _max_manipulability(lengths: tuple[float, ...]) -> float:
+    """w_max of a reduced design by eqs. (31)-(32), cm^2."""
+    return max_manipulability(np.array(lengths))[0]
