@@ -13,7 +13,13 @@ import pytest
 
 import armbox_gym
 from armbox_gym import NullSpacePolicy, evaluate_design, list_scenes, load_scene
-from armbox_gym.envs.arm_box import CLEARANCE_CLIP, ArmBoxEnv
+from armbox_gym.envs.arm_box import (
+    CLEARANCE_CLIP,
+    OBSERVATION_LAYOUT,
+    ArmBoxEnv,
+    observation_slices,
+    observation_table,
+)
 
 FAST = "figure7"  # the quickest shipped scene
 
@@ -418,3 +424,97 @@ def test_bench_script_runs() -> None:
     table = bench_env.format_rows(bench_env.bench(cfg), cfg.others)
     assert "ArmBox-v0 (figure7)" in table
     assert "NullSpacePolicy" in table
+
+
+# ------------------------------------------------------------------ the observation layout table
+
+
+def test_docstring_observation_table_is_the_layout() -> None:
+    doc = inspect.getdoc(ArmBoxEnv) or ""
+    section = doc.split("## Observation Space", 1)[1].split("## ", 1)[0]
+    table = [line for line in section.splitlines() if line.startswith("|")]
+    assert "\n".join(table) == observation_table()
+    # The sizes quoted above the table are the layout's.
+    per_link = sum(s.per_link for s in OBSERVATION_LAYOUT if not s.padded_only)
+    fixed = sum(s.fixed for s in OBSERVATION_LAYOUT)
+    per_link_padded = sum(s.per_link for s in OBSERVATION_LAYOUT)
+    assert f"``{per_link}n + {fixed}``" in section
+    assert f"``{per_link_padded}n + {fixed}`` with ``pad_to``" in section
+
+
+@pytest.mark.parametrize("pad_to", [None, 10])
+def test_box_bounds_and_slices_come_from_the_layout(pad_to: int | None) -> None:
+    env = ArmBoxEnv(scene=FAST, pad_to=pad_to)
+    n = env.n_slots
+    slices = observation_slices(n, pad_to is not None)
+    assert env.obs_slices == slices
+    names = [s.name for s in OBSERVATION_LAYOUT if pad_to is not None or not s.padded_only]
+    assert list(slices) == names
+    position = 0
+    for slot in OBSERVATION_LAYOUT:
+        if slot.name not in slices:
+            continue
+        sl = slices[slot.name]
+        assert sl.start == position
+        assert sl.stop - sl.start == slot.per_link * n + slot.fixed
+        position = sl.stop
+        assert np.all(env.observation_space.low[sl] == np.float32(slot.low)), slot.name
+        assert np.all(env.observation_space.high[sl] == np.float32(slot.high)), slot.name
+    assert env.observation_space.shape == (position,)
+
+
+@pytest.mark.parametrize(
+    ("design", "pad_to"), [(None, None), ((50.0, 0.0, 40.0, 40.0, 50.0), None), (None, 8)]
+)
+def test_each_slot_holds_what_it_says(design: tuple[float, ...] | None, pad_to: int | None) -> None:
+    env = ArmBoxEnv(scene=FAST, lengths=design, pad_to=pad_to)
+    obs, _ = env.reset(seed=0)
+    policy = NullSpacePolicy(env)
+    sl = env.obs_slices
+    steps, done = 0, False
+    while True:
+        task = env.task
+        live = env.live_slots
+        dead = np.setdiff1d(np.arange(env.n_slots), live)
+        total = float(np.sum(task.lengths))
+        # link lengths / total length: the design's normalised lengths, 0 for removed links
+        full = np.zeros(env.n_slots)
+        full[: len(task.design)] = task.design
+        np.testing.assert_allclose(obs[sl["lengths"]], full / total, rtol=1e-6)
+        np.testing.assert_allclose(obs[sl["sin"]][live], np.sin(task.angles), atol=1e-7)
+        np.testing.assert_allclose(obs[sl["cos"]][live], np.cos(task.angles), atol=1e-7)
+        assert np.all(obs[sl["sin"]][dead] == 0)
+        assert np.all(obs[sl["cos"]][dead] == 0)
+        np.testing.assert_allclose(
+            obs[sl["ee_offset"]],
+            np.clip((task.end_effector - task.target) / total, -2, 2),
+            rtol=1e-6,
+            atol=1e-7,
+        )
+        # clearances and normals of the obstacle-avoidance points (joints 3.. of the reduced arm)
+        c = task.clearance
+        oa = live[2:]
+        field_t = np.array([task.scene.walls[w].field.thickness if w >= 0 else 1.0 for w in c.wall])
+        clear = obs[sl["clearance"]]
+        np.testing.assert_allclose(
+            clear[oa], np.clip(c.distance / field_t, 0.0, CLEARANCE_CLIP), rtol=1e-6
+        )
+        assert np.all(clear[np.setdiff1d(np.arange(env.n_slots), oa)] == CLEARANCE_CLIP)
+        normal = obs[sl["normal"]].reshape(env.n_slots, 2)
+        np.testing.assert_allclose(normal[oa], c.normal, atol=1e-7)
+        assert np.all(normal[np.setdiff1d(np.arange(env.n_slots), oa)] == 0)
+        phase = np.zeros(3)
+        phase[task.phase] = 1.0
+        np.testing.assert_array_equal(obs[sl["phase"]], phase)
+        if pad_to is not None:
+            mask = np.zeros(env.n_slots)
+            mask[live] = 1.0
+            np.testing.assert_array_equal(obs[sl["mask"]], mask)
+        else:
+            assert "mask" not in sl
+        if steps == 40 or done:  # the last observation is checked like the others
+            break
+        obs, _, terminated, truncated, _ = env.step(policy.predict(obs)[0])
+        done = terminated or truncated
+        steps += 1
+    assert steps >= 10

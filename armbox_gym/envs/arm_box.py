@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -29,7 +29,16 @@ from armbox_gym.scene.model import Scene
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
 from armbox_gym.sim.world import World
 
-__all__ = ["CLEARANCE_CLIP", "EE_CLIP", "ArmBoxEnv", "make_arm_box"]
+__all__ = [
+    "CLEARANCE_CLIP",
+    "EE_CLIP",
+    "OBSERVATION_LAYOUT",
+    "ArmBoxEnv",
+    "ObservationSlot",
+    "make_arm_box",
+    "observation_slices",
+    "observation_table",
+]
 
 CLEARANCE_CLIP = 2.0
 """Upper clip of the normalised clearance (distance / field thickness); also "no wall near"."""
@@ -39,6 +48,144 @@ EE_CLIP = 2.0
 
 RESET_OPTIONS = frozenset({"lengths", "angles"})
 """The keys ``reset(options=...)`` accepts."""
+
+
+class ObservationSlot(NamedTuple):
+    """One block of the ``ArmBox-v0`` observation vector (a row of :data:`OBSERVATION_LAYOUT`).
+
+    The block has ``per_link * n + fixed`` entries for ``n`` link slots (the design's links, or
+    ``pad_to``); a per-link block holds link i's entries at ``per_link * i ..``.
+
+    Attributes:
+        name: key of the block in :func:`observation_slices`.
+        per_link: entries per link slot.
+        fixed: entries independent of the number of links.
+        low: lower bound of every entry (the Box's ``low``).
+        high: upper bound of every entry (the Box's ``high``).
+        unit: unit of the entries, as printed in the docstring's table.
+        description: what an entry holds, as printed in the docstring's table.
+        fill: value of the entries of removed links and of padding.
+        padded_only: the block exists only with ``pad_to``.
+    """
+
+    name: str
+    per_link: int
+    fixed: int
+    low: float
+    high: float
+    unit: str
+    description: str
+    fill: float = 0.0
+    padded_only: bool = False
+
+
+OBSERVATION_LAYOUT: tuple[ObservationSlot, ...] = (
+    ObservationSlot("sin", 1, 0, -1.0, 1.0, "unitless", "sin of relative joint angle i"),
+    ObservationSlot("cos", 1, 0, -1.0, 1.0, "unitless", "cos of relative joint angle i"),
+    ObservationSlot(
+        "ee_offset",
+        0,
+        2,
+        -EE_CLIP,
+        EE_CLIP,
+        "cm / cm",
+        "(end effector - current target) / total length, x, y",
+    ),
+    ObservationSlot(
+        "clearance",
+        1,
+        0,
+        0.0,
+        CLEARANCE_CLIP,
+        "cm / cm",
+        "clearance of joint i to nearest wall / its field's t",
+        fill=CLEARANCE_CLIP,
+    ),
+    ObservationSlot(
+        "normal", 2, 0, -1.0, 1.0, "unitless", "that wall's unit normal into free space (x_i, y_i)"
+    ),
+    ObservationSlot(
+        "phase", 0, 3, 0.0, 1.0, "unitless", "phase one-hot: approach, target workspace, done"
+    ),
+    ObservationSlot("lengths", 1, 0, 0.0, 1.0, "cm / cm", "link length i / total length"),
+    ObservationSlot(
+        "mask",
+        1,
+        0,
+        0.0,
+        1.0,
+        "unitless",
+        "joint mask, 1 for a live joint (``pad_to`` only)",
+        padded_only=True,
+    ),
+)
+"""The observation vector of ``ArmBox-v0``, block by block: the one source of the Box's bounds,
+of the indices the env writes and of the table in :class:`ArmBoxEnv`'s docstring."""
+
+
+def _layout(padded: bool) -> tuple[ObservationSlot, ...]:
+    return tuple(slot for slot in OBSERVATION_LAYOUT if padded or not slot.padded_only)
+
+
+def observation_slices(n_slots: int, padded: bool) -> dict[str, slice]:
+    """Where each block of :data:`OBSERVATION_LAYOUT` sits in an observation.
+
+    Args:
+        n_slots: link slots (the design's links, or ``pad_to``).
+        padded: whether the env pads (``pad_to`` given), which adds the mask block.
+
+    Returns:
+        Block name -> slice of the observation vector, in layout order; the last slice's stop
+        is the observation's size.
+
+    >>> observation_slices(5, False)["phase"]
+    slice(27, 30, None)
+    """
+    out: dict[str, slice] = {}
+    start = 0
+    for slot in _layout(padded):
+        stop = start + slot.per_link * n_slots + slot.fixed
+        out[slot.name] = slice(start, stop)
+        start = stop
+    return out
+
+
+def _linear(a: int, b: int) -> str:
+    """``a n + b`` as written in the docstring's table: ``0``, ``n-1``, ``2n+2``."""
+    if a == 0:
+        return str(b)
+    term = "n" if a == 1 else f"{a}n"
+    return term if b == 0 else f"{term}{b:+d}"
+
+
+def observation_table(padded: bool = True) -> str:
+    """The Markdown table of the observation layout, as in :class:`ArmBoxEnv`'s docstring.
+
+    Args:
+        padded: include the blocks that exist only with ``pad_to``.
+
+    Returns:
+        The table, one line per block after the header and rule, without indentation.
+    """
+    rows = [("Index", "Observation", "Min", "Max", "Unit")]
+    a = b = 0  # the block's first index, a n + b
+    for slot in _layout(padded):
+        a_end, b_end = a + slot.per_link, b + slot.fixed - 1
+        first, last = _linear(a, b), _linear(a_end, b_end)
+        if (slot.per_link, slot.fixed) == (0, 1):
+            index = first
+        elif (slot.per_link, slot.fixed) == (0, 2):
+            index = f"{first}, {last}"
+        else:
+            index = f"{first} .. {last}"
+        rows.append((index, slot.description, f"{slot.low:g}", f"{slot.high:g}", slot.unit))
+        a, b = a + slot.per_link, b + slot.fixed
+    widths = [max(len(r[i]) for r in rows) for i in range(5)]
+    lines = [
+        "| " + " | ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)) + " |" for r in rows
+    ]
+    lines.insert(1, "|" + "|".join("-" * (w + 2) for w in widths) + "|")
+    return "\n".join(lines)
 
 
 class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -63,18 +210,20 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
     ``Box(float32)`` of size ``6n + 5`` (``7n + 5`` with ``pad_to``), with ``n`` slots per link
-    as above; slots of removed links and of padding hold 0 (clearance: ``2`` and normal 0):
+    as above; slots of removed links and of padding hold 0 (clearance: ``2`` and normal 0). The
+    table is :func:`observation_table` of :data:`OBSERVATION_LAYOUT`, from which the bounds and
+    the indices also come (:func:`observation_slices`):
 
-    | Index        | Observation                                            | Min | Max | Unit     |
-    |--------------|--------------------------------------------------------|-----|-----|----------|
-    | 0 .. n-1     | sin of relative joint angle i                          | -1  | 1   | unitless |
-    | n .. 2n-1    | cos of relative joint angle i                          | -1  | 1   | unitless |
-    | 2n, 2n+1     | (end effector - current target) / total length, x, y   | -2  | 2   | cm / cm  |
-    | 2n+2 .. 3n+1 | clearance of joint i to nearest wall / its field's t   | 0   | 2   | cm / cm  |
-    | 3n+2 .. 5n+1 | that wall's unit normal into free space (x_i, y_i)     | -1  | 1   | unitless |
-    | 5n+2 .. 5n+4 | phase one-hot: approach, target workspace, done        | 0   | 1   | unitless |
-    | 5n+5 .. 6n+4 | link length i / total length                           | 0   | 1   | cm / cm  |
-    | 6n+5 .. 7n+4 | joint mask, 1 for a live joint (``pad_to`` only)       | 0   | 1   | unitless |
+    | Index        | Observation                                          | Min | Max | Unit     |
+    |--------------|------------------------------------------------------|-----|-----|----------|
+    | 0 .. n-1     | sin of relative joint angle i                        | -1  | 1   | unitless |
+    | n .. 2n-1    | cos of relative joint angle i                        | -1  | 1   | unitless |
+    | 2n, 2n+1     | (end effector - current target) / total length, x, y | -2  | 2   | cm / cm  |
+    | 2n+2 .. 3n+1 | clearance of joint i to nearest wall / its field's t | 0   | 2   | cm / cm  |
+    | 3n+2 .. 5n+1 | that wall's unit normal into free space (x_i, y_i)   | -1  | 1   | unitless |
+    | 5n+2 .. 5n+4 | phase one-hot: approach, target workspace, done      | 0   | 1   | unitless |
+    | 5n+5 .. 6n+4 | link length i / total length                         | 0   | 1   | cm / cm  |
+    | 6n+5 .. 7n+4 | joint mask, 1 for a live joint (``pad_to`` only)     | 0   | 1   | unitless |
 
     Joint i is the start of link i. Only obstacle-avoidance points (joints from the third on,
     counted on the reduced arm) have a clearance; other slots, and points farther than the
@@ -193,13 +342,15 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         self.angle_noise = float(angle_noise)
 
         n = self.n_slots
-        self._obs_size = 6 * n + 5 + (n if self.pad_to is not None else 0)
+        padded = self.pad_to is not None
+        self.obs_slices = observation_slices(n, padded)
+        """Block name of :data:`OBSERVATION_LAYOUT` -> its slice of the observation."""
+        self._obs_size = max(sl.stop for sl in self.obs_slices.values())
         low = np.zeros(self._obs_size, dtype=np.float32)
-        high = np.ones(self._obs_size, dtype=np.float32)
-        low[: 2 * n] = -1.0
-        low[2 * n : 2 * n + 2], high[2 * n : 2 * n + 2] = -EE_CLIP, EE_CLIP
-        high[2 * n + 2 : 3 * n + 2] = CLEARANCE_CLIP
-        low[3 * n + 2 : 5 * n + 2] = -1.0
+        high = np.zeros(self._obs_size, dtype=np.float32)
+        for slot in _layout(padded):
+            low[self.obs_slices[slot.name]] = slot.low
+            high[self.obs_slices[slot.name]] = slot.high
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
 
@@ -365,7 +516,6 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
 
     def _bind(self) -> None:
         """Per-design index maps and the observation's constant part (lengths, mask)."""
-        n = self.n_slots
         design = np.asarray(self.task.design)
         live = np.flatnonzero(design > 0.0)
         self.live_slots = live
@@ -373,27 +523,31 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         # Field thickness per wall, with the sentinel row that wall index -1 reads.
         self._thickness = self.task.world.fields.thickness
         self._inv_total = 1.0 / float(np.sum(self.task.lengths))
-        self._sin_idx, self._cos_idx = _index(live), _index(n + live)
-        self._clear_idx = _index(2 * n + 2 + pts)
-        self._normal_x_idx = _index(3 * n + 2 + 2 * pts)
-        self._normal_y_idx = _index(3 * n + 3 + 2 * pts)
+        start = {name: sl.start for name, sl in self.obs_slices.items()}
+        self._sin_idx, self._cos_idx = _index(start["sin"] + live), _index(start["cos"] + live)
+        self._ee_idx = start["ee_offset"]
+        self._clear_idx = _index(start["clearance"] + pts)
+        self._normal_x_idx = _index(start["normal"] + 2 * pts)
+        self._normal_y_idx = _index(start["normal"] + 1 + 2 * pts)
+        self._phase_idx = start["phase"]
         self._has_clearance = pts.size > 0
         template = np.zeros(self._obs_size, dtype=np.float32)
-        template[2 * n + 2 : 3 * n + 2] = CLEARANCE_CLIP
-        template[5 * n + 5 + live] = self.task.lengths * self._inv_total
-        if self.pad_to is not None:
-            template[6 * n + 5 + live] = 1.0
+        for slot in _layout(self.pad_to is not None):
+            if slot.fill != 0.0:
+                template[self.obs_slices[slot.name]] = slot.fill
+        template[start["lengths"] + live] = self.task.lengths * self._inv_total
+        if "mask" in start:
+            template[start["mask"] + live] = 1.0
         self._template = template
 
     def _observation(self) -> np.ndarray:
         task = self.task
-        n = self.n_slots
         obs = self._template.copy()
         obs[self._sin_idx] = np.sin(task.angles)
         obs[self._cos_idx] = np.cos(task.angles)
         ee, target, inv = task.points[-1], task.target, self._inv_total
-        obs[2 * n] = min(max((ee[0] - target[0]) * inv, -EE_CLIP), EE_CLIP)
-        obs[2 * n + 1] = min(max((ee[1] - target[1]) * inv, -EE_CLIP), EE_CLIP)
+        obs[self._ee_idx] = min(max((ee[0] - target[0]) * inv, -EE_CLIP), EE_CLIP)
+        obs[self._ee_idx + 1] = min(max((ee[1] - target[1]) * inv, -EE_CLIP), EE_CLIP)
         if self._has_clearance:
             c = task.clearance
             # A point with no wall in range has wall -1 (sentinel thickness 1), distance inf
@@ -402,7 +556,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
             obs[self._clear_idx] = np.minimum(np.maximum(ratio, 0.0), CLEARANCE_CLIP)
             obs[self._normal_x_idx] = c.normal[:, 0]
             obs[self._normal_y_idx] = c.normal[:, 1]
-        obs[5 * n + 2 + min(max(task.phase, APPROACH), DONE)] = 1.0
+        obs[self._phase_idx + min(max(task.phase, APPROACH), DONE)] = 1.0
         return obs
 
     # ------------------------------------------------------------------ rendering
