@@ -7,13 +7,13 @@ import math
 import numpy as np
 import pymunk
 import pytest
-from _references import clearance_reference, link_contacts_reference, wall_ends
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from armbox_gym.core.geometry import segment_distance
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.sim.world import World
+from tests.references import clearance_reference, link_contacts_reference, wall_ends
 
 
 @pytest.fixture(scope="module")
