@@ -1,6 +1,7 @@
 """The math of a planar arm, with no simulator and no env: the lowest layer.
 
 - :mod:`~armbox_gym.core.types`: value types (designs, evaluations, outcomes) and array aliases.
+- :mod:`~armbox_gym.core.kernels`: the compiled (numba) kernels of the two modules below.
 - :mod:`~armbox_gym.core.kinematics`: forward kinematics (eq. 1), Jacobians (eqs. 2-3),
   pseudo-inverse (eq. 5), null-space projector (eq. 4), manipulability (eqs. 28, 31-32).
 - :mod:`~armbox_gym.core.controller`: the multi-point null-space law (eq. 20), repelling
