@@ -11,12 +11,12 @@ from armbox_gym.core.controller import (
     NullSpaceController,
     ObstacleState,
     controller_step,
-    controller_step_reference,
     end_effector_velocity,
     repelling_direction,
     repelling_speed,
 )
 from armbox_gym.core.kinematics import forward_kinematics, point_jacobians
+from tests.references import controller_step_reference
 
 D_ABORT = 2.0
 V_E = 5.0

@@ -20,20 +20,14 @@ primitive the paper sets the angles to 90 degrees (note to its Fig. 8).
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Literal
+from typing import Literal, NamedTuple
 
-import numba as nb
 import numpy as np
 
-from armbox_gym.core.kinematics import (
-    _fk_kernel,
-    _gram,
-    _jacobian_kernel,
-    _pinv_kernel,
-    _truncated_pinv_kernel,
-    validate_lengths,
-)
+from armbox_gym.core.kernels import coar_kernel, repel_kernel, repel_points_kernel, step_kernel
+from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.types import FloatArray
 
 Law = Literal["multipoint", "single"]
@@ -101,167 +95,75 @@ def end_effector_velocity(
     return delta * (min(speed, dist) / dist)
 
 
-# --------------------------------------------------------------------------- compiled step
-
-
-@nb.njit(cache=True, fastmath=False)
-def _repel_kernel(
-    distance,
-    wall,
-    thickness,
-    strength,
-    exponent,
-    w_t,
-    w_n,
-    normal,
-    tangent,
-    d_abort,
-    ee_speed,
-    lam,
-    active,
-):  # pragma: no cover - compiled
-    """Eqs. (23)-(24) for every obstacle-avoidance point, in place; returns the field depth.
-
-    Point p is in the field of wall ``wall[p]`` (-1: none near); the per-wall tables give t_j,
-    V_j, E and the direction weights (u = w_t t + w_n n). Writes lam (N, 2) and active (N,);
-    returns sum_p of the depth into the field as a fraction of its thickness.
-    """
-    depth = 0.0
-    for p in range(distance.shape[0]):
-        j = wall[p]
-        lam[p, 0] = 0.0
-        lam[p, 1] = 0.0
-        active[p] = False
-        if j < 0:
-            continue
-        t = thickness[j]
-        d = distance[p]
-        if d > d_abort + t:
-            continue
-        ratio = (d - d_abort) / t
-        if ratio < 0.0:
-            ratio = 0.0
-        active[p] = True
-        depth += 1.0 - ratio
-        k = strength[j] * ee_speed * (1.0 - ratio ** exponent[j])
-        lam[p, 0] = k * (w_t[j] * tangent[p, 0] + w_n[j] * normal[p, 0])
-        lam[p, 1] = k * (w_t[j] * tangent[p, 1] + w_n[j] * normal[p, 1])
-    return depth
-
-
-@nb.njit(cache=True, fastmath=False)
-def _step_kernel(
-    lengths,
-    angles,
-    x_dot,
-    lam,
-    active,
-    single,
-    pts,
-    Jp,
-    Jinv,
-    G,
-    Ginv,
-    theta_dot,
-    null,
-):  # pragma: no cover - compiled
-    """Eq. (20) (or (19) when ``single``) in place; returns (coar, damped, min_rank).
-
-    lam (N, 2): commanded obstacle-avoidance velocities Lambda_dot_i for points 2..n-1 (with
-    ``single``, the desired point velocities x_dot_o of eq. (19) instead);
-    active (N,) bool: which points are in a field (others contribute nothing).
-    """
-    n = lengths.shape[0]
-    _fk_kernel(lengths, angles, 0.0, 0.0, pts)
-    _jacobian_kernel(pts, n, Jp)
-    damped, _ = _pinv_kernel(Jp, Jinv)
-    # Range-space part J_e^# x_dot_e.
-    base_norm2 = 0.0
-    for i in range(n):
-        v = Jinv[i, 0] * x_dot[0] + Jinv[i, 1] * x_dot[1]
-        theta_dot[i] = v
-        null[i] = 0.0
-        base_norm2 += v * v
-    min_rank = 2
-    n_obs = lam.shape[0]
-    Jo = np.empty((2, n))
-    for p in range(n_obs):
-        if not active[p]:
-            continue
-        k = p + 2
-        _jacobian_kernel(pts, k, Jo)
-        # G = J_o (I - J_e^# J_e) = J_o - (J_o J_e^#) J_e, computed without forming the n x n P.
-        m00 = 0.0
-        m01 = 0.0
-        m10 = 0.0
-        m11 = 0.0
-        for i in range(k):  # J_o is zero beyond column k
-            m00 += Jo[0, i] * Jinv[i, 0]
-            m01 += Jo[0, i] * Jinv[i, 1]
-            m10 += Jo[1, i] * Jinv[i, 0]
-            m11 += Jo[1, i] * Jinv[i, 1]
-        for i in range(n):
-            G[0, i] = Jo[0, i] - (m00 * Jp[0, i] + m01 * Jp[1, i])
-            G[1, i] = Jo[1, i] - (m10 * Jp[0, i] + m11 * Jp[1, i])
-        rank = _truncated_pinv_kernel(G, Ginv)
-        if rank < min_rank:
-            min_rank = rank
-        l0 = lam[p, 0]
-        l1 = lam[p, 1]
-        if single:
-            # Eq. (19): Lambda_dot = x_dot_o - J_o J_e^# x_dot_e, with x_dot_o = K u.
-            l0 -= m00 * x_dot[0] + m01 * x_dot[1]
-            l1 -= m10 * x_dot[0] + m11 * x_dot[1]
-        for i in range(n):
-            null[i] += Ginv[i, 0] * l0 + Ginv[i, 1] * l1
-    null_norm2 = 0.0
-    for i in range(n):
-        theta_dot[i] += null[i]
-        null_norm2 += null[i] * null[i]
-    if base_norm2 > 0.0:
-        coar = math.sqrt(null_norm2 / base_norm2)
-    else:
-        coar = 0.0
-    return coar, damped, min_rank
-
-
-@nb.njit(cache=True, fastmath=False)
-def _coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover - compiled
-    """COAR of an applied joint velocity: ||(I - J^# J) theta_dot|| / ||J^# J theta_dot||.
-
-    Returns (coar, w, fastest): also the manipulability at ``angles`` and max_i |theta_dot_i|
-    (inf if any entry is not finite).
-    """
-    n = lengths.shape[0]
-    fastest = 0.0
-    for i in range(n):
-        v = abs(theta_dot[i])
-        if not v < math.inf:  # NaN or inf
-            return math.nan, math.nan, math.inf
-        if v > fastest:
-            fastest = v
-    _fk_kernel(lengths, angles, 0.0, 0.0, pts)
-    _jacobian_kernel(pts, n, Jp)
-    _pinv_kernel(Jp, Jinv)
-    xd0 = 0.0
-    xd1 = 0.0
-    for i in range(n):
-        xd0 += Jp[0, i] * theta_dot[i]
-        xd1 += Jp[1, i] * theta_dot[i]
-    r2 = 0.0
-    q2 = 0.0
-    for i in range(n):
-        r = Jinv[i, 0] * xd0 + Jinv[i, 1] * xd1
-        q = theta_dot[i] - r
-        r2 += r * r
-        q2 += q * q
-    a, b, c = _gram(Jp)
-    w = math.sqrt(max(a * c - b * b, 0.0))
-    coar = math.sqrt(q2 / r2) if r2 > 0.0 else 0.0
-    return coar, w, fastest
-
-
 # --------------------------------------------------------------------------- public API
+
+
+class FieldTables(NamedTuple):
+    """The repelling fields of a scene's walls as arrays indexed by wall (eqs. 23-24).
+
+    Each array has shape (W+1,) for W walls: row j is wall j's field and the last row is a
+    sentinel read by the wall index -1 ("no wall within the query range"), so that
+    ``tables.thickness[clearance.wall]`` is defined for every point. The sentinel's field has
+    zero strength and zero direction: a point near no wall is never repelled.
+
+    Attributes:
+        thickness: t_j, cm (sentinel 1, so that distance / thickness is defined).
+        strength: V_j, dimensionless (sentinel 0).
+        exponent: E (sentinel 1).
+        w_tangent: tangent weight of u_j = w_t t + w_n n, eq. (23) (sentinel 0).
+        w_normal: normal weight of u_j (sentinel 0).
+    """
+
+    thickness: FloatArray
+    strength: FloatArray
+    exponent: FloatArray
+    w_tangent: FloatArray
+    w_normal: FloatArray
+
+
+def field_tables(
+    thickness: Sequence[float] | FloatArray,
+    strength: Sequence[float] | FloatArray,
+    angle: Sequence[float] | FloatArray,
+    exponent: Sequence[float] | FloatArray,
+) -> FieldTables:
+    """Per-wall field tables, with the sentinel row for "no wall near" (see :class:`FieldTables`).
+
+    The one place the tables of eqs. (23)-(24) are built: the world
+    (:attr:`armbox_gym.sim.world.World.fields`) calls it with its scene's walls, and the task and
+    the ``ArmBox-v0`` env read them from there.
+
+    Args:
+        thickness: (W,) t_j of each wall's field, cm.
+        strength: (W,) V_j, dimensionless.
+        angle: (W,) repelling angle of each field, rad (see :func:`repelling_weights`).
+        exponent: (W,) E.
+
+    Returns:
+        The tables, each of shape (W+1,), float64.
+
+    >>> t = field_tables([30.0], [0.6], [math.pi / 2], [1.0])
+    >>> t.thickness.tolist(), t.w_tangent.tolist(), t.w_normal.tolist()
+    ([30.0, 1.0], [0.0, 0.0], [1.0, 0.0])
+    """
+    columns = [np.asarray(c, dtype=np.float64).reshape(-1) for c in (thickness, strength, angle)]
+    columns.append(np.asarray(exponent, dtype=np.float64).reshape(-1))
+    if len({c.size for c in columns}) != 1:
+        raise ValueError(
+            f"field tables need one entry per wall, got sizes {[c.size for c in columns]}"
+        )
+    t, v, a, e = columns
+    # One wall at a time, as a scene's Field.weights computes them (the same scalar cos and sin).
+    weights = [repelling_weights(float(x)) for x in a]
+    w_t = np.array([float(w[0]) for w in weights] + [0.0])
+    w_n = np.array([float(w[1]) for w in weights] + [0.0])
+    return FieldTables(
+        thickness=np.append(t, 1.0),
+        strength=np.append(v, 0.0),
+        exponent=np.append(e, 1.0),
+        w_tangent=w_t,
+        w_normal=w_n,
+    )
 
 
 @dataclass(frozen=True)
@@ -352,14 +254,17 @@ class NullSpaceController:
         self._null = np.empty(n)
 
     def repel(self, obstacles: ObstacleState) -> tuple[FloatArray, np.ndarray]:
-        """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,)."""
+        """Lambda_dot_i of eqs. (23)-(24) and the in-field mask, (N, 2) and (N,).
+
+        Each point's field is given point by point in ``obstacles``; for clearances that name
+        their wall, see :meth:`repel_walls`.
+        """
         N = obstacles.distance.shape[0]
         w_t, w_n = repelling_weights(obstacles.angle)
         lam = np.empty((N, 2))
         active = np.empty(N, dtype=np.bool_)
-        _repel_kernel(
+        repel_points_kernel(
             np.ascontiguousarray(obstacles.distance, dtype=np.float64),
-            np.arange(N),
             np.ascontiguousarray(obstacles.thickness, dtype=np.float64),
             np.ascontiguousarray(obstacles.strength, dtype=np.float64),
             np.ascontiguousarray(obstacles.exponent, dtype=np.float64),
@@ -379,6 +284,53 @@ class NullSpaceController:
             active = keep
             lam = np.where(active[:, None], lam, 0.0)
         return lam, active
+
+    def repel_walls(
+        self,
+        distance: FloatArray,
+        wall: np.ndarray,
+        normal: FloatArray,
+        tangent: FloatArray,
+        fields: FieldTables,
+        lam: FloatArray,
+        active: np.ndarray,
+    ) -> float:
+        """Eqs. (23)-(24) for N points from the index of each point's nearest wall, in place.
+
+        The fast path of a simulation step: no allocation, the fields looked up per wall.
+        Multi-point law only (eq. 20); the ``"single"`` law's choice of the nearest point is
+        :meth:`repel`'s.
+
+        Args:
+            distance: (N,) clearance of each obstacle-avoidance point, cm (inf: no wall near).
+            wall: (N,) integer index of the nearest wall into ``fields``, -1 for none.
+            normal: (N, 2) unit normal of that wall into free space.
+            tangent: (N, 2) unit tangent of that wall.
+            fields: the per-wall tables (:func:`field_tables`).
+            lam: (N, 2) float64, written: Lambda_dot_i, cm per step (0 outside every field).
+            active: (N,) bool, written: which points are inside a field.
+
+        Returns:
+            The summed depth of the points into their fields, each as a fraction of the
+            field's thickness (0 outside, 1 at d_ABORT).
+        """
+        return float(
+            repel_kernel(
+                distance,
+                wall,
+                fields.thickness,
+                fields.strength,
+                fields.exponent,
+                fields.w_tangent,
+                fields.w_normal,
+                normal,
+                tangent,
+                self.d_abort,
+                self.ee_speed,
+                lam,
+                active,
+            )
+        )
 
     def step(
         self, angles: FloatArray, x_dot_e: FloatArray, obstacles: ObstacleState | None
@@ -406,7 +358,7 @@ class NullSpaceController:
     ) -> ControlStep:
         """Eq. (20) with the repelling velocities already computed; see :meth:`step`."""
         theta_dot = np.empty(self.n)
-        coar, damped, min_rank = _step_kernel(
+        coar, damped, min_rank = step_kernel(
             self.lengths,
             _f64(angles),
             _f64(x_dot_e),
@@ -439,7 +391,7 @@ class NullSpaceController:
 
         The last is inf when an entry is not finite (then COAR and w are NaN).
         """
-        coar, w, fastest = _coar_kernel(
+        coar, w, fastest = coar_kernel(
             self.lengths, _f64(angles), _f64(theta_dot), self._pts, self._Jp, self._Jinv
         )
         return float(coar), float(w), float(fastest)
@@ -457,31 +409,3 @@ def controller_step(
 ) -> ControlStep:
     """One step of eq. (20) as a function (builds a :class:`NullSpaceController` each call)."""
     return NullSpaceController(lengths, d_abort, ee_speed, law).step(angles, x_dot_e, obstacles)
-
-
-def controller_step_reference(
-    lengths: FloatArray,
-    angles: FloatArray,
-    x_dot_e: FloatArray,
-    lam: FloatArray,
-    active: np.ndarray,
-    rcond: float = 1e-3,
-) -> tuple[FloatArray, float]:
-    """Eq. (20) written directly with ``numpy.linalg.pinv``: the reference for tests/benchmarks.
-
-    Returns (theta_dot, coar). Slow (an SVD per pseudo-inverse) but obviously right.
-    """
-    from armbox_gym.core.kinematics import point_jacobians
-
-    J = point_jacobians(lengths, angles)
-    n = len(lengths)
-    Je = J[n]
-    Je_pinv = np.linalg.pinv(Je)
-    P = np.eye(n) - Je_pinv @ Je
-    base = Je_pinv @ x_dot_e
-    null = np.zeros(n)
-    for p in range(lam.shape[0]):
-        if active[p]:
-            null += np.linalg.pinv(J[p + 2] @ P, rcond=rcond) @ lam[p]
-    b = np.linalg.norm(base)
-    return base + null, float(np.linalg.norm(null) / b) if b > 0 else 0.0
