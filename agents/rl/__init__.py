@@ -43,12 +43,11 @@ Example (design agents)::
 
 from __future__ import annotations
 
-from agents.rl._common import RL_MISSING
+from agents.rl.common import RL_MISSING, ConfigError
 from agents.rl.config import (
     ENV_ALGOS,
     HYPERPARAMS_DIR,
     AgentConfig,
-    ConfigError,
     read_config_file,
     resolve_config,
 )
@@ -61,13 +60,12 @@ from agents.rl.design import (
     run_design_agent,
     train_design_agent,
 )
+from agents.rl.envs import ResidualWrapper, make_env
 from agents.rl.training import (
     Agent,
-    ResidualWrapper,
     evaluate_agent,
     evaluate_baseline,
     load_agent,
-    make_env,
     save_agent,
     train,
     training_curve,

@@ -7,16 +7,18 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from agents.rl._common import _require
+from agents.rl.common import ConfigError, require
+from agents.rl.envs import make_env
 
 HYPERPARAMS_DIR = Path(__file__).resolve().parents[1] / "hyperparams"
 """The shipped hyperparameter files, one per algorithm (``ppo.toml``, ``sac.toml``, ...)."""
 
-_ALGO_CLASSES: dict[str, tuple[str, str]] = {
+ALGO_CLASSES: dict[str, tuple[str, str]] = {
     "ppo": ("stable_baselines3", "PPO"),
     "sac": ("stable_baselines3", "SAC"),
     "maskable_ppo": ("sb3_contrib", "MaskablePPO"),
 }
+"""Each algo's (module, class name), imported lazily by :func:`algo_class`."""
 
 ENV_ALGOS: dict[str, tuple[str, ...]] = {
     "ArmBox-v0": ("ppo", "sac"),
@@ -28,16 +30,13 @@ _SPECIAL_KEYS = ("algo", "n_timesteps", "policy", "n_envs", "normalize", "env_kw
 _RESIDUAL_KEY = "residual_scale"
 _SET_BY_TRAIN = ("env", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model")
 _NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon")
-_ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+ACTIVATIONS = {"tanh": "Tanh", "relu": "ReLU", "elu": "ELU", "leaky_relu": "LeakyReLU"}
+"""``policy_kwargs.activation_fn`` names a config may use, and their ``torch.nn`` classes."""
 
 CONFIG_FILE = "config.json"
 MODEL_FILE = "model.zip"
 NORMALIZE_FILE = "vecnormalize.pkl"
 MONITOR_DIR = "monitor"
-
-
-class ConfigError(ValueError):
-    """A bad agent configuration: unknown env id or algo, malformed file, unaccepted key."""
 
 
 def read_config_file(path: str | Path) -> dict[str, dict[str, Any]]:
@@ -88,9 +87,10 @@ def read_config_file(path: str | Path) -> dict[str, dict[str, Any]]:
     return {str(k): dict(v) for k, v in data.items()}
 
 
-def _algo_class(algo: str) -> Any:
-    module, name = _ALGO_CLASSES[algo]
-    return getattr(_require(module), name)
+def algo_class(algo: str) -> Any:
+    """The SB3 / sb3-contrib class of ``algo`` (a key of :data:`ALGO_CLASSES`), imported now."""
+    module, name = ALGO_CLASSES[algo]
+    return getattr(require(module), name)
 
 
 def _accepted_keys(cls: Any) -> set[str]:
@@ -194,8 +194,8 @@ def resolve_config(
     """
     if env_id not in ENV_ALGOS:
         raise ConfigError(f"unknown env id {env_id!r}; agents.rl trains {', '.join(ENV_ALGOS)}")
-    known = ", ".join(_ALGO_CLASSES)
-    if algo is not None and algo not in _ALGO_CLASSES:
+    known = ", ".join(ALGO_CLASSES)
+    if algo is not None and algo not in ALGO_CLASSES:
         raise ConfigError(f"unknown algo {algo!r}; known: {known}")
     if algo is not None and algo not in ENV_ALGOS[env_id]:
         raise ConfigError(_wrong_env(algo, env_id))
@@ -217,8 +217,8 @@ def resolve_config(
     where = f"{path} [{env_id}]"
     file_algo = section.pop("algo", None)
     if algo is None:
-        algo = file_algo or (path.stem if path.stem in _ALGO_CLASSES else ENV_ALGOS[env_id][0])
-    if algo not in _ALGO_CLASSES:
+        algo = file_algo or (path.stem if path.stem in ALGO_CLASSES else ENV_ALGOS[env_id][0])
+    if algo not in ALGO_CLASSES:
         raise ConfigError(f"{where}: unknown algo {algo!r}; known: {known}")
     if algo not in ENV_ALGOS[env_id]:
         raise ConfigError(f"{where}: {_wrong_env(algo, env_id)}")
@@ -245,7 +245,7 @@ def resolve_config(
         if not (math.isfinite(residual) and residual > 0):
             raise ConfigError(f"{where}: {_RESIDUAL_KEY} must be > 0, got {residual}")
         residual = float(residual)
-    cls = _algo_class(algo)
+    cls = algo_class(algo)
     accepted = _accepted_keys(cls)
     for key in section:
         if key in _SET_BY_TRAIN:
@@ -261,9 +261,9 @@ def resolve_config(
         if not isinstance(policy_kwargs, dict):
             raise ConfigError(f"{where}: policy_kwargs must be a table")
         act = policy_kwargs.get("activation_fn")
-        if act is not None and act not in _ACTIVATIONS:
+        if act is not None and act not in ACTIVATIONS:
             raise ConfigError(
-                f"{where}: activation_fn must be one of {', '.join(_ACTIVATIONS)}, got {act!r}"
+                f"{where}: activation_fn must be one of {', '.join(ACTIVATIONS)}, got {act!r}"
             )
     config = AgentConfig(
         env_id=env_id,
@@ -278,8 +278,6 @@ def resolve_config(
         hyperparams=section,
         source=str(path),
     )
-    from agents.rl.training import make_env  # training builds on this module
-
     make_env(config).close()  # fail early on bad env kwargs
     return config
 

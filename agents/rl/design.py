@@ -16,7 +16,7 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.rl._common import _require
+from agents.rl.common import require
 from armbox_gym.core.design_space import normalize
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.model import Scene
@@ -178,8 +178,8 @@ def train_design_agent(
         raise ValueError(f"total_timesteps must be >= 1, got {total_timesteps}")
     if max_evaluations is not None and max_evaluations < 1:
         raise ValueError(f"max_evaluations must be >= 1 or None, got {max_evaluations}")
-    torch = _require("torch")
-    callbacks = _require("stable_baselines3.common.callbacks")
+    torch = require("torch")
+    callbacks = require("stable_baselines3.common.callbacks")
     torch.set_num_threads(1)
     log = DesignLog() if log is None else log
     log.limit = max_evaluations
@@ -190,9 +190,9 @@ def train_design_agent(
     settings["batch_size"] = min(settings["batch_size"], settings["n_steps"])
     kwargs = {"policy_kwargs": policy_kwargs or {"net_arch": [64, 64]}, "seed": seed, "verbose": 0}
     if algo == "maskable_ppo":
-        cls = _require("sb3_contrib").MaskablePPO
+        cls = require("sb3_contrib").MaskablePPO
     else:
-        cls = _require("stable_baselines3").PPO
+        cls = require("stable_baselines3").PPO
     model = cls("MlpPolicy", env, device="cpu", **kwargs, **settings)
 
     base: Any = callbacks.BaseCallback
@@ -263,7 +263,7 @@ def run_design_agent(
         (design, evaluation) pairs in first-seen order (fewer than ``n_evaluations`` only if
         ``max_steps`` ran out).
     """
-    torch = _require("torch")
+    torch = require("torch")
     torch.manual_seed(seed)
     if hasattr(model, "set_random_seed"):
         model.set_random_seed(seed)

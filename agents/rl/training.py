@@ -11,87 +11,24 @@ from typing import Any
 import gymnasium as gym
 import numpy as np
 
-from agents.rl._common import _require
+from agents.rl.common import ConfigError, require
 from agents.rl.config import (
-    _ACTIVATIONS,
-    _ALGO_CLASSES,
+    ACTIVATIONS,
+    ALGO_CLASSES,
     CONFIG_FILE,
     ENV_ALGOS,
     MODEL_FILE,
     MONITOR_DIR,
     NORMALIZE_FILE,
     AgentConfig,
-    ConfigError,
-    _algo_class,
+    algo_class,
 )
-
-
-class ResidualWrapper(gym.ActionWrapper):
-    """A residual policy on ``ArmBox-v0``: the agent corrects the null-space controller.
-
-    The applied action is ``clip(a_ns + scale * clip(a, -1, 1), -1, 1)``, where ``a_ns`` is
-    :class:`~armbox_gym.envs.policies.NullSpacePolicy`'s action (eq. 20) at the current state and
-    ``a`` the agent's. An agent that outputs 0 therefore reproduces the paper's controller
-    exactly, so PPO starts from the baseline and learns corrections of at most
-    ``scale * max_joint_speed`` rad per step.
-
-    Args:
-        env: an ``ArmBox-v0`` env (wrappers allowed).
-        scale: the residual's scale, in action units (> 0).
-
-    >>> import gymnasium as gym
-    >>> import armbox_gym
-    >>> env = ResidualWrapper(gym.make("ArmBox-v0", scene="figure7"), scale=0.5)
-    >>> _ = env.reset(seed=0)
-    >>> bool(np.array_equal(env.action(np.zeros(5)), env.baseline.action()))
-    True
-    """
-
-    def __init__(self, env: gym.Env, scale: float = 0.25) -> None:
-        from armbox_gym.envs.policies import NullSpacePolicy
-
-        super().__init__(env)
-        if not (math.isfinite(scale) and scale > 0):
-            raise ValueError(f"residual scale must be > 0, got {scale}")
-        self.scale = float(scale)
-        self.baseline = NullSpacePolicy(env)
-
-    def action(self, action: Any) -> np.ndarray:
-        """The applied action for the agent's ``action`` (float64, in [-1, 1])."""
-        residual = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
-        return np.clip(self.baseline.action() + self.scale * residual, -1.0, 1.0)
-
-
-def make_env(config: AgentConfig, monitor_file: str | Path | None = None) -> gym.Env:
-    """One env of a run: ``gymnasium.make(env_id, **env_kwargs)``, residual, Monitor.
-
-    Args:
-        config: the run's config.
-        monitor_file: where the Monitor writes its CSV (None: no file; the Monitor still
-            reports episodes to SB3).
-
-    Raises:
-        ConfigError: when the env refuses ``env_kwargs``.
-    """
-    import armbox_gym  # noqa: F401  (registers the envs)
-
-    try:
-        env = gym.make(config.env_id, **config.env_kwargs)
-    except (TypeError, ValueError, KeyError, FileNotFoundError) as exc:
-        raise ConfigError(
-            f"{config.env_id} refuses env_kwargs {config.env_kwargs}: {' '.join(str(exc).split())}"
-        ) from None
-    if config.residual_scale is not None:
-        env = ResidualWrapper(env, config.residual_scale)
-    if monitor_file is None:
-        return env
-    monitor = _require("stable_baselines3.common.monitor")
-    return monitor.Monitor(env, str(monitor_file), info_keywords=("is_success",))
+from agents.rl.envs import make_env
 
 
 def _make_vec_env(config: AgentConfig, monitor_dir: Path | None) -> Any:
-    vec_env = _require("stable_baselines3.common.vec_env")
-    monitor = _require("stable_baselines3.common.monitor")
+    vec_env = require("stable_baselines3.common.vec_env")
+    monitor = require("stable_baselines3.common.monitor")
 
     def factory(i: int) -> Callable[[], gym.Env]:
         def make() -> gym.Env:
@@ -112,7 +49,7 @@ def _progress_callback() -> Any:
     """A tqdm progress bar over env steps (SB3's needs ``rich``; tqdm is a core dependency)."""
     from tqdm.auto import tqdm
 
-    callbacks = _require("stable_baselines3.common.callbacks")
+    callbacks = require("stable_baselines3.common.callbacks")
 
     base: Any = callbacks.BaseCallback
 
@@ -137,8 +74,8 @@ def _policy_kwargs(config: AgentConfig) -> dict[str, Any] | None:
         return None
     kwargs = dict(kwargs)
     if "activation_fn" in kwargs:
-        name = _ACTIVATIONS[kwargs["activation_fn"]]
-        kwargs["activation_fn"] = getattr(_require("torch.nn"), name)
+        name = ACTIVATIONS[kwargs["activation_fn"]]
+        kwargs["activation_fn"] = getattr(require("torch.nn"), name)
     return kwargs
 
 
@@ -209,7 +146,7 @@ def train(
     import importlib.util
     import time
 
-    torch = _require("torch")
+    torch = require("torch")
     if tensorboard_log is not None and importlib.util.find_spec("tensorboard") is None:
         raise ImportError(
             "TensorBoard logs need the tensorboard package: pip install tensorboard "
@@ -225,7 +162,7 @@ def train(
             stale.unlink()
     venv = _make_vec_env(config, monitor_dir)
     hyper = {k: v for k, v in config.hyperparams.items() if k != "policy_kwargs"}
-    model = _algo_class(config.algo)(
+    model = algo_class(config.algo)(
         config.policy,
         venv,
         policy_kwargs=_policy_kwargs(config),
@@ -318,13 +255,13 @@ def load_agent(path: str | Path) -> Agent:
         config = AgentConfig.from_dict(record)
     except (json.JSONDecodeError, TypeError) as exc:
         raise ConfigError(f"{config_path}: unreadable agent config ({exc})") from None
-    if config.algo not in _ALGO_CLASSES or config.env_id not in ENV_ALGOS:
+    if config.algo not in ALGO_CLASSES or config.env_id not in ENV_ALGOS:
         raise ConfigError(f"{config_path}: unknown algo {config.algo!r} or env {config.env_id!r}")
-    _require("torch").set_num_threads(1)
-    model = _algo_class(config.algo).load(folder / MODEL_FILE, device="cpu")
+    require("torch").set_num_threads(1)
+    model = algo_class(config.algo).load(folder / MODEL_FILE, device="cpu")
     normalizer = None
     if (folder / NORMALIZE_FILE).is_file():
-        vec_env = _require("stable_baselines3.common.vec_env")
+        vec_env = require("stable_baselines3.common.vec_env")
         venv = vec_env.DummyVecEnv([lambda: make_env(config)])
         normalizer = vec_env.VecNormalize.load(str(folder / NORMALIZE_FILE), venv)
         normalizer.training = False
@@ -414,7 +351,7 @@ def evaluate_agent(
     """
     import dataclasses
 
-    _require("torch").manual_seed(seed)
+    require("torch").manual_seed(seed)
     agent.model.set_random_seed(seed)
     config = agent.config
     if env_kwargs:
