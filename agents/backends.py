@@ -18,7 +18,6 @@ resumable.
 
 from __future__ import annotations
 
-import functools
 import itertools
 import os
 import signal
@@ -28,6 +27,10 @@ from pathlib import Path
 from typing import Any
 
 from armbox_gym.core.types import Design, Evaluation
+from armbox_gym.scene.extend import scene_for_design
+from armbox_gym.scene.library import load_scene
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import evaluate_design_cached
 
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
@@ -35,105 +38,62 @@ Evaluator = Callable[[Design], Evaluation]
 RAY_MISSING = "the ray backend needs the `ray` extra: pip install 'armbox[ray]'"
 
 
-@functools.lru_cache(maxsize=8)
-def _load_scene_cached(path: str) -> Any:
-    """Load a scene once per process (workers evaluate many designs of the same scene)."""
-    from armbox_gym.scene.library import load_scene
-
-    return load_scene(path)
-
-
-def extend_scene(scene: Any, split_link: int | None = None) -> Any:
-    """The scene for designs with one link more, made by :func:`agents.permutations.add_link`.
-
-    ``add_link`` splits link ``k`` (the last non-zero link) into two halves. Giving the new joint
-    between the halves a relative angle of 0 keeps the initial pose exactly the same, so the
-    scene's initial configuration (and its tuned repelling fields, paper section 4) still apply.
-
-    Args:
-        scene: an ``armbox_gym.scene.model.Scene``.
-        split_link: the 0-based link that was split; None for the scene's initial design's last
-            non-zero link.
-
-    Returns:
-        A modified scene (no file) with ``n + 1`` initial joint angles.
-    """
-    import numpy as np
-
-    design = tuple(scene.initial_design)
-    if split_link is None:
-        split_link = max(k for k, x in enumerate(design) if x > 0)
-    angles = np.insert(np.asarray(scene.initial_angles, dtype=float), split_link + 1, 0.0)
-    split = list(design)
-    split[split_link : split_link + 1] = [design[split_link] / 2.0] * 2
-    return scene.replace(initial_angles=angles, initial_design=tuple(split))
-
-
 class SceneEvaluator:
-    """Evaluate designs in a scene with :func:`armbox_gym.sim.evaluation.evaluate_design`.
+    """Evaluate designs in a scene with :func:`armbox_gym.sim.evaluation.evaluate_design_cached`.
 
-    Picklable. Given a scene name or file, only that reference travels to a worker, which loads
-    the scene itself on first use (once per process) and keeps it on the instance. Given a
-    loaded scene (e.g. a modified one with no file), the scene object itself is pickled.
-    Designs with one link more than the scene (the search's added-link designs) are evaluated
-    in :func:`extend_scene` of it.
+    Picklable: the scene object travels with it, so a worker process receives the scene once
+    (a backend hands each worker its evaluator once) and never reads a scene file. Designs with
+    one link more than the scene (the search's added-link designs) are evaluated in
+    :func:`armbox_gym.scene.extend.extend_scene` of it, built on first use in each process.
 
     Args:
-        scene: a scene name or file path (anything ``load_scene`` accepts), or a loaded scene.
-        expected_hash: sha256 hex the loaded scene file must have, or None. Guards against a
-            worker seeing a different scene file than the process that started the search.
+        scene: a loaded scene, or a scene name or file path (loaded here, once).
+        expected_hash: sha256 hex the scene must have, or None. Guards against evaluating in a
+            different scene file than the one a run was stored under.
         split_link: the link :func:`agents.permutations.add_link` split for added-link designs
             (0-based); None for the last non-zero link of the scene's initial design.
+
+    Raises:
+        SceneError: if a name or path does not load.
+        RuntimeError: if the scene's hash is not ``expected_hash``.
     """
 
     def __init__(
         self,
-        scene: str | Path | Any,
+        scene: str | Path | Scene,
         expected_hash: str | None = None,
         split_link: int | None = None,
     ) -> None:
-        self.scene: str | None = str(scene) if isinstance(scene, (str, Path)) else None
-        self._given: Any = None if self.scene is not None else scene
+        loaded = load_scene(scene)
+        if expected_hash is not None and loaded.source_hash != expected_hash:
+            raise RuntimeError(
+                f"scene {loaded.name!r} has sha256 {loaded.source_hash}, expected "
+                f"{expected_hash}: the scene file differs from the one expected"
+            )
+        self.scene: Scene = loaded
         self.expected_hash = expected_hash
         self.split_link = split_link
-        self._scene: Any = None
-        self._extended: Any = None
+        self._extended: Scene | None = None
 
-    def _loaded(self) -> Any:
-        if self._scene is None:
-            scene = self._given if self.scene is None else _load_scene_cached(self.scene)
-            if self.expected_hash is not None and scene.source_hash != self.expected_hash:
-                raise RuntimeError(
-                    f"scene {self.scene or scene.name!r} has sha256 {scene.source_hash} in "
-                    f"this process, expected {self.expected_hash}: the scene file differs "
-                    "between processes"
-                )
-            self._scene = scene
-        return self._scene
-
-    def scene_for(self, n_links: int) -> Any:
+    def scene_for(self, n_links: int) -> Scene:
         """The scene to evaluate an ``n_links``-link design in (the scene, or its extension)."""
-        scene = self._loaded()
-        if n_links == len(scene.initial_design) + 1:
+        if n_links == len(self.scene.initial_design) + 1:
             if self._extended is None:
-                self._extended = extend_scene(scene, self.split_link)
+                self._extended = scene_for_design(self.scene, n_links, self.split_link)
             return self._extended
-        return scene  # any other mismatch: evaluate_design raises a clear ValueError
+        return self.scene  # any other mismatch: evaluate_design raises a clear ValueError
 
     def __call__(self, lengths: Design) -> Evaluation:
         """Evaluate one design (link lengths in cm)."""
-        from armbox_gym.sim.evaluation import evaluate_design_cached
-
         return evaluate_design_cached(self.scene_for(len(lengths)), tuple(lengths))
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
-        # reloaded (and cached) in whichever process unpickles us
-        state["_scene"] = state["_extended"] = None
+        state["_extended"] = None  # rebuilt on first use in whichever process unpickles us
         return state
 
     def __repr__(self) -> str:
-        return f"SceneEvaluator({self.scene or self._given!r})"
+        return f"SceneEvaluator({self.scene.name!r})"
 
 
 class Backend:
@@ -180,9 +140,21 @@ def _ignore_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
-def _call(task: tuple[Evaluator, Design]) -> Evaluation:
-    evaluator, design = task
-    return evaluator(design)
+_WORKER_EVALUATOR: Evaluator | None = None
+"""The evaluator a pool worker received once, from the pool initializer."""
+
+
+def _install_evaluator(evaluator: Evaluator) -> None:
+    """Pool initializer: ignore Ctrl-C and keep the evaluator (with its scene) for all tasks."""
+    global _WORKER_EVALUATOR
+    _ignore_sigint()
+    _WORKER_EVALUATOR = evaluator
+
+
+def _evaluate_in_worker(design: Design) -> Evaluation:
+    if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
+        raise RuntimeError("pool worker has no evaluator installed")
+    return _WORKER_EVALUATOR(design)
 
 
 class ProcessPoolBackend(Backend):
@@ -190,7 +162,10 @@ class ProcessPoolBackend(Backend):
 
     Workers are started with the ``spawn`` method by default (safe with threads, numba and
     pymunk in the parent, and the same on every OS); they inherit the parent's ``sys.path``.
-    The pool is started on first use and kept for later calls.
+    The pool is started on first use with the evaluator passed to each worker once, through the
+    pool initializer (a :class:`SceneEvaluator` carries its scene, so the scene is unpickled
+    once per worker); tasks carry only designs. Later calls with the same evaluator object
+    reuse the pool; another evaluator restarts it.
 
     Args:
         workers: number of worker processes; None for ``os.cpu_count()``.
@@ -207,19 +182,25 @@ class ProcessPoolBackend(Backend):
         self.workers = workers or os.cpu_count() or 1
         self.start_method = start_method
         self._pool: Any = None
+        self._evaluator: Evaluator | None = None
 
-    def _started(self) -> Any:
+    def _started(self, evaluator: Evaluator) -> Any:
+        if self._pool is not None and self._evaluator is not evaluator:
+            self.close()
         if self._pool is None:
             import multiprocessing
 
             context = multiprocessing.get_context(self.start_method)
-            self._pool = context.Pool(self.workers, initializer=_ignore_sigint)
+            self._pool = context.Pool(
+                self.workers, initializer=_install_evaluator, initargs=(evaluator,)
+            )
+            self._evaluator = evaluator
         return self._pool
 
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
-        """See :meth:`Backend.map` (``Pool.imap``, one design per task, ordered)."""
-        pool = self._started()
-        yield from pool.imap(_call, ((evaluator, tuple(d)) for d in designs), chunksize=4)
+        """See :meth:`Backend.map` (``Pool.imap`` over designs, ordered)."""
+        pool = self._started(evaluator)
+        yield from pool.imap(_evaluate_in_worker, (tuple(d) for d in designs), chunksize=4)
 
     def close(self) -> None:
         """Terminate the worker processes (results not yet yielded are discarded)."""
@@ -227,6 +208,7 @@ class ProcessPoolBackend(Backend):
             self._pool.terminate()
             self._pool.join()
             self._pool = None
+            self._evaluator = None
 
     def __repr__(self) -> str:
         return f"ProcessPoolBackend(workers={self.workers})"
@@ -241,7 +223,9 @@ class RayBackend(Backend):
 
     Ray is started (or connected to) on first use; if this backend started it, :meth:`close`
     shuts it down. At most ``max_in_flight`` tasks are outstanding, and results are yielded in
-    submission order.
+    submission order. The evaluator (a :class:`SceneEvaluator` with its scene) is put in Ray's
+    object store once (``ray.put``) and reused for every later call with the same evaluator
+    object; tasks carry only its reference and their designs.
 
     Args:
         address: a Ray cluster address (e.g. ``"auto"`` or ``"ray://head:10001"``); None starts
@@ -277,6 +261,8 @@ class RayBackend(Backend):
         self.chunk = int(chunk)
         self._started_ray = False
         self._remote: Any = None
+        self._evaluator: Evaluator | None = None
+        self._evaluator_ref: Any = None
 
     def _ray(self) -> Any:
         try:
@@ -294,6 +280,7 @@ class RayBackend(Backend):
                 kwargs["num_cpus"] = self.num_cpus
             ray.init(**kwargs)
             self._started_ray = True
+            self._evaluator = self._evaluator_ref = None  # a new Ray: a new object store
         if self._remote is None:
             self._remote = ray.remote(_ray_call)
         return ray
@@ -302,7 +289,10 @@ class RayBackend(Backend):
         """See :meth:`Backend.map` (a bounded window of tasks, yielded in submission order)."""
         ray = self._ray()
         window = self.max_in_flight or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
-        evaluator_ref = ray.put(evaluator)
+        if self._evaluator is not evaluator:  # put in the object store once per evaluator
+            self._evaluator_ref = ray.put(evaluator)
+            self._evaluator = evaluator
+        evaluator_ref = self._evaluator_ref
         pending: deque[Any] = deque()
         todo = iter(designs)
         try:
@@ -327,6 +317,7 @@ class RayBackend(Backend):
             ray.shutdown()
             self._started_ray = False
             self._remote = None
+            self._evaluator = self._evaluator_ref = None
 
     def __repr__(self) -> str:
         return f"RayBackend(address={self.address!r}, num_cpus={self.num_cpus})"

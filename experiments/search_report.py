@@ -186,10 +186,10 @@ def _evaluate(scene: Any, design: tuple[float, ...]) -> tuple[Any, Evaluation]:
     A design with one link more than the scene's (the search's added link) runs in the scene
     extended by one link, as in the search.
     """
-    from agents.backends import extend_scene
+    from armbox_gym.scene.extend import scene_for_design
     from armbox_gym.sim.evaluation import evaluate_design
 
-    where = scene if len(design) == len(scene.initial_design) else extend_scene(scene)
+    where = scene_for_design(scene, len(design))
     return where, evaluate_design(where, design, record=True)
 
 

@@ -106,6 +106,22 @@ class FakeEvaluator:
         )
 
 
+class UnpickleCounting:
+    """The default :class:`FakeEvaluator`, appending a line to ``log`` each time it is unpickled."""
+
+    def __init__(self, log: str) -> None:
+        self.log = log
+        self.inner = FakeEvaluator()
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        with open(self.log, "a") as f:
+            f.write("unpickled\n")
+
+    def __call__(self, lengths: Design) -> Evaluation:
+        return self.inner(lengths)
+
+
 def run_search(db: str, delay: float = 0.0, budget: int | None = None) -> None:
     """Run a resumable search on the fake (the entry point of the subprocess tests)."""
     from agents.heuristic_search import SearchSettings, heuristic_search

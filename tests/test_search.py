@@ -332,16 +332,35 @@ def test_make_backend():
         make_backend("process", address="auto")
 
 
-def test_scene_evaluator_pickles_without_its_scene(monkeypatch):
-    monkeypatch.setattr("agents.backends._load_scene_cached", lambda path: SCENE)
-    evaluator = SceneEvaluator("fake-box.toml", expected_hash=SCENE.source_hash)
-    assert evaluator._loaded() is SCENE
+def test_scene_evaluator_pickles_with_its_scene(monkeypatch):
+    from armbox_gym.scene.library import load_scene
+
+    scene = load_scene("example1")
+    evaluator = SceneEvaluator(scene, expected_hash=scene.source_hash)
+    assert evaluator.scene is scene
+    assert SceneEvaluator("example1").scene == scene  # a name is loaded once, up front
+
+    def no_file_reads(*args, **kwargs):
+        raise AssertionError("a worker must not read the scene file")
+
+    monkeypatch.setattr("armbox_gym.scene.library.read_scene", no_file_reads)
     clone = pickle.loads(pickle.dumps(evaluator))
-    assert clone._scene is None
-    assert (clone.scene, clone.expected_hash) == ("fake-box.toml", SCENE.source_hash)
-    wrong = SceneEvaluator("fake-box.toml", expected_hash="0" * 64)
-    with pytest.raises(RuntimeError, match="differs between processes"):
-        wrong._loaded()
+    assert clone.scene == scene
+    assert clone.scene.source_hash == scene.source_hash
+    assert clone(scene.initial_design) == evaluator(scene.initial_design)
+    with pytest.raises(RuntimeError, match="differs"):
+        SceneEvaluator(scene, expected_hash="0" * 64)
+
+
+def test_pool_workers_receive_the_evaluator_once(tmp_path):
+    log = tmp_path / "unpickled.txt"
+    evaluator = fake.UnpickleCounting(str(log))
+    designs = [fake.INITIAL] * 40
+    with ProcessPoolBackend(workers=2) as pool:
+        first = list(pool.map(evaluator, designs))
+        again = list(pool.map(evaluator, designs))  # same evaluator: same workers, no resend
+    assert first == again == [fake.FakeEvaluator()(fake.INITIAL)] * 40
+    assert len(log.read_text().splitlines()) == 2  # once per worker, not once per task
 
 
 def test_progress_bar_reports_designs_and_successes(capsys):
@@ -353,7 +372,7 @@ def test_progress_bar_reports_designs_and_successes(capsys):
 
 def test_extend_scene_keeps_the_initial_pose():
     scenes = pytest.importorskip("armbox_gym.scene.library")
-    from agents.backends import extend_scene
+    from armbox_gym.scene.extend import extend_scene
 
     scene = scenes.load_scene("example1")
     extended = extend_scene(scene)

@@ -1,0 +1,134 @@
+"""What a search returns: its records, their ranking by eq. (25) (section 5), Table 1 exports."""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+
+from agents.search.settings import SearchSettings
+from agents.search.tables import RankedDesign, csv_text, markdown_text, table_rows
+from agents.store import DesignRecord
+from armbox_gym.core.metrics import evaluation_scores
+from armbox_gym.core.types import Design, Outcome
+
+__all__ = ["RankedDesign", "SearchResult"]
+
+
+@dataclass(frozen=True)
+class SearchResult:
+    """The records of a search run, with ranking and Table 1 style export.
+
+    Attributes:
+        run_id: the run's id in its store.
+        scene: the scene name.
+        settings: the search settings.
+        initial_design: the initial design, cm.
+        records: every tested design in test order (``records[k].seq == k``).
+        finished: whether the search ran to its end (not interrupted).
+        stop_reason: ``"converged"`` (a generation without a new success), ``"exhausted"``
+            (nothing left to permute), ``"budget"``, or None if not known (a loaded run).
+        store_path: the results database, or None for an in-memory store.
+    """
+
+    run_id: int
+    scene: str
+    settings: SearchSettings
+    initial_design: Design
+    records: tuple[DesignRecord, ...]
+    finished: bool = True
+    stop_reason: str | None = None
+    store_path: str | None = None
+
+    def successes(self) -> list[DesignRecord]:
+        """The successful designs, in test order."""
+        return [r for r in self.records if r.evaluation.outcome is Outcome.SUCCESS]
+
+    def minor_hits(self) -> list[DesignRecord]:
+        """The minor-hit designs, in test order."""
+        return [r for r in self.records if r.evaluation.outcome is Outcome.MINOR_HIT]
+
+    def ranked(
+        self, weights: Mapping[str, float] | None = None, top: int | None = None
+    ) -> list[RankedDesign]:
+        """The successful designs by ascending P of eq. (25), ties broken by test order.
+
+        Args:
+            weights: the k's of eq. (25) by measure name ("dof", "coar", "joint_displacement",
+                "manipulability", "steps"); missing ones are 1 (the paper's choice).
+            top: keep only the best ``top`` designs; None keeps all.
+
+        Returns:
+            The ranked designs with their scores.
+        """
+        ok = self.successes()
+        if not ok:
+            return []
+        scores = evaluation_scores([r.evaluation for r in ok], weights)
+        ranked = sorted(
+            (RankedDesign(r, float(p)) for r, p in zip(ok, scores, strict=True)),
+            key=lambda x: (x.score, x.record.seq),
+        )
+        return ranked if top is None else ranked[:top]
+
+    def table(
+        self,
+        weights: Mapping[str, float] | None = None,
+        top: int | None = None,
+        order: str = "rank",
+    ) -> tuple[list[str], list[list[str]]]:
+        """The paper's Table 1 as header and rows of strings (see :mod:`agents.search.tables`).
+
+        Args:
+            weights: the k's of eq. (25), see :meth:`ranked`.
+            top: list only the best ``top`` designs (by P) ; None lists all successes.
+            order: ``"rank"`` (ascending P) or ``"seq"`` (test order, as in the paper).
+
+        Returns:
+            (header, rows).
+        """
+        if order not in ("rank", "seq"):
+            raise ValueError(f"order must be 'rank' or 'seq', got {order!r}")
+        ranked = self.ranked(weights, top)
+        if order == "seq":
+            ranked.sort(key=lambda x: x.record.seq)
+        return table_rows(ranked, len(self.initial_design))
+
+    def to_markdown(
+        self,
+        weights: Mapping[str, float] | None = None,
+        top: int | None = None,
+        order: str = "rank",
+    ) -> str:
+        """The successful designs as a Markdown table in the format of the paper's Table 1.
+
+        Args:
+            weights: the k's of eq. (25), see :meth:`ranked`.
+            top: list only the best ``top`` designs; None lists all successes.
+            order: ``"rank"`` (ascending P) or ``"seq"`` (test order).
+
+        Returns:
+            The table, one line per design, ending in a newline.
+        """
+        return markdown_text(*self.table(weights, top, order))
+
+    def to_csv(
+        self,
+        path: str | Path | None = None,
+        weights: Mapping[str, float] | None = None,
+        top: int | None = None,
+        order: str = "rank",
+    ) -> str:
+        """The Table 1 rows as CSV (UTF-8), written to ``path`` if given.
+
+        Args:
+            path: a file to write, or None.
+            weights: the k's of eq. (25), see :meth:`ranked`.
+            top: list only the best ``top`` designs; None lists all successes.
+            order: ``"rank"`` (ascending P) or ``"seq"`` (test order).
+
+        Returns:
+            The CSV text.
+        """
+        header, rows = self.table(weights, top, order)
+        return csv_text(header, rows, path)

@@ -1,0 +1,103 @@
+"""The store side of a search: opening the store, starting or resuming a run, reopening one.
+
+A run is identified by its scene's name and ``source_hash`` (sha256 of the scene file) and by
+its settings, initial design included (:func:`~agents.search.settings.run_settings_json`); a
+resumed run must match all of them except the budget.
+"""
+
+from __future__ import annotations
+
+import contextlib
+import json
+from collections.abc import Iterator, Sequence
+from pathlib import Path
+
+from agents.permutations import normalize
+from agents.search.result import SearchResult
+from agents.search.settings import SearchSettings, identity_keys, run_settings_json
+from agents.store import ResultStore, StoreError, canonical_json
+
+__all__ = ["load_result", "opened_store", "start_run"]
+
+
+@contextlib.contextmanager
+def opened_store(store: str | Path | ResultStore | None) -> Iterator[ResultStore]:
+    """A store to use: the one given (left open), or one opened here (closed on exit).
+
+    Args:
+        store: a results database path, an open store, or None for an in-memory store.
+    """
+    if isinstance(store, ResultStore):
+        yield store
+        return
+    owned = ResultStore(":memory:" if store is None else store)
+    try:
+        yield owned
+    finally:
+        owned.close()
+
+
+def start_run(
+    db: ResultStore,
+    scene_name: str,
+    scene_hash: str,
+    settings: SearchSettings,
+    initial: Sequence[float],
+    resume: bool,
+) -> int:
+    """The id of the run to continue (``resume`` and a matching latest run) or a new one.
+
+    Args:
+        db: the store.
+        scene_name: the scene's name.
+        scene_hash: sha256 hex of the scene file (``Scene.source_hash``).
+        settings: the search settings.
+        initial: the initial design, cm.
+        resume: continue the latest run of the scene if there is one.
+
+    Raises:
+        StoreError: if the latest run used a different scene file, settings or initial design.
+    """
+    settings_json = run_settings_json(settings, initial)
+    if resume:
+        run = db.find_run(scene_name, settings_json, scene_hash, compare=identity_keys(settings))
+        if run is not None:
+            return run.id
+    return db.create_run(scene_name, scene_hash, settings_json)
+
+
+def load_result(db_path: str | Path, run_id: int | None = None) -> SearchResult:
+    """Reopen a search run from its results database, for re-ranking and export.
+
+    Args:
+        db_path: the results database.
+        run_id: the run; None for the latest run in the file.
+
+    Returns:
+        The run's records (``stop_reason`` is None: it is not stored).
+
+    Raises:
+        StoreError: if the file is not an armbox results database or has no such run.
+    """
+    if not Path(db_path).exists():
+        raise StoreError(f"{db_path} does not exist")
+    with ResultStore(db_path) as db:
+        if run_id is None:
+            runs = db.runs()
+            if not runs:
+                raise StoreError(f"{db_path} has no runs")
+            run = runs[-1]
+        else:
+            run = db.get_run(run_id)
+        stored = json.loads(run.settings)
+        initial = normalize(stored.pop("initial_design", ()))
+        return SearchResult(
+            run_id=run.id,
+            scene=run.scene,
+            settings=SearchSettings.from_json(canonical_json(stored)),
+            initial_design=initial,
+            records=tuple(db.results(run.id)),
+            finished=run.finished is not None,
+            stop_reason=None,
+            store_path=str(db_path),
+        )

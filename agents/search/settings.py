@@ -1,0 +1,69 @@
+"""Settings of a heuristic design search (paper section 4), and how a run stores them."""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields
+from typing import Any
+
+from agents.store import canonical_json
+
+__all__ = ["SearchSettings", "identity_keys", "run_settings_json"]
+
+
+@dataclass(frozen=True)
+class SearchSettings:
+    """Settings of a heuristic design search (paper section 4)."""
+
+    step: float = 10.0
+    """Length moved between two links per permutation, cm (the paper uses 10 cm)."""
+    min_length: float = 0.0
+    """Shortest allowed link, cm. Zero lets the search remove links (minimising the DOF)."""
+    reduce_link: int | None = None
+    """The *reduced heuristic search*: only take length from this link (0-based), or None."""
+    add_link_if_initial_fails: bool = True
+    """If the initial design fails, also test it with one link more (split last link)."""
+    budget: int | None = None
+    """Maximum number of evaluations, or None. May change when resuming (it only truncates)."""
+    expand_minor_hits: bool = True
+    """Permute minor-hit designs too (the paper does: they often lead to successes)."""
+
+    RESUMABLE = ("budget",)
+    """Settings that may differ when a run is resumed; every other one must match."""
+
+    def __post_init__(self) -> None:
+        if not self.step > 0:
+            raise ValueError(f"step must be > 0 cm, got {self.step}")
+        if not self.min_length >= 0:
+            raise ValueError(f"min_length must be >= 0 cm, got {self.min_length}")
+        if self.reduce_link is not None and self.reduce_link < 0:
+            raise ValueError(f"reduce_link must be a 0-based link index, got {self.reduce_link}")
+        if self.budget is not None and self.budget < 1:
+            raise ValueError(f"budget must be >= 1 evaluation or None, got {self.budget}")
+
+    def to_dict(self) -> dict[str, Any]:
+        """The settings as a plain dict."""
+        return asdict(self)
+
+    def to_json(self) -> str:
+        """The settings as canonical JSON (sorted keys, compact)."""
+        return canonical_json(self.to_dict())
+
+    @classmethod
+    def from_json(cls, text: str) -> SearchSettings:
+        """Settings from :meth:`to_json` output (unknown keys are ignored)."""
+        data = json.loads(text)
+        names = {f.name for f in fields(cls)}
+        return cls(**{k: v for k, v in data.items() if k in names})
+
+
+def run_settings_json(settings: SearchSettings, initial: Sequence[float]) -> str:
+    """What a run stores as its settings: the search settings plus the initial design (cm)."""
+    return canonical_json({**settings.to_dict(), "initial_design": list(initial)})
+
+
+def identity_keys(settings: SearchSettings) -> list[str]:
+    """The stored settings keys a resumed run must match: all but ``RESUMABLE`` ones."""
+    keys = [k for k in settings.to_dict() if k not in SearchSettings.RESUMABLE]
+    return [*keys, "initial_design"]
