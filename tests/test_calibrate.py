@@ -10,7 +10,7 @@ import pytest
 
 from armbox_gym.core.types import Outcome
 from armbox_gym.scene.library import SCENE_DIR, load_scene, read_scene
-from armbox_gym.sim.calibrate import apply_fields, calibrate, main
+from armbox_gym.sim.calibrate import apply_fields, calibrate
 from armbox_gym.sim.evaluation import evaluate_design
 
 GRID = dict(strengths=(0.2, 0.3, 0.5), exponents=(1.0, 2.0))
@@ -105,8 +105,3 @@ def test_invalid_grids_are_rejected(example1):
         calibrate(example1, strengths=())
     with pytest.raises(ValueError, match="thicknesses"):
         calibrate(example1, strengths=(0.3,), thicknesses=(0.0,))
-
-
-def test_command_line(capsys):
-    assert main(["figure7", "--strengths", "0.2", "0.5", "--exponents", "1"]) == 0
-    assert "best of" in capsys.readouterr().out

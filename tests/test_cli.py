@@ -233,6 +233,19 @@ def test_calibrate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert out.strip()
 
 
+def test_calibrate_grid_flags(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    """The grid flags of the former ``python -m armbox_gym.sim.calibrate``, now here."""
+    out_toml = tmp_path / "cal.toml"
+    argv = ["calibrate", "figure7", "--strengths", "0.2", "0.5", "--exponents", "1"]
+    code, out, err = run(capsys, *argv, "--out", str(out_toml), "--progress")
+    assert code == 0, err
+    assert "best of" in out
+    assert "strength=0.2" in err  # --progress: one line per grid point
+    assert "strength=0.5" in err
+    code, _, err = run(capsys, "calibrate", "figure7", "--angles", "30", "--quiet")
+    assert_one_line_error(code, err, "angles")
+
+
 # --------------------------------------------------------------------------- as a program
 
 

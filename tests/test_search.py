@@ -360,7 +360,9 @@ def test_pool_workers_receive_the_evaluator_once(tmp_path):
         first = list(pool.map(evaluator, designs))
         again = list(pool.map(evaluator, designs))  # same evaluator: same workers, no resend
     assert first == again == [fake.FakeEvaluator()(fake.INITIAL)] * 40
-    assert len(log.read_text().splitlines()) == 2  # once per worker, not once per task
+    # once per started worker (a worker still spawning when the pool closes never unpickles
+    # it), not once per task: 80 tasks ran
+    assert 1 <= len(log.read_text().splitlines()) <= 2
 
 
 def test_progress_bar_reports_designs_and_successes(capsys):

@@ -17,12 +17,11 @@ exponents. Each grid point sets the fields of *all* primitives together:
 A grid dimension given as None keeps the scene's own values. Grid order is
 ``itertools.product(strengths, thicknesses, angles, exponents)``; ties in COAR go to the first.
 
-Usage: ``python -m armbox_gym.sim.calibrate SCENE [--out FILE]``.
+From the command line: ``armbox calibrate SCENE [--out FILE] [--strengths ...]``.
 """
 
 from __future__ import annotations
 
-import argparse
 import dataclasses
 import itertools
 import math
@@ -35,7 +34,7 @@ from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Scene
 from armbox_gym.sim.evaluation import evaluate_design
 
-__all__ = ["CalibrationResult", "CalibrationRow", "apply_fields", "calibrate", "main"]
+__all__ = ["CalibrationResult", "CalibrationRow", "apply_fields", "calibrate"]
 
 
 @dataclass(frozen=True)
@@ -267,33 +266,3 @@ def calibrate(
             out_path.write_text(header + best_scene.to_toml())
         Path(f"{out_path}.report.txt").write_text(report)
     return result
-
-
-def main(argv: Sequence[str] | None = None) -> int:
-    """Command line: calibrate a scene, print the report; exit 1 if nothing succeeded."""
-    ap = argparse.ArgumentParser(prog="python -m armbox_gym.sim.calibrate", description=__doc__)
-    ap.add_argument("scene", help="a shipped scene's name or a scene file")
-    ap.add_argument("--out", help="write the best scene here (never the input file)")
-    ap.add_argument("--strengths", type=float, nargs="+", default=[0.2, 0.3, 0.5, 0.8, 1.0])
-    ap.add_argument("--thicknesses", type=float, nargs="+")
-    ap.add_argument("--angles", type=float, nargs="+")
-    ap.add_argument("--exponents", type=float, nargs="+", default=[1.0, 2.0])
-    ap.add_argument("--progress", action="store_true")
-    args = ap.parse_args(argv)
-    from armbox_gym.scene.library import load_scene
-
-    res = calibrate(
-        load_scene(args.scene),
-        strengths=args.strengths,
-        thicknesses=args.thicknesses,
-        angles=args.angles,
-        exponents=args.exponents,
-        out=args.out,
-        progress=args.progress,
-    )
-    print(res.report(), end="")
-    return 0 if res.succeeded else 1
-
-
-if __name__ == "__main__":  # pragma: no cover
-    raise SystemExit(main())

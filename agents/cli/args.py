@@ -1,0 +1,142 @@
+"""What every ``armbox`` command shares: the error type, the parser class, argument types.
+
+Every error a user can cause prints one clear ``armbox: error:`` line on stderr and exits with
+status 2 (:class:`CliError`). Argument types check through the library's own checks:
+:func:`armbox_gym.core.kinematics.validate_lengths` for designs and
+:func:`armbox_gym.core.metrics.score_weights` for eq. (25) weights.
+"""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Callable
+from typing import NoReturn
+
+from armbox_gym.core.kinematics import validate_lengths
+from armbox_gym.core.metrics import SCORE_COLUMNS, score_weights
+from armbox_gym.scene.library import list_scenes, load_scene
+from armbox_gym.scene.model import Scene, SceneError
+
+__all__ = [
+    "CliError",
+    "Parser",
+    "check_design",
+    "design_arg",
+    "int_at_least",
+    "load_scene_arg",
+    "nonnegative_int",
+    "one_line",
+    "positive_int",
+    "weights_arg",
+]
+
+
+class CliError(Exception):
+    """A user error: printed as one line, exit status 2."""
+
+
+class Parser(argparse.ArgumentParser):
+    """An argument parser whose usage errors are one ``armbox: error:`` line, like the rest.
+
+    argparse's default prints the usage block and ``PROG: error: ...`` and exits; here the error
+    becomes a :class:`CliError`, so ``main`` prints it as one line and returns 2.
+    """
+
+    def error(self, message: str) -> NoReturn:
+        """Raise the usage error as a :class:`CliError` naming the command's ``--help``."""
+        sub = self.prog.removeprefix("armbox").strip()
+        where = f" (see armbox {sub + ' ' if sub else ''}--help)"
+        raise CliError(" ".join(message.split()) + where)
+
+
+def one_line(exc: BaseException) -> str:
+    """An exception's message on one line."""
+    return " ".join(str(exc).split())
+
+
+def design_arg(text: str) -> tuple[float, ...]:
+    """Parse ``"100,110,75,60,50"`` (cm) into a design, checked by ``validate_lengths``."""
+    try:
+        values = tuple(float(v) for v in text.replace(" ", "").split(",") if v != "")
+    except ValueError:
+        raise argparse.ArgumentTypeError(
+            f"design must be comma-separated link lengths in cm, e.g. 100,110,75,60,50; "
+            f"got {text!r}"
+        ) from None
+    try:
+        validate_lengths(values, name="design")
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{exc}; a design's lengths must be finite and >= 0 cm, at least one non-zero"
+        ) from None
+    return values
+
+
+def weights_arg(text: str) -> dict[str, float]:
+    """Parse ``"dof=2,coar=1"`` into eq. (25) weights, checked by ``score_weights``."""
+    given: dict[str, float] = {}
+    for item in filter(None, text.split(",")):
+        key, sep, value = item.partition("=")
+        key = key.strip()
+        if not sep:
+            raise argparse.ArgumentTypeError(
+                f"weights are name=value pairs with names from {', '.join(SCORE_COLUMNS)}; "
+                f"got {item!r}"
+            )
+        try:
+            given[key] = float(value)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"weight {key!r} must be a number") from None
+    try:
+        return score_weights(given)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r}: {exc}") from None
+
+
+def int_at_least(minimum: int) -> Callable[[str], int]:
+    """An argparse type: a whole number >= ``minimum``."""
+
+    def parse(text: str) -> int:
+        try:
+            value = int(text)
+        except ValueError:
+            raise argparse.ArgumentTypeError(f"expected a whole number, got {text!r}") from None
+        if value < minimum:
+            raise argparse.ArgumentTypeError(f"expected a number >= {minimum}, got {value}")
+        return value
+
+    return parse
+
+
+positive_int = int_at_least(1)
+"""An argparse type: a whole number >= 1."""
+nonnegative_int = int_at_least(0)
+"""An argparse type: a whole number >= 0."""
+
+
+def load_scene_arg(scene_arg: str) -> Scene:
+    """The scene a command names (a shipped name or a file), or a one-line :class:`CliError`."""
+    try:
+        return load_scene(scene_arg)
+    except SceneError as exc:
+        raise CliError(str(exc)) from None
+    except (FileNotFoundError, KeyError, ValueError) as exc:
+        raise CliError(
+            f"unknown scene {scene_arg!r} ({exc}); shipped scenes: {', '.join(list_scenes())}"
+        ) from None
+
+
+def check_design(scene: Scene, design: tuple[float, ...] | None) -> tuple[float, ...]:
+    """The design a command runs: ``design`` if it fits the scene, else the scene's initial one.
+
+    Raises:
+        CliError: if the design's number of links is not the scene's.
+    """
+    if design is None:
+        return tuple(scene.initial_design)
+    if len(design) != len(scene.initial_design):
+        raise CliError(
+            f"scene {scene.name!r} has {len(scene.initial_design)} links; "
+            f"the design has {len(design)}"
+        )
+    return design

@@ -1,0 +1,289 @@
+"""The design commands of ``armbox``: scenes, show, search, select, export, calibrate.
+
+Lengths in cm, R02 in rad, S02 in control steps.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from agents.backends import make_backend
+from agents.cli.args import (
+    CliError,
+    check_design,
+    design_arg,
+    load_scene_arg,
+    positive_int,
+    weights_arg,
+)
+from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
+from agents.store import StoreError
+from armbox_gym.core.metrics import format_measure
+from armbox_gym.scene.extend import last_link, scene_for_design
+from armbox_gym.scene.library import list_scenes, load_scene
+from armbox_gym.scene.model import Scene
+from armbox_gym.sim.calibrate import calibrate
+from armbox_gym.sim.evaluation import evaluate_design
+
+__all__ = [
+    "DEFAULT_DB",
+    "add_commands",
+    "cmd_calibrate",
+    "cmd_export",
+    "cmd_scenes",
+    "cmd_search",
+    "cmd_select",
+    "cmd_show",
+]
+
+DEFAULT_DB = "armbox-results.sqlite"
+"""The results database ``armbox search`` writes unless ``--db`` is given."""
+
+Subparsers = Any
+"""argparse's subparsers action (its class is private to argparse)."""
+
+
+def cmd_scenes(args: argparse.Namespace) -> int:
+    """List the shipped scenes with their initial designs."""
+    for name in list_scenes():
+        s = load_scene(name)
+        design = ", ".join(f"{v:g}" for v in s.initial_design)
+        print(f"{name:16s} {len(s.initial_design):2d} links ({design}) cm  {s.description}")
+    return 0
+
+
+def cmd_show(args: argparse.Namespace) -> int:
+    """Evaluate one design and draw it."""
+    scene = load_scene_arg(args.scene)
+    design = check_design(scene, args.design)
+    ev = evaluate_design(scene, design, record=True)
+    print(
+        f"{scene.name} {design}: {ev.outcome} ({ev.message}); S02 {ev.steps}, "
+        f"R02 {format_measure(ev.joint_displacement)} rad, COAR02 {format_measure(ev.coar)}, "
+        f"w12 {format_measure(ev.manipulability)}, DOF {ev.dof}"
+    )
+    out = args.out or f"{scene.name}.png"
+    try:
+        from armbox_gym.render.figures import draw_evaluation
+    except ImportError as exc:  # pragma: no cover - depends on extras
+        raise CliError(str(exc)) from None
+    draw_evaluation(scene, ev, out)
+    print(f"picture: {out}")
+    return 0
+
+
+def cmd_search(args: argparse.Namespace) -> int:
+    """Run (or resume) the heuristic search and print the ranked table."""
+    scene = load_scene_arg(args.scene)
+    design = check_design(scene, args.design)
+    if args.reduce_link is not None and not 1 <= args.reduce_link <= len(design):
+        raise CliError(f"--reduce-link must be 1..{len(design)}, got {args.reduce_link}")
+    try:
+        settings = SearchSettings(
+            step=args.step,
+            min_length=args.min_length,
+            reduce_link=None if args.reduce_link is None else args.reduce_link - 1,
+            budget=args.budget,
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    try:
+        backend = make_backend(args.backend, workers=args.workers, address=args.address)
+    except (ImportError, ValueError) as exc:
+        raise CliError(str(exc)) from None
+    try:
+        with backend:
+            result = heuristic_search(
+                scene,
+                settings,
+                backend=backend,
+                store=args.db,
+                resume=args.resume,
+                progress=not args.quiet,
+                initial_design=design,
+            )
+    except StoreError as exc:
+        raise CliError(str(exc)) from None
+    ok = len(result.successes())
+    print(
+        f"\n{scene.name}: {len(result.records)} designs tested, {ok} succeeded, "
+        f"{len(result.minor_hits())} minor hits ({result.stop_reason}); results in {args.db}"
+    )
+    if ok:
+        print(result.to_markdown(weights=args.weights, top=args.top), end="")
+        _write_outputs(scene, result, args)
+    return 0
+
+
+def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace) -> None:
+    """Table (Markdown, CSV) and gallery of the best designs beside the database."""
+    stem = Path(args.db).with_suffix("")
+    md, csv = f"{stem}-{scene.name}.md", f"{stem}-{scene.name}.csv"
+    Path(md).write_text(result.to_markdown(weights=args.weights))
+    result.to_csv(csv, weights=args.weights)
+    print(f"table: {md}, {csv}")
+    try:
+        from armbox_gym.render.figures import draw_gallery
+    except ImportError:  # pragma: no cover - depends on extras
+        return
+    best = result.ranked(weights=args.weights, top=min(args.top or 8, 8))
+    split = last_link(result.initial_design)
+    evals = [
+        evaluate_design(
+            scene_for_design(scene, len(r.record.design), split), r.record.design, record=True
+        )
+        for r in best
+    ]
+    gallery = f"{stem}-{scene.name}-gallery.png"
+    draw_gallery(scene, evals, gallery, scores=[r.score for r in best])
+    print(f"gallery: {gallery}")
+
+
+def _open_result(args: argparse.Namespace) -> SearchResult:
+    if not Path(args.db).exists():
+        raise CliError(f"no results database at {args.db}")
+    try:
+        return load_result(args.db, args.run)
+    except (StoreError, ValueError, LookupError) as exc:
+        raise CliError(str(exc)) from None
+
+
+def cmd_select(args: argparse.Namespace) -> int:
+    """Re-rank a search's successful designs with eq. (25)."""
+    result = _open_result(args)
+    if not result.successes():
+        raise CliError(f"run {result.run_id} in {args.db} has no successful design")
+    print(result.to_markdown(weights=args.weights, top=args.top), end="")
+    return 0
+
+
+def cmd_export(args: argparse.Namespace) -> int:
+    """Write a search's table as Markdown or CSV (stdout or --out)."""
+    result = _open_result(args)
+    if args.format == "md":
+        text = result.to_markdown(weights=args.weights, top=args.top)
+    else:
+        text = result.to_csv(None, weights=args.weights, top=args.top)
+    if args.out:
+        Path(args.out).write_text(text)
+        print(f"wrote {args.out}")
+    else:
+        sys.stdout.write(text)
+    return 0
+
+
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """Search field settings for a design; write a tuned copy of the scene; exit 1 if none works."""
+    scene = load_scene_arg(args.scene)
+    design = check_design(scene, args.design)
+    out = args.out or f"{scene.name}-calibrated.toml"
+    try:
+        result = calibrate(
+            scene,
+            design,
+            strengths=args.strengths,
+            thicknesses=args.thicknesses,
+            angles=args.angles,
+            exponents=args.exponents,
+            out=out,
+            progress=args.progress,
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    print(result.report(), end="")
+    return 0 if result.succeeded else 1
+
+
+def _calibrate_default(name: str) -> list[float] | None:
+    """The default of one of :func:`~armbox_gym.sim.calibrate.calibrate`'s grids (one place)."""
+    value = inspect.signature(calibrate).parameters[name].default
+    return None if value is None else [float(v) for v in value]
+
+
+def _grid_help(name: str, what: str) -> str:
+    default = _calibrate_default(name)
+    shown = "the scene's own" if default is None else " ".join(f"{v:g}" for v in default)
+    return f"{what} to try (default: {shown})"
+
+
+def add_commands(sub: Subparsers) -> None:
+    """Add the design commands to the ``armbox`` subparsers."""
+    sub.add_parser("scenes", help="list the shipped scenes").set_defaults(func=cmd_scenes)
+
+    s = sub.add_parser("show", help="evaluate one design and draw its test trajectory")
+    s.add_argument("scene", help="a shipped scene's name or a scene file")
+    s.add_argument("--design", type=design_arg, help="link lengths in cm, e.g. 100,110,75,60,50")
+    s.add_argument("--out", help="PNG to write (default SCENE.png)")
+    s.set_defaults(func=cmd_show)
+
+    defaults = SearchSettings()
+    s = sub.add_parser("search", help="the paper's heuristic design search")
+    s.add_argument("scene", help="a shipped scene's name or a scene file")
+    s.add_argument("--design", type=design_arg, help="initial design, cm (default: the scene's)")
+    s.add_argument("--step", type=float, default=defaults.step, help="cm moved per permutation")
+    s.add_argument(
+        "--min-length", type=float, default=defaults.min_length, help="shortest link, cm (0: DOF)"
+    )
+    s.add_argument("--reduce-link", type=int, help="reduced search: take length from link K")
+    s.add_argument("--budget", type=positive_int, help="maximum number of evaluations")
+    s.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1)
+    s.add_argument("--backend", choices=("local", "ray"), default="local")
+    s.add_argument("--address", help="Ray cluster address (default: a local Ray)")
+    s.add_argument("--db", default=DEFAULT_DB, help=f"results database (default {DEFAULT_DB})")
+    s.add_argument("--resume", action="store_true", help="continue an interrupted search")
+    s.add_argument("--weights", type=weights_arg, help="eq. (25) weights, e.g. dof=2,coar=1")
+    s.add_argument("--top", type=positive_int, default=10, help="rows of the summary table")
+    s.add_argument("--quiet", action="store_true", help="no progress bar")
+    s.set_defaults(func=cmd_search)
+
+    for name, func, helptext in (
+        ("select", cmd_select, "re-rank a finished search with eq. (25)"),
+        ("export", cmd_export, "export a search's table"),
+    ):
+        s = sub.add_parser(name, help=helptext)
+        s.add_argument("db", help="results database")
+        s.add_argument("--run", type=positive_int, help="run id (default: the latest)")
+        s.add_argument("--weights", type=weights_arg, help="eq. (25) weights, e.g. dof=2,coar=1")
+        s.add_argument("--top", type=positive_int, help="keep the best K designs")
+        if name == "export":
+            s.add_argument("--format", choices=("md", "csv"), default="md")
+            s.add_argument("--out", help="file to write (default stdout)")
+        s.set_defaults(func=func)
+
+    s = sub.add_parser(
+        "calibrate",
+        help="tune the repelling fields for the initial design (exit 1 if no setting works)",
+    )
+    s.add_argument("scene", help="a shipped scene's name or a scene file")
+    s.add_argument("--design", type=design_arg, help="design to calibrate for, cm")
+    s.add_argument(
+        "--out", help="scene file to write, never the input file (default SCENE-calibrated.toml)"
+    )
+    for flag, what in (
+        ("strengths", "field strengths V_j (>= 0)"),
+        ("thicknesses", "field thicknesses, cm (> 0)"),
+        ("angles", "repelling angles, deg (-90, -45, 0, 45, 90)"),
+        ("exponents", "field exponents E (> 0)"),
+    ):
+        s.add_argument(
+            f"--{flag}",
+            type=float,
+            nargs="+",
+            default=_calibrate_default(flag),
+            help=_grid_help(flag, what),
+        )
+    shown = s.add_mutually_exclusive_group()
+    shown.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=True,
+        help="print each grid point's result to stderr (the default)",
+    )
+    shown.add_argument("--quiet", dest="progress", action="store_false", help="no progress")
+    s.set_defaults(func=cmd_calibrate)
