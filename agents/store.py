@@ -93,7 +93,7 @@ class StoreError(RuntimeError):
 
 @dataclass(frozen=True)
 class RunInfo:
-    """One search run in the store.
+    """One run in the store: a search, or another kind named in its settings.
 
     Attributes:
         id: the run id.
@@ -328,6 +328,23 @@ class ResultStore:
                 + ". Start a new run (resume=False) or use another results file."
             )
         return run
+
+    def latest_run(self, scene: str, scene_hash: str, settings: str) -> RunInfo | None:
+        """The latest run of exactly this scene file and settings, or None (never raises).
+
+        For runs that are not searches, e.g. an exhaustive enumeration (settings
+        ``{"kind": "exhaustive", ...}``): a run made with another scene file or other settings
+        is simply not the one to continue.
+
+        Args:
+            scene: the scene name.
+            scene_hash: sha256 hex of the scene file.
+            settings: the run's settings as canonical JSON (compared as a whole).
+        """
+        same = [
+            r for r in self.runs(scene) if r.scene_hash == scene_hash and r.settings == settings
+        ]
+        return same[-1] if same else None
 
     def mark_finished(self, run_id: int) -> None:
         """Record that the run's search completed."""

@@ -19,8 +19,9 @@ true optimum, and each searcher's gap to it.
 
 Writes to ``experiments/results/design_search_comparison/``: ``results.md``, ``runs.csv`` (one
 row per run), ``best_p_vs_evaluations.png`` (median and range across seeds), ``config.json``,
-and the exhaustive evaluations ``exhaustive_<scene>_<step>cm.csv`` (caches, git-ignored;
-written as they go, so an interrupted run resumes where it stopped).
+and the exhaustive evaluations: ``exhaustive_<scene>_<step>cm.sqlite`` (an
+:class:`agents.store.ResultStore`, committed as they go, so an interrupted run resumes where it
+stopped) and ``exhaustive_<scene>_<step>cm.csv`` (every design's P; both git-ignored).
 
 Run ``python -m experiments.design_search_comparison [--budget 500] [--seeds 0 1 2 3 4]``.
 """
@@ -37,8 +38,9 @@ from dataclasses import dataclass, field
 from typing import Any
 
 from armbox_gym.core.design_space import format_design, normalize
+from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Design, Evaluation, Outcome
-from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
+from experiments.common import Output, compact_png, experiment_parser, markdown_table
 
 NAME = "design_search_comparison"
 METHODS = ("heuristic", "random", "maskable_ppo")
@@ -230,9 +232,11 @@ def exhaustive(
 ) -> dict[Design, float]:
     """P (fixed normalisers; NaN for a failure) of every design reachable with ``step``.
 
-    Results are appended to ``exhaustive_<scene>_<step>cm.csv`` as they arrive, under the
-    scene file's hash and the step: a rerun reads them back and evaluates only what is missing,
-    so an interrupted enumeration loses nothing.
+    Evaluations are committed as they arrive to ``exhaustive_<scene>_<step>cm.sqlite``
+    (:class:`agents.store.ResultStore`, a run of kind ``"exhaustive"`` keyed by the scene
+    file's hash and the step): a rerun reads them back and evaluates only what is missing, so
+    an interrupted enumeration loses nothing. At the end ``exhaustive_<scene>_<step>cm.csv``
+    lists every design's P and outcome (a ``key`` line, a header, one row per design).
 
     Raises:
         ValueError: if the space has more than ``limit`` designs.
@@ -240,6 +244,7 @@ def exhaustive(
     from tqdm import tqdm
 
     from agents.backends import SceneEvaluator
+    from agents.store import ResultStore, canonical_json
     from experiments.search_report import make_backend
 
     loaded = scorer.scene
@@ -249,41 +254,35 @@ def exhaustive(
             f"scene {scene!r} at step {step:g} cm has {size} reachable designs, more than "
             f"max_exhaustive={limit}: use a coarser step or --no-exhaustive"
         )
-    path = out.path(f"exhaustive_{loaded.name}_{_step_name(step)}.csv")
-    key = ["key", f"{loaded.source_hash}:{step!r}"]
+    stem = f"exhaustive_{loaded.name}_{_step_name(step)}"
+    settings = canonical_json({"kind": "exhaustive", "step": step})
+    designs = list(lattice(loaded.initial_design, step))
+    with ResultStore(out.path(f"{stem}.sqlite")) as db:
+        run = db.latest_run(loaded.name, loaded.source_hash, settings)
+        run_id = db.create_run(loaded.name, loaded.source_hash, settings) if run is None else run.id
+        evaluations = {r.design: r.evaluation for r in db.results(run_id)}
+        todo = [(k, d) for k, d in enumerate(designs) if d not in evaluations]
+        if todo:
+            with make_backend(workers) as backend:
+                results = backend.map(SceneEvaluator(loaded), [d for _, d in todo])
+                bar = tqdm(
+                    results,
+                    total=len(todo),
+                    desc=f"exhaustive {loaded.name} {step:g} cm",
+                    leave=False,
+                    mininterval=1.0,
+                )
+                for (k, design), ev in zip(todo, bar, strict=False):
+                    evaluations[design] = db.add_result(run_id, k, design, None, 0, ev).evaluation
+            db.mark_finished(run_id)
+    scores = {d: float(scorer.score(evaluations[d])) for d in designs}
     n = len(loaded.initial_design)
-    scores: dict[Design, float] = {}
-    if path.is_file():
-        with path.open(encoding="utf-8", newline="") as f:
-            rows = list(csv.reader(f))
-        if rows and rows[0] == key:
-            for r in rows[2:]:
-                if len(r) == n + 2:  # a row cut short by an interruption is re-evaluated
-                    scores[normalize(float(x) for x in r[:n])] = float(r[n])
-        else:
-            path.unlink()
-    todo = [d for d in lattice(loaded.initial_design, step) if d not in scores]
-    if not todo:
-        return scores
-    fresh = not path.is_file()
-    with path.open("a", newline="", encoding="utf-8") as f, make_backend(workers) as backend:
+    with out.path(f"{stem}.csv").open("w", newline="", encoding="utf-8") as f:
         writer = csv.writer(f)
-        if fresh:
-            writer.writerow(key)
-            writer.writerow([*(f"L{i + 1}" for i in range(n)), "P", "outcome"])
-        evaluations = backend.map(SceneEvaluator(scene, loaded.source_hash), todo)
-        bar = tqdm(
-            evaluations,
-            total=len(todo),
-            desc=f"exhaustive {loaded.name} {step:g} cm",
-            leave=False,
-            mininterval=1.0,
-        )
-        for k, (design, ev) in enumerate(zip(todo, bar, strict=False)):
-            scores[design] = float(scorer.score(ev))
-            writer.writerow([*design, repr(scores[design]), str(ev.outcome)])
-            if k % 500 == 0:
-                f.flush()
+        writer.writerow(["key", f"{loaded.source_hash}:{step!r}"])
+        writer.writerow([*(f"L{i + 1}" for i in range(n)), "P", "outcome"])
+        for d in designs:
+            writer.writerow([*d, repr(scores[d]), str(evaluations[d].outcome)])
     return scores
 
 
@@ -412,7 +411,7 @@ def _spread(values: list[float], digits: int = 2) -> str:
     if not vals:
         return "-"
     if len(values) == 1:
-        return fmt(float(vals[0]), digits)
+        return format_measure(float(vals[0]), digits)
     return f"{statistics.median(vals):.{digits}f} [{min(vals):.{digits}f}, {max(vals):.{digits}f}]"
 
 
@@ -513,8 +512,8 @@ def run_comparison(
         for r in case_runs:
             r.best_curve = best_curve(r, scorer)
             print(
-                f"{scene:>10} {step:g} cm {r.method:>12} seed {fmt(r.seed)}: "
-                f"{len(r.pairs)} evaluations, best P {fmt(r.best_curve[-1], 3)}, "
+                f"{scene:>10} {step:g} cm {r.method:>12} seed {format_measure(r.seed)}: "
+                f"{len(r.pairs)} evaluations, best P {format_measure(r.best_curve[-1], 3)}, "
                 f"{r.seconds:.1f} s",
                 flush=True,
             )
@@ -595,7 +594,7 @@ def main(argv: list[str] | None = None) -> list[Run]:
     sections.append(
         "The paper has no such comparison: it runs the heuristic search only. Per-run figures "
         "are in `runs.csv`, per-design P of every reachable design in the `exhaustive_*.csv` "
-        "caches (not committed: rerun to get them)."
+        "tables beside their `.sqlite` stores (not committed: rerun to get them)."
     )
     out.write_report("Design search: heuristic vs MaskablePPO vs random", sections)
     print(summary, end="")

@@ -25,6 +25,7 @@ __all__ = [
     "best_by_measure",
     "counts_table",
     "draw_best",
+    "lead_to_success",
     "make_backend",
     "run_search",
     "summarize",
@@ -113,7 +114,7 @@ def run_search(
     )
 
 
-def _lead_to_success(records: list[DesignRecord]) -> int:
+def lead_to_success(records: list[DesignRecord]) -> int:
     """Minor-hit designs that are the parent of at least one successful design."""
     parents = {r.parent for r in records if r.evaluation.outcome is Outcome.SUCCESS}
     return sum(1 for r in records if r.evaluation.outcome is Outcome.MINOR_HIT and r.seq in parents)
@@ -132,7 +133,7 @@ def summarize(result: SearchResult) -> dict[str, Any]:
         "successes": len(ok),
         "new_successes": len(ok) - int(initial_ok),
         "minor_hits": len(result.minor_hits()),
-        "minor_hits_to_success": _lead_to_success(result.records),
+        "minor_hits_to_success": lead_to_success(result.records),
         "dof_reduced": sum(1 for r in ok if r.evaluation.dof < initial_dof),
         "successes_by_dof": dict(sorted(by_dof.items())),
         "stop_reason": result.stop_reason,

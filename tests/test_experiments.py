@@ -75,7 +75,7 @@ def _record(seq, parent, outcome):
 
 
 def test_minor_hits_that_led_to_success_counts_parents_only():
-    from experiments.search_report import _lead_to_success
+    from experiments.search_report import lead_to_success
 
     s, m, c = Outcome.SUCCESS, Outcome.MINOR_HIT, Outcome.CRASH
     records = [
@@ -86,7 +86,7 @@ def test_minor_hits_that_led_to_success_counts_parents_only():
         _record(4, 2, c),
         _record(5, 1, s),  # a second success of 1: still one minor hit
     ]
-    assert _lead_to_success(records) == 1
+    assert lead_to_success(records) == 1
 
 
 # ------------------------------------------------------------------- design search comparison
@@ -157,19 +157,36 @@ def test_design_search_comparison_quick(tmp_path):
 
 def test_exhaustive_resumes_an_interrupted_enumeration(tmp_path, monkeypatch):
     from agents.backends import SceneEvaluator
+    from agents.store import ResultStore
     from experiments.common import Output
     from experiments.design_search_comparison import design_scorer, exhaustive
 
-    out = Output("design_search_comparison", tmp_path, quick=True)
     scorer = design_scorer("example1", 40.0)
-    full = exhaustive("example1", 40.0, scorer, out, workers=1, limit=1000)
-    path = tmp_path / "exhaustive_example1_40cm.csv"
-    lines = path.read_text().splitlines(keepends=True)
+    full = exhaustive(
+        "example1", 40.0, scorer, Output("x", tmp_path / "full", True), workers=1, limit=1000
+    )
+    lines = (tmp_path / "full" / "exhaustive_example1_40cm.csv").read_text().splitlines()
     assert len(lines) == 2 + len(full) == 332
-    path.write_text("".join(lines[:102]) + lines[102][:7])  # killed mid-row after 100 rows
 
     calls = []
     original = SceneEvaluator.__call__
+
+    def killed_after_100(self, d):
+        if len(calls) == 100:
+            raise KeyboardInterrupt  # interrupted after 100 committed evaluations
+        calls.append(d)
+        return original(self, d)
+
+    out = Output("design_search_comparison", tmp_path / "cut", quick=True)
+    monkeypatch.setattr(SceneEvaluator, "__call__", killed_after_100)
+    with pytest.raises(KeyboardInterrupt):
+        exhaustive("example1", 40.0, scorer, out, workers=1, limit=1000)
+    with ResultStore(tmp_path / "cut" / "exhaustive_example1_40cm.sqlite") as db:
+        (run,) = db.runs()
+        assert len(db.results(run.id)) == 100
+        assert run.finished is None
+
+    calls.clear()
     monkeypatch.setattr(
         SceneEvaluator, "__call__", lambda self, d: calls.append(d) or original(self, d)
     )
