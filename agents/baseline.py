@@ -11,20 +11,17 @@ Units: S02 in control steps, R02 in rad, COAR02 dimensionless, w-hat12 in [0, 1]
 from __future__ import annotations
 
 import argparse
-import math
 from collections.abc import Sequence
 
 import gymnasium as gym
 
 import armbox_gym
 from armbox_gym import NullSpacePolicy, evaluate_design, list_scenes, load_scene
+from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation
+from armbox_gym.envs.arm_box import ArmBoxEnv
 
 COLUMNS = ("scene", "design (cm)", "outcome", "S02", "R02", "COAR02", "w^12", "DOF")
-
-
-def _num(x: float | int, fmt: str) -> str:
-    return "-" if isinstance(x, float) and math.isnan(x) else format(x, fmt)
 
 
 def row(scene: str, ev: Evaluation) -> tuple[str, ...]:
@@ -34,9 +31,9 @@ def row(scene: str, ev: Evaluation) -> tuple[str, ...]:
         " ".join(f"{v:g}" for v in ev.lengths),
         ev.outcome.value,
         str(ev.steps),
-        _num(ev.joint_displacement, ".3f"),
-        _num(ev.coar, ".4f"),
-        _num(ev.manipulability, ".4f"),
+        format_measure(ev.joint_displacement, 3),
+        format_measure(ev.coar, 4),
+        format_measure(ev.manipulability, 4),
         str(ev.dof),
     )
 
@@ -59,7 +56,10 @@ def run_in_env(scene: str, seed: int = 0) -> Evaluation:
     while not (terminated or truncated):
         action, _ = policy.predict(obs)
         obs, _, terminated, truncated, _ = env.step(action)
-    result = env.unwrapped.task.result()
+    inner = env.unwrapped
+    if not isinstance(inner, ArmBoxEnv):  # pragma: no cover - the registry maps the id to it
+        raise TypeError(f"ArmBox-v0 made a {type(inner).__name__}, not an ArmBoxEnv")
+    result = inner.task.result()
     env.close()
     return result
 

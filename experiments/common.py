@@ -28,6 +28,8 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from armbox_gym.core.metrics import format_measure
+
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
 """Where experiments write by default: ``experiments/results/<name>/``."""
 
@@ -36,7 +38,6 @@ __all__ = [
     "Output",
     "compact_png",
     "experiment_parser",
-    "fmt",
     "markdown_table",
     "versions",
 ]
@@ -205,20 +206,17 @@ class Output:
         return path
 
 
-def fmt(value: Any, digits: int = 2) -> str:
-    """A table cell: floats to ``digits`` decimals, None and NaN as ``-``."""
-    if value is None:
-        return "-"
-    if isinstance(value, float):
-        return "-" if math.isnan(value) else f"{value:.{digits}f}"
-    return str(value)
+def _cell(value: Any, digits: int) -> str:
+    """A table cell: floats to ``digits`` decimals, None and NaN as ``-``, others as text."""
+    number = isinstance(value, int | float) and not isinstance(value, bool)
+    return format_measure(value, digits) if value is None or number else str(value)
 
 
 def markdown_table(header: Sequence[str], rows: Iterable[Sequence[Any]], digits: int = 2) -> str:
-    """A Markdown table; cells go through :func:`fmt`."""
+    """A Markdown table; numbers (and None) go through ``format_measure``, the rest ``str``."""
     lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
     for row in rows:
-        lines.append("| " + " | ".join(fmt(c, digits) for c in row) + " |")
+        lines.append("| " + " | ".join(_cell(c, digits) for c in row) + " |")
     return "\n".join(lines) + "\n"
 
 

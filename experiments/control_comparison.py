@@ -28,7 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
+from armbox_gym.core.metrics import format_measure
+from experiments.common import Output, compact_png, experiment_parser, markdown_table
 
 NAME = "control_comparison"
 
@@ -261,9 +262,9 @@ def headline_table(cfg: ControlComparisonConfig, rows: list[dict[str, Any]]) -> 
                 _rate(a["success_rate"]) + seeds,
                 _rate(a["crash_rate"]),
                 _rate(a["timeout_rate"]),
-                fmt(a["s02"], 1),
-                fmt(a["r02"]),
-                fmt(a["coar02"]),
+                format_measure(a["s02"], 1),
+                format_measure(a["r02"]),
+                format_measure(a["coar02"]),
                 f"{a['timesteps']:,}" if a["timesteps"] else "-",
                 f"{a['train_seconds']:.0f} s ({speed:,.0f}/s)" if speed else "-",
             ]
@@ -293,9 +294,9 @@ def nominal_table(results: list[dict[str, Any]]) -> str:
                 r["scene"],
                 LABELS[r["method"]] + ("" if r["seed"] is None else f" (seed {r['seed']})"),
                 n["outcomes"][0],
-                fmt(n["s02"], 0),
-                fmt(n["r02"]),
-                fmt(n["coar02"]),
+                format_measure(n["s02"], 0),
+                format_measure(n["r02"]),
+                format_measure(n["coar02"]),
             ]
         )
         if r["scene"] == "example1" and r["method"] == "null_space":
@@ -394,8 +395,9 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     for a in rows:
         print(
             f"{a['scene']:>15} {LABELS[a['method']]:>20}: success {_rate(a['success_rate'])}, "
-            f"crash {_rate(a['crash_rate'])}, S02 {fmt(a['s02'], 1)}, R02 {fmt(a['r02'])}, "
-            f"COAR02 {fmt(a['coar02'])}"
+            f"crash {_rate(a['crash_rate'])}, S02 {format_measure(a['s02'], 1)}, "
+            f"R02 {format_measure(a['r02'])}, "
+            f"COAR02 {format_measure(a['coar02'])}"
         )
     print(f"wrote {out.dir} in {out.elapsed():.0f} s")
     return rows

@@ -46,11 +46,11 @@ from agents.heuristic_search import DesignRecord, SearchResult, SearchSettings, 
 from agents.permutations import dof as design_dof
 from agents.store import ResultStore
 from armbox_gym.core.design_space import format_design
-from armbox_gym.core.metrics import evaluation_scores
+from armbox_gym.core.metrics import evaluation_scores, format_measure
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design
-from experiments.common import Output, compact_png, experiment_parser, fmt, markdown_table
+from experiments.common import Output, compact_png, experiment_parser, markdown_table
 
 NAME = "hyperredundant"
 
@@ -375,7 +375,8 @@ def report_sections(
             [
                 "10-DOF design reaches all of the target workspace (Fig. 18b)",
                 "yes (Fig. 18; no measures given)",
-                f"{m['outcome']}: S02 = {fmt(m['S02'])}, COAR02 = {fmt(m['COAR02'])}",
+                f"{m['outcome']}: S02 = {format_measure(m['S02'])}, "
+                f"COAR02 = {format_measure(m['COAR02'])}",
             ],
             [
                 "obstacle-avoidance points controlled at once",
@@ -386,7 +387,8 @@ def report_sections(
             [
                 "search removes links (min length 0)",
                 "may eliminate links, minimizing the DOF (section 4)",
-                f"full search, budget {cfg.budget}: fewest DOF {fmt(search['fewest_dof'])}",
+                f"full search, budget {cfg.budget}: "
+                f"fewest DOF {format_measure(search['fewest_dof'])}",
             ],
             [
                 "one link targeted at a time",
@@ -423,7 +425,7 @@ def report_sections(
         + markdown_table(["generation", "tested"], gen_rows)
         + "\n"
         + markdown_table(["DOF", "tested", "successes"], dof_rows)
-        + f"\nFewest-DOF success: {fmt(s['fewest_dof'])} DOF, "
+        + f"\nFewest-DOF success: {format_measure(s['fewest_dof'])} DOF, "
         f"{format_design(s['fewest_dof_design'] or [])} cm.\n\n"
         f"Best {cfg.top} successes by P (eq. 25, all k = 1), format of Table 1:\n\n" + ranked_table
     )
