@@ -2,8 +2,12 @@
 
 * :mod:`agents.permutations` — two-link permutations of link lengths.
 * :mod:`agents.store` — the durable SQLite results database.
-* :mod:`agents.backends` — serial, process-pool and Ray evaluation.
-* :mod:`agents.heuristic_search` — the search, resumption, ranking by eq. (25), Table 1 export.
+* :mod:`agents.backends` — serial, process-pool and Ray evaluation of a scene object.
+* :mod:`agents.heuristic_search` — the search's public entry point; the work is split by job in
+  :mod:`agents.search` (settings, algorithm, runs and resumption, result and ranking by
+  eq. 25, Table 1 export).
+* :mod:`agents.rl` — SB3 agents on the control and design envs (the ``rl`` extra).
+* :mod:`agents.cli` — the ``armbox`` command line, above everything it calls.
 
 Submodules are imported on demand so ``import agents`` stays light.
 """
