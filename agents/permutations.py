@@ -10,22 +10,10 @@ permutations are over the non-zero links only.
 
 from __future__ import annotations
 
-from armbox_gym.core.design_space import apply_move, move_pairs, normalize
+from armbox_gym.core.design_space import apply_move, dof, move_pairs, normalize
 from armbox_gym.core.types import Design
 
 __all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
-
-
-def dof(design: Design) -> int:
-    """Degrees of freedom of a design: the number of non-zero links.
-
-    Unlike :func:`armbox_gym.core.kinematics.dof` it validates nothing: the search counts DOF of raw
-    candidate tuples, all-zero or over-long ones included.
-
-    >>> dof((100.0, 0.0, 60.0))
-    2
-    """
-    return sum(1 for x in design if x > 0.0)
 
 
 def two_link_permutations(

@@ -1,7 +1,19 @@
 """armbox: redundant planar arms in enclosures, and Gymnasium envs for control and design search.
 
-The layers, each importing only those before it:
-kinematics -> controller -> metrics -> scene / world -> task -> evaluation -> envs.
+One folder per layer, each importing only the folders below it (an import-linter contract in
+``pyproject.toml``, checked by the test suite):
+
+- ``core``: the math, no simulator: types, kinematics (eqs. 1-5, 28, 31-32), the compiled
+  kernels, the null-space controller (eqs. 19-24, COAR 21-22), metrics (eqs. 25-30), geometry
+  and the design space.
+- ``scene``: enclosures as data: the model, its validation, TOML reading and writing, the
+  shipped scenes.
+- ``sim``: the pymunk world, the test-trajectory task, design evaluation, calibration.
+- ``render``: matplotlib figures and the pygame arena, sharing one palette and field shading.
+- ``envs``: ``ArmBox-v0`` and ``ArmBoxDesign-v0``, and the null-space baseline policy.
+
+Above the library: ``agents`` (the ``armbox`` command, heuristic search, store, backends, RL),
+then ``experiments``.
 
 Units throughout: centimetres, radians, control steps.
 

@@ -290,7 +290,7 @@ def _figure(size: tuple[float, float]) -> Any:
 
 def draw_design(scene: Scene, ev: Evaluation, path: Path, title: str) -> Path:
     """The stroboscope of a design's test trajectory (Fig. 18b style), as a small PNG."""
-    from armbox_gym.render.figures import draw_trajectory
+    from armbox_gym.render import draw_trajectory
 
     fig = _figure((7.0, 4.3))
     ax = fig.add_subplot()
@@ -303,7 +303,7 @@ def draw_design(scene: Scene, ev: Evaluation, path: Path, title: str) -> Path:
 
 def draw_coar(ev: Evaluation, active: np.ndarray, path: Path) -> Path:
     """COAR per step (eq. 22) and the number of obstacle-avoidance points inside fields."""
-    from armbox_gym.render.figures import plot_coar
+    from armbox_gym.render import plot_coar
 
     fig = _figure((7.0, 4.6))
     ax1, ax2 = fig.subplots(2, 1, sharex=True, height_ratios=[1.6, 1.0])

@@ -178,7 +178,7 @@ def draw(cases: Sequence[tuple[str, Scene, Evaluation]], path: Any) -> Any:
     from matplotlib.backends.backend_agg import FigureCanvasAgg
     from matplotlib.figure import Figure
 
-    from armbox_gym.render.figures import draw_trajectory
+    from armbox_gym.render import draw_trajectory
 
     fig = Figure(figsize=(3.3 * len(cases), 3.3), dpi=PNG_DPI, layout="constrained")
     FigureCanvasAgg(fig)

@@ -202,7 +202,7 @@ def draw_best(
     Returns:
         The gallery's and the chosen design's file names in ``out`` (None without successes).
     """
-    from armbox_gym.render.figures import draw_evaluation, draw_gallery
+    from armbox_gym.render import draw_evaluation, draw_gallery
     from armbox_gym.scene.library import load_scene
 
     ranked = result.ranked(top=top)

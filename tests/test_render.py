@@ -225,7 +225,7 @@ def test_no_figures_leak(scene: Scene, tmp_path: Path) -> None:
 
 def test_core_import_needs_no_drawing_library() -> None:
     code = (
-        "import sys, armbox_gym.render, armbox_gym.render.figures, armbox_gym.render.arena; "
+        "import sys, armbox_gym.render, armbox_gym.render.arena; "
         "assert 'matplotlib' not in sys.modules, 'matplotlib'; "
         "assert 'pygame' not in sys.modules, 'pygame'"
     )

@@ -69,7 +69,7 @@ def cmd_show(args: argparse.Namespace) -> int:
     )
     out = args.out or f"{scene.name}.png"
     try:
-        from armbox_gym.render.figures import draw_evaluation
+        from armbox_gym.render import draw_evaluation
     except ImportError as exc:  # pragma: no cover - depends on extras
         raise CliError(str(exc)) from None
     draw_evaluation(scene, ev, out)
@@ -128,7 +128,7 @@ def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace)
     result.to_csv(csv, weights=args.weights)
     print(f"table: {md}, {csv}")
     try:
-        from armbox_gym.render.figures import draw_gallery
+        from armbox_gym.render import draw_gallery
     except ImportError:  # pragma: no cover - depends on extras
         return
     best = result.ranked(weights=args.weights, top=min(args.top or 8, 8))

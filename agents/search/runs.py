@@ -1,8 +1,9 @@
 """The store side of a search: opening the store, starting or resuming a run, reopening one.
 
-A run is identified by its scene's name and ``source_hash`` (sha256 of the scene file) and by
-its settings, initial design included (:func:`~agents.search.settings.run_settings_json`); a
-resumed run must match all of them except the budget.
+A run is identified by its scene's name and ``source_hash`` (sha256 of the scene's content,
+:meth:`~armbox_gym.scene.model.Scene.content_hash`) and by its settings, initial design
+included (:func:`~agents.search.settings.run_settings_json`); a resumed run must match all of
+them except the budget.
 """
 
 from __future__ import annotations

@@ -33,6 +33,18 @@ def normalize(lengths: Iterable[float]) -> Design:
     return tuple(round(float(x), DECIMALS) + 0.0 for x in lengths)
 
 
+def dof(design: Iterable[float]) -> int:
+    """Degrees of freedom of a design: the number of non-zero links.
+
+    The one count of DOF. It validates nothing, so the search can count raw candidate tuples;
+    :func:`armbox_gym.core.kinematics.dof` validates the lengths first.
+
+    >>> dof((100.0, 0.0, 60.0))
+    2
+    """
+    return sum(1 for x in design if x > 0.0)
+
+
 def format_design(lengths: Iterable[float]) -> str:
     """A design as text for tables and titles, lengths in cm without the unit.
 

@@ -24,6 +24,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from armbox_gym.core import design_space
 from armbox_gym.core.kernels import (
     DLS_DAMPING,
     RANK_RCOND,
@@ -97,8 +98,8 @@ def _as_angles(angles: Sequence[float] | FloatArray, n: int) -> FloatArray:
 
 
 def dof(lengths: Sequence[float] | FloatArray) -> int:
-    """Degrees of freedom of a design: the number of non-zero links."""
-    return int(np.count_nonzero(validate_lengths(lengths)))
+    """Degrees of freedom of a design: the number of non-zero links, lengths validated first."""
+    return design_space.dof(validate_lengths(lengths).tolist())
 
 
 def reduce_design(
