@@ -1,4 +1,4 @@
-"""Tests for armbox_gym.scene.model and the shipped scenes."""
+"""Tests for armbox_gym.scene.model, .parts and the shipped scenes."""
 
 from __future__ import annotations
 

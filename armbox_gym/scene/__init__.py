@@ -1,7 +1,10 @@
 """Enclosures as data: the scene model, its TOML files and the shipped scenes.
 
-- :mod:`~armbox_gym.scene.model`: :class:`Scene` and its primitives (walls, openings, corners,
-  ledges, attractors), each with repelling fields and an attractive pole.
+- :mod:`~armbox_gym.scene.model`: :class:`Scene` and :func:`~.model.build_scene`.
+- :mod:`~armbox_gym.scene.parts`: its parts: primitives (walls, openings, corners, ledges,
+  attractors), each with repelling fields and an attractive pole, and the target workspace.
+- :mod:`~armbox_gym.scene.recheck`: re-checking a changed scene's parts for
+  :meth:`Scene.replace`.
 - :mod:`~armbox_gym.scene.validation`: the checks every scene passes, from a file or from
   :meth:`Scene.replace`, on plain values.
 - :mod:`~armbox_gym.scene.toml_io`: reading, validating and writing scene files.

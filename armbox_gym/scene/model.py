@@ -10,39 +10,8 @@ Units: centimetres (cm) for every length and position, radians for angles held i
 Angles in files are in degrees where the key ends in ``_deg`` (``initial_angles_deg``,
 ``angle_deg``); ``initial_angles`` (radians) is accepted instead of ``initial_angles_deg``.
 
-Primitives (paper section 3, Fig. 8), each a piece of enclosure made of wall segments:
-
-``wall`` / ``ceiling``
-    One straight wall ``from`` -> ``to``.
-``opening``
-    The gap the arm enters through: ``from`` and ``to`` are the ends of the gap, ``stub``
-    (cm, >= 0) the length of the wall stub on each side, on the same line. The gap segment
-    ``from`` -> ``to`` is the *gate*: the end effector's first pose beyond its line is t0.
-    Its default pole lies ``pole_depth`` cm (default a quarter of the gap width) inside the
-    gap's midpoint.
-``corner``
-    Two walls ``from`` -> ``vertex`` -> ``to``.
-``ledge``
-    A shelf sticking out of a wall: ``at`` (a point on the host wall, the middle of the
-    shelf's root), ``direction`` (the way it sticks out, any non-zero vector), ``depth`` (cm)
-    and ``shelf_thickness`` (cm, the shelf material; not called ``thickness``, which is the
-    repelling-field override). It is a thin rectangle of three walls; the fourth side lies on
-    the host wall.
-``attractor``
-    No walls, just a ``pole`` (a local attractor, paper Example 2).
-
-Each primitive may override the ``[fields]`` defaults with ``thickness``, ``strength``,
-``angle_deg`` and ``exponent``, and may set ``pole = [x, y]`` or ``pole = false``. The route of
-attractive poles is the enabled poles in file order. A primitive with ``holds_target = true``
-holds the goal or fixed trajectory: its pole is disabled and its repelling angle is 90 degrees
-(paper, note to Fig. 8). There is no automatic detection; the flag is explicit.
-
-Repelling direction (eq. 23): each wall is oriented from its first point to its second, with
-unit tangent ``t``; ``n`` is the unit normal at the nearest point pointing into free space (from
-the wall toward the obstacle-avoidance point). For a repelling angle ``a`` (degrees),
-``u = cos|a| * sign(a) * t + sin|a| * n`` with ``sign(0) = +1``: 90 (and -90) pushes straight
-away from the wall, 0 along the wall's direction, 45 half away and half along it, and -45 half
-away and half against the wall's direction.
+The parts (fields, walls, the primitives and their file format, the target) are in
+:mod:`armbox_gym.scene.parts`.
 
 Reading, validating and writing files is :mod:`armbox_gym.scene.toml_io`; it raises
 :class:`SceneError` naming the file, the key and the problem (and :meth:`Scene.replace` the same
@@ -53,20 +22,35 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
-import math
 from collections.abc import Mapping, Sequence
 from collections.abc import Set as AbstractSet
 from dataclasses import dataclass, field
 from functools import cached_property
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any
 
 import numpy as np
 
-from armbox_gym.core.controller import repelling_weights
 from armbox_gym.core.types import Design, FloatArray
+from armbox_gym.scene.parts import (
+    ArrayEq,
+    Field,
+    Primitive,
+    PrimitiveSpec,
+    Target,
+    Wall,
+    build_primitive,
+    canonical,
+)
+from armbox_gym.scene.recheck import (
+    checked_target,
+    field_values,
+    plain,
+    refielded,
+    respec,
+    same_geometry,
+)
 from armbox_gym.scene.validation import (
-    FIELD_KEYS,
     KINDS,
     REPELLING_ANGLES_DEG,
     SCALAR_KEYS,
@@ -75,8 +59,6 @@ from armbox_gym.scene.validation import (
     check_angles,
     check_base_outside_target,
     check_field,
-    check_geometry,
-    check_kind,
     check_lengths,
     check_reach,
     check_scalar,
@@ -110,168 +92,8 @@ floating point (the baseline policy reproduces ``evaluate_design`` bit for bit).
 """
 
 
-def _key(value: Any) -> Any:
-    """A hashable, comparable stand-in for a value that may hold numpy arrays."""
-    if isinstance(value, np.ndarray):
-        return ("nd", value.shape, tuple(value.ravel().tolist()))
-    if isinstance(value, tuple | list):
-        return tuple(_key(v) for v in value)
-    return value
-
-
-class _ArrayEq:
-    """Value equality and hashing for frozen dataclasses that hold numpy arrays."""
-
-    def _cmp_key(self) -> tuple[Any, ...]:
-        return tuple(
-            _key(getattr(self, f.name))
-            for f in dataclasses.fields(self)  # type: ignore[arg-type]
-            if f.compare
-        )
-
-    def __eq__(self, other: object) -> bool:
-        if type(other) is not type(self):
-            return NotImplemented
-        return self._cmp_key() == other._cmp_key()
-
-    def __hash__(self) -> int:
-        return hash(self._cmp_key())
-
-
-@dataclass(frozen=True)
-class Field:
-    """A repelling field's parameters (eqs. 23-24).
-
-    Attributes:
-        thickness: t_j, how far the field extends from the wall, cm (> 0).
-        strength: V_j, scale of the repelling speed relative to V_e, dimensionless (>= 0).
-        angle_deg: repelling angle in degrees, one of -90, -45, 0, 45, 90.
-        exponent: E, shape of the fall-off over the field (> 0).
-
-    >>> Field(30.0, 0.6, 90.0, 1.0).direction(np.array([1.0, 0.0]), np.array([0.0, 1.0]))
-    array([0., 1.])
-    """
-
-    thickness: float
-    strength: float
-    angle_deg: float
-    exponent: float
-
-    @property
-    def weights(self) -> tuple[float, float]:
-        """(tangent weight, normal weight): u = w_t * t + w_n * n (see module docstring)."""
-        w_t, w_n = repelling_weights(math.radians(self.angle_deg))
-        return float(w_t), float(w_n)
-
-    def direction(self, tangent: FloatArray, normal: FloatArray) -> FloatArray:
-        """Unit repelling direction u (eq. 23) from a wall's tangent and free-space normal.
-
-        Args:
-            tangent: (2,) or (k, 2) unit tangents along the wall's orientation.
-            normal: (2,) or (k, 2) unit normals pointing into free space.
-
-        Returns:
-            (2,) or (k, 2) unit directions.
-        """
-        w_t, w_n = self.weights
-        return w_t * np.asarray(tangent) + w_n * np.asarray(normal)
-
-
 @dataclass(frozen=True, eq=False)
-class Wall(_ArrayEq):
-    """One straight wall segment of the enclosure.
-
-    Attributes:
-        a: (2,) first point, cm.
-        b: (2,) second point, cm (the wall's orientation is a -> b).
-        field: the wall's repelling field.
-        primitive: index of the primitive the wall belongs to.
-    """
-
-    a: FloatArray
-    b: FloatArray
-    field: Field
-    primitive: int
-
-    @property
-    def tangent(self) -> FloatArray:
-        """(2,) unit direction a -> b."""
-        d = self.b - self.a
-        return d / float(np.hypot(d[0], d[1]))
-
-    @property
-    def length(self) -> float:
-        """Length in cm."""
-        return float(np.hypot(*(self.b - self.a)))
-
-
-@dataclass(frozen=True, eq=False)
-class Primitive(_ArrayEq):
-    """A simulation primitive (paper Fig. 8): walls, an optional pole, an optional gate.
-
-    Attributes:
-        kind: one of :data:`KINDS`.
-        name: a label (from the file, default ``"<kind><index>"``).
-        walls: the primitive's wall segments.
-        pole: (2,) attractive pole in cm, or None if disabled.
-        gate: (2, 2) gate segment (``opening`` only), else None.
-        field: the repelling field of all its walls.
-        holds_target: whether the target workspace lies in this primitive.
-        spec: the primitive's own keys from the file (geometry, ``pole``), normalised; what
-            :func:`~armbox_gym.scene.toml_io.scene_to_toml` writes and :meth:`Scene.replace`
-            rebuilds the walls and the pole from.
-    """
-
-    kind: str
-    name: str
-    walls: tuple[Wall, ...]
-    pole: FloatArray | None
-    gate: FloatArray | None
-    field: Field
-    holds_target: bool = False
-    spec: tuple[tuple[str, Any], ...] = ()
-
-
-@dataclass(frozen=True, eq=False)
-class Target(_ArrayEq):
-    """The target workspace: a path along its walls that the end effector follows.
-
-    Attributes:
-        path: (k, 2) polyline, cm; reaching ``path[0]`` is t1.
-        region: (m, 2) polygon for drawing (default: the path's bounding box), cm.
-        spacing: subgoal spacing along the path, cm.
-    """
-
-    path: FloatArray
-    region: FloatArray
-    spacing: float
-
-    def subgoals(self) -> FloatArray:
-        """Closely spaced subgoals: the path resampled every ``spacing`` cm (section 3).
-
-        Returns:
-            (s, 2) points in cm, starting at ``path[0]`` and ending at ``path[-1]``.
-
-        >>> Target(np.array([[0.0, 0], [10, 0]]), np.zeros((4, 2)), 4.0).subgoals()[:, 0]
-        array([ 0.,  4.,  8., 10.])
-        """
-        p = self.path
-        if len(p) == 1:
-            return p.copy()
-        seg = np.hypot(*np.diff(p, axis=0).T)
-        s = np.concatenate([[0.0], np.cumsum(seg)])
-        total = float(s[-1])
-        if total <= 0.0:
-            return p[:1].copy()
-        n = int(math.floor(total / self.spacing + 1e-9))
-        stations = np.arange(n + 1) * self.spacing
-        if total - stations[-1] > 1e-9:
-            stations = np.append(stations, total)
-        return np.column_stack([np.interp(stations, s, p[:, 0]), np.interp(stations, s, p[:, 1])])
-
-
-@dataclass(frozen=True, eq=False)
-class Scene(_ArrayEq):
+class Scene(ArrayEq):
     """A validated scene; build one with ``armbox_gym.scene.library.load_scene``.
 
     Equality ignores ``path`` and ``source_hash``; equal scenes have equal ``source_hash``.
@@ -385,7 +207,7 @@ class Scene(_ArrayEq):
         a scene, the same scene after :meth:`replace` and the same scene read back from its
         written file share it. Deterministic across processes (floats as float64 bytes).
         """
-        return hashlib.sha256(repr(_canonical(self)).encode()).hexdigest()
+        return hashlib.sha256(repr(canonical(self)).encode()).hexdigest()
 
     def replace(self, **changes: Any) -> Scene:
         """A modified, re-validated copy (``path=None``; ``source_hash`` of its content).
@@ -402,7 +224,7 @@ class Scene(_ArrayEq):
         """
         changed = dataclasses.replace(self, **changes)
         c = Checker(f"{self.name} (modified)")
-        if "base" in changes or not _same_geometry(self.primitives, changed.primitives):
+        if "base" in changes or not same_geometry(self.primitives, changed.primitives):
             return _rechecked(changed, c)
         return _rechecked_values(changed, c, changes.keys())
 
@@ -413,27 +235,6 @@ class Scene(_ArrayEq):
             prims[primitive], field=dataclasses.replace(prims[primitive].field, **changes)
         )
         return self.replace(primitives=tuple(prims))
-
-
-class PrimitiveSpec(NamedTuple):
-    """A primitive as given (in a file or a :class:`Primitive`), before its walls are built.
-
-    Attributes:
-        kind: one of :data:`KINDS`.
-        name: its label.
-        geometry: its checked geometry keys (points and lengths in cm).
-        field: its repelling field.
-        holds_target: whether the target workspace lies in it.
-        pole: (2,) pole in cm if given, False if disabled, None if omitted (an opening's
-            default pole is then computed).
-    """
-
-    kind: str
-    name: str
-    geometry: Mapping[str, Any]
-    field: Field
-    holds_target: bool
-    pole: FloatArray | bool | None
 
 
 def build_scene(
@@ -485,7 +286,7 @@ def build_scene(
     if openings:
         k = openings[0]
         gate, inward = gate_inward(c, k, primitives[k].geometry, segs, base)
-    built = tuple(_primitive(p, i, segs[i], gate, inward) for i, p in enumerate(primitives))
+    built = tuple(build_primitive(p, i, segs[i], gate, inward) for i, p in enumerate(primitives))
     check_base_outside_target(c, base, target.region)
     poles = [(i, p.pole) for i, p in enumerate(built) if p.pole is not None]
     check_reach(c, poles, target.path, base, initial_design)
@@ -509,65 +310,21 @@ def build_scene(
     )
 
 
-def _primitive(
-    p: PrimitiveSpec,
-    i: int,
-    segments: Sequence[tuple[FloatArray, FloatArray]],
-    gate: FloatArray | None,
-    inward: FloatArray | None,
-) -> Primitive:
-    """Primitive ``i`` with its walls and its pole (None if it holds the target)."""
-    pole: FloatArray | None = None
-    if isinstance(p.pole, np.ndarray):
-        pole = p.pole
-    elif p.pole is None and p.kind == "opening":
-        ga, gb = p.geometry["from"], p.geometry["to"]
-        depth = p.geometry.get("pole_depth", 0.25 * float(np.hypot(*(gb - ga))))
-        assert inward is not None
-        pole = readonly(0.5 * (ga + gb) + depth * inward)
-    if p.holds_target:
-        pole = None
-    spec: list[tuple[str, Any]] = list(p.geometry.items())
-    if p.pole is not None:
-        spec.append(("pole", p.pole))
-    return Primitive(
-        kind=p.kind,
-        name=p.name,
-        walls=tuple(Wall(readonly(a), readonly(b), p.field, i) for a, b in segments),
-        pole=pole,
-        gate=gate if p.kind == "opening" else None,
-        field=p.field,
-        holds_target=p.holds_target,
-        spec=tuple(spec),
-    )
-
-
-def _plain(value: Any) -> Any:
-    """Arrays and NumPy scalars as the Python lists and numbers a file would hold."""
-    if isinstance(value, np.ndarray):
-        return value.tolist()
-    if isinstance(value, np.generic):
-        return value.item()
-    if isinstance(value, list | tuple):
-        return [_plain(v) for v in value]
-    return value
-
-
 def _rechecked(s: Scene, c: Checker) -> Scene:
     """``s`` checked like a file's content and rebuilt (the body of :meth:`Scene.replace`)."""
     name = c.string(s.name, "name")
     description = c.string(s.description, "description")
-    base = c.point(_plain(s.base), "base")
-    design = check_lengths(c, _plain(s.initial_design), "initial_design")
-    angles = check_angles(c, _plain(s.initial_angles), "initial_angles", len(design))
-    scalars = {k: check_scalar(c, k, _plain(getattr(s, k))) for k in SCALAR_KEYS}
+    base = c.point(plain(s.base), "base")
+    design = check_lengths(c, plain(s.initial_design), "initial_design")
+    angles = check_angles(c, plain(s.initial_angles), "initial_angles", len(design))
+    scalars = {k: check_scalar(c, k, plain(getattr(s, k))) for k in SCALAR_KEYS}
     if not isinstance(s.fields, Field):
         raise c.fail("fields", f"expected a Field, got {type(s.fields).__name__}")
-    defaults = Field(**check_field(c, _field_values(s.fields), "fields", None))
+    defaults = Field(**check_field(c, field_values(s.fields), "fields", None))
     if not isinstance(s.primitives, tuple | list) or not s.primitives:
         raise c.fail("primitive", "expected a non-empty array of [[primitive]] tables")
-    prims = [_respec(c, p, i, defaults) for i, p in enumerate(s.primitives)]
-    target = _checked_target(c, s.target)
+    prims = [respec(c, p, i, defaults) for i, p in enumerate(s.primitives)]
+    target = checked_target(c, s.target)
     return build_scene(
         c,
         name=name,
@@ -582,23 +339,6 @@ def _rechecked(s: Scene, c: Checker) -> Scene:
     )
 
 
-def _same_geometry(old: Sequence[Primitive], new: Any) -> bool:
-    """Whether ``new`` are primitives of the same kinds, names and specs as ``old``.
-
-    Then their walls, poles and gate are the old ones (only their fields may differ).
-    """
-    return (
-        isinstance(new, tuple | list)
-        and len(new) == len(old)
-        and all(
-            isinstance(q, Primitive)
-            and (q.kind, q.name, q.holds_target) == (p.kind, p.name, p.holds_target)
-            and _key(q.spec) == _key(p.spec)
-            for p, q in zip(old, new, strict=True)
-        )
-    )
-
-
 def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
     """``s`` with only its ``changed`` values re-checked (the base and geometry unchanged).
 
@@ -609,22 +349,22 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
     if changed & {"fields", "primitives"}:
         if not isinstance(s.fields, Field):
             raise c.fail("fields", f"expected a Field, got {type(s.fields).__name__}")
-        defaults = new["fields"] = Field(**check_field(c, _field_values(s.fields), "fields", None))
-        new["primitives"] = tuple(_refielded(c, p, i, defaults) for i, p in enumerate(s.primitives))
+        defaults = new["fields"] = Field(**check_field(c, field_values(s.fields), "fields", None))
+        new["primitives"] = tuple(refielded(c, p, i, defaults) for i, p in enumerate(s.primitives))
     for key in changed:
         if key == "name":
             new[key] = c.string(s.name, "name")
         elif key == "description":
             new[key] = c.string(s.description, "description")
         elif key in SCALAR_KEYS:
-            new[key] = check_scalar(c, key, _plain(getattr(s, key)))
+            new[key] = check_scalar(c, key, plain(getattr(s, key)))
         elif key == "target":
-            new[key] = _checked_target(c, s.target)
+            new[key] = checked_target(c, s.target)
     design = s.initial_design
     if "initial_design" in changed:
-        design = new["initial_design"] = check_lengths(c, _plain(design), "initial_design")
+        design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")
     if changed & {"initial_design", "initial_angles"}:
-        angles = check_angles(c, _plain(s.initial_angles), "initial_angles", len(design))
+        angles = check_angles(c, plain(s.initial_angles), "initial_angles", len(design))
         new["initial_angles"] = readonly(angles)
     target = new.get("target", s.target)
     if "target" in changed:
@@ -633,100 +373,3 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
         poles = [(i, p.pole) for i, p in enumerate(s.primitives) if p.pole is not None]
         check_reach(c, poles, target.path, s.base, design)
     return dataclasses.replace(s, **new)
-
-
-def _checked_target(c: Checker, target: Any) -> Target:
-    if not isinstance(target, Target):
-        raise c.fail("target", f"expected a Target, got {type(target).__name__}")
-    return Target(
-        c.points(_plain(target.path), "target.path", min_count=1),
-        c.points(_plain(target.region), "target.region", min_count=3),
-        c.number(_plain(target.spacing), "target.spacing", minimum=0.0, strict=True),
-    )
-
-
-def _field_values(f: Field) -> dict[str, Any]:
-    return {k: _plain(getattr(f, k)) for k in FIELD_KEYS}
-
-
-def _refielded(c: Checker, p: Primitive, i: int, defaults: Field) -> Primitive:
-    """Primitive ``p`` with its field re-checked (as :func:`_respec`) and given to its walls."""
-    fld = _checked_field(c, p, f"primitive[{i}]", defaults)
-    walls = tuple(dataclasses.replace(w, field=fld) for w in p.walls)
-    return dataclasses.replace(p, field=fld, walls=walls)
-
-
-def _checked_field(c: Checker, p: Primitive, where: str, defaults: Field) -> Field:
-    """A primitive's field checked as in a file.
-
-    An attractor's is the defaults, a holds-target primitive's angle is 90 degrees.
-    """
-    own = _field_values(p.field) if p.kind != "attractor" else {}
-    if p.holds_target:
-        own.pop("angle_deg", None)
-    fld = Field(**check_field(c, own, where, defaults))
-    if p.holds_target:
-        fld = dataclasses.replace(fld, angle_deg=90.0)
-    return fld
-
-
-def _respec(c: Checker, p: Any, i: int, defaults: Field) -> PrimitiveSpec:
-    """A :class:`Primitive`'s spec re-checked like a ``[[primitive]]`` table.
-
-    As in a file, an attractor has no field of its own (it gets the defaults) and a primitive
-    holding the target has a repelling angle of 90 degrees.
-    """
-    where = f"primitive[{i}]"
-    if not isinstance(p, Primitive):
-        raise c.fail(where, f"expected a Primitive, got {type(p).__name__}")
-    kind = check_kind(c, p.kind, where)
-    name = c.string(p.name, f"{where}.name")
-    holds = c.boolean(p.holds_target, f"{where}.holds_target")
-    fld = _checked_field(c, p, where, defaults)
-    spec = {k: _plain(v) for k, v in p.spec}
-    geo = check_geometry(c, kind, spec, where)
-    pole: FloatArray | bool | None = None
-    if "pole" in spec:
-        pole = False if spec["pole"] is False else c.point(spec["pole"], f"{where}.pole")
-    if kind == "attractor" and not isinstance(pole, np.ndarray):
-        raise c.fail(f"{where}.pole", "an attractor needs a pole [x, y]")
-    return PrimitiveSpec(kind, name, geo, fld, holds, pole)
-
-
-def _canonical(value: Any) -> Any:
-    """A value as nested tuples of Python scalars and bytes, for :meth:`Scene.content_hash`.
-
-    A primitive by what it is given (kind, name, spec, field, holds_target): its walls, pole
-    and gate follow from those and the base. Arrays by shape and little-endian float64 bytes,
-    -0.0 as 0.0 (they compare equal), NumPy scalars as Python ones.
-    """
-    if isinstance(value, np.ndarray):
-        arr = np.asarray(value, dtype="<f8") + 0.0
-        return ("nd", arr.shape, arr.tobytes())
-    if isinstance(value, Primitive):
-        return (
-            "Primitive",
-            value.kind,
-            value.name,
-            _canonical(value.spec),
-            _canonical(value.field),
-            value.holds_target,
-        )
-    if isinstance(value, Field | Target | Scene):
-        return (
-            type(value).__name__,
-            tuple(
-                (f.name, _canonical(getattr(value, f.name)))
-                for f in dataclasses.fields(value)
-                if f.compare
-            ),
-        )
-    if isinstance(value, bool | np.bool_):
-        return bool(value)
-    if isinstance(value, int | np.integer):
-        return int(value)
-    if isinstance(value, float | np.floating):
-        return float(value) + 0.0
-    if isinstance(value, list | tuple):
-        return tuple(_canonical(v) for v in value)
-    return value

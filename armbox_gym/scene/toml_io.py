@@ -1,4 +1,4 @@
-"""Reading, validating and writing scene files (TOML); the format is in :mod:`.model`.
+"""Reading, validating and writing scene files (TOML); the format is in :mod:`.parts`.
 
 Validation raises :class:`~armbox_gym.scene.model.SceneError` naming the file, the key
 (``primitive[3].from``) and the problem: unknown key (with the nearest known one), wrong type,

@@ -314,7 +314,7 @@ def check_geometry(c: Checker, kind: str, d: Mapping[str, Any], where: str) -> d
 
 
 def primitive_segments(c: Checker, kind: str, geo: Mapping[str, Any], i: int) -> list[Segment]:
-    """The wall segments of primitive ``i`` (paper Fig. 8; see :mod:`.model` for each kind)."""
+    """The wall segments of primitive ``i`` (paper Fig. 8; see :mod:`.parts` for each kind)."""
     where = f"primitive[{i}]"
     if kind in ("wall", "ceiling"):
         return [(geo["from"], geo["to"])]
