@@ -7,6 +7,8 @@
   :meth:`Scene.replace`.
 - :mod:`~armbox_gym.scene.validation`: the checks every scene passes, from a file or from
   :meth:`Scene.replace`, on plain values.
+- :mod:`~armbox_gym.scene.clearance`: the checks that the initial pose and the target path
+  are clear of the walls (a start or a task that would crash).
 - :mod:`~armbox_gym.scene.toml_io`: reading, validating and writing scene files.
 - :mod:`~armbox_gym.scene.library`: the shipped scenes (``shipped/*.toml``) and
   :func:`load_scene`.
@@ -18,7 +20,15 @@ model.
 from __future__ import annotations
 
 from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
-from armbox_gym.scene.model import Field, Primitive, Scene, SceneError, Target, Wall
+from armbox_gym.scene.model import (
+    Field,
+    Primitive,
+    Scene,
+    SceneError,
+    SceneWarning,
+    Target,
+    Wall,
+)
 from armbox_gym.scene.toml_io import read_scene, scene_to_toml, write_scene
 
 __all__ = [
@@ -27,6 +37,7 @@ __all__ = [
     "Primitive",
     "Scene",
     "SceneError",
+    "SceneWarning",
     "Target",
     "Wall",
     "list_scenes",

@@ -4,18 +4,17 @@ A scene is data (a TOML file in ``armbox_gym/scene/shipped/``); this module hold
 and knows neither files, pymunk nor gymnasium: :mod:`armbox_gym.scene.toml_io` reads and
 writes the files, and :mod:`armbox_gym.sim.world` builds the physics world from a
 :class:`Scene`. Every scene is built by :func:`build_scene`, which runs the geometry checks of
-:mod:`armbox_gym.scene.validation`, whether it comes from a file or from :meth:`Scene.replace`.
+:mod:`armbox_gym.scene.validation` and :mod:`armbox_gym.scene.clearance`, whether it comes
+from a file or from :meth:`Scene.replace` (which does not check the initial pose).
 
 Units: centimetres (cm) for every length and position, radians for angles held in memory.
 Angles in files are in degrees where the key ends in ``_deg`` (``initial_angles_deg``,
 ``angle_deg``); ``initial_angles`` (radians) is accepted instead of ``initial_angles_deg``.
 
 The parts (fields, walls, the primitives and their file format, the target) are in
-:mod:`armbox_gym.scene.parts`.
-
-Reading, validating and writing files is :mod:`armbox_gym.scene.toml_io`; it raises
-:class:`SceneError` naming the file, the key and the problem (and :meth:`Scene.replace` the same
-errors, naming the modified scene).
+:mod:`armbox_gym.scene.parts`. Reading, validating and writing files is
+:mod:`armbox_gym.scene.toml_io`; it raises :class:`SceneError` naming the file, the key and the
+problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
 """
 
 from __future__ import annotations
@@ -32,6 +31,7 @@ from typing import Any
 import numpy as np
 
 from armbox_gym.core.types import Design, FloatArray
+from armbox_gym.scene import clearance
 from armbox_gym.scene.parts import (
     ArrayEq,
     Field,
@@ -56,6 +56,7 @@ from armbox_gym.scene.validation import (
     SCALAR_KEYS,
     Checker,
     SceneError,
+    SceneWarning,
     check_angles,
     check_base_outside_target,
     check_field,
@@ -77,6 +78,7 @@ __all__ = [
     "PrimitiveSpec",
     "Scene",
     "SceneError",
+    "SceneWarning",
     "Target",
     "Wall",
     "build_scene",
@@ -213,9 +215,9 @@ class Scene(ArrayEq):
         """A modified, re-validated copy (``path=None``; ``source_hash`` of its content).
 
         The changed scene passes the loader's checks (value types and ranges, walls, gate,
-        base, reach; see :mod:`armbox_gym.scene.validation`), its walls, poles and gate are
-        rebuilt from the primitives' ``spec`` and ``field``, and a holds-target primitive keeps
-        a repelling angle of 90 degrees. No file is written or read.
+        base, reach, a clear target) except the initial pose's (experiments try poses), its
+        walls, poles and gate are rebuilt from the primitives' ``spec`` and ``field``, and a
+        holds-target primitive keeps 90 degrees. No file is written or read.
 
         Raises:
             SceneError: if the changed scene is invalid, naming ``"<name> (modified)"`` and the
@@ -251,12 +253,18 @@ def build_scene(
     target: Target,
     path: Path | None = None,
     source_hash: str = "",
+    check_start: bool = True,
+    angles_key: str = "initial_angles",
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
     The checks: at most one opening; no zero-length wall, no two walls crossing or
     overlapping; the base outside (beyond the opening's gate line, not in the target region);
-    every pole and target-path point within the initial design's reach. An opening's omitted
+    every pole and target-path point within the initial design's reach; the target path clear
+    of the walls and of a ledge's shelf, no path point or subgoal within ``d_abort`` of a wall
+    (:func:`~armbox_gym.scene.clearance.check_target_clear`); and, if ``check_start``, the
+    initial pose clear (:func:`~armbox_gym.scene.clearance.check_initial_pose`: no link on a
+    wall, no obstacle-avoidance point or end effector within ``d_abort``). An opening's omitted
     pole lies ``pole_depth`` cm (default a quarter of the gap) inside the gap's midpoint.
 
     Args:
@@ -272,6 +280,9 @@ def build_scene(
         target: the target workspace.
         path: the file the scene came from, if any.
         source_hash: the identity to record; ``""`` for :meth:`Scene.content_hash`.
+        check_start: whether to check the initial pose. A file's is; :meth:`Scene.replace`
+            does not (experiments try poses, and the test trajectory reports their crash).
+        angles_key: the initial angles' key in the file, for the pose's message.
 
     Raises:
         SceneError: naming the key and the problem.
@@ -290,6 +301,13 @@ def build_scene(
     check_base_outside_target(c, base, target.region)
     poles = [(i, p.pole) for i, p in enumerate(built) if p.pole is not None]
     check_reach(c, poles, target.path, base, initial_design)
+    obs = clearance.obstacles([p.kind for p in primitives], segs, [p.name for p in primitives])
+    d_abort = float(scalars["d_abort"])
+    if check_start:
+        clearance.check_initial_pose(
+            c, angles_key, base, initial_design, initial_angles, obs, d_abort
+        )
+    clearance.check_target_clear(c, target, obs, d_abort)
     return Scene(
         name=name,
         path=path,
@@ -336,6 +354,7 @@ def _rechecked(s: Scene, c: Checker) -> Scene:
         fields=defaults,
         primitives=prims,
         target=target,
+        check_start=False,
     )
 
 
@@ -372,4 +391,10 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
     if changed & {"initial_design", "target"}:
         poles = [(i, p.pole) for i, p in enumerate(s.primitives) if p.pole is not None]
         check_reach(c, poles, target.path, s.base, design)
+    if changed & {"target", "d_abort"}:
+        segments = [[(w.a, w.b) for w in p.walls] for p in s.primitives]
+        obs = clearance.obstacles(
+            [p.kind for p in s.primitives], segments, [p.name for p in s.primitives]
+        )
+        clearance.check_target_clear(c, target, obs, float(new.get("d_abort", s.d_abort)))
     return dataclasses.replace(s, **new)

@@ -7,8 +7,13 @@ or invalid TOML, and the geometry checks (:func:`~armbox_gym.scene.model.build_s
 zero-length wall; no two walls crossing in their interiors or overlapping collinearly (touching
 at endpoints and T-junctions are allowed); at most one opening; the base outside (strictly on
 the far side of the opening's gate line from the other walls, and not inside the target
-region); and the initial design long enough to reach every route pole and target-path point (a
-position singularity, paper section 3.1).
+region); the initial design long enough to reach every route pole and target-path point (a
+position singularity, paper section 3.1); the initial pose clear (no link across a wall, no
+obstacle-avoidance point or end effector within ``d_abort``) and the target path clear (through
+no wall, no point or subgoal inside a ledge's shelf or within ``d_abort`` of a wall; see
+:mod:`~armbox_gym.scene.clearance`); every number within +-1e6 (cm). Degrees that look like
+radians (every ``initial_angles_deg`` within +-pi) warn with
+:class:`~armbox_gym.scene.validation.SceneWarning`.
 
 Writing: :func:`scene_to_toml` gives text that reads back to an equal scene (with an equal
 ``source_hash``); :func:`write_scene` writes it to a file.
@@ -47,6 +52,7 @@ from armbox_gym.scene.validation import (
     check_scalar,
     join,
     readonly,
+    warn_if_radians,
 )
 
 if sys.version_info >= (3, 11):
@@ -129,6 +135,7 @@ def _parse(data: Any, c: Checker, path: Path | None, source_hash: str) -> Scene:
         target=target,
         path=path,
         source_hash=source_hash,
+        angles_key="initial_angles_deg" if "initial_angles_deg" in d else "initial_angles",
     )
 
 
@@ -146,7 +153,10 @@ def _read_angles(c: Checker, d: Mapping[str, Any], n: int) -> np.ndarray:
     if ("initial_angles_deg" in d) == ("initial_angles" in d):
         raise c.fail("initial_angles_deg", "give exactly one of initial_angles_deg, initial_angles")
     key = "initial_angles_deg" if "initial_angles_deg" in d else "initial_angles"
-    angles = np.array(check_angles(c, d[key], key, n), dtype=np.float64)
+    values = check_angles(c, d[key], key, n)
+    if key == "initial_angles_deg":
+        warn_if_radians(c, key, values)
+    angles = np.array(values, dtype=np.float64)
     return readonly(np.radians(angles) if key == "initial_angles_deg" else angles)
 
 

@@ -7,6 +7,10 @@ knows neither files nor the scene's classes: it takes numbers, points and tables
 validated numbers and read-only arrays, raising :class:`SceneError` naming the source, the key
 (``primitive[3].from``) and the problem.
 
+Every number is finite and within +-:data:`LIMIT` (coordinates and lengths within +-1e6 cm).
+The checks that the initial pose and the target path are clear of the walls are in
+:mod:`~armbox_gym.scene.clearance`.
+
 Units: centimetres for lengths and positions, degrees for repelling angles.
 """
 
@@ -14,6 +18,7 @@ from __future__ import annotations
 
 import difflib
 import math
+import warnings
 from collections.abc import Mapping, Sequence
 from typing import Any
 
@@ -32,6 +37,8 @@ __all__ = [
     "SCALAR_KEYS",
     "Checker",
     "SceneError",
+    "LIMIT",
+    "SceneWarning",
     "Segment",
     "check_angles",
     "check_base_outside_target",
@@ -46,7 +53,15 @@ __all__ = [
     "join",
     "primitive_segments",
     "readonly",
+    "warn_if_radians",
 ]
+
+LIMIT = 1e6
+"""The largest magnitude of any number in a scene: coordinates and lengths within +-1e6 cm.
+
+Ten kilometres is far beyond any enclosure, and keeps every product of two coordinates (the
+crossing tests, squared distances) far from float64 overflow.
+"""
 
 EPS = 1e-6
 """Geometric tolerance in cm (touching, collinearity, zero length)."""
@@ -86,6 +101,10 @@ Segment = tuple[FloatArray, FloatArray]
 
 class SceneError(ValueError):
     """A scene file (or dict) is invalid; the message names the file, the key and the problem."""
+
+
+class SceneWarning(UserWarning):
+    """A scene loads but looks mistaken (e.g. radians under a ``_deg`` key); names file and key."""
 
 
 def readonly(a: Any) -> FloatArray:
@@ -136,9 +155,19 @@ class Checker:
         return d[key]
 
     def number(
-        self, value: Any, where: str, *, minimum: float | None = None, strict: bool = False
+        self,
+        value: Any,
+        where: str,
+        *,
+        minimum: float | None = None,
+        strict: bool = False,
+        what: str = "numbers",
     ) -> float:
-        """A finite number (not a boolean), ``>= minimum`` (``> minimum`` if ``strict``)."""
+        """A finite number (not a boolean) within +-:data:`LIMIT`, ``>= minimum`` (``>`` if strict).
+
+        ``what`` names the kind of value in the out-of-bounds message (``coordinates``).
+        """
+        unit = " cm" if what == "coordinates" else " (cm for a length)"
         if isinstance(value, bool) or not isinstance(value, int | float):
             raise self.fail(where, f"expected a number, got {type(value).__name__} {value!r:.40}")
         try:
@@ -147,6 +176,8 @@ class Checker:
             raise self.fail(where, "number too large") from None
         if not math.isfinite(x):
             raise self.fail(where, f"must be finite, got {x}")
+        if abs(x) > LIMIT:
+            raise self.fail(where, f"{what} must be within ±1e6{unit}, got {x:g}")
         if minimum is not None and (x <= minimum if strict else x < minimum):
             raise self.fail(where, f"must be {'>' if strict else '>='} {minimum}, got {x}")
         return x
@@ -171,15 +202,19 @@ class Checker:
             raise self.fail(where, f"expected true or false, got {type(value).__name__}")
         return value
 
-    def numbers(self, value: Any, where: str, *, minimum: float | None = None) -> list[float]:
-        """An array of finite numbers, each ``>= minimum``."""
+    def numbers(
+        self, value: Any, where: str, *, minimum: float | None = None, what: str = "numbers"
+    ) -> list[float]:
+        """An array of finite numbers within +-:data:`LIMIT`, each ``>= minimum``."""
         if not isinstance(value, list | tuple):
             raise self.fail(where, f"expected an array of numbers, got {type(value).__name__}")
-        return [self.number(v, f"{where}[{i}]", minimum=minimum) for i, v in enumerate(value)]
+        return [
+            self.number(v, f"{where}[{i}]", minimum=minimum, what=what) for i, v in enumerate(value)
+        ]
 
     def point(self, value: Any, where: str) -> FloatArray:
         """A point ``[x, y]`` (cm) as a read-only (2,) array."""
-        xs = self.numbers(value, where)
+        xs = self.numbers(value, where, what="coordinates")
         if len(xs) != 2:
             raise self.fail(where, f"expected a point [x, y], got {len(xs)} numbers")
         return readonly(xs)
@@ -242,6 +277,24 @@ def check_angles(c: Checker, value: Any, key: str, n: int) -> list[float]:
     if len(angles) != n:
         raise c.fail(key, f"need one angle per link ({n}), got {len(angles)}")
     return angles
+
+
+def warn_if_radians(c: Checker, key: str, angles: Sequence[float]) -> None:
+    """Warn (:class:`SceneWarning`) if angles under a ``_deg`` key look like radians.
+
+    They do when every one is within +-pi and at least one is non-zero: a pose of joints all
+    bent by less than 3.2 degrees is implausible, and radians read as degrees leave the arm
+    almost straight (its first step singular).
+    """
+    if any(angles) and all(abs(a) <= math.pi for a in angles):
+        deg = [round(math.degrees(a), 1) for a in angles]
+        warnings.warn(
+            f"{c.source}: {key}: every angle is within ±pi ({list(angles)}): these look like "
+            f"radians, but {key} is in degrees; write degrees (e.g. {deg}) or use "
+            f"{key.removesuffix('_deg')} for radians",
+            SceneWarning,
+            stacklevel=2,
+        )
 
 
 def check_field(c: Checker, d: Mapping[str, Any], where: str, default: Any) -> dict[str, float]:
