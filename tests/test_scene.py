@@ -220,7 +220,7 @@ def test_replace_raises_the_loaders_errors(changes: dict[str, Any], pattern: str
 @pytest.mark.parametrize("name", SHIPPED)
 def test_replace_fast_path_equals_a_full_rebuild(name: str) -> None:
     """Changes that keep the geometry skip the wall checks but give the fully rebuilt scene."""
-    from armbox_gym.scene.model import _rechecked
+    from armbox_gym.scene.model import rechecked
     from armbox_gym.scene.validation import Checker
 
     s = load_scene(name)
@@ -231,7 +231,7 @@ def test_replace_fast_path_equals_a_full_rebuild(name: str) -> None:
         {"primitives": s.with_field(0, thickness=7.0, angle_deg=-45.0).primitives},
     ):
         fast = s.replace(**changes)
-        full = _rechecked(dataclasses.replace(s, **changes), Checker("x"))
+        full = rechecked(dataclasses.replace(s, **changes), Checker("x"))
         assert fast == full
         assert fast.source_hash == full.source_hash
         assert [w.field for w in fast.walls] == [w.field for w in full.walls]

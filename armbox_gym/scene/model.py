@@ -227,7 +227,7 @@ class Scene(ArrayEq):
         changed = dataclasses.replace(self, **changes)
         c = Checker(f"{self.name} (modified)")
         if "base" in changes or not same_geometry(self.primitives, changed.primitives):
-            return _rechecked(changed, c)
+            return rechecked(changed, c)
         return _rechecked_values(changed, c, changes.keys())
 
     def with_field(self, primitive: int, **changes: float) -> Scene:
@@ -328,7 +328,7 @@ def build_scene(
     )
 
 
-def _rechecked(s: Scene, c: Checker) -> Scene:
+def rechecked(s: Scene, c: Checker) -> Scene:
     """``s`` checked like a file's content and rebuilt (the body of :meth:`Scene.replace`)."""
     name = c.string(s.name, "name")
     description = c.string(s.description, "description")
@@ -361,7 +361,7 @@ def _rechecked(s: Scene, c: Checker) -> Scene:
 def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
     """``s`` with only its ``changed`` values re-checked (the base and geometry unchanged).
 
-    The same checks :func:`_rechecked` runs for those values, so the same scene; the wall
+    The same checks :func:`rechecked` runs for those values, so the same scene; the wall
     segments, poles and gate are kept, the walls given their primitive's (checked) field.
     """
     new: dict[str, Any] = {"path": None, "source_hash": ""}
