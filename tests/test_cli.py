@@ -22,6 +22,7 @@ from agents.heuristic_search import load_result
 REPO = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 BUDGET = 25
+ZERO_WEIGHTS = "dof=0,coar=0,joint_displacement=0,manipulability=0,steps=0"
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -172,6 +173,9 @@ def test_export_csv_and_md(
         (["search", "example1", "--budget", "0"], "--budget"),
         (["select", "DB", "--weights", "foo=1"], "foo=1"),
         (["select", "DB", "--weights", "dof=x"], "dof"),
+        (["select", "DB", "--weights", "dof=-1"], "weight 'dof' is -1.0: weights must be >= 0"),
+        (["search", "example1", "--weights", "coar=-0.5", "--budget", "2"], "must be >= 0"),
+        (["export", "DB", "--weights", ZERO_WEIGHTS], "all weights are 0"),
         (["export", "DB", "--format", "xml"], "--format"),
         (["nosuchcommand"], "nosuchcommand"),
         ([], "command"),

@@ -137,6 +137,8 @@ def test_bad_tables_raise(mutate, match):
         ({"speed": 1.0}, "unknown weight 'speed'"),
         ({"coar": float("nan")}, "weight 'coar' is nan"),
         ({"steps": float("inf")}, "weight 'steps' is inf"),
+        ({"dof": -1.0}, "weight 'dof' is -1.0: weights must be >= 0"),
+        (dict.fromkeys(SCORE_COLUMNS, 0.0), "all weights are 0"),
     ],
 )
 def test_bad_weights_raise(weights, match):

@@ -44,6 +44,9 @@ __all__ = [
 DEFAULT_DB = "armbox-results.sqlite"
 """The results database ``armbox search`` writes unless ``--db`` is given."""
 
+WEIGHTS_HELP = "eq. (25) weights k >= 0, not all 0, e.g. dof=2,coar=1 (missing ones are 1)"
+"""The ``--weights`` help of search, select and export."""
+
 Subparsers = Any
 """argparse's subparsers action (its class is private to argparse)."""
 
@@ -236,7 +239,7 @@ def add_commands(sub: Subparsers) -> None:
     s.add_argument("--address", help="Ray cluster address (default: a local Ray)")
     s.add_argument("--db", default=DEFAULT_DB, help=f"results database (default {DEFAULT_DB})")
     s.add_argument("--resume", action="store_true", help="continue an interrupted search")
-    s.add_argument("--weights", type=weights_arg, help="eq. (25) weights, e.g. dof=2,coar=1")
+    s.add_argument("--weights", type=weights_arg, help=WEIGHTS_HELP)
     s.add_argument("--top", type=positive_int, default=10, help="rows of the summary table")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_search)
@@ -248,7 +251,7 @@ def add_commands(sub: Subparsers) -> None:
         s = sub.add_parser(name, help=helptext)
         s.add_argument("db", help="results database")
         s.add_argument("--run", type=positive_int, help="run id (default: the latest)")
-        s.add_argument("--weights", type=weights_arg, help="eq. (25) weights, e.g. dof=2,coar=1")
+        s.add_argument("--weights", type=weights_arg, help=WEIGHTS_HELP)
         s.add_argument("--top", type=positive_int, help="keep the best K designs")
         if name == "export":
             s.add_argument("--format", choices=("md", "csv"), default="md")

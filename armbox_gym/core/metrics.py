@@ -88,9 +88,13 @@ def score_weights(weights: Mapping[str, float] | None = None) -> dict[str, float
     """The k's of eq. (25) by column name, checked; missing ones are 1.
 
     The one check of eq. (25) weights, used by the score, the design env and the command line.
+    Weights are finite and >= 0 (eq. 25 adds ``k * measure`` for the measures to minimise and
+    subtracts it for manipulability; a negative k would turn a cost into a reward), and at least
+    one is > 0 (with all k = 0 every design scores P = 0 and the ranking means nothing).
 
     Raises:
-        ValueError: for an unknown name or a non-finite value, naming it.
+        ValueError: for an unknown name or a non-finite or negative value, naming it, or for
+            weights that are all 0.
 
     >>> score_weights({"dof": 2})["dof"], score_weights()["coar"]
     (2.0, 1.0)
@@ -105,6 +109,13 @@ def score_weights(weights: Mapping[str, float] | None = None) -> dict[str, float
             raise ValueError(f"weight {key!r} is {value!r}: weights are numbers") from None
         if not np.isfinite(w[key]):
             raise ValueError(f"weight {key!r} is {value}: weights must be finite")
+        if w[key] < 0:
+            raise ValueError(f"weight {key!r} is {value}: weights must be >= 0")
+    if not any(w.values()):
+        raise ValueError(
+            f"all weights are 0: at least one of {list(SCORE_COLUMNS)} must be > 0 "
+            "(with all 0 every design scores P = 0)"
+        )
     return w
 
 
