@@ -22,6 +22,10 @@ from agents.heuristic_search import load_result
 REPO = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 BUDGET = 25
+DESIGN_ERROR = (
+    "--design: expected link lengths in cm separated by commas or spaces, like 100,110,75,60,50; "
+    "got '100;110'"
+)
 ZERO_WEIGHTS = "dof=0,coar=0,joint_displacement=0,manipulability=0,steps=0"
 
 
@@ -77,6 +81,29 @@ def test_show_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     assert code == 0, err
     assert "success" in out
     assert png.read_bytes()[:8] == PNG_MAGIC
+
+
+@pytest.mark.parametrize(
+    "text",
+    ["100 110 75 60 50", "100, 110, 75, 60, 50", "100,110 75,  60 ,50", " 100,110,75,60,50,"],
+)
+def test_design_takes_commas_or_spaces(text: str) -> None:
+    """``--design "100 100 80 70 50"`` is five links, not one of 100100807050 cm."""
+    from agents.cli import build_parser
+
+    args = build_parser().parse_args(["show", "example1", "--design", text])
+    assert args.design == (100.0, 110.0, 75.0, 60.0, 50.0)
+
+
+def test_show_with_a_space_separated_design(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    png = tmp_path / "tmp.png"
+    code, out, err = run(
+        capsys, "show", "example1", "--design", "100 110 85 50 50", "--out", str(png)
+    )
+    assert code == 0, err
+    assert "(100.0, 110.0, 85.0, 50.0, 50.0)" in out
 
 
 def test_search_prints_a_table_and_writes_outputs(
@@ -164,6 +191,9 @@ def test_export_csv_and_md(
         (["show", "nosuchscene"], "nosuchscene"),
         (["search", "nosuchscene", "--budget", "2"], "nosuchscene"),
         (["show", "example1", "--design", "1,x"], "design"),
+        (["show", "example1", "--design", "100;110"], DESIGN_ERROR),
+        (["show", "example1", "--design", ""], "expected link lengths in cm"),
+        (["search", "example1", "--design", "100/110", "--budget", "2"], "commas or spaces"),
         (["show", "example1", "--design", "100,-110,75,60,50"], ">= 0"),
         (["show", "example1", "--design", "100,nan,75,60,50"], "finite"),
         (["show", "example1", "--design", "100,110,75"], "5 links"),

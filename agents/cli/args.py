@@ -9,6 +9,7 @@ status 2 (:class:`CliError`). Argument types check through the library's own che
 from __future__ import annotations
 
 import argparse
+import re
 from collections.abc import Callable
 from typing import NoReturn
 
@@ -18,6 +19,7 @@ from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene, SceneError
 
 __all__ = [
+    "DESIGN_FORMAT",
     "CliError",
     "Parser",
     "check_design",
@@ -54,22 +56,38 @@ def one_line(exc: BaseException) -> str:
     return " ".join(str(exc).split())
 
 
+DESIGN_FORMAT = "link lengths in cm separated by commas or spaces, like 100,110,75,60,50"
+"""What ``--design`` takes (its help and its error message say the same)."""
+
+
 def design_arg(text: str) -> tuple[float, ...]:
-    """Parse ``"100,110,75,60,50"`` (cm) into a design, checked by ``validate_lengths``."""
+    """Parse a design, checked by ``validate_lengths``: lengths in cm, commas and/or spaces.
+
+    ``"100,110,75"``, ``"100 110 75"`` and ``"100, 110, 75"`` are the same design; anything
+    that is not numbers between commas or spaces is refused with the expected format.
+
+    >>> design_arg("100, 110 75")
+    (100.0, 110.0, 75.0)
+    """
+    values: list[float] = []
+    for token in re.split(r"[\s,]+", text.strip()):
+        if token == "":
+            continue  # leading/trailing separators
+        try:
+            values.append(float(token))
+        except ValueError:
+            values = []
+            break
+    if not values:
+        raise argparse.ArgumentTypeError(f"expected {DESIGN_FORMAT}; got {text!r}")
+    design = tuple(values)
     try:
-        values = tuple(float(v) for v in text.replace(" ", "").split(",") if v != "")
-    except ValueError:
-        raise argparse.ArgumentTypeError(
-            f"design must be comma-separated link lengths in cm, e.g. 100,110,75,60,50; "
-            f"got {text!r}"
-        ) from None
-    try:
-        validate_lengths(values, name="design")
+        validate_lengths(design, name="design")
     except ValueError as exc:
         raise argparse.ArgumentTypeError(
             f"{exc}; a design's lengths must be finite and >= 0 cm, at least one non-zero"
         ) from None
-    return values
+    return design
 
 
 def weights_arg(text: str) -> dict[str, float]:

@@ -14,6 +14,7 @@ from typing import Any
 
 from agents.backends import make_backend
 from agents.cli.args import (
+    DESIGN_FORMAT,
     CliError,
     check_design,
     design_arg,
@@ -220,14 +221,16 @@ def add_commands(sub: Subparsers) -> None:
 
     s = sub.add_parser("show", help="evaluate one design and draw its test trajectory")
     s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help="link lengths in cm, e.g. 100,110,75,60,50")
+    s.add_argument("--design", type=design_arg, help=f"{DESIGN_FORMAT} (default: the scene's)")
     s.add_argument("--out", help="PNG to write (default SCENE.png)")
     s.set_defaults(func=cmd_show)
 
     defaults = SearchSettings()
     s = sub.add_parser("search", help="the paper's heuristic design search")
     s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help="initial design, cm (default: the scene's)")
+    s.add_argument(
+        "--design", type=design_arg, help=f"initial design: {DESIGN_FORMAT} (default: the scene's)"
+    )
     s.add_argument("--step", type=float, default=defaults.step, help="cm moved per permutation")
     s.add_argument(
         "--min-length", type=float, default=defaults.min_length, help="shortest link, cm (0: DOF)"
@@ -263,7 +266,7 @@ def add_commands(sub: Subparsers) -> None:
         help="tune the repelling fields for the initial design (exit 1 if no setting works)",
     )
     s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help="design to calibrate for, cm")
+    s.add_argument("--design", type=design_arg, help=f"design to calibrate for: {DESIGN_FORMAT}")
     s.add_argument(
         "--out", help="scene file to write, never the input file (default SCENE-calibrated.toml)"
     )
