@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -283,14 +284,20 @@ def test_calibrate_grid_flags(capsys: pytest.CaptureFixture[str], tmp_path: Path
 # --------------------------------------------------------------------------- as a program
 
 
-def test_subprocess_end_to_end(tmp_path: Path) -> None:
-    """``python -m agents.cli`` (what the ``armbox`` script runs): search, export, error."""
+def program() -> tuple[list[str], dict[str, str]]:
+    """The ``armbox`` console script (or ``python -m agents.cli``) and its environment."""
     script = shutil.which("armbox", path=str(Path(sys.executable).parent))
     prog = [script] if script else [sys.executable, "-m", "agents.cli"]
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
     }
+    return prog, env
+
+
+def test_subprocess_end_to_end(tmp_path: Path) -> None:
+    """``python -m agents.cli`` (what the ``armbox`` script runs): search, export, error."""
+    prog, env = program()
 
     def armbox(*argv: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
@@ -311,6 +318,42 @@ def test_subprocess_end_to_end(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert len(done.stderr.splitlines()) == 1
     assert done.stderr.startswith("armbox: error:")
+
+
+@pytest.mark.parametrize(
+    "argv", [["scenes"], ["show", "example1", "--out", "x.png"]], ids=["scenes", "show"]
+)
+def test_closed_pipe_ends_quietly(tmp_path: Path, argv: list[str]) -> None:
+    """The reader of stdout is gone before the first write: status 141, nothing on stderr."""
+    prog, env = program()
+    proc = subprocess.Popen(
+        [*prog, *argv], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert proc.stdout is not None
+    assert proc.stderr is not None
+    proc.stdout.close()  # long before the program has imported numpy, let alone printed
+    err = proc.stderr.read().decode()
+    code = proc.wait(timeout=240)
+    assert "Traceback" not in err, err
+    assert "BrokenPipeError" not in err, err
+    assert err == ""
+    assert code == 141
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+@pytest.mark.parametrize("command", ["scenes", "show example1 --out x.png"])
+def test_piped_into_head(tmp_path: Path, command: str) -> None:
+    """``armbox scenes | head -1`` prints one line and no ``BrokenPipeError`` traceback."""
+    prog, env = program()
+    # Unbuffered, each line is written as printed: the later ones meet the closed pipe.
+    env["PYTHONUNBUFFERED"] = "1"
+    line = f"{shlex.join(prog)} {command} | head -1"
+    done = subprocess.run(
+        ["bash", "-c", line], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    assert len(done.stdout.splitlines()) == 1
 
 
 # --------------------------------------------------------------------------- RL agents
