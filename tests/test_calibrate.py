@@ -98,6 +98,35 @@ def test_nothing_succeeding_is_reported(example1, tmp_path):
     assert "no setting succeeded" in (tmp_path / "none.toml.report.txt").read_text()
 
 
+def test_the_report_says_where_the_failing_settings_failed(example1, tmp_path):
+    through_wall = example1.replace(initial_angles=np.radians([-30.0, 0.0, 150.0, 60.0, 60.0]))
+    out = tmp_path / "none.toml"
+    res = calibrate(through_wall, strengths=(0.3, 0.5, 0.8), exponents=(1.0,), out=out)
+    assert res.outcome_counts() == {Outcome.CRASH: 3}
+    common = res.common_failure()
+    assert common is not None
+    outcome, message, n, (first, last) = common
+    assert (outcome, n) == (Outcome.CRASH, 3)
+    assert message == res.rows[0].message
+    assert first == min(r.steps for r in res.rows)
+    assert last == max(r.steps for r in res.rows)
+    summary = res.failure_summary()
+    assert summary.startswith("outcomes: 3 crash; most common failure: crash at step")
+    assert f"{message!r} (3 of 3 settings)" in summary
+    report = (tmp_path / "none.toml.report.txt").read_text()
+    assert summary in report
+    assert all(r.message in report for r in res.rows)  # each setting's message in the table
+
+
+def test_a_success_has_no_common_failure(result):
+    if all(r.succeeded for r in result.rows):
+        assert result.common_failure() is None
+    counts = result.outcome_counts()
+    assert sum(counts.values()) == len(result.rows)
+    assert list(counts.values()) == sorted(counts.values(), reverse=True)
+    assert result.failure_summary().startswith("outcomes: ")
+
+
 def test_invalid_grids_are_rejected(example1):
     with pytest.raises(ValueError, match="angles"):
         calibrate(example1, strengths=(0.3,), angles=(30.0,))

@@ -281,6 +281,36 @@ def test_calibrate_grid_flags(capsys: pytest.CaptureFixture[str], tmp_path: Path
     assert_one_line_error(code, err, "angles")
 
 
+def test_calibrate_with_no_working_setting(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Exit 1, no scene file, the report printed and saved, one stderr line naming both."""
+    out_toml = tmp_path / "tuned.toml"
+    argv = ["calibrate", "example1", "--design", "200,200,200,200,200", "--strengths", "0.3"]
+    code, out, err = run(capsys, *argv, "--exponents", "1", "--out", str(out_toml), "--quiet")
+    assert code == 1, err
+    assert not out_toml.exists()
+    report = tmp_path / "tuned.toml.report.txt"
+    assert "no setting succeeded" in out
+    assert "outcomes: 1 minor_hit; most common failure: minor_hit at step" in out
+    assert "outcomes: 1 minor_hit" in report.read_text()
+    (line,) = err.splitlines()
+    assert line.startswith("armbox: error: no field setting made the design succeed")
+    assert f"{out_toml} was not written" in line
+    assert str(report) in line
+
+
+def test_calibrate_names_what_it_wrote(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out_toml = tmp_path / "tuned.toml"
+    argv = ["calibrate", "figure7", "--strengths", "0.3", "--exponents", "1", "--quiet"]
+    code, out, err = run(capsys, *argv, "--out", str(out_toml))
+    assert code == 0, err
+    assert f"scene: {out_toml}" in out
+    assert f"report: {out_toml}.report.txt" in out
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path / "nodir" / "t.toml"))
+    assert_one_line_error(code, err, "nodir")
+
+
 # --------------------------------------------------------------------------- as a program
 
 

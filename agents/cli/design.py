@@ -19,6 +19,7 @@ from agents.cli.args import (
     check_design,
     design_arg,
     load_scene_arg,
+    one_line,
     positive_int,
     weights_arg,
 )
@@ -182,10 +183,20 @@ def cmd_export(args: argparse.Namespace) -> int:
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    """Search field settings for a design; write a tuned copy of the scene; exit 1 if none works."""
+    """Search field settings for a design; write a tuned copy of the scene and its report.
+
+    The report (everything tried, the outcome counts and where the failing settings failed) is
+    printed and saved beside the scene as ``OUT.report.txt``. When no setting makes the design
+    succeed, ``OUT`` is not written, one ``armbox: error:`` line on stderr says so and names
+    the report, and the exit status is 1.
+    """
     scene = load_scene_arg(args.scene)
     design = check_design(scene, args.design)
-    out = args.out or f"{scene.name}-calibrated.toml"
+    out = Path(args.out or f"{scene.name}-calibrated.toml")
+    report = Path(f"{out}.report.txt")
+    if not out.parent.is_dir():
+        raise CliError(f"--out: folder {out.parent} does not exist")
+    existed = out.exists()
     try:
         result = calibrate(
             scene,
@@ -199,8 +210,19 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(f"cannot write {out} or {report}: {one_line(exc)}") from None
     print(result.report(), end="")
-    return 0 if result.succeeded else 1
+    if result.succeeded:
+        print(f"scene: {out}\nreport: {report}")
+        return 0
+    kept = " (the file already there is unchanged)" if existed else ""
+    print(
+        f"armbox: error: no field setting made the design succeed, so {out} was not "
+        f"written{kept}; the report is in {report}",
+        file=sys.stderr,
+    )
+    return 1
 
 
 def _calibrate_default(name: str) -> list[float] | None:

@@ -26,6 +26,7 @@ import dataclasses
 import itertools
 import math
 import sys
+from collections import Counter
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -87,7 +88,8 @@ class CalibrationResult:
         scene: the best scene (lowest COAR among successes), or None if nothing succeeded.
         evaluation: the design's evaluation in the best scene, or None.
         best: index of the best row in ``rows``, or None.
-        rows: every grid point tried, in grid order.
+        rows: every grid point tried, in grid order (:meth:`failure_summary` says where the
+            failing ones failed).
         design: the design calibrated for.
         source: the name of the scene calibrated.
         message: a one-line summary (says clearly when nothing succeeded).
@@ -107,18 +109,64 @@ class CalibrationResult:
         """The best row, or None if nothing succeeded."""
         return None if self.best is None else self.rows[self.best]
 
+    def outcome_counts(self) -> dict[Outcome, int]:
+        """How many grid points ended in each outcome, most frequent first (ties: enum order)."""
+        counts = Counter(r.outcome for r in self.rows)
+        order = list(Outcome)
+        return dict(sorted(counts.items(), key=lambda kv: (-kv[1], order.index(kv[0]))))
+
+    def common_failure(self) -> tuple[Outcome, str, int, tuple[int, int]] | None:
+        """Where most failing grid points failed: the most frequent (outcome, message).
+
+        Returns:
+            (outcome, message, how many grid points, (first, last) step they stopped at), or
+            None if every grid point succeeded. Ties go to the first in grid order.
+        """
+        failed = [r for r in self.rows if not r.succeeded]
+        if not failed:
+            return None
+        groups = Counter((r.outcome, r.message) for r in failed)
+        (outcome, message), n = max(groups.items(), key=lambda kv: kv[1])  # first max wins
+        steps = [r.steps for r in failed if (r.outcome, r.message) == (outcome, message)]
+        return outcome, message, n, (min(steps), max(steps))
+
+    def failure_summary(self) -> str:
+        """One line: the outcome counts and the most common failure (its step and message).
+
+        >>> from armbox_gym.core.types import Outcome
+        >>> row = CalibrationRow(0.3, None, None, 1.0, Outcome.CRASH, math.nan, 14, "hit")
+        >>> ok = dataclasses.replace(row, outcome=Outcome.SUCCESS, coar=0.3, steps=90)
+        >>> res = CalibrationResult(False, None, None, None, (row, row, ok), (1.0,), "s", "")
+        >>> print(res.failure_summary())
+        outcomes: 2 crash, 1 success; most common failure: crash at step 14, 'hit' (2 of 3 settings)
+        """
+        counts = ", ".join(f"{n} {o.value}" for o, n in self.outcome_counts().items())
+        common = self.common_failure()
+        if common is None:
+            return f"outcomes: {counts}"
+        outcome, message, n, (first, last) = common
+        at = f"step {first}" if first == last else f"steps {first}-{last}"
+        return (
+            f"outcomes: {counts}; most common failure: {outcome.value} at {at}, {message!r} "
+            f"({n} of {len(self.rows)} settings)"
+        )
+
     def report(self) -> str:
-        """A short human-readable report: the summary and the table of everything tried."""
+        """A short human-readable report: the summary, where it failed, everything tried."""
         lines = [
             f"calibration of scene {self.source!r}, design {list(self.design)}",
             self.message,
+            self.failure_summary(),
             "",
-            f"{'':2}{'settings':<52} {'outcome':<12} {'COAR':>7} {'S02':>5}",
+            f"{'':2}{'settings':<52} {'outcome':<12} {'COAR':>7} {'S02':>5}  message",
         ]
         for i, r in enumerate(self.rows):
             mark = "* " if i == self.best else "  "
             coar = format_measure(r.coar, 3)
-            lines.append(f"{mark}{r.settings():<52} {r.outcome.value:<12} {coar:>7} {r.steps:>5}")
+            lines.append(
+                f"{mark}{r.settings():<52} {r.outcome.value:<12} {coar:>7} {r.steps:>5}  "
+                f"{r.message}"
+            )
         return "\n".join(lines) + "\n"
 
 
@@ -187,7 +235,9 @@ def calibrate(
             not hold the target, or None to keep the scene's.
         exponents: exponents E to try (> 0), or None to keep the scene's.
         out: if given, write the best scene's TOML there (with a header comment) and the
-            report next to it (``<out>.report.txt``). Never the input scene's own file.
+            report next to it (``<out>.report.txt``). Never the input scene's own file. When
+            nothing succeeds the scene is not written (a file already at ``out`` is left as
+            it was) but the report is.
         progress: print each grid point's result to stderr as it is tried.
 
     Returns:
