@@ -159,8 +159,10 @@ def test_select_reranks(capsys: pytest.CaptureFixture[str], searched: Path) -> N
     # dof=2 adds one DOF/DOF_max (= 1 for 5-DOF designs) to every P of the default weights
     code, default, _ = run(capsys, "select", str(db), "--top", "3")
     assert code == 0
-    p_default = [float(line.rsplit("|", 2)[1]) for line in default.splitlines()[2:5]]
-    p_dof2 = [float(line.rsplit("|", 2)[1]) for line in out.splitlines()[2:5]]
+    # the table starts after select's header line naming the run and a blank line
+    assert default.splitlines()[0].startswith("run 1 · example1 · ")
+    p_default = [float(line.rsplit("|", 2)[1]) for line in default.splitlines()[4:7]]
+    p_dof2 = [float(line.rsplit("|", 2)[1]) for line in out.splitlines()[4:7]]
     assert p_dof2 == pytest.approx([p + 1 for p in p_default], abs=0.011)
 
 

@@ -9,6 +9,7 @@ import argparse
 import inspect
 import os
 import sys
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
@@ -24,6 +25,7 @@ from agents.cli.args import (
     weights_arg,
 )
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
+from agents.search.runs import describe_runs, stored_runs
 from agents.store import StoreError
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
@@ -97,6 +99,7 @@ def cmd_search(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    _announce_run(args.db, scene.name, args.resume)
     try:
         backend = make_backend(args.backend, workers=args.workers, address=args.address)
     except (ImportError, ValueError) as exc:
@@ -117,12 +120,42 @@ def cmd_search(args: argparse.Namespace) -> int:
     ok = len(result.successes())
     print(
         f"\n{scene.name}: {len(result.records)} designs tested, {ok} succeeded, "
-        f"{len(result.minor_hits())} minor hits ({result.stop_reason}); results in {args.db}"
+        f"{len(result.minor_hits())} minor hits ({result.stop_reason}); "
+        f"results in run {result.run_id} of {args.db}"
     )
     if ok:
         print(result.to_markdown(weights=args.weights, top=args.top), end="")
         _write_outputs(scene, result, args)
     return 0
+
+
+def _announce_run(db: str, scene: str, resume: bool) -> None:
+    """Refuse a ``--resume`` with nothing to resume; say so when a search joins other runs.
+
+    Raises:
+        CliError: for ``--resume`` without the database or without a run of ``scene`` in it,
+            or for a file that is not an armbox results database.
+    """
+    try:
+        runs = stored_runs(db)
+    except StoreError as exc:
+        raise CliError(str(exc)) from None
+    if resume:
+        if not Path(db).exists():
+            raise CliError(
+                f"--resume: no results database at {db}; drop --resume to start a new search"
+            )
+        if not any(r.scene == scene for r in runs):
+            raise CliError(
+                f"--resume: {db} has no run of scene {scene!r} to resume (it holds "
+                f"{describe_runs(runs)}); drop --resume to start a new run"
+            )
+    elif runs:
+        print(
+            f"armbox: adding run {max(r.id for r in runs) + 1} to {db}, which already holds "
+            f"{describe_runs(runs)}; `armbox select {db} --run N` picks one",
+            file=sys.stderr,
+        )
 
 
 def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace) -> None:
@@ -149,35 +182,89 @@ def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace)
     print(f"gallery: {gallery}")
 
 
-def _open_result(args: argparse.Namespace) -> SearchResult:
+def _when(iso: str) -> str:
+    """A stored ISO 8601 UTC time as ``2024-05-01 10:00 UTC``."""
+    try:
+        return datetime.fromisoformat(iso).strftime("%Y-%m-%d %H:%M UTC")
+    except ValueError:
+        return iso
+
+
+def _took(start: str, end: str) -> str:
+    """The time between two stored ISO 8601 times: ``"40 s"``, ``"18 min"``, ``"2 h 5 min"``."""
+    try:
+        seconds = (datetime.fromisoformat(end) - datetime.fromisoformat(start)).total_seconds()
+    except ValueError:
+        return "?"
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    minutes = round(seconds / 60)
+    return f"{minutes} min" if minutes < 60 else f"{minutes // 60} h {minutes % 60} min"
+
+
+def _open_result(args: argparse.Namespace) -> tuple[SearchResult, str, str]:
+    """The run ``select`` and ``export`` show (``--run`` or the latest), named.
+
+    Returns:
+        (the run's result, a line naming it: id, scene, designs, start, duration, and a hint
+        naming the other runs in the file, or "" when it holds only this one).
+    """
     if not Path(args.db).exists():
         raise CliError(f"no results database at {args.db}")
     try:
-        return load_result(args.db, args.run)
+        runs = stored_runs(args.db)
+        if args.run is not None and all(r.id != args.run for r in runs):
+            raise CliError(f"{args.db} has no run {args.run}; it holds {describe_runs(runs)}")
+        result = load_result(args.db, args.run)
     except (StoreError, ValueError, LookupError) as exc:
         raise CliError(str(exc)) from None
+    info = next(r for r in runs if r.id == result.run_id)
+    ended = (
+        f"finished in {_took(info.created, info.finished)}"
+        if info.finished
+        else "not finished (--resume continues it)"
+    )
+    header = (
+        f"run {info.id} · {info.scene} · {len(result.records):,} designs "
+        f"({len(result.successes()):,} succeeded) · started {_when(info.created)} · {ended}"
+    )
+    others = ""
+    if len(runs) > 1:
+        which = "the latest" if args.run is None else "one"
+        others = f"{which} of {describe_runs(runs)}; --run N picks another"
+    return result, header, others
 
 
 def cmd_select(args: argparse.Namespace) -> int:
-    """Re-rank a search's successful designs with eq. (25)."""
-    result = _open_result(args)
+    """Re-rank a search's successful designs with eq. (25), under a line naming the run."""
+    result, header, others = _open_result(args)
     if not result.successes():
-        raise CliError(f"run {result.run_id} in {args.db} has no successful design")
+        raise CliError(
+            f"run {result.run_id} ({result.scene}) in {args.db} has no successful design to "
+            "rank" + (f"; it is {others}" if others else "")
+        )
+    print(header + (f" · {others}" if others else "") + "\n")
     print(result.to_markdown(weights=args.weights, top=args.top), end="")
     return 0
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """Write a search's table as Markdown or CSV (stdout or --out)."""
-    result = _open_result(args)
+    """Write a search's table as Markdown or CSV (stdout or --out); the run is named on stderr.
+
+    The table itself stays clean for files and pipes: the line naming the run goes to stderr
+    when the table goes to stdout, and into the ``wrote`` line with ``--out``.
+    """
+    result, header, others = _open_result(args)
+    header += f" · {others}" if others else ""
     if args.format == "md":
         text = result.to_markdown(weights=args.weights, top=args.top)
     else:
         text = result.to_csv(None, weights=args.weights, top=args.top)
     if args.out:
         Path(args.out).write_text(text)
-        print(f"wrote {args.out}")
+        print(f"wrote {args.out}: {header}")
     else:
+        print(header, file=sys.stderr)
         sys.stdout.write(text)
     return 0
 

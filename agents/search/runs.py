@@ -16,9 +16,9 @@ from pathlib import Path
 from agents.permutations import normalize
 from agents.search.result import SearchResult
 from agents.search.settings import SearchSettings, identity_keys, run_settings_json
-from agents.store import ResultStore, StoreError, canonical_json
+from agents.store import ResultStore, RunInfo, StoreError, canonical_json
 
-__all__ = ["load_result", "opened_store", "start_run"]
+__all__ = ["describe_runs", "id_ranges", "load_result", "opened_store", "start_run", "stored_runs"]
 
 
 @contextlib.contextmanager
@@ -102,3 +102,55 @@ def load_result(db_path: str | Path, run_id: int | None = None) -> SearchResult:
             stop_reason=None,
             store_path=str(db_path),
         )
+
+
+def stored_runs(db_path: str | Path) -> list[RunInfo]:
+    """The runs already in a results database, oldest first; [] if the file does not exist.
+
+    A missing or empty file is not created.
+
+    Raises:
+        StoreError: if the file is not an armbox results database (it is left untouched).
+    """
+    path = Path(db_path)
+    if not path.exists() or (path.is_file() and path.stat().st_size == 0):
+        return []
+    with ResultStore(path) as db:
+        return db.runs()
+
+
+def id_ranges(ids: Sequence[int]) -> str:
+    """Run ids as ranges: ``[1, 2, 3, 5]`` -> ``"1-3, 5"``.
+
+    >>> id_ranges([1, 2, 3, 5]), id_ranges([4])
+    ('1-3, 5', '4')
+    """
+    ordered = sorted(set(ids))
+    parts: list[str] = []
+    i = 0
+    while i < len(ordered):
+        j = i
+        while j + 1 < len(ordered) and ordered[j + 1] == ordered[j] + 1:
+            j += 1
+        parts.append(str(ordered[i]) if i == j else f"{ordered[i]}-{ordered[j]}")
+        i = j + 1
+    return ", ".join(parts)
+
+
+def describe_runs(runs: Sequence[RunInfo]) -> str:
+    """What a store holds, for messages: ``"runs 1-2 (example1)"``, or per scene if several.
+
+    >>> r = [RunInfo(i, s, "", "{}", "0", "", None) for i, s in [(1, "a"), (2, "a"), (3, "b")]]
+    >>> describe_runs(r[:2]), describe_runs(r)
+    ('runs 1-2 (a)', 'runs 1-3 (a: 1-2, b: 3)')
+    """
+    if not runs:
+        return "no runs"
+    ids = [r.id for r in runs]
+    head = f"run {ids[0]}" if len(ids) == 1 else f"runs {id_ranges(ids)}"
+    scenes: dict[str, list[int]] = {}
+    for r in runs:
+        scenes.setdefault(r.scene, []).append(r.id)
+    if len(scenes) == 1:
+        return f"{head} ({next(iter(scenes))})"
+    return f"{head} (" + ", ".join(f"{s}: {id_ranges(v)}" for s, v in scenes.items()) + ")"
