@@ -5,11 +5,12 @@ select, export, calibrate) and :mod:`agents.cli.rl` (train, evaluate; the ``rl``
 The library never imports this package.
 
 Every error a user can cause (unknown scene, malformed design, bad weights, missing database,
-bad agent config, missing extra) prints one clear line on stderr and exits with status 2; an
-interrupted search exits 130; ``calibrate`` exits 1 when no field setting makes the design
-succeed. Output piped into a reader that stops early (``armbox scenes | head -1``) ends the
-command quietly with status 141 (128 + SIGPIPE, what the shell reports for a program killed by
-a closed pipe), with no traceback. Torch and SB3 are imported only by ``train`` and
+nothing to resume, bad agent config, missing extra) prints one clear line on stderr and exits
+with status 2; an interrupted search exits 130; ``calibrate`` exits 1, with one
+``armbox: error:`` line naming its report, when no field setting makes the design succeed.
+Output piped into a reader that stops early (``armbox scenes | head -1``) ends the command
+quietly with status 141 (128 + SIGPIPE, what the shell reports for a program killed by a
+closed pipe), with no traceback. Torch and SB3 are imported only by ``train`` and
 ``evaluate``.
 """
 
