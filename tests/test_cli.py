@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import io
 import os
+import shlex
 import shutil
 import subprocess
 import sys
@@ -22,6 +23,11 @@ from agents.heuristic_search import load_result
 REPO = Path(__file__).resolve().parents[1]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 BUDGET = 25
+DESIGN_ERROR = (
+    "--design: expected link lengths in cm separated by commas or spaces, like 100,110,75,60,50; "
+    "got '100;110'"
+)
+ZERO_WEIGHTS = "dof=0,coar=0,joint_displacement=0,manipulability=0,steps=0"
 
 
 def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
@@ -78,6 +84,29 @@ def test_show_writes_a_png(capsys: pytest.CaptureFixture[str], tmp_path: Path) -
     assert png.read_bytes()[:8] == PNG_MAGIC
 
 
+@pytest.mark.parametrize(
+    "text",
+    ["100 110 75 60 50", "100, 110, 75, 60, 50", "100,110 75,  60 ,50", " 100,110,75,60,50,"],
+)
+def test_design_takes_commas_or_spaces(text: str) -> None:
+    """``--design "100 100 80 70 50"`` is five links, not one of 100100807050 cm."""
+    from agents.cli import build_parser
+
+    args = build_parser().parse_args(["show", "example1", "--design", text])
+    assert args.design == (100.0, 110.0, 75.0, 60.0, 50.0)
+
+
+def test_show_with_a_space_separated_design(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    png = tmp_path / "tmp.png"
+    code, out, err = run(
+        capsys, "show", "example1", "--design", "100 110 85 50 50", "--out", str(png)
+    )
+    assert code == 0, err
+    assert "(100.0, 110.0, 85.0, 50.0, 50.0)" in out
+
+
 def test_search_prints_a_table_and_writes_outputs(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
@@ -130,8 +159,10 @@ def test_select_reranks(capsys: pytest.CaptureFixture[str], searched: Path) -> N
     # dof=2 adds one DOF/DOF_max (= 1 for 5-DOF designs) to every P of the default weights
     code, default, _ = run(capsys, "select", str(db), "--top", "3")
     assert code == 0
-    p_default = [float(line.rsplit("|", 2)[1]) for line in default.splitlines()[2:5]]
-    p_dof2 = [float(line.rsplit("|", 2)[1]) for line in out.splitlines()[2:5]]
+    # the table starts after select's header line naming the run and a blank line
+    assert default.splitlines()[0].startswith("run 1 · example1 · ")
+    p_default = [float(line.rsplit("|", 2)[1]) for line in default.splitlines()[4:7]]
+    p_dof2 = [float(line.rsplit("|", 2)[1]) for line in out.splitlines()[4:7]]
     assert p_dof2 == pytest.approx([p + 1 for p in p_default], abs=0.011)
 
 
@@ -163,6 +194,9 @@ def test_export_csv_and_md(
         (["show", "nosuchscene"], "nosuchscene"),
         (["search", "nosuchscene", "--budget", "2"], "nosuchscene"),
         (["show", "example1", "--design", "1,x"], "design"),
+        (["show", "example1", "--design", "100;110"], DESIGN_ERROR),
+        (["show", "example1", "--design", ""], "expected link lengths in cm"),
+        (["search", "example1", "--design", "100/110", "--budget", "2"], "commas or spaces"),
         (["show", "example1", "--design", "100,-110,75,60,50"], ">= 0"),
         (["show", "example1", "--design", "100,nan,75,60,50"], "finite"),
         (["show", "example1", "--design", "100,110,75"], "5 links"),
@@ -172,6 +206,9 @@ def test_export_csv_and_md(
         (["search", "example1", "--budget", "0"], "--budget"),
         (["select", "DB", "--weights", "foo=1"], "foo=1"),
         (["select", "DB", "--weights", "dof=x"], "dof"),
+        (["select", "DB", "--weights", "dof=-1"], "weight 'dof' is -1.0: weights must be >= 0"),
+        (["search", "example1", "--weights", "coar=-0.5", "--budget", "2"], "must be >= 0"),
+        (["export", "DB", "--weights", ZERO_WEIGHTS], "all weights are 0"),
         (["export", "DB", "--format", "xml"], "--format"),
         (["nosuchcommand"], "nosuchcommand"),
         ([], "command"),
@@ -246,17 +283,53 @@ def test_calibrate_grid_flags(capsys: pytest.CaptureFixture[str], tmp_path: Path
     assert_one_line_error(code, err, "angles")
 
 
+def test_calibrate_with_no_working_setting(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """Exit 1, no scene file, the report printed and saved, one stderr line naming both."""
+    out_toml = tmp_path / "tuned.toml"
+    argv = ["calibrate", "example1", "--design", "200,200,200,200,200", "--strengths", "0.3"]
+    code, out, err = run(capsys, *argv, "--exponents", "1", "--out", str(out_toml), "--quiet")
+    assert code == 1, err
+    assert not out_toml.exists()
+    report = tmp_path / "tuned.toml.report.txt"
+    assert "no setting succeeded" in out
+    assert "outcomes: 1 minor_hit; most common failure: minor_hit at step" in out
+    assert "outcomes: 1 minor_hit" in report.read_text()
+    (line,) = err.splitlines()
+    assert line.startswith("armbox: error: no field setting made the design succeed")
+    assert f"{out_toml} was not written" in line
+    assert str(report) in line
+
+
+def test_calibrate_names_what_it_wrote(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
+    out_toml = tmp_path / "tuned.toml"
+    argv = ["calibrate", "figure7", "--strengths", "0.3", "--exponents", "1", "--quiet"]
+    code, out, err = run(capsys, *argv, "--out", str(out_toml))
+    assert code == 0, err
+    assert f"scene: {out_toml}" in out
+    assert f"report: {out_toml}.report.txt" in out
+    code, _, err = run(capsys, *argv, "--out", str(tmp_path / "nodir" / "t.toml"))
+    assert_one_line_error(code, err, "nodir")
+
+
 # --------------------------------------------------------------------------- as a program
 
 
-def test_subprocess_end_to_end(tmp_path: Path) -> None:
-    """``python -m agents.cli`` (what the ``armbox`` script runs): search, export, error."""
+def program() -> tuple[list[str], dict[str, str]]:
+    """The ``armbox`` console script (or ``python -m agents.cli``) and its environment."""
     script = shutil.which("armbox", path=str(Path(sys.executable).parent))
     prog = [script] if script else [sys.executable, "-m", "agents.cli"]
     env = {
         **os.environ,
         "PYTHONPATH": os.pathsep.join([str(REPO), os.environ.get("PYTHONPATH", "")]),
     }
+    return prog, env
+
+
+def test_subprocess_end_to_end(tmp_path: Path) -> None:
+    """``python -m agents.cli`` (what the ``armbox`` script runs): search, export, error."""
+    prog, env = program()
 
     def armbox(*argv: str) -> subprocess.CompletedProcess[str]:
         return subprocess.run(
@@ -277,6 +350,42 @@ def test_subprocess_end_to_end(tmp_path: Path) -> None:
     assert done.returncode == 2
     assert len(done.stderr.splitlines()) == 1
     assert done.stderr.startswith("armbox: error:")
+
+
+@pytest.mark.parametrize(
+    "argv", [["scenes"], ["show", "example1", "--out", "x.png"]], ids=["scenes", "show"]
+)
+def test_closed_pipe_ends_quietly(tmp_path: Path, argv: list[str]) -> None:
+    """The reader of stdout is gone before the first write: status 141, nothing on stderr."""
+    prog, env = program()
+    proc = subprocess.Popen(
+        [*prog, *argv], cwd=tmp_path, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE
+    )
+    assert proc.stdout is not None
+    assert proc.stderr is not None
+    proc.stdout.close()  # long before the program has imported numpy, let alone printed
+    err = proc.stderr.read().decode()
+    code = proc.wait(timeout=240)
+    assert "Traceback" not in err, err
+    assert "BrokenPipeError" not in err, err
+    assert err == ""
+    assert code == 141
+
+
+@pytest.mark.skipif(shutil.which("bash") is None, reason="needs bash")
+@pytest.mark.parametrize("command", ["scenes", "show example1 --out x.png"])
+def test_piped_into_head(tmp_path: Path, command: str) -> None:
+    """``armbox scenes | head -1`` prints one line and no ``BrokenPipeError`` traceback."""
+    prog, env = program()
+    # Unbuffered, each line is written as printed: the later ones meet the closed pipe.
+    env["PYTHONUNBUFFERED"] = "1"
+    line = f"{shlex.join(prog)} {command} | head -1"
+    done = subprocess.run(
+        ["bash", "-c", line], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr == ""
+    assert len(done.stdout.splitlines()) == 1
 
 
 # --------------------------------------------------------------------------- RL agents

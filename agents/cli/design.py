@@ -9,19 +9,23 @@ import argparse
 import inspect
 import os
 import sys
+from datetime import datetime
 from pathlib import Path
 from typing import Any
 
 from agents.backends import make_backend
 from agents.cli.args import (
+    DESIGN_FORMAT,
     CliError,
     check_design,
     design_arg,
     load_scene_arg,
+    one_line,
     positive_int,
     weights_arg,
 )
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
+from agents.search.runs import describe_runs, stored_runs
 from agents.store import StoreError
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
@@ -43,6 +47,9 @@ __all__ = [
 
 DEFAULT_DB = "armbox-results.sqlite"
 """The results database ``armbox search`` writes unless ``--db`` is given."""
+
+WEIGHTS_HELP = "eq. (25) weights k >= 0, not all 0, e.g. dof=2,coar=1 (missing ones are 1)"
+"""The ``--weights`` help of search, select and export."""
 
 Subparsers = Any
 """argparse's subparsers action (its class is private to argparse)."""
@@ -92,6 +99,7 @@ def cmd_search(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    _announce_run(args.db, scene.name, args.resume)
     try:
         backend = make_backend(args.backend, workers=args.workers, address=args.address)
     except (ImportError, ValueError) as exc:
@@ -112,12 +120,42 @@ def cmd_search(args: argparse.Namespace) -> int:
     ok = len(result.successes())
     print(
         f"\n{scene.name}: {len(result.records)} designs tested, {ok} succeeded, "
-        f"{len(result.minor_hits())} minor hits ({result.stop_reason}); results in {args.db}"
+        f"{len(result.minor_hits())} minor hits ({result.stop_reason}); "
+        f"results in run {result.run_id} of {args.db}"
     )
     if ok:
         print(result.to_markdown(weights=args.weights, top=args.top), end="")
         _write_outputs(scene, result, args)
     return 0
+
+
+def _announce_run(db: str, scene: str, resume: bool) -> None:
+    """Refuse a ``--resume`` with nothing to resume; say so when a search joins other runs.
+
+    Raises:
+        CliError: for ``--resume`` without the database or without a run of ``scene`` in it,
+            or for a file that is not an armbox results database.
+    """
+    try:
+        runs = stored_runs(db)
+    except StoreError as exc:
+        raise CliError(str(exc)) from None
+    if resume:
+        if not Path(db).exists():
+            raise CliError(
+                f"--resume: no results database at {db}; drop --resume to start a new search"
+            )
+        if not any(r.scene == scene for r in runs):
+            raise CliError(
+                f"--resume: {db} has no run of scene {scene!r} to resume (it holds "
+                f"{describe_runs(runs)}); drop --resume to start a new run"
+            )
+    elif runs:
+        print(
+            f"armbox: adding run {max(r.id for r in runs) + 1} to {db}, which already holds "
+            f"{describe_runs(runs)}; `armbox select {db} --run N` picks one",
+            file=sys.stderr,
+        )
 
 
 def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace) -> None:
@@ -144,44 +182,108 @@ def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace)
     print(f"gallery: {gallery}")
 
 
-def _open_result(args: argparse.Namespace) -> SearchResult:
+def _when(iso: str) -> str:
+    """A stored ISO 8601 UTC time as ``2024-05-01 10:00 UTC``."""
+    try:
+        return datetime.fromisoformat(iso).strftime("%Y-%m-%d %H:%M UTC")
+    except ValueError:
+        return iso
+
+
+def _took(start: str, end: str) -> str:
+    """The time between two stored ISO 8601 times: ``"40 s"``, ``"18 min"``, ``"2 h 5 min"``."""
+    try:
+        seconds = (datetime.fromisoformat(end) - datetime.fromisoformat(start)).total_seconds()
+    except ValueError:
+        return "?"
+    if seconds < 60:
+        return f"{seconds:.0f} s"
+    minutes = round(seconds / 60)
+    return f"{minutes} min" if minutes < 60 else f"{minutes // 60} h {minutes % 60} min"
+
+
+def _open_result(args: argparse.Namespace) -> tuple[SearchResult, str, str]:
+    """The run ``select`` and ``export`` show (``--run`` or the latest), named.
+
+    Returns:
+        (the run's result, a line naming it: id, scene, designs, start, duration, and a hint
+        naming the other runs in the file, or "" when it holds only this one).
+    """
     if not Path(args.db).exists():
         raise CliError(f"no results database at {args.db}")
     try:
-        return load_result(args.db, args.run)
+        runs = stored_runs(args.db)
+        if args.run is not None and all(r.id != args.run for r in runs):
+            raise CliError(f"{args.db} has no run {args.run}; it holds {describe_runs(runs)}")
+        result = load_result(args.db, args.run)
     except (StoreError, ValueError, LookupError) as exc:
         raise CliError(str(exc)) from None
+    info = next(r for r in runs if r.id == result.run_id)
+    ended = (
+        f"finished in {_took(info.created, info.finished)}"
+        if info.finished
+        else "not finished (--resume continues it)"
+    )
+    header = (
+        f"run {info.id} · {info.scene} · {len(result.records):,} designs "
+        f"({len(result.successes()):,} succeeded) · started {_when(info.created)} · {ended}"
+    )
+    others = ""
+    if len(runs) > 1:
+        which = "the latest" if args.run is None else "one"
+        others = f"{which} of {describe_runs(runs)}; --run N picks another"
+    return result, header, others
 
 
 def cmd_select(args: argparse.Namespace) -> int:
-    """Re-rank a search's successful designs with eq. (25)."""
-    result = _open_result(args)
+    """Re-rank a search's successful designs with eq. (25), under a line naming the run."""
+    result, header, others = _open_result(args)
     if not result.successes():
-        raise CliError(f"run {result.run_id} in {args.db} has no successful design")
+        raise CliError(
+            f"run {result.run_id} ({result.scene}) in {args.db} has no successful design to "
+            "rank" + (f"; it is {others}" if others else "")
+        )
+    print(header + (f" · {others}" if others else "") + "\n")
     print(result.to_markdown(weights=args.weights, top=args.top), end="")
     return 0
 
 
 def cmd_export(args: argparse.Namespace) -> int:
-    """Write a search's table as Markdown or CSV (stdout or --out)."""
-    result = _open_result(args)
+    """Write a search's table as Markdown or CSV (stdout or --out); the run is named on stderr.
+
+    The table itself stays clean for files and pipes: the line naming the run goes to stderr
+    when the table goes to stdout, and into the ``wrote`` line with ``--out``.
+    """
+    result, header, others = _open_result(args)
+    header += f" · {others}" if others else ""
     if args.format == "md":
         text = result.to_markdown(weights=args.weights, top=args.top)
     else:
         text = result.to_csv(None, weights=args.weights, top=args.top)
     if args.out:
         Path(args.out).write_text(text)
-        print(f"wrote {args.out}")
+        print(f"wrote {args.out}: {header}")
     else:
+        print(header, file=sys.stderr)
         sys.stdout.write(text)
     return 0
 
 
 def cmd_calibrate(args: argparse.Namespace) -> int:
-    """Search field settings for a design; write a tuned copy of the scene; exit 1 if none works."""
+    """Search field settings for a design; write a tuned copy of the scene and its report.
+
+    The report (everything tried, the outcome counts and where the failing settings failed) is
+    printed and saved beside the scene as ``OUT.report.txt``. When no setting makes the design
+    succeed, ``OUT`` is not written, one ``armbox: error:`` line on stderr says so and names
+    the report, and the exit status is 1.
+    """
     scene = load_scene_arg(args.scene)
     design = check_design(scene, args.design)
-    out = args.out or f"{scene.name}-calibrated.toml"
+    out = Path(args.out or f"{scene.name}-calibrated.toml")
+    report = Path(f"{out}.report.txt")
+    if not out.parent.is_dir():
+        raise CliError(f"--out: folder {out.parent} does not exist")
+    existed = out.exists()
     try:
         result = calibrate(
             scene,
@@ -195,8 +297,19 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(f"cannot write {out} or {report}: {one_line(exc)}") from None
     print(result.report(), end="")
-    return 0 if result.succeeded else 1
+    if result.succeeded:
+        print(f"scene: {out}\nreport: {report}")
+        return 0
+    kept = " (the file already there is unchanged)" if existed else ""
+    print(
+        f"armbox: error: no field setting made the design succeed, so {out} was not "
+        f"written{kept}; the report is in {report}",
+        file=sys.stderr,
+    )
+    return 1
 
 
 def _calibrate_default(name: str) -> list[float] | None:
@@ -217,14 +330,16 @@ def add_commands(sub: Subparsers) -> None:
 
     s = sub.add_parser("show", help="evaluate one design and draw its test trajectory")
     s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help="link lengths in cm, e.g. 100,110,75,60,50")
+    s.add_argument("--design", type=design_arg, help=f"{DESIGN_FORMAT} (default: the scene's)")
     s.add_argument("--out", help="PNG to write (default SCENE.png)")
     s.set_defaults(func=cmd_show)
 
     defaults = SearchSettings()
     s = sub.add_parser("search", help="the paper's heuristic design search")
     s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help="initial design, cm (default: the scene's)")
+    s.add_argument(
+        "--design", type=design_arg, help=f"initial design: {DESIGN_FORMAT} (default: the scene's)"
+    )
     s.add_argument("--step", type=float, default=defaults.step, help="cm moved per permutation")
     s.add_argument(
         "--min-length", type=float, default=defaults.min_length, help="shortest link, cm (0: DOF)"
@@ -236,7 +351,7 @@ def add_commands(sub: Subparsers) -> None:
     s.add_argument("--address", help="Ray cluster address (default: a local Ray)")
     s.add_argument("--db", default=DEFAULT_DB, help=f"results database (default {DEFAULT_DB})")
     s.add_argument("--resume", action="store_true", help="continue an interrupted search")
-    s.add_argument("--weights", type=weights_arg, help="eq. (25) weights, e.g. dof=2,coar=1")
+    s.add_argument("--weights", type=weights_arg, help=WEIGHTS_HELP)
     s.add_argument("--top", type=positive_int, default=10, help="rows of the summary table")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_search)
@@ -248,7 +363,7 @@ def add_commands(sub: Subparsers) -> None:
         s = sub.add_parser(name, help=helptext)
         s.add_argument("db", help="results database")
         s.add_argument("--run", type=positive_int, help="run id (default: the latest)")
-        s.add_argument("--weights", type=weights_arg, help="eq. (25) weights, e.g. dof=2,coar=1")
+        s.add_argument("--weights", type=weights_arg, help=WEIGHTS_HELP)
         s.add_argument("--top", type=positive_int, help="keep the best K designs")
         if name == "export":
             s.add_argument("--format", choices=("md", "csv"), default="md")
@@ -260,7 +375,7 @@ def add_commands(sub: Subparsers) -> None:
         help="tune the repelling fields for the initial design (exit 1 if no setting works)",
     )
     s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help="design to calibrate for, cm")
+    s.add_argument("--design", type=design_arg, help=f"design to calibrate for: {DESIGN_FORMAT}")
     s.add_argument(
         "--out", help="scene file to write, never the input file (default SCENE-calibrated.toml)"
     )
