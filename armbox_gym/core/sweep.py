@@ -1,0 +1,309 @@
+"""Compiled sweep tests of one control step: what the arm passed through between two poses.
+
+Collisions were once checked only at the pose a step ends in, so a fast step could carry a point
+through a wall (tunnelling). These kernels check the step as a *sweep* from the old pose to the
+new one (paper section 4: a crash is an obstacle-avoidance point within d_ABORT of the
+enclosure, a minor hit a link touching it mid-link), with two straight-line approximations:
+
+* a point moves along the straight **chord** from its old to its new position (the real path
+  under a joint velocity is an arc; for the small steps of the null-space controller the two
+  differ by far less than d_ABORT);
+* a link sweeps the quadrilateral ``old_a, old_b, new_b, new_a`` (its ends moving along their
+  chords); when that quadrilateral is self-intersecting (the link flips over) the region is
+  the two triangles of the bow tie, which the even-odd rule gives.
+
+Distances follow :meth:`armbox_gym.sim.world.World.clearance`: to a wall's *surface*, i.e. the
+distance to its centre line minus ``wall_radius`` (0 by default: thin walls). A link touches a
+wall when their centre lines are closer than ``link_radius + wall_radius`` (as
+:meth:`~armbox_gym.sim.world.World.link_contacts`). The plain-NumPy closed forms of
+:mod:`armbox_gym.core.geometry` are the reference these kernels are tested against.
+
+The kernels take flat C-contiguous float64 arrays (points ``(k, 2)``, walls as their ends
+``wall_a``, ``wall_b`` ``(W, 2)``) and write preallocated outputs; they do not check their
+arguments. Units: cm.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba as nb
+
+__all__ = [
+    "chord_clearance_kernel",
+    "link_cross_kernel",
+    "link_depth_kernel",
+    "point_in_quad",
+    "point_segment_distance_nb",
+    "segment_distance_nb",
+    "step_sweep_kernel",
+    "swept_wall_end_kernel",
+]
+
+
+@nb.njit(cache=True, fastmath=False)
+def point_segment_distance_nb(px, py, ax, ay, bx, by):  # pragma: no cover - compiled
+    """Distance from (px, py) to segment a-b, cm (clamped projection; a == b allowed)."""
+    dx, dy = bx - ax, by - ay
+    den = dx * dx + dy * dy
+    if den == 0.0:
+        return math.hypot(px - ax, py - ay)
+    t = ((px - ax) * dx + (py - ay) * dy) / den
+    if t < 0.0:
+        t = 0.0
+    elif t > 1.0:
+        t = 1.0
+    return math.hypot(px - (ax + t * dx), py - (ay + t * dy))
+
+
+@nb.njit(cache=True, fastmath=False)
+def _orient(ax, ay, bx, by, cx, cy):  # pragma: no cover - compiled
+    """Twice the signed area of a, b, c (> 0 when c is left of a -> b)."""
+    return (bx - ax) * (cy - ay) - (by - ay) * (cx - ax)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _properly_cross(ax, ay, bx, by, cx, cy, dx, dy):  # pragma: no cover - compiled
+    """Whether segments a-b and c-d cross at a point interior to both (strict signs)."""
+    d1 = _orient(cx, cy, dx, dy, ax, ay)
+    d2 = _orient(cx, cy, dx, dy, bx, by)
+    d3 = _orient(ax, ay, bx, by, cx, cy)
+    d4 = _orient(ax, ay, bx, by, dx, dy)
+    return ((d1 > 0.0 and d2 < 0.0) or (d1 < 0.0 and d2 > 0.0)) and (
+        (d3 > 0.0 and d4 < 0.0) or (d3 < 0.0 and d4 > 0.0)
+    )
+
+
+@nb.njit(cache=True, fastmath=False)
+def segment_distance_nb(ax, ay, bx, by, cx, cy, dx, dy):  # pragma: no cover - compiled
+    """Shortest distance between segments a-b and c-d, cm: 0 when they cross.
+
+    Touching (an end on the other segment, collinear overlap) gives the endpoint distance, 0
+    up to rounding.
+    """
+    if _properly_cross(ax, ay, bx, by, cx, cy, dx, dy):
+        return 0.0
+    return min(
+        point_segment_distance_nb(ax, ay, cx, cy, dx, dy),
+        point_segment_distance_nb(bx, by, cx, cy, dx, dy),
+        point_segment_distance_nb(cx, cy, ax, ay, bx, by),
+        point_segment_distance_nb(dx, dy, ax, ay, bx, by),
+    )
+
+
+@nb.njit(cache=True, fastmath=False)
+def _crosses_edge(px, py, x1, y1, x2, y2):  # pragma: no cover - compiled
+    """One edge's even-odd toggle, the rule of :func:`armbox_gym.core.geometry.point_in_polygon`."""
+    if y1 == y2:
+        return False
+    if (y1 > py) == (y2 > py):
+        return False
+    return px < x1 + (py - y1) * (x2 - x1) / (y2 - y1)
+
+
+@nb.njit(cache=True, fastmath=False)
+def point_in_quad(px, py, q0x, q0y, q1x, q1y, q2x, q2y, q3x, q3y):  # pragma: no cover
+    """Even-odd test of (px, py) in the quadrilateral q0, q1, q2, q3 (closed implicitly).
+
+    A self-intersecting quadrilateral (a bow tie) counts as its two triangles.
+    """
+    inside = False
+    if _crosses_edge(px, py, q0x, q0y, q1x, q1y):
+        inside = not inside
+    if _crosses_edge(px, py, q1x, q1y, q2x, q2y):
+        inside = not inside
+    if _crosses_edge(px, py, q2x, q2y, q3x, q3y):
+        inside = not inside
+    if _crosses_edge(px, py, q3x, q3y, q0x, q0y):
+        inside = not inside
+    return inside
+
+
+@nb.njit(cache=True, fastmath=False)
+def chord_clearance_kernel(
+    old, new, wall_a, wall_b, wall_radius, d_abort, dist_out, wall_out
+):  # pragma: no cover - compiled
+    """Clearance of each point's straight chord old -> new from the enclosure, in place.
+
+    Args:
+        old: (k, 2) positions at the start of the step, cm.
+        new: (k, 2) positions at its end, cm.
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        wall_radius: the walls' thickness radius, cm.
+        d_abort: d_ABORT, cm.
+        dist_out: (k,) out: least distance of the chord to a wall's surface (centre line
+            minus ``wall_radius``), cm; inf without walls. Negative inside a thick wall.
+        wall_out: (k,) int out: index of that wall, -1 without walls.
+
+    Returns:
+        The first point whose chord comes within ``d_abort`` (``dist_out < d_abort``), or -1.
+    """
+    first = -1
+    for i in range(old.shape[0]):
+        best = math.inf
+        arg = -1
+        ax, ay, bx, by = old[i, 0], old[i, 1], new[i, 0], new[i, 1]
+        for w in range(wall_a.shape[0]):
+            d = segment_distance_nb(
+                ax, ay, bx, by, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+            )
+            if d < best:
+                best = d
+                arg = w
+        dist_out[i] = best - wall_radius
+        wall_out[i] = arg
+        if first < 0 and best - wall_radius < d_abort:
+            first = i
+    return first
+
+
+@nb.njit(cache=True, fastmath=False)
+def link_depth_kernel(points, wall_a, wall_b, dist_out, wall_out):  # pragma: no cover
+    """Least centre-line distance of each link of a pose to a wall, in place.
+
+    Args:
+        points: (n+1, 2) base, joints and end effector, cm (link i is points i -> i+1).
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        dist_out: (n,) out: link-to-wall centre-line distance, cm (0 when crossing; inf
+            without walls). Penetration is ``link_radius + wall_radius - dist_out`` where
+            positive.
+        wall_out: (n,) int out: index of that wall, -1 without walls.
+    """
+    for i in range(points.shape[0] - 1):
+        best = math.inf
+        arg = -1
+        ax, ay, bx, by = points[i, 0], points[i, 1], points[i + 1, 0], points[i + 1, 1]
+        for w in range(wall_a.shape[0]):
+            d = segment_distance_nb(
+                ax, ay, bx, by, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+            )
+            if d < best:
+                best = d
+                arg = w
+        dist_out[i] = best
+        wall_out[i] = arg
+
+
+@nb.njit(cache=True, fastmath=False)
+def link_cross_kernel(points, wall_a, wall_b, out):  # pragma: no cover - compiled
+    """For each link of a pose, a wall its centre line crosses (to the far side), in place.
+
+    A crossing is a proper intersection of the two centre lines (interior to both); a link
+    that merely ends on a wall, or touches it, is a contact, not a crossing.
+
+    Args:
+        points: (n+1, 2) base, joints and end effector, cm.
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        out: (n,) int out: the lowest index of a crossed wall, -1 for none.
+
+    Returns:
+        The first crossing link, or -1.
+    """
+    first = -1
+    for i in range(points.shape[0] - 1):
+        out[i] = -1
+        ax, ay, bx, by = points[i, 0], points[i, 1], points[i + 1, 0], points[i + 1, 1]
+        for w in range(wall_a.shape[0]):
+            if _properly_cross(
+                ax, ay, bx, by, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+            ):
+                out[i] = w
+                break
+        if first < 0 and out[i] >= 0:
+            first = i
+    return first
+
+
+@nb.njit(cache=True, fastmath=False)
+def swept_wall_end_kernel(old, new, wall_a, wall_b, out):  # pragma: no cover - compiled
+    """For each link, a wall end inside the region it swept during the step, in place.
+
+    Link i's region is the quadrilateral ``old[i], old[i+1], new[i+1], new[i]`` (even-odd: a
+    bow tie is its two triangles). A wall end inside it means the link swept across the end or
+    corner of that wall: a contact, even when neither pose touches.
+
+    Args:
+        old: (n+1, 2) the pose at the start of the step, cm.
+        new: (n+1, 2) the pose at its end, cm.
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        out: (n,) int out: the lowest index of such a wall, -1 for none.
+
+    Returns:
+        The first such link, or -1.
+    """
+    first = -1
+    for i in range(old.shape[0] - 1):
+        out[i] = -1
+        q0x, q0y, q1x, q1y = old[i, 0], old[i, 1], old[i + 1, 0], old[i + 1, 1]
+        q2x, q2y, q3x, q3y = new[i + 1, 0], new[i + 1, 1], new[i, 0], new[i, 1]
+        for w in range(wall_a.shape[0]):
+            if point_in_quad(
+                wall_a[w, 0], wall_a[w, 1], q0x, q0y, q1x, q1y, q2x, q2y, q3x, q3y
+            ) or point_in_quad(wall_b[w, 0], wall_b[w, 1], q0x, q0y, q1x, q1y, q2x, q2y, q3x, q3y):
+                out[i] = w
+                break
+        if first < 0 and out[i] >= 0:
+            first = i
+    return first
+
+
+@nb.njit(cache=True, fastmath=False)
+def step_sweep_kernel(
+    old,
+    new,
+    first_point,
+    wall_a,
+    wall_b,
+    wall_radius,
+    d_abort,
+    chord_dist,
+    chord_wall,
+    link_dist,
+    link_wall,
+    link_cross,
+    link_swept,
+):  # pragma: no cover - compiled
+    """All the sweep tests of one step in one call (the task's per-step entry point).
+
+    Args:
+        old: (n+1, 2) the pose at the start of the step, cm.
+        new: (n+1, 2) the pose at its end, cm.
+        first_point: index of the first point whose chord is tested (2: the
+            obstacle-avoidance points, joints from the third on, and the end effector).
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        wall_radius: the walls' thickness radius, cm.
+        d_abort: d_ABORT, cm.
+        chord_dist: (n+1-first_point,) out: the chords' clearances, cm
+            (:func:`chord_clearance_kernel`).
+        chord_wall: (n+1-first_point,) int out: their nearest walls.
+        link_dist: (n,) out: the links' centre-line distances at the new pose, cm
+            (:func:`link_depth_kernel`).
+        link_wall: (n,) int out: their nearest walls.
+        link_cross: (n,) out of :func:`link_cross_kernel` at the new pose.
+        link_swept: (n,) out of :func:`swept_wall_end_kernel`.
+
+    Returns:
+        (crashed point, crossing link, sweeping link, nearest link): the first point (index
+        into the chord arrays) whose chord comes within d_ABORT, the first link crossing a
+        wall, the first link that swept across a wall's end (each -1 for none), and the link
+        nearest a wall (its ``link_dist`` the least; -1 without links or walls).
+    """
+    crash = chord_clearance_kernel(
+        old[first_point:], new[first_point:], wall_a, wall_b, wall_radius, d_abort, chord_dist,
+        chord_wall,
+    )  # fmt: skip
+    link_depth_kernel(new, wall_a, wall_b, link_dist, link_wall)
+    crossing = link_cross_kernel(new, wall_a, wall_b, link_cross)
+    sweeping = swept_wall_end_kernel(old, new, wall_a, wall_b, link_swept)
+    nearest = -1
+    best = math.inf
+    for i in range(link_dist.shape[0]):
+        if link_dist[i] < best:
+            best = link_dist[i]
+            nearest = i
+    return crash, crossing, sweeping, nearest
