@@ -27,9 +27,12 @@ class Outcome(str, Enum):
     SUCCESS = "success"
     """Completed the test trajectory with no contact."""
     MINOR_HIT = "minor_hit"
-    """Completed without any obstacle-avoidance point crashing, but a link touched mid-link."""
+    """Completed without a crash, but a link touched a wall mid-link (or swept across a wall's
+    end) on some step; with a scene's ``link_crossing = "minor_hit"`` also a link crossing a
+    wall."""
     CRASH = "crash"
-    """An obstacle-avoidance point came within d_ABORT of the enclosure."""
+    """An obstacle-avoidance point (or the end effector) came within d_ABORT of the enclosure,
+    at the end of a step or along its chord during it; or, by default, a link crossed a wall."""
     STUCK = "stuck"
     """A local minimum (no progress toward the target) or the step limit."""
     SINGULAR = "singular"
@@ -88,7 +91,15 @@ class Evaluation:
         t0: step at which the end effector entered the enclosure, or None.
         t1: step at which it reached the target workspace, or None.
         t2: step at which it completed the target-workspace task, or None.
-        minor_hits: steps on which a link touched the enclosure mid-link.
+        minor_hits: steps on which a link touched the enclosure mid-link (the paper's minor
+            hits; crash steps are not counted).
+        max_penetration: largest penetration of a link into a wall over the trajectory, cm:
+            ``link_radius + wall_radius`` minus the link-to-wall centre-line distance (that
+            full sum for a link that crossed a wall or swept across its end); 0 without
+            contact.
+        contact_steps: steps on which a link was in contact with a wall, a final crash step
+            included: ``minor_hits`` plus 1 when the trajectory ended in a crash with a link
+            in contact, so equal to ``minor_hits`` for a completed trajectory.
         message: a short human-readable reason for the outcome.
         trajectory: the recorded trajectory when ``record=True``, else None.
     """
@@ -105,6 +116,8 @@ class Evaluation:
     t2: int | None = None
     minor_hits: int = 0
     message: str = ""
+    max_penetration: float = 0.0
+    contact_steps: int = 0
     trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
 
     @property

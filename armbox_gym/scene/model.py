@@ -44,6 +44,11 @@ the wall toward the obstacle-avoidance point). For a repelling angle ``a`` (degr
 away from the wall, 0 along the wall's direction, 45 half away and half along it, and -45 half
 away and half against the wall's direction.
 
+Link crossing: the optional top-level key ``link_crossing`` says what a link whose centre line
+crosses a wall's (at the end of a step) counts as: ``"crash"`` (the default: the link went to
+the far side of the wall) or ``"minor_hit"`` (a mid-link touch, as the paper counted it; to
+compare with its counts). See :class:`armbox_gym.sim.task.TestTrajectory` for every outcome.
+
 Reading, validating and writing files is :mod:`armbox_gym.scene.toml_io`; it raises
 :class:`SceneError` naming the file, the key and the problem (and :meth:`Scene.replace` the same
 errors, naming the modified scene).
@@ -68,6 +73,7 @@ from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.validation import (
     FIELD_KEYS,
     KINDS,
+    LINK_CROSSING_MODES,
     REPELLING_ANGLES_DEG,
     SCALAR_KEYS,
     Checker,
@@ -78,6 +84,7 @@ from armbox_gym.scene.validation import (
     check_geometry,
     check_kind,
     check_lengths,
+    check_link_crossing,
     check_reach,
     check_scalar,
     check_walls,
@@ -297,6 +304,10 @@ class Scene(_ArrayEq):
         primitives: the enclosure's primitives in file order.
         target: the target workspace.
         fields: the ``[fields]`` defaults.
+        link_crossing: what a link crossing a wall at the end of a step counts as:
+            ``"crash"`` (default) or ``"minor_hit"`` (the paper's count). Optional in a file;
+            left out of :meth:`content_hash` at its default, so scenes without the key keep
+            their identity.
     """
 
     name: str
@@ -315,6 +326,7 @@ class Scene(_ArrayEq):
     target: Target
     fields: Field
     max_joint_speed: float = DEFAULT_MAX_JOINT_SPEED
+    link_crossing: str = LINK_CROSSING_MODES[0]
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -450,6 +462,7 @@ def build_scene(
     target: Target,
     path: Path | None = None,
     source_hash: str = "",
+    link_crossing: str = LINK_CROSSING_MODES[0],
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -471,6 +484,7 @@ def build_scene(
         target: the target workspace.
         path: the file the scene came from, if any.
         source_hash: the identity to record; ``""`` for :meth:`Scene.content_hash`.
+        link_crossing: what a link crossing a wall counts as (checked by the caller).
 
     Raises:
         SceneError: naming the key and the problem.
@@ -506,6 +520,7 @@ def build_scene(
         primitives=built,
         target=target,
         fields=fields,
+        link_crossing=link_crossing,
     )
 
 
@@ -579,6 +594,7 @@ def _rechecked(s: Scene, c: Checker) -> Scene:
         fields=defaults,
         primitives=prims,
         target=target,
+        link_crossing=check_link_crossing(c, s.link_crossing),
     )
 
 
@@ -620,6 +636,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_scalar(c, key, _plain(getattr(s, key)))
         elif key == "target":
             new[key] = _checked_target(c, s.target)
+        elif key == "link_crossing":
+            new[key] = check_link_crossing(c, s.link_crossing)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, _plain(design), "initial_design")
@@ -693,6 +711,11 @@ def _respec(c: Checker, p: Any, i: int, defaults: Field) -> PrimitiveSpec:
     return PrimitiveSpec(kind, name, geo, fld, holds, pole)
 
 
+def _default_crossing(value: Any, name: str) -> bool:
+    """Whether ``name`` is a scene's ``link_crossing`` at its default (left out of the hash)."""
+    return name == "link_crossing" and value.link_crossing == LINK_CROSSING_MODES[0]
+
+
 def _canonical(value: Any) -> Any:
     """A value as nested tuples of Python scalars and bytes, for :meth:`Scene.content_hash`.
 
@@ -718,7 +741,7 @@ def _canonical(value: Any) -> Any:
             tuple(
                 (f.name, _canonical(getattr(value, f.name)))
                 for f in dataclasses.fields(value)
-                if f.compare
+                if f.compare and not _default_crossing(value, f.name)
             ),
         )
     if isinstance(value, bool | np.bool_):

@@ -37,6 +37,7 @@ from armbox_gym.scene.model import (
 from armbox_gym.scene.validation import (
     FIELD_KEYS,
     GEOMETRY_KEYS,
+    LINK_CROSSING_MODES,
     SCALAR_KEYS,
     Checker,
     check_angles,
@@ -44,6 +45,7 @@ from armbox_gym.scene.validation import (
     check_geometry,
     check_kind,
     check_lengths,
+    check_link_crossing,
     check_scalar,
     join,
     readonly,
@@ -75,6 +77,7 @@ _TOP_KEYS = (
     "fields",
     "primitive",
     "target",
+    "link_crossing",
 )
 _TARGET_KEYS = ("path", "region", "spacing")
 
@@ -129,6 +132,7 @@ def _parse(data: Any, c: Checker, path: Path | None, source_hash: str) -> Scene:
         target=target,
         path=path,
         source_hash=source_hash,
+        link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
     )
 
 
@@ -272,6 +276,8 @@ def scene_to_toml(scene: Scene) -> str:
     ]
     for key in SCALAR_KEYS:
         out.append(f"{key} = {toml_value(getattr(scene, key))}")
+    if scene.link_crossing != LINK_CROSSING_MODES[0]:
+        out.append(f"link_crossing = {toml_value(scene.link_crossing)}")
     out += ["", "[fields]"]
     for key in FIELD_KEYS:
         out.append(f"{key} = {toml_value(getattr(scene.fields, key))}")

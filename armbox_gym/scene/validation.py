@@ -29,6 +29,7 @@ __all__ = [
     "GEOMETRY_KEYS",
     "KINDS",
     "REPELLING_ANGLES_DEG",
+    "LINK_CROSSING_MODES",
     "SCALAR_KEYS",
     "Checker",
     "SceneError",
@@ -39,6 +40,7 @@ __all__ = [
     "check_geometry",
     "check_kind",
     "check_lengths",
+    "check_link_crossing",
     "check_reach",
     "check_scalar",
     "check_walls",
@@ -79,6 +81,9 @@ SCALAR_KEYS = (
     "max_joint_speed",
 )
 """The scene's scalar settings, in file order (read and written by the same list)."""
+
+LINK_CROSSING_MODES = ("crash", "minor_hit")
+"""Values of a scene's optional ``link_crossing`` key; the first is the default."""
 
 Segment = tuple[FloatArray, FloatArray]
 """A wall segment (first point, second point), cm."""
@@ -216,6 +221,18 @@ def check_scalar(c: Checker, key: str, value: Any) -> float | int:
         return c.integer(value, key, minimum=1)
     minimum, strict = _SCALAR_RULES[key]
     return c.number(value, key, minimum=minimum, strict=strict)
+
+
+def check_link_crossing(c: Checker, value: Any) -> str:
+    """The ``link_crossing`` key: what a link crossing a wall counts as.
+
+    One of :data:`LINK_CROSSING_MODES`: ``"crash"`` (the default) or ``"minor_hit"`` (as the
+    paper counted it).
+    """
+    mode = c.string(value, "link_crossing")
+    if mode not in LINK_CROSSING_MODES:
+        raise c.fail("link_crossing", f"expected one of {list(LINK_CROSSING_MODES)}, got {mode!r}")
+    return mode
 
 
 def check_lengths(c: Checker, value: Any, key: str = "initial_design") -> tuple[float, ...]:

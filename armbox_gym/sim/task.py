@@ -29,6 +29,7 @@ from armbox_gym.core.controller import NullSpaceController, end_effector_velocit
 from armbox_gym.core.kernels import fk_kernel
 from armbox_gym.core.kinematics import max_manipulability, reduce_design, validate_lengths
 from armbox_gym.core.metrics import trajectory_measures
+from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.world import World
@@ -75,14 +76,19 @@ class StepReport(NamedTuple):
 
     Attributes:
         outcome: the final outcome if the trajectory ended this step, else None.
-        crashed: an obstacle-avoidance point (or the end effector) came within d_ABORT.
-        minor_hit: a link touched the enclosure this step.
+        crashed: the step ended as a crash: an obstacle-avoidance point (or the end effector)
+            came within d_ABORT at the new pose or along its chord, or (by default) a link
+            crossed a wall.
+        minor_hit: a link touched the enclosure mid-link this step (at the new pose, or it
+            swept across a wall's end), counted in ``Evaluation.minor_hits``.
         targets_reached: poles or subgoals reached this step.
         progress: decrease of the end effector's distance to its current target, cm.
         field_depth: sum over obstacle-avoidance points of their depth into repelling fields,
             each as a fraction of the field's thickness (0 outside, 1 at d_ABORT).
         coar: COAR of the applied joint velocity (eq. 22).
         manipulability: w at the pose the step started from, cm^2.
+        penetration: largest link penetration into a wall this step, cm
+            (``link_radius + wall_radius`` minus the centre-line distance; 0 without contact).
     """
 
     outcome: Outcome | None
@@ -93,10 +99,30 @@ class StepReport(NamedTuple):
     field_depth: float
     coar: float
     manipulability: float
+    penetration: float = 0.0
 
 
 class TestTrajectory:
     """The test trajectory of one design in one world, advanced a joint velocity at a time.
+
+    Collisions (paper section 4), checked as a *sweep* from the pose a step starts in to the pose
+    it ends in (:mod:`armbox_gym.core.sweep`), so that no step size lets the arm tunnel through
+    a wall:
+
+    * **crash**: an obstacle-avoidance point (the joints from the third on) or the end effector
+      is within d_ABORT of a wall's surface at the new pose, or anywhere on the straight chord
+      from its old to its new position (the straight chord stands for the real, slightly
+      curved path); or, with the scene's ``link_crossing = "crash"`` (the default), a link's
+      centre line crosses a wall's centre line at the new pose (the link went to the far side).
+    * **minor hit** (a step counted in ``minor_hits``): no crash, but a link touches a wall at
+      the new pose (centre lines closer than ``link_radius + wall_radius``) or swept across a
+      wall's end or corner during the step (the end lies in the quadrilateral old_a, old_b,
+      new_b, new_a); a crossing counts here instead with ``link_crossing = "minor_hit"``.
+
+    Every step with a link in contact (a crash step included) counts in ``contact_steps``, and
+    the largest penetration (``link_radius + wall_radius`` minus the link-to-wall centre-line
+    distance; the full ``link_radius + wall_radius`` for a swept wall end) in
+    ``max_penetration``; see :class:`~armbox_gym.core.types.Evaluation`.
 
     The world is built outside the task (:meth:`from_scene` builds one for you). It holds no
     state between steps but the pose, which every step sets, so one world may serve successive
@@ -167,6 +193,20 @@ class TestTrajectory:
         n_obs = max(self.n - 2, 0)
         self._lam = np.zeros((n_obs, 2))
         self._active = np.zeros(n_obs, dtype=np.bool_)
+        # The sweep kernel's buffers (one step's old pose and outputs), reused every step.
+        self._first_chord = min(2, self.n)  # n = 1: the end effector only
+        self._old_points = np.empty((self.n + 1, 2))
+        self._chord_dist = np.empty(self.n + 1 - self._first_chord)
+        self._chord_wall = np.empty(self.n + 1 - self._first_chord, dtype=np.int64)
+        self._link_dist = np.empty(self.n)
+        self._link_wall = np.empty(self.n, dtype=np.int64)
+        self._link_cross = np.empty(self.n, dtype=np.int64)
+        self._link_swept = np.empty(self.n, dtype=np.int64)
+        self._reach = scene.link_radius + world.wall_radius
+        self._crossing_crashes = scene.link_crossing == "crash"
+        self._wall_names = [
+            f"wall {i} ({scene.primitives[w.primitive].name})" for i, w in enumerate(scene.walls)
+        ]
         self.targets = np.vstack([scene.route, scene.target.subgoals()])
         self._target_rows = [tuple(t) for t in self.targets.tolist()]
         self.first_subgoal = len(scene.route)
@@ -207,6 +247,8 @@ class TestTrajectory:
         self.outcome: Outcome | None = None
         self.message = ""
         self.minor_hits = 0
+        self.contact_steps = 0
+        self.max_penetration = 0.0
         self._best_distance = self.target_distance()
         self._best_step = 0
         self._angles_log = [self.angles.copy()]
@@ -338,8 +380,17 @@ class TestTrajectory:
             )
             return self._finish(Outcome.SINGULAR, why, 0.0, 0.0)
         before = self.target_distance()
+        np.copyto(self._old_points, self.points)
         self.angles = self.angles + theta_dot
         self._update_pose()
+        d_abort = self.scene.d_abort
+        crashed_chord, crossing, sweeping, nearest_link = step_sweep_kernel(
+            self._old_points, self.points, self._first_chord, self.world.wall_a,
+            self.world.wall_b, self.world.wall_radius, d_abort, self._chord_dist,
+            self._chord_wall, self._link_dist, self._link_wall, self._link_cross,
+            self._link_swept,
+        )  # fmt: skip
+        contact, penetration = self._record_contact(crossing, sweeping, nearest_link)
         self._angles_log.append(self.angles.copy())
         self._coar_log.append(coar)
         self._w_log.append(w)
@@ -356,29 +407,37 @@ class TestTrajectory:
             self._phase_log.append(self.phase)
         depth = self._field_depth()
         # Crash: an obstacle-avoidance point within d_ABORT; the end effector too (it is the
-        # tool: driving it into a wall is no success either).
+        # tool: driving it into a wall is no success either). At the new pose (pymunk's
+        # clearance), then along each point's chord (the sweep kernel).
         clear = self.clearance.distance
         nearest = float(clear.min()) if clear.size else math.inf
-        if nearest < self.scene.d_abort or self.ee_clearance < self.scene.d_abort:
-            which = (
-                f"joint {int(np.argmin(clear)) + 3}"
-                if nearest < self.scene.d_abort
-                else "end effector"
-            )
+        if nearest < d_abort or self.ee_clearance < d_abort:
+            which = f"joint {int(np.argmin(clear)) + 3}" if nearest < d_abort else "end effector"
             self.events.append((self.steps, "crash", which))
-            return self._finish(Outcome.CRASH, f"{which} within d_ABORT", coar, w, depth)
-        hit = bool(self.world.link_contacts().any())
+            msg = f"{which} within d_ABORT"
+            return self._finish(Outcome.CRASH, msg, coar, w, depth, penetration=penetration)
+        if crashed_chord >= 0:
+            msg = self._chord_crash_message(crashed_chord)
+            self.events.append((self.steps, "crash", msg))
+            return self._finish(Outcome.CRASH, msg, coar, w, depth, penetration=penetration)
+        if crossing >= 0 and self._crossing_crashes:
+            wall = self._wall_names[int(self._link_cross[crossing])]
+            msg = f"link {crossing + 1} crosses {wall}"
+            self.events.append((self.steps, "crash", msg))
+            return self._finish(Outcome.CRASH, msg, coar, w, depth, penetration=penetration)
+        hit = contact
         if hit:
             self.minor_hits += 1
-            self.events.append((self.steps, "minor_hit", "a link touched the enclosure"))
+            msg = self._contact_message(crossing, sweeping, nearest_link)
+            self.events.append((self.steps, "minor_hit", msg))
         if self.phase == DONE:
             outcome = Outcome.MINOR_HIT if self.minor_hits else Outcome.SUCCESS
             msg = "completed" + (
                 f" with {self.minor_hits} mid-link hits" if self.minor_hits else ""
             )
-            return self._finish(outcome, msg, coar, w, depth, hit, reached, progress)
+            return self._finish(outcome, msg, coar, w, depth, hit, reached, progress, penetration)
         if not self.stop_when_stuck:
-            return StepReport(None, False, hit, reached, progress, depth, coar, w)
+            return StepReport(None, False, hit, reached, progress, depth, coar, w, penetration)
         dist = self.target_distance()
         if dist < self._best_distance - STUCK_PROGRESS:
             self._best_distance = dist
@@ -394,6 +453,7 @@ class TestTrajectory:
                 hit,
                 reached,
                 progress,
+                penetration,
             )
         if self.steps >= self.scene.max_steps:
             return self._finish(
@@ -405,8 +465,9 @@ class TestTrajectory:
                 hit,
                 reached,
                 progress,
+                penetration,
             )
-        return StepReport(None, False, hit, reached, progress, depth, coar, w)
+        return StepReport(None, False, hit, reached, progress, depth, coar, w, penetration)
 
     def _field_depth(self) -> float:
         """Sum over obstacle-avoidance points of their depth into fields (fraction of t_j)."""
@@ -422,10 +483,57 @@ class TestTrajectory:
         hit: bool = False,
         reached: int = 0,
         progress: float = 0.0,
+        penetration: float = 0.0,
     ) -> StepReport:
         self.outcome = outcome
         self.message = message
-        return StepReport(outcome, outcome is Outcome.CRASH, hit, reached, progress, depth, coar, w)
+        crashed = outcome is Outcome.CRASH
+        return StepReport(outcome, crashed, hit, reached, progress, depth, coar, w, penetration)
+
+    def _record_contact(self, crossing: int, sweeping: int, nearest: int) -> tuple[bool, float]:
+        """Whether a link is in contact this step and its largest penetration, cm; counted.
+
+        A link is in contact when its centre line is closer than ``link_radius + wall_radius``
+        to a wall's at the new pose, when it crosses one, or when it swept across a wall's end
+        (penetration: the full ``link_radius + wall_radius``, as the centre lines met). Adds
+        the step to ``contact_steps`` and raises ``max_penetration``.
+
+        Args:
+            crossing: the first link crossing a wall, or -1 (from the sweep kernel).
+            sweeping: the first link that swept across a wall's end, or -1.
+            nearest: the link nearest a wall, or -1.
+        """
+        reach = self._reach
+        least = float(self._link_dist[nearest]) if nearest >= 0 else math.inf
+        if not (least < reach or sweeping >= 0 or crossing >= 0):
+            return False, 0.0
+        penetration = max(reach - least, 0.0)
+        if sweeping >= 0:
+            penetration = max(penetration, reach)
+        self.contact_steps += 1
+        if penetration > self.max_penetration:
+            self.max_penetration = penetration
+        return True, penetration
+
+    def _chord_crash_message(self, k: int) -> str:
+        """The crash message for chord ``k`` (point ``first + k``) that came within d_ABORT."""
+        point = self._first_chord + k
+        which = "end effector" if point == self.n else f"joint {point + 1}"
+        wall = self._wall_names[int(self._chord_wall[k])]
+        if self._chord_dist[k] + self.world.wall_radius <= 0.0:
+            return f"{which} passed through {wall} during the step"
+        return f"{which} passed within d_ABORT of {wall} during the step"
+
+    def _contact_message(self, crossing: int, sweeping: int, nearest: int) -> str:
+        """The minor-hit event's detail: which link crosses, touches or swept past which wall."""
+        if crossing >= 0:
+            wall = self._wall_names[int(self._link_cross[crossing])]
+            return f"link {crossing + 1} crosses {wall}"
+        if nearest >= 0 and self._link_dist[nearest] < self._reach:
+            wall = self._wall_names[int(self._link_wall[nearest])]
+            return f"link {nearest + 1} touches {wall}"
+        wall = self._wall_names[int(self._link_swept[sweeping])]
+        return f"link {sweeping + 1} swept across an end of {wall}"
 
     # ------------------------------------------------------------------ results
 
@@ -459,6 +567,8 @@ class TestTrajectory:
             t1=self.t1,
             t2=self.t2,
             minor_hits=self.minor_hits,
+            max_penetration=self.max_penetration,
+            contact_steps=self.contact_steps,
             message=self.message or "not finished",
             trajectory=trajectory,
         )

@@ -31,6 +31,7 @@ import numpy as np
 import pymunk
 
 from armbox_gym.core.controller import FieldTables, field_tables
+from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
@@ -40,7 +41,7 @@ try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nea
 except ImportError:  # pragma: no cover
     _ffi = _lib = None
 
-__all__ = ["LINK_CATEGORY", "LINK_GROUP", "WALL_CATEGORY", "Clearance", "World"]
+__all__ = ["LINK_CATEGORY", "LINK_GROUP", "WALL_CATEGORY", "Clearance", "Sweep", "World"]
 
 WALL_CATEGORY = 0b01
 """Collision category bit of enclosure walls."""
@@ -72,6 +73,49 @@ class Clearance:
     normal: FloatArray
     tangent: FloatArray
     wall: np.ndarray
+
+
+@dataclass(frozen=True)
+class Sweep:
+    """What an arm passed through in one step from an old pose to a new one (:meth:`World.sweep`).
+
+    Points move along straight chords and links sweep the quadrilateral of their old and new
+    ends (:mod:`armbox_gym.core.sweep`); distances are to a wall's surface as in
+    :class:`Clearance`.
+
+    Attributes:
+        chord_distance: (k,) least distance of each tested point's chord (points
+            ``first_point..n``) to a wall's surface, cm.
+        chord_wall: (k,) index of that wall, -1 without walls.
+        crashed_point: index into the chord arrays of the first point whose chord comes within
+            d_ABORT, or -1.
+        link_distance: (n,) centre-line distance of each link to the nearest wall at the new
+            pose, cm (0 when crossing).
+        link_wall: (n,) index of that wall.
+        link_cross: (n,) a wall the link's centre line crosses at the new pose, -1 for none.
+        link_swept: (n,) a wall whose end lies in the region the link swept, -1 for none.
+        reach: ``link_radius + wall_radius``, cm: a link closer than this touches.
+    """
+
+    chord_distance: FloatArray
+    chord_wall: np.ndarray
+    crashed_point: int
+    link_distance: FloatArray
+    link_wall: np.ndarray
+    link_cross: np.ndarray
+    link_swept: np.ndarray
+    reach: float
+
+    @property
+    def link_contact(self) -> np.ndarray:
+        """(n,) bool: the link touches a wall at the new pose or swept across a wall's end."""
+        return (self.link_distance < self.reach) | (self.link_swept >= 0)
+
+    @property
+    def penetration(self) -> FloatArray:
+        """(n,) ``reach - link_distance`` where positive, ``reach`` for a swept wall end, cm."""
+        pen = np.maximum(self.reach - self.link_distance, 0.0)
+        return np.where(self.link_swept >= 0, np.maximum(pen, self.reach), pen)
 
 
 class World:
@@ -128,6 +172,16 @@ class World:
             self.space.add(seg)
             self.wall_shapes.append(seg)
             self.wall_index[seg] = i
+        self.wall_a: FloatArray = np.ascontiguousarray(
+            np.array([w.a for w in walls], dtype=np.float64).reshape(-1, 2)
+        )
+        """(W, 2) first ends of the walls, cm (``scene.walls`` order), for the sweep kernels."""
+        self.wall_b: FloatArray = np.ascontiguousarray(
+            np.array([w.b for w in walls], dtype=np.float64).reshape(-1, 2)
+        )
+        """(W, 2) second ends of the walls, cm."""
+        self.wall_a.setflags(write=False)
+        self.wall_b.setflags(write=False)
         tangents = np.array([w.tangent for w in walls]).reshape(-1, 2)
         self._tangent_rows = [tuple(t) for t in tangents.tolist()]
 
@@ -268,6 +322,36 @@ class World:
             if query(shape):
                 out[i] = True
         return out
+
+    def sweep(
+        self, old: FloatArray, new: FloatArray, d_abort: float, first_point: int = 2
+    ) -> Sweep:
+        """The sweep tests of a step from pose ``old`` to pose ``new`` (closed forms, numba).
+
+        Independent of the pymunk pose (nothing is moved). The task
+        (:meth:`armbox_gym.sim.task.TestTrajectory.step`) calls the kernel itself on
+        preallocated buffers; this is the allocating front end.
+
+        Args:
+            old: (n+1, 2) base, joints and end effector at the start of the step, cm.
+            new: (n+1, 2) the same at its end, cm.
+            d_abort: d_ABORT, cm.
+            first_point: first point whose chord is tested (2: the obstacle-avoidance points
+                and the end effector; ``min(2, n)`` for short arms).
+        """
+        o = np.ascontiguousarray(old, dtype=np.float64).reshape(-1, 2)
+        p = np.ascontiguousarray(new, dtype=np.float64).reshape(-1, 2)
+        n = len(p) - 1
+        k = len(p) - first_point
+        chord_d, chord_w = np.empty(k), np.empty(k, dtype=np.int64)
+        link_d, link_w = np.empty(n), np.empty(n, dtype=np.int64)
+        cross, swept = np.empty(n, dtype=np.int64), np.empty(n, dtype=np.int64)
+        first, _, _, _ = step_sweep_kernel(
+            o, p, first_point, self.wall_a, self.wall_b, self.wall_radius, float(d_abort),
+            chord_d, chord_w, link_d, link_w, cross, swept,
+        )  # fmt: skip
+        reach = self.scene.link_radius + self.wall_radius
+        return Sweep(chord_d, chord_w, int(first), link_d, link_w, cross, swept, reach)
 
 
 _MISS = (np.inf, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0, -1.0)
