@@ -15,10 +15,17 @@ Schema (version :data:`SCHEMA_VERSION`)::
     meta(key, value)
     runs(id, scene, scene_hash, settings, armbox_version, created, finished)
     designs(run_id, seq, lengths, parent, generation, outcome, steps, joint_displacement,
-            coar, manipulability, dof, t0, t1, t2, minor_hits, message)
+            coar, manipulability, dof, t0, t1, t2, minor_hits, message,
+            max_penetration, contact_steps)
 
 ``designs.lengths`` is the canonical JSON of the normalised design (cm); measures that are NaN
-(undefined for an incomplete trajectory) are stored as NULL.
+(undefined for an incomplete trajectory) are stored as NULL. ``max_penetration`` (cm) and
+``contact_steps`` are :class:`~armbox_gym.core.types.Evaluation`'s fields of those names.
+
+Migration: a version 1 database (before ``max_penetration`` and ``contact_steps``) is upgraded
+in place when opened, by ``ALTER TABLE designs ADD COLUMN``; its old rows hold NULL there (not
+recorded), read back as ``max_penetration = nan`` and ``contact_steps = minor_hits`` (the steps
+the old rule counted as contacts).
 """
 
 from __future__ import annotations
@@ -39,8 +46,10 @@ APPLICATION_ID = 0x41524D42
 """``PRAGMA application_id`` of an armbox results database ("ARMB")."""
 SCHEMA_NAME = "armbox-results"
 """The ``meta`` row ``schema`` of an armbox results database."""
-SCHEMA_VERSION = 1
-"""The schema version this module reads and writes (``PRAGMA user_version`` and ``meta``)."""
+SCHEMA_VERSION = 2
+"""The schema version this module writes (``PRAGMA user_version`` and ``meta``)."""
+_MIGRATABLE = (1,)
+"""Older schema versions upgraded in place when opened (see the module docstring)."""
 
 _SQLITE_HEADER = b"SQLite format 3\x00"
 _MEMORY = ":memory:"
@@ -76,6 +85,8 @@ CREATE TABLE designs (
     t2                 INTEGER,
     minor_hits         INTEGER NOT NULL,
     message            TEXT NOT NULL,
+    max_penetration    REAL,
+    contact_steps      INTEGER,
     PRIMARY KEY (run_id, seq),
     UNIQUE (run_id, lengths)
 );
@@ -83,8 +94,16 @@ CREATE TABLE designs (
 
 _DESIGN_COLUMNS = (
     "seq, lengths, parent, generation, outcome, steps, joint_displacement, coar, "
-    "manipulability, dof, t0, t1, t2, minor_hits, message"
+    "manipulability, dof, t0, t1, t2, minor_hits, message, max_penetration, contact_steps"
 )
+
+_MIGRATIONS = {
+    1: (
+        "ALTER TABLE designs ADD COLUMN max_penetration REAL",
+        "ALTER TABLE designs ADD COLUMN contact_steps INTEGER",
+    ),
+}
+"""Statements upgrading a database of each old version to the next."""
 
 
 class StoreError(RuntimeError):
@@ -223,6 +242,8 @@ class ResultStore:
                 )
                 conn.execute(f"PRAGMA application_id = {APPLICATION_ID}")
                 conn.execute(f"PRAGMA user_version = {SCHEMA_VERSION}")
+            else:
+                _migrate(conn)
             conn.execute("COMMIT")
         except BaseException:
             conn.execute("ROLLBACK")
@@ -395,12 +416,14 @@ class ResultStore:
             ev.t2,
             int(ev.minor_hits),
             ev.message,
+            _nan_to_none(ev.max_penetration),
+            int(ev.contact_steps),
         )
         try:
             with self._transaction():
                 self._conn.execute(
                     f"INSERT INTO designs (run_id, {_DESIGN_COLUMNS}) "
-                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
+                    "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
                     (run_id, *row),
                 )
         except sqlite3.IntegrityError as exc:
@@ -419,7 +442,7 @@ class ResultStore:
     @staticmethod
     def _record(row: Sequence[Any]) -> DesignRecord:
         (seq, lengths, parent, generation, outcome, steps, r02, coar, w12, n_dof) = row[:10]
-        t0, t1, t2, minor_hits, message = row[10:]
+        t0, t1, t2, minor_hits, message, penetration, contact_steps = row[10:]
         design = tuple(float(x) for x in json.loads(lengths))
         evaluation = Evaluation(
             lengths=design,
@@ -434,6 +457,8 @@ class ResultStore:
             t2=t2,
             minor_hits=int(minor_hits),
             message=message,
+            max_penetration=_none_to_nan(penetration),
+            contact_steps=int(minor_hits if contact_steps is None else contact_steps),
         )
         return DesignRecord(int(seq), design, parent, int(generation), evaluation)
 
@@ -507,8 +532,23 @@ def _check_connection(conn: sqlite3.Connection, path: str) -> None:
     if meta.get("schema") != SCHEMA_NAME:
         raise StoreError(f"{path}: meta schema is {meta.get('schema')!r}, not {SCHEMA_NAME!r}")
     version = int(meta.get("version", "-1"))
-    if version != SCHEMA_VERSION:
+    if version != SCHEMA_VERSION and version not in _MIGRATABLE:
         raise StoreError(
             f"{path} has armbox results schema version {version}; this armbox reads version "
             f"{SCHEMA_VERSION}. Use a matching armbox version or a new results file."
         )
+
+
+def _migrate(conn: sqlite3.Connection) -> None:
+    """Upgrade an older armbox results database to :data:`SCHEMA_VERSION`, in place.
+
+    Runs in the caller's transaction (``BEGIN IMMEDIATE``, so two processes opening the file
+    never both migrate it); a database of the current version is left alone.
+    """
+    version = int(conn.execute("SELECT value FROM meta WHERE key = 'version'").fetchone()[0])
+    while version in _MIGRATIONS:
+        for statement in _MIGRATIONS[version]:
+            conn.execute(statement)
+        version += 1
+        conn.execute("UPDATE meta SET value = ? WHERE key = 'version'", (str(version),))
+        conn.execute(f"PRAGMA user_version = {version}")

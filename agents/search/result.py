@@ -1,13 +1,24 @@
-"""What a search returns: its records, their ranking by eq. (25) (section 5), Table 1 exports."""
+"""What a search returns: its records, their ranking by eq. (25) (section 5), Table 1 exports.
+
+Besides Table 1 (the successes), :meth:`SearchResult.contact_table` lists the designs whose
+links touched the enclosure (the minor hits by default) with how long and how deep
+(``minor_hits``, ``contact_steps``, ``max_penetration``).
+"""
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
 from agents.search.settings import SearchSettings
-from agents.search.tables import RankedDesign, csv_text, markdown_text, table_rows
+from agents.search.tables import (
+    RankedDesign,
+    contact_rows,
+    csv_text,
+    markdown_text,
+    table_rows,
+)
 from agents.store import DesignRecord
 from armbox_gym.core.metrics import evaluation_scores
 from armbox_gym.core.types import Design, Outcome
@@ -132,3 +143,31 @@ class SearchResult:
         """
         header, rows = self.table(weights, top, order)
         return csv_text(header, rows, path)
+
+    def contact_table(
+        self, outcomes: Iterable[Outcome | str] = (Outcome.MINOR_HIT,)
+    ) -> tuple[list[str], list[list[str]]]:
+        """The designs of the given outcomes in test order, with their contact measures.
+
+        Args:
+            outcomes: which designs to list (default the minor hits); e.g. add
+                ``Outcome.CRASH`` to see the crashes' contacts too.
+
+        Returns:
+            (header, rows) of :func:`agents.search.tables.contact_rows`.
+        """
+        keep = {Outcome(o) for o in outcomes}
+        chosen = [r for r in self.records if r.evaluation.outcome in keep]
+        return contact_rows(chosen, len(self.initial_design))
+
+    def contacts_to_markdown(self, outcomes: Iterable[Outcome | str] = (Outcome.MINOR_HIT,)) -> str:
+        """:meth:`contact_table` as a Markdown table, ending in a newline."""
+        return markdown_text(*self.contact_table(outcomes))
+
+    def contacts_to_csv(
+        self,
+        path: str | Path | None = None,
+        outcomes: Iterable[Outcome | str] = (Outcome.MINOR_HIT,),
+    ) -> str:
+        """:meth:`contact_table` as CSV (UTF-8), written to ``path`` if given."""
+        return csv_text(*self.contact_table(outcomes), path)

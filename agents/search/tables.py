@@ -1,23 +1,44 @@
-"""The paper's Table 1 for ranked designs: header and rows, Markdown and CSV.
+"""The paper's Table 1 for ranked designs, and a contact table: header and rows, Markdown, CSV.
 
-Columns: # | L1..Ln (cm) | S02 | R02 | ŵ12 | DOF | COAR02 | P, where ``#`` numbers the rows
-from 1 in the listed order. Lengths in cm, R02 in rad, S02 in control steps.
+Table 1 (:func:`table_rows`): # | L1..Ln (cm) | S02 | R02 | ŵ12 | DOF | COAR02 | P, where
+``#`` numbers the rows from 1 in the listed order. Lengths in cm, R02 in rad, S02 in control
+steps.
+
+Contact table (:func:`contact_rows`, the minor hits by default): seq | L1..Ln (cm) | outcome |
+DOF | minor hits | contact steps | max pen. (cm) | parent, where ``seq`` is the design's
+position in the search's test order and ``parent`` the seq it was permuted from. "minor hits"
+and "contact steps" count steps (:class:`~armbox_gym.core.types.Evaluation`'s
+``minor_hits`` and ``contact_steps``), "max pen." is ``max_penetration`` in cm (empty when
+not recorded, for a row stored before schema 2). A successful design has no contact, so
+Table 1 has none of these columns.
 """
 
 from __future__ import annotations
 
 import csv
 import io
+import math
 from collections.abc import Sequence
 from pathlib import Path
 from typing import NamedTuple
 
 from agents.store import DesignRecord
 
-__all__ = ["TABLE_MEASURES", "RankedDesign", "csv_text", "markdown_text", "table_rows"]
+__all__ = [
+    "CONTACT_MEASURES",
+    "TABLE_MEASURES",
+    "RankedDesign",
+    "contact_rows",
+    "csv_text",
+    "markdown_text",
+    "table_rows",
+]
 
 TABLE_MEASURES = ("S02", "R02", "ŵ12", "DOF", "COAR02", "P")
 """The measure columns of Table 1, after the link lengths."""
+
+CONTACT_MEASURES = ("outcome", "DOF", "minor hits", "contact steps", "max pen. (cm)", "parent")
+"""The columns of the contact table, after the link lengths."""
 
 
 class RankedDesign(NamedTuple):
@@ -53,6 +74,40 @@ def table_rows(ranked: Sequence[RankedDesign], n_links: int) -> tuple[list[str],
                 str(ev.dof),
                 f"{ev.coar:.2f}",
                 f"{score:.2f}",
+            ]
+        )
+    return header, rows
+
+
+def contact_rows(
+    records: Sequence[DesignRecord], n_links: int
+) -> tuple[list[str], list[list[str]]]:
+    """The contact table as header and rows of strings, one row per record in the given order.
+
+    Args:
+        records: the designs to list (e.g. a search's minor hits), in order.
+        n_links: the number of length columns (shorter designs get empty cells).
+
+    Returns:
+        (header, rows).
+    """
+    n = max((len(r.design) for r in records), default=n_links)
+    header = ["seq", *(f"L{i + 1} (cm)" for i in range(n)), *CONTACT_MEASURES]
+    rows = []
+    for rec in records:
+        ev = rec.evaluation
+        lengths = [f"{x:g}" for x in rec.design] + [""] * (n - len(rec.design))
+        pen = "" if math.isnan(ev.max_penetration) else f"{ev.max_penetration:.2f}"
+        rows.append(
+            [
+                str(rec.seq),
+                *lengths,
+                ev.outcome.value,
+                str(ev.dof),
+                str(ev.minor_hits),
+                str(ev.contact_steps),
+                pen,
+                "" if rec.parent is None else str(rec.parent),
             ]
         )
     return header, rows
