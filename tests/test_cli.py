@@ -294,8 +294,9 @@ def test_calibrate_with_no_working_setting(
     assert not out_toml.exists()
     report = tmp_path / "tuned.toml.report.txt"
     assert "no setting succeeded" in out
-    assert "outcomes: 1 minor_hit; most common failure: minor_hit at step" in out
-    assert "outcomes: 1 minor_hit" in report.read_text()
+    # A link across the opening's wall is a crash since link crossings are (issue 11, item 2).
+    assert "outcomes: 1 crash; most common failure: crash at step" in out
+    assert "outcomes: 1 crash" in report.read_text()
     (line,) = err.splitlines()
     assert line.startswith("armbox: error: no field setting made the design succeed")
     assert f"{out_toml} was not written" in line

@@ -15,6 +15,11 @@ The parts (fields, walls, the primitives and their file format, the target) are 
 :mod:`armbox_gym.scene.parts`. Reading, validating and writing files is
 :mod:`armbox_gym.scene.toml_io`; it raises :class:`SceneError` naming the file, the key and the
 problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
+
+Link crossing: the optional top-level key ``link_crossing`` says what a link whose centre line
+crosses a wall's (at the end of a step) counts as: ``"crash"`` (the default: the link went to
+the far side of the wall) or ``"minor_hit"`` (a mid-link touch, as the paper counted it; to
+compare with its counts). See :class:`armbox_gym.sim.task.TestTrajectory` for every outcome.
 """
 
 from __future__ import annotations
@@ -52,6 +57,7 @@ from armbox_gym.scene.recheck import (
 )
 from armbox_gym.scene.validation import (
     KINDS,
+    LINK_CROSSING_MODES,
     REPELLING_ANGLES_DEG,
     SCALAR_KEYS,
     Checker,
@@ -61,6 +67,7 @@ from armbox_gym.scene.validation import (
     check_base_outside_target,
     check_field,
     check_lengths,
+    check_link_crossing,
     check_reach,
     check_scalar,
     check_walls,
@@ -121,6 +128,10 @@ class Scene(ArrayEq):
         primitives: the enclosure's primitives in file order.
         target: the target workspace.
         fields: the ``[fields]`` defaults.
+        link_crossing: what a link crossing a wall at the end of a step counts as:
+            ``"crash"`` (default) or ``"minor_hit"`` (the paper's count). Optional in a file;
+            left out of :meth:`content_hash` at its default, so scenes without the key keep
+            their identity.
     """
 
     name: str
@@ -139,6 +150,7 @@ class Scene(ArrayEq):
     target: Target
     fields: Field
     max_joint_speed: float = DEFAULT_MAX_JOINT_SPEED
+    link_crossing: str = LINK_CROSSING_MODES[0]
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -255,6 +267,7 @@ def build_scene(
     source_hash: str = "",
     check_start: bool = True,
     angles_key: str = "initial_angles",
+    link_crossing: str = LINK_CROSSING_MODES[0],
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -283,6 +296,7 @@ def build_scene(
         check_start: whether to check the initial pose. A file's is; :meth:`Scene.replace`
             does not (experiments try poses, and the test trajectory reports their crash).
         angles_key: the initial angles' key in the file, for the pose's message.
+        link_crossing: what a link crossing a wall counts as (checked by the caller).
 
     Raises:
         SceneError: naming the key and the problem.
@@ -325,6 +339,7 @@ def build_scene(
         primitives=built,
         target=target,
         fields=fields,
+        link_crossing=link_crossing,
     )
 
 
@@ -355,6 +370,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         primitives=prims,
         target=target,
         check_start=False,
+        link_crossing=check_link_crossing(c, s.link_crossing),
     )
 
 
@@ -379,6 +395,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_scalar(c, key, plain(getattr(s, key)))
         elif key == "target":
             new[key] = checked_target(c, s.target)
+        elif key == "link_crossing":
+            new[key] = check_link_crossing(c, s.link_crossing)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

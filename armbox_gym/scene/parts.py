@@ -55,9 +55,7 @@ import numpy as np
 
 from armbox_gym.core.controller import repelling_weights
 from armbox_gym.core.types import FloatArray
-from armbox_gym.scene.validation import (
-    readonly,
-)
+from armbox_gym.scene.validation import LINK_CROSSING_MODES, readonly
 
 __all__ = [
     "ArrayEq",
@@ -296,6 +294,11 @@ def build_primitive(
     )
 
 
+def _default_crossing(value: Any, name: str) -> bool:
+    """Whether ``name`` is a scene's ``link_crossing`` at its default (left out of the hash)."""
+    return name == "link_crossing" and value.link_crossing == LINK_CROSSING_MODES[0]
+
+
 def canonical(value: Any) -> Any:
     """A value as nested tuples of Python scalars and bytes (for ``Scene.content_hash``).
 
@@ -321,7 +324,7 @@ def canonical(value: Any) -> Any:
             tuple(
                 (f.name, canonical(getattr(value, f.name)))
                 for f in dataclasses.fields(value)
-                if f.compare
+                if f.compare and not _default_crossing(value, f.name)
             ),
         )
     if isinstance(value, bool | np.bool_):
