@@ -5,6 +5,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from pathlib import Path
 
 import _fake_evaluator as fake
 import numpy as np
@@ -384,3 +385,21 @@ def test_extend_scene_keeps_the_initial_pose():
     assert extended.initial_angles[n] == 0.0  # the new joint between the halves is straight
     assert list(extended.initial_angles[:n]) == list(scene.initial_angles)
     assert SceneEvaluator(scene).scene_for(n + 1).initial_design == extended.initial_design
+
+
+def test_a_run_scored_by_other_rules_is_not_resumed(tmp_path: Path) -> None:
+    """A store written before the swept checks (no rules version) is not silently resumed."""
+    import json
+
+    from agents.search.runs import start_run
+    from agents.search.settings import SearchSettings, run_settings_json
+    from agents.store import ResultStore, StoreError
+
+    settings = SearchSettings(budget=5)
+    initial = (100.0, 110.0, 75.0, 60.0, 50.0)
+    old = json.loads(run_settings_json(settings, initial))
+    del old["rules"]
+    with ResultStore(tmp_path / "old.sqlite") as db:
+        db.create_run("example1", "h", json.dumps(old, sort_keys=True))
+        with pytest.raises(StoreError, match="rules"):
+            start_run(db, "example1", "h", settings, initial, resume=True)

@@ -8,6 +8,7 @@ from dataclasses import asdict, dataclass, fields
 from typing import Any
 
 from agents.store import canonical_json
+from armbox_gym.sim.task import RULES_VERSION
 
 __all__ = ["SearchSettings", "identity_keys", "run_settings_json"]
 
@@ -59,11 +60,17 @@ class SearchSettings:
 
 
 def run_settings_json(settings: SearchSettings, initial: Sequence[float]) -> str:
-    """What a run stores as its settings: the search settings plus the initial design (cm)."""
-    return canonical_json({**settings.to_dict(), "initial_design": list(initial)})
+    """What a run stores as its settings: search settings, initial design (cm), rules version.
+
+    The rules version (:data:`~armbox_gym.sim.task.RULES_VERSION`) keeps a run scored by other
+    classification rules from being resumed.
+    """
+    return canonical_json(
+        {**settings.to_dict(), "initial_design": list(initial), "rules": RULES_VERSION}
+    )
 
 
 def identity_keys(settings: SearchSettings) -> list[str]:
     """The stored settings keys a resumed run must match: all but ``RESUMABLE`` ones."""
     keys = [k for k in settings.to_dict() if k not in SearchSettings.RESUMABLE]
-    return [*keys, "initial_design"]
+    return [*keys, "initial_design", "rules"]

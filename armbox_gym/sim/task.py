@@ -40,10 +40,17 @@ __all__ = [
     "STUCK_PROGRESS",
     "STUCK_WINDOW",
     "WORKSPACE",
+    "RULES_VERSION",
     "PointClearance",
     "StepReport",
     "TestTrajectory",
 ]
+
+RULES_VERSION = 2
+"""Version of the test trajectory's classification rules, stored with every search run so that
+results scored by other rules are never resumed: 1, a step checked at the pose it ends in;
+2, a step checked as a sweep (chords of the points, swept links) and a link across a wall a
+crash unless the scene's ``link_crossing`` says otherwise."""
 
 STUCK_WINDOW = 40
 """Steps over which the end effector must get closer to its target (local-minimum test)."""
