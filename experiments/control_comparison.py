@@ -8,9 +8,10 @@ controller's + ``residual_scale`` x agent's, clipped), so it starts from the bas
 episode starts from the scene's initial angles plus Gaussian noise of ``angle_noise`` rad per
 joint (env kwarg ``angle_noise``); the controllers face the same seeded starts.
 
-Measured per controller: success rate (``info["is_success"]``: the test trajectory completed,
-minor hits included), crashes, time-outs, and over the completed episodes S02 (steps), R02
-(rad, eq. 27) and COAR02 (eq. 26); for PPO also the training curves (Monitor CSVs) and speed.
+Measured per controller: success rate (``info["is_success"]``: a clean success, no minor
+hit; ``info["completed"]`` would include minor hits), crashes, time-outs, and over the
+completed episodes S02 (steps), R02 (rad, eq. 27) and COAR02 (eq. 26); for PPO also the
+training curves (Monitor CSVs) and speed.
 Training goes through :func:`agents.rl.train` with the shipped ``agents/hyperparams/ppo.toml``.
 
 Run ``python -m experiments.control_comparison [--quick] [--workers 2]``.

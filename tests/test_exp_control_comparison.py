@@ -63,8 +63,9 @@ def test_learners_were_trained_and_evaluated(quick):
         assert run["timesteps"] >= 512
         assert run["noisy"]["episodes"] == 2
         noisy = run["noisy"]
-        # Every episode ends completed (minor hits included), crashed or timed out.
-        total = noisy["success_rate"] + noisy["crash_rate"] + noisy["timeout_rate"]
+        # Every episode ends a clean success, a minor hit, a crash or a time-out.
+        ends = ("success_rate", "minor_hit_rate", "crash_rate", "timeout_rate")
+        total = sum(noisy[k] for k in ends)
         assert total == pytest.approx(1.0)
         assert (out / "models" / f"{run['scene']}-{run['method']}-seed0" / "model.zip").is_file()
 

@@ -26,6 +26,7 @@ from armbox_gym.core.kinematics import MAX_LINKS, reduce_design, validate_length
 from armbox_gym.core.types import FloatArray, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
 from armbox_gym.sim.world import World
 
@@ -237,9 +238,17 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     the sum over obstacle-avoidance points of their depth into repelling fields (0 to 1 each).
     The six signed terms are in ``info`` as ``reward_progress``, ``reward_subgoal``,
     ``reward_complete``, ``reward_depth``, ``reward_minor_hit`` and ``reward_crash``; the reward
-    is their sum. ``info`` also has ``coar`` (eq. 22), ``manipulability`` (cm^2),
-    ``field_depth``, ``clearances`` ((N,) cm), ``phase``, ``outcome`` (the outcome's string when
-    the task ended, else None), ``target_index`` and ``is_success``.
+    is their sum. ``info`` also has ``coar_step`` (the COAR of this step's joint velocity,
+    eq. 22), ``manipulability`` (w at the pose the step started from, cm^2), ``field_depth``,
+    ``clearances`` ((N,) cm), ``phase``, ``outcome`` (the outcome's string when the task ended,
+    else None), ``target_index``, ``is_success`` (True only for a clean success, outcome
+    ``"success"``) and ``completed`` (the target workspace was completed: ``"success"`` or
+    ``"minor_hit"``). On the step that ends the task (``terminated``), ``info`` also carries
+    the trajectory's measures, the numbers
+    :func:`~armbox_gym.sim.evaluation.evaluate_design` reports (:meth:`episode_measures`):
+    ``s02`` (S02, control steps from t0 to t2), ``r02`` (R02, eq. 27, rad), ``coar02``
+    (COAR02, eq. 26), ``w12`` (normalised mean manipulability from t1 to t2, eqs. 29-30), each
+    NaN unless completed, and ``dof``.
 
     ## Starting State
     The scene's initial pose (``initial_angles``), or ``options["angles"]``, plus Gaussian noise
@@ -493,12 +502,14 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         reward = float(sum(terms.values()))
         info: dict[str, Any] = {
             **terms,
-            "coar": report.coar,
+            "coar_step": report.coar,
             "manipulability": report.manipulability,
             "field_depth": report.field_depth,
             **self._reset_info(),
         }
         terminated = report.outcome is not None
+        if terminated:
+            info.update(self.episode_measures())
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, False, info
@@ -511,7 +522,27 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
             "phase": int(task.phase),
             "outcome": None if outcome is None else outcome.value,
             "target_index": int(task.target_index),
-            "is_success": bool(outcome is not None and outcome.completed),
+            "is_success": outcome is Outcome.SUCCESS,
+            "completed": bool(outcome is not None and outcome.completed),
+        }
+
+    def episode_measures(self) -> dict[str, Any]:
+        """The trajectory's measures so far, as ``info`` carries them when the task ends.
+
+        From :meth:`~armbox_gym.sim.task.TestTrajectory.result`, the numbers
+        :func:`~armbox_gym.sim.evaluation.evaluate_design` reports: ``s02`` (S02, control steps
+        from t0 to t2), ``r02`` (R02, eq. 27, rad), ``coar02`` (COAR02, eq. 26), ``w12``
+        (normalised mean manipulability from t1 to t2, eqs. 29-30, in [0, 1]), each NaN unless
+        the trajectory was completed, and ``dof`` (the design's degrees of freedom).
+        """
+        ev = self.task.result(design_max_manipulability)
+        done = ev.completed
+        return {
+            "s02": float(ev.steps) if done else math.nan,
+            "r02": float(ev.joint_displacement),
+            "coar02": float(ev.coar),
+            "w12": float(ev.manipulability),
+            "dof": int(ev.dof),
         }
 
     def _bind(self) -> None:

@@ -64,7 +64,9 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
     the design unchanged and earns ``failure_reward``; revisiting a design already seen in the
     episode earns 0 (nothing new was learnt). ``info`` carries ``design``, ``outcome``,
     ``score`` (P, None unless successful), ``measures`` (None where not measured), ``revisit``,
-    ``invalid_move`` and ``is_success``.
+    ``invalid_move``, ``is_success`` (a clean success, outcome ``"success"``) and
+    ``completed`` (the test trajectory was completed: ``"success"`` or ``"minor_hit"``), as in
+    ``ArmBox-v0``.
 
     ## Starting State
     The scene's initial design, or ``options["design"]`` (evaluated on reset).
@@ -171,6 +173,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             "revisit": revisit,
             "invalid_move": invalid,
             "is_success": self.last.outcome is Outcome.SUCCESS,
+            "completed": self.last.outcome.completed,
         }
 
     def _moved(self, action: int) -> Design | None:
