@@ -101,7 +101,7 @@ def test_truncates_at_the_scene_step_limit_and_never_stuck() -> None:
     # only TimeLimit ends the episode.
     limit = load_scene(FAST).max_steps
     first = gym.make("ArmBox-v0", scene=FAST)
-    remade = gym.make(first.spec)  # TimeLimit applied twice, with the same limit
+    remade = gym.make(first.spec)  # one TimeLimit, the same limit
     for env in (first, remade):
         assert env.spec.max_episode_steps == limit
         env.reset(seed=0)

@@ -1,28 +1,45 @@
 """Gymnasium envs of armbox, registered on ``import armbox_gym``.
 
 ``ArmBox-v0`` (:class:`~armbox_gym.envs.arm_box.ArmBoxEnv`): control a redundant planar arm into
-an enclosure and along its target workspace. Its entry point
-(:func:`~armbox_gym.envs.arm_box.make_arm_box`) adds ``TimeLimit(scene.max_steps)``, since the
-step limit belongs to the scene chosen by a keyword argument; the spec itself therefore
-registers no ``max_episode_steps``, and ``env.spec.max_episode_steps`` reports the scene's.
+an enclosure and along its target workspace. Its step limit belongs to the scene, chosen by a
+keyword argument, so the spec registers no ``max_episode_steps``; its one additional wrapper,
+:func:`~armbox_gym.envs.arm_box.scene_time_limit`, adds ``TimeLimit(scene.max_steps)`` when
+``gymnasium.make`` has not added a ``TimeLimit`` of its own (``max_episode_steps=k``). There is
+always exactly one ``TimeLimit``, and ``env.spec.max_episode_steps`` is the limit that truncates.
+
+``ArmBoxDesign-v0`` (:class:`~armbox_gym.envs.design.ArmBoxDesignEnv`): the design search,
+50 moves per episode.
 
 >>> import gymnasium as gym
 >>> import armbox_gym
 >>> env = gym.make("ArmBox-v0", scene="figure7")
 >>> env.spec.max_episode_steps == armbox_gym.load_scene("figure7").max_steps
 True
+>>> gym.make("ArmBox-v0", scene="figure7", max_episode_steps=100).spec.max_episode_steps
+100
 """
 
 from __future__ import annotations
 
-from gymnasium.envs.registration import register, registry
+from gymnasium.envs.registration import WrapperSpec, register, registry
 
-from armbox_gym.envs.arm_box import ArmBoxEnv, make_arm_box
+from armbox_gym.envs.arm_box import ArmBoxEnv, scene_time_limit
 
-__all__ = ["ArmBoxEnv", "make_arm_box"]
+__all__ = ["ArmBoxEnv", "scene_time_limit"]
+
+SCENE_TIME_LIMIT = WrapperSpec(
+    name="SceneTimeLimit",
+    entry_point="armbox_gym.envs.arm_box:scene_time_limit",
+    kwargs={},
+)
+"""The additional wrapper of ``ArmBox-v0``: the scene's step limit unless make added one."""
 
 if "ArmBox-v0" not in registry:  # re-importing must not warn about overriding
-    register(id="ArmBox-v0", entry_point="armbox_gym.envs.arm_box:make_arm_box")
+    register(
+        id="ArmBox-v0",
+        entry_point="armbox_gym.envs.arm_box:ArmBoxEnv",
+        additional_wrappers=(SCENE_TIME_LIMIT,),
+    )
 
 if "ArmBoxDesign-v0" not in registry:
     register(

@@ -36,7 +36,7 @@ __all__ = [
     "OBSERVATION_LAYOUT",
     "ArmBoxEnv",
     "ObservationSlot",
-    "make_arm_box",
+    "scene_time_limit",
     "observation_slices",
     "observation_table",
 ]
@@ -259,8 +259,11 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Episode End
     Terminated when an obstacle-avoidance point or the end effector comes within d_ABORT of a
     wall (a crash) or when the last subgoal is reached (completed). The env never truncates, and
-    the task's own "stuck" verdicts are off: ``gymnasium.make("ArmBox-v0")`` wraps the env in
-    ``TimeLimit(scene.max_steps)``, so an episode truncates at the scene's step limit.
+    the task's own "stuck" verdicts are off: one ``TimeLimit`` truncates, the scene's
+    ``max_steps`` by default (``gymnasium.make("ArmBox-v0", scene=...)``, through
+    :func:`scene_time_limit`), or ``max_episode_steps`` if given
+    (``gymnasium.make("ArmBox-v0", max_episode_steps=k)``); ``env.spec.max_episode_steps``
+    reports it.
 
     ## Arguments
     ```python
@@ -634,20 +637,26 @@ def _index(positions: np.ndarray) -> slice | np.ndarray:
     return positions
 
 
-def make_arm_box(**kwargs: Any) -> TimeLimit:
-    """Entry point of ``ArmBox-v0``: an :class:`ArmBoxEnv` in ``TimeLimit(scene.max_steps)``.
+def scene_time_limit(env: gym.Env) -> gym.Env:
+    """``TimeLimit(scene.max_steps)`` around an ``ArmBox-v0`` env, unless it has a TimeLimit.
 
-    ``gymnasium.make`` allows an entry point to add its own wrappers; this one does so because
-    the step limit is the scene's (``scene.max_steps``), which the registration cannot know.
-    ``env.spec.max_episode_steps`` reports it. ``gymnasium.make(..., max_episode_steps=k)``
-    adds an outer ``TimeLimit(k)`` (the episode ends at the earlier of the two); for a longer
-    limit, pass a Scene with a larger ``max_steps`` (``scene.replace(max_steps=...)``).
+    ``ArmBox-v0`` registers this as its one additional wrapper: ``gymnasium.make`` applies it
+    after its own ``TimeLimit`` step, so ``gym.make("ArmBox-v0", max_episode_steps=k)`` keeps
+    make's ``TimeLimit(k)`` alone (longer or shorter than the scene's), and without
+    ``max_episode_steps`` the scene's step limit (which the registration cannot know, since the
+    scene is a keyword argument) becomes the one ``TimeLimit``. Either way
+    ``env.spec.max_episode_steps`` is what truncates, and ``gym.make(env.spec)`` (a spec with
+    that ``max_episode_steps`` and no additional wrappers) rebuilds the same chain.
 
     Args:
-        **kwargs: the keyword arguments of :class:`ArmBoxEnv`.
+        env: the env as ``gymnasium.make`` built it (an :class:`ArmBoxEnv` inside wrappers).
+
+    Returns:
+        ``env`` itself if a ``TimeLimit`` wraps it already, else ``TimeLimit(env, max_steps)``.
     """
-    env = ArmBoxEnv(**kwargs)
-    return TimeLimit(env, max_episode_steps=env.scene.max_steps)
-
-
-make_arm_box.metadata = ArmBoxEnv.metadata  # type: ignore[attr-defined]  # make() reads modes
+    inner: Any = env
+    while isinstance(inner, gym.Wrapper):
+        if isinstance(inner, TimeLimit):
+            return env
+        inner = inner.env
+    return TimeLimit(env, max_episode_steps=int(env.unwrapped.scene.max_steps))  # type: ignore[attr-defined]
