@@ -49,7 +49,7 @@ def format_table(rows: Sequence[Sequence[str]]) -> str:
 
 def run_in_env(scene: str, seed: int = 0) -> Evaluation:
     """The scene's initial design under NullSpacePolicy in ``ArmBox-v0``; the task's result."""
-    env = gym.make("ArmBox-v0", scene=scene)
+    env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)  # the nominal start
     obs, _ = env.reset(seed=seed)
     policy = NullSpacePolicy(env)
     terminated = truncated = False

@@ -100,7 +100,7 @@ def test_truncates_at_the_scene_step_limit_and_never_stuck() -> None:
     # Zero actions never make progress: the task's own stuck verdict (40 steps) is off, so
     # only TimeLimit ends the episode.
     limit = load_scene(FAST).max_steps
-    first = gym.make("ArmBox-v0", scene=FAST)
+    first = gym.make("ArmBox-v0", scene=FAST, angle_noise=0.0)
     remade = gym.make(first.spec)  # one TimeLimit, the same limit
     for env in (first, remade):
         assert env.spec.max_episode_steps == limit
@@ -114,7 +114,7 @@ def test_truncates_at_the_scene_step_limit_and_never_stuck() -> None:
 
 
 def test_make_max_episode_steps_shortens() -> None:
-    env = gym.make("ArmBox-v0", scene=FAST, max_episode_steps=5)
+    env = gym.make("ArmBox-v0", scene=FAST, max_episode_steps=5, angle_noise=0.0)
     env.reset(seed=0)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     assert [env.step(zero)[3] for _ in range(5)] == [False] * 4 + [True]
@@ -185,7 +185,7 @@ def test_bad_constructor_arguments_raise() -> None:
 
 
 def test_reset_options_set_design_and_pose_for_one_episode() -> None:
-    env = ArmBoxEnv(scene=FAST)
+    env = ArmBoxEnv(scene=FAST, angle_noise=0.0)
     default = env.design
     design = (50.0, 0.0, 40.0, 40.0, 50.0)
     angles = np.array([0.3, 0.2, -0.1, 0.4, 0.5])
@@ -230,7 +230,7 @@ def test_unpadded_layout() -> None:
 def test_padded_layout_mask_and_ignored_entries() -> None:
     design = (50.0, 0.0, 40.0, 40.0, 50.0)
     kwargs = {"scene": FAST, "lengths": design, "pad_to": 10}
-    a, b = ArmBoxEnv(**kwargs), ArmBoxEnv(**kwargs)
+    a, b = ArmBoxEnv(**kwargs, angle_noise=0.0), ArmBoxEnv(**kwargs, angle_noise=0.0)
     assert a.action_space.shape == (10,)
     obs_a, _ = a.reset(seed=0)
     b.reset(seed=0)
@@ -276,7 +276,7 @@ def test_baseline_policy_reproduces_evaluate_design_exactly() -> None:
         pytest.skip("no shipped scene's initial design completes under the baseline yet")
     for scene in scenes:
         expected = evaluate_design(scene, load_scene(scene).initial_design)
-        env = gym.make("ArmBox-v0", scene=scene)
+        env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)
         info, steps, terminated, truncated = run_policy(env)
         got = env.unwrapped.task.result()
         assert got == expected, scene
@@ -299,7 +299,7 @@ def test_baseline_policy_follows_the_controller_step_for_step(scene: str) -> Non
     if reference.trajectory is None:  # unreachable: never simulated
         pytest.skip(f"{scene}: {reference.message}")
     expected = reference.trajectory.angles
-    env = gym.make("ArmBox-v0", scene=scene)
+    env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)
     obs, _ = env.reset(seed=0)
     policy = NullSpacePolicy(env)
     angles = [env.unwrapped.task.angles.copy()]
@@ -317,12 +317,14 @@ def test_evaluate_policy_single_env_and_dummy_vec_env() -> None:
     from stable_baselines3.common.monitor import Monitor
     from stable_baselines3.common.vec_env import DummyVecEnv
 
-    env = Monitor(gym.make("ArmBox-v0", scene=FAST))
+    env = Monitor(gym.make("ArmBox-v0", scene=FAST, angle_noise=0.0))
     rewards, lengths = evaluate_policy(
         NullSpacePolicy(env), env, n_eval_episodes=2, return_episode_rewards=True
     )
     assert rewards[0] == rewards[1]  # deterministic, no angle noise
-    venv = DummyVecEnv([lambda: Monitor(gym.make("ArmBox-v0", scene=FAST)) for _ in range(2)])
+    venv = DummyVecEnv(
+        [lambda: Monitor(gym.make("ArmBox-v0", scene=FAST, angle_noise=0.0)) for _ in range(2)]
+    )
     vec_rewards, vec_lengths = evaluate_policy(
         NullSpacePolicy(venv), venv, n_eval_episodes=2, return_episode_rewards=True
     )

@@ -153,7 +153,7 @@ def test_baseline_evaluation_matches_evaluate_design():
     from armbox_gym import evaluate_design, load_scene
 
     ev = evaluate_design(load_scene("example1"), load_scene("example1").initial_design)
-    result = evaluate_baseline({"scene": "example1"}, n_episodes=2, seed=0)
+    result = evaluate_baseline({"scene": "example1", "angle_noise": 0.0}, n_episodes=2, seed=0)
     assert result["success_rate"] == 1.0
     assert result["crash_rate"] == 0.0
     assert result["s02"] == ev.steps

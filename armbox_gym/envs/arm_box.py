@@ -47,8 +47,14 @@ CLEARANCE_CLIP = 2.0
 EE_CLIP = 2.0
 """Clip of the end effector's offset to its target in total arm lengths (|offset| <= 2 L)."""
 
-RESET_OPTIONS = frozenset({"lengths", "angles"})
+RESET_OPTIONS = frozenset({"lengths", "angles", "nominal"})
 """The keys ``reset(options=...)`` accepts."""
+
+DEFAULT_ANGLE_NOISE = 0.05
+"""Default std of the Gaussian noise on each live joint's initial angle, rad."""
+
+START_TRIES = 100
+"""Noisy starts drawn before :meth:`ArmBoxEnv.reset` gives up on finding a clear one."""
 
 
 class ObservationSlot(NamedTuple):
@@ -252,7 +258,12 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
 
     ## Starting State
     The scene's initial pose (``initial_angles``), or ``options["angles"]``, plus Gaussian noise
-    of std ``angle_noise`` rad on each live joint (from ``self.np_random``; none by default).
+    of std ``angle_noise`` rad (default 0.05) on each live joint, from ``self.np_random``, so
+    no two seeds start alike and an open-loop action sequence cannot be memorised (as
+    Reacher-v5 randomises its goal). A noisy start is redrawn while an obstacle-avoidance point
+    or the end effector is within d_ABORT of a wall or a link touches or crosses one (at most
+    100 draws, then ``ValueError``). The nominal start is one option away: ``angle_noise=0.0``,
+    or ``reset(options={"nominal": True})`` for one episode (no noise, no redraw).
     ``options["lengths"]`` runs another design for that episode (the same number of links, or at
     most ``pad_to``); a reset without it goes back to the constructor's ``lengths``.
 
@@ -285,7 +296,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     | `depth_weight`     | **float**       | `0.1`        | w_depth, per unit of field depth       |
     | `minor_hit_weight` | **float**       | `1.0`        | w_minor_hit, per step a link touches   |
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
-    | `angle_noise`      | **float**       | `0.0`        | Std of noise on initial angles, rad    |
+    | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
 
     ``scene`` may also be a ``pathlib.Path``. ``lengths`` has the scene's number of links (zeros
     remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
@@ -309,7 +320,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         depth_weight: float = 0.1,
         minor_hit_weight: float = 1.0,
         crash_weight: float = 10.0,
-        angle_noise: float = 0.0,
+        angle_noise: float = DEFAULT_ANGLE_NOISE,
     ) -> None:
         self.scene = load_scene(scene)
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
@@ -448,16 +459,42 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
             task = self.task
         else:
             task = self._make_task(np.array(design), angles)
+        nominal = options.get("nominal", False)
+        if not isinstance(nominal, bool | np.bool_):
+            raise ValueError(f"options['nominal'] must be True or False, got {nominal!r}")
         start = reduce_design(design, angles)[1]
-        if self.angle_noise > 0.0:
-            start = start + self.np_random.normal(0.0, self.angle_noise, size=start.shape)
-        task.reset(start)
+        if self.angle_noise > 0.0 and not nominal:
+            self._noisy_start(task, start)
+        else:
+            task.reset(start)
         if task is not self.task:
             self.task = task
             self._bind()
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
+
+    def _noisy_start(self, task: TestTrajectory, start: FloatArray) -> None:
+        """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
+
+        Clear: every obstacle-avoidance point and the end effector at least d_ABORT from the
+        walls, and no link touching one. Raises ValueError after :data:`START_TRIES` draws.
+        """
+        d_abort = self.scene.d_abort
+        for _ in range(START_TRIES):
+            task.reset(start + self.np_random.normal(0.0, self.angle_noise, size=start.shape))
+            clear = task.clearance.distance
+            if (
+                (clear.size == 0 or float(clear.min()) >= d_abort)
+                and task.ee_clearance >= d_abort
+                and not task.world.link_contacts().any()
+            ):
+                return
+        raise ValueError(
+            f"no start clear of the walls in {START_TRIES} draws of angle_noise="
+            f"{self.angle_noise} rad around {np.round(start, 3).tolist()} (scene "
+            f"{self.scene.name!r}); lower angle_noise or move the initial pose"
+        )
 
     def _design_option(self, lengths: Any) -> tuple[float, ...]:
         try:
