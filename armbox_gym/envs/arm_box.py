@@ -210,7 +210,9 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Action Space
     ``Box(-1, 1, (n,), float32)``, one entry per link of the design (``n = len(lengths)``, or
     ``pad_to`` when padding). The joint velocity is ``clip(action, -1, 1) * max_joint_speed``
-    rad per step, computed in float64 (a float64 action is used exactly). Entries of zero-length
+    rad per step, computed in float64 (a float64 action is used exactly): a unit action is the
+    fastest joint step the controller may command (beyond it ``evaluate_design`` ends
+    "singular"), so every action is a feasible step. Entries of zero-length
     (removed) links and of padding are ignored. Non-finite actions or a wrong shape raise
     ``ValueError``. Because of the clip a step is never "singular" here (unlike
     :func:`~armbox_gym.sim.evaluation.evaluate_design`, which ends on a velocity above the limit).
@@ -237,14 +239,34 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     world's query range, read ``2`` with normal ``(0, 0)``.
 
     ## Rewards
-    ``r = w_progress * progress / V_e + w_subgoal * reached + w_complete * [completed]
-    - w_depth * field_depth - w_minor_hit * [minor hit] - w_crash * [crash]``,
-    where progress (cm) is the end effector's approach to its current target this step, V_e the
-    scene's ``ee_speed``, ``reached`` the poles and subgoals reached this step, and field_depth
-    the sum over obstacle-avoidance points of their depth into repelling fields (0 to 1 each).
-    The six signed terms are in ``info`` as ``reward_progress``, ``reward_subgoal``,
-    ``reward_complete``, ``reward_depth``, ``reward_minor_hit`` and ``reward_crash``; the reward
-    is their sum. ``info`` also has ``coar_step`` (the COAR of this step's joint velocity,
+    Per step ``r = reward_progress + reward_subgoal + reward_complete + reward_depth
+    + reward_minor_hit + reward_crash`` (the six ``info`` keys), with
+
+    * ``reward_progress`` = ``w_progress * clip(progress / V_e, -1, 1)``: progress (cm) is the
+      end effector's approach to its current target this step and V_e the scene's ``ee_speed``,
+      the speed the baseline commands, so the baseline earns about ``w_progress`` per step and
+      no action earns more by moving faster (a random action on figure7 moves the end
+      effector up to ~50 V_e);
+    * ``reward_subgoal`` = ``w_subgoal * reached`` (poles and subgoals reached this step);
+    * ``reward_complete`` = ``w_complete * [completed]``, once;
+    * ``reward_depth`` = ``-w_depth * field_depth``, the sum over obstacle-avoidance points of
+      their depth into repelling fields (0 to 1 each);
+    * ``reward_minor_hit`` = ``-w_minor_hit * [a link touches a wall]``;
+    * ``reward_crash`` = ``-(w_crash + max(0, G_T - T r_still))`` on the crash step, else 0,
+      where ``G_T`` is the sum of the other five terms over the episode's ``T`` steps (the crash
+      step included) and ``r_still = -w_depth * field_depth(s_0) - w_minor_hit * [contact at
+      s_0]`` the reward of a zero action at the start ``s_0``.
+
+    A crash never pays more than standing still. Zero actions keep the pose, so every step of
+    theirs earns exactly ``r_still`` (no progress, no target, the same depth and contacts; no
+    crash from a clear start, no completion, and the env has no stuck verdict), and ``T`` of
+    them return ``T r_still``. A crashed episode returns
+    ``G_T + reward_crash <= G_T - w_crash - (G_T - T r_still) = T r_still - w_crash``, which
+    is at most ``T r_still`` for ``w_crash >= 0``. Per-step rewards other than the crash lie in
+    ``[-w_progress - w_depth N - w_minor_hit, w_progress + w_subgoal k + w_complete]`` for N
+    obstacle-avoidance points and k targets reached in one step (usually 0 or 1).
+    The reward is the sum of the ``reward_*`` terms in ``info``, which also has ``coar_step``
+    (the COAR of this step's joint velocity,
     eq. 22), ``manipulability`` (w at the pose the step started from, cm^2), ``field_depth``,
     ``clearances`` ((N,) cm), ``phase``, ``outcome`` (the outcome's string when the task ended,
     else None), ``target_index``, ``is_success`` (True only for a clean success, outcome
@@ -352,6 +374,10 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         for name, value in weights.items():
             if not np.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value}")
+        if crash_weight < 0:
+            raise ValueError(
+                f"crash_weight must be >= 0 (a crash is never paid), got {crash_weight}"
+            )
         self.render_mode = render_mode
         self.pad_to = None if pad_to is None else int(pad_to)
         self.n_slots = n_links if pad_to is None else int(pad_to)
@@ -382,6 +408,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         self.live_slots: np.ndarray = np.empty(0, dtype=np.intp)
         """(dof,) the action/observation slot of each joint of the reduced arm."""
         self._bind()
+        self._start_reward_bookkeeping()
         self._renderer: Any = None
 
     # ------------------------------------------------------------------ design set-up
@@ -470,9 +497,19 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         if task is not self.task:
             self.task = task
             self._bind()
+        self._start_reward_bookkeeping()
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
+
+    def _start_reward_bookkeeping(self) -> None:
+        """r_still of the task's start and G = 0, for the crash term (class docstring, Rewards)."""
+        task = self.task
+        # A zero action keeps the pose, so its field depth and contacts: it earns this every step.
+        self._still_reward = -self.depth_weight * task._field_depth() - self.minor_hit_weight * (
+            float(task.world.link_contacts().any())
+        )
+        self._gain = 0.0
 
     def _noisy_start(self, task: TestTrajectory, start: FloatArray) -> None:
         """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
@@ -531,14 +568,19 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         """Apply one action (see the class docstring); never truncates."""
         report = self.task.step(self.joint_velocity(action))
         completed = report.outcome is not None and report.outcome.completed
+        pace = report.progress / self.scene.ee_speed
         terms = {
-            "reward_progress": self.progress_weight * report.progress / self.scene.ee_speed,
+            "reward_progress": self.progress_weight * min(max(pace, -1.0), 1.0),
             "reward_subgoal": self.subgoal_weight * report.targets_reached,
             "reward_complete": self.complete_weight * float(completed),
             "reward_depth": -self.depth_weight * report.field_depth,
             "reward_minor_hit": -self.minor_hit_weight * float(report.minor_hit),
-            "reward_crash": -self.crash_weight * float(report.crashed),
         }
+        self._gain += sum(terms.values())
+        crash = 0.0
+        if report.crashed:  # take back all the episode gained over standing still, then w_crash
+            crash = -self.crash_weight - max(0.0, self._gain - self.task.steps * self._still_reward)
+        terms["reward_crash"] = crash
         reward = float(sum(terms.values()))
         info: dict[str, Any] = {
             **terms,
