@@ -268,7 +268,10 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     The reward is the sum of the ``reward_*`` terms in ``info``, which also has ``coar_step``
     (the COAR of this step's joint velocity,
     eq. 22), ``manipulability`` (w at the pose the step started from, cm^2), ``field_depth``,
-    ``clearances`` ((N,) cm), ``phase``, ``outcome`` (the outcome's string when the task ended,
+    ``clearances`` ((n,) cm, one per joint slot as in the observation: the clearance of
+    the obstacle-avoidance point at joint i, inf in slots without one, the same shape for every
+    design so vector envs stack it), ``clearance_mask`` ((n,) bool, True where a slot holds an
+    obstacle-avoidance point), ``phase``, ``outcome`` (the outcome's string when the task ended,
     else None), ``target_index``, ``is_success`` (True only for a clean success, outcome
     ``"success"``) and ``completed`` (the target workspace was completed: ``"success"`` or
     ``"minor_hit"``). On the step that ends the task (``terminated``), ``info`` also carries
@@ -599,8 +602,11 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     def _reset_info(self) -> dict[str, Any]:
         task = self.task
         outcome: Outcome | None = task.outcome
+        clearances = np.full(self.n_slots, np.inf)
+        clearances[self._point_slots] = task.clearance.distance
         return {
-            "clearances": task.clearance.distance.copy(),
+            "clearances": clearances,
+            "clearance_mask": self._point_mask.copy(),
             "phase": int(task.phase),
             "outcome": None if outcome is None else outcome.value,
             "target_index": int(task.target_index),
@@ -633,6 +639,9 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         live = np.flatnonzero(design > 0.0)
         self.live_slots = live
         pts = live[2:]  # obstacle-avoidance points: joints 2..dof-1 of the reduced arm
+        self._point_slots = pts
+        self._point_mask = np.zeros(self.n_slots, dtype=np.bool_)
+        self._point_mask[pts] = True
         # Field thickness per wall, with the sentinel row that wall index -1 reads.
         self._thickness = self.task.world.fields.thickness
         self._inv_total = 1.0 / float(np.sum(self.task.lengths))
