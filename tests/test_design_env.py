@@ -181,7 +181,10 @@ def test_success_reward_is_p0_minus_p(weights: dict[str, float] | None) -> None:
     p0 = k["dof"] + k["coar"] + k["joint_displacement"] - k["manipulability"] + k["steps"]
     assert p0 == pytest.approx(hand_score(ref, ref, k))  # the initial design's own score
     assert info["score"] == pytest.approx(hand_score(ev, ref, k), rel=1e-12)
-    assert reward == pytest.approx(p0 - hand_score(ev, ref, k), rel=1e-9, abs=1e-12)
+    d = p0 - hand_score(ev, ref, k)  # P0 - P, squashed above minor_hit_reward when < 0
+    m = -env.minor_hit_reward
+    expected = d if d >= 0 else m * math.expm1(d / m)
+    assert reward == pytest.approx(expected, rel=1e-9, abs=1e-12)
     assert info["measures"] == {
         "steps": float(ev.steps),
         "joint_displacement": ev.joint_displacement,

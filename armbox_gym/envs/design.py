@@ -16,7 +16,7 @@ from armbox_gym.core.metrics import SCORE_COLUMNS, score_measures, score_weights
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.evaluation import evaluate_design_cached
+from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design, evaluate_design_cached
 
 OUTCOMES = tuple(Outcome)
 """The outcome one-hot's order in the observation."""
@@ -58,9 +58,14 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
 
         P = k_DOF DOF/DOF_0 + k_COAR COAR/COAR_0 + k_R R02/R02_0 - k_w w/w_0 + k_S S02/S02_0
 
-    and the reward is ``P_0 - P`` (``P_0`` = the sum of the k's with k_w negated: the initial
-    design's own score), positive for designs better than the initial one. A ``minor_hit``
-    earns ``minor_hit_reward``, every other failure ``failure_reward``; a disallowed move leaves
+    and, with ``d = P_0 - P`` (``P_0`` = the sum of the k's with k_w negated: the initial
+    design's own score; d > 0 for designs better than the initial one), the reward is
+    ``d`` for ``d >= 0`` and ``|m| (exp(d / |m|) - 1)`` for ``d < 0``, where
+    ``m = minor_hit_reward``: increasing in d (monotone in P among successes), smooth at
+    0, and above ``m`` however bad the design (on figure7 with ``min_length=10``, d reaches
+    -7.2). A ``minor_hit`` earns ``minor_hit_reward``, every other failure
+    ``failure_reward``, so ``failure_reward <= minor_hit_reward < success`` (the constructor
+    requires ``failure_reward <= minor_hit_reward < 0``); a disallowed move leaves
     the design unchanged and earns ``failure_reward``; revisiting a design already seen in the
     episode earns 0 (nothing new was learnt). ``info`` carries ``design``, ``outcome``,
     ``score`` (P, None unless successful), ``measures`` (None where not measured), ``revisit``,
@@ -84,12 +89,13 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
     | ``weights`` | ``None`` | the k's of eq. (25) by column name; missing ones are 1 |
     | ``failure_reward`` | ``-1.0`` | reward of a failed design or a disallowed move |
     | ``minor_hit_reward`` | ``-0.5`` | reward of a minor-hit design |
+    | ``render_mode`` | ``None`` | ``"rgb_array"``: :meth:`render` draws the design's trajectory |
 
     ## Version History
     * v0: initial version.
     """
 
-    metadata = {"render_modes": []}
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": 4}
 
     def __init__(
         self,
@@ -99,8 +105,25 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
         weights: Mapping[str, float] | None = None,
         failure_reward: float = -1.0,
         minor_hit_reward: float = -0.5,
+        render_mode: str | None = None,
     ) -> None:
         self.scene = load_scene(scene)
+        if render_mode is not None and render_mode not in self.metadata["render_modes"]:
+            raise ValueError(
+                f"render_mode must be None or one of {self.metadata['render_modes']}, "
+                f"got {render_mode!r}"
+            )
+        self.render_mode = render_mode
+        self._renderer: Any = None
+        if not (
+            math.isfinite(failure_reward)
+            and math.isfinite(minor_hit_reward)
+            and failure_reward <= minor_hit_reward < 0.0
+        ):
+            raise ValueError(
+                "the rewards must order failure_reward <= minor_hit_reward < 0 (a success earns "
+                f"more than minor_hit_reward), got {failure_reward} and {minor_hit_reward}"
+            )
         if not (math.isfinite(step) and step > 0):
             raise ValueError(f"step must be a positive number of cm, got {step}")
         if not (math.isfinite(min_length) and min_length >= 0):
@@ -144,6 +167,20 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             term = k[c] * (m[c] / ref[c] if ref[c] > 0 else 0.0)
             total += -term if c == "manipulability" else term
         return total
+
+    def success_reward(self, score: float) -> float:
+        """The reward of a successful design of score P (class docstring, Rewards).
+
+        ``P_0 - P`` where that is >= 0 (as good as the initial design or better), else
+        ``|m| (exp((P_0 - P) / |m|) - 1)`` with ``m = minor_hit_reward < 0``: increasing in
+        ``P_0 - P``, smooth at 0 (value 0, slope 1), always above ``m`` (in float64 it reaches
+        ``m`` only once ``P_0 - P < -37 |m|``, where the exponential underflows).
+        """
+        gain = self.reference_score - score
+        if gain >= 0.0:
+            return gain
+        m = -self.minor_hit_reward
+        return m * math.expm1(gain / m)
 
     @property
     def reference_score(self) -> float:
@@ -236,7 +273,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             if revisit:
                 reward = 0.0
             elif self.last.outcome is Outcome.SUCCESS:
-                reward = self.reference_score - self.score(self.last)
+                reward = self.success_reward(self.score(self.last))
             elif self.last.outcome is Outcome.MINOR_HIT:
                 reward = self.minor_hit_reward
             else:
@@ -244,3 +281,44 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             info = self._info(revisit=revisit)
         terminated = not self.action_masks().any()
         return self._obs(), float(reward), terminated, False, info
+
+    # ------------------------------------------------------------------ rendering
+
+    def render(self) -> np.ndarray | None:
+        """An HxWx3 uint8 frame of the current design's test trajectory ("rgb_array").
+
+        The arena (:class:`armbox_gym.render.arena.ArenaRenderer`) with the design's last pose
+        and the end effector's path; an unreachable design, never simulated, in its initial
+        pose. Simulates the design once more, recording (the cache keeps no trajectories).
+        """
+        if self.render_mode is None:
+            gym.logger.warn(
+                'render() called without a render_mode; pass render_mode="rgb_array" to the env'
+            )
+            return None
+        from armbox_gym.render.arena import ArenaRenderer
+
+        if self._renderer is None:
+            self._renderer = ArenaRenderer(self.scene)
+        ev = evaluate_design(self.scene, self.design, record=True)
+        if ev.trajectory is not None:
+            points, trail = ev.trajectory.points[-1], ev.trajectory.points[:, -1]
+        else:
+            points, trail = TestTrajectory.from_scene(self.scene, self.design).points, None
+        text = f"{tuple(round(v, 1) for v in self.design)}  {ev.outcome.value}"
+        frame: np.ndarray | None = self._renderer.render(
+            points, None, mode="rgb_array", info_text=text, trail=trail
+        )
+        return frame
+
+    def close(self) -> None:
+        """Release the renderer, if any."""
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
+
+    def __getstate__(self) -> dict[str, Any]:
+        # The pygame renderer does not pickle; a copy makes its own on the first render().
+        state = self.__dict__.copy()
+        state["_renderer"] = None
+        return state
