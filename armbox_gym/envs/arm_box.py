@@ -26,6 +26,7 @@ from armbox_gym.core.kinematics import MAX_LINKS, reduce_design, validate_length
 from armbox_gym.core.types import FloatArray, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
 from armbox_gym.sim.world import World
 
@@ -35,7 +36,7 @@ __all__ = [
     "OBSERVATION_LAYOUT",
     "ArmBoxEnv",
     "ObservationSlot",
-    "make_arm_box",
+    "scene_time_limit",
     "observation_slices",
     "observation_table",
 ]
@@ -46,8 +47,14 @@ CLEARANCE_CLIP = 2.0
 EE_CLIP = 2.0
 """Clip of the end effector's offset to its target in total arm lengths (|offset| <= 2 L)."""
 
-RESET_OPTIONS = frozenset({"lengths", "angles"})
+RESET_OPTIONS = frozenset({"lengths", "angles", "nominal"})
 """The keys ``reset(options=...)`` accepts."""
+
+DEFAULT_ANGLE_NOISE = 0.05
+"""Default std of the Gaussian noise on each live joint's initial angle, rad."""
+
+START_TRIES = 100
+"""Noisy starts drawn before :meth:`ArmBoxEnv.reset` gives up on finding a clear one."""
 
 
 class ObservationSlot(NamedTuple):
@@ -203,7 +210,9 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     ## Action Space
     ``Box(-1, 1, (n,), float32)``, one entry per link of the design (``n = len(lengths)``, or
     ``pad_to`` when padding). The joint velocity is ``clip(action, -1, 1) * max_joint_speed``
-    rad per step, computed in float64 (a float64 action is used exactly). Entries of zero-length
+    rad per step, computed in float64 (a float64 action is used exactly): a unit action is the
+    fastest joint step the controller may command (beyond it ``evaluate_design`` ends
+    "singular"), so every action is a feasible step. Entries of zero-length
     (removed) links and of padding are ignored. Non-finite actions or a wrong shape raise
     ``ValueError``. Because of the clip a step is never "singular" here (unlike
     :func:`~armbox_gym.sim.evaluation.evaluate_design`, which ends on a velocity above the limit).
@@ -230,28 +239,67 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     world's query range, read ``2`` with normal ``(0, 0)``.
 
     ## Rewards
-    ``r = w_progress * progress / V_e + w_subgoal * reached + w_complete * [completed]
-    - w_depth * field_depth - w_minor_hit * [minor hit] - w_crash * [crash]``,
-    where progress (cm) is the end effector's approach to its current target this step, V_e the
-    scene's ``ee_speed``, ``reached`` the poles and subgoals reached this step, and field_depth
-    the sum over obstacle-avoidance points of their depth into repelling fields (0 to 1 each).
-    The six signed terms are in ``info`` as ``reward_progress``, ``reward_subgoal``,
-    ``reward_complete``, ``reward_depth``, ``reward_minor_hit`` and ``reward_crash``; the reward
-    is their sum. ``info`` also has ``coar`` (eq. 22), ``manipulability`` (cm^2),
-    ``field_depth``, ``clearances`` ((N,) cm), ``phase``, ``outcome`` (the outcome's string when
-    the task ended, else None), ``target_index`` and ``is_success``.
+    Per step ``r = reward_progress + reward_subgoal + reward_complete + reward_depth
+    + reward_minor_hit + reward_crash`` (the six ``info`` keys), with
+
+    * ``reward_progress`` = ``w_progress * clip(progress / V_e, -1, 1)``: progress (cm) is the
+      end effector's approach to its current target this step and V_e the scene's ``ee_speed``,
+      the speed the baseline commands, so the baseline earns about ``w_progress`` per step and
+      no action earns more by moving faster (a random action on figure7 moves the end
+      effector up to ~50 V_e);
+    * ``reward_subgoal`` = ``w_subgoal * reached`` (poles and subgoals reached this step);
+    * ``reward_complete`` = ``w_complete * [completed]``, once;
+    * ``reward_depth`` = ``-w_depth * field_depth``, the sum over obstacle-avoidance points of
+      their depth into repelling fields (0 to 1 each);
+    * ``reward_minor_hit`` = ``-w_minor_hit * [a link touches a wall]``;
+    * ``reward_crash`` = ``-(w_crash + max(0, G_T - T r_still))`` on the crash step, else 0,
+      where ``G_T`` is the sum of the other five terms over the episode's ``T`` steps (the crash
+      step included) and ``r_still = -w_depth * field_depth(s_0) - w_minor_hit * [contact at
+      s_0]`` the reward of a zero action at the start ``s_0``.
+
+    A crash never pays more than standing still. Zero actions keep the pose, so every step of
+    theirs earns exactly ``r_still`` (no progress, no target, the same depth and contacts; no
+    crash from a clear start, no completion, and the env has no stuck verdict), and ``T`` of
+    them return ``T r_still``. A crashed episode returns
+    ``G_T + reward_crash <= G_T - w_crash - (G_T - T r_still) = T r_still - w_crash``, which
+    is at most ``T r_still`` for ``w_crash >= 0``. Per-step rewards other than the crash lie in
+    ``[-w_progress - w_depth N - w_minor_hit, w_progress + w_subgoal k + w_complete]`` for N
+    obstacle-avoidance points and k targets reached in one step (usually 0 or 1).
+    The reward is the sum of the ``reward_*`` terms in ``info``, which also has ``coar_step``
+    (the COAR of this step's joint velocity,
+    eq. 22), ``manipulability`` (w at the pose the step started from, cm^2), ``field_depth``,
+    ``clearances`` ((n,) cm, one per joint slot as in the observation: the clearance of
+    the obstacle-avoidance point at joint i, inf in slots without one, the same shape for every
+    design so vector envs stack it), ``clearance_mask`` ((n,) bool, True where a slot holds an
+    obstacle-avoidance point), ``phase``, ``outcome`` (the outcome's string when the task ended,
+    else None), ``target_index``, ``is_success`` (True only for a clean success, outcome
+    ``"success"``) and ``completed`` (the target workspace was completed: ``"success"`` or
+    ``"minor_hit"``). On the step that ends the task (``terminated``), ``info`` also carries
+    the trajectory's measures, the numbers
+    :func:`~armbox_gym.sim.evaluation.evaluate_design` reports (:meth:`episode_measures`):
+    ``s02`` (S02, control steps from t0 to t2), ``r02`` (R02, eq. 27, rad), ``coar02``
+    (COAR02, eq. 26), ``w12`` (normalised mean manipulability from t1 to t2, eqs. 29-30), each
+    NaN unless completed, and ``dof``.
 
     ## Starting State
     The scene's initial pose (``initial_angles``), or ``options["angles"]``, plus Gaussian noise
-    of std ``angle_noise`` rad on each live joint (from ``self.np_random``; none by default).
+    of std ``angle_noise`` rad (default 0.05) on each live joint, from ``self.np_random``, so
+    no two seeds start alike and an open-loop action sequence cannot be memorised (as
+    Reacher-v5 randomises its goal). A noisy start is redrawn while an obstacle-avoidance point
+    or the end effector is within d_ABORT of a wall or a link touches or crosses one (at most
+    100 draws, then ``ValueError``). The nominal start is one option away: ``angle_noise=0.0``,
+    or ``reset(options={"nominal": True})`` for one episode (no noise, no redraw).
     ``options["lengths"]`` runs another design for that episode (the same number of links, or at
     most ``pad_to``); a reset without it goes back to the constructor's ``lengths``.
 
     ## Episode End
     Terminated when an obstacle-avoidance point or the end effector comes within d_ABORT of a
     wall (a crash) or when the last subgoal is reached (completed). The env never truncates, and
-    the task's own "stuck" verdicts are off: ``gymnasium.make("ArmBox-v0")`` wraps the env in
-    ``TimeLimit(scene.max_steps)``, so an episode truncates at the scene's step limit.
+    the task's own "stuck" verdicts are off: one ``TimeLimit`` truncates, the scene's
+    ``max_steps`` by default (``gymnasium.make("ArmBox-v0", scene=...)``, through
+    :func:`scene_time_limit`), or ``max_episode_steps`` if given
+    (``gymnasium.make("ArmBox-v0", max_episode_steps=k)``); ``env.spec.max_episode_steps``
+    reports it.
 
     ## Arguments
     ```python
@@ -273,7 +321,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     | `depth_weight`     | **float**       | `0.1`        | w_depth, per unit of field depth       |
     | `minor_hit_weight` | **float**       | `1.0`        | w_minor_hit, per step a link touches   |
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
-    | `angle_noise`      | **float**       | `0.0`        | Std of noise on initial angles, rad    |
+    | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
 
     ``scene`` may also be a ``pathlib.Path``. ``lengths`` has the scene's number of links (zeros
     remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
@@ -297,7 +345,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         depth_weight: float = 0.1,
         minor_hit_weight: float = 1.0,
         crash_weight: float = 10.0,
-        angle_noise: float = 0.0,
+        angle_noise: float = DEFAULT_ANGLE_NOISE,
     ) -> None:
         self.scene = load_scene(scene)
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
@@ -329,6 +377,10 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         for name, value in weights.items():
             if not np.isfinite(value):
                 raise ValueError(f"{name} must be finite, got {value}")
+        if crash_weight < 0:
+            raise ValueError(
+                f"crash_weight must be >= 0 (a crash is never paid), got {crash_weight}"
+            )
         self.render_mode = render_mode
         self.pad_to = None if pad_to is None else int(pad_to)
         self.n_slots = n_links if pad_to is None else int(pad_to)
@@ -359,6 +411,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         self.live_slots: np.ndarray = np.empty(0, dtype=np.intp)
         """(dof,) the action/observation slot of each joint of the reduced arm."""
         self._bind()
+        self._start_reward_bookkeeping()
         self._renderer: Any = None
 
     # ------------------------------------------------------------------ design set-up
@@ -436,16 +489,52 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
             task = self.task
         else:
             task = self._make_task(np.array(design), angles)
+        nominal = options.get("nominal", False)
+        if not isinstance(nominal, bool | np.bool_):
+            raise ValueError(f"options['nominal'] must be True or False, got {nominal!r}")
         start = reduce_design(design, angles)[1]
-        if self.angle_noise > 0.0:
-            start = start + self.np_random.normal(0.0, self.angle_noise, size=start.shape)
-        task.reset(start)
+        if self.angle_noise > 0.0 and not nominal:
+            self._noisy_start(task, start)
+        else:
+            task.reset(start)
         if task is not self.task:
             self.task = task
             self._bind()
+        self._start_reward_bookkeeping()
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
+
+    def _start_reward_bookkeeping(self) -> None:
+        """r_still of the task's start and G = 0, for the crash term (class docstring, Rewards)."""
+        task = self.task
+        # A zero action keeps the pose, so its field depth and contacts: it earns this every step.
+        self._still_reward = -self.depth_weight * task._field_depth() - self.minor_hit_weight * (
+            float(task.world.link_contacts().any())
+        )
+        self._gain = 0.0
+
+    def _noisy_start(self, task: TestTrajectory, start: FloatArray) -> None:
+        """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
+
+        Clear: every obstacle-avoidance point and the end effector at least d_ABORT from the
+        walls, and no link touching one. Raises ValueError after :data:`START_TRIES` draws.
+        """
+        d_abort = self.scene.d_abort
+        for _ in range(START_TRIES):
+            task.reset(start + self.np_random.normal(0.0, self.angle_noise, size=start.shape))
+            clear = task.clearance.distance
+            if (
+                (clear.size == 0 or float(clear.min()) >= d_abort)
+                and task.ee_clearance >= d_abort
+                and not task.world.link_contacts().any()
+            ):
+                return
+        raise ValueError(
+            f"no start clear of the walls in {START_TRIES} draws of angle_noise="
+            f"{self.angle_noise} rad around {np.round(start, 3).tolist()} (scene "
+            f"{self.scene.name!r}); lower angle_noise or move the initial pose"
+        )
 
     def _design_option(self, lengths: Any) -> tuple[float, ...]:
         try:
@@ -482,23 +571,30 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         """Apply one action (see the class docstring); never truncates."""
         report = self.task.step(self.joint_velocity(action))
         completed = report.outcome is not None and report.outcome.completed
+        pace = report.progress / self.scene.ee_speed
         terms = {
-            "reward_progress": self.progress_weight * report.progress / self.scene.ee_speed,
+            "reward_progress": self.progress_weight * min(max(pace, -1.0), 1.0),
             "reward_subgoal": self.subgoal_weight * report.targets_reached,
             "reward_complete": self.complete_weight * float(completed),
             "reward_depth": -self.depth_weight * report.field_depth,
             "reward_minor_hit": -self.minor_hit_weight * float(report.minor_hit),
-            "reward_crash": -self.crash_weight * float(report.crashed),
         }
+        self._gain += sum(terms.values())
+        crash = 0.0
+        if report.crashed:  # take back all the episode gained over standing still, then w_crash
+            crash = -self.crash_weight - max(0.0, self._gain - self.task.steps * self._still_reward)
+        terms["reward_crash"] = crash
         reward = float(sum(terms.values()))
         info: dict[str, Any] = {
             **terms,
-            "coar": report.coar,
+            "coar_step": report.coar,
             "manipulability": report.manipulability,
             "field_depth": report.field_depth,
             **self._reset_info(),
         }
         terminated = report.outcome is not None
+        if terminated:
+            info.update(self.episode_measures())
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, False, info
@@ -506,12 +602,35 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     def _reset_info(self) -> dict[str, Any]:
         task = self.task
         outcome: Outcome | None = task.outcome
+        clearances = np.full(self.n_slots, np.inf)
+        clearances[self._point_slots] = task.clearance.distance
         return {
-            "clearances": task.clearance.distance.copy(),
+            "clearances": clearances,
+            "clearance_mask": self._point_mask.copy(),
             "phase": int(task.phase),
             "outcome": None if outcome is None else outcome.value,
             "target_index": int(task.target_index),
-            "is_success": bool(outcome is not None and outcome.completed),
+            "is_success": outcome is Outcome.SUCCESS,
+            "completed": bool(outcome is not None and outcome.completed),
+        }
+
+    def episode_measures(self) -> dict[str, Any]:
+        """The trajectory's measures so far, as ``info`` carries them when the task ends.
+
+        From :meth:`~armbox_gym.sim.task.TestTrajectory.result`, the numbers
+        :func:`~armbox_gym.sim.evaluation.evaluate_design` reports: ``s02`` (S02, control steps
+        from t0 to t2), ``r02`` (R02, eq. 27, rad), ``coar02`` (COAR02, eq. 26), ``w12``
+        (normalised mean manipulability from t1 to t2, eqs. 29-30, in [0, 1]), each NaN unless
+        the trajectory was completed, and ``dof`` (the design's degrees of freedom).
+        """
+        ev = self.task.result(design_max_manipulability)
+        done = ev.completed
+        return {
+            "s02": float(ev.steps) if done else math.nan,
+            "r02": float(ev.joint_displacement),
+            "coar02": float(ev.coar),
+            "w12": float(ev.manipulability),
+            "dof": int(ev.dof),
         }
 
     def _bind(self) -> None:
@@ -520,6 +639,9 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         live = np.flatnonzero(design > 0.0)
         self.live_slots = live
         pts = live[2:]  # obstacle-avoidance points: joints 2..dof-1 of the reduced arm
+        self._point_slots = pts
+        self._point_mask = np.zeros(self.n_slots, dtype=np.bool_)
+        self._point_mask[pts] = True
         # Field thickness per wall, with the sentinel row that wall index -1 reads.
         self._thickness = self.task.world.fields.thickness
         self._inv_total = 1.0 / float(np.sum(self.task.lengths))
@@ -603,20 +725,26 @@ def _index(positions: np.ndarray) -> slice | np.ndarray:
     return positions
 
 
-def make_arm_box(**kwargs: Any) -> TimeLimit:
-    """Entry point of ``ArmBox-v0``: an :class:`ArmBoxEnv` in ``TimeLimit(scene.max_steps)``.
+def scene_time_limit(env: gym.Env) -> gym.Env:
+    """``TimeLimit(scene.max_steps)`` around an ``ArmBox-v0`` env, unless it has a TimeLimit.
 
-    ``gymnasium.make`` allows an entry point to add its own wrappers; this one does so because
-    the step limit is the scene's (``scene.max_steps``), which the registration cannot know.
-    ``env.spec.max_episode_steps`` reports it. ``gymnasium.make(..., max_episode_steps=k)``
-    adds an outer ``TimeLimit(k)`` (the episode ends at the earlier of the two); for a longer
-    limit, pass a Scene with a larger ``max_steps`` (``scene.replace(max_steps=...)``).
+    ``ArmBox-v0`` registers this as its one additional wrapper: ``gymnasium.make`` applies it
+    after its own ``TimeLimit`` step, so ``gym.make("ArmBox-v0", max_episode_steps=k)`` keeps
+    make's ``TimeLimit(k)`` alone (longer or shorter than the scene's), and without
+    ``max_episode_steps`` the scene's step limit (which the registration cannot know, since the
+    scene is a keyword argument) becomes the one ``TimeLimit``. Either way
+    ``env.spec.max_episode_steps`` is what truncates, and ``gym.make(env.spec)`` (a spec with
+    that ``max_episode_steps`` and no additional wrappers) rebuilds the same chain.
 
     Args:
-        **kwargs: the keyword arguments of :class:`ArmBoxEnv`.
+        env: the env as ``gymnasium.make`` built it (an :class:`ArmBoxEnv` inside wrappers).
+
+    Returns:
+        ``env`` itself if a ``TimeLimit`` wraps it already, else ``TimeLimit(env, max_steps)``.
     """
-    env = ArmBoxEnv(**kwargs)
-    return TimeLimit(env, max_episode_steps=env.scene.max_steps)
-
-
-make_arm_box.metadata = ArmBoxEnv.metadata  # type: ignore[attr-defined]  # make() reads modes
+    inner: Any = env
+    while isinstance(inner, gym.Wrapper):
+        if isinstance(inner, TimeLimit):
+            return env
+        inner = inner.env
+    return TimeLimit(env, max_episode_steps=int(env.unwrapped.scene.max_steps))  # type: ignore[attr-defined]
