@@ -132,7 +132,7 @@ def test_sweep_past_a_wall_end_is_a_minor_hit() -> None:
 
 
 def test_issue_repro_full_range_step_through_the_ceiling_is_a_crash() -> None:
-    env = gym.make("ArmBox-v0")
+    env = gym.make("ArmBox-v0", angle_noise=0.0)  # the issue's repro: the nominal start
     obs, _ = env.reset(seed=0)
     policy = NullSpacePolicy(env)
     for _ in range(60):
