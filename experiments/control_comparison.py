@@ -161,7 +161,7 @@ def run_baseline(cfg: ControlComparisonConfig, scene: str) -> dict[str, Any]:
     kwargs = {"scene": scene, "angle_noise": cfg.angle_noise}
     started = time.perf_counter()
     noisy = evaluate_baseline(kwargs, cfg.n_eval_episodes, cfg.eval_seed)
-    nominal = evaluate_baseline({"scene": scene}, 1, cfg.eval_seed)
+    nominal = evaluate_baseline({"scene": scene, "angle_noise": 0.0}, 1, cfg.eval_seed)
     return {
         "scene": scene,
         "method": "null_space",
@@ -379,7 +379,8 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         "`agents/hyperparams/ppo.toml`, noisy starts in training too). "
         "**These are our numbers: the paper reports no RL controller and no noisy starts.**",
         "## Results\n\n" + headline_table(cfg, rows),
-        "Success = the test trajectory completed (`info['is_success']`, minor hits included); "
+        "Success = a clean success (`info['is_success']`: the test trajectory completed with no "
+        "mid-link hit); "
         "S02, R02 and COAR02 (eqs. 26-27) are means over the completed episodes. A learner's "
         "success rate is the mean over its training seeds (per seed in parentheses). Training "
         f"time is per run, one core each ({workers} run(s) at a time on a 2-core machine that "

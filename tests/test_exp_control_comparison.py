@@ -52,6 +52,20 @@ def test_baseline_numbers_are_the_library_s(quick):
     assert ex1["success_rate"] == 1.0
 
 
+def test_nominal_rows_are_evaluate_design_s(quick):
+    """From the nominal start the null-space controller gives evaluate_design's numbers."""
+    from armbox_gym import evaluate_design, load_scene
+
+    out, _ = quick
+    runs = json.loads((out / "results.json").read_text())["runs"]
+    for scene in SCENES:
+        (run,) = [r for r in runs if r["scene"] == scene and r["method"] == "null_space"]
+        s = load_scene(scene)
+        ev = evaluate_design(s, s.initial_design)
+        assert run["nominal"]["s02"] == ev.steps
+        assert run["nominal"]["coar02"] == pytest.approx(ev.coar)
+
+
 def test_learners_were_trained_and_evaluated(quick):
     out, _ = quick
     data = json.loads((out / "results.json").read_text())
