@@ -30,10 +30,38 @@ from armbox_gym.core.types import Design, Evaluation
 from armbox_gym.scene.extend import scene_for_design
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.evaluation import evaluate_design_cached
+from armbox_gym.sim.evaluation import EvalBackend, evaluate_design_cached, evaluate_designs_cached
 
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
+
+DEFAULT_CHUNK = 64
+"""Designs per batch a backend hands over at once (a worker's task, a serial kernel call)."""
+
+
+def evaluate_batch(
+    evaluator: Evaluator, designs: list[Design], threads: int | None = None
+) -> list[Evaluation]:
+    """Evaluate a batch, in order, in one call of ``evaluator.evaluate_many`` if it has one.
+
+    Without ``evaluate_many`` the evaluator runs design by design.
+
+    Args:
+        evaluator: the evaluator.
+        designs: link lengths, cm.
+        threads: numba threads for the batch (1 in pool workers: no oversubscription).
+    """
+    many = getattr(evaluator, "evaluate_many", None)
+    if many is None:
+        return [evaluator(d) for d in designs]
+    return list(many(designs, threads=threads))
+
+
+def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
+    it = iter(designs)
+    while batch := [tuple(d) for d in itertools.islice(it, size)]:
+        yield batch
+
 
 RAY_MISSING = "the ray backend needs the `ray` extra: pip install 'armbox[ray]'"
 
@@ -52,6 +80,8 @@ class SceneEvaluator:
             different scene file than the one a run was stored under.
         split_link: the link :func:`agents.permutations.add_link` split for added-link designs
             (0-based); None for the last non-zero link of the scene's initial design.
+        backend: how designs are simulated, ``"compiled"`` (default) or ``"pymunk"`` (the
+            reference; see :func:`armbox_gym.sim.evaluation.evaluate_design`).
 
     Raises:
         SceneError: if a name or path does not load.
@@ -63,6 +93,7 @@ class SceneEvaluator:
         scene: str | Path | Scene,
         expected_hash: str | None = None,
         split_link: int | None = None,
+        backend: EvalBackend = "compiled",
     ) -> None:
         loaded = load_scene(scene)
         if expected_hash is not None and loaded.source_hash != expected_hash:
@@ -73,6 +104,7 @@ class SceneEvaluator:
         self.scene: Scene = loaded
         self.expected_hash = expected_hash
         self.split_link = split_link
+        self.backend: EvalBackend = backend
         self._extended: Scene | None = None
 
     def scene_for(self, n_links: int) -> Scene:
@@ -85,7 +117,32 @@ class SceneEvaluator:
 
     def __call__(self, lengths: Design) -> Evaluation:
         """Evaluate one design (link lengths in cm)."""
-        return evaluate_design_cached(self.scene_for(len(lengths)), tuple(lengths))
+        return evaluate_design_cached(
+            self.scene_for(len(lengths)), tuple(lengths), backend=self.backend
+        )
+
+    def evaluate_many(
+        self, designs: Iterable[Design], threads: int | None = None
+    ) -> list[Evaluation]:
+        """Evaluate a batch, in order, one compiled call per scene (the cache first).
+
+        Args:
+            designs: link lengths, cm.
+            threads: numba threads (see :func:`armbox_gym.sim.evaluation.evaluate_designs`).
+        """
+        batch = [tuple(d) for d in designs]
+        out: list[Evaluation | None] = [None] * len(batch)
+        by_size: dict[int, list[int]] = {}
+        for k, d in enumerate(batch):
+            by_size.setdefault(len(d), []).append(k)
+        for size, index in by_size.items():
+            evals = evaluate_designs_cached(
+                self.scene_for(size), [batch[k] for k in index], backend=self.backend,
+                threads=threads,
+            )  # fmt: skip
+            for k, ev in zip(index, evals, strict=True):
+                out[k] = ev
+        return [e for e in out if e is not None]
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -93,7 +150,7 @@ class SceneEvaluator:
         return state
 
     def __repr__(self) -> str:
-        return f"SceneEvaluator({self.scene.name!r})"
+        return f"SceneEvaluator({self.scene.name!r}, backend={self.backend!r})"
 
 
 class Backend:
@@ -124,14 +181,32 @@ class Backend:
 
 
 class SerialBackend(Backend):
-    """Evaluate in the calling process, one design after another."""
+    """Evaluate in the calling process: a batch of ``chunk`` designs at a time.
+
+    An evaluator with ``evaluate_many`` (a :class:`SceneEvaluator`) runs each batch in one
+    compiled call, on numba's threads; any other evaluator runs design by design.
+
+    Args:
+        chunk: designs per batch.
+        threads: numba threads per batch; None for numba's setting (all cores).
+    """
 
     name = "serial"
 
+    def __init__(self, chunk: int = DEFAULT_CHUNK, threads: int | None = None) -> None:
+        if chunk < 1:
+            raise ValueError(f"chunk must be >= 1 design, got {chunk}")
+        self.chunk = int(chunk)
+        self.threads = threads
+
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
         """See :meth:`Backend.map`."""
-        for design in designs:
-            yield evaluator(design)
+        if getattr(evaluator, "evaluate_many", None) is None:
+            for design in designs:
+                yield evaluator(design)
+            return
+        for batch in _chunks(designs, self.chunk):
+            yield from evaluate_batch(evaluator, batch, self.threads)
 
 
 def _ignore_sigint() -> None:
@@ -145,9 +220,15 @@ _WORKER_EVALUATOR: Evaluator | None = None
 
 
 def _install_evaluator(evaluator: Evaluator) -> None:
-    """Pool initializer: ignore Ctrl-C and keep the evaluator (with its scene) for all tasks."""
+    """Pool initializer: ignore Ctrl-C, one numba thread, keep the evaluator for all tasks.
+
+    One numba thread per worker: the pool is the parallelism (no oversubscription).
+    """
     global _WORKER_EVALUATOR
     _ignore_sigint()
+    import numba
+
+    numba.set_num_threads(1)
     _WORKER_EVALUATOR = evaluator
 
 
@@ -155,6 +236,12 @@ def _evaluate_in_worker(design: Design) -> Evaluation:
     if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("pool worker has no evaluator installed")
     return _WORKER_EVALUATOR(design)
+
+
+def _evaluate_chunk_in_worker(designs: list[Design]) -> list[Evaluation]:
+    if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
+        raise RuntimeError("pool worker has no evaluator installed")
+    return evaluate_batch(_WORKER_EVALUATOR, designs, threads=1)
 
 
 class ProcessPoolBackend(Backend):
@@ -167,14 +254,25 @@ class ProcessPoolBackend(Backend):
     once per worker); tasks carry only designs. Later calls with the same evaluator object
     reuse the pool; another evaluator restarts it.
 
+    Tasks are chunks of designs (each worker evaluates its chunk with :func:`evaluate_batch`,
+    one compiled call on one numba thread): ``chunk`` designs, or by default a quarter of a
+    worker's share of the batch (at least 1, at most :data:`DEFAULT_CHUNK`), so that the
+    workers stay balanced.
+
     Args:
         workers: number of worker processes; None for ``os.cpu_count()``.
         start_method: ``"spawn"`` or ``"forkserver"``.
+        chunk: designs per task; None for the default above.
     """
 
     name = "process"
 
-    def __init__(self, workers: int | None = None, start_method: str = "spawn") -> None:
+    def __init__(
+        self, workers: int | None = None, start_method: str = "spawn", chunk: int | None = None
+    ) -> None:
+        if chunk is not None and chunk < 1:
+            raise ValueError(f"chunk must be >= 1 design per task, got {chunk}")
+        self.chunk = chunk
         if workers is not None and workers < 1:
             raise ValueError(f"workers must be >= 1, got {workers}")
         if start_method not in ("spawn", "forkserver"):
@@ -198,9 +296,12 @@ class ProcessPoolBackend(Backend):
         return self._pool
 
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
-        """See :meth:`Backend.map` (``Pool.imap`` over designs, ordered)."""
+        """See :meth:`Backend.map` (``Pool.imap`` over chunks of designs, ordered)."""
         pool = self._started(evaluator)
-        yield from pool.imap(_evaluate_in_worker, (tuple(d) for d in designs), chunksize=4)
+        todo = [tuple(d) for d in designs]
+        size = self.chunk or max(1, min(DEFAULT_CHUNK, len(todo) // (4 * self.workers)))
+        for batch in pool.imap(_evaluate_chunk_in_worker, _chunks(todo, size)):
+            yield from batch
 
     def close(self) -> None:
         """Terminate the worker processes (results not yet yielded are discarded)."""
@@ -215,7 +316,7 @@ class ProcessPoolBackend(Backend):
 
 
 def _ray_call(evaluator: Evaluator, designs: list[Design]) -> list[Evaluation]:
-    return [evaluator(d) for d in designs]
+    return evaluate_batch(evaluator, designs, threads=1)
 
 
 class RayBackend(Backend):
@@ -233,8 +334,9 @@ class RayBackend(Backend):
         num_cpus: CPUs for a local instance; None lets Ray detect them. Not allowed together
             with ``address`` (a cluster's size is set where it was started).
         max_in_flight: outstanding tasks; None for twice the cluster's CPUs.
-        chunk: designs per Ray task. A task costs about a millisecond of scheduling, about
-            what one evaluation takes, so several designs share one; results still come back
+        chunk: designs per Ray task, evaluated with :func:`evaluate_batch` (one compiled
+            call on one numba thread). A task costs about a millisecond of scheduling, more
+            than a compiled evaluation, so many designs share one; results still come back
             (and are committed) in submission order, a chunk at a time.
 
     Raises:
@@ -249,7 +351,7 @@ class RayBackend(Backend):
         address: str | None = None,
         num_cpus: int | None = None,
         max_in_flight: int | None = None,
-        chunk: int = 8,
+        chunk: int = DEFAULT_CHUNK,
     ) -> None:
         if address is not None and num_cpus is not None:
             raise ValueError("num_cpus applies to a local Ray instance; omit it with address")

@@ -27,8 +27,10 @@ __all__ = [
     "fk_kernel",
     "gradient_ascent_kernel",
     "gram",
+    "hypot_kernel",
     "jacobian_kernel",
     "manipulability_gradient_kernel",
+    "pairwise_sum_kernel",
     "pinv_kernel",
     "repel_kernel",
     "repel_points_kernel",
@@ -605,3 +607,138 @@ def coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover 
     w = math.sqrt(max(a * c - b * b, 0.0))
     coar = math.sqrt(q2 / r2) if r2 > 0.0 else 0.0
     return coar, w, fastest
+
+
+# --------------------------------------------------------------------------- scalar helpers
+
+_T27 = 134217729.0
+"""2**27 + 1, Veltkamp's splitting constant (CPython's ``vector_norm``)."""
+
+
+@nb.njit(cache=True, fastmath=False)
+def hypot_kernel(x, y):  # pragma: no cover - compiled
+    """``math.hypot(x, y)`` as CPython 3.10-3.11 computes it, to the last bit, in numba.
+
+    numba's ``math.hypot`` calls the C library's ``hypot``, which differs from CPython's in the
+    last bit for about one pair in 200; the task (:mod:`armbox_gym.sim.task`) measures target
+    distances with Python's, so the compiled evaluator uses this transcription of CPython's
+    ``vector_norm`` (lossless scaling by a power of two, Veltkamp splitting, compensated sums
+    and one differential correction). CPython 3.12 changed the algorithm (to fused
+    multiply-adds); ``tests/test_compiled.py`` checks the two agree on the running interpreter.
+
+    Args:
+        x: first coordinate (of a 2-vector (x, y)).
+        y: second coordinate.
+
+    Returns:
+        sqrt(x^2 + y^2), inf if either is infinite, NaN if either is NaN (and none infinite).
+    """
+    ax = abs(x)
+    ay = abs(y)
+    if math.isinf(ax) or math.isinf(ay):
+        return math.inf
+    if math.isnan(ax) or math.isnan(ay):
+        return math.nan
+    mx = ax if ax > ay else ay
+    if mx == 0.0:
+        return mx
+    _, max_e = math.frexp(mx)
+    if max_e >= -1023:
+        scale = math.ldexp(1.0, -max_e)
+        csum = 1.0
+        frac1 = 0.0
+        frac2 = 0.0
+        frac3 = 0.0
+        for k in range(2):
+            v = (ax if k == 0 else ay) * scale
+            t = v * _T27
+            hi = t - (t - v)
+            lo = v - hi
+            v = hi * hi
+            old = csum
+            csum += v
+            frac1 += (old - csum) + v
+            v = 2.0 * hi * lo
+            old = csum
+            csum += v
+            frac2 += (old - csum) + v
+            frac3 += lo * lo
+        h = math.sqrt(csum - 1.0 + (frac1 + frac2 + frac3))
+        t = h * _T27
+        hi = t - (t - h)
+        lo = h - hi
+        v = -hi * hi
+        old = csum
+        csum += v
+        frac1 += (old - csum) + v
+        v = -2.0 * hi * lo
+        old = csum
+        csum += v
+        frac2 += (old - csum) + v
+        v = -lo * lo
+        old = csum
+        csum += v
+        frac3 += (old - csum) + v
+        v = csum - 1.0 + (frac1 + frac2 + frac3)
+        return (h + v / (2.0 * h)) / scale
+    csum = 1.0
+    frac1 = 0.0
+    for k in range(2):
+        v = (ax if k == 0 else ay) / mx
+        v = v * v
+        old = csum
+        csum += v
+        frac1 += (old - csum) + v
+    return mx * math.sqrt(csum - 1.0 + frac1)
+
+
+@nb.njit(cache=True, fastmath=False)
+def pairwise_sum_kernel(a, start, count):  # pragma: no cover - compiled
+    """``numpy.sum(a[start:start + count])`` of a 1-D float64 array, to the last bit.
+
+    NumPy's pairwise summation (``pairwise_sum_DOUBLE``: eight accumulators in blocks of up to
+    128 elements, halves of larger spans in multiples of eight), which is what ``np.sum`` and
+    ``np.mean`` of a contiguous float64 array run; the compiled evaluator sums its per-step logs
+    with it so its measures (eqs. 26-30) equal :func:`armbox_gym.core.metrics.trajectory_measures`
+    exactly.
+
+    Args:
+        a: (m,) float64 array.
+        start: index of the first element summed.
+        count: number of elements summed (0 gives 0.0).
+    """
+    if count < 8:
+        res = 0.0
+        for i in range(count):
+            res += a[start + i]
+        return res
+    if count <= 128:
+        r0 = a[start]
+        r1 = a[start + 1]
+        r2 = a[start + 2]
+        r3 = a[start + 3]
+        r4 = a[start + 4]
+        r5 = a[start + 5]
+        r6 = a[start + 6]
+        r7 = a[start + 7]
+        i = 8
+        m = count - (count % 8)
+        while i < m:
+            j = start + i
+            r0 += a[j]
+            r1 += a[j + 1]
+            r2 += a[j + 2]
+            r3 += a[j + 3]
+            r4 += a[j + 4]
+            r5 += a[j + 5]
+            r6 += a[j + 6]
+            r7 += a[j + 7]
+            i += 8
+        res = ((r0 + r1) + (r2 + r3)) + ((r4 + r5) + (r6 + r7))
+        while i < count:
+            res += a[start + i]
+            i += 1
+        return res
+    half = count // 2
+    half -= half % 8
+    return pairwise_sum_kernel(a, start, half) + pairwise_sum_kernel(a, start + half, count - half)

@@ -12,26 +12,51 @@ Units: cm, rad, control steps.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from functools import lru_cache
+from typing import Literal
 
+import numba as nb
 import numpy as np
 
 from armbox_gym.core.design_space import normalize
-from armbox_gym.core.kinematics import dof, max_manipulability, validate_lengths
+from armbox_gym.core.kinematics import dof, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.compiled import (
+    FLOAT_FIELDS,
+    INT_FIELDS,
+    OUTCOME_CODES,
+    CompiledScene,
+    clear_compiled,
+    compile_scene,
+    format_message,
+    run_trajectories,
+    run_trajectories_serial,
+)
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
 
 __all__ = [
+    "EVALUATION_BACKENDS",
+    "EvalBackend",
     "TestTrajectory",
     "check_reachable",
     "clear_caches",
     "design_max_manipulability",
     "evaluate_design",
     "evaluate_design_cached",
+    "evaluate_designs",
+    "evaluate_designs_cached",
 ]
+
+EvalBackend = Literal["compiled", "pymunk"]
+"""How a design is simulated: ``"compiled"`` (:mod:`armbox_gym.sim.compiled`, one numba kernel
+per trajectory) or ``"pymunk"`` (:class:`TestTrajectory` on a pymunk world, the reference)."""
+
+EVALUATION_BACKENDS: tuple[str, ...] = ("compiled", "pymunk")
+"""The names :func:`evaluate_design` and :func:`evaluate_designs` accept as ``backend``."""
 
 
 _WORLDS: dict[tuple[int, str, int], World] = {}
@@ -68,18 +93,166 @@ def check_reachable(scene: Scene, lengths: Sequence[float] | FloatArray) -> str 
     return None
 
 
+def _checked_backend(backend: str) -> None:
+    if backend not in EVALUATION_BACKENDS:
+        raise ValueError(f"unknown backend {backend!r}; choose one of {EVALUATION_BACKENDS}")
+
+
+def _loaded(scene: Scene | str) -> Scene:
+    if isinstance(scene, Scene):
+        return scene
+    from armbox_gym.scene.library import load_scene
+
+    return load_scene(scene)
+
+
+def _checked_design(scene: Scene, lengths: Sequence[float] | FloatArray) -> FloatArray:
+    arr = validate_lengths(lengths)
+    if arr.size != len(scene.initial_angles):
+        raise ValueError(
+            f"scene {scene.name!r} has {len(scene.initial_angles)} links; the design has {arr.size}"
+        )
+    return arr
+
+
+@contextmanager
+def _numba_threads(threads: int | None) -> Iterator[None]:
+    """Numba's thread count set to ``threads`` (at most the pool's size) for the block."""
+    if threads is None:
+        yield
+        return
+    if threads < 1:
+        raise ValueError(f"threads must be >= 1, got {threads}")
+    before = nb.get_num_threads()
+    nb.set_num_threads(min(int(threads), int(nb.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
+    try:
+        yield
+    finally:
+        nb.set_num_threads(before)
+
+
+def evaluate_designs(
+    scene: Scene | str,
+    designs: Sequence[Sequence[float] | FloatArray],
+    *,
+    backend: EvalBackend = "compiled",
+    threads: int | None = None,
+) -> list[Evaluation]:
+    """Evaluate many designs in one call: :func:`evaluate_design` of each, in order.
+
+    With ``backend="compiled"`` the test trajectories run in one numba kernel
+    (:func:`armbox_gym.sim.compiled.run_trajectories`), one design per ``prange`` lane on
+    numba's threads; the results equal the pymunk reference's (same outcome, steps, event
+    times, contacts and message; measures to rounding; see :mod:`armbox_gym.sim.compiled` for
+    the one known source of difference, exact ties between walls). ``backend="pymunk"`` runs
+    :func:`evaluate_design` on the pymunk world for each.
+
+    Args:
+        scene: a :class:`Scene`, a shipped scene's name or a path to a scene file.
+        designs: link lengths, cm, each with the scene's number of links; zeros remove DOF.
+        backend: ``"compiled"`` or ``"pymunk"``.
+        threads: numba threads for the batch (None: numba's current setting; 1 runs the
+            serial kernel, as a worker of a process pool should). Results do not depend on it.
+
+    Returns:
+        One evaluation per design, in order.
+
+    Raises:
+        ValueError: for a malformed design, an unknown scene or backend.
+    """
+    _checked_backend(backend)
+    scene = _loaded(scene)
+    arrays = [_checked_design(scene, d) for d in designs]
+    if backend == "pymunk":
+        return [evaluate_design(scene, a, backend="pymunk") for a in arrays]
+    out: list[Evaluation | None] = [None] * len(arrays)
+    run: list[int] = []
+    reduced: list[tuple[FloatArray, FloatArray]] = []
+    for k, arr in enumerate(arrays):
+        why = check_reachable(scene, arr)
+        if why is not None:
+            design = tuple(float(v) for v in arr)
+            out[k] = Evaluation(design, Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
+            continue
+        run.append(k)
+        reduced.append(reduce_design(arr, scene.initial_angles))
+    if run:
+        cs = compile_scene(scene)
+        m = max(r[0].size for r in reduced)
+        lengths = np.zeros((len(run), m))
+        angles = np.zeros((len(run), m))
+        n_links = np.empty(len(run), dtype=np.int64)
+        for row, (lens, ang) in enumerate(reduced):
+            lengths[row, : lens.size] = lens
+            angles[row, : ang.size] = ang
+            n_links[row] = lens.size
+        out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
+        out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
+        args = (
+            lengths, n_links, angles, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields,
+            cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params, out_i, out_f,
+        )  # fmt: skip
+        if len(run) == 1 or threads == 1:
+            run_trajectories_serial(*args)
+        else:
+            with _numba_threads(threads):
+                run_trajectories(*args)
+        for row, k in enumerate(run):
+            lens = reduced[row][0]
+            design = tuple(float(v) for v in arrays[k])
+            out[k] = _evaluation(cs, design, lens, out_i[row], out_f[row])
+    return [e for e in out if e is not None]
+
+
+def _evaluation(
+    cs: CompiledScene, design: Design, lengths: FloatArray, row_i: np.ndarray, row_f: np.ndarray
+) -> Evaluation:
+    """The :class:`Evaluation` of a kernel row, as :meth:`TestTrajectory.result` builds it."""
+    if int(row_i[0]) < 0:
+        raise ValueError(f"need 0 <= t0 <= t1 <= t2, got {tuple(int(v) for v in row_i[2:5])}")
+    outcome = OUTCOME_CODES[int(row_i[0])]
+    t0, t1, t2 = (int(v) if v >= 0 else None for v in row_i[2:5])
+    common = dict(
+        lengths=design,
+        outcome=outcome,
+        dof=int(lengths.size),
+        t0=t0,
+        t1=t1,
+        t2=t2,
+        minor_hits=int(row_i[5]),
+        max_penetration=float(row_f[0]),
+        contact_steps=int(row_i[6]),
+        message=format_message(cs, int(lengths.size), row_i, float(row_f[4])),
+    )
+    if not outcome.completed or t0 is None or t1 is None or t2 is None:
+        return Evaluation(steps=int(row_i[1]), **common)  # type: ignore[arg-type]
+    w_max = design_max_manipulability(tuple(float(v) for v in lengths))
+    w12 = float(row_f[3])
+    return Evaluation(
+        steps=t2 - t0,
+        joint_displacement=float(row_f[1]),
+        coar=float(row_f[2]),
+        manipulability=w12 / w_max if w_max > 0 else 0.0,
+        **common,  # type: ignore[arg-type]
+    )
+
+
 def evaluate_design(
     scene: Scene | str,
     lengths: Sequence[float] | FloatArray,
     *,
     record: bool = False,
+    backend: EvalBackend = "compiled",
 ) -> Evaluation:
     """Run a design's test trajectory under the null-space controller and measure it.
 
     Args:
         scene: a :class:`Scene`, a shipped scene's name or a path to a scene file.
         lengths: (n,) link lengths, cm, with the scene's number of links; zeros remove DOF.
-        record: keep the whole trajectory in ``Evaluation.trajectory``.
+        record: keep the whole trajectory in ``Evaluation.trajectory``. A recorded evaluation
+            always runs on the pymunk world (the compiled kernel keeps no trajectory).
+        backend: ``"compiled"`` (default; :func:`evaluate_designs` of one design) or
+            ``"pymunk"`` (:class:`TestTrajectory` on the pymunk world, the reference).
 
     Returns:
         The evaluation: outcome, S02, R02, COAR02, normalised manipulability, DOF. A design
@@ -88,15 +261,11 @@ def evaluate_design(
     Raises:
         ValueError: for malformed lengths (negative, NaN, wrong count), or an unknown scene.
     """
-    if not isinstance(scene, Scene):
-        from armbox_gym.scene.library import load_scene
-
-        scene = load_scene(scene)
-    arr = validate_lengths(lengths)
-    if arr.size != len(scene.initial_angles):
-        raise ValueError(
-            f"scene {scene.name!r} has {len(scene.initial_angles)} links; the design has {arr.size}"
-        )
+    _checked_backend(backend)
+    scene = _loaded(scene)
+    arr = _checked_design(scene, lengths)
+    if backend == "compiled" and not record:
+        return evaluate_designs(scene, [arr])[0]
     why = check_reachable(scene, arr)
     n = dof(arr)
     if why is not None:
@@ -108,25 +277,49 @@ def evaluate_design(
     return task.result(design_max_manipulability)
 
 
-_CACHE: dict[tuple[str, Design], Evaluation] = {}
+_CACHE: dict[tuple[str, Design, str], Evaluation] = {}
 _CACHE_LIMIT = 200_000
 
 
-def evaluate_design_cached(scene: Scene, lengths: Sequence[float]) -> Evaluation:
+def evaluate_design_cached(
+    scene: Scene, lengths: Sequence[float], *, backend: EvalBackend = "compiled"
+) -> Evaluation:
     """:func:`evaluate_design`, memoised per process: a design is never simulated twice.
 
-    The key is the scene's content hash and the normalised design, so two scenes that differ in
-    any setting never share an entry. The design env and the heuristic search both evaluate
-    through here.
+    The key is the scene's content hash, the normalised design and the backend, so two scenes
+    that differ in any setting never share an entry. The design env and the heuristic search
+    both evaluate through here (or :func:`evaluate_designs_cached`).
     """
-    key = (scene.source_hash, normalize(lengths))
-    hit = _CACHE.get(key)
-    if hit is None:
-        hit = evaluate_design(scene, key[1])
-        if len(_CACHE) >= _CACHE_LIMIT:
+    return evaluate_designs_cached(scene, [lengths], backend=backend)[0]
+
+
+def evaluate_designs_cached(
+    scene: Scene,
+    designs: Sequence[Sequence[float]],
+    *,
+    backend: EvalBackend = "compiled",
+    threads: int | None = None,
+) -> list[Evaluation]:
+    """:func:`evaluate_designs` through the cache of :func:`evaluate_design_cached`.
+
+    The designs not yet cached are simulated in one :func:`evaluate_designs` call.
+    """
+    _checked_backend(backend)
+    keys = [(scene.source_hash, normalize(d), str(backend)) for d in designs]
+    missing = list(dict.fromkeys(k for k in keys if k not in _CACHE))
+    if missing:
+        if len(missing) == 1:  # one design: through evaluate_design, as it always was
+            fresh = [evaluate_design(scene, missing[0][1], backend=backend)]
+        else:
+            fresh = evaluate_designs(
+                scene, [k[1] for k in missing], backend=backend, threads=threads
+            )
+        if len(_CACHE) + len(missing) > _CACHE_LIMIT:
             _CACHE.clear()
-        _CACHE[key] = hit
-    return hit
+        _CACHE.update(zip(missing, fresh, strict=True))
+        found = dict(zip(missing, fresh, strict=True))
+        return [_CACHE.get(k) or found[k] for k in keys]
+    return [_CACHE[k] for k in keys]
 
 
 def clear_caches() -> None:
@@ -137,4 +330,5 @@ def clear_caches() -> None:
     """
     _CACHE.clear()
     _WORLDS.clear()
+    clear_compiled()
     design_max_manipulability.cache_clear()

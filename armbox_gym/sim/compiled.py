@@ -1,0 +1,577 @@
+"""The compiled evaluator: a whole test trajectory in one numba kernel, many designs at once.
+
+:class:`~armbox_gym.sim.task.TestTrajectory` driven by its
+:meth:`~armbox_gym.sim.task.TestTrajectory.baseline_velocity` (the paper's controller, eq. 20
+with eqs. 23-24) is the reference semantics of a design evaluation; :func:`run_trajectories`
+runs the same steps without Python or pymunk in the loop. It calls the same kernels the task
+calls (:func:`~armbox_gym.core.kernels.fk_kernel`, :func:`~armbox_gym.core.kernels.step_kernel`,
+:func:`~armbox_gym.core.kernels.coar_kernel`, :func:`~armbox_gym.core.kernels.repel_kernel`,
+:func:`~armbox_gym.core.sweep.step_sweep_kernel`), and replaces pymunk's nearest-wall query by
+its closed form (:func:`~armbox_gym.core.wall_kernels.nearest_wall_kernel`, equal to the last
+bit) and Python's ``math.hypot`` by its transcription
+(:func:`~armbox_gym.core.kernels.hypot_kernel`), so a trajectory is the reference's, step for
+step and bit for bit. The one known difference: among walls at *exactly* equal distance from a
+point (a corner two walls share) the closed form picks the lower index and Chipmunk its tree
+order; the fields of the two walls may then differ.
+
+A scene compiles once into flat arrays (:class:`CompiledScene`, cached per scene by
+:func:`compile_scene`). The kernel writes, per design, integer results (:data:`INT_FIELDS`) and
+float results (:data:`FLOAT_FIELDS`): the outcome, step counts, event times, contact counts, the
+code from which :func:`evaluation_from_row` writes the reference's message, and the measures of
+eqs. 26-30 accumulated in the loop by the formulas of
+:func:`~armbox_gym.core.metrics.trajectory_measures` (S02 = t2 - t0; R02 the summed absolute
+joint changes of steps t0..t2-1; mean COAR over those steps; mean w over steps t1..t2-1, or w
+of step t1 - 1 when t2 = t1) over per-lane step logs, summed as NumPy sums
+(:func:`~armbox_gym.core.kernels.pairwise_sum_kernel`), so the measures are the reference's
+to the last bit.
+
+Designs run one per lane of a ``numba.prange`` loop (:func:`run_trajectories`); a lane shares
+nothing with another, so results do not depend on the thread count.
+
+Units: cm, rad, control steps.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from armbox_gym.core.kernels import (
+    coar_kernel,
+    fk_kernel,
+    hypot_kernel,
+    pairwise_sum_kernel,
+    repel_kernel,
+    step_kernel,
+)
+from armbox_gym.core.sweep import step_sweep_kernel
+from armbox_gym.core.types import FloatArray, Outcome
+from armbox_gym.core.wall_kernels import nearest_wall_kernel, wall_normals
+from armbox_gym.scene.model import Scene
+
+__all__ = [
+    "FLOAT_FIELDS",
+    "INT_FIELDS",
+    "OUTCOME_CODES",
+    "CompiledScene",
+    "compile_scene",
+    "format_message",
+    "run_trajectories",
+    "run_trajectories_serial",
+]
+
+STUCK_WINDOW = 40
+"""As :data:`armbox_gym.sim.task.STUCK_WINDOW` (checked equal in the tests)."""
+STUCK_PROGRESS = 1.0
+"""As :data:`armbox_gym.sim.task.STUCK_PROGRESS`."""
+
+OUTCOME_CODES = (Outcome.SUCCESS, Outcome.MINOR_HIT, Outcome.CRASH, Outcome.STUCK, Outcome.SINGULAR)
+"""The kernel's outcome codes: index into this tuple."""
+
+INT_FIELDS = (
+    "outcome",
+    "steps",
+    "t0",
+    "t1",
+    "t2",
+    "minor_hits",
+    "contact_steps",
+    "message",
+    "message_a",
+    "message_b",
+)
+"""Columns of the kernel's integer output (event times -1 for None; message codes below)."""
+
+FLOAT_FIELDS = ("max_penetration", "joint_displacement", "coar", "manipulability", "fastest")
+"""Columns of the float output: cm, R02 in rad, mean COAR02, mean w12 in cm^2 (not normalised;
+the three NaN unless completed), and the fastest joint speed of a singular step, rad/step.
+Outcome -1 marks event times out of order (t0 <= t1 <= t2 fails), where the reference's
+:func:`~armbox_gym.core.metrics.trajectory_measures` raises."""
+
+# Message codes (column "message"); message_a and message_b are its integer arguments.
+MSG_FAST, MSG_NONFINITE = 1, 2  # singular
+MSG_JOINT, MSG_EE = 3, 4  # crash at the new pose (a: the joint's number)
+MSG_THROUGH, MSG_WITHIN = 5, 6  # chord crash (a: the point, b: the wall)
+MSG_CROSS = 7  # a link crosses a wall (a: link index, b: the wall)
+MSG_COMPLETED = 8
+MSG_LOCAL_MIN = 9  # a: the target index
+MSG_STEP_LIMIT = 10
+
+
+@dataclass(frozen=True, eq=False)
+class CompiledScene:
+    """A scene as the flat arrays and scalars the compiled evaluator reads.
+
+    Attributes:
+        scene: the scene compiled.
+        wall_a: (W, 2) first ends of the walls, cm (``scene.walls`` order).
+        wall_b: (W, 2) second ends, cm.
+        wall_n: (W, 2) Chipmunk's segment normals
+            (:func:`~armbox_gym.core.wall_kernels.wall_normals`).
+        wall_t: (W, 2) unit tangents of the walls.
+        fields: (5, W+1) the field tables (thickness, strength, exponent, w_tangent, w_normal)
+            with the sentinel row, as :func:`~armbox_gym.core.controller.field_tables`.
+        targets: (T, 2) the route's poles, then the target's subgoals, cm.
+        first_subgoal: index of the first subgoal in ``targets``.
+        gate: (5,) has-gate flag (1 or 0), then the gate frame ax, ay, nx, ny of
+            :meth:`Scene.beyond_gate`.
+        base: (2,) the arm's base, cm.
+        params: (9,) d_abort, ee_speed, goal_radius, max_steps, link_radius, wall_radius,
+            max_joint_speed, max_distance (the world's clearance range), crossing crashes (1/0).
+        wall_names: how messages name each wall (as the task does).
+    """
+
+    scene: Scene
+    wall_a: FloatArray
+    wall_b: FloatArray
+    wall_n: FloatArray
+    wall_t: FloatArray
+    fields: FloatArray
+    targets: FloatArray
+    first_subgoal: int
+    gate: FloatArray
+    base: FloatArray
+    params: FloatArray
+    wall_names: tuple[str, ...]
+
+
+_COMPILED: dict[tuple[int, str], CompiledScene] = {}
+
+
+def compile_scene(scene: Scene) -> CompiledScene:
+    """The scene's :class:`CompiledScene`, built once per scene object (cached).
+
+    The arrays are the ones the pymunk world and the task build: the world's clearance range
+    (largest field thickness + d_abort + 1 cm, thin walls) and field tables, the task's targets.
+    """
+    key = (id(scene), scene.source_hash)
+    hit = _COMPILED.get(key)
+    if hit is not None and hit.scene is scene:
+        return hit
+    from armbox_gym.sim.world import World
+
+    world = World(scene, np.ones(1))  # the world's own arrays, built exactly as it builds them
+    walls = scene.walls
+    wall_a = np.ascontiguousarray(world.wall_a, dtype=np.float64).reshape(-1, 2)
+    wall_b = np.ascontiguousarray(world.wall_b, dtype=np.float64).reshape(-1, 2)
+    f = world.fields
+    fields = np.ascontiguousarray(
+        np.vstack([f.thickness, f.strength, f.exponent, f.w_tangent, f.w_normal])
+    )
+    targets = np.ascontiguousarray(np.vstack([scene.route, scene.target.subgoals()]), float)
+    gate = np.zeros(5)
+    if scene.gate is not None:
+        gate[0] = 1.0
+        gate[1:] = _gate_frame(scene)
+    params = np.array(
+        [
+            scene.d_abort,
+            scene.ee_speed,
+            scene.goal_radius,
+            float(scene.max_steps),
+            scene.link_radius,
+            world.wall_radius,
+            scene.max_joint_speed,
+            world.max_distance,
+            1.0 if scene.link_crossing == "crash" else 0.0,
+        ]
+    )
+    compiled = CompiledScene(
+        scene=scene,
+        wall_a=wall_a,
+        wall_b=wall_b,
+        wall_n=np.ascontiguousarray(wall_normals(wall_a, wall_b)),
+        wall_t=np.ascontiguousarray(np.array([w.tangent for w in walls], float).reshape(-1, 2)),
+        fields=fields,
+        targets=targets,
+        first_subgoal=len(scene.route),
+        gate=gate,
+        base=np.array(scene.base, dtype=np.float64).reshape(2),
+        params=params,
+        wall_names=tuple(
+            f"wall {i} ({scene.primitives[w.primitive].name})" for i, w in enumerate(walls)
+        ),
+    )
+    if len(_COMPILED) >= 64:
+        _COMPILED.clear()
+    _COMPILED[key] = compiled
+    return compiled
+
+
+def _gate_frame(scene: Scene) -> tuple[float, float, float, float]:
+    """(ax, ay, nx, ny) of :meth:`Scene.beyond_gate`, computed as the scene computes it."""
+    gate = scene.gate
+    assert gate is not None
+    a, b = gate[0], gate[1]
+    d = b - a
+    normal = np.array([-d[1], d[0]]) / float(np.hypot(d[0], d[1]))
+    if float(np.dot(scene.base - a, normal)) > 0.0:
+        normal = -normal
+    return float(a[0]), float(a[1]), float(normal[0]), float(normal[1])
+
+
+def clear_compiled() -> None:
+    """Forget the compiled scenes."""
+    _COMPILED.clear()
+
+
+# --------------------------------------------------------------------------- the kernel
+
+
+@nb.njit(cache=True, fastmath=False)
+def _update_pose(
+    lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, fields, params,
+    qd, qn, qt, qw, lam, active,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Forward kinematics, clearances and eqs. (23)-(24) at the pose: the task's _update_pose."""
+    fk_kernel(lengths, angles, base[0], base[1], pts)
+    nearest_wall_kernel(
+        pts[first:], wall_a, wall_b, wall_n, wall_t, params[5], params[7], qd, qn, qt, qw
+    )
+    m = qd.shape[0] - 1
+    return repel_kernel(
+        qd[:m], qw[:m], fields[0], fields[1], fields[2], fields[3], fields[4], qn[:m], qt[:m],
+        params[0], params[1], lam, active,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def _beyond(gate, x, y):  # pragma: no cover - compiled
+    """:meth:`Scene.beyond_gate` of (x, y) from the gate frame."""
+    return (x - gate[1]) * gate[3] + (y - gate[2]) * gate[4] > 0.0
+
+
+@nb.njit(cache=True, fastmath=False)
+def _target_distance(targets, index, x, y):  # pragma: no cover - compiled
+    k = min(index, targets.shape[0] - 1)
+    return hypot_kernel(targets[k, 0] - x, targets[k, 1] - y)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _trajectory(
+    lengths, angles, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate, base,
+    params, out_i, out_f,
+):  # fmt: skip  # pragma: no cover - compiled
+    """One design's test trajectory, the semantics of TestTrajectory.step in a loop, in place.
+
+    Args:
+        lengths: (n,) link lengths of the reduced design, cm (no zeros).
+        angles: (n,) its initial angles, rad (written: the final pose).
+        wall_a: (W, 2) first ends of the walls, cm (:class:`CompiledScene`).
+        wall_b: (W, 2) second ends, cm.
+        wall_n: (W, 2) the walls' Chipmunk normals.
+        wall_t: (W, 2) the walls' unit tangents.
+        fields: (5, W+1) the field tables.
+        targets: (T, 2) poles and subgoals, cm.
+        first_subgoal: index of the first subgoal in ``targets``.
+        gate: (5,) the gate flag and frame.
+        base: (2,) the base, cm.
+        params: (9,) the scene's scalars (:attr:`CompiledScene.params`).
+        out_i: (len(INT_FIELDS),) int64, written.
+        out_f: (len(FLOAT_FIELDS),) float64, written.
+    """
+    n = lengths.shape[0]
+    d_abort = params[0]
+    goal_radius = params[2]
+    max_steps = int(params[3])
+    reach = params[4] + params[5]
+    wall_radius = params[5]
+    max_speed = params[6]
+    crossing_crashes = params[8] > 0.0
+    ee_speed = params[1]
+    n_targets = targets.shape[0]
+    first = min(2, n)
+    k_q = n + 1 - first
+    n_obs = k_q - 1
+    pts = np.empty((n + 1, 2))
+    old = np.empty((n + 1, 2))
+    qd = np.empty(k_q)
+    qn = np.empty((k_q, 2))
+    qt = np.empty((k_q, 2))
+    qw = np.empty(k_q, dtype=np.int64)
+    lam = np.zeros((n_obs, 2))
+    active = np.zeros(n_obs, dtype=np.bool_)
+    spts = np.empty((n + 1, 2))
+    jp = np.empty((2, n))
+    jinv = np.empty((n, 2))
+    g = np.empty((2, n))
+    ginv = np.empty((n, 2))
+    td = np.empty(n)
+    null = np.empty(n)
+    xd = np.empty(2)
+    prev = np.empty(n)
+    chord_d = np.empty(n + 1 - first)
+    chord_w = np.empty(n + 1 - first, dtype=np.int64)
+    link_d = np.empty(n)
+    link_w = np.empty(n, dtype=np.int64)
+    link_c = np.empty(n, dtype=np.int64)
+    link_s = np.empty(n, dtype=np.int64)
+    dlog = np.empty(max(max_steps, 1) * n)
+    coar_log = np.empty(max(max_steps, 1))
+    w_log = np.empty(max(max_steps, 1))
+
+    _update_pose(
+        lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, fields, params,
+        qd, qn, qt, qw, lam, active,
+    )  # fmt: skip
+    steps = 0
+    tidx = 0
+    phase = 0  # APPROACH, WORKSPACE, DONE = 0, 1, 2
+    t0 = -1
+    t1 = -1
+    t2 = -1
+    minor = 0
+    contact_steps = 0
+    max_pen = 0.0
+    fastest = 0.0
+    outcome = -1
+    msg = 0
+    msg_a = 0
+    msg_b = 0
+    best_dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+    best_step = 0
+    if gate[0] == 0.0 or _beyond(gate, pts[n, 0], pts[n, 1]):
+        t0 = 0
+    # _skip_reached at the start pose
+    reached = 0
+    while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= goal_radius:
+        reached += 1
+        if tidx == first_subgoal and t1 < 0:
+            t1 = steps
+            phase = 1
+        tidx += 1
+        if tidx >= n_targets:
+            t2 = steps
+            phase = 2
+    if reached:
+        best_dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        best_step = steps
+
+    while True:
+        # baseline_velocity: end_effector_velocity toward the target, then eq. (20)
+        k = min(tidx, n_targets - 1)
+        dx = targets[k, 0] - pts[n, 0]
+        dy = targets[k, 1] - pts[n, 1]
+        dist = hypot_kernel(dx, dy)
+        if dist <= goal_radius:
+            xd[0] = 0.0
+            xd[1] = 0.0
+        else:
+            f = min(ee_speed, dist) / dist
+            xd[0] = dx * f
+            xd[1] = dy * f
+        step_kernel(lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null)
+        # step(theta_dot)
+        coar, w, fast = coar_kernel(lengths, angles, td, spts, jp, jinv)
+        if not fast <= max_speed:
+            outcome = 4
+            fastest = fast
+            msg = MSG_FAST if fast < math.inf else MSG_NONFINITE
+            break
+        for i in range(n + 1):
+            old[i, 0] = pts[i, 0]
+            old[i, 1] = pts[i, 1]
+        for i in range(n):
+            prev[i] = angles[i]
+            angles[i] = angles[i] + td[i]
+        _update_pose(
+            lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, fields, params,
+            qd, qn, qt, qw, lam, active,
+        )  # fmt: skip
+        crashed_chord, crossing, sweeping, nearest_link = step_sweep_kernel(
+            old, pts, first, wall_a, wall_b, wall_radius, d_abort, chord_d, chord_w, link_d,
+            link_w, link_c, link_s,
+        )  # fmt: skip
+        least = link_d[nearest_link] if nearest_link >= 0 else math.inf
+        contact = least < reach or sweeping >= 0 or crossing >= 0
+        if contact:
+            pen = max(reach - least, 0.0)
+            if sweeping >= 0:
+                pen = max(pen, reach)
+            contact_steps += 1
+            if pen > max_pen:
+                max_pen = pen
+        # the logs of the measures (the task's _angles_log differences, _coar_log, _w_log)
+        for i in range(n):
+            dlog[steps * n + i] = abs(angles[i] - prev[i])
+        coar_log[steps] = coar
+        w_log[steps] = w
+        steps += 1
+        if t0 < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
+            t0 = steps
+        reached = 0
+        while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= goal_radius:
+            reached += 1
+            if tidx == first_subgoal and t1 < 0:
+                t1 = steps
+                phase = 1
+            tidx += 1
+            if tidx >= n_targets:
+                t2 = steps
+                phase = 2
+        if reached:
+            best_dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+            best_step = steps
+        # crash tests: at the new pose, then along the chords, then a crossing link
+        nearest = math.inf
+        arg = -1
+        for i in range(n_obs):
+            if qd[i] < nearest:
+                nearest = qd[i]
+                arg = i
+        if n_obs > 0 and arg < 0:
+            arg = 0
+        if nearest < d_abort or qd[k_q - 1] < d_abort:
+            outcome = 2
+            if nearest < d_abort:
+                msg = MSG_JOINT
+                msg_a = arg + 3
+            else:
+                msg = MSG_EE
+            break
+        if crashed_chord >= 0:
+            outcome = 2
+            msg = MSG_THROUGH if chord_d[crashed_chord] + wall_radius <= 0.0 else MSG_WITHIN
+            msg_a = first + crashed_chord
+            msg_b = chord_w[crashed_chord]
+            break
+        if crossing >= 0 and crossing_crashes:
+            outcome = 2
+            msg = MSG_CROSS
+            msg_a = crossing
+            msg_b = link_c[crossing]
+            break
+        if contact:
+            minor += 1
+        if phase == 2:
+            outcome = 1 if minor else 0
+            msg = MSG_COMPLETED
+            break
+        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        if dist < best_dist - STUCK_PROGRESS:
+            best_dist = dist
+            best_step = steps
+        elif steps - best_step >= STUCK_WINDOW:
+            outcome = 3
+            msg = MSG_LOCAL_MIN
+            msg_a = tidx
+            break
+        if steps >= max_steps:
+            outcome = 3
+            msg = MSG_STEP_LIMIT
+            break
+
+    out_i[0] = outcome
+    out_i[1] = steps
+    out_i[2] = t0
+    out_i[3] = t1
+    out_i[4] = t2
+    out_i[5] = minor
+    out_i[6] = contact_steps
+    out_i[7] = msg
+    out_i[8] = msg_a
+    out_i[9] = msg_b
+    out_f[0] = max_pen
+    # trajectory_measures (eqs. 26-30) over the logs, with NumPy's summation
+    out_f[1] = math.nan
+    out_f[2] = math.nan
+    out_f[3] = math.nan
+    if (outcome == 0 or outcome == 1) and t0 >= 0 and t1 >= 0 and t2 >= 0:
+        if not (t0 <= t1 <= t2 <= steps):
+            out_i[0] = -1  # the reference raises: trajectory_measures' ValueError
+        span = t2 - t0
+        out_f[1] = pairwise_sum_kernel(dlog, t0 * n, span * n)
+        out_f[2] = pairwise_sum_kernel(coar_log, t0, span) / span if span else 0.0
+        if t2 > t1:
+            out_f[3] = pairwise_sum_kernel(w_log, t1, t2 - t1) / (t2 - t1)
+        else:
+            out_f[3] = w_log[max(t1 - 1, 0)] if steps else 0.0
+    out_f[4] = fastest
+
+
+@nb.njit(cache=True, fastmath=False, parallel=True)
+def run_trajectories(
+    lengths, dof, angles, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
+    base, params, out_i, out_f,
+):  # fmt: skip  # pragma: no cover - compiled
+    """The test trajectories of D designs, one per ``prange`` lane, in place.
+
+    Args:
+        lengths: (D, m) reduced link lengths, cm, design d's first ``dof[d]`` entries used.
+        dof: (D,) int64 number of (non-zero) links of each design.
+        angles: (D, m) the reduced designs' initial angles, rad.
+        wall_a: (W, 2) first ends of the walls, cm (:class:`CompiledScene`).
+        wall_b: (W, 2) second ends, cm.
+        wall_n: (W, 2) the walls' Chipmunk normals.
+        wall_t: (W, 2) the walls' unit tangents.
+        fields: (5, W+1) the field tables.
+        targets: (T, 2) poles and subgoals, cm.
+        first_subgoal: index of the first subgoal in ``targets``.
+        gate: (5,) the gate flag and frame.
+        base: (2,) the base, cm.
+        params: (9,) the scene's scalars (:attr:`CompiledScene.params`).
+        out_i: (D, len(INT_FIELDS)) int64, written.
+        out_f: (D, len(FLOAT_FIELDS)) float64, written.
+    """
+    for d in nb.prange(lengths.shape[0]):
+        n = dof[d]
+        lens = np.empty(n)
+        ang = np.empty(n)
+        for i in range(n):
+            lens[i] = lengths[d, i]
+            ang[i] = angles[d, i]
+        _trajectory(
+            lens, ang, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
+            base, params, out_i[d], out_f[d],
+        )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def run_trajectories_serial(
+    lengths, dof, angles, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
+    base, params, out_i, out_f,
+):  # fmt: skip  # pragma: no cover - compiled
+    """:func:`run_trajectories` in one thread (no thread pool: for one design, or workers)."""
+    for d in range(lengths.shape[0]):
+        n = dof[d]
+        lens = np.empty(n)
+        ang = np.empty(n)
+        for i in range(n):
+            lens[i] = lengths[d, i]
+            ang[i] = angles[d, i]
+        _trajectory(
+            lens, ang, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
+            base, params, out_i[d], out_f[d],
+        )  # fmt: skip
+
+
+def format_message(cs: CompiledScene, n: int, row_i: np.ndarray, fastest: float) -> str:
+    """The reference's ``Evaluation.message`` from a kernel row (``n``: the reduced DOF)."""
+    code, a, b = int(row_i[7]), int(row_i[8]), int(row_i[9])
+    if code == MSG_FAST:
+        return f"excessive joint velocity {fastest:.3f} rad/step"
+    if code == MSG_NONFINITE:
+        return "non-finite joint velocity"
+    if code == MSG_JOINT:
+        return f"joint {a} within d_ABORT"
+    if code == MSG_EE:
+        return "end effector within d_ABORT"
+    if code in (MSG_THROUGH, MSG_WITHIN):
+        which = "end effector" if a == n else f"joint {a + 1}"
+        wall = cs.wall_names[b]
+        if code == MSG_THROUGH:
+            return f"{which} passed through {wall} during the step"
+        return f"{which} passed within d_ABORT of {wall} during the step"
+    if code == MSG_CROSS:
+        return f"link {a + 1} crosses {cs.wall_names[b]}"
+    if code == MSG_COMPLETED:
+        hits = int(row_i[5])
+        return "completed" + (f" with {hits} mid-link hits" if hits else "")
+    if code == MSG_LOCAL_MIN:
+        return f"local minimum: no progress toward target {a} in {STUCK_WINDOW} steps"
+    if code == MSG_STEP_LIMIT:
+        return f"step limit {cs.scene.max_steps}"
+    return "not finished"
