@@ -42,9 +42,10 @@ DEFAULT_CHUNK = 64
 def evaluate_batch(
     evaluator: Evaluator, designs: list[Design], threads: int | None = None
 ) -> list[Evaluation]:
-    """Evaluate a batch, in order, in one call of ``evaluator.evaluate_many`` if it has one.
+    """Evaluate a batch, in order, in one call of ``evaluator.evaluate_many`` if it batches.
 
-    Without ``evaluate_many`` the evaluator runs design by design.
+    An evaluator without ``evaluate_many``, or whose ``batched`` is not True, runs design by
+    design.
 
     Args:
         evaluator: the evaluator.
@@ -52,7 +53,7 @@ def evaluate_batch(
         threads: numba threads for the batch (1 in pool workers: no oversubscription).
     """
     many = getattr(evaluator, "evaluate_many", None)
-    if many is None:
+    if many is None or not getattr(evaluator, "batched", False):
         return [evaluator(d) for d in designs]
     return list(many(designs, threads=threads))
 
@@ -121,6 +122,15 @@ class SceneEvaluator:
             self.scene_for(len(lengths)), tuple(lengths), backend=self.backend
         )
 
+    @property
+    def batched(self) -> bool:
+        """Whether :meth:`evaluate_many` runs a batch in one call (backends hand over chunks).
+
+        False when a subclass (or a test's patch) redefines ``__call__``: its way of
+        evaluating one design is then honoured, design by design.
+        """
+        return type(self).__call__ is _SCENE_EVALUATOR_CALL
+
     def evaluate_many(
         self, designs: Iterable[Design], threads: int | None = None
     ) -> list[Evaluation]:
@@ -131,6 +141,8 @@ class SceneEvaluator:
             threads: numba threads (see :func:`armbox_gym.sim.evaluation.evaluate_designs`).
         """
         batch = [tuple(d) for d in designs]
+        if not self.batched:
+            return [self(d) for d in batch]
         out: list[Evaluation | None] = [None] * len(batch)
         by_size: dict[int, list[int]] = {}
         for k, d in enumerate(batch):
@@ -151,6 +163,9 @@ class SceneEvaluator:
 
     def __repr__(self) -> str:
         return f"SceneEvaluator({self.scene.name!r}, backend={self.backend!r})"
+
+
+_SCENE_EVALUATOR_CALL = SceneEvaluator.__call__
 
 
 class Backend:
@@ -201,7 +216,7 @@ class SerialBackend(Backend):
 
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
         """See :meth:`Backend.map`."""
-        if getattr(evaluator, "evaluate_many", None) is None:
+        if not getattr(evaluator, "batched", False):
             for design in designs:
                 yield evaluator(design)
             return

@@ -13,7 +13,14 @@ Designs: example1's initial design, its 20 two-link permutations, then theirs, u
   clearance (forward kinematics, ``world.set_pose``, ``world.clearance``), ``link_contacts``,
   and the rest (bookkeeping: outcome tests, logs, target switching).
 
-Usage: PYTHONPATH=. python experiments/bench_evaluation.py [--designs 100] [--workers N]
+The compiled evaluator (:mod:`armbox_gym.sim.compiled`) is measured beside it in the same run:
+compiled evaluations per second on one core (one design per call, one numba thread) and batched
+(``evaluate_designs`` of all designs, all numba threads), each as a ratio to the pymunk path;
+a compiled step (kernel time / steps) against the bare controller step; numba's compile (or
+cache load) time of the compiled kernels in this process, first call vs second; and the peak
+memory of a batch of ``--memory-batch`` designs (tracemalloc: NumPy's buffers included).
+
+Usage: PYTHONPATH=. python -m experiments.bench_evaluation [--designs 100] [--workers N]
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ import os
 import time
 from collections import defaultdict
 
+import numba as nb
 import numpy as np
 
 from agents.backends import ProcessPoolBackend, SceneEvaluator
@@ -30,7 +38,7 @@ from armbox_gym.core.controller import NullSpaceController
 from armbox_gym.core.design_space import apply_move, move_pairs
 from armbox_gym.core.types import Design
 from armbox_gym.scene.library import load_scene
-from armbox_gym.sim.evaluation import evaluate_design
+from armbox_gym.sim.evaluation import clear_caches, evaluate_design, evaluate_designs
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
 
@@ -140,10 +148,30 @@ def bare_controller_step(scene, design: Design, repeats: int) -> float:
     return (time.perf_counter() - t) / (repeats * len(inputs))
 
 
+def memory_of_batch(scene, designs: list[Design], count: int) -> int:
+    """Peak bytes (tracemalloc) of ``evaluate_designs`` of ``count`` designs (repeats)."""
+    import tracemalloc
+
+    batch = [designs[k % len(designs)] for k in range(count)]
+    tracemalloc.start()
+    evaluate_designs(scene, batch)
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    return peak
+
+
+def max_rss() -> float:
+    """This process's peak resident set size so far, bytes (Linux: ru_maxrss in KiB)."""
+    import resource
+
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=100)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    parser.add_argument("--memory-batch", type=int, default=10_000)
     args = parser.parse_args()
 
     scene = load_scene("example1")
@@ -151,18 +179,44 @@ def main() -> None:
     warm = designs_around(tuple(scene.initial_design), args.designs + 2 * args.workers)
     warm = warm[args.designs :]
 
-    # warm-up: numba compilation, caches of lazily built scene data
+    # numba: compile (first run) or load from the cache (later runs) the compiled kernels
+    t = time.perf_counter()
+    evaluate_designs(scene, warm[:1], threads=1)
+    compile_serial = time.perf_counter() - t
+    t = time.perf_counter()
+    evaluate_designs(scene, warm[:4])
+    compile_parallel = time.perf_counter() - t
+    t = time.perf_counter()
+    evaluate_designs(scene, warm[1:5])
+    second_call = time.perf_counter() - t
+    # warm-up of the pymunk path: numba compilation, caches of lazily built scene data
     for d in warm[:2]:
-        evaluate_design(scene, d)
+        evaluate_design(scene, d, backend="pymunk")
 
     t = time.perf_counter()
-    evals = [evaluate_design(scene, d) for d in designs]
+    evals = [evaluate_design(scene, d, backend="pymunk") for d in designs]
     serial = time.perf_counter() - t
+
+    clear_caches()  # w_max computed afresh, as on the pymunk path
+    evaluate_designs(scene, warm[:1], threads=1)
+    t = time.perf_counter()
+    compiled_one = [evaluate_design(scene, d) for d in designs]  # one design per kernel call
+    compiled_serial = time.perf_counter() - t
+    clear_caches()
+    evaluate_designs(scene, warm[:1], threads=1)
+    t = time.perf_counter()
+    compiled_batch = evaluate_designs(scene, designs)
+    batched = time.perf_counter() - t
+    t = time.perf_counter()
+    evaluate_designs(scene, designs, threads=1)  # w_max cached now: the kernel alone
+    kernel_only = time.perf_counter() - t
+    assert compiled_one == evals, "compiled and pymunk evaluations differ"
+    assert compiled_batch == evals, "batched compiled and pymunk evaluations differ"
     outcomes: dict[str, int] = defaultdict(int)
     for ev in evals:
         outcomes[ev.outcome.value] += 1
 
-    evaluator = SceneEvaluator("example1", scene.source_hash)
+    evaluator = SceneEvaluator("example1", scene.source_hash, backend="pymunk")
     with ProcessPoolBackend(workers=args.workers) as pool:
         t = time.perf_counter()
         list(pool.map(evaluator, warm))  # start and compile in the workers
@@ -180,6 +234,8 @@ def main() -> None:
     assert steps_again == steps
     bare = bare_controller_step(scene, tuple(scene.initial_design), repeats=20)
     per_step = untimed_total / steps
+    compiled_step = kernel_only / steps
+    peak = memory_of_batch(scene, designs, args.memory_batch)
 
     n = len(designs)
     print(f"example1: {n} designs ({', '.join(f'{k} {v}' for k, v in sorted(outcomes.items()))})")
@@ -195,6 +251,29 @@ def main() -> None:
     )
     print(f"| process pool start + numba compile in workers, s | {startup:.2f} |")
     print(f"| target per core: evaluations/s | {TARGET_PER_CORE:.0f} |")
+    rate_c = n / compiled_serial
+    print(
+        f"| compiled, 1 core, one design per call: evaluations/s | {rate_c:.1f} "
+        f"(x{serial / compiled_serial:.1f} pymunk) |"
+    )
+    print(
+        f"| compiled, batched ({n} designs, {nb.get_num_threads()} threads): evaluations/s | "
+        f"{n / batched:.1f} (x{serial / batched:.1f} pymunk) |"
+    )
+    print(
+        f"| compiled kernel alone, 1 thread (w_max cached): evaluations/s | "
+        f"{n / kernel_only:.1f} (x{serial / kernel_only:.1f} pymunk) |"
+    )
+    print(f"| compiled step (kernel alone / steps), us | {compiled_step * 1e6:.2f} |")
+    print(f"| compiled step / bare controller step | {compiled_step / bare:.2f}x |")
+    print(
+        f"| numba compile or cache load, serial kernel / parallel kernel / second call, s | "
+        f"{compile_serial:.2f} / {compile_parallel:.2f} / {second_call:.3f} |"
+    )
+    print(
+        f"| peak memory of a batch of {args.memory_batch} designs (tracemalloc), MB | "
+        f"{peak / 1e6:.1f} (process peak RSS {max_rss() / 1e6:.0f} MB) |"
+    )
     verdict = "met" if n / serial >= TARGET_PER_CORE else "NOT met"
     print(f"| serial rate vs target | {n / serial / TARGET_PER_CORE:.2f}x ({verdict}) |")
     print(f"| time per controller step (all included), us | {per_step * 1e6:.1f} |")
