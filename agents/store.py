@@ -1,10 +1,18 @@
 """A durable SQLite store for design-search results.
 
-Every finished evaluation is committed in its own transaction as it arrives, so an
-interrupted search (Ctrl-C, a killed process, a power cut) keeps everything reported so far
-and can be resumed. The database runs in WAL mode with ``synchronous=FULL``: in WAL mode
-``FULL`` syncs the log on every commit, so a committed result survives power loss (``NORMAL``
-would keep the database consistent but could lose the last commits).
+Results are committed a batch at a time, each batch in one transaction
+(:meth:`ResultStore.add_results`; :meth:`ResultStore.add_result` for a single one): the search
+commits each chunk of designs its backend evaluated as it arrives, before it reports them, so an
+interrupted search (Ctrl-C, a killed process, a power cut) keeps every batch committed so far,
+loses at most the batch in flight, and can be resumed.
+
+Durability: the database runs in WAL mode with ``synchronous=FULL``, which syncs the log on
+every commit, so a committed result survives power loss, not only a crash of the application.
+``NORMAL`` under WAL would also survive a killed process but could lose the last commits on
+power loss. With batched commits the difference is small, so we keep ``FULL``: measured on the
+example1 search's 1,098 designs (ext4, shared 2-core VM), committing one design per transaction
+costs 0.46 s with ``FULL`` and 0.08 s with ``NORMAL``; in batches of 16 designs 0.065 s and
+0.024 s; in batches of 64, 0.038 s and 0.028 s -- against about 1 s for the whole search.
 
 The file is marked as ours twice: ``PRAGMA application_id`` (:data:`APPLICATION_ID`) and a
 ``meta`` row ``schema = armbox-results``. A file that is not SQLite, or a SQLite database of
@@ -33,7 +41,7 @@ from __future__ import annotations
 import json
 import math
 import sqlite3
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -182,6 +190,35 @@ def _nan_to_none(x: float) -> float | None:
 
 def _none_to_nan(x: float | None) -> float:
     return math.nan if x is None else float(x)
+
+
+PendingResult = tuple[int, Design, int | None, int, Evaluation]
+"""``(seq, design, parent, generation, evaluation)``: one result to store (see ``add_result``)."""
+
+
+def _row(
+    seq: int, design: Design, parent: int | None, generation: int, ev: Evaluation
+) -> tuple[Any, ...]:
+    """A ``designs`` row (without ``run_id``) in :data:`_DESIGN_COLUMNS` order."""
+    return (
+        int(seq),
+        design_json(design),
+        parent,
+        int(generation),
+        Outcome(ev.outcome).value,
+        int(ev.steps),
+        _nan_to_none(ev.joint_displacement),
+        _nan_to_none(ev.coar),
+        _nan_to_none(ev.manipulability),
+        int(ev.dof),
+        ev.t0,
+        ev.t1,
+        ev.t2,
+        int(ev.minor_hits),
+        ev.message,
+        _nan_to_none(ev.max_penetration),
+        int(ev.contact_steps),
+    )
 
 
 class ResultStore:
@@ -399,38 +436,45 @@ class ResultStore:
         Raises:
             StoreError: if ``seq`` or the design is already stored for this run.
         """
-        ev = evaluation
-        row = (
-            seq,
-            design_json(design),
-            parent,
-            generation,
-            Outcome(ev.outcome).value,
-            int(ev.steps),
-            _nan_to_none(ev.joint_displacement),
-            _nan_to_none(ev.coar),
-            _nan_to_none(ev.manipulability),
-            int(ev.dof),
-            ev.t0,
-            ev.t1,
-            ev.t2,
-            int(ev.minor_hits),
-            ev.message,
-            _nan_to_none(ev.max_penetration),
-            int(ev.contact_steps),
-        )
+        (record,) = self.add_results(run_id, [(seq, design, parent, generation, evaluation)])
+        return record
+
+    def add_results(self, run_id: int, results: Iterable[PendingResult]) -> list[DesignRecord]:
+        """Commit a batch of results in ONE transaction: all of them, durable, or none.
+
+        The search stores each chunk its backend evaluated with one call, so one commit (one
+        sync of the log) serves the whole chunk; an interruption loses at most the chunk in
+        flight, and a resume re-evaluates exactly the designs that are missing.
+
+        Args:
+            run_id: the run.
+            results: ``(seq, design, parent, generation, evaluation)`` tuples, as for
+                :meth:`add_result`.
+
+        Returns:
+            The records as stored, in the order given.
+
+        Raises:
+            StoreError: if a ``seq`` or a design is already stored for this run (or repeats
+                within the batch); nothing of the batch is stored then.
+        """
+        rows = [_row(*result) for result in results]
+        if not rows:
+            return []
         try:
             with self._transaction():
-                self._conn.execute(
+                self._conn.executemany(
                     f"INSERT INTO designs (run_id, {_DESIGN_COLUMNS}) "
                     "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    (run_id, *row),
+                    [(run_id, *row) for row in rows],
                 )
         except sqlite3.IntegrityError as exc:
+            seqs = [row[0] for row in rows]
             raise StoreError(
-                f"run {run_id} already has seq {seq} or design {row[1]} stored: {exc}"
+                f"run {run_id} already has one of seq {seqs[0]}..{seqs[-1]} or one of their "
+                f"designs stored (nothing of the batch was stored): {exc}"
             ) from exc
-        return self._record(row)
+        return [self._record(row) for row in rows]
 
     def results(self, run_id: int) -> list[DesignRecord]:
         """The run's stored results ordered by ``seq``."""

@@ -130,3 +130,29 @@ def test_find_run_names_what_differs():
     with pytest.raises(StoreError, match="settings differ"):
         store.find_run("s", '{"a":2,"b":2}')
     assert store.find_run("other", "{}") is None
+
+
+def test_add_results_commits_a_batch_in_one_transaction(tmp_path):
+    path = tmp_path / "r.sqlite"
+    designs = [(float(k), 10.0) for k in range(1, 6)]
+    with ResultStore(path) as store:
+        run = store.create_run("demo", HASH, "{}")
+        first = store.add_results(
+            run,
+            [
+                (k, d, None if k == 0 else 0, min(k, 1), _evaluation(d))
+                for k, d in enumerate(designs[:3])
+            ],
+        )
+        assert [r.seq for r in first] == [0, 1, 2]
+        assert store.add_results(run, []) == []
+        # seq 4 is new but seq 2 repeats: the whole batch is refused, nothing of it stored
+        clash = [
+            (4, designs[4], 0, 1, _evaluation(designs[4])),
+            (2, designs[3], 0, 1, _evaluation(designs[3])),
+        ]
+        with pytest.raises(StoreError, match="nothing of the batch"):
+            store.add_results(run, clash)
+        assert store.results(run) == first
+    with ResultStore(path) as store:  # committed: a new connection reads the same records
+        assert store.results(run) == first
