@@ -1,10 +1,13 @@
 """Where design evaluations run: in this process, a local process pool, or a Ray cluster.
 
 An *evaluator* is a picklable callable ``evaluator(lengths) -> Evaluation``. Every backend has
-the same interface, :meth:`Backend.map`, which yields results **in input order** as soon as
-the next one in order is ready, so the search can commit each result as it arrives and an
-interrupted search always leaves a prefix of its test order in the store. Backends are context
-managers; leaving the ``with`` block shuts down the workers they started.
+the same two interfaces. :meth:`Backend.submit` starts a chunk of designs and returns a
+:class:`Pending` to collect it from; :meth:`Backend.capacity` says how many chunks to keep
+submitted (enough for every worker) and how large. The search uses them to keep the workers
+busy ahead of the record it is committing and collects chunks in submission order, so an
+interrupted search always leaves a prefix of its test order in the store. :meth:`Backend.map`
+yields results **in input order** as soon as the next one in order is ready. Backends are
+context managers; leaving the ``with`` block shuts down the workers they started.
 
 An exception raised by an evaluator is a bug, not a design outcome (a design that fails its
 test trajectory returns an :class:`~armbox_gym.core.types.Evaluation` with a failing outcome): it
@@ -24,7 +27,7 @@ import signal
 from collections import deque
 from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple, Protocol
 
 from armbox_gym.core.types import Design, Evaluation
 from armbox_gym.scene.extend import scene_for_design
@@ -37,6 +40,10 @@ Evaluator = Callable[[Design], Evaluation]
 
 DEFAULT_CHUNK = 64
 """Designs per batch a backend hands over at once (a worker's task, a serial kernel call)."""
+POOL_CHUNK = 32
+"""The most designs per pool task fed through :meth:`Backend.submit`: a task's overhead (a
+fraction of a millisecond) is small against 32 evaluations, and small chunks keep a
+breadth-first search's short generations spread over every worker."""
 
 
 def evaluate_batch(
@@ -62,6 +69,69 @@ def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
     it = iter(designs)
     while batch := [tuple(d) for d in itertools.islice(it, size)]:
         yield batch
+
+
+class Pending(Protocol):
+    """A chunk of evaluations submitted with :meth:`Backend.submit`."""
+
+    def result(self) -> list[Evaluation]:
+        """The chunk's evaluations, in input order (waits for them; raises the worker's error)."""
+        ...
+
+    def cancel(self) -> None:
+        """Drop the chunk if it has not run (its result will not be asked for)."""
+        ...
+
+
+class _Deferred:
+    """A chunk evaluated in this process when its result is first asked for."""
+
+    def __init__(self, compute: Callable[[], list[Evaluation]]) -> None:
+        self._compute: Callable[[], list[Evaluation]] | None = compute
+        self._result: list[Evaluation] | None = None
+
+    def result(self) -> list[Evaluation]:
+        if self._result is None:
+            assert self._compute is not None
+            self._result, self._compute = self._compute(), None
+        return self._result
+
+    def cancel(self) -> None:
+        self._compute = None
+
+
+class _PoolPending:
+    def __init__(self, async_result: Any) -> None:
+        self._async = async_result
+
+    def result(self) -> list[Evaluation]:
+        return list(self._async.get())
+
+    def cancel(self) -> None:
+        """A pool task cannot be withdrawn; its result is simply never collected."""
+
+
+class _RayPending:
+    def __init__(self, ray: Any, ref: Any) -> None:
+        self._ray, self._ref = ray, ref
+
+    def result(self) -> list[Evaluation]:
+        return list(self._ray.get(self._ref))
+
+    def cancel(self) -> None:
+        self._ray.cancel(self._ref)
+
+
+class Capacity(NamedTuple):
+    """How a caller should feed :meth:`Backend.submit`.
+
+    Attributes:
+        window: chunks to keep submitted at once (enough to keep every worker busy).
+        chunk: the most designs per chunk.
+    """
+
+    window: int
+    chunk: int
 
 
 RAY_MISSING = "the ray backend needs the `ray` extra: pip install 'armbox[ray]'"
@@ -156,6 +226,14 @@ class SceneEvaluator:
                 out[k] = ev
         return [e for e in out if e is not None]
 
+    def warm_up(self) -> None:
+        """Load the compiled kernels (numba's cache) by evaluating the initial design.
+
+        A pool worker calls it once, when it installs the evaluator.
+        """
+        if self.batched:
+            self.evaluate_many([tuple(self.scene.initial_design)], threads=1)
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         state["_extended"] = None  # rebuilt on first use in whichever process unpickles us
@@ -184,6 +262,24 @@ class Backend:
             One evaluation per design, in the order of ``designs``.
         """
         raise NotImplementedError
+
+    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+        """Start evaluating a chunk of designs; collect it with ``.result()``.
+
+        A caller may keep :attr:`Capacity.window` chunks submitted at once (so that the workers
+        never wait for it) and collect them in submission order. The default evaluates the
+        chunk with :meth:`map` in this process when its result is asked for.
+
+        Args:
+            evaluator: a picklable callable ``evaluator(lengths) -> Evaluation``.
+            designs: link lengths, cm.
+        """
+        batch = [tuple(d) for d in designs]
+        return _Deferred(lambda: list(self.map(evaluator, batch)))
+
+    def capacity(self, evaluator: Evaluator) -> Capacity:
+        """The window and largest chunk :meth:`submit` should be fed with (starts workers)."""
+        return Capacity(1, DEFAULT_CHUNK if getattr(evaluator, "batched", False) else 1)
 
     def close(self) -> None:
         """Release the workers this backend started (idempotent)."""
@@ -223,6 +319,19 @@ class SerialBackend(Backend):
         for batch in _chunks(designs, self.chunk):
             yield from evaluate_batch(evaluator, batch, self.threads)
 
+    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+        """See :meth:`Backend.submit` (evaluated in one batch when its result is asked for)."""
+        batch = [tuple(d) for d in designs]
+        return _Deferred(lambda: evaluate_batch(evaluator, batch, self.threads))
+
+    def capacity(self, evaluator: Evaluator) -> Capacity:
+        """One chunk at a time: ``chunk`` designs, or one for an evaluator that does not batch.
+
+        One design per chunk for such an evaluator: it runs design by design anyway, and then
+        each result is committed as soon as it is ready.
+        """
+        return Capacity(1, self.chunk if getattr(evaluator, "batched", False) else 1)
+
 
 def _ignore_sigint() -> None:
     # Ctrl-C goes to the whole process group: let only the parent handle it (and terminate
@@ -245,6 +354,16 @@ def _install_evaluator(evaluator: Evaluator) -> None:
 
     numba.set_num_threads(1)
     _WORKER_EVALUATOR = evaluator
+    warm_up = getattr(evaluator, "warm_up", None)
+    if warm_up is not None:  # load the compiled kernels now, in every worker at once
+        warm_up()
+
+
+def _worker_pid(_: int) -> int:
+    import time
+
+    time.sleep(0.02)  # long enough for every idle worker to take one
+    return os.getpid()
 
 
 def _evaluate_in_worker(design: Design) -> Evaluation:
@@ -317,6 +436,27 @@ class ProcessPoolBackend(Backend):
         size = self.chunk or max(1, min(DEFAULT_CHUNK, len(todo) // (4 * self.workers)))
         for batch in pool.imap(_evaluate_chunk_in_worker, _chunks(todo, size)):
             yield from batch
+
+    def start(self, evaluator: Evaluator) -> None:
+        """Start the pool for ``evaluator`` and wait until every worker has installed it.
+
+        Optional (the pool starts on first use); it lets a benchmark time a search alone.
+        """
+        pool = self._started(evaluator)
+        pids: set[int] = set()
+        while len(pids) < self.workers:
+            pids.update(pool.map(_worker_pid, range(2 * self.workers), chunksize=1))
+
+    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+        """See :meth:`Backend.submit` (one pool task)."""
+        pool = self._started(evaluator)
+        batch = [tuple(d) for d in designs]
+        return _PoolPending(pool.apply_async(_evaluate_chunk_in_worker, (batch,)))
+
+    def capacity(self, evaluator: Evaluator) -> Capacity:
+        """Two chunks per worker (one running, one queued), ``chunk`` or :data:`POOL_CHUNK`."""
+        self._started(evaluator)
+        return Capacity(2 * self.workers, self.chunk or POOL_CHUNK)
 
     def close(self) -> None:
         """Terminate the worker processes (results not yet yielded are discarded)."""
@@ -406,10 +546,7 @@ class RayBackend(Backend):
         """See :meth:`Backend.map` (a bounded window of tasks, yielded in submission order)."""
         ray = self._ray()
         window = self.max_in_flight or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
-        if self._evaluator is not evaluator:  # put in the object store once per evaluator
-            self._evaluator_ref = ray.put(evaluator)
-            self._evaluator = evaluator
-        evaluator_ref = self._evaluator_ref
+        evaluator_ref = self._evaluator_in_store(ray, evaluator)
         pending: deque[Any] = deque()
         todo = iter(designs)
         try:
@@ -425,6 +562,26 @@ class RayBackend(Backend):
         finally:
             for ref in pending:  # interrupted or closed early: drop the remaining tasks
                 ray.cancel(ref)
+
+    def _evaluator_in_store(self, ray: Any, evaluator: Evaluator) -> Any:
+        if self._evaluator is not evaluator:  # put in the object store once per evaluator
+            self._evaluator_ref = ray.put(evaluator)
+            self._evaluator = evaluator
+        return self._evaluator_ref
+
+    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+        """See :meth:`Backend.submit` (one Ray task)."""
+        ray = self._ray()
+        ref = self._remote.remote(
+            self._evaluator_in_store(ray, evaluator), [tuple(d) for d in designs]
+        )
+        return _RayPending(ray, ref)
+
+    def capacity(self, evaluator: Evaluator) -> Capacity:
+        """``max_in_flight`` (or twice the cluster's CPUs) tasks of at most ``chunk`` designs."""
+        ray = self._ray()
+        window = self.max_in_flight or max(2, 2 * int(ray.cluster_resources().get("CPU", 1)))
+        return Capacity(window, self.chunk)
 
     def close(self) -> None:
         """Shut Ray down if this backend started it."""

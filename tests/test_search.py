@@ -403,3 +403,63 @@ def test_a_run_scored_by_other_rules_is_not_resumed(tmp_path: Path) -> None:
         db.create_run("example1", "h", json.dumps(old, sort_keys=True))
         with pytest.raises(StoreError, match="rules"):
             start_run(db, "example1", "h", settings, initial, resume=True)
+
+
+class _BatchedFake:
+    """The fake evaluator in batches (as SceneEvaluator), raising in the batch holding design
+    number ``fail_at`` (0-based, counted over this object's evaluations)."""
+
+    batched = True
+
+    def __init__(self, fail_at=None):
+        self.inner = fake.FakeEvaluator()
+        self.fail_at = fail_at
+        self.done = 0
+        self.batches = []
+        self.designs = []
+
+    def __call__(self, lengths):
+        return self.inner(lengths)
+
+    def evaluate_many(self, designs, threads=None):
+        designs = list(designs)
+        if self.fail_at is not None and self.done <= self.fail_at < self.done + len(designs):
+            raise RuntimeError("evaluator bug in the middle of a batch")
+        self.done += len(designs)
+        self.batches.append(len(designs))
+        self.designs.extend(designs)
+        return [self.inner(d) for d in designs]
+
+
+def test_batched_commits_survive_an_exception_mid_search_and_resume(tmp_path):
+    db = tmp_path / "r.sqlite"
+    reference = _search(evaluator=_BatchedFake(), backend=SerialBackend(chunk=16))
+    assert len(reference.records) > 100
+    failing = _BatchedFake(fail_at=70)
+    with pytest.raises(RuntimeError, match="middle of a batch"):
+        _search(store=db, evaluator=failing, backend=SerialBackend(chunk=16))
+    assert max(failing.batches) > 1  # the search really committed in batches
+    committed = sum(failing.batches)
+    assert committed <= 70 < committed + 16  # only the batch in flight is lost
+    with ResultStore(db) as store:
+        (run,) = store.runs()
+        assert run.finished is None
+        assert store.results(run.id) == list(reference.records[:committed])
+    resumer = _BatchedFake()
+    resumed = _search(store=db, resume=True, evaluator=resumer, backend=SerialBackend(chunk=16))
+    assert resumed.records == reference.records
+    # only the missing designs are evaluated (serially, never a chunk ahead of the stop)
+    assert resumer.designs == [r.design for r in reference.records[committed:]]
+    with ResultStore(db) as store:
+        assert store.results(store.runs()[-1].id) == list(reference.records)
+
+
+@pytest.mark.parametrize("budget", [None, 1, 2, 37, 150])
+def test_pool_stores_the_serial_records_and_stop_reason(tmp_path, budget):
+    settings = SearchSettings(budget=budget)
+    serial = _search(store=tmp_path / "s.sqlite", settings=settings)
+    with ProcessPoolBackend(workers=2, chunk=3) as pool:  # many chunks ahead in flight
+        pooled = _search(store=tmp_path / "p.sqlite", settings=settings, backend=pool)
+    assert pooled.stop_reason == serial.stop_reason
+    assert pooled.records == serial.records
+    assert load_result(tmp_path / "p.sqlite").records == serial.records

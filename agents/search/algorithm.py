@@ -12,18 +12,18 @@ as it arrives (:mod:`agents.search.runs`), so an interrupted search resumes wher
 
 from __future__ import annotations
 
-import contextlib
 import sys
+from collections import deque
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Protocol
 
-from agents.backends import Backend, Evaluator, SceneEvaluator, SerialBackend
+from agents.backends import Backend, Evaluator, Pending, SceneEvaluator, SerialBackend
 from agents.permutations import add_link, normalize, two_link_permutations
 from agents.search.result import SearchResult
 from agents.search.runs import opened_store, start_run
 from agents.search.settings import SearchSettings
-from agents.store import DesignRecord, ResultStore, StoreError
+from agents.store import DesignRecord, PendingResult, ResultStore, StoreError
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -184,7 +184,13 @@ class _Search:
         self.run_id = run_id
         self.stored = stored
         self.records: list[DesignRecord] = []
+        self.order: list[tuple[Design, int | None, int]] = []
+        """Every design generated so far as ``(design, parent, generation)``, indexed by seq."""
         self.seen: set[Design] = set()
+        self.has_success: set[int] = set()
+        """The generations with a success among the designs expanded so far."""
+        self.limit = sys.maxsize if settings.budget is None else settings.budget
+        """At most this many designs are tested (the budget)."""
         self.n_success = 0
         self.generation = 0
         self._bar = tqdm(
@@ -194,90 +200,130 @@ class _Search:
     def close_progress(self) -> None:
         self._bar.close()
 
-    def remaining(self) -> float:
-        budget = self.settings.budget
-        return float("inf") if budget is None else budget - len(self.records)
-
     def run(self) -> str:
-        """Run the search to its end; returns the stop reason."""
-        s = self.settings
+        """Run the search to its end; returns the stop reason.
+
+        The search is breadth first, so it is a queue: :attr:`order` holds every design
+        generated so far, in test order (its index is the design's ``seq``), and accepting a
+        record appends its new children. Chunks of the queue are submitted to the backend
+        ahead of the record being accepted -- a generation's children as soon as their parents
+        are known, before the generation is complete -- up to the backend's window, and are
+        collected, committed (one transaction per chunk) and accepted strictly in order. So
+        the records, their ``seq`` and the stop reason are those of evaluating one generation
+        after another (paper section 4); a chunk evaluated ahead of a stop is discarded.
+        """
         self.seen.add(self.initial)
-        current = self.batch([(self.initial, None)])
-        if (
-            s.add_link_if_initial_fails
-            and not _expandable(current[0].evaluation, s)
-            and self.remaining() > 0
-        ):
-            added = add_link(self.initial)
-            if added not in self.seen:
-                self.seen.add(added)
-                current += self.batch([(added, current[0].seq)])
-        while True:
-            if self.generation > 0 and not any(
-                r.evaluation.outcome is Outcome.SUCCESS for r in current
-            ):
-                return "converged"
-            candidates: list[tuple[Design, int | None]] = []
-            for rec in current:
-                if not _expandable(rec.evaluation, s):
-                    continue
-                for design in two_link_permutations(
-                    rec.design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
-                ):
-                    if design not in self.seen:  # eliminated before testing (section 4)
-                        self.seen.add(design)
-                        candidates.append((design, rec.seq))
-            if not candidates:
-                return "exhausted"
-            room = self.remaining()
-            if room <= 0:
-                return "budget"
-            truncated = len(candidates) > room
-            if truncated:
-                candidates = candidates[: int(room)]
-            self.generation += 1
-            current = self.batch(candidates)
-            if truncated:
-                return "budget"
+        self.order.append((self.initial, None, 0))
+        self._bar.total = 1
+        window, max_chunk = self.backend.capacity(self.evaluator)
+        pending: deque[tuple[int, int, Pending | None]] = deque()
+        submitted = 0
+        try:
+            while True:
+                available = min(len(self.order), self.limit)
+                while len(pending) < window and submitted < available:
+                    if submitted < len(self.stored):  # resuming: reuse the stored prefix
+                        end = min(available, len(self.stored))
+                        pending.append((submitted, end, None))
+                    else:
+                        size = min(max_chunk, max(1, -(-(available - submitted) // window)))
+                        end = min(available, submitted + size)
+                        if window == 1:  # nothing to overlap: never evaluate ahead of a stop
+                            g = self.order[submitted][2]
+                            end = next(
+                                (k for k in range(submitted, end) if self.order[k][2] != g), end
+                            )
+                        designs = [d for d, _, _ in self.order[submitted:end]]
+                        pending.append(
+                            (submitted, end, self.backend.submit(self.evaluator, designs))
+                        )
+                    submitted = end
+                if not pending:  # pragma: no cover - every path below returns first
+                    raise RuntimeError("the search queue ran dry without a stop reason")
+                start, end, chunk = pending.popleft()
+                stop = self._collect(start, end, chunk)
+                if stop is not None:
+                    return stop
+        finally:
+            for _, _, chunk in pending:  # stopped or interrupted: drop the chunks ahead
+                if chunk is not None:
+                    chunk.cancel()
 
-    def batch(self, candidates: list[tuple[Design, int | None]]) -> list[DesignRecord]:
-        """Evaluate one generation's candidates (reusing stored results), committing each."""
-        g = self.generation
-        self._bar.total += len(candidates)
-        self._bar.refresh()
-        out: list[DesignRecord] = []
-        start = len(self.records)
-        n_stored = max(0, min(len(candidates), len(self.stored) - start))
-        for k in range(n_stored):
-            rec = self.stored[start + k]
-            design, parent = candidates[k]
-            if (rec.design, rec.parent, rec.generation) != (design, parent, g):
-                raise StoreError(
-                    f"run {self.run_id}: stored result {rec.seq} is design {rec.design} "
-                    f"(parent {rec.parent}, generation {rec.generation}) but the search now "
-                    f"generates {design} (parent {parent}, generation {g}); the run was made "
-                    "by a different search version or a non-deterministic evaluator"
-                )
-            self._accept(rec, out)
-        todo = candidates[n_stored:]
-        if todo:
-            results = self.backend.map(self.evaluator, [d for d, _ in todo])
-            with contextlib.closing(results):  # type: ignore[type-var]
-                for (design, parent), evaluation in zip(todo, results, strict=False):
-                    rec = self.store.add_result(
-                        self.run_id, len(self.records), design, parent, g, evaluation
+    def _collect(self, start: int, end: int, chunk: Pending | None) -> str | None:
+        """Accept ``order[start:end]`` (committed first, in one transaction); the stop reason."""
+        if chunk is None:
+            found = self.stored[start:end]
+            for rec in found:
+                design, parent, g = self.order[rec.seq]
+                if (rec.design, rec.parent, rec.generation) != (design, parent, g):
+                    raise StoreError(
+                        f"run {self.run_id}: stored result {rec.seq} is design {rec.design} "
+                        f"(parent {rec.parent}, generation {rec.generation}) but the search "
+                        f"now generates {design} (parent {parent}, generation {g}); the run "
+                        "was made by a different search version or a non-deterministic "
+                        "evaluator"
                     )
-                    self._accept(rec, out)
-            if len(out) != len(candidates):
+            evaluations = [rec.evaluation for rec in found]
+        else:
+            evaluations = chunk.result()
+            if len(evaluations) != end - start:
                 raise RuntimeError(
-                    f"backend {self.backend!r} returned {len(out) - n_stored} results "
-                    f"for {len(todo)} designs"
+                    f"backend {self.backend!r} returned {len(evaluations)} results "
+                    f"for {end - start} designs"
                 )
-        return out
+        new: list[PendingResult] = []
+        stop = None
+        for seq, evaluation in zip(range(start, end), evaluations, strict=True):
+            design, parent, g = self.order[seq]
+            new.append((seq, design, parent, g, evaluation))
+            stop = self._expand(seq, evaluation)
+            if stop is not None:
+                break
+        if chunk is None:
+            records = self.stored[start : start + len(new)]
+        else:  # durable before it is reported
+            records = self.store.add_results(self.run_id, new)
+        for rec in records:
+            self._accept(rec)
+        return stop
 
-    def _accept(self, rec: DesignRecord, out: list[DesignRecord]) -> None:
+    def _expand(self, seq: int, evaluation: Evaluation) -> str | None:
+        """Queue the new children of design ``seq``; the stop reason if the search ends here.
+
+        Generation g+1 is tested only if generation g (g >= 1) had a success, and at most
+        ``budget`` designs are tested in all.
+        """
+        s = self.settings
+        design, _, g = self.order[seq]
+        if evaluation.outcome is Outcome.SUCCESS:
+            self.has_success.add(g)
+        children: list[tuple[Design, int | None, int]] = []
+        if _expandable(evaluation, s):
+            for child in two_link_permutations(
+                design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
+            ):
+                if child not in self.seen:  # eliminated before testing (section 4)
+                    self.seen.add(child)
+                    children.append((child, seq, g + 1))
+        elif seq == 0 and s.add_link_if_initial_fails and self.limit > 1:
+            added = add_link(self.initial)
+            if added not in self.seen:  # tested as a child of the initial design, generation 0
+                self.seen.add(added)
+                children.append((added, seq, 0))
+        self.order.extend(children)
+        self._bar.total = min(len(self.order), self.limit)
+        done = seq + 1
+        if done == len(self.order):
+            return "exhausted" if g == 0 or g in self.has_success else "converged"
+        if self.order[done][2] > g and g > 0 and g not in self.has_success:
+            return "converged"
+        if done >= self.limit:
+            return "budget"
+        return None
+
+    def _accept(self, rec: DesignRecord) -> None:
         self.records.append(rec)
-        out.append(rec)
+        self.generation = rec.generation
         if rec.evaluation.outcome is Outcome.SUCCESS:
             self.n_success += 1
         self._bar.update(1)
