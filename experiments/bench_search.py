@@ -3,13 +3,20 @@
 Runs: serially with the pymunk evaluator (the reference path), serially with the compiled
 evaluator (the default, batches of designs on numba's threads), the process pool with one and
 with ``--workers`` workers (compiled, chunks of designs per task, one numba thread per worker),
-and Ray. Each backend runs the same search (default ``--budget 300`` evaluations; ``--full`` for the
-whole search) into a fresh temporary results database, in a fresh cache state (workers are new
-processes; the serial run clears this process's evaluation cache first). Reports count, time,
-evaluations per second and the ratio to serial, and checks that the three runs stored
-identical records (design, parent, generation, outcome and measures, in test order).
+and Ray (if installed and not ``--no-ray``). Each runs the same search (default ``--budget 300``
+evaluations; ``--full`` for the whole search) into a fresh temporary results database on disk
+(every chunk committed as the search does it), in a fresh cache state (workers are new
+processes; this process's evaluation cache is cleared before each run).
 
-Usage: PYTHONPATH=. python experiments/bench_search.py [--budget 300 | --full] [--workers 2]
+Two times per run: *total* includes starting the pool or Ray (spawning the workers, importing
+numba and loading its compiled kernels in each); *search* is the search alone, timed in a
+second run with a pool whose workers are already started and warmed. Reports count, times,
+evaluations per second, the ratios to serial pymunk and to serial compiled, the scaling of the
+``--workers`` pool against one worker, and whether every run stored identical records (design,
+parent, generation, outcome and measures, in test order: ``seq`` included).
+
+Usage: PYTHONPATH=. python -m experiments.bench_search [--budget 300 | --full] [--workers 2]
+       [--no-ray] [--no-pymunk]
 """
 
 from __future__ import annotations
@@ -19,9 +26,17 @@ import math
 import os
 import tempfile
 import time
+from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
-from agents.backends import ProcessPoolBackend, RayBackend, SceneEvaluator, SerialBackend
+from agents.backends import (
+    Backend,
+    ProcessPoolBackend,
+    RayBackend,
+    SceneEvaluator,
+    SerialBackend,
+)
 from agents.heuristic_search import SearchSettings, heuristic_search, load_result
 from armbox_gym.scene.library import load_scene
 from armbox_gym.sim import evaluation
@@ -32,27 +47,75 @@ def record_key(rec) -> tuple:
     ev = rec.evaluation
     measures = tuple(
         None if isinstance(x, float) and math.isnan(x) else x
-        for x in (ev.steps, ev.joint_displacement, ev.coar, ev.manipulability, ev.dof)
+        for x in (
+            ev.steps,
+            ev.joint_displacement,
+            ev.coar,
+            ev.manipulability,
+            ev.dof,
+            ev.t0,
+            ev.t1,
+            ev.t2,
+            ev.minor_hits,
+            ev.max_penetration,
+            ev.contact_steps,
+            ev.message,
+        )
     )
     return (rec.seq, rec.design, rec.parent, rec.generation, ev.outcome, measures)
 
 
+@dataclass
+class Row:
+    """One backend's results."""
+
+    label: str
+    count: int
+    total: float
+    search: float
+    stop: str | None
+    same: bool
+
+
+def _search(backend: Backend, evaluator: SceneEvaluator, settings: SearchSettings, db: Path):
+    scene = evaluator.scene
+    return heuristic_search(
+        scene, settings, evaluator=evaluator, backend=backend, store=db, progress=False
+    )
+
+
 def run(
-    name: str, backend, settings: SearchSettings, tmp: Path, eval_backend: str = "compiled"
-) -> tuple[float, list[tuple], str | None]:
-    db = tmp / f"{name}.sqlite"
-    with backend:
-        t = time.perf_counter()
-        scene = load_scene("example1")
-        split = max((k for k, x in enumerate(scene.initial_design) if x > 0), default=None)
-        evaluator = SceneEvaluator(scene, split_link=split, backend=eval_backend)
-        result = heuristic_search(
-            scene, settings, evaluator=evaluator, backend=backend, store=db, progress=False
-        )
-        seconds = time.perf_counter() - t
-    stored = load_result(db)
-    assert len(stored.records) == len(result.records)
-    return seconds, [record_key(r) for r in stored.records], result.stop_reason
+    name: str,
+    make: Callable[[], Backend],
+    settings: SearchSettings,
+    tmp: Path,
+    eval_backend: str,
+) -> tuple[float, float, list[tuple], str | None]:
+    """Total time (backend started inside the clock), search time (warm backend), records."""
+    scene = load_scene("example1")
+    split = max((k for k, x in enumerate(scene.initial_design) if x > 0), default=None)
+    times = []
+    keys: list[list[tuple]] = []
+    # the pymunk reference starts nothing and loads no kernels: one run serves as both
+    for warm in (False,) if eval_backend == "pymunk" else (False, True):
+        evaluation.clear_caches()  # the serial runs must simulate every design
+        evaluator = SceneEvaluator(scene, split_link=split, backend=eval_backend)  # type: ignore[arg-type]
+        db = tmp / f"{name}-{'warm' if warm else 'cold'}.sqlite"
+        with make() as backend:
+            if warm:
+                if isinstance(backend, ProcessPoolBackend):
+                    backend.start(evaluator)
+                else:
+                    backend.capacity(evaluator)  # starts Ray
+                    evaluator.warm_up()
+            t = time.perf_counter()
+            result = _search(backend, evaluator, settings, db)
+            times.append(time.perf_counter() - t)
+        stored = load_result(db)
+        assert len(stored.records) == len(result.records)
+        keys.append([record_key(r) for r in stored.records])
+    assert keys[0] == keys[-1], f"{name}: the cold and warm runs stored different records"
+    return times[0], times[-1], keys[0], result.stop_reason
 
 
 def main() -> None:
@@ -65,10 +128,9 @@ def main() -> None:
     args = parser.parse_args()
     settings = SearchSettings(budget=None if args.full else args.budget)
 
-    backends = [
-        ("serial, pymunk evaluator", lambda: SerialBackend(), "pymunk"),
-        ("serial, compiled", lambda: SerialBackend(), "compiled"),
-        ("serial, compiled, 1 thread", lambda: SerialBackend(threads=1), "compiled"),
+    backends: list[tuple[str, Callable[[], Backend], str]] = [
+        ("serial, pymunk evaluator", SerialBackend, "pymunk"),
+        ("serial, compiled", SerialBackend, "compiled"),
         ("process (1 worker)", lambda: ProcessPoolBackend(workers=1), "compiled"),
         (
             f"process ({args.workers} workers)",
@@ -79,38 +141,68 @@ def main() -> None:
     if args.no_pymunk:
         backends = backends[1:]
     if not args.no_ray:
-        backends.append(
-            (
-                f"ray (local, {args.workers} CPUs)",
-                lambda: RayBackend(num_cpus=args.workers),
-                "compiled",
+        try:
+            import ray  # noqa: F401
+        except ImportError:
+            print("(ray is not installed: no Ray row)")
+        else:
+            backends.append(
+                (
+                    f"ray (local, {args.workers} CPUs)",
+                    lambda: RayBackend(num_cpus=args.workers),
+                    "compiled",
+                )
             )
-        )
 
-    rows = []
+    load_before = os.getloadavg()
+    rows: list[Row] = []
     reference = None
     with tempfile.TemporaryDirectory(prefix="bench_search-") as tmp:
         for k, (label, make, how) in enumerate(backends):
-            evaluation.clear_caches()  # the serial run must simulate every design
-            seconds, records, stop = run(f"b{k}", make(), settings, Path(tmp), how)
+            total, search, records, stop = run(f"b{k}", make, settings, Path(tmp), how)
             same = reference is None or records == reference
             reference = reference or records
-            rows.append((label, len(records), seconds, stop, same))
+            rows.append(Row(label, len(records), total, search, stop, same))
+    load_after = os.getloadavg()
 
-    serial_rate = rows[0][1] / rows[0][2]
     scope = "full search" if args.full else f"budget {args.budget}"
-    load = ", ".join(f"{x:.2f}" for x in os.getloadavg())
-    print(f"example1 heuristic search, {scope}; {os.cpu_count()} cores, load average {load}")
-    print("(times include starting the pool / Ray and numba compilation in the workers)\n")
-    print("| backend | evaluations | stop | time (s) | evaluations/s | vs serial | same records |")
-    print("|---|---:|---|---:|---:|---:|---|")
-    for label, count, seconds, stop, same in rows:
-        rate = count / seconds
+    print(
+        f"example1 heuristic search, {scope}; {os.cpu_count()} cores, load average "
+        f"{', '.join(f'{x:.2f}' for x in load_before)} before, "
+        f"{', '.join(f'{x:.2f}' for x in load_after)} after"
+    )
+    print("(total: backend start-up included; search: the search alone, workers warm)\n")
+    by_label = {r.label: r for r in rows}
+    pymunk = by_label.get("serial, pymunk evaluator")
+    compiled = by_label["serial, compiled"]
+    print(
+        "| backend | evaluations | stop | total (s) | search (s) | evaluations/s (search) "
+        "| vs pymunk (total) | vs serial compiled (total / search) | same records |"
+    )
+    print("|---|---:|---|---:|---:|---:|---:|---:|---|")
+    for r in rows:
+        vs_pymunk = f"{pymunk.total / r.total:.2f}x" if pymunk else "-"
         print(
-            f"| {label} | {count} | {stop} | {seconds:.2f} | {rate:.1f} | "
-            f"{rate / serial_rate:.2f}x | {'yes' if same else 'NO'} |"
+            f"| {r.label} | {r.count} | {r.stop} | {r.total:.2f} | {r.search:.2f} | "
+            f"{r.count / r.search:.1f} | {vs_pymunk} | {compiled.total / r.total:.2f}x / "
+            f"{compiled.search / r.search:.2f}x | {'yes' if r.same else 'NO'} |"
         )
-    if not all(r[4] for r in rows):
+    one = by_label["process (1 worker)"]
+    many = by_label[f"process ({args.workers} workers)"]
+    print(
+        f"\n{args.workers} workers vs 1: {one.search / many.search:.2f}x on the search alone, "
+        f"{one.total / many.total:.2f}x with pool start-up"
+    )
+    if pymunk:
+        best = min(rows[1:], key=lambda r: r.total)
+        print(
+            f"serial compiled vs serial pymunk: {pymunk.total / compiled.total:.2f}x; "
+            f"fastest ({best.label}) vs serial pymunk: {pymunk.total / best.total:.2f}x end to end"
+        )
+    print(
+        f"stored records identical across all runs: {'yes' if all(r.same for r in rows) else 'NO'}"
+    )
+    if not all(r.same for r in rows):
         raise SystemExit("the backends stored different records")
 
 
