@@ -24,6 +24,7 @@ __all__ = [
     "RANK_RCOND",
     "SINGULAR_RATIO",
     "coar_kernel",
+    "coar_of_jacobian_kernel",
     "fk_kernel",
     "gradient_ascent_kernel",
     "gram",
@@ -34,6 +35,7 @@ __all__ = [
     "pinv_kernel",
     "repel_kernel",
     "repel_points_kernel",
+    "step_into_kernel",
     "step_kernel",
     "truncated_pinv_kernel",
 ]
@@ -509,6 +511,23 @@ def step_kernel(
         (coar, damped, min_rank): COAR of eq. (22), whether J_e^# was damped, and the lowest
         numerical rank of the active G_i (2 when none is active).
     """
+    return step_into_kernel(
+        lengths, angles, x_dot, lam, active, single, pts, Jp, Jinv, G, Ginv, theta_dot, null,
+        np.empty((2, lengths.shape[0])),
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def step_into_kernel(
+    lengths, angles, x_dot, lam, active, single, pts, Jp, Jinv, G, Ginv, theta_dot, null, Jo,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Eq. (20) as :func:`step_kernel`, with its last scratch array given: no allocation.
+
+    ``Jo`` is (2, n) scratch for the obstacle-avoidance points' Jacobians; the other arguments
+    and the result are :func:`step_kernel`'s. On return ``pts``, ``Jp`` and ``Jinv`` hold the
+    arm's points (base at the origin), J_e and J_e^# at ``angles``, which
+    :func:`coar_of_jacobian_kernel` reuses.
+    """
     n = lengths.shape[0]
     fk_kernel(lengths, angles, 0.0, 0.0, pts)
     jacobian_kernel(pts, n, Jp)
@@ -522,7 +541,6 @@ def step_kernel(
         base_norm2 += v * v
     min_rank = 2
     n_obs = lam.shape[0]
-    Jo = np.empty((2, n))
     for p in range(n_obs):
         if not active[p]:
             continue
@@ -581,6 +599,27 @@ def coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover 
         finite).
     """
     n = lengths.shape[0]
+    for i in range(n):
+        if not abs(theta_dot[i]) < math.inf:  # NaN or inf
+            return math.nan, math.nan, math.inf
+    fk_kernel(lengths, angles, 0.0, 0.0, pts)
+    jacobian_kernel(pts, n, Jp)
+    pinv_kernel(Jp, Jinv)
+    return coar_of_jacobian_kernel(theta_dot, Jp, Jinv)
+
+
+@nb.njit(cache=True, fastmath=False)
+def coar_of_jacobian_kernel(theta_dot, Jp, Jinv):  # pragma: no cover - compiled
+    """:func:`coar_kernel` from J_e and J_e^# already at the pose: the same result, bit for bit.
+
+    :func:`step_into_kernel` leaves them at the pose it was given.
+
+    Args:
+        theta_dot: (n,) joint velocity, rad per step.
+        Jp: (2, n) J_e at the pose, cm/rad.
+        Jinv: (n, 2) J_e^# (:func:`pinv_kernel` of ``Jp``).
+    """
+    n = theta_dot.shape[0]
     fastest = 0.0
     for i in range(n):
         v = abs(theta_dot[i])
@@ -588,9 +627,6 @@ def coar_kernel(lengths, angles, theta_dot, pts, Jp, Jinv):  # pragma: no cover 
             return math.nan, math.nan, math.inf
         if v > fastest:
             fastest = v
-    fk_kernel(lengths, angles, 0.0, 0.0, pts)
-    jacobian_kernel(pts, n, Jp)
-    pinv_kernel(Jp, Jinv)
     xd0 = 0.0
     xd1 = 0.0
     for i in range(n):

@@ -21,6 +21,11 @@ wall when their centre lines are closer than ``link_radius + wall_radius`` (as
 The kernels take flat C-contiguous float64 arrays (points ``(k, 2)``, walls as their ends
 ``wall_a``, ``wall_b`` ``(W, 2)``) and write preallocated outputs; they do not check their
 arguments. Units: cm.
+
+:func:`step_contact_kernel` answers what the compiled evaluator asks of a step (is there a
+chord crash, a crossing, a swept wall end, and how close is the nearest link) with the same
+arithmetic, skipping by bounding boxes every test that cannot change an answer; its docstring
+gives the argument and the tests pin it to :func:`step_sweep_kernel`.
 """
 
 from __future__ import annotations
@@ -29,6 +34,8 @@ import math
 
 import numba as nb
 
+from armbox_gym.core.wall_kernels import box_gap
+
 __all__ = [
     "chord_clearance_kernel",
     "link_cross_kernel",
@@ -36,6 +43,7 @@ __all__ = [
     "point_in_quad",
     "point_segment_distance_nb",
     "segment_distance_nb",
+    "step_contact_kernel",
     "step_sweep_kernel",
     "swept_wall_end_kernel",
 ]
@@ -307,3 +315,205 @@ def step_sweep_kernel(
             best = link_dist[i]
             nearest = i
     return crash, crossing, sweeping, nearest
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _pair_gap(xmin, ymin, xmax, ymax, boxes, w):  # pragma: no cover - compiled
+    """A lower bound of the distance between a box and box w: their larger axis gap, cm."""
+    g = boxes[w, 0] - xmax
+    h = xmin - boxes[w, 2]
+    if h > g:
+        g = h
+    h = boxes[w, 1] - ymax
+    if h > g:
+        g = h
+    h = ymin - boxes[w, 3]
+    if h > g:
+        g = h
+    return g
+
+
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _point_box_gap(px, py, xmin, ymin, xmax, ymax):  # pragma: no cover - compiled
+    """A lower bound of the distance from (px, py) to a box: its larger axis gap, cm."""
+    g = xmin - px
+    h = px - xmax
+    if h > g:
+        g = h
+    h = ymin - py
+    if h > g:
+        g = h
+    h = py - ymax
+    if h > g:
+        g = h
+    return g
+
+
+@nb.njit(cache=True, fastmath=False)
+def step_contact_kernel(
+    old, new, first_point, wall_a, wall_b, boxes, wall_radius, d_abort, reach, slack,
+    chord_dist, chord_wall,
+):  # fmt: skip  # pragma: no cover - compiled
+    """What the compiled evaluator needs of :func:`step_sweep_kernel`, the same to the last bit.
+
+    The answers, and why skipping by bounding boxes cannot change them. Every distance below
+    is one of :func:`point_segment_distance_nb`'s (a point to a segment, clamped projection,
+    then ``hypot``) or 0.0 for a proper crossing, and :func:`segment_distance_nb` is the
+    ``min`` of those. A point-segment distance computed from coordinates of magnitude at most
+    M is at least the point's axis gap to the segment's bounding box less a few ulps of M (the
+    projection lies in the box to within an ulp, the subtraction and ``hypot`` are correctly
+    rounded to within an ulp), far less than ``slack``
+    (:func:`~armbox_gym.core.wall_kernels.cull_slack` of M). So a distance whose box gap
+    exceeds a threshold by ``slack`` is surely above the threshold, and skipping it changes no
+    ``min`` that is compared with that threshold. The crossing tests (:func:`_properly_cross`,
+    eight products) always run, exactly as the reference runs them.
+
+    * crashed point: the first chord ``old[p] -> new[p]`` (p >= ``first_point``) whose least
+      distance ``best`` to a wall has ``best - wall_radius < d_abort``. Rounding is monotone,
+      so ``min(x) - r`` rounds to ``min(x - r)``: the chord crashes iff one of its candidate
+      distances (0.0 for a crossed wall, else the four point-segment distances of each wall)
+      has ``x - r < d_abort``; candidates with box gap above ``d_abort + r + slack`` are
+      skipped, and the chord's scan stops at the first hit. For that chord only,
+      :func:`chord_clearance_kernel` then writes its exact ``chord_dist`` and ``chord_wall``
+      (the nearest wall, first in index order among ties).
+    * crossing link and wall: the first link of ``new`` whose centre line properly crosses a
+      wall, and the lowest such wall (:func:`link_cross_kernel`'s first link and its entry).
+    * sweeping link: the first link whose swept quadrilateral holds a wall end
+      (:func:`swept_wall_end_kernel`). A wall end with ``y >= `` the quad's largest y or
+      ``y <`` its least toggles no edge of :func:`point_in_quad` (every edge has both ends on
+      one side); one left of the quad's box by more than ``slack`` toggles every edge it
+      straddles, an even number around the closed quadrilateral; one right of it toggles
+      none (an edge's crossing abscissa lies between the edge's ends to within rounding). In
+      all three cases it is outside, and is skipped.
+    * least: ``min(reach, the least link-wall distance of new)``, i.e. the nearest link's
+      :func:`link_depth_kernel` distance wherever that is below ``reach`` (the contact
+      threshold). It is a ``min`` over all links, walls and candidates, so the order of the
+      scan does not matter and a candidate whose box gap exceeds the running minimum by
+      ``slack`` is skipped.
+
+    Args:
+        old: (n+1, 2) the pose at the start of the step, cm.
+        new: (n+1, 2) the pose at its end, cm.
+        first_point: index of the first point whose chord is tested.
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        boxes: (W, 4) the walls' bounding boxes
+            (:func:`~armbox_gym.core.wall_kernels.wall_boxes`).
+        wall_radius: the walls' thickness radius, cm.
+        d_abort: d_ABORT, cm.
+        reach: the contact threshold (link radius + wall radius), cm.
+        slack: the culls' margin, cm, ``cull_slack(M)`` for M bounding every coordinate.
+        chord_dist: (n+1-first_point,) out: only the crashed point's entry is written, as
+            :func:`chord_clearance_kernel` writes it.
+        chord_wall: (n+1-first_point,) int out: likewise.
+
+    Returns:
+        (crashed point, crossing link, its wall, sweeping link, least): -1 for none; least as
+        above (``reach`` when no link is nearer).
+    """
+    n_walls = wall_a.shape[0]
+    n_links = new.shape[0] - 1
+    # chords
+    crash = -1
+    limit = d_abort + wall_radius + slack
+    for p in range(first_point, new.shape[0]):
+        ax, ay, bx, by = old[p, 0], old[p, 1], new[p, 0], new[p, 1]
+        xmin, xmax = min(ax, bx), max(ax, bx)
+        ymin, ymax = min(ay, by), max(ay, by)
+        hit = False
+        for w in range(n_walls):
+            cx, cy, dx, dy = wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+            if _properly_cross(ax, ay, bx, by, cx, cy, dx, dy):
+                if 0.0 - wall_radius < d_abort:
+                    hit = True
+                    break
+                continue
+            if _pair_gap(xmin, ymin, xmax, ymax, boxes, w) > limit:
+                continue
+            if box_gap(ax, ay, boxes, w) <= limit:
+                if point_segment_distance_nb(ax, ay, cx, cy, dx, dy) - wall_radius < d_abort:
+                    hit = True
+                    break
+            if box_gap(bx, by, boxes, w) <= limit:
+                if point_segment_distance_nb(bx, by, cx, cy, dx, dy) - wall_radius < d_abort:
+                    hit = True
+                    break
+            if _point_box_gap(cx, cy, xmin, ymin, xmax, ymax) <= limit:
+                if point_segment_distance_nb(cx, cy, ax, ay, bx, by) - wall_radius < d_abort:
+                    hit = True
+                    break
+            if _point_box_gap(dx, dy, xmin, ymin, xmax, ymax) <= limit:
+                if point_segment_distance_nb(dx, dy, ax, ay, bx, by) - wall_radius < d_abort:
+                    hit = True
+                    break
+        if hit:
+            crash = p - first_point
+            chord_clearance_kernel(
+                old[p : p + 1], new[p : p + 1], wall_a, wall_b, wall_radius, d_abort,
+                chord_dist[crash : crash + 1], chord_wall[crash : crash + 1],
+            )  # fmt: skip
+            break
+    # links at the new pose: crossings and the least distance
+    crossing = -1
+    cross_wall = -1
+    least = reach
+    for i in range(n_links):
+        ax, ay, bx, by = new[i, 0], new[i, 1], new[i + 1, 0], new[i + 1, 1]
+        xmin, xmax = min(ax, bx), max(ax, bx)
+        ymin, ymax = min(ay, by), max(ay, by)
+        for w in range(n_walls):
+            cx, cy, dx, dy = wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+            if _properly_cross(ax, ay, bx, by, cx, cy, dx, dy):
+                if crossing < 0:
+                    crossing = i
+                    cross_wall = w
+                if 0.0 < least:
+                    least = 0.0
+                continue
+            bound = least + slack
+            if _pair_gap(xmin, ymin, xmax, ymax, boxes, w) > bound:
+                continue
+            if box_gap(ax, ay, boxes, w) <= bound:
+                d = point_segment_distance_nb(ax, ay, cx, cy, dx, dy)
+                if d < least:
+                    least = d
+                    bound = least + slack
+            if box_gap(bx, by, boxes, w) <= bound:
+                d = point_segment_distance_nb(bx, by, cx, cy, dx, dy)
+                if d < least:
+                    least = d
+                    bound = least + slack
+            if _point_box_gap(cx, cy, xmin, ymin, xmax, ymax) <= bound:
+                d = point_segment_distance_nb(cx, cy, ax, ay, bx, by)
+                if d < least:
+                    least = d
+                    bound = least + slack
+            if _point_box_gap(dx, dy, xmin, ymin, xmax, ymax) <= bound:
+                d = point_segment_distance_nb(dx, dy, ax, ay, bx, by)
+                if d < least:
+                    least = d
+    # swept wall ends
+    sweeping = -1
+    for i in range(n_links):
+        q0x, q0y, q1x, q1y = old[i, 0], old[i, 1], old[i + 1, 0], old[i + 1, 1]
+        q2x, q2y, q3x, q3y = new[i + 1, 0], new[i + 1, 1], new[i, 0], new[i, 1]
+        xmin = min(min(q0x, q1x), min(q2x, q3x)) - slack
+        xmax = max(max(q0x, q1x), max(q2x, q3x)) + slack
+        ymin = min(min(q0y, q1y), min(q2y, q3y))
+        ymax = max(max(q0y, q1y), max(q2y, q3y))
+        for w in range(n_walls):
+            for end in range(2):
+                if end == 0:
+                    px, py = wall_a[w, 0], wall_a[w, 1]
+                else:
+                    px, py = wall_b[w, 0], wall_b[w, 1]
+                if py >= ymax or py < ymin or px < xmin or px > xmax:
+                    continue
+                if point_in_quad(px, py, q0x, q0y, q1x, q1y, q2x, q2y, q3x, q3y):
+                    sweeping = i
+                    break
+            if sweeping >= 0:
+                break
+        if sweeping >= 0:
+            break
+    return crash, crossing, cross_wall, sweeping, least
