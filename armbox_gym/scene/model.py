@@ -191,15 +191,19 @@ class Scene(ArrayEq):
         entered through the opening, or (for a design whose initial pose already reaches in)
         started inside. Always False without an opening.
         """
-        frame = self._gate_frame
+        frame = self.gate_frame
         if frame is None:
             return False
         ax, ay, nx, ny = frame
         return (float(p[0]) - ax) * nx + (float(p[1]) - ay) * ny > 0.0
 
     @cached_property
-    def _gate_frame(self) -> tuple[float, float, float, float] | None:
-        """(ax, ay, nx, ny): a point on the gate line and its normal pointing away from the base."""
+    def gate_frame(self) -> tuple[float, float, float, float] | None:
+        """(ax, ay, nx, ny): a gate-line point (cm), its unit normal away from the base.
+
+        The frame of :meth:`beyond_gate` (and of the compiled evaluator's); None without an
+        opening.
+        """
         gate = self.gate
         if gate is None:
             return None

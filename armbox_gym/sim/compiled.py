@@ -40,16 +40,21 @@ import numba as nb
 import numpy as np
 
 from armbox_gym.core.kernels import (
-    coar_kernel,
+    coar_of_jacobian_kernel,
     fk_kernel,
     hypot_kernel,
     pairwise_sum_kernel,
     repel_kernel,
-    step_kernel,
+    step_into_kernel,
 )
-from armbox_gym.core.sweep import step_sweep_kernel
+from armbox_gym.core.sweep import step_contact_kernel
 from armbox_gym.core.types import FloatArray, Outcome
-from armbox_gym.core.wall_kernels import nearest_wall_kernel, wall_normals
+from armbox_gym.core.wall_kernels import (
+    cull_slack,
+    nearest_wall_culled_kernel,
+    wall_boxes,
+    wall_normals,
+)
 from armbox_gym.scene.model import Scene
 
 __all__ = [
@@ -117,7 +122,7 @@ class CompiledScene:
         targets: (T, 2) the route's poles, then the target's subgoals, cm.
         first_subgoal: index of the first subgoal in ``targets``.
         gate: (5,) has-gate flag (1 or 0), then the gate frame ax, ay, nx, ny of
-            :meth:`Scene.beyond_gate`.
+            :meth:`Scene.beyond_gate` (:attr:`Scene.gate_frame`).
         base: (2,) the arm's base, cm.
         params: (9,) d_abort, ee_speed, goal_radius, max_steps, link_radius, wall_radius,
             max_joint_speed, max_distance (the world's clearance range), crossing crashes (1/0).
@@ -163,9 +168,10 @@ def compile_scene(scene: Scene) -> CompiledScene:
     )
     targets = np.ascontiguousarray(np.vstack([scene.route, scene.target.subgoals()]), float)
     gate = np.zeros(5)
-    if scene.gate is not None:
+    frame = scene.gate_frame
+    if frame is not None:
         gate[0] = 1.0
-        gate[1:] = _gate_frame(scene)
+        gate[1:] = frame
     params = np.array(
         [
             scene.d_abort,
@@ -201,18 +207,6 @@ def compile_scene(scene: Scene) -> CompiledScene:
     return compiled
 
 
-def _gate_frame(scene: Scene) -> tuple[float, float, float, float]:
-    """(ax, ay, nx, ny) of :meth:`Scene.beyond_gate`, computed as the scene computes it."""
-    gate = scene.gate
-    assert gate is not None
-    a, b = gate[0], gate[1]
-    d = b - a
-    normal = np.array([-d[1], d[0]]) / float(np.hypot(d[0], d[1]))
-    if float(np.dot(scene.base - a, normal)) > 0.0:
-        normal = -normal
-    return float(a[0]), float(a[1]), float(normal[0]), float(normal[1])
-
-
 def clear_compiled() -> None:
     """Forget the compiled scenes."""
     _COMPILED.clear()
@@ -223,14 +217,15 @@ def clear_compiled() -> None:
 
 @nb.njit(cache=True, fastmath=False)
 def _update_pose(
-    lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, fields, params,
-    qd, qn, qt, qw, lam, active,
+    lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, boxes, slack, fields,
+    params, qd, qn, qt, qw, lam, active,
 ):  # fmt: skip  # pragma: no cover - compiled
     """Forward kinematics, clearances and eqs. (23)-(24) at the pose: the task's _update_pose."""
     fk_kernel(lengths, angles, base[0], base[1], pts)
-    nearest_wall_kernel(
-        pts[first:], wall_a, wall_b, wall_n, wall_t, params[5], params[7], qd, qn, qt, qw
-    )
+    nearest_wall_culled_kernel(
+        pts[first:], wall_a, wall_b, wall_n, wall_t, boxes, params[5], params[7], slack, qd, qn,
+        qt, qw,
+    )  # fmt: skip
     m = qd.shape[0] - 1
     return repel_kernel(
         qd[:m], qw[:m], fields[0], fields[1], fields[2], fields[3], fields[4], qn[:m], qt[:m],
@@ -252,8 +247,8 @@ def _target_distance(targets, index, x, y):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, fastmath=False)
 def _trajectory(
-    lengths, angles, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate, base,
-    params, out_i, out_f,
+    lengths, angles, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate,
+    base, params, out_i, out_f,
 ):  # fmt: skip  # pragma: no cover - compiled
     """One design's test trajectory, the semantics of TestTrajectory.step in a loop, in place.
 
@@ -264,6 +259,7 @@ def _trajectory(
         wall_b: (W, 2) second ends, cm.
         wall_n: (W, 2) the walls' Chipmunk normals.
         wall_t: (W, 2) the walls' unit tangents.
+        boxes: (W, 4) the walls' bounding boxes (:func:`wall_boxes`).
         fields: (5, W+1) the field tables.
         targets: (T, 2) poles and subgoals, cm.
         first_subgoal: index of the first subgoal in ``targets``.
@@ -296,6 +292,7 @@ def _trajectory(
     active = np.zeros(n_obs, dtype=np.bool_)
     spts = np.empty((n + 1, 2))
     jp = np.empty((2, n))
+    jo = np.empty((2, n))
     jinv = np.empty((n, 2))
     g = np.empty((2, n))
     ginv = np.empty((n, 2))
@@ -305,17 +302,21 @@ def _trajectory(
     prev = np.empty(n)
     chord_d = np.empty(n + 1 - first)
     chord_w = np.empty(n + 1 - first, dtype=np.int64)
-    link_d = np.empty(n)
-    link_w = np.empty(n, dtype=np.int64)
-    link_c = np.empty(n, dtype=np.int64)
-    link_s = np.empty(n, dtype=np.int64)
     dlog = np.empty(max(max_steps, 1) * n)
     coar_log = np.empty(max(max_steps, 1))
     w_log = np.empty(max(max_steps, 1))
+    # the box culls' margin: every point stays within |base| + the arm's length of the origin
+    scale = abs(base[0]) + abs(base[1])
+    for i in range(n):
+        scale += abs(lengths[i])
+    for w in range(wall_a.shape[0]):
+        for c in range(2):
+            scale = max(scale, abs(wall_a[w, c]), abs(wall_b[w, c]))
+    slack = cull_slack(2.0 * scale)
 
     _update_pose(
-        lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, fields, params,
-        qd, qn, qt, qw, lam, active,
+        lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, boxes, slack, fields,
+        params, qd, qn, qt, qw, lam, active,
     )  # fmt: skip
     steps = 0
     tidx = 0
@@ -336,8 +337,10 @@ def _trajectory(
     if gate[0] == 0.0 or _beyond(gate, pts[n, 0], pts[n, 1]):
         t0 = 0
     # _skip_reached at the start pose
+    # (each target distance computed once: a hypot of the same differences gives the same)
+    dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
     reached = 0
-    while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= goal_radius:
+    while phase != 2 and dist <= goal_radius:
         reached += 1
         if tidx == first_subgoal and t1 < 0:
             t1 = steps
@@ -346,16 +349,18 @@ def _trajectory(
         if tidx >= n_targets:
             t2 = steps
             phase = 2
+        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
     if reached:
-        best_dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        best_dist = dist
         best_step = steps
 
     while True:
-        # baseline_velocity: end_effector_velocity toward the target, then eq. (20)
+        # baseline_velocity: end_effector_velocity toward the target, then eq. (20); ``dist``
+        # is the target distance at this pose (hypot of the same differences, kept from the
+        # previous step's stuck test)
         k = min(tidx, n_targets - 1)
         dx = targets[k, 0] - pts[n, 0]
         dy = targets[k, 1] - pts[n, 1]
-        dist = hypot_kernel(dx, dy)
         if dist <= goal_radius:
             xd[0] = 0.0
             xd[1] = 0.0
@@ -363,9 +368,11 @@ def _trajectory(
             f = min(ee_speed, dist) / dist
             xd[0] = dx * f
             xd[1] = dy * f
-        step_kernel(lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null)
-        # step(theta_dot)
-        coar, w, fast = coar_kernel(lengths, angles, td, spts, jp, jinv)
+        step_into_kernel(
+            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo
+        )
+        # step(theta_dot): coar_kernel at these angles, from the J_e and J_e^# just computed
+        coar, w, fast = coar_of_jacobian_kernel(td, jp, jinv)
         if not fast <= max_speed:
             outcome = 4
             fastest = fast
@@ -378,14 +385,14 @@ def _trajectory(
             prev[i] = angles[i]
             angles[i] = angles[i] + td[i]
         _update_pose(
-            lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, fields, params,
-            qd, qn, qt, qw, lam, active,
+            lengths, angles, base, pts, first, wall_a, wall_b, wall_n, wall_t, boxes, slack,
+            fields, params, qd, qn, qt, qw, lam, active,
         )  # fmt: skip
-        crashed_chord, crossing, sweeping, nearest_link = step_sweep_kernel(
-            old, pts, first, wall_a, wall_b, wall_radius, d_abort, chord_d, chord_w, link_d,
-            link_w, link_c, link_s,
+        # step_sweep_kernel's answers (least: the nearest link's distance where below reach)
+        crashed_chord, crossing, cross_wall, sweeping, least = step_contact_kernel(
+            old, pts, first, wall_a, wall_b, boxes, wall_radius, d_abort, reach, slack, chord_d,
+            chord_w,
         )  # fmt: skip
-        least = link_d[nearest_link] if nearest_link >= 0 else math.inf
         contact = least < reach or sweeping >= 0 or crossing >= 0
         if contact:
             pen = max(reach - least, 0.0)
@@ -402,8 +409,9 @@ def _trajectory(
         steps += 1
         if t0 < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
             t0 = steps
+        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         reached = 0
-        while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= goal_radius:
+        while phase != 2 and dist <= goal_radius:
             reached += 1
             if tidx == first_subgoal and t1 < 0:
                 t1 = steps
@@ -412,8 +420,9 @@ def _trajectory(
             if tidx >= n_targets:
                 t2 = steps
                 phase = 2
+            dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         if reached:
-            best_dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+            best_dist = dist
             best_step = steps
         # crash tests: at the new pose, then along the chords, then a crossing link
         nearest = math.inf
@@ -442,7 +451,7 @@ def _trajectory(
             outcome = 2
             msg = MSG_CROSS
             msg_a = crossing
-            msg_b = link_c[crossing]
+            msg_b = cross_wall
             break
         if contact:
             minor += 1
@@ -450,7 +459,6 @@ def _trajectory(
             outcome = 1 if minor else 0
             msg = MSG_COMPLETED
             break
-        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         if dist < best_dist - STUCK_PROGRESS:
             best_dist = dist
             best_step = steps
@@ -492,6 +500,26 @@ def _trajectory(
     out_f[4] = fastest
 
 
+@nb.njit(cache=True, fastmath=False)
+def _coprime_stride(count):  # pragma: no cover - compiled
+    """The integer nearest ``count / 1.618...`` that is coprime with ``count`` (1 for count < 3).
+
+    ``j -> (j * stride) % count`` is then a permutation of 0..count-1 that spreads neighbours.
+    """
+    if count < 3:
+        return 1
+    start = int(count / 1.618033988749895)
+    for delta in range(count):
+        for s in (start + delta, start - delta):
+            if 1 <= s < count:
+                a, b = s, count
+                while b:
+                    a, b = b, a % b
+                if a == 1:
+                    return s
+    return 1
+
+
 @nb.njit(cache=True, fastmath=False, parallel=True)
 def run_trajectories(
     lengths, dof, angles, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
@@ -516,7 +544,16 @@ def run_trajectories(
         out_i: (D, len(INT_FIELDS)) int64, written.
         out_f: (D, len(FLOAT_FIELDS)) float64, written.
     """
-    for d in nb.prange(lengths.shape[0]):
+    boxes = np.empty((wall_a.shape[0], 4))
+    wall_boxes(wall_a, wall_b, boxes)
+    # Designs differ in length by orders of magnitude (a singular step ends one at once) and a
+    # batch is often ordered by kind (a search generation), while prange gives each thread one
+    # fixed block of lanes: lane j runs design (j * stride) mod D, a stride coprime with D near
+    # D / golden ratio, so every block holds designs from all over the batch.
+    n_designs = lengths.shape[0]
+    stride = _coprime_stride(n_designs)
+    for j in nb.prange(n_designs):
+        d = (j * stride) % n_designs
         n = dof[d]
         lens = np.empty(n)
         ang = np.empty(n)
@@ -524,8 +561,8 @@ def run_trajectories(
             lens[i] = lengths[d, i]
             ang[i] = angles[d, i]
         _trajectory(
-            lens, ang, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
-            base, params, out_i[d], out_f[d],
+            lens, ang, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal,
+            gate, base, params, out_i[d], out_f[d],
         )  # fmt: skip
 
 
@@ -535,6 +572,8 @@ def run_trajectories_serial(
     base, params, out_i, out_f,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`run_trajectories` in one thread (no thread pool: for one design, or workers)."""
+    boxes = np.empty((wall_a.shape[0], 4))
+    wall_boxes(wall_a, wall_b, boxes)
     for d in range(lengths.shape[0]):
         n = dof[d]
         lens = np.empty(n)
@@ -543,8 +582,8 @@ def run_trajectories_serial(
             lens[i] = lengths[d, i]
             ang[i] = angles[d, i]
         _trajectory(
-            lens, ang, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
-            base, params, out_i[d], out_f[d],
+            lens, ang, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal,
+            gate, base, params, out_i[d], out_f[d],
         )  # fmt: skip
 
 
