@@ -16,9 +16,20 @@ Designs: example1's initial design, its 20 two-link permutations, then theirs, u
 The compiled evaluator (:mod:`armbox_gym.sim.compiled`) is measured beside it in the same run:
 compiled evaluations per second on one core (one design per call, one numba thread) and batched
 (``evaluate_designs`` of all designs, all numba threads), each as a ratio to the pymunk path;
-a compiled step (kernel time / steps) against the bare controller step; numba's compile (or
+the raw kernels (``run_trajectories_serial`` and ``run_trajectories`` called directly on
+prepared arrays, without evaluate_designs' Python around them); a compiled step (kernel time /
+steps) against the bare controller step; numba's compile (or
 cache load) time of the compiled kernels in this process, first call vs second; and the peak
 memory of a batch of ``--memory-batch`` designs (tracemalloc: NumPy's buffers included).
+The timed runs are repeated ``--repeats`` times (interleaved; the best of each kept).
+
+Where a compiled step's time goes (numba has no profiler): the designs' recorded trajectories
+are replayed through each sub-kernel of the compiled step separately, each in its own compiled
+loop over all recorded steps (:func:`subkernel_times`): forward kinematics, the nearest-wall
+query, the fields (eqs. 23-24), the controller (eq. 20 and COAR), the step's sweep and contact
+tests, and, for comparison, the unculled reference kernels the pymunk path runs
+(``nearest_wall_kernel``, ``step_sweep_kernel``). The rest of the kernel's time per step
+(bookkeeping: logs, targets, outcome tests) is the compiled step less their sum.
 
 Usage: PYTHONPATH=. python -m experiments.bench_evaluation [--designs 100] [--workers N]
 """
@@ -36,8 +47,29 @@ import numpy as np
 from agents.backends import ProcessPoolBackend, SceneEvaluator
 from armbox_gym.core.controller import NullSpaceController
 from armbox_gym.core.design_space import apply_move, move_pairs
+from armbox_gym.core.kernels import (
+    coar_of_jacobian_kernel,
+    fk_kernel,
+    repel_kernel,
+    step_into_kernel,
+)
+from armbox_gym.core.kinematics import reduce_design
+from armbox_gym.core.sweep import step_contact_kernel, step_sweep_kernel
 from armbox_gym.core.types import Design
+from armbox_gym.core.wall_kernels import (
+    cull_slack,
+    nearest_wall_culled_kernel,
+    nearest_wall_kernel,
+    wall_boxes,
+)
 from armbox_gym.scene.library import load_scene
+from armbox_gym.sim.compiled import (
+    FLOAT_FIELDS,
+    INT_FIELDS,
+    compile_scene,
+    run_trajectories,
+    run_trajectories_serial,
+)
 from armbox_gym.sim.evaluation import clear_caches, evaluate_design, evaluate_designs
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
@@ -167,11 +199,212 @@ def max_rss() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * 1024.0
 
 
+def kernel_arrays(scene, designs: list[Design]) -> tuple:
+    """The arguments of :func:`run_trajectories` for ``designs`` (as evaluate_designs builds)."""
+    cs = compile_scene(scene)
+    reduced = [
+        reduce_design(np.asarray(d, dtype=np.float64), scene.initial_angles) for d in designs
+    ]
+    m = max(r[0].size for r in reduced)
+    lengths = np.zeros((len(reduced), m))
+    angles = np.zeros((len(reduced), m))
+    dof = np.array([r[0].size for r in reduced], dtype=np.int64)
+    for row, (lens, ang) in enumerate(reduced):
+        lengths[row, : lens.size] = lens
+        angles[row, : ang.size] = ang
+    out_i = np.zeros((len(reduced), len(INT_FIELDS)), dtype=np.int64)
+    out_f = np.zeros((len(reduced), len(FLOAT_FIELDS)))
+    return (
+        lengths, dof, angles, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields, cs.targets,
+        cs.first_subgoal, cs.gate, cs.base, cs.params, out_i, out_f,
+    )  # fmt: skip
+
+
+def time_kernel(kernel, args: tuple) -> float:
+    """Seconds of one call of a trajectories kernel (the angles copied first: it writes them)."""
+    call = (*args[:2], args[2].copy(), *args[3:])
+    t = time.perf_counter()
+    kernel(*call)
+    return time.perf_counter() - t
+
+
+# --------------------------------------------------------------- sub-kernels of a compiled step
+
+
+@nb.njit(cache=True)
+def _time_fk(lengths, angles, base, pts, reps):  # pragma: no cover - compiled
+    for _ in range(reps):
+        for s in range(angles.shape[0]):
+            fk_kernel(lengths, angles[s], base[0], base[1], pts[s])
+
+
+@nb.njit(cache=True)
+def _time_nearest(pts, first, a, b, nrm, tan, boxes, params, slack, qd, qn, qt, qw, culled, reps):
+    for _ in range(reps):  # pragma: no cover - compiled
+        for s in range(pts.shape[0]):
+            if culled:
+                nearest_wall_culled_kernel(
+                    pts[s, first:], a, b, nrm, tan, boxes, params[5], params[7], slack, qd[s],
+                    qn[s], qt[s], qw[s],
+                )  # fmt: skip
+            else:
+                nearest_wall_kernel(
+                    pts[s, first:], a, b, nrm, tan, params[5], params[7], qd[s], qn[s], qt[s],
+                    qw[s],
+                )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _time_fields(qd, qn, qt, qw, fields, params, lam, active, reps):  # pragma: no cover
+    m = qd.shape[1] - 1
+    for _ in range(reps):
+        for s in range(qd.shape[0]):
+            repel_kernel(
+                qd[s, :m], qw[s, :m], fields[0], fields[1], fields[2], fields[3], fields[4],
+                qn[s, :m], qt[s, :m], params[0], params[1], lam[s], active[s],
+            )  # fmt: skip
+
+
+@nb.njit(cache=True)
+def _time_controller(lengths, angles, xd, lam, active, reps):  # pragma: no cover - compiled
+    n = lengths.shape[0]
+    spts = np.empty((n + 1, 2))
+    jp = np.empty((2, n))
+    jinv = np.empty((n, 2))
+    g = np.empty((2, n))
+    ginv = np.empty((n, 2))
+    jo = np.empty((2, n))
+    td = np.empty(n)
+    null = np.empty(n)
+    for _ in range(reps):
+        for s in range(angles.shape[0]):
+            step_into_kernel(
+                lengths, angles[s], xd[s], lam[s], active[s], False, spts, jp, jinv, g, ginv,
+                td, null, jo,
+            )  # fmt: skip
+            coar_of_jacobian_kernel(td, jp, jinv)
+
+
+@nb.njit(cache=True)
+def _time_sweep(pts, first, a, b, boxes, params, slack, culled, reps):  # pragma: no cover
+    n = pts.shape[1] - 1
+    cd = np.empty(n + 1 - first)
+    cw = np.empty(n + 1 - first, dtype=np.int64)
+    ld = np.empty(n)
+    lw = np.empty(n, dtype=np.int64)
+    lc = np.empty(n, dtype=np.int64)
+    ls = np.empty(n, dtype=np.int64)
+    reach = params[4] + params[5]
+    for _ in range(reps):
+        for s in range(pts.shape[0] - 1):
+            if culled:
+                step_contact_kernel(
+                    pts[s], pts[s + 1], first, a, b, boxes, params[5], params[0], reach, slack,
+                    cd, cw,
+                )  # fmt: skip
+            else:
+                step_sweep_kernel(
+                    pts[s], pts[s + 1], first, a, b, params[5], params[0], cd, cw, ld, lw, lc, ls
+                )
+
+
+SUBKERNELS = (
+    "forward kinematics",
+    "nearest wall (culled)",
+    "fields (eqs. 23-24)",
+    "controller (eq. 20 + COAR)",
+    "sweep + contacts (culled)",
+)
+"""The phases of a compiled step timed by :func:`subkernel_times` (they sum to a step)."""
+REFERENCE_KERNELS = ("nearest wall, all walls (reference)", "step_sweep_kernel (reference)")
+"""The unculled kernels the pymunk path runs, timed the same way for comparison."""
+
+
+def subkernel_times(scene, designs: list[Design], reps: int = 20) -> tuple[dict[str, float], int]:
+    """Seconds per step of each sub-kernel of the compiled step, replayed on recorded poses.
+
+    Each design's test trajectory is recorded on the pymunk path (the same poses as the
+    compiled one); every phase then runs ``reps`` times over all of its steps in its own
+    compiled loop, so the timings are the kernels' own (no Python between calls).
+
+    Returns:
+        (seconds per step by phase name, number of steps replayed).
+    """
+    total: dict[str, float] = defaultdict(float)
+    steps = 0
+    for design in designs:
+        ev = evaluate_design(scene, design, record=True, backend="pymunk")
+        if ev.trajectory is None or len(ev.trajectory.angles) < 2:
+            continue
+        lengths = np.array([x for x in design if x > 0.0], dtype=np.float64)
+        for name, sec in _replay(scene, lengths, ev.trajectory, reps).items():
+            total[name] += sec
+        steps += len(ev.trajectory.angles) - 1
+    return {k: v / (steps * reps) for k, v in total.items()}, steps
+
+
+def _replay(scene, lengths: np.ndarray, trajectory, reps: int) -> dict[str, float]:
+    """Seconds of ``reps`` replays of one recorded trajectory, per phase."""
+    cs = compile_scene(scene)
+    boxes = np.empty((cs.wall_a.shape[0], 4))
+    wall_boxes(cs.wall_a, cs.wall_b, boxes)
+    angles = np.ascontiguousarray(trajectory.angles)
+    s_count, n = angles.shape
+    first = min(2, n)
+    k_q = n + 1 - first
+    pts = np.empty((s_count, n + 1, 2))
+    qd = np.empty((s_count, k_q))
+    qn = np.empty((s_count, k_q, 2))
+    qt = np.empty((s_count, k_q, 2))
+    qw = np.empty((s_count, k_q), dtype=np.int64)
+    lam = np.zeros((s_count, k_q - 1, 2))
+    active = np.zeros((s_count, k_q - 1), dtype=np.bool_)
+    scale = float(np.abs(cs.base).sum() + lengths.sum())
+    scale = max(scale, float(np.abs(cs.wall_a).max()), float(np.abs(cs.wall_b).max()))
+    slack = cull_slack(2.0 * scale)
+    a, b, nrm, tan = cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t
+    fields, params = cs.fields, cs.params
+    walls = (first, a, b, nrm, tan, boxes, params, slack, qd, qn, qt, qw)
+    xd = np.zeros((s_count, 2))
+
+    def controller(r: int) -> None:
+        # the end-effector velocity toward each step's target, as the task commands it
+        ee = pts[:, n]
+        targets = np.asarray(trajectory.targets).reshape(-1, 2)
+        goal = np.vstack([targets, targets[-1:]])[:s_count] if len(targets) else ee
+        diff = goal - ee
+        dist = np.hypot(diff[:, 0], diff[:, 1])
+        with np.errstate(divide="ignore", invalid="ignore"):
+            f = np.where(dist > 0.0, np.minimum(scene.ee_speed, dist) / dist, 0.0)
+        xd[:] = diff * f[:, None]
+        _time_controller(lengths, angles, xd, lam, active, r)
+
+    phases = {  # in this order: each fills the next one's inputs
+        SUBKERNELS[0]: lambda r: _time_fk(lengths, angles, cs.base, pts, r),
+        SUBKERNELS[1]: lambda r: _time_nearest(pts, *walls, True, r),
+        SUBKERNELS[2]: lambda r: _time_fields(qd, qn, qt, qw, fields, params, lam, active, r),
+        SUBKERNELS[3]: controller,
+        SUBKERNELS[4]: lambda r: _time_sweep(pts, first, a, b, boxes, params, slack, True, r),
+        REFERENCE_KERNELS[0]: lambda r: _time_nearest(pts, *walls, False, r),
+        REFERENCE_KERNELS[1]: lambda r: _time_sweep(
+            pts, first, a, b, boxes, params, slack, False, r
+        ),
+    }
+    out = {}
+    for name, phase in phases.items():
+        phase(1)  # warm, and fill the inputs of the next phases
+        t = time.perf_counter()
+        phase(reps)
+        out[name] = time.perf_counter() - t
+    return out
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--designs", type=int, default=100)
     parser.add_argument("--workers", type=int, default=os.cpu_count() or 1)
     parser.add_argument("--memory-batch", type=int, default=10_000)
+    parser.add_argument("--repeats", type=int, default=3, help="rounds; the best is kept")
     args = parser.parse_args()
 
     scene = load_scene("example1")
@@ -193,23 +426,33 @@ def main() -> None:
     for d in warm[:2]:
         evaluate_design(scene, d, backend="pymunk")
 
-    t = time.perf_counter()
-    evals = [evaluate_design(scene, d, backend="pymunk") for d in designs]
-    serial = time.perf_counter() - t
-
-    clear_caches()  # w_max computed afresh, as on the pymunk path
-    evaluate_designs(scene, warm[:1], threads=1)
-    t = time.perf_counter()
-    compiled_one = [evaluate_design(scene, d) for d in designs]  # one design per kernel call
-    compiled_serial = time.perf_counter() - t
-    clear_caches()
-    evaluate_designs(scene, warm[:1], threads=1)
-    t = time.perf_counter()
-    compiled_batch = evaluate_designs(scene, designs)
-    batched = time.perf_counter() - t
-    t = time.perf_counter()
-    evaluate_designs(scene, designs, threads=1)  # w_max cached now: the kernel alone
-    kernel_only = time.perf_counter() - t
+    # each measurement args.repeats times, interleaved, the best kept: the machine is shared,
+    # and a ratio of two best times is less at the mercy of another job than one of two runs
+    inf = float("inf")
+    serial = compiled_serial = batched = kernel_only = raw_serial = raw_batched = inf
+    raw = kernel_arrays(scene, designs)
+    for _ in range(args.repeats):
+        clear_caches()  # w_max computed afresh on every path
+        for d in warm[:2]:
+            evaluate_design(scene, d, backend="pymunk")
+        t = time.perf_counter()
+        evals = [evaluate_design(scene, d, backend="pymunk") for d in designs]
+        serial = min(serial, time.perf_counter() - t)
+        clear_caches()
+        evaluate_designs(scene, warm[:1], threads=1)
+        t = time.perf_counter()
+        compiled_one = [evaluate_design(scene, d) for d in designs]  # one design per call
+        compiled_serial = min(compiled_serial, time.perf_counter() - t)
+        clear_caches()
+        evaluate_designs(scene, warm[:1], threads=1)
+        t = time.perf_counter()
+        compiled_batch = evaluate_designs(scene, designs)
+        batched = min(batched, time.perf_counter() - t)
+        t = time.perf_counter()
+        evaluate_designs(scene, designs, threads=1)  # w_max cached now: the kernel alone
+        kernel_only = min(kernel_only, time.perf_counter() - t)
+        raw_serial = min(raw_serial, time_kernel(run_trajectories_serial, raw))
+        raw_batched = min(raw_batched, time_kernel(run_trajectories, raw))
     assert compiled_one == evals, "compiled and pymunk evaluations differ"
     assert compiled_batch == evals, "batched compiled and pymunk evaluations differ"
     outcomes: dict[str, int] = defaultdict(int)
@@ -235,7 +478,9 @@ def main() -> None:
     bare = bare_controller_step(scene, tuple(scene.initial_design), repeats=20)
     per_step = untimed_total / steps
     compiled_step = kernel_only / steps
+    raw_step = raw_serial / steps
     peak = memory_of_batch(scene, designs, args.memory_batch)
+    sub, sub_steps = subkernel_times(scene, designs)
 
     n = len(designs)
     print(f"example1: {n} designs ({', '.join(f'{k} {v}' for k, v in sorted(outcomes.items()))})")
@@ -264,7 +509,17 @@ def main() -> None:
         f"| compiled kernel alone, 1 thread (w_max cached): evaluations/s | "
         f"{n / kernel_only:.1f} (x{serial / kernel_only:.1f} pymunk) |"
     )
+    print(
+        f"| raw kernel (run_trajectories_serial on prepared arrays): evaluations/s | "
+        f"{n / raw_serial:.1f} (x{serial / raw_serial:.1f} pymunk) |"
+    )
+    print(
+        f"| raw kernel, batched (run_trajectories, {nb.get_num_threads()} threads): "
+        f"evaluations/s | {n / raw_batched:.1f} (x{serial / raw_batched:.1f} pymunk; "
+        f"x{raw_serial / raw_batched:.2f} the raw serial kernel) |"
+    )
     print(f"| compiled step (kernel alone / steps), us | {compiled_step * 1e6:.2f} |")
+    print(f"| raw kernel step (raw kernel / steps), us | {raw_step * 1e6:.2f} |")
     print(f"| compiled step / bare controller step | {compiled_step / bare:.2f}x |")
     print(
         f"| numba compile or cache load, serial kernel / parallel kernel / second call, s | "
@@ -290,6 +545,17 @@ def main() -> None:
         print(f"| {label} | {sec / steps * 1e6:.1f} | {sec / timed_total:.0%} |")
     print(f"| bookkeeping (rest) | {rest / steps * 1e6:.1f} | {rest / timed_total:.0%} |")
     print(f"| total | {timed_total / steps * 1e6:.1f} | 100% |")
+    print()
+    print(f"Compiled step breakdown (sub-kernels replayed on {sub_steps} recorded steps, each in")
+    print(f"its own compiled loop; raw kernel step {raw_step * 1e6:.2f} us)\n")
+    print("| sub-kernel | us/step | share of the raw kernel step |")
+    print("|---|---:|---:|")
+    for label in SUBKERNELS:
+        print(f"| {label} | {sub[label] * 1e6:.2f} | {sub[label] / raw_step:.0%} |")
+    rest = raw_step - sum(sub[label] for label in SUBKERNELS)
+    print(f"| bookkeeping (rest) | {rest * 1e6:.2f} | {rest / raw_step:.0%} |")
+    for label in REFERENCE_KERNELS:
+        print(f"| *for comparison:* {label} | {sub[label] * 1e6:.2f} | - |")
 
 
 if __name__ == "__main__":

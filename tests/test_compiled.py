@@ -151,3 +151,10 @@ def test_cached_batch_and_backends_agree() -> None:
         assert list(serial.map(evaluator, designs)) == cached
     with ProcessPoolBackend(workers=2, chunk=2) as pool:
         assert list(pool.map(evaluator, designs)) == cached
+
+
+def test_lane_order_is_a_permutation() -> None:
+    """run_trajectories visits every design once, whatever the batch size."""
+    for count in [*range(0, 40), 97, 100, 1000, 1024]:
+        stride = compiled._coprime_stride(count)
+        assert sorted((j * stride) % count for j in range(count)) == list(range(count))

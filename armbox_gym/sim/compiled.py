@@ -3,12 +3,17 @@
 :class:`~armbox_gym.sim.task.TestTrajectory` driven by its
 :meth:`~armbox_gym.sim.task.TestTrajectory.baseline_velocity` (the paper's controller, eq. 20
 with eqs. 23-24) is the reference semantics of a design evaluation; :func:`run_trajectories`
-runs the same steps without Python or pymunk in the loop. It calls the same kernels the task
-calls (:func:`~armbox_gym.core.kernels.fk_kernel`, :func:`~armbox_gym.core.kernels.step_kernel`,
-:func:`~armbox_gym.core.kernels.coar_kernel`, :func:`~armbox_gym.core.kernels.repel_kernel`,
-:func:`~armbox_gym.core.sweep.step_sweep_kernel`), and replaces pymunk's nearest-wall query by
-its closed form (:func:`~armbox_gym.core.wall_kernels.nearest_wall_kernel`, equal to the last
-bit) and Python's ``math.hypot`` by its transcription
+runs the same steps without Python or pymunk in the loop. It calls the kernels the task calls
+(:func:`~armbox_gym.core.kernels.fk_kernel`, :func:`~armbox_gym.core.kernels.repel_kernel`) or
+their allocation-free and culled twins, pinned to them bit for bit by the tests
+(:func:`~armbox_gym.core.kernels.step_into_kernel` for ``step_kernel``,
+:func:`~armbox_gym.core.kernels.coar_of_jacobian_kernel` for ``coar_kernel``,
+:func:`~armbox_gym.core.sweep.step_contact_kernel` for ``step_sweep_kernel``: walls skipped by
+their bounding boxes only where they provably cannot change an answer), and replaces pymunk's
+nearest-wall query by its closed form (:func:`~armbox_gym.core.wall_kernels.nearest_wall_kernel`,
+equal to the last bit; run as its culled twin
+:func:`~armbox_gym.core.wall_kernels.nearest_wall_culled_kernel`) and Python's ``math.hypot``
+by its transcription
 (:func:`~armbox_gym.core.kernels.hypot_kernel`), so a trajectory is the reference's, step for
 step and bit for bit. The one known difference: among walls at *exactly* equal distance from a
 point (a corner two walls share) the closed form picks the lower index and Chipmunk its tree
@@ -26,7 +31,9 @@ of step t1 - 1 when t2 = t1) over per-lane step logs, summed as NumPy sums
 to the last bit.
 
 Designs run one per lane of a ``numba.prange`` loop (:func:`run_trajectories`); a lane shares
-nothing with another, so results do not depend on the thread count.
+nothing with another, so results do not depend on the thread count (nor on the order in which
+lanes visit the designs: a coprime stride, so that each thread's block of lanes mixes designs
+from all over the batch).
 
 Units: cm, rad, control steps.
 """
