@@ -28,7 +28,7 @@ from armbox_gym import envs  # noqa: F401  (registers ArmBox-v0)
 from armbox_gym.core.types import Evaluation, Outcome, Trajectory
 from armbox_gym.envs.policies import NullSpacePolicy
 from armbox_gym.scene import list_scenes, load_scene
-from armbox_gym.sim.evaluation import evaluate_design
+from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
 from armbox_gym.sim.task import TestTrajectory
 
 __version__ = "0.1.0"
@@ -41,6 +41,7 @@ __all__ = [
     "Trajectory",
     "__version__",
     "evaluate_design",
+    "evaluate_designs",
     "list_scenes",
     "load_scene",
 ]
