@@ -32,7 +32,7 @@ from armbox_gym.scene.extend import last_link, scene_for_design
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.calibrate import calibrate
-from armbox_gym.sim.evaluation import evaluate_design
+from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
 
 __all__ = [
     "DEFAULT_DB",
@@ -84,6 +84,29 @@ def cmd_show(args: argparse.Namespace) -> int:
     return 0
 
 
+def _warm_up_compiled(scene: Scene) -> None:
+    """Load the compiled evaluator's kernels, saying so if numba has to compile them.
+
+    The first run after an install (or a change to the kernels) compiles them, about 10-20 s;
+    later runs load numba's on-disk cache in a few hundredths of a second and print nothing.
+    """
+    import threading
+
+    timer = threading.Timer(
+        1.0,
+        lambda: print(
+            "armbox: compiling the evaluator's numba kernels (first run only, 10-20 s)...",
+            file=sys.stderr,
+            flush=True,
+        ),
+    )
+    timer.start()
+    try:
+        evaluate_designs(scene, [tuple(scene.initial_design)], threads=1)
+    finally:
+        timer.cancel()
+
+
 def cmd_search(args: argparse.Namespace) -> int:
     """Run (or resume) the heuristic search and print the ranked table."""
     scene = load_scene_arg(args.scene)
@@ -100,6 +123,8 @@ def cmd_search(args: argparse.Namespace) -> int:
     except ValueError as exc:
         raise CliError(str(exc)) from None
     _announce_run(args.db, scene.name, args.resume)
+    if not args.quiet:
+        _warm_up_compiled(scene)
     try:
         backend = make_backend(args.backend, workers=args.workers, address=args.address)
     except (ImportError, ValueError) as exc:
