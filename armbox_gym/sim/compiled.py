@@ -63,6 +63,7 @@ from armbox_gym.core.wall_kernels import (
     wall_normals,
 )
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.world import clearance_range, scene_field_tables, wall_ends
 
 __all__ = [
     "FLOAT_FIELDS",
@@ -163,13 +164,12 @@ def compile_scene(scene: Scene) -> CompiledScene:
     hit = _COMPILED.get(key)
     if hit is not None and hit.scene is scene:
         return hit
-    from armbox_gym.sim.world import World
-
-    world = World(scene, np.ones(1))  # the world's own arrays, built exactly as it builds them
+    # The world's own arrays, built by the functions the world builds them with (no pymunk
+    # space here: a throwaway space freed by the garbage collector during another space's
+    # query aborts Chipmunk).
     walls = scene.walls
-    wall_a = np.ascontiguousarray(world.wall_a, dtype=np.float64).reshape(-1, 2)
-    wall_b = np.ascontiguousarray(world.wall_b, dtype=np.float64).reshape(-1, 2)
-    f = world.fields
+    wall_a, wall_b = wall_ends(scene)
+    f = scene_field_tables(scene)
     fields = np.ascontiguousarray(
         np.vstack([f.thickness, f.strength, f.exponent, f.w_tangent, f.w_normal])
     )
@@ -186,9 +186,9 @@ def compile_scene(scene: Scene) -> CompiledScene:
             scene.goal_radius,
             float(scene.max_steps),
             scene.link_radius,
-            world.wall_radius,
+            0.0,  # the world's default wall radius: thin walls
             scene.max_joint_speed,
-            world.max_distance,
+            clearance_range(scene),
             1.0 if scene.link_crossing == "crash" else 0.0,
         ]
     )

@@ -41,7 +41,17 @@ try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nea
 except ImportError:  # pragma: no cover
     _ffi = _lib = None
 
-__all__ = ["LINK_CATEGORY", "LINK_GROUP", "WALL_CATEGORY", "Clearance", "Sweep", "World"]
+__all__ = [
+    "LINK_CATEGORY",
+    "LINK_GROUP",
+    "WALL_CATEGORY",
+    "Clearance",
+    "Sweep",
+    "World",
+    "clearance_range",
+    "scene_field_tables",
+    "wall_ends",
+]
 
 WALL_CATEGORY = 0b01
 """Collision category bit of enclosure walls."""
@@ -145,17 +155,11 @@ class World:
         self.lengths = np.array(lengths, dtype=np.float64).reshape(-1)
         walls = scene.walls
         if max_distance is None:
-            thick = max((w.field.thickness for w in walls), default=0.0)
-            max_distance = thick + scene.d_abort + 1.0
+            max_distance = clearance_range(scene)
         self.max_distance = float(max_distance)
         self.wall_radius = float(wall_radius)
         self.use_cffi = bool(use_cffi)
-        self.fields: FieldTables = field_tables(
-            thickness=[w.field.thickness for w in walls],
-            strength=[w.field.strength for w in walls],
-            angle=[math.radians(w.field.angle_deg) for w in walls],
-            exponent=[w.field.exponent for w in walls],
-        )
+        self.fields: FieldTables = scene_field_tables(scene)
         """The walls' repelling fields in ``scene.walls`` order, with the sentinel row that
         ``Clearance.wall == -1`` reads (:class:`~armbox_gym.core.controller.FieldTables`)."""
 
@@ -172,16 +176,9 @@ class World:
             self.space.add(seg)
             self.wall_shapes.append(seg)
             self.wall_index[seg] = i
-        self.wall_a: FloatArray = np.ascontiguousarray(
-            np.array([w.a for w in walls], dtype=np.float64).reshape(-1, 2)
-        )
-        """(W, 2) first ends of the walls, cm (``scene.walls`` order), for the sweep kernels."""
-        self.wall_b: FloatArray = np.ascontiguousarray(
-            np.array([w.b for w in walls], dtype=np.float64).reshape(-1, 2)
-        )
-        """(W, 2) second ends of the walls, cm."""
-        self.wall_a.setflags(write=False)
-        self.wall_b.setflags(write=False)
+        self.wall_a, self.wall_b = wall_ends(scene)
+        """(W, 2) first and second ends of the walls, cm (``scene.walls`` order), read-only,
+        for the sweep kernels."""
         tangents = np.array([w.tangent for w in walls]).reshape(-1, 2)
         self._tangent_rows = [tuple(t) for t in tangents.tolist()]
 
@@ -352,6 +349,39 @@ class World:
         )  # fmt: skip
         reach = self.scene.link_radius + self.wall_radius
         return Sweep(chord_d, chord_w, int(first), link_d, link_w, cross, swept, reach)
+
+
+def clearance_range(scene: Scene) -> float:
+    """A world's default clearance query range: the largest field thickness + d_abort + 1, cm."""
+    thick = max((w.field.thickness for w in scene.walls), default=0.0)
+    return float(thick + scene.d_abort + 1.0)
+
+
+def scene_field_tables(scene: Scene) -> FieldTables:
+    """The walls' repelling fields in ``scene.walls`` order, as every world builds them."""
+    walls = scene.walls
+    return field_tables(
+        thickness=[w.field.thickness for w in walls],
+        strength=[w.field.strength for w in walls],
+        angle=[math.radians(w.field.angle_deg) for w in walls],
+        exponent=[w.field.exponent for w in walls],
+    )
+
+
+def wall_ends(scene: Scene) -> tuple[FloatArray, FloatArray]:
+    """(W, 2) first and second ends of the scene's walls, cm, C-contiguous and read-only.
+
+    The world's own arrays; the compiled evaluator takes them from here without building a
+    pymunk space.
+    """
+    ends = []
+    for k in ("a", "b"):
+        arr = np.ascontiguousarray(
+            np.array([getattr(w, k) for w in scene.walls], dtype=np.float64).reshape(-1, 2)
+        )
+        arr.setflags(write=False)
+        ends.append(arr)
+    return ends[0], ends[1]
 
 
 _MISS = (np.inf, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0, -1.0)
