@@ -1,0 +1,355 @@
+"""``ArmBox-v0`` as a native vector env: N arms stepped in one compiled call.
+
+:class:`ArmBoxVectorEnv` is a :class:`gymnasium.vector.VectorEnv` whose N sub-envs are
+``ArmBox-v0`` envs sharing one scene. Its trajectories are those of
+``gymnasium.vector.SyncVectorEnv`` over N ``gymnasium.make("ArmBox-v0", ...)`` envs with the same
+keyword arguments: the same seeds give the same observations, rewards, ``terminated``,
+``truncated`` and ``info``, value for value (``tests/test_env_native_vector.py``).
+
+Resets run in Python, one :class:`~armbox_gym.envs.arm_box.ArmBoxEnv` per sub-env doing its own
+:meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.reset` (its designs, reset options, noisy starts and
+their draws from its ``np_random``); the task's state at the start is then loaded into the
+sub-env's *lane*. Steps never touch those envs: one call of
+:func:`armbox_gym.sim.compiled_step.step_lanes` advances every lane (the action's joint
+velocity, the task's step, the rewards, the observation), and ``info`` is assembled from its
+arrays as the vector env's base class would batch the single envs' ``info`` dicts.
+
+What differs from ``SyncVectorEnv``:
+
+* the sub-envs' ``task`` objects are not advanced by steps (read lane state through this
+  class instead); :class:`~armbox_gym.envs.policies.NullSpacePolicy` therefore cannot drive it;
+* ``render_mode`` must be None (no rendering);
+* the one ``TimeLimit`` is the vector env's own ``max_episode_steps`` (default: the scene's
+  ``max_steps``), as ``gymnasium.make("ArmBox-v0", max_episode_steps=k)`` for each sub-env;
+* autoreset is ``AutoresetMode.NEXT_STEP`` only; ``options["reset_mask"]`` resets a subset.
+
+Units: cm, rad, control steps.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium.vector import AutoresetMode, VectorEnv
+from gymnasium.vector.utils import batch_space
+
+from armbox_gym.core.metrics import trajectory_measures
+from armbox_gym.envs.arm_box import ArmBoxEnv
+from armbox_gym.scene.library import load_scene
+from armbox_gym.sim.compiled import OUTCOME_CODES, compile_scene
+from armbox_gym.sim.compiled_step import NEUMAIER_SUM, REWARD_TERMS, LaneState, step_lanes
+from armbox_gym.sim.evaluation import design_max_manipulability
+
+__all__ = ["ArmBoxVectorEnv"]
+
+_OUTCOME_NAMES = tuple(o.value for o in OUTCOME_CODES)
+_TIDX, _PHASE, _T0, _T1, _T2, _STEPS, _MINOR, _CONTACT, _OUTCOME, _DOF = range(10)
+_GAIN, _STILL, _MAXPEN, _INV = range(4)
+
+
+class ArmBoxVectorEnv(VectorEnv):
+    """N ``ArmBox-v0`` sub-envs in one scene, stepped together by one numba call.
+
+    Spaces, rewards, observations and ``info`` keys are those of
+    :class:`~armbox_gym.envs.arm_box.ArmBoxEnv`, batched: observations (N, obs) float32,
+    rewards (N,) float64, ``terminated`` / ``truncated`` (N,) bool, and ``info`` a dict of
+    arrays, each key ``k`` with its mask ``_k`` of the sub-envs that report it (the reward
+    terms, ``coar_step``, ``manipulability`` and ``field_depth`` on steps, the episode
+    measures ``s02``, ``r02``, ``coar02``, ``w12``, ``dof`` on terminating steps only).
+
+    Autoreset (``AutoresetMode.NEXT_STEP``): a sub-env that terminated or truncated is reset by
+    the next :meth:`step`, which returns its reset observation with reward 0, ``terminated``
+    and ``truncated`` False and its reset ``info``; its action is ignored.
+
+    Seeding as ``SyncVectorEnv``: ``reset(seed=s)`` seeds sub-env i with ``s + i`` (a list gives
+    one seed each); ``options`` go to every sub-env reset (with ``"reset_mask"``, to those
+    selected only), so a ``pad_to`` vector env can run designs of different DOF side by side.
+
+    Args:
+        num_envs: N, the number of sub-envs.
+        max_episode_steps: the TimeLimit, steps (default: the scene's ``max_steps``).
+        render_mode: must be None.
+        **kwargs: the keyword arguments of :class:`~armbox_gym.envs.arm_box.ArmBoxEnv`
+            (``scene``, ``lengths``, ``pad_to``, the weights, ``angle_noise``, ...).
+
+    >>> import gymnasium as gym
+    >>> import armbox_gym
+    >>> venv = ArmBoxVectorEnv(4, scene="figure7")
+    >>> obs, info = venv.reset(seed=0)
+    >>> obs.shape, info["phase"].shape
+    ((4, 35), (4,))
+    >>> obs, reward, terminated, truncated, info = venv.step(venv.action_space.sample())
+    >>> reward.dtype, info["reward_progress"].shape
+    (dtype('float64'), (4,))
+    """
+
+    def __init__(
+        self,
+        num_envs: int,
+        max_episode_steps: int | None = None,
+        render_mode: str | None = None,
+        **kwargs: Any,
+    ) -> None:
+        if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
+            raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
+        if num_envs < 1:
+            raise ValueError(f"num_envs must be >= 1, got {num_envs}")
+        if render_mode is not None:
+            raise ValueError(
+                f"the native ArmBox-v0 vector env does not render (render_mode must be None, got "
+                f"{render_mode!r}); use vectorization_mode='sync' to render"
+            )
+        scene = load_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
+        self.envs = [ArmBoxEnv(scene=scene, **kwargs) for _ in range(int(num_envs))]
+        """The sub-envs that reset the lanes (their tasks are not stepped)."""
+        first = self.envs[0]
+        if max_episode_steps is None:
+            max_episode_steps = int(scene.max_steps)
+        if isinstance(max_episode_steps, bool) or not isinstance(
+            max_episode_steps, int | np.integer
+        ):
+            raise ValueError(f"max_episode_steps must be an int, got {max_episode_steps!r}")
+        if max_episode_steps < 1:
+            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
+        self.max_episode_steps = int(max_episode_steps)
+        self.num_envs = int(num_envs)
+        self.scene = scene
+        self.render_mode = None
+        self.metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+        self.single_observation_space = first.observation_space
+        self.single_action_space = first.action_space
+        self.observation_space = batch_space(self.single_observation_space, self.num_envs)
+        self.action_space = batch_space(self.single_action_space, self.num_envs)
+        self.n_slots = first.n_slots
+        self.max_joint_speed = first.max_joint_speed
+        self._cs = compile_scene(scene)
+        self._weights = np.array(
+            [
+                first.progress_weight,
+                first.subgoal_weight,
+                first.complete_weight,
+                first.depth_weight,
+                first.minor_hit_weight,
+                first.crash_weight,
+            ]
+        )
+        obs_size = first._obs_size
+        n = self.num_envs
+        self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
+        self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
+        self._obs = np.zeros((n, obs_size), dtype=np.float32)
+        self._reward = np.zeros(n)
+        self._terminated = np.zeros(n, dtype=np.bool_)
+        self._truncated = np.zeros(n, dtype=np.bool_)
+        self._terms = np.zeros((n, len(REWARD_TERMS)))
+        self._measures = np.zeros((n, 3))
+        self._clear = np.full((n, self.n_slots), np.inf)
+        self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._has_reset = False
+
+    # ------------------------------------------------------------------ lanes
+
+    def _reset_lane(
+        self, i: int, seed: int | None, options: dict[str, Any] | None
+    ) -> dict[str, Any]:
+        """Reset sub-env ``i`` (its own reset) and load its task into lane ``i``; its info."""
+        env = self.envs[i]
+        obs, info = env.reset(seed=seed, options=options)
+        task = env.task
+        lanes = self._lanes
+        n = task.n
+        lanes.lengths[i] = 0.0
+        lanes.lengths[i, :n] = task.lengths
+        lanes.angles[i] = 0.0
+        lanes.angles[i, :n] = task.angles
+        lanes.points[i] = 0.0
+        lanes.points[i, : n + 1] = task.points
+        lanes.live[i] = 0
+        lanes.live[i, :n] = env.live_slots
+        lanes.template[i] = env._template
+        none = -1
+        lanes.ints[i] = (
+            task.target_index,
+            task.phase,
+            none if task.t0 is None else task.t0,
+            none if task.t1 is None else task.t1,
+            none if task.t2 is None else task.t2,
+            task.steps,
+            task.minor_hits,
+            task.contact_steps,
+            none,
+            n,
+        )
+        lanes.floats[i] = (env._gain, env._still_reward, task.max_penetration, env._inv_total)
+        lanes.angles_log[i, 0, :n] = task.angles
+        self._point_mask[i] = env._point_mask
+        self._obs[i] = obs
+        self._reward[i] = 0.0
+        self._terminated[i] = False
+        self._truncated[i] = False
+        self._autoreset[i] = False
+        return info
+
+    def _episode_measures(self, i: int) -> dict[str, Any]:
+        """:meth:`ArmBoxEnv.episode_measures` of lane ``i`` (TestTrajectory.result's path)."""
+        lanes = self._lanes
+        li = lanes.ints[i]
+        n, steps = int(li[_DOF]), int(li[_STEPS])
+        outcome = int(li[_OUTCOME])
+        done = outcome >= 0 and OUTCOME_CODES[outcome].completed
+        t0, t1, t2 = (int(li[k]) for k in (_T0, _T1, _T2))
+        if not done or min(t0, t1, t2) < 0:
+            return {
+                "s02": float(steps) if done else math.nan,
+                "r02": math.nan,
+                "coar02": math.nan,
+                "w12": math.nan,
+                "dof": n,
+            }
+        m = trajectory_measures(
+            lanes.angles_log[i, : steps + 1, :n],
+            lanes.coar_log[i, :steps],
+            lanes.w_log[i, :steps],
+            t0,
+            t1,
+            t2,
+            design_max_manipulability(tuple(lanes.lengths[i, :n].tolist())),
+        )
+        return {
+            "s02": float(m.steps),
+            "r02": float(m.joint_displacement),
+            "coar02": float(m.coar),
+            "w12": float(m.normalized_manipulability),
+            "dof": n,
+        }
+
+    # ------------------------------------------------------------------ gymnasium API
+
+    def reset(
+        self,
+        *,
+        seed: int | list[int | None] | None = None,
+        options: dict[str, Any] | None = None,
+    ) -> tuple[np.ndarray, dict[str, Any]]:
+        """Reset every sub-env (or those of ``options["reset_mask"]``), seeded as SyncVectorEnv."""
+        super().reset(seed=seed if isinstance(seed, int) else None)
+        n = self.num_envs
+        if seed is None:
+            seeds: list[int | None] = [None] * n
+        elif isinstance(seed, int | np.integer) and not isinstance(seed, bool):
+            seeds = [int(seed) + i for i in range(n)]
+        else:
+            seeds = list(seed)  # type: ignore[arg-type]
+            if len(seeds) != n:
+                raise ValueError(
+                    f"If seeds are passed as a list the length must match num_envs={n} but got "
+                    f"length={len(seeds)}."
+                )
+        mask = np.ones(n, dtype=np.bool_)
+        if options is not None and "reset_mask" in options:
+            options = dict(options)
+            mask = options.pop("reset_mask")
+            if not isinstance(mask, np.ndarray) or mask.dtype != np.bool_ or mask.shape != (n,):
+                raise ValueError(
+                    f"options['reset_mask'] must be a bool array of shape ({n},), got {mask!r}"
+                )
+            if not mask.any():
+                raise ValueError("options['reset_mask'] selects no sub-env")
+        infos: dict[str, Any] = {}
+        for i in np.flatnonzero(mask).tolist():
+            infos = self._add_info(infos, self._reset_lane(i, seeds[i], options), i)
+        self._has_reset = True
+        return self._obs.copy(), infos
+
+    def step(
+        self, actions: Any
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray, dict[str, Any]]:
+        """Step every sub-env; those that ended on the last step are reset instead."""
+        if not self._has_reset:
+            raise RuntimeError("call reset() before step()")
+        a = np.asarray(actions, dtype=np.float64)
+        shape = (self.num_envs, self.n_slots)
+        if a.shape != shape:
+            raise ValueError(f"actions must have shape {shape}, got {a.shape}")
+        resets = self._autoreset.copy()
+        run = ~resets
+        if not np.isfinite(a[run]).all():
+            bad = np.flatnonzero(run & ~np.isfinite(a).all(axis=1))
+            raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
+        reset_infos: dict[str, Any] = {}
+        for i in np.flatnonzero(resets).tolist():
+            reset_infos = self._add_info(reset_infos, self._reset_lane(i, None, None), i)
+        lanes = self._lanes
+        if int(lanes.ints[:, _STEPS].max()) + 1 > lanes.capacity:
+            lanes.grow(2 * lanes.capacity)
+        cs = self._cs
+        step_lanes(
+            run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
+            cs.wall_t, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params,
+            self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles,
+            lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
+            lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,
+            self._terminated, self._truncated, self._terms, self._measures, self._clear,
+        )  # fmt: skip
+        infos = self._step_infos(run, resets, reset_infos)
+        self._autoreset = self._terminated | self._truncated
+        return (
+            self._obs.copy(),
+            self._reward.copy(),
+            self._terminated.copy(),
+            self._truncated.copy(),
+            infos,
+        )
+
+    def _step_infos(
+        self, run: np.ndarray, resets: np.ndarray, reset_infos: dict[str, Any]
+    ) -> dict[str, Any]:
+        """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'."""
+        n = self.num_envs
+        infos: dict[str, Any] = {}
+        any_run = bool(run.any())
+        if any_run:
+            for k, key in enumerate(REWARD_TERMS):
+                infos[key] = np.where(run, self._terms[:, k], 0.0)
+                infos[f"_{key}"] = run.copy()
+            for k, key in enumerate(("coar_step", "manipulability", "field_depth")):
+                infos[key] = np.where(run, self._measures[:, k], 0.0)
+                infos[f"_{key}"] = run.copy()
+        # the reset-info keys, reported by every sub-env (stepped or reset)
+        ints = self._lanes.ints
+        outcome = ints[:, _OUTCOME]
+        clearances = np.where(run[:, None], self._clear, 0.0)
+        names = np.full(n, None, dtype=object)
+        for i in np.flatnonzero(run & (outcome >= 0)).tolist():
+            names[i] = _OUTCOME_NAMES[outcome[i]]
+        step_keys = {
+            "clearances": clearances,
+            "clearance_mask": self._point_mask & run[:, None],
+            "phase": np.where(run, ints[:, _PHASE], 0),
+            "outcome": names,
+            "target_index": np.where(run, ints[:, _TIDX], 0),
+            "is_success": run & (outcome == 0),
+            "completed": run & ((outcome == 0) | (outcome == 1)),
+        }
+        for key, value in step_keys.items():
+            if key in reset_infos:  # the reset sub-envs' entries
+                value[resets] = reset_infos[key][resets]
+            infos[key] = value
+            infos[f"_{key}"] = np.ones(n, dtype=np.bool_)
+        ended = run & self._terminated
+        if ended.any():
+            rows = {i: self._episode_measures(i) for i in np.flatnonzero(ended).tolist()}
+            for key in ("s02", "r02", "coar02", "w12", "dof"):
+                value = np.zeros(n, dtype=int if key == "dof" else float)
+                for i, row in rows.items():
+                    value[i] = row[key]
+                infos[key] = value
+                infos[f"_{key}"] = ended.copy()
+        return infos
+
+    def close_extras(self, **kwargs: Any) -> None:
+        """Close the sub-envs."""
+        for env in self.envs:
+            env.close()

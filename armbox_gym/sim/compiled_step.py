@@ -1,0 +1,426 @@
+"""One control step of many ``ArmBox-v0`` arms in one numba call (the native vector env's step).
+
+:func:`step_lanes` advances N *lanes*, one arm each, by one env step: the action's joint
+velocity (``clip(action, -1, 1) * max_joint_speed``), then
+:meth:`~armbox_gym.sim.task.TestTrajectory.step` with the task's stuck verdicts off (the env's
+setting), then the env's rewards and observation
+(:meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`). It reproduces them step for step and bit for
+bit through the kernels the compiled evaluator (:mod:`armbox_gym.sim.compiled`) calls: the
+forward kinematics, the closed-form nearest wall (pymunk's clearance to the last bit, up to
+exact ties between walls), eqs. (23)-(24) for the field depth, the sweep tests, COAR and w
+(eq. 22, eq. 28), Python's ``math.hypot`` for target distances; sums of reward terms are
+formed in the order CPython's ``sum`` forms them (Neumaier's compensated sum from Python 3.12).
+
+A lane's state lives in arrays owned by the caller (:class:`LaneState`): the Python side resets a
+lane (through the single env's own reset, so starts and their random draws are the single
+env's) and loads the task's state into the lane; the kernel only steps. All lanes share one
+scene (:class:`~armbox_gym.sim.compiled.CompiledScene`); lanes may run designs of different
+degrees of freedom within the ``n_slots`` of the action layout.
+
+Units: cm, rad, control steps.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+from dataclasses import dataclass
+
+import numba as nb
+import numpy as np
+
+from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel, repel_kernel
+from armbox_gym.core.sweep import step_sweep_kernel
+from armbox_gym.core.types import FloatArray
+from armbox_gym.core.wall_kernels import nearest_wall_kernel
+
+__all__ = [
+    "LANE_FLOATS",
+    "LANE_INTS",
+    "NEUMAIER_SUM",
+    "REWARD_TERMS",
+    "LaneState",
+    "step_lanes",
+]
+
+LANE_INTS = (
+    "target_index",
+    "phase",
+    "t0",
+    "t1",
+    "t2",
+    "steps",
+    "minor_hits",
+    "contact_steps",
+    "outcome",
+    "dof",
+)
+"""Columns of :attr:`LaneState.ints`: the task's counters (event times -1 for None, outcome an
+index into :data:`armbox_gym.sim.compiled.OUTCOME_CODES` or -1 while running) and the lane's DOF."""
+
+LANE_FLOATS = ("gain", "still_reward", "max_penetration", "inv_total")
+"""Columns of :attr:`LaneState.floats`: the env's crash bookkeeping (G so far and r_still),
+the task's largest penetration (cm) and 1 / total length (1/cm)."""
+
+REWARD_TERMS = (
+    "reward_progress",
+    "reward_subgoal",
+    "reward_complete",
+    "reward_depth",
+    "reward_minor_hit",
+    "reward_crash",
+)
+"""The env's reward terms, in the order its ``info`` (and its sums) take them."""
+
+NEUMAIER_SUM = sys.version_info >= (3, 12)
+"""Whether CPython's ``sum`` of floats is Neumaier's compensated sum (from 3.12), which the
+kernel then reproduces (on 3.10-3.11 it is a plain left-to-right sum)."""
+
+# Columns of LaneState.ints and .floats as the kernel reads them.
+_TIDX, _PHASE, _T0, _T1, _T2, _STEPS, _MINOR, _CONTACT, _OUTCOME, _DOF = range(10)
+_GAIN, _STILL, _MAXPEN, _INV = range(4)
+
+
+@dataclass(eq=False)
+class LaneState:
+    """The state of N lanes of ``m`` link slots, as arrays the kernel reads and writes.
+
+    Attributes:
+        lengths: (N, m) the reduced design of each lane, cm (first ``dof`` entries used).
+        angles: (N, m) its relative joint angles, rad.
+        points: (N, m+1, 2) base, joints and end effector, cm.
+        live: (N, m) int64, the action / observation slot of each joint of the reduced arm.
+        template: (N, obs) float32, the observation's constant part (fills, lengths, mask).
+        ints: (N, len(LANE_INTS)) int64.
+        floats: (N, len(LANE_FLOATS)) float64.
+        angles_log: (N, cap+1, m) angles after each step (row 0 the start), rad.
+        coar_log: (N, cap) COAR of each step.
+        w_log: (N, cap) w at the pose each step started from, cm^2.
+    """
+
+    lengths: FloatArray
+    angles: FloatArray
+    points: FloatArray
+    live: np.ndarray
+    template: np.ndarray
+    ints: np.ndarray
+    floats: FloatArray
+    angles_log: FloatArray
+    coar_log: FloatArray
+    w_log: FloatArray
+
+    @classmethod
+    def empty(cls, n_lanes: int, m: int, obs_size: int, capacity: int) -> LaneState:
+        """Zeroed state of ``n_lanes`` lanes of ``m`` slots, logs for ``capacity`` steps."""
+        return cls(
+            lengths=np.zeros((n_lanes, m)),
+            angles=np.zeros((n_lanes, m)),
+            points=np.zeros((n_lanes, m + 1, 2)),
+            live=np.zeros((n_lanes, m), dtype=np.int64),
+            template=np.zeros((n_lanes, obs_size), dtype=np.float32),
+            ints=np.zeros((n_lanes, len(LANE_INTS)), dtype=np.int64),
+            floats=np.zeros((n_lanes, len(LANE_FLOATS))),
+            angles_log=np.zeros((n_lanes, capacity + 1, m)),
+            coar_log=np.zeros((n_lanes, capacity)),
+            w_log=np.zeros((n_lanes, capacity)),
+        )
+
+    @property
+    def capacity(self) -> int:
+        """Steps the logs hold."""
+        return int(self.coar_log.shape[1])
+
+    def grow(self, capacity: int) -> None:
+        """Enlarge the logs to ``capacity`` steps, keeping what they hold."""
+        old = self.capacity
+        if capacity <= old:
+            return
+        n, _, m = self.angles_log.shape
+        angles_log = np.zeros((n, capacity + 1, m))
+        angles_log[:, : old + 1] = self.angles_log
+        coar_log = np.zeros((n, capacity))
+        coar_log[:, :old] = self.coar_log
+        w_log = np.zeros((n, capacity))
+        w_log[:, :old] = self.w_log
+        self.angles_log, self.coar_log, self.w_log = angles_log, coar_log, w_log
+
+
+# --------------------------------------------------------------------------- the kernel
+
+
+@nb.njit(cache=True, fastmath=False)
+def _py_min(a, b):  # pragma: no cover - compiled
+    """Python's ``min(a, b)``: ``a`` unless ``b < a``."""
+    return b if b < a else a
+
+
+@nb.njit(cache=True, fastmath=False)
+def _py_max(a, b):  # pragma: no cover - compiled
+    """Python's ``max(a, b)``: ``a`` unless ``b > a``."""
+    return b if b > a else a
+
+
+@nb.njit(cache=True, fastmath=False)
+def _py_sum(terms, count, neumaier):  # pragma: no cover - compiled
+    """CPython's ``sum`` of the first ``count`` floats of ``terms`` (start 0)."""
+    if count == 0:
+        return 0.0
+    total = 0.0 + terms[0]  # int 0 + float, as sum's integer fast path hands over
+    if not neumaier:
+        for k in range(1, count):
+            total += terms[k]
+        return total
+    c = 0.0
+    for k in range(1, count):
+        x = terms[k]
+        t = total + x
+        if abs(total) >= abs(x):
+            c += (total - t) + x
+        else:
+            c += (x - t) + total
+        total = t
+    if c != 0.0 and math.isfinite(c):
+        total += c
+    return total
+
+
+@nb.njit(cache=True, fastmath=False)
+def _target_distance(targets, index, x, y):  # pragma: no cover - compiled
+    k = min(index, targets.shape[0] - 1)
+    return hypot_kernel(targets[k, 0] - x, targets[k, 1] - y)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _beyond(gate, x, y):  # pragma: no cover - compiled
+    """:meth:`Scene.beyond_gate` of (x, y) from the gate frame."""
+    return (x - gate[1]) * gate[3] + (y - gate[2]) * gate[4] > 0.0
+
+
+@nb.njit(cache=True, fastmath=False)
+def _observe(
+    n_slots, live, n, angles, pts, targets, tidx, phase, qd, qn, qw, thickness, inv, template,
+    obs, clear,
+):  # fmt: skip  # pragma: no cover - compiled
+    """The env's ``_observation`` and ``info["clearances"]`` of one lane, in place."""
+    for j in range(obs.shape[0]):
+        obs[j] = template[j]
+    for j in range(clear.shape[0]):
+        clear[j] = math.inf
+    for i in range(n):
+        obs[live[i]] = math.sin(angles[i])
+        obs[n_slots + live[i]] = math.cos(angles[i])
+    k = min(tidx, targets.shape[0] - 1)
+    ee = 2 * n_slots
+    obs[ee] = _py_min(_py_max((pts[n, 0] - targets[k, 0]) * inv, -2.0), 2.0)
+    obs[ee + 1] = _py_min(_py_max((pts[n, 1] - targets[k, 1]) * inv, -2.0), 2.0)
+    c0 = 2 * n_slots + 2
+    n0 = 3 * n_slots + 2
+    sentinel = thickness.shape[0] - 1
+    for p in range(max(n - 2, 0)):
+        slot = live[p + 2]
+        w = qw[p]
+        ratio = qd[p] / thickness[w if w >= 0 else sentinel]
+        obs[c0 + slot] = min(max(ratio, 0.0), 2.0)
+        obs[n0 + 2 * slot] = qn[p, 0]
+        obs[n0 + 2 * slot + 1] = qn[p, 1]
+        clear[slot] = qd[p]
+    obs[5 * n_slots + 2 + min(max(phase, 0), 2)] = 1.0
+
+
+@nb.njit(cache=True, fastmath=False)
+def step_lanes(
+    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields, targets,
+    first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
+    live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
+    truncated, terms, measures, clear,
+):  # fmt: skip  # pragma: no cover - compiled
+    """One env step of every lane with ``run[i]``, in place (the others are left untouched).
+
+    Args:
+        run: (N,) bool, the lanes to step.
+        action: (N, n_slots) float64 actions (finite; checked by the caller).
+        max_episode_steps: the TimeLimit, steps.
+        n_slots: link slots of the action and observation layout.
+        wall_a: (W, 2) first ends of the walls, cm (``CompiledScene.wall_a``).
+        wall_b: (W, 2) second ends, cm.
+        wall_n: (W, 2) the walls' Chipmunk normals.
+        wall_t: (W, 2) the walls' unit tangents.
+        fields: (5, W+1) the field tables.
+        targets: (T, 2) poles and subgoals, cm.
+        first_subgoal: index of the first subgoal in ``targets``.
+        gate: (5,) the gate flag and frame.
+        base: (2,) the base, cm.
+        params: (9,) the scene's scalars (:attr:`~armbox_gym.sim.compiled.CompiledScene.params`).
+        max_speed: the env's ``max_joint_speed``, rad/step.
+        weights: (6,) w_progress, w_subgoal, w_complete, w_depth, w_minor_hit, w_crash.
+        neumaier: reproduce Python >= 3.12's compensated ``sum`` (:data:`NEUMAIER_SUM`).
+        lengths: (N, m) :attr:`LaneState.lengths`.
+        angles: (N, m) :attr:`LaneState.angles`, updated.
+        points: (N, m+1, 2) :attr:`LaneState.points`, updated.
+        live: (N, m) :attr:`LaneState.live`.
+        template: (N, obs) :attr:`LaneState.template`.
+        ints: (N, 10) :attr:`LaneState.ints`, updated.
+        floats: (N, 4) :attr:`LaneState.floats`, updated.
+        angles_log: (N, cap+1, m) written at the new step (cap >= the steps after this one).
+        coar_log: (N, cap) written at the step.
+        w_log: (N, cap) written at the step.
+        obs: (N, obs) float32, written: the new observations.
+        reward: (N,) float64, written.
+        terminated: (N,) bool, written.
+        truncated: (N,) bool, written: the TimeLimit's verdict.
+        terms: (N, 6) written: the reward terms (:data:`REWARD_TERMS`).
+        measures: (N, 3) written: ``coar_step``, ``manipulability``, ``field_depth``.
+        clear: (N, n_slots) written: ``info["clearances"]``, cm.
+    """
+    m = lengths.shape[1]
+    d_abort = params[0]
+    ee_speed = params[1]
+    goal_radius = params[2]
+    reach = params[4] + params[5]
+    wall_radius = params[5]
+    max_distance = params[7]
+    crossing_crashes = params[8] > 0.0
+    n_targets = targets.shape[0]
+    thickness = fields[0]
+    # Scratch of the largest arm, viewed per lane at its size.
+    old = np.empty((m + 1, 2))
+    qd = np.empty(m + 1)
+    qn = np.empty((m + 1, 2))
+    qt = np.empty((m + 1, 2))
+    qw = np.empty(m + 1, dtype=np.int64)
+    lam = np.empty((m, 2))
+    active = np.empty(m, dtype=np.bool_)
+    spts = np.empty((m + 1, 2))
+    jp_flat = np.empty(2 * m)
+    jinv = np.empty((m, 2))
+    td = np.empty(m)
+    chord_d = np.empty(m + 1)
+    chord_w = np.empty(m + 1, dtype=np.int64)
+    link_d = np.empty(m)
+    link_w = np.empty(m, dtype=np.int64)
+    link_c = np.empty(m, dtype=np.int64)
+    link_s = np.empty(m, dtype=np.int64)
+    t = np.empty(6)
+    for lane in range(run.shape[0]):
+        if not run[lane]:
+            continue
+        li = ints[lane]
+        lf = floats[lane]
+        n = li[_DOF]
+        first = min(2, n)
+        k_q = n + 1 - first
+        n_obs = k_q - 1
+        lens = lengths[lane, :n]
+        ang = angles[lane, :n]
+        pts = points[lane, : n + 1]
+        lv = live[lane]
+        theta_dot = td[:n]
+        for i in range(n):  # ArmBoxEnv.joint_velocity
+            a = action[lane, lv[i]]
+            theta_dot[i] = min(max(a, -1.0), 1.0) * max_speed
+        jp = jp_flat[: 2 * n].reshape((2, n))
+        # The clip bounds every joint speed by max_speed, so TestTrajectory.step's singular
+        # test (fastest > max_joint_speed) never fires here; the caller rejects non-finite
+        # actions, as the env does.
+        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts[: n + 1], jp, jinv[:n])
+        steps = li[_STEPS]
+        tidx = li[_TIDX]
+        before = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        for i in range(n + 1):
+            old[i, 0] = pts[i, 0]
+            old[i, 1] = pts[i, 1]
+        for i in range(n):
+            ang[i] = ang[i] + theta_dot[i]
+        # TestTrajectory._update_pose
+        fk_kernel(lens, ang, base[0], base[1], pts)
+        nearest_wall_kernel(
+            pts[first:], wall_a, wall_b, wall_n, wall_t, wall_radius, max_distance,
+            qd[:k_q], qn[:k_q], qt[:k_q], qw[:k_q],
+        )  # fmt: skip
+        depth = repel_kernel(
+            qd[:n_obs], qw[:n_obs], fields[0], fields[1], fields[2], fields[3], fields[4],
+            qn[:n_obs], qt[:n_obs], d_abort, ee_speed, lam[:n_obs], active[:n_obs],
+        )  # fmt: skip
+        crashed_chord, crossing, sweeping, nearest_link = step_sweep_kernel(
+            old[: n + 1], pts, first, wall_a, wall_b, wall_radius, d_abort,
+            chord_d[:k_q], chord_w[:k_q], link_d[:n], link_w[:n], link_c[:n], link_s[:n],
+        )  # fmt: skip
+        # TestTrajectory._record_contact
+        least = link_d[nearest_link] if nearest_link >= 0 else math.inf
+        contact = least < reach or sweeping >= 0 or crossing >= 0
+        if contact:
+            pen = max(reach - least, 0.0)
+            if sweeping >= 0:
+                pen = max(pen, reach)
+            li[_CONTACT] += 1
+            if pen > lf[_MAXPEN]:
+                lf[_MAXPEN] = pen
+        angles_log[lane, steps + 1, :n] = ang
+        coar_log[lane, steps] = coar
+        w_log[lane, steps] = w
+        steps += 1
+        li[_STEPS] = steps
+        if li[_T0] < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
+            li[_T0] = steps
+        progress = before - _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        # TestTrajectory._skip_reached
+        phase = li[_PHASE]
+        reached = 0
+        while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= (goal_radius):
+            reached += 1
+            if tidx == first_subgoal and li[_T1] < 0:
+                li[_T1] = steps
+                phase = 1
+            tidx += 1
+            if tidx >= n_targets:
+                li[_T2] = steps
+                phase = 2
+        li[_TIDX] = tidx
+        li[_PHASE] = phase
+        # the crash tests: at the new pose, along the chords, a crossing link
+        nearest = math.inf
+        for i in range(n_obs):
+            if qd[i] < nearest:
+                nearest = qd[i]
+        crashed = (
+            nearest < d_abort
+            or qd[k_q - 1] < d_abort
+            or crashed_chord >= 0
+            or (crossing >= 0 and crossing_crashes)
+        )
+        hit = False
+        if crashed:
+            li[_OUTCOME] = 2
+            progress = 0.0  # TestTrajectory._finish's defaults on a crash
+            reached = 0
+        else:
+            hit = contact
+            if hit:
+                li[_MINOR] += 1
+            if phase == 2:
+                li[_OUTCOME] = 1 if li[_MINOR] else 0
+        # ArmBoxEnv.step: the reward terms and their sums
+        outcome = li[_OUTCOME]
+        completed = outcome == 0 or outcome == 1
+        pace = progress / ee_speed
+        t[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
+        t[1] = weights[1] * float(reached)
+        t[2] = weights[2] * (1.0 if completed else 0.0)
+        t[3] = -weights[3] * depth
+        t[4] = -weights[4] * (1.0 if hit else 0.0)
+        lf[_GAIN] += _py_sum(t, 5, neumaier)
+        t[5] = 0.0
+        if crashed:
+            t[5] = -weights[5] - _py_max(0.0, lf[_GAIN] - steps * lf[_STILL])
+        for k in range(6):
+            terms[lane, k] = t[k]
+        reward[lane] = _py_sum(t, 6, neumaier)
+        terminated[lane] = outcome >= 0
+        truncated[lane] = steps >= max_episode_steps
+        measures[lane, 0] = coar
+        measures[lane, 1] = w
+        measures[lane, 2] = depth
+        _observe(
+            n_slots, lv, n, ang, pts, targets, li[_TIDX], li[_PHASE], qd, qn, qw, thickness,
+            lf[_INV], template[lane], obs[lane], clear[lane],
+        )  # fmt: skip

@@ -1,0 +1,181 @@
+"""The native vector ArmBox-v0 (:class:`ArmBoxVectorEnv`) equals SyncVectorEnv of ArmBox-v0.
+
+Same seeds and actions give the same observations, rewards, terminated, truncated and info
+(keys, masks, dtypes and values, exactly), across autoresets, with random actions and with the
+null-space controller's actions (computed on the reference's sub-envs, so both get the same).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import pytest
+from gymnasium.vector import AutoresetMode
+
+import armbox_gym  # noqa: F401  (registers the envs)
+from armbox_gym import NullSpacePolicy
+from armbox_gym.envs.vector import ArmBoxVectorEnv
+
+FOUR = {"lengths": [50.0, 50.0, 50.0, 50.0], "angles": [1.0, -0.3, -0.3, -0.3]}  # 4 DOF
+
+
+def reference(n: int, max_episode_steps: int | None = None, **kwargs: Any) -> Any:
+    limit = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    return gym.vector.SyncVectorEnv(
+        [lambda: gym.make("ArmBox-v0", **limit, **kwargs) for _ in range(n)]
+    )
+
+
+def assert_same(got: Any, want: Any, where: str) -> None:
+    if isinstance(want, dict):
+        assert isinstance(got, dict), where
+        assert set(got) == set(want), (where, sorted(set(got) ^ set(want)))
+        for key in want:
+            assert_same(got[key], want[key], f"{where}[{key!r}]")
+        return
+    if isinstance(want, tuple):
+        assert isinstance(got, tuple), where
+        assert len(got) == len(want), where
+        for k, (g, w) in enumerate(zip(got, want, strict=True)):
+            assert_same(g, w, f"{where}[{k}]")
+        return
+    got, want = np.asarray(got), np.asarray(want)
+    assert got.dtype == want.dtype, (where, got.dtype, want.dtype)
+    assert got.shape == want.shape, (where, got.shape, want.shape)
+    if want.dtype == object:
+        assert got.tolist() == want.tolist(), (where, got, want)
+    else:
+        np.testing.assert_array_equal(got, want, err_msg=where)
+
+
+def run_both(
+    native: ArmBoxVectorEnv,
+    ref: Any,
+    steps: int,
+    choose: Callable[[int], np.ndarray],
+    seed: int = 0,
+    options: dict[str, Any] | None = None,
+) -> dict[str, int]:
+    """Step both with the same actions; count terminations, truncations and completions."""
+    got = native.reset(seed=seed, options=options)
+    want = ref.reset(seed=seed, options=options)
+    assert_same(got, want, "reset")
+    counts = {"terminated": 0, "truncated": 0, "completed": 0, "autoresets": 0}
+    pending = np.zeros(native.num_envs, dtype=bool)
+    for t in range(steps):
+        actions = choose(t)
+        got = native.step(actions)
+        want = ref.step(actions)
+        assert_same(got, want, f"step {t}")
+        _, _, terminated, truncated, info = want
+        counts["autoresets"] += int(pending.sum())
+        counts["terminated"] += int(terminated.sum())
+        counts["truncated"] += int(truncated.sum())
+        counts["completed"] += int((info["completed"] & terminated).sum())
+        pending = terminated | truncated
+    return counts
+
+
+@pytest.mark.parametrize(
+    ("scene", "kwargs", "steps"),
+    [
+        ("figure7", {}, 300),
+        ("example1", {"angle_noise": 0.1}, 300),
+        ("figure7", {"pad_to": 7, "depth_weight": 0.3, "max_joint_speed": 0.0625}, 200),
+    ],
+)
+def test_random_actions_equal_sync_vector_env(scene: str, kwargs: dict, steps: int) -> None:
+    n = 4
+    native = ArmBoxVectorEnv(n, scene=scene, **kwargs)
+    ref = reference(n, scene=scene, **kwargs)
+    native.action_space.seed(1)
+    counts = run_both(native, ref, steps, lambda _t: native.action_space.sample())
+    assert counts["terminated"] > 0 or counts["truncated"] > 0
+    assert counts["autoresets"] > 0
+
+
+@pytest.mark.parametrize(
+    ("scene", "limit"),
+    [("figure7", None), ("figure7", 400), ("example1", 400)],
+)
+def test_null_space_actions_equal_sync_vector_env(scene: str, limit: int | None) -> None:
+    n = 3
+    kwargs = {"scene": scene, "angle_noise": 0.03}
+    native = ArmBoxVectorEnv(n, max_episode_steps=limit, **kwargs)
+    ref = reference(n, max_episode_steps=limit, **kwargs)
+    policy = NullSpacePolicy(ref)
+    counts = run_both(native, ref, 300, lambda _t: policy.predict(np.zeros((n, 1)))[0], seed=7)
+    if scene == "figure7":  # the controller completes figure7 in its 40 steps
+        assert counts["completed"] > 0
+    assert counts["autoresets"] > 0 or scene == "example1"
+
+
+def test_mixed_actions_and_float32_and_float64() -> None:
+    # half the sub-envs under the controller, half random (float32 rows), one autoreset mix
+    n = 4
+    kwargs = {"scene": "figure7", "angle_noise": 0.05}
+    native = ArmBoxVectorEnv(n, **kwargs)
+    ref = reference(n, **kwargs)
+    policy = NullSpacePolicy(ref)
+    rng = np.random.default_rng(3)
+
+    def choose(_t: int) -> np.ndarray:
+        a = policy.predict(np.zeros((n, 1)))[0]
+        a[::2] = rng.uniform(-1.5, 1.5, size=a[::2].shape).astype(np.float32)
+        return a
+
+    counts = run_both(native, ref, 250, choose, seed=11)
+    assert counts["completed"] > 0
+    assert counts["terminated"] > counts["completed"]
+
+
+def test_reset_options_and_reset_mask_with_pad_to() -> None:
+    # a 4-link option for all, then a 5-link design with a zero link for sub-env 1 only
+    n = 3
+    kwargs = {"scene": "figure7", "pad_to": 6}
+    native = ArmBoxVectorEnv(n, **kwargs)
+    ref = reference(n, **kwargs)
+    native.action_space.seed(5)
+    run_both(native, ref, 30, lambda _t: native.action_space.sample(), seed=2, options=FOUR)
+    mask = np.array([False, True, False])
+    opts = {"lengths": [50.0, 0.0, 50.0, 50.0, 50.0], "angles": [1.0, 0, -0.3, -0.3, -0.3]}
+    got = native.reset(options={**opts, "reset_mask": mask.copy()})
+    want = ref.reset(options={**opts, "reset_mask": mask.copy()})
+    assert_same(got, want, "masked reset")
+    for t in range(60):
+        actions = native.action_space.sample()
+        assert_same(native.step(actions), ref.step(actions), f"step {t}")
+
+
+def test_vector_env_attributes() -> None:
+    native = ArmBoxVectorEnv(5, scene="figure7", pad_to=8)
+    single = gym.make("ArmBox-v0", scene="figure7", pad_to=8)
+    assert native.num_envs == 5
+    assert native.single_observation_space == single.observation_space
+    assert native.single_action_space == single.action_space
+    assert native.observation_space.shape == (5, *single.observation_space.shape)
+    assert native.action_space.shape == (5, 8)
+    assert native.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
+    assert native.max_episode_steps == single.spec.max_episode_steps == 40
+    obs, _ = native.reset(seed=0)
+    assert native.observation_space.contains(obs)
+
+
+def test_bad_arguments() -> None:
+    with pytest.raises(ValueError, match="render"):
+        ArmBoxVectorEnv(2, scene="figure7", render_mode="rgb_array")
+    with pytest.raises(ValueError, match="num_envs"):
+        ArmBoxVectorEnv(0, scene="figure7")
+    native = ArmBoxVectorEnv(2, scene="figure7")
+    with pytest.raises(RuntimeError, match="reset"):
+        native.step(np.zeros((2, 5)))
+    native.reset(seed=0)
+    with pytest.raises(ValueError, match="shape"):
+        native.step(np.zeros((2, 4)))
+    bad = np.zeros((2, 5))
+    bad[1, 2] = np.nan
+    with pytest.raises(ValueError, match="finite"):
+        native.step(bad)
