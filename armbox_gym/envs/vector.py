@@ -31,6 +31,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba as nb
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
@@ -39,12 +40,30 @@ from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.envs.arm_box import ArmBoxEnv
 from armbox_gym.scene.library import load_scene
 from armbox_gym.sim.compiled import OUTCOME_CODES, compile_scene
-from armbox_gym.sim.compiled_step import NEUMAIER_SUM, REWARD_TERMS, LaneState, step_lanes
+from armbox_gym.sim.compiled_step import (
+    NEUMAIER_SUM,
+    REWARD_TERMS,
+    LaneState,
+    step_lanes,
+    step_lanes_parallel,
+)
 from armbox_gym.sim.evaluation import design_max_manipulability
 
 __all__ = ["ArmBoxVectorEnv"]
 
 _OUTCOME_NAMES = tuple(o.value for o in OUTCOME_CODES)
+_STEP_KEYS = (*REWARD_TERMS, "coar_step", "manipulability", "field_depth")
+"""The ``info`` keys of a step only (not of a reset), in the single env's order."""
+_RESET_KEYS = (
+    "clearances",
+    "clearance_mask",
+    "phase",
+    "outcome",
+    "target_index",
+    "is_success",
+    "completed",
+)
+"""The ``info`` keys of a reset (also of every step): :meth:`ArmBoxEnv._reset_info`'s."""
 _TIDX, _PHASE, _T0, _T1, _T2, _STEPS, _MINOR, _CONTACT, _OUTCOME, _DOF = range(10)
 _GAIN, _STILL, _MAXPEN, _INV = range(4)
 
@@ -71,6 +90,8 @@ class ArmBoxVectorEnv(VectorEnv):
         num_envs: N, the number of sub-envs.
         max_episode_steps: the TimeLimit, steps (default: the scene's ``max_steps``).
         render_mode: must be None.
+        threads: numba threads of a step (lanes split in that many blocks); 1 runs the
+            serial kernel. Results do not depend on it.
         **kwargs: the keyword arguments of :class:`~armbox_gym.envs.arm_box.ArmBoxEnv`
             (``scene``, ``lengths``, ``pad_to``, the weights, ``angle_noise``, ...).
 
@@ -90,6 +111,7 @@ class ArmBoxVectorEnv(VectorEnv):
         num_envs: int,
         max_episode_steps: int | None = None,
         render_mode: str | None = None,
+        threads: int = 1,
         **kwargs: Any,
     ) -> None:
         if isinstance(num_envs, bool) or not isinstance(num_envs, int | np.integer):
@@ -101,6 +123,9 @@ class ArmBoxVectorEnv(VectorEnv):
                 f"the native ArmBox-v0 vector env does not render (render_mode must be None, got "
                 f"{render_mode!r}); use vectorization_mode='sync' to render"
             )
+        if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+            raise ValueError(f"threads must be an int >= 1, got {threads!r}")
+        self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
         scene = load_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
         self.envs = [ArmBoxEnv(scene=scene, **kwargs) for _ in range(int(num_envs))]
         """The sub-envs that reset the lanes (their tasks are not stepped)."""
@@ -147,6 +172,7 @@ class ArmBoxVectorEnv(VectorEnv):
         self._measures = np.zeros((n, 3))
         self._clear = np.full((n, self.n_slots), np.inf)
         self._autoreset = np.zeros(n, dtype=np.bool_)
+        self._autoreset_any = False
         self._has_reset = False
 
     # ------------------------------------------------------------------ lanes
@@ -261,6 +287,7 @@ class ArmBoxVectorEnv(VectorEnv):
         for i in np.flatnonzero(mask).tolist():
             infos = self._add_info(infos, self._reset_lane(i, seeds[i], options), i)
         self._has_reset = True
+        self._autoreset_any = bool(self._autoreset.any())
         return self._obs.copy(), infos
 
     def step(
@@ -275,26 +302,46 @@ class ArmBoxVectorEnv(VectorEnv):
             raise ValueError(f"actions must have shape {shape}, got {a.shape}")
         resets = self._autoreset.copy()
         run = ~resets
-        if not np.isfinite(a[run]).all():
+        # one sum in the common case: a sum of finite entries is finite (or overflows)
+        if not math.isfinite(float(a.sum())):
             bad = np.flatnonzero(run & ~np.isfinite(a).all(axis=1))
-            raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
+            if bad.size:
+                raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
         reset_infos: dict[str, Any] = {}
-        for i in np.flatnonzero(resets).tolist():
-            reset_infos = self._add_info(reset_infos, self._reset_lane(i, None, None), i)
+        if self._autoreset_any:
+            for i in np.flatnonzero(resets).tolist():
+                reset_infos = self._add_info(reset_infos, self._reset_lane(i, None, None), i)
+        # A lane that reaches max_episode_steps truncates and is reset before it steps again,
+        # so its logs (max_episode_steps long) never overflow.
         lanes = self._lanes
-        if int(lanes.ints[:, _STEPS].max()) + 1 > lanes.capacity:
-            lanes.grow(2 * lanes.capacity)
         cs = self._cs
-        step_lanes(
-            run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
-            cs.wall_t, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params,
-            self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles,
-            lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
-            lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,
-            self._terminated, self._truncated, self._terms, self._measures, self._clear,
-        )  # fmt: skip
+        if self.threads > 1:
+            before = nb.get_num_threads()
+            nb.set_num_threads(self.threads)
+            try:
+                step_lanes_parallel(
+                    self.threads, run, a, self.max_episode_steps, self.n_slots, cs.wall_a,
+                    cs.wall_b, cs.wall_n, cs.wall_t, cs.fields, cs.targets, cs.first_subgoal,
+                    cs.gate, cs.base, cs.params, self.max_joint_speed, self._weights,
+                    NEUMAIER_SUM, lanes.lengths, lanes.angles, lanes.points, lanes.live,
+                    lanes.template, lanes.ints, lanes.floats, lanes.angles_log, lanes.coar_log,
+                    lanes.w_log, self._obs, self._reward, self._terminated, self._truncated,
+                    self._terms, self._measures, self._clear,
+                )  # fmt: skip
+            finally:
+                nb.set_num_threads(before)
+        else:
+            step_lanes(
+                run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
+                cs.wall_t, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params,
+                self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles,
+                lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
+                lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,
+                self._terminated, self._truncated, self._terms, self._measures, self._clear,
+            )  # fmt: skip
         infos = self._step_infos(run, resets, reset_infos)
         self._autoreset = self._terminated | self._truncated
+        self._autoreset_any = bool(self._autoreset.any())
         return (
             self._obs.copy(),
             self._reward.copy(),
@@ -306,39 +353,49 @@ class ArmBoxVectorEnv(VectorEnv):
     def _step_infos(
         self, run: np.ndarray, resets: np.ndarray, reset_infos: dict[str, Any]
     ) -> dict[str, Any]:
-        """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'."""
+        """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'.
+
+        Stepped sub-envs report the step's keys; the reset ones (``resets``) only their reset
+        ``info`` (``reset_infos``); an entry a sub-env does not report is 0 (None, False) with
+        mask False, and a key no sub-env reports is absent. Each value and mask is its own
+        array (rows of a few fresh blocks, allocated once per step).
+        """
         n = self.num_envs
-        infos: dict[str, Any] = {}
-        any_run = bool(run.any())
-        if any_run:
-            for k, key in enumerate(REWARD_TERMS):
-                infos[key] = np.where(run, self._terms[:, k], 0.0)
-                infos[f"_{key}"] = run.copy()
-            for k, key in enumerate(("coar_step", "manipulability", "field_depth")):
-                infos[key] = np.where(run, self._measures[:, k], 0.0)
-                infos[f"_{key}"] = run.copy()
-        # the reset-info keys, reported by every sub-env (stepped or reset)
+        some_reset = bool(resets.any())
+        any_run = not some_reset or bool(run.any())
         ints = self._lanes.ints
         outcome = ints[:, _OUTCOME]
-        clearances = np.where(run[:, None], self._clear, 0.0)
+        ended = run & (outcome >= 0)
+        masks = np.ones((len(_STEP_KEYS) + len(_RESET_KEYS), n), dtype=np.bool_)
+        infos: dict[str, Any] = {}
+        if any_run:
+            floats = np.concatenate((self._terms.T, self._measures.T))
+            if some_reset:
+                floats[:, resets] = 0.0
+                masks[: len(_STEP_KEYS), resets] = False
+            for k, key in enumerate(_STEP_KEYS):
+                infos[key] = floats[k]
+                infos[f"_{key}"] = masks[k]
         names = np.full(n, None, dtype=object)
-        for i in np.flatnonzero(run & (outcome >= 0)).tolist():
-            names[i] = _OUTCOME_NAMES[outcome[i]]
-        step_keys = {
-            "clearances": clearances,
-            "clearance_mask": self._point_mask & run[:, None],
-            "phase": np.where(run, ints[:, _PHASE], 0),
+        if ended.any():
+            for i in np.flatnonzero(ended).tolist():
+                names[i] = _OUTCOME_NAMES[outcome[i]]
+        counters = ints[:, (_PHASE, _TIDX)].T.copy()
+        values = {
+            "clearances": self._clear.copy(),
+            "clearance_mask": self._point_mask.copy(),
+            "phase": counters[0],
             "outcome": names,
-            "target_index": np.where(run, ints[:, _TIDX], 0),
-            "is_success": run & (outcome == 0),
-            "completed": run & ((outcome == 0) | (outcome == 1)),
+            "target_index": counters[1],
+            "is_success": outcome == 0,
+            "completed": (outcome == 0) | (outcome == 1),
         }
-        for key, value in step_keys.items():
-            if key in reset_infos:  # the reset sub-envs' entries
+        for k, key in enumerate(_RESET_KEYS, start=len(_STEP_KEYS)):
+            value = values[key]
+            if some_reset:  # the reset sub-envs' entries, as their reset info has them
                 value[resets] = reset_infos[key][resets]
             infos[key] = value
-            infos[f"_{key}"] = np.ones(n, dtype=np.bool_)
-        ended = run & self._terminated
+            infos[f"_{key}"] = masks[k]
         if ended.any():
             rows = {i: self._episode_measures(i) for i in np.flatnonzero(ended).tolist()}
             for key in ("s02", "r02", "coar02", "w12", "dof"):

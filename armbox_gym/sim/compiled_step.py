@@ -41,6 +41,7 @@ __all__ = [
     "REWARD_TERMS",
     "LaneState",
     "step_lanes",
+    "step_lanes_parallel",
 ]
 
 LANE_INTS = (
@@ -130,20 +131,6 @@ class LaneState:
         """Steps the logs hold."""
         return int(self.coar_log.shape[1])
 
-    def grow(self, capacity: int) -> None:
-        """Enlarge the logs to ``capacity`` steps, keeping what they hold."""
-        old = self.capacity
-        if capacity <= old:
-            return
-        n, _, m = self.angles_log.shape
-        angles_log = np.zeros((n, capacity + 1, m))
-        angles_log[:, : old + 1] = self.angles_log
-        coar_log = np.zeros((n, capacity))
-        coar_log[:, :old] = self.coar_log
-        w_log = np.zeros((n, capacity))
-        w_log[:, :old] = self.w_log
-        self.angles_log, self.coar_log, self.w_log = angles_log, coar_log, w_log
-
 
 # --------------------------------------------------------------------------- the kernel
 
@@ -228,50 +215,13 @@ def _observe(
 
 
 @nb.njit(cache=True, fastmath=False)
-def step_lanes(
-    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields, targets,
-    first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
-    live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
-    truncated, terms, measures, clear,
+def _step_chunk(
+    lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields,
+    targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
+    points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
+    terminated, truncated, terms, measures, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """One env step of every lane with ``run[i]``, in place (the others are left untouched).
-
-    Args:
-        run: (N,) bool, the lanes to step.
-        action: (N, n_slots) float64 actions (finite; checked by the caller).
-        max_episode_steps: the TimeLimit, steps.
-        n_slots: link slots of the action and observation layout.
-        wall_a: (W, 2) first ends of the walls, cm (``CompiledScene.wall_a``).
-        wall_b: (W, 2) second ends, cm.
-        wall_n: (W, 2) the walls' Chipmunk normals.
-        wall_t: (W, 2) the walls' unit tangents.
-        fields: (5, W+1) the field tables.
-        targets: (T, 2) poles and subgoals, cm.
-        first_subgoal: index of the first subgoal in ``targets``.
-        gate: (5,) the gate flag and frame.
-        base: (2,) the base, cm.
-        params: (9,) the scene's scalars (:attr:`~armbox_gym.sim.compiled.CompiledScene.params`).
-        max_speed: the env's ``max_joint_speed``, rad/step.
-        weights: (6,) w_progress, w_subgoal, w_complete, w_depth, w_minor_hit, w_crash.
-        neumaier: reproduce Python >= 3.12's compensated ``sum`` (:data:`NEUMAIER_SUM`).
-        lengths: (N, m) :attr:`LaneState.lengths`.
-        angles: (N, m) :attr:`LaneState.angles`, updated.
-        points: (N, m+1, 2) :attr:`LaneState.points`, updated.
-        live: (N, m) :attr:`LaneState.live`.
-        template: (N, obs) :attr:`LaneState.template`.
-        ints: (N, 10) :attr:`LaneState.ints`, updated.
-        floats: (N, 4) :attr:`LaneState.floats`, updated.
-        angles_log: (N, cap+1, m) written at the new step (cap >= the steps after this one).
-        coar_log: (N, cap) written at the step.
-        w_log: (N, cap) written at the step.
-        obs: (N, obs) float32, written: the new observations.
-        reward: (N,) float64, written.
-        terminated: (N,) bool, written.
-        truncated: (N,) bool, written: the TimeLimit's verdict.
-        terms: (N, 6) written: the reward terms (:data:`REWARD_TERMS`).
-        measures: (N, 3) written: ``coar_step``, ``manipulability``, ``field_depth``.
-        clear: (N, n_slots) written: ``info["clearances"]``, cm.
-    """
+    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch."""
     m = lengths.shape[1]
     d_abort = params[0]
     ee_speed = params[1]
@@ -301,7 +251,7 @@ def step_lanes(
     link_c = np.empty(m, dtype=np.int64)
     link_s = np.empty(m, dtype=np.int64)
     t = np.empty(6)
-    for lane in range(run.shape[0]):
+    for lane in range(lo, hi):
         if not run[lane]:
             continue
         li = ints[lane]
@@ -423,4 +373,80 @@ def step_lanes(
         _observe(
             n_slots, lv, n, ang, pts, targets, li[_TIDX], li[_PHASE], qd, qn, qw, thickness,
             lf[_INV], template[lane], obs[lane], clear[lane],
+        )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def step_lanes(
+    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields, targets,
+    first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
+    live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
+    truncated, terms, measures, clear,
+):  # fmt: skip  # pragma: no cover - compiled
+    """One env step of every lane with ``run[i]``, in place (the others are left untouched).
+
+    Args:
+        run: (N,) bool, the lanes to step.
+        action: (N, n_slots) float64 actions (finite; checked by the caller).
+        max_episode_steps: the TimeLimit, steps.
+        n_slots: link slots of the action and observation layout.
+        wall_a: (W, 2) first ends of the walls, cm (``CompiledScene.wall_a``).
+        wall_b: (W, 2) second ends, cm.
+        wall_n: (W, 2) the walls' Chipmunk normals.
+        wall_t: (W, 2) the walls' unit tangents.
+        fields: (5, W+1) the field tables.
+        targets: (T, 2) poles and subgoals, cm.
+        first_subgoal: index of the first subgoal in ``targets``.
+        gate: (5,) the gate flag and frame.
+        base: (2,) the base, cm.
+        params: (9,) the scene's scalars (:attr:`~armbox_gym.sim.compiled.CompiledScene.params`).
+        max_speed: the env's ``max_joint_speed``, rad/step.
+        weights: (6,) w_progress, w_subgoal, w_complete, w_depth, w_minor_hit, w_crash.
+        neumaier: reproduce Python >= 3.12's compensated ``sum`` (:data:`NEUMAIER_SUM`).
+        lengths: (N, m) :attr:`LaneState.lengths`.
+        angles: (N, m) :attr:`LaneState.angles`, updated.
+        points: (N, m+1, 2) :attr:`LaneState.points`, updated.
+        live: (N, m) :attr:`LaneState.live`.
+        template: (N, obs) :attr:`LaneState.template`.
+        ints: (N, 10) :attr:`LaneState.ints`, updated.
+        floats: (N, 4) :attr:`LaneState.floats`, updated.
+        angles_log: (N, cap+1, m) written at the new step (cap >= ``max_episode_steps``).
+        coar_log: (N, cap) written at the step.
+        w_log: (N, cap) written at the step.
+        obs: (N, obs) float32, written: the new observations.
+        reward: (N,) float64, written.
+        terminated: (N,) bool, written.
+        truncated: (N,) bool, written: the TimeLimit's verdict.
+        terms: (N, 6) written: the reward terms (:data:`REWARD_TERMS`).
+        measures: (N, 3) written: ``coar_step``, ``manipulability``, ``field_depth``.
+        clear: (N, n_slots) written: ``info["clearances"]``, cm.
+    """
+    _step_chunk(
+        0, run.shape[0], run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n,
+        wall_t, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
+        neumaier, lengths, angles, points, live, template, ints, floats, angles_log, coar_log,
+        w_log, obs, reward, terminated, truncated, terms, measures, clear,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False, parallel=True)
+def step_lanes_parallel(
+    chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields,
+    targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
+    points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
+    terminated, truncated, terms, measures, clear,
+):  # fmt: skip  # pragma: no cover - compiled
+    """:func:`step_lanes` in ``chunks`` contiguous blocks of lanes, one ``prange`` lane each.
+
+    Lanes share nothing, so the results are those of :func:`step_lanes` whatever the number
+    of threads.
+    """
+    n = run.shape[0]
+    for c in nb.prange(chunks):
+        _step_chunk(
+            c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots,
+            wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate, base, params,
+            max_speed, weights, neumaier, lengths, angles, points, live, template, ints,
+            floats, angles_log, coar_log, w_log, obs, reward, terminated, truncated, terms,
+            measures, clear,
         )  # fmt: skip
