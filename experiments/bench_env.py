@@ -4,12 +4,21 @@ All envs are measured in the same run, made with ``gymnasium.make`` (same wrappe
 random actions (``action_space.sample()`` each step, resets included); ArmBox-v0 also under
 :class:`armbox_gym.envs.policies.NullSpacePolicy` (the controller's eq. 20 computed every step).
 
-Run: ``python -m experiments.bench_env`` (``--steps`` to change the budget).
+The second table times vector envs of N sub-envs (sub-env steps per second, autoresets
+included, one ``action_space.sample()`` of the batch per step): the native
+``armbox/ArmBox-v0`` (:class:`armbox_gym.envs.vector.ArmBoxVectorEnv`, one compiled call per
+step) against ``SyncVectorEnv`` of ``ArmBox-v0``, each as a multiple of the single-env steps/s
+of Reacher-v5 (or of CartPole-v1 when MuJoCo is not installed), the reference being timed
+before and after the vector envs and averaged.
+
+Run: ``python -m experiments.bench_env`` (``--steps`` to change the budget, ``--vector-only``
+for the second table alone).
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -35,6 +44,14 @@ class BenchConfig:
     """ArmBox-v0 scenes to time (5 and 10 links)."""
     others: tuple[str, ...] = field(default=("CartPole-v1", "Reacher-v5"))
     """Gymnasium ids to time beside ArmBox-v0."""
+    vector_sizes: tuple[int, ...] = (1, 16, 64, 256)
+    """Numbers of sub-envs N of the vector envs timed."""
+    vector_scene: str = "example1"
+    """Scene of the vector envs."""
+    vector_steps: int = 40_000
+    """Sub-env steps timed per vector env (at least 20 vector steps)."""
+    references: tuple[str, ...] = ("Reacher-v5", "CartPole-v1")
+    """Single envs the vector envs are compared with: the first that can be made."""
 
 
 def time_env(env: gym.Env, choose: Callable[[np.ndarray], np.ndarray], cfg: BenchConfig) -> float:
@@ -82,6 +99,72 @@ def bench(cfg: BenchConfig) -> list[tuple[str, str, float]]:
     return rows
 
 
+def time_vector_env(venv: gym.vector.VectorEnv, cfg: BenchConfig) -> float:
+    """Sub-env steps per second of ``venv`` under random actions (autoresets included)."""
+    venv.reset(seed=cfg.seed)
+    venv.action_space.seed(cfg.seed)
+    calls = max(cfg.vector_steps // venv.num_envs, 20)
+    for _ in range(max(cfg.warmup // venv.num_envs, 5)):
+        venv.step(venv.action_space.sample())
+    start = time.perf_counter()
+    for _ in range(calls):
+        venv.step(venv.action_space.sample())
+    return calls * venv.num_envs / (time.perf_counter() - start)
+
+
+def reference_env(cfg: BenchConfig) -> tuple[str, Callable[[], gym.Env]] | None:
+    """The first of ``cfg.references`` that can be made, with its maker."""
+    for env_id in cfg.references:
+        try:
+            gym.make(env_id).close()
+        except gym.error.DependencyNotInstalled as exc:
+            print(f"no {env_id}: {exc}")
+            continue
+        return env_id, lambda e=env_id: gym.make(e)
+    return None
+
+
+def bench_vector(cfg: BenchConfig) -> tuple[str, float, list[tuple[str, int, float]]]:
+    """(reference id, its single-env steps/s, [(vector env, N, sub-env steps/s)])."""
+    ref = reference_env(cfg)
+    if ref is None:
+        raise RuntimeError(f"none of {cfg.references} can be made")
+    ref_id, make_ref = ref
+
+    def time_ref() -> float:
+        env = make_ref()
+        try:
+            return time_env(env, lambda _o, e=env: e.action_space.sample(), cfg)
+        finally:
+            env.close()
+
+    before = time_ref()
+    rows: list[tuple[str, int, float]] = []
+    for n in cfg.vector_sizes:
+        for label, mode in (("armbox/ArmBox-v0", "vector_entry_point"), ("ArmBox-v0", "sync")):
+            venv = gym.make_vec(label, n, vectorization_mode=mode, scene=cfg.vector_scene)
+            name = "native" if mode == "vector_entry_point" else "SyncVectorEnv"
+            rows.append((f"{name} ({cfg.vector_scene})", n, time_vector_env(venv, cfg)))
+            venv.close()
+    after = time_ref()
+    print(f"{ref_id} single env: {before:,.0f} steps/s before the vector envs, {after:,.0f} after")
+    return ref_id, 0.5 * (before + after), rows
+
+
+def format_vector_rows(ref_id: str, ref_sps: float, rows: list[tuple[str, int, float]]) -> str:
+    """The vector table: sub-env steps/s and the multiple of the reference's single env."""
+    head = ["vector env", "N", "steps/s", "us/sub-env step", f"x {ref_id}"]
+    body = [
+        [label, str(n), f"{sps:,.0f}", f"{1e6 / sps:.2f}", f"{sps / ref_sps:.1f}"]
+        for label, n, sps in rows
+    ]
+    widths = [max(len(r[i]) for r in [head, *body]) for i in range(len(head))]
+    lines = ["  ".join(c.ljust(w) for c, w in zip(head, widths, strict=True)).rstrip()]
+    lines.append("  ".join("-" * w for w in widths))
+    lines += ["  ".join(c.ljust(w) for c, w in zip(r, widths, strict=True)).rstrip() for r in body]
+    return "\n".join(lines)
+
+
 def format_rows(rows: list[tuple[str, str, float]], others: tuple[str, ...]) -> str:
     """The table, with each row's speed as a ratio of each reference env's (random actions)."""
     ref = {label: sps for label, pol, sps in rows if label in others and pol == "random"}
@@ -102,10 +185,16 @@ def main(argv: list[str] | None = None) -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--steps", type=int, default=BenchConfig.steps)
     parser.add_argument("--seed", type=int, default=BenchConfig.seed)
+    parser.add_argument("--vector-steps", type=int, default=BenchConfig.vector_steps)
+    parser.add_argument("--vector-only", action="store_true", help="the vector table alone")
     args = parser.parse_args(argv)
-    cfg = BenchConfig(steps=args.steps, seed=args.seed)
+    cfg = BenchConfig(steps=args.steps, seed=args.seed, vector_steps=args.vector_steps)
     print(f"armbox {armbox_gym.__version__}, gymnasium {gym.__version__}; config {asdict(cfg)}")
-    print(format_rows(bench(cfg), cfg.others))
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    if not args.vector_only:
+        print(format_rows(bench(cfg), cfg.others))
+    print(format_vector_rows(*bench_vector(cfg)))
+    print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
 
 
 if __name__ == "__main__":

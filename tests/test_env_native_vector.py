@@ -113,11 +113,13 @@ def test_null_space_actions_equal_sync_vector_env(scene: str, limit: int | None)
     assert counts["autoresets"] > 0 or scene == "example1"
 
 
-def test_mixed_actions_and_float32_and_float64() -> None:
-    # half the sub-envs under the controller, half random (float32 rows), one autoreset mix
-    n = 4
+@pytest.mark.parametrize("threads", [1, 2])
+def test_mixed_actions_and_float32_and_float64(threads: int) -> None:
+    # half the sub-envs under the controller, half random (float32 rows), one autoreset mix;
+    # the parallel kernel (threads=2) gives the same
+    n = 5
     kwargs = {"scene": "figure7", "angle_noise": 0.05}
-    native = ArmBoxVectorEnv(n, **kwargs)
+    native = ArmBoxVectorEnv(n, threads=threads, **kwargs)
     ref = reference(n, **kwargs)
     policy = NullSpacePolicy(ref)
     rng = np.random.default_rng(3)
@@ -179,3 +181,43 @@ def test_bad_arguments() -> None:
     bad[1, 2] = np.nan
     with pytest.raises(ValueError, match="finite"):
         native.step(bad)
+
+
+def test_make_vec_of_the_registered_id_equals_sync_make_vec() -> None:
+    kwargs = {"scene": "figure7", "pad_to": 6, "max_episode_steps": 25}
+    native = gym.make_vec("armbox/ArmBox-v0", num_envs=3, **kwargs)
+    assert isinstance(native, ArmBoxVectorEnv)
+    assert native.spec is not None
+    assert native.spec.id == "armbox/ArmBox-v0"
+    assert native.max_episode_steps == 25
+    explicit = gym.make_vec(
+        "armbox/ArmBox-v0", 3, vectorization_mode="vector_entry_point", scene="figure7"
+    )
+    assert isinstance(explicit, ArmBoxVectorEnv)
+    ref = gym.make_vec("ArmBox-v0", num_envs=3, vectorization_mode="sync", **kwargs)
+    native.action_space.seed(4)
+    counts = run_both(native, ref, 80, lambda _t: native.action_space.sample(), seed=9)
+    assert counts["autoresets"] > 0
+
+
+def test_arm_box_v0_itself_has_no_vector_entry_point() -> None:
+    # Gymnasium's make_vec refuses vector_entry_point for a spec with additional wrappers, and
+    # ArmBox-v0 has one (the scene's TimeLimit): hence the id armbox/ArmBox-v0. If this starts
+    # failing, Gymnasium lifted the restriction and ArmBox-v0 can take the vector entry point.
+    assert gym.spec("ArmBox-v0").additional_wrappers
+    with pytest.raises(gym.error.Error, match="additional_wrappers"):
+        gym.make_vec("ArmBox-v0", 2, vectorization_mode="vector_entry_point", scene="figure7")
+
+
+def test_bench_vector_table_runs() -> None:
+    from experiments import bench_env
+
+    cfg = bench_env.BenchConfig(
+        steps=20, warmup=5, vector_sizes=(2,), vector_scene="figure7", vector_steps=40
+    )
+    ref_id, ref_sps, rows = bench_env.bench_vector(cfg)
+    assert ref_id in cfg.references
+    assert ref_sps > 0
+    table = bench_env.format_vector_rows(ref_id, ref_sps, rows)
+    assert "native (figure7)" in table
+    assert "SyncVectorEnv (figure7)" in table

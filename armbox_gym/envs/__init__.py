@@ -10,6 +10,12 @@ always exactly one ``TimeLimit``, and ``env.spec.max_episode_steps`` is the limi
 ``ArmBoxDesign-v0`` (:class:`~armbox_gym.envs.design.ArmBoxDesignEnv`): the design search,
 50 moves per episode.
 
+``armbox/ArmBox-v0`` (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`): ``ArmBox-v0`` as a
+native vector env, N arms stepped in one compiled call, equal to ``SyncVectorEnv`` of
+``ArmBox-v0`` for the same seeds and actions; vector only (``gymnasium.make_vec``). It is an id of
+its own because Gymnasium's ``make_vec(..., vectorization_mode="vector_entry_point")`` refuses a
+spec with additional wrappers, and ``ArmBox-v0`` needs its one (the scene's step limit).
+
 >>> import gymnasium as gym
 >>> import armbox_gym
 >>> env = gym.make("ArmBox-v0", scene="figure7")
@@ -17,6 +23,9 @@ always exactly one ``TimeLimit``, and ``env.spec.max_episode_steps`` is the limi
 True
 >>> gym.make("ArmBox-v0", scene="figure7", max_episode_steps=100).spec.max_episode_steps
 100
+>>> venv = gym.make_vec("armbox/ArmBox-v0", num_envs=8, scene="figure7")
+>>> venv.num_envs, venv.observation_space.shape
+(8, (8, 35))
 """
 
 from __future__ import annotations
@@ -24,8 +33,9 @@ from __future__ import annotations
 from gymnasium.envs.registration import WrapperSpec, register, registry
 
 from armbox_gym.envs.arm_box import ArmBoxEnv, scene_time_limit
+from armbox_gym.envs.vector import ArmBoxVectorEnv
 
-__all__ = ["ArmBoxEnv", "scene_time_limit"]
+__all__ = ["ArmBoxEnv", "ArmBoxVectorEnv", "scene_time_limit"]
 
 SCENE_TIME_LIMIT = WrapperSpec(
     name="SceneTimeLimit",
@@ -46,4 +56,10 @@ if "ArmBoxDesign-v0" not in registry:
         id="ArmBoxDesign-v0",
         entry_point="armbox_gym.envs.design:ArmBoxDesignEnv",
         max_episode_steps=50,
+    )
+
+if "armbox/ArmBox-v0" not in registry:
+    register(
+        id="armbox/ArmBox-v0",
+        vector_entry_point="armbox_gym.envs.vector:ArmBoxVectorEnv",
     )
