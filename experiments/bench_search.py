@@ -1,4 +1,4 @@
-"""The example1 heuristic search serially, with the process pool and with Ray, in one run.
+"""A heuristic search (example1 unless --scene): serial, process pool and Ray, in one run.
 
 Runs: serially with the pymunk evaluator (the reference path), serially with the compiled
 evaluator (the default, batches of designs on numba's threads), the process pool with one and
@@ -90,9 +90,10 @@ def run(
     settings: SearchSettings,
     tmp: Path,
     eval_backend: str,
+    scene_name: str = "example1",
 ) -> tuple[float, float, list[tuple], str | None]:
     """Total time (backend started inside the clock), search time (warm backend), records."""
-    scene = load_scene("example1")
+    scene = load_scene(scene_name)
     split = max((k for k, x in enumerate(scene.initial_design) if x > 0), default=None)
     times = []
     keys: list[list[tuple]] = []
@@ -120,6 +121,7 @@ def run(
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--scene", default="example1", help="a shipped scene or a TOML file")
     parser.add_argument("--budget", type=int, default=300)
     parser.add_argument("--full", action="store_true", help="the whole search (no budget)")
     parser.add_argument("--workers", type=int, default=2)
@@ -159,7 +161,7 @@ def main() -> None:
     reference = None
     with tempfile.TemporaryDirectory(prefix="bench_search-") as tmp:
         for k, (label, make, how) in enumerate(backends):
-            total, search, records, stop = run(f"b{k}", make, settings, Path(tmp), how)
+            total, search, records, stop = run(f"b{k}", make, settings, Path(tmp), how, args.scene)
             same = reference is None or records == reference
             reference = reference or records
             rows.append(Row(label, len(records), total, search, stop, same))
@@ -167,7 +169,7 @@ def main() -> None:
 
     scope = "full search" if args.full else f"budget {args.budget}"
     print(
-        f"example1 heuristic search, {scope}; {os.cpu_count()} cores, load average "
+        f"{args.scene} heuristic search, {scope}; {os.cpu_count()} cores, load average "
         f"{', '.join(f'{x:.2f}' for x in load_before)} before, "
         f"{', '.join(f'{x:.2f}' for x in load_after)} after"
     )
