@@ -253,6 +253,32 @@ def _target_distance(targets, index, x, y):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
+def _skip_reached(
+    targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, x, y
+):  # pragma: no cover - compiled
+    """TestTrajectory._skip_reached: advance past every target within the goal radius.
+
+    Returns (tidx, phase, t1, t2, reached, dist): the new target index and phase, t1 and t2
+    (-1 until set), how many targets were reached, and the distance to the current target.
+    Each target distance is computed once (a hypot of the same differences gives the same).
+    """
+    n_targets = targets.shape[0]
+    dist = _target_distance(targets, tidx, x, y)
+    reached = 0
+    while phase != 2 and dist <= goal_radius:
+        reached += 1
+        if tidx == first_subgoal and t1 < 0:
+            t1 = steps
+            phase = 1
+        tidx += 1
+        if tidx >= n_targets:
+            t2 = steps
+            phase = 2
+        dist = _target_distance(targets, tidx, x, y)
+    return tidx, phase, t1, t2, reached, dist
+
+
+@nb.njit(cache=True, fastmath=False)
 def _trajectory(
     lengths, angles, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate,
     base, params, out_i, out_f,
@@ -344,19 +370,9 @@ def _trajectory(
     if gate[0] == 0.0 or _beyond(gate, pts[n, 0], pts[n, 1]):
         t0 = 0
     # _skip_reached at the start pose
-    # (each target distance computed once: a hypot of the same differences gives the same)
-    dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
-    reached = 0
-    while phase != 2 and dist <= goal_radius:
-        reached += 1
-        if tidx == first_subgoal and t1 < 0:
-            t1 = steps
-            phase = 1
-        tidx += 1
-        if tidx >= n_targets:
-            t2 = steps
-            phase = 2
-        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+    tidx, phase, t1, t2, reached, dist = _skip_reached(
+        targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, pts[n, 0], pts[n, 1]
+    )
     if reached:
         best_dist = dist
         best_step = steps
@@ -416,18 +432,9 @@ def _trajectory(
         steps += 1
         if t0 < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
             t0 = steps
-        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
-        reached = 0
-        while phase != 2 and dist <= goal_radius:
-            reached += 1
-            if tidx == first_subgoal and t1 < 0:
-                t1 = steps
-                phase = 1
-            tidx += 1
-            if tidx >= n_targets:
-                t2 = steps
-                phase = 2
-            dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        tidx, phase, t1, t2, reached, dist = _skip_reached(
+            targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, pts[n, 0], pts[n, 1]
+        )
         if reached:
             best_dist = dist
             best_step = steps
