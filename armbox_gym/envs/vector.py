@@ -37,6 +37,7 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from armbox_gym.core.metrics import trajectory_measures
+from armbox_gym.core.wall_kernels import wall_boxes
 from armbox_gym.envs.arm_box import ArmBoxEnv
 from armbox_gym.scene.library import load_scene
 from armbox_gym.sim.compiled import OUTCOME_CODES, compile_scene
@@ -150,6 +151,8 @@ class ArmBoxVectorEnv(VectorEnv):
         self.n_slots = first.n_slots
         self.max_joint_speed = first.max_joint_speed
         self._cs = compile_scene(scene)
+        self._boxes = np.empty((self._cs.wall_a.shape[0], 4))
+        wall_boxes(self._cs.wall_a, self._cs.wall_b, self._boxes)
         self._weights = np.array(
             [
                 first.progress_weight,
@@ -321,9 +324,10 @@ class ArmBoxVectorEnv(VectorEnv):
             try:
                 step_lanes_parallel(
                     self.threads, run, a, self.max_episode_steps, self.n_slots, cs.wall_a,
-                    cs.wall_b, cs.wall_n, cs.wall_t, cs.fields, cs.targets, cs.first_subgoal,
-                    cs.gate, cs.base, cs.params, self.max_joint_speed, self._weights,
-                    NEUMAIER_SUM, lanes.lengths, lanes.angles, lanes.points, lanes.live,
+                    cs.wall_b, cs.wall_n, cs.wall_t, self._boxes, cs.fields, cs.targets,
+                    cs.first_subgoal, cs.gate, cs.base, cs.params, self.max_joint_speed,
+                    self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles, lanes.points,
+                    lanes.live,
                     lanes.template, lanes.ints, lanes.floats, lanes.angles_log, lanes.coar_log,
                     lanes.w_log, self._obs, self._reward, self._terminated, self._truncated,
                     self._terms, self._measures, self._clear,
@@ -333,7 +337,8 @@ class ArmBoxVectorEnv(VectorEnv):
         else:
             step_lanes(
                 run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
-                cs.wall_t, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params,
+                cs.wall_t, self._boxes, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base,
+                cs.params,
                 self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles,
                 lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
                 lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,

@@ -7,9 +7,13 @@ setting), then the env's rewards and observation
 (:meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`). It reproduces them step for step and bit for
 bit through the kernels the compiled evaluator (:mod:`armbox_gym.sim.compiled`) calls: the
 forward kinematics, the closed-form nearest wall (pymunk's clearance to the last bit, up to
-exact ties between walls), eqs. (23)-(24) for the field depth, the sweep tests, COAR and w
-(eq. 22, eq. 28), Python's ``math.hypot`` for target distances; sums of reward terms are
-formed in the order CPython's ``sum`` forms them (Neumaier's compensated sum from Python 3.12).
+exact ties between walls; its bounding-box culled twin
+:func:`~armbox_gym.core.wall_kernels.nearest_wall_culled_kernel`), eqs. (23)-(24) for the field
+depth, the sweep tests (:func:`~armbox_gym.core.sweep.step_contact_kernel`, the culled twin of
+``step_sweep_kernel`` that answers exactly what the env reads: chord crash, crossing, swept wall
+end, the nearest link's distance below the contact threshold), COAR and w (eq. 22, eq. 28),
+Python's ``math.hypot`` for target distances; sums of reward terms are formed in the order
+CPython's ``sum`` forms them (Neumaier's compensated sum from Python 3.12).
 
 A lane's state lives in arrays owned by the caller (:class:`LaneState`): the Python side resets a
 lane (through the single env's own reset, so starts and their random draws are the single
@@ -30,9 +34,9 @@ import numba as nb
 import numpy as np
 
 from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel, repel_kernel
-from armbox_gym.core.sweep import step_sweep_kernel
+from armbox_gym.core.sweep import step_contact_kernel
 from armbox_gym.core.types import FloatArray
-from armbox_gym.core.wall_kernels import nearest_wall_kernel
+from armbox_gym.core.wall_kernels import cull_slack, nearest_wall_culled_kernel
 
 __all__ = [
     "LANE_FLOATS",
@@ -216,9 +220,9 @@ def _observe(
 
 @nb.njit(cache=True, fastmath=False)
 def _step_chunk(
-    lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields,
-    targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
-    points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
+    lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes,
+    fields, targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths,
+    angles, points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
     terminated, truncated, terms, measures, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch."""
@@ -232,47 +236,93 @@ def _step_chunk(
     crossing_crashes = params[8] > 0.0
     n_targets = targets.shape[0]
     thickness = fields[0]
-    # Scratch of the largest arm, viewed per lane at its size.
-    old = np.empty((m + 1, 2))
-    qd = np.empty(m + 1)
-    qn = np.empty((m + 1, 2))
-    qt = np.empty((m + 1, 2))
-    qw = np.empty(m + 1, dtype=np.int64)
-    lam = np.empty((m, 2))
-    active = np.empty(m, dtype=np.bool_)
-    spts = np.empty((m + 1, 2))
+    # the box culls' margin (as the compiled evaluator's): every coordinate is within
+    # |base| + the arm's length, or a wall's largest coordinate
+    wall_scale = 0.0
+    for w in range(wall_a.shape[0]):
+        for c in range(2):
+            wall_scale = max(wall_scale, abs(wall_a[w, c]), abs(wall_b[w, c]))
+    base_scale = abs(base[0]) + abs(base[1])
+    # Scratch of the largest arm, and its views at the size of the lane's arm (rebuilt only
+    # when a lane's DOF differs from the previous lane's).
+    old_full = np.empty((m + 1, 2))
+    qd_full = np.empty(m + 1)
+    qn_full = np.empty((m + 1, 2))
+    qt_full = np.empty((m + 1, 2))
+    qw_full = np.empty(m + 1, dtype=np.int64)
+    lam_full = np.empty((m, 2))
+    active_full = np.empty(m, dtype=np.bool_)
+    spts_full = np.empty((m + 1, 2))
     jp_flat = np.empty(2 * m)
-    jinv = np.empty((m, 2))
-    td = np.empty(m)
-    chord_d = np.empty(m + 1)
-    chord_w = np.empty(m + 1, dtype=np.int64)
-    link_d = np.empty(m)
-    link_w = np.empty(m, dtype=np.int64)
-    link_c = np.empty(m, dtype=np.int64)
-    link_s = np.empty(m, dtype=np.int64)
+    jinv_full = np.empty((m, 2))
+    td_full = np.empty(m)
+    chord_d_full = np.empty(m + 1)
+    chord_w_full = np.empty(m + 1, dtype=np.int64)
     t = np.empty(6)
+    size = m
+    first = min(2, size)
+    k_q = size + 1 - first
+    n_obs = k_q - 1
+    old = old_full[: size + 1]
+    qd = qd_full[:k_q]
+    qn = qn_full[:k_q]
+    qt = qt_full[:k_q]
+    qw = qw_full[:k_q]
+    qd_obs = qd_full[:n_obs]
+    qw_obs = qw_full[:n_obs]
+    qn_obs = qn_full[:n_obs]
+    qt_obs = qt_full[:n_obs]
+    lam = lam_full[:n_obs]
+    active = active_full[:n_obs]
+    spts = spts_full[: size + 1]
+    jp = jp_flat[: 2 * size].reshape((2, size))
+    jinv = jinv_full[:size]
+    theta_dot = td_full[:size]
+    chord_d = chord_d_full[:k_q]
+    chord_w = chord_w_full[:k_q]
     for lane in range(lo, hi):
         if not run[lane]:
             continue
+        n = ints[lane, _DOF]
+        if n != size:
+            size = n
+            first = min(2, size)
+            k_q = size + 1 - first
+            n_obs = k_q - 1
+            old = old_full[: size + 1]
+            qd = qd_full[:k_q]
+            qn = qn_full[:k_q]
+            qt = qt_full[:k_q]
+            qw = qw_full[:k_q]
+            qd_obs = qd_full[:n_obs]
+            qw_obs = qw_full[:n_obs]
+            qn_obs = qn_full[:n_obs]
+            qt_obs = qt_full[:n_obs]
+            lam = lam_full[:n_obs]
+            active = active_full[:n_obs]
+            spts = spts_full[: size + 1]
+            jp = jp_flat[: 2 * size].reshape((2, size))
+            jinv = jinv_full[:size]
+            theta_dot = td_full[:size]
+            chord_d = chord_d_full[:k_q]
+            chord_w = chord_w_full[:k_q]
         li = ints[lane]
         lf = floats[lane]
-        n = li[_DOF]
-        first = min(2, n)
-        k_q = n + 1 - first
-        n_obs = k_q - 1
         lens = lengths[lane, :n]
         ang = angles[lane, :n]
         pts = points[lane, : n + 1]
         lv = live[lane]
-        theta_dot = td[:n]
+        scale = base_scale
+        for i in range(n):
+            scale += abs(lens[i])
+        slack = cull_slack(2.0 * max(scale, wall_scale))
         for i in range(n):  # ArmBoxEnv.joint_velocity
             a = action[lane, lv[i]]
             theta_dot[i] = min(max(a, -1.0), 1.0) * max_speed
-        jp = jp_flat[: 2 * n].reshape((2, n))
         # The clip bounds every joint speed by max_speed, so TestTrajectory.step's singular
         # test (fastest > max_joint_speed) never fires here; the caller rejects non-finite
         # actions, as the env does.
-        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts[: n + 1], jp, jinv[:n])
+        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts, jp, jinv)
         steps = li[_STEPS]
         tidx = li[_TIDX]
         before = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
@@ -283,20 +333,21 @@ def _step_chunk(
             ang[i] = ang[i] + theta_dot[i]
         # TestTrajectory._update_pose
         fk_kernel(lens, ang, base[0], base[1], pts)
-        nearest_wall_kernel(
-            pts[first:], wall_a, wall_b, wall_n, wall_t, wall_radius, max_distance,
-            qd[:k_q], qn[:k_q], qt[:k_q], qw[:k_q],
+        nearest_wall_culled_kernel(
+            pts[first:], wall_a, wall_b, wall_n, wall_t, boxes, wall_radius, max_distance, slack,
+            qd, qn, qt, qw,
         )  # fmt: skip
         depth = repel_kernel(
-            qd[:n_obs], qw[:n_obs], fields[0], fields[1], fields[2], fields[3], fields[4],
-            qn[:n_obs], qt[:n_obs], d_abort, ee_speed, lam[:n_obs], active[:n_obs],
+            qd_obs, qw_obs, fields[0], fields[1], fields[2], fields[3], fields[4], qn_obs,
+            qt_obs, d_abort, ee_speed, lam, active,
         )  # fmt: skip
-        crashed_chord, crossing, sweeping, nearest_link = step_sweep_kernel(
-            old[: n + 1], pts, first, wall_a, wall_b, wall_radius, d_abort,
-            chord_d[:k_q], chord_w[:k_q], link_d[:n], link_w[:n], link_c[:n], link_s[:n],
+        # step_sweep_kernel's answers (least: the nearest link's distance where below reach,
+        # else reach; the contact test and the penetration need no more)
+        crashed_chord, crossing, _, sweeping, least = step_contact_kernel(
+            old, pts, first, wall_a, wall_b, boxes, wall_radius, d_abort, reach, slack, chord_d,
+            chord_w,
         )  # fmt: skip
         # TestTrajectory._record_contact
-        least = link_d[nearest_link] if nearest_link >= 0 else math.inf
         contact = least < reach or sweeping >= 0 or crossing >= 0
         if contact:
             pen = max(reach - least, 0.0)
@@ -305,7 +356,8 @@ def _step_chunk(
             li[_CONTACT] += 1
             if pen > lf[_MAXPEN]:
                 lf[_MAXPEN] = pen
-        angles_log[lane, steps + 1, :n] = ang
+        for i in range(n):
+            angles_log[lane, steps + 1, i] = ang[i]
         coar_log[lane, steps] = coar
         w_log[lane, steps] = w
         steps += 1
@@ -378,7 +430,7 @@ def _step_chunk(
 
 @nb.njit(cache=True, fastmath=False)
 def step_lanes(
-    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields, targets,
+    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
     first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
     live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
     truncated, terms, measures, clear,
@@ -394,6 +446,8 @@ def step_lanes(
         wall_b: (W, 2) second ends, cm.
         wall_n: (W, 2) the walls' Chipmunk normals.
         wall_t: (W, 2) the walls' unit tangents.
+        boxes: (W, 4) the walls' bounding boxes
+            (:func:`~armbox_gym.core.wall_kernels.wall_boxes`), for the culled kernels.
         fields: (5, W+1) the field tables.
         targets: (T, 2) poles and subgoals, cm.
         first_subgoal: index of the first subgoal in ``targets``.
@@ -423,7 +477,7 @@ def step_lanes(
     """
     _step_chunk(
         0, run.shape[0], run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n,
-        wall_t, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
+        wall_t, boxes, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
         neumaier, lengths, angles, points, live, template, ints, floats, angles_log, coar_log,
         w_log, obs, reward, terminated, truncated, terms, measures, clear,
     )  # fmt: skip
@@ -431,7 +485,7 @@ def step_lanes(
 
 @nb.njit(cache=True, fastmath=False, parallel=True)
 def step_lanes_parallel(
-    chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields,
+    chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields,
     targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
     points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
     terminated, truncated, terms, measures, clear,
@@ -444,9 +498,8 @@ def step_lanes_parallel(
     n = run.shape[0]
     for c in nb.prange(chunks):
         _step_chunk(
-            c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots,
-            wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate, base, params,
-            max_speed, weights, neumaier, lengths, angles, points, live, template, ints,
-            floats, angles_log, coar_log, w_log, obs, reward, terminated, truncated, terms,
-            measures, clear,
+            c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots, wall_a,
+            wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate, base, params,
+            max_speed, weights, neumaier, lengths, angles, points, live, template, ints, floats,
+            angles_log, coar_log, w_log, obs, reward, terminated, truncated, terms, measures, clear,
         )  # fmt: skip
