@@ -221,3 +221,34 @@ def test_bench_vector_table_runs() -> None:
     table = bench_env.format_vector_rows(ref_id, ref_sps, rows)
     assert "native (figure7)" in table
     assert "SyncVectorEnv (figure7)" in table
+
+
+def test_field_depth_is_repel_kernels_return() -> None:
+    # step_lanes forms the field depth alone (_field_depth); it must be repel_kernel's return
+    # to the last bit, inside and outside the fields, at d_ABORT and at the field's edge.
+    from armbox_gym.core.kernels import repel_kernel
+    from armbox_gym.sim.compiled_step import _field_depth
+
+    rng = np.random.default_rng(3)
+    thickness = np.array([2.0, 3.5, 0.7, 5.0, 1.0])
+    strength = np.array([1.0, 0.5, 2.0, 1.5, 0.0])
+    exponent = np.array([2.0, 1.0, 3.0, 0.5, 2.0])
+    w_t = np.array([0.3, 0.0, 1.0, 0.2, 0.0])
+    w_n = np.array([1.0, 1.0, 0.0, 0.9, 0.0])
+    d_abort, ee_speed = 1.0, 2.0
+    for trial in range(300):
+        k = int(rng.integers(0, 9))
+        wall = rng.integers(-1, 4, size=k)
+        distance = rng.uniform(-1.0, 8.0, size=k)
+        if trial % 3 == 0 and k:
+            distance[0] = d_abort
+            if wall[0] >= 0:
+                distance[-1] = d_abort + thickness[wall[-1]] if wall[-1] >= 0 else np.inf
+        normal = rng.normal(size=(k, 2))
+        tangent = rng.normal(size=(k, 2))
+        want = repel_kernel(
+            distance, wall, thickness, strength, exponent, w_t, w_n, normal, tangent, d_abort,
+            ee_speed, np.empty((k, 2)), np.empty(k, dtype=np.bool_),
+        )  # fmt: skip
+        got = _field_depth(distance, wall, thickness, d_abort, k)
+        assert np.float64(got).tobytes() == np.float64(want).tobytes(), (trial, got, want)

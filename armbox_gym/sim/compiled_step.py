@@ -33,7 +33,7 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel, repel_kernel
+from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel
 from armbox_gym.core.sweep import step_contact_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import cull_slack, nearest_wall_culled_kernel
@@ -188,6 +188,29 @@ def _beyond(gate, x, y):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
+def _field_depth(distance, wall, thickness, d_abort, count):  # pragma: no cover - compiled
+    """:func:`~armbox_gym.core.kernels.repel_kernel`'s return of the first ``count`` points.
+
+    The field depth alone, by the same operations in the same order (the env reads neither
+    the repelling velocities nor the active flags, so the power of eq. 24 is not formed).
+    """
+    depth = 0.0
+    for p in range(count):
+        j = wall[p]
+        term = 0.0
+        if j >= 0:
+            t = thickness[j]
+            d = distance[p]
+            if not d > d_abort + t:
+                ratio = (d - d_abort) / t
+                if ratio < 0.0:
+                    ratio = 0.0
+                term = 1.0 - ratio
+        depth += term
+    return depth
+
+
+@nb.njit(cache=True, fastmath=False)
 def _observe(
     n_slots, live, n, angles, pts, targets, tidx, phase, qd, qn, qw, thickness, inv, template,
     obs, clear,
@@ -250,8 +273,6 @@ def _step_chunk(
     qn_full = np.empty((m + 1, 2))
     qt_full = np.empty((m + 1, 2))
     qw_full = np.empty(m + 1, dtype=np.int64)
-    lam_full = np.empty((m, 2))
-    active_full = np.empty(m, dtype=np.bool_)
     spts_full = np.empty((m + 1, 2))
     jp_flat = np.empty(2 * m)
     jinv_full = np.empty((m, 2))
@@ -268,12 +289,6 @@ def _step_chunk(
     qn = qn_full[:k_q]
     qt = qt_full[:k_q]
     qw = qw_full[:k_q]
-    qd_obs = qd_full[:n_obs]
-    qw_obs = qw_full[:n_obs]
-    qn_obs = qn_full[:n_obs]
-    qt_obs = qt_full[:n_obs]
-    lam = lam_full[:n_obs]
-    active = active_full[:n_obs]
     spts = spts_full[: size + 1]
     jp = jp_flat[: 2 * size].reshape((2, size))
     jinv = jinv_full[:size]
@@ -294,12 +309,6 @@ def _step_chunk(
             qn = qn_full[:k_q]
             qt = qt_full[:k_q]
             qw = qw_full[:k_q]
-            qd_obs = qd_full[:n_obs]
-            qw_obs = qw_full[:n_obs]
-            qn_obs = qn_full[:n_obs]
-            qt_obs = qt_full[:n_obs]
-            lam = lam_full[:n_obs]
-            active = active_full[:n_obs]
             spts = spts_full[: size + 1]
             jp = jp_flat[: 2 * size].reshape((2, size))
             jinv = jinv_full[:size]
@@ -337,10 +346,7 @@ def _step_chunk(
             pts[first:], wall_a, wall_b, wall_n, wall_t, boxes, wall_radius, max_distance, slack,
             qd, qn, qt, qw,
         )  # fmt: skip
-        depth = repel_kernel(
-            qd_obs, qw_obs, fields[0], fields[1], fields[2], fields[3], fields[4], qn_obs,
-            qt_obs, d_abort, ee_speed, lam, active,
-        )  # fmt: skip
+        depth = _field_depth(qd, qw, thickness, d_abort, n_obs)
         # step_sweep_kernel's answers (least: the nearest link's distance where below reach,
         # else reach; the contact test and the penetration need no more)
         crashed_chord, crossing, _, sweeping, least = step_contact_kernel(
@@ -364,11 +370,13 @@ def _step_chunk(
         li[_STEPS] = steps
         if li[_T0] < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
             li[_T0] = steps
-        progress = before - _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        # (each target distance computed once: a hypot of the same differences gives the same)
+        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        progress = before - dist
         # TestTrajectory._skip_reached
         phase = li[_PHASE]
         reached = 0
-        while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= (goal_radius):
+        while phase != 2 and dist <= goal_radius:
             reached += 1
             if tidx == first_subgoal and li[_T1] < 0:
                 li[_T1] = steps
@@ -377,6 +385,7 @@ def _step_chunk(
             if tidx >= n_targets:
                 li[_T2] = steps
                 phase = 2
+            dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         li[_TIDX] = tidx
         li[_PHASE] = phase
         # the crash tests: at the new pose, along the chords, a crossing link
