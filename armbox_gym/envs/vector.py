@@ -65,6 +65,8 @@ _RESET_KEYS = (
     "completed",
 )
 """The ``info`` keys of a reset (also of every step): :meth:`ArmBoxEnv._reset_info`'s."""
+_STEP_MASK_KEYS = tuple((key, f"_{key}") for key in _STEP_KEYS)
+_RESET_MASK_KEYS = tuple((key, f"_{key}") for key in _RESET_KEYS)
 _TIDX, _PHASE, _T0, _T1, _T2, _STEPS, _MINOR, _CONTACT, _OUTCOME, _DOF = range(10)
 _GAIN, _STILL, _MAXPEN, _INV = range(4)
 
@@ -171,8 +173,9 @@ class ArmBoxVectorEnv(VectorEnv):
         self._reward = np.zeros(n)
         self._terminated = np.zeros(n, dtype=np.bool_)
         self._truncated = np.zeros(n, dtype=np.bool_)
-        self._terms = np.zeros((n, len(REWARD_TERMS)))
-        self._measures = np.zeros((n, 3))
+        self._info_f = np.zeros((len(_STEP_KEYS), n))
+        self._info_i = np.zeros((2, n), dtype=np.int64)
+        self._info_b = np.zeros((2, n), dtype=np.bool_)
         self._clear = np.full((n, self.n_slots), np.inf)
         self._autoreset = np.zeros(n, dtype=np.bool_)
         self._autoreset_any = False
@@ -311,7 +314,8 @@ class ArmBoxVectorEnv(VectorEnv):
             if bad.size:
                 raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
         reset_infos: dict[str, Any] = {}
-        if self._autoreset_any:
+        some_reset = self._autoreset_any
+        if some_reset:
             for i in np.flatnonzero(resets).tolist():
                 reset_infos = self._add_info(reset_infos, self._reset_lane(i, None, None), i)
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
@@ -327,10 +331,9 @@ class ArmBoxVectorEnv(VectorEnv):
                     cs.wall_b, cs.wall_n, cs.wall_t, self._boxes, cs.fields, cs.targets,
                     cs.first_subgoal, cs.gate, cs.base, cs.params, self.max_joint_speed,
                     self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles, lanes.points,
-                    lanes.live,
-                    lanes.template, lanes.ints, lanes.floats, lanes.angles_log, lanes.coar_log,
-                    lanes.w_log, self._obs, self._reward, self._terminated, self._truncated,
-                    self._terms, self._measures, self._clear,
+                    lanes.live, lanes.template, lanes.ints, lanes.floats, lanes.angles_log,
+                    lanes.coar_log, lanes.w_log, self._obs, self._reward, self._terminated,
+                    self._truncated, self._info_f, self._info_i, self._info_b, self._clear,
                 )  # fmt: skip
             finally:
                 nb.set_num_threads(before)
@@ -338,13 +341,13 @@ class ArmBoxVectorEnv(VectorEnv):
             step_lanes(
                 run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
                 cs.wall_t, self._boxes, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base,
-                cs.params,
-                self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles,
-                lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
+                cs.params, self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths,
+                lanes.angles, lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
                 lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,
-                self._terminated, self._truncated, self._terms, self._measures, self._clear,
+                self._terminated, self._truncated, self._info_f, self._info_i, self._info_b,
+                self._clear,
             )  # fmt: skip
-        infos = self._step_infos(run, resets, reset_infos)
+        infos = self._step_infos(run, resets, some_reset, reset_infos)
         self._autoreset = self._terminated | self._truncated
         self._autoreset_any = bool(self._autoreset.any())
         return (
@@ -356,52 +359,54 @@ class ArmBoxVectorEnv(VectorEnv):
         )
 
     def _step_infos(
-        self, run: np.ndarray, resets: np.ndarray, reset_infos: dict[str, Any]
+        self, run: np.ndarray, resets: np.ndarray, some_reset: bool, reset_infos: dict[str, Any]
     ) -> dict[str, Any]:
         """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'.
 
-        Stepped sub-envs report the step's keys; the reset ones (``resets``) only their reset
-        ``info`` (``reset_infos``); an entry a sub-env does not report is 0 (None, False) with
-        mask False, and a key no sub-env reports is absent. Each value and mask is its own
-        array (rows of a few fresh blocks, allocated once per step).
+        Stepped sub-envs report the step's keys; the reset ones (``resets``, any of them when
+        ``some_reset``) only their reset ``info`` (``reset_infos``); an entry a sub-env does
+        not report is 0 (None, False) with mask False, and a key no sub-env reports is absent.
+        Each value and mask is its own array (rows of a few fresh blocks, allocated once per
+        step; the kernel wrote the stepped sub-envs' entries into the ``_info_*`` blocks).
         """
         n = self.num_envs
-        some_reset = bool(resets.any())
         any_run = not some_reset or bool(run.any())
-        ints = self._lanes.ints
-        outcome = ints[:, _OUTCOME]
-        ended = run & (outcome >= 0)
         masks = np.ones((len(_STEP_KEYS) + len(_RESET_KEYS), n), dtype=np.bool_)
         infos: dict[str, Any] = {}
         if any_run:
-            floats = np.concatenate((self._terms.T, self._measures.T))
+            floats = self._info_f.copy()
             if some_reset:
                 floats[:, resets] = 0.0
                 masks[: len(_STEP_KEYS), resets] = False
-            for k, key in enumerate(_STEP_KEYS):
+            for k, (key, mask_key) in enumerate(_STEP_MASK_KEYS):
                 infos[key] = floats[k]
-                infos[f"_{key}"] = masks[k]
-        names = np.full(n, None, dtype=object)
-        if ended.any():
+                infos[mask_key] = masks[k]
+        # a stepped sub-env ended iff it terminated; a reset one did not (its reset says so)
+        ended = self._terminated
+        any_ended = bool(ended.any())
+        names = np.empty(n, dtype=object)  # None throughout
+        if any_ended:
+            outcome = self._lanes.ints[:, _OUTCOME]
             for i in np.flatnonzero(ended).tolist():
                 names[i] = _OUTCOME_NAMES[outcome[i]]
-        counters = ints[:, (_PHASE, _TIDX)].T.copy()
+        counters = self._info_i.copy()
+        flags = self._info_b.copy()
         values = {
             "clearances": self._clear.copy(),
             "clearance_mask": self._point_mask.copy(),
             "phase": counters[0],
             "outcome": names,
             "target_index": counters[1],
-            "is_success": outcome == 0,
-            "completed": (outcome == 0) | (outcome == 1),
+            "is_success": flags[0],
+            "completed": flags[1],
         }
-        for k, key in enumerate(_RESET_KEYS, start=len(_STEP_KEYS)):
+        for k, (key, mask_key) in enumerate(_RESET_MASK_KEYS, start=len(_STEP_KEYS)):
             value = values[key]
             if some_reset:  # the reset sub-envs' entries, as their reset info has them
                 value[resets] = reset_infos[key][resets]
             infos[key] = value
-            infos[f"_{key}"] = masks[k]
-        if ended.any():
+            infos[mask_key] = masks[k]
+        if any_ended:
             rows = {i: self._episode_measures(i) for i in np.flatnonzero(ended).tolist()}
             for key in ("s02", "r02", "coar02", "w12", "dof"):
                 value = np.zeros(n, dtype=int if key == "dof" else float)

@@ -246,7 +246,7 @@ def _step_chunk(
     lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes,
     fields, targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths,
     angles, points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, terms, measures, clear,
+    terminated, truncated, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch."""
     m = lengths.shape[1]
@@ -424,13 +424,17 @@ def _step_chunk(
         if crashed:
             t[5] = -weights[5] - _py_max(0.0, lf[_GAIN] - steps * lf[_STILL])
         for k in range(6):
-            terms[lane, k] = t[k]
+            info_f[k, lane] = t[k]
         reward[lane] = _py_sum(t, 6, neumaier)
         terminated[lane] = outcome >= 0
         truncated[lane] = steps >= max_episode_steps
-        measures[lane, 0] = coar
-        measures[lane, 1] = w
-        measures[lane, 2] = depth
+        info_f[6, lane] = coar
+        info_f[7, lane] = w
+        info_f[8, lane] = depth
+        info_i[0, lane] = li[_PHASE]
+        info_i[1, lane] = li[_TIDX]
+        info_b[0, lane] = outcome == 0
+        info_b[1, lane] = completed
         _observe(
             n_slots, lv, n, ang, pts, targets, li[_TIDX], li[_PHASE], qd, qn, qw, thickness,
             lf[_INV], template[lane], obs[lane], clear[lane],
@@ -442,7 +446,7 @@ def step_lanes(
     run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
     first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
     live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
-    truncated, terms, measures, clear,
+    truncated, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """One env step of every lane with ``run[i]``, in place (the others are left untouched).
 
@@ -480,15 +484,17 @@ def step_lanes(
         reward: (N,) float64, written.
         terminated: (N,) bool, written.
         truncated: (N,) bool, written: the TimeLimit's verdict.
-        terms: (N, 6) written: the reward terms (:data:`REWARD_TERMS`).
-        measures: (N, 3) written: ``coar_step``, ``manipulability``, ``field_depth``.
+        info_f: (9, N) written: the reward terms (:data:`REWARD_TERMS`), then ``coar_step``,
+            ``manipulability``, ``field_depth`` (the step's float ``info``, one row a key).
+        info_i: (2, N) int64 written: ``info["phase"]``, ``info["target_index"]``.
+        info_b: (2, N) bool written: ``info["is_success"]``, ``info["completed"]``.
         clear: (N, n_slots) written: ``info["clearances"]``, cm.
     """
     _step_chunk(
         0, run.shape[0], run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n,
         wall_t, boxes, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
         neumaier, lengths, angles, points, live, template, ints, floats, angles_log, coar_log,
-        w_log, obs, reward, terminated, truncated, terms, measures, clear,
+        w_log, obs, reward, terminated, truncated, info_f, info_i, info_b, clear,
     )  # fmt: skip
 
 
@@ -497,7 +503,7 @@ def step_lanes_parallel(
     chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields,
     targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
     points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, terms, measures, clear,
+    terminated, truncated, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`step_lanes` in ``chunks`` contiguous blocks of lanes, one ``prange`` lane each.
 
@@ -510,5 +516,6 @@ def step_lanes_parallel(
             c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots, wall_a,
             wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate, base, params,
             max_speed, weights, neumaier, lengths, angles, points, live, template, ints, floats,
-            angles_log, coar_log, w_log, obs, reward, terminated, truncated, terms, measures, clear,
+            angles_log, coar_log, w_log, obs, reward, terminated, truncated, info_f, info_i, info_b,
+            clear,
         )  # fmt: skip
