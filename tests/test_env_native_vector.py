@@ -252,3 +252,24 @@ def test_field_depth_is_repel_kernels_return() -> None:
         )  # fmt: skip
         got = _field_depth(distance, wall, thickness, d_abort, k)
         assert np.float64(got).tobytes() == np.float64(want).tobytes(), (trial, got, want)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_non_finite_action_steps_nothing(threads: int) -> None:
+    # The kernel checks the actions first: a rejected step leaves every lane as it was, and
+    # the next step equals the reference's (which never saw the rejected actions).
+    native = ArmBoxVectorEnv(3, scene="figure7", threads=threads)
+    ref = reference(3, scene="figure7")
+    native.reset(seed=5)
+    ref.reset(seed=5)
+    good = np.full((3, 5), 0.01)
+    assert_same(native.step(good), ref.step(good), "step 1")
+    assert not native._autoreset.any()
+    state = {k: v.copy() for k, v in vars(native._lanes).items()}
+    bad = good.copy()
+    bad[2, 4] = np.inf
+    with pytest.raises(ValueError, match="sub-env 2"):
+        native.step(bad)
+    for key, value in vars(native._lanes).items():
+        np.testing.assert_array_equal(value, state[key], err_msg=key)
+    assert_same(native.step(-good), ref.step(-good), "step 2")

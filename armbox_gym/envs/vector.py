@@ -308,13 +308,14 @@ class ArmBoxVectorEnv(VectorEnv):
             raise ValueError(f"actions must have shape {shape}, got {a.shape}")
         resets = self._autoreset.copy()
         run = ~resets
-        # one sum in the common case: a sum of finite entries is finite (or overflows)
-        if not math.isfinite(float(a.sum())):
+        # the kernel checks the actions of the sub-envs to step first (and then steps none
+        # if one is not finite), but autoresets come first: check before resetting
+        some_reset = self._autoreset_any
+        if some_reset and not math.isfinite(float(a.sum())):
             bad = np.flatnonzero(run & ~np.isfinite(a).all(axis=1))
             if bad.size:
                 raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
         reset_infos: dict[str, Any] = {}
-        some_reset = self._autoreset_any
         if some_reset:
             for i in np.flatnonzero(resets).tolist():
                 reset_infos = self._add_info(reset_infos, self._reset_lane(i, None, None), i)
@@ -326,30 +327,34 @@ class ArmBoxVectorEnv(VectorEnv):
             before = nb.get_num_threads()
             nb.set_num_threads(self.threads)
             try:
-                step_lanes_parallel(
+                ended = step_lanes_parallel(
                     self.threads, run, a, self.max_episode_steps, self.n_slots, cs.wall_a,
                     cs.wall_b, cs.wall_n, cs.wall_t, self._boxes, cs.fields, cs.targets,
                     cs.first_subgoal, cs.gate, cs.base, cs.params, self.max_joint_speed,
                     self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles, lanes.points,
                     lanes.live, lanes.template, lanes.ints, lanes.floats, lanes.angles_log,
                     lanes.coar_log, lanes.w_log, self._obs, self._reward, self._terminated,
-                    self._truncated, self._info_f, self._info_i, self._info_b, self._clear,
+                    self._truncated, self._autoreset, self._info_f, self._info_i, self._info_b,
+                    self._clear,
                 )  # fmt: skip
             finally:
                 nb.set_num_threads(before)
         else:
-            step_lanes(
+            ended = step_lanes(
                 run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
                 cs.wall_t, self._boxes, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base,
                 cs.params, self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths,
                 lanes.angles, lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
                 lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,
-                self._terminated, self._truncated, self._info_f, self._info_i, self._info_b,
-                self._clear,
+                self._terminated, self._truncated, self._autoreset, self._info_f, self._info_i,
+                self._info_b, self._clear,
             )  # fmt: skip
+        if ended < 0:
+            bad = -1 - ended
+            raise ValueError(f"actions must be finite, got {a[bad]} for sub-env {bad}")
         infos = self._step_infos(run, resets, some_reset, reset_infos)
-        self._autoreset = self._terminated | self._truncated
-        self._autoreset_any = bool(self._autoreset.any())
+        # the kernel wrote self._autoreset of the stepped sub-envs (the reset ones are False)
+        self._autoreset_any = ended > 0
         return (
             self._obs.copy(),
             self._reward.copy(),

@@ -246,9 +246,9 @@ def _step_chunk(
     lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes,
     fields, targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths,
     angles, points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, info_f, info_i, info_b, clear,
+    terminated, truncated, ended, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch."""
+    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch; how many ended."""
     m = lengths.shape[1]
     d_abort = params[0]
     ee_speed = params[1]
@@ -295,6 +295,7 @@ def _step_chunk(
     theta_dot = td_full[:size]
     chord_d = chord_d_full[:k_q]
     chord_w = chord_w_full[:k_q]
+    count = 0
     for lane in range(lo, hi):
         if not run[lane]:
             continue
@@ -428,6 +429,9 @@ def _step_chunk(
         reward[lane] = _py_sum(t, 6, neumaier)
         terminated[lane] = outcome >= 0
         truncated[lane] = steps >= max_episode_steps
+        ended[lane] = outcome >= 0 or steps >= max_episode_steps
+        if ended[lane]:
+            count += 1
         info_f[6, lane] = coar
         info_f[7, lane] = w
         info_f[8, lane] = depth
@@ -439,6 +443,18 @@ def _step_chunk(
             n_slots, lv, n, ang, pts, targets, li[_TIDX], li[_PHASE], qd, qn, qw, thickness,
             lf[_INV], template[lane], obs[lane], clear[lane],
         )  # fmt: skip
+    return count
+
+
+@nb.njit(cache=True, fastmath=False)
+def _first_nonfinite(run, action):  # pragma: no cover - compiled
+    """The first lane to run whose action has a non-finite entry, or -1."""
+    for lane in range(run.shape[0]):
+        if run[lane]:
+            for j in range(action.shape[1]):
+                if not math.isfinite(action[lane, j]):
+                    return lane
+    return -1
 
 
 @nb.njit(cache=True, fastmath=False)
@@ -446,13 +462,13 @@ def step_lanes(
     run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
     first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
     live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
-    truncated, info_f, info_i, info_b, clear,
+    truncated, ended, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """One env step of every lane with ``run[i]``, in place (the others are left untouched).
 
     Args:
         run: (N,) bool, the lanes to step.
-        action: (N, n_slots) float64 actions (finite; checked by the caller).
+        action: (N, n_slots) float64 actions.
         max_episode_steps: the TimeLimit, steps.
         n_slots: link slots of the action and observation layout.
         wall_a: (W, 2) first ends of the walls, cm (``CompiledScene.wall_a``).
@@ -484,17 +500,26 @@ def step_lanes(
         reward: (N,) float64, written.
         terminated: (N,) bool, written.
         truncated: (N,) bool, written: the TimeLimit's verdict.
+        ended: (N,) bool, written: terminated or truncated (the lanes to reset next).
         info_f: (9, N) written: the reward terms (:data:`REWARD_TERMS`), then ``coar_step``,
             ``manipulability``, ``field_depth`` (the step's float ``info``, one row a key).
         info_i: (2, N) int64 written: ``info["phase"]``, ``info["target_index"]``.
         info_b: (2, N) bool written: ``info["is_success"]``, ``info["completed"]``.
         clear: (N, n_slots) written: ``info["clearances"]``, cm.
+
+    Returns:
+        How many lanes ended (terminated or truncated; ``ended`` written: which), or, when a
+        lane to run has a non-finite action, ``-1 - lane`` for the first such lane, with
+        nothing written (the env raises).
     """
-    _step_chunk(
+    bad = _first_nonfinite(run, action)
+    if bad >= 0:
+        return -1 - bad
+    return _step_chunk(
         0, run.shape[0], run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n,
         wall_t, boxes, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
         neumaier, lengths, angles, points, live, template, ints, floats, angles_log, coar_log,
-        w_log, obs, reward, terminated, truncated, info_f, info_i, info_b, clear,
+        w_log, obs, reward, terminated, truncated, ended, info_f, info_i, info_b, clear,
     )  # fmt: skip
 
 
@@ -503,19 +528,24 @@ def step_lanes_parallel(
     chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields,
     targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
     points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, info_f, info_i, info_b, clear,
+    terminated, truncated, ended, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`step_lanes` in ``chunks`` contiguous blocks of lanes, one ``prange`` lane each.
 
     Lanes share nothing, so the results are those of :func:`step_lanes` whatever the number
     of threads.
     """
+    bad = _first_nonfinite(run, action)
+    if bad >= 0:
+        return -1 - bad
     n = run.shape[0]
+    count = 0
     for c in nb.prange(chunks):
-        _step_chunk(
+        count += _step_chunk(
             c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots, wall_a,
             wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate, base, params,
             max_speed, weights, neumaier, lengths, angles, points, live, template, ints, floats,
-            angles_log, coar_log, w_log, obs, reward, terminated, truncated, info_f, info_i, info_b,
-            clear,
+            angles_log, coar_log, w_log, obs, reward, terminated, truncated, ended, info_f, info_i,
+            info_b, clear,
         )  # fmt: skip
+    return count
