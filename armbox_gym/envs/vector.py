@@ -315,10 +315,10 @@ class ArmBoxVectorEnv(VectorEnv):
             bad = np.flatnonzero(run & ~np.isfinite(a).all(axis=1))
             if bad.size:
                 raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
-        reset_infos: dict[str, Any] = {}
+        reset_infos: list[tuple[int, dict[str, Any]]] = []
         if some_reset:
             for i in np.flatnonzero(resets).tolist():
-                reset_infos = self._add_info(reset_infos, self._reset_lane(i, None, None), i)
+                reset_infos.append((i, self._reset_lane(i, None, None)))
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
         # so its logs (max_episode_steps long) never overflow.
         lanes = self._lanes
@@ -364,12 +364,17 @@ class ArmBoxVectorEnv(VectorEnv):
         )
 
     def _step_infos(
-        self, run: np.ndarray, resets: np.ndarray, some_reset: bool, reset_infos: dict[str, Any]
+        self,
+        run: np.ndarray,
+        resets: np.ndarray,
+        some_reset: bool,
+        reset_infos: list[tuple[int, dict[str, Any]]],
     ) -> dict[str, Any]:
         """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'.
 
         Stepped sub-envs report the step's keys; the reset ones (``resets``, any of them when
-        ``some_reset``) only their reset ``info`` (``reset_infos``); an entry a sub-env does
+        ``some_reset``) only their reset ``info`` (``reset_infos``: (sub-env, info) pairs, their
+        entries written as ``VectorEnv._add_info`` writes them, one by one); an entry a sub-env does
         not report is 0 (None, False) with mask False, and a key no sub-env reports is absent.
         Each value and mask is its own array (rows of a few fresh blocks, allocated once per
         step; the kernel wrote the stepped sub-envs' entries into the ``_info_*`` blocks).
@@ -407,8 +412,8 @@ class ArmBoxVectorEnv(VectorEnv):
         }
         for k, (key, mask_key) in enumerate(_RESET_MASK_KEYS, start=len(_STEP_KEYS)):
             value = values[key]
-            if some_reset:  # the reset sub-envs' entries, as their reset info has them
-                value[resets] = reset_infos[key][resets]
+            for i, info in reset_infos:  # the reset sub-envs' entries, as their reset info has
+                value[i] = info[key]
             infos[key] = value
             infos[mask_key] = masks[k]
         if any_ended:
