@@ -12,7 +12,7 @@ of Reacher-v5 (or of CartPole-v1 when MuJoCo is not installed), the reference be
 before and after the vector envs and averaged.
 
 Run: ``python -m experiments.bench_env`` (``--steps`` to change the budget, ``--vector-only``
-for the second table alone).
+for the second table alone, ``--vector-parts`` for where the native vector env's time goes).
 """
 
 from __future__ import annotations
@@ -112,6 +112,55 @@ def time_vector_env(venv: gym.vector.VectorEnv, cfg: BenchConfig) -> float:
     return calls * venv.num_envs / (time.perf_counter() - start)
 
 
+def vector_parts(cfg: BenchConfig, n: int = 64) -> dict[str, float]:
+    """Where the native vector env's time goes: microseconds per sub-env step of each part.
+
+    Steps ``armbox/ArmBox-v0`` of ``n`` sub-envs under random actions (autoresets included)
+    with its parts wrapped in timers: ``kernel`` (the numba call of
+    :func:`~armbox_gym.sim.compiled_step.step_lanes`), ``reset`` (the autoresets: the single
+    env's reset and the loading of its lane), ``info`` (the batched ``info``), ``sample`` (the
+    batch's ``action_space.sample()``, which :func:`time_vector_env` counts too) and ``other``
+    (the rest of ``step``), and ``total``.
+    """
+    import armbox_gym.envs.vector as vector_module
+
+    venv = gym.make_vec("armbox/ArmBox-v0", n, vectorization_mode="vector_entry_point",
+                        scene=cfg.vector_scene).unwrapped  # fmt: skip
+    venv.reset(seed=cfg.seed)
+    venv.action_space.seed(cfg.seed)
+    spent = {"kernel": 0.0, "reset": 0.0, "info": 0.0, "sample": 0.0}
+
+    def timed(f: Callable[..., object], key: str) -> Callable[..., object]:
+        def g(*args: object) -> object:
+            start = time.perf_counter()
+            try:
+                return f(*args)
+            finally:
+                spent[key] += time.perf_counter() - start
+
+        return g
+
+    calls = max(cfg.vector_steps // n, 20)
+    for _ in range(max(cfg.warmup // n, 5)):
+        venv.step(venv.action_space.sample())
+    kernel = vector_module.step_lanes
+    vector_module.step_lanes = timed(kernel, "kernel")  # type: ignore[assignment]
+    venv._reset_lane = timed(venv._reset_lane, "reset")
+    venv._step_infos = timed(venv._step_infos, "info")
+    sample = timed(venv.action_space.sample, "sample")
+    try:
+        start = time.perf_counter()
+        for _ in range(calls):
+            venv.step(sample())
+        total = time.perf_counter() - start
+    finally:
+        vector_module.step_lanes = kernel
+        venv.close()
+    spent["other"] = total - sum(spent.values())
+    spent["total"] = total
+    return {key: 1e6 * value / (calls * n) for key, value in spent.items()}
+
+
 def reference_env(cfg: BenchConfig) -> tuple[str, Callable[[], gym.Env]] | None:
     """The first of ``cfg.references`` that can be made, with its maker."""
     for env_id in cfg.references:
@@ -187,10 +236,19 @@ def main(argv: list[str] | None = None) -> None:
     parser.add_argument("--seed", type=int, default=BenchConfig.seed)
     parser.add_argument("--vector-steps", type=int, default=BenchConfig.vector_steps)
     parser.add_argument("--vector-only", action="store_true", help="the vector table alone")
+    parser.add_argument(
+        "--vector-parts", action="store_true", help="where the native vector env's time goes"
+    )
     args = parser.parse_args(argv)
     cfg = BenchConfig(steps=args.steps, seed=args.seed, vector_steps=args.vector_steps)
     print(f"armbox {armbox_gym.__version__}, gymnasium {gym.__version__}; config {asdict(cfg)}")
     print(f"load average {os.getloadavg()[0]:.2f} on {os.cpu_count()} cores")
+    if args.vector_parts:
+        parts = vector_parts(cfg)
+        print("native vector env, N = 64, us per sub-env step: " + ", ".join(
+            f"{key} {value:.2f}" for key, value in parts.items()
+        ))  # fmt: skip
+        return
     if not args.vector_only:
         print(format_rows(bench(cfg), cfg.others))
     print(format_vector_rows(*bench_vector(cfg)))

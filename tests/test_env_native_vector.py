@@ -273,3 +273,17 @@ def test_non_finite_action_steps_nothing(threads: int) -> None:
     for key, value in vars(native._lanes).items():
         np.testing.assert_array_equal(value, state[key], err_msg=key)
     assert_same(native.step(-good), ref.step(-good), "step 2")
+
+
+def test_bench_vector_parts_runs() -> None:
+    from experiments import bench_env
+
+    cfg = bench_env.BenchConfig(warmup=5, vector_scene="figure7", vector_steps=40)
+    parts = bench_env.vector_parts(cfg, n=2)
+    assert set(parts) == {"kernel", "reset", "info", "sample", "other", "total"}
+    assert parts["kernel"] > 0
+    assert parts["total"] >= parts["kernel"]
+    import armbox_gym.envs.vector as vector_module
+    from armbox_gym.sim.compiled_step import step_lanes
+
+    assert vector_module.step_lanes is step_lanes  # the timer is gone
