@@ -224,10 +224,10 @@ def test_bench_vector_table_runs() -> None:
 
 
 def test_field_depth_is_repel_kernels_return() -> None:
-    # step_lanes forms the field depth alone (_field_depth); it must be repel_kernel's return
+    # step_lanes forms the field depth alone (field_depth_kernel); it must be repel_kernel's return
     # to the last bit, inside and outside the fields, at d_ABORT and at the field's edge.
     from armbox_gym.core.kernels import repel_kernel
-    from armbox_gym.sim.compiled_step import _field_depth
+    from armbox_gym.sim.compiled_step import field_depth_kernel
 
     rng = np.random.default_rng(3)
     thickness = np.array([2.0, 3.5, 0.7, 5.0, 1.0])
@@ -250,7 +250,7 @@ def test_field_depth_is_repel_kernels_return() -> None:
             distance, wall, thickness, strength, exponent, w_t, w_n, normal, tangent, d_abort,
             ee_speed, np.empty((k, 2)), np.empty(k, dtype=np.bool_),
         )  # fmt: skip
-        got = _field_depth(distance, wall, thickness, d_abort, k)
+        got = field_depth_kernel(distance, wall, thickness, d_abort, k)
         assert np.float64(got).tobytes() == np.float64(want).tobytes(), (trial, got, want)
 
 

@@ -44,6 +44,7 @@ __all__ = [
     "NEUMAIER_SUM",
     "REWARD_TERMS",
     "LaneState",
+    "field_depth_kernel",
     "step_lanes",
     "step_lanes_parallel",
 ]
@@ -188,7 +189,7 @@ def _beyond(gate, x, y):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
-def _field_depth(distance, wall, thickness, d_abort, count):  # pragma: no cover - compiled
+def field_depth_kernel(distance, wall, thickness, d_abort, count):  # pragma: no cover - compiled
     """:func:`~armbox_gym.core.kernels.repel_kernel`'s return of the first ``count`` points.
 
     The field depth alone, by the same operations in the same order (the env reads neither
@@ -347,7 +348,7 @@ def _step_chunk(
             pts[first:], wall_a, wall_b, wall_n, wall_t, boxes, wall_radius, max_distance, slack,
             qd, qn, qt, qw,
         )  # fmt: skip
-        depth = _field_depth(qd, qw, thickness, d_abort, n_obs)
+        depth = field_depth_kernel(qd, qw, thickness, d_abort, n_obs)
         # step_sweep_kernel's answers (least: the nearest link's distance where below reach,
         # else reach; the contact test and the penetration need no more)
         crashed_chord, crossing, _, sweeping, least = step_contact_kernel(
