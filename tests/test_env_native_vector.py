@@ -221,3 +221,69 @@ def test_bench_vector_table_runs() -> None:
     table = bench_env.format_vector_rows(ref_id, ref_sps, rows)
     assert "native (figure7)" in table
     assert "SyncVectorEnv (figure7)" in table
+
+
+def test_field_depth_is_repel_kernels_return() -> None:
+    # step_lanes forms the field depth alone (field_depth_kernel); it must be repel_kernel's return
+    # to the last bit, inside and outside the fields, at d_ABORT and at the field's edge.
+    from armbox_gym.core.kernels import repel_kernel
+    from armbox_gym.sim.compiled_step import field_depth_kernel
+
+    rng = np.random.default_rng(3)
+    thickness = np.array([2.0, 3.5, 0.7, 5.0, 1.0])
+    strength = np.array([1.0, 0.5, 2.0, 1.5, 0.0])
+    exponent = np.array([2.0, 1.0, 3.0, 0.5, 2.0])
+    w_t = np.array([0.3, 0.0, 1.0, 0.2, 0.0])
+    w_n = np.array([1.0, 1.0, 0.0, 0.9, 0.0])
+    d_abort, ee_speed = 1.0, 2.0
+    for trial in range(300):
+        k = int(rng.integers(0, 9))
+        wall = rng.integers(-1, 4, size=k)
+        distance = rng.uniform(-1.0, 8.0, size=k)
+        if trial % 3 == 0 and k:
+            distance[0] = d_abort
+            if wall[0] >= 0:
+                distance[-1] = d_abort + thickness[wall[-1]] if wall[-1] >= 0 else np.inf
+        normal = rng.normal(size=(k, 2))
+        tangent = rng.normal(size=(k, 2))
+        want = repel_kernel(
+            distance, wall, thickness, strength, exponent, w_t, w_n, normal, tangent, d_abort,
+            ee_speed, np.empty((k, 2)), np.empty(k, dtype=np.bool_),
+        )  # fmt: skip
+        got = field_depth_kernel(distance, wall, thickness, d_abort, k)
+        assert np.float64(got).tobytes() == np.float64(want).tobytes(), (trial, got, want)
+
+
+@pytest.mark.parametrize("threads", [1, 2])
+def test_non_finite_action_steps_nothing(threads: int) -> None:
+    # The kernel checks the actions first: a rejected step leaves every lane as it was, and
+    # the next step equals the reference's (which never saw the rejected actions).
+    native = ArmBoxVectorEnv(3, scene="figure7", threads=threads)
+    ref = reference(3, scene="figure7")
+    native.reset(seed=5)
+    ref.reset(seed=5)
+    good = np.full((3, 5), 0.01)
+    assert_same(native.step(good), ref.step(good), "step 1")
+    assert not native._autoreset.any()
+    state = {k: v.copy() for k, v in vars(native._lanes).items()}
+    bad = good.copy()
+    bad[2, 4] = np.inf
+    with pytest.raises(ValueError, match="sub-env 2"):
+        native.step(bad)
+    for key, value in vars(native._lanes).items():
+        np.testing.assert_array_equal(value, state[key], err_msg=key)
+    assert_same(native.step(-good), ref.step(-good), "step 2")
+
+
+def test_bench_vector_parts_runs() -> None:
+    from experiments import bench_env
+
+    cfg = bench_env.BenchConfig(warmup=5, vector_scene="figure7", vector_steps=40)
+    parts = bench_env.vector_parts(cfg, n=2)
+    assert set(parts) == {"kernel", "reset", "info", "sample", "other", "total"}
+    assert parts["kernel"] > 0
+    assert parts["total"] >= parts["kernel"]
+    import armbox_gym.envs.vector as vector_module
+    from armbox_gym.sim.compiled_step import step_lanes
+
+    assert vector_module.step_lanes is step_lanes  # the timer is gone

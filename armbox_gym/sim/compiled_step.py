@@ -7,9 +7,13 @@ setting), then the env's rewards and observation
 (:meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`). It reproduces them step for step and bit for
 bit through the kernels the compiled evaluator (:mod:`armbox_gym.sim.compiled`) calls: the
 forward kinematics, the closed-form nearest wall (pymunk's clearance to the last bit, up to
-exact ties between walls), eqs. (23)-(24) for the field depth, the sweep tests, COAR and w
-(eq. 22, eq. 28), Python's ``math.hypot`` for target distances; sums of reward terms are
-formed in the order CPython's ``sum`` forms them (Neumaier's compensated sum from Python 3.12).
+exact ties between walls; its bounding-box culled twin
+:func:`~armbox_gym.core.wall_kernels.nearest_wall_culled_kernel`), eqs. (23)-(24) for the field
+depth, the sweep tests (:func:`~armbox_gym.core.sweep.step_contact_kernel`, the culled twin of
+``step_sweep_kernel`` that answers exactly what the env reads: chord crash, crossing, swept wall
+end, the nearest link's distance below the contact threshold), COAR and w (eq. 22, eq. 28),
+Python's ``math.hypot`` for target distances; sums of reward terms are formed in the order
+CPython's ``sum`` forms them (Neumaier's compensated sum from Python 3.12).
 
 A lane's state lives in arrays owned by the caller (:class:`LaneState`): the Python side resets a
 lane (through the single env's own reset, so starts and their random draws are the single
@@ -29,10 +33,10 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel, repel_kernel
-from armbox_gym.core.sweep import step_sweep_kernel
+from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel
+from armbox_gym.core.sweep import step_contact_kernel
 from armbox_gym.core.types import FloatArray
-from armbox_gym.core.wall_kernels import nearest_wall_kernel
+from armbox_gym.core.wall_kernels import cull_slack, nearest_wall_culled_kernel
 
 __all__ = [
     "LANE_FLOATS",
@@ -40,6 +44,7 @@ __all__ = [
     "NEUMAIER_SUM",
     "REWARD_TERMS",
     "LaneState",
+    "field_depth_kernel",
     "step_lanes",
     "step_lanes_parallel",
 ]
@@ -184,6 +189,29 @@ def _beyond(gate, x, y):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
+def field_depth_kernel(distance, wall, thickness, d_abort, count):  # pragma: no cover - compiled
+    """:func:`~armbox_gym.core.kernels.repel_kernel`'s return of the first ``count`` points.
+
+    The field depth alone, by the same operations in the same order (the env reads neither
+    the repelling velocities nor the active flags, so the power of eq. 24 is not formed).
+    """
+    depth = 0.0
+    for p in range(count):
+        j = wall[p]
+        term = 0.0
+        if j >= 0:
+            t = thickness[j]
+            d = distance[p]
+            if not d > d_abort + t:
+                ratio = (d - d_abort) / t
+                if ratio < 0.0:
+                    ratio = 0.0
+                term = 1.0 - ratio
+        depth += term
+    return depth
+
+
+@nb.njit(cache=True, fastmath=False)
 def _observe(
     n_slots, live, n, angles, pts, targets, tidx, phase, qd, qn, qw, thickness, inv, template,
     obs, clear,
@@ -216,12 +244,12 @@ def _observe(
 
 @nb.njit(cache=True, fastmath=False)
 def _step_chunk(
-    lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields,
-    targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
-    points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, terms, measures, clear,
+    lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes,
+    fields, targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths,
+    angles, points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
+    terminated, truncated, ended, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch."""
+    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch; how many ended."""
     m = lengths.shape[1]
     d_abort = params[0]
     ee_speed = params[1]
@@ -232,47 +260,80 @@ def _step_chunk(
     crossing_crashes = params[8] > 0.0
     n_targets = targets.shape[0]
     thickness = fields[0]
-    # Scratch of the largest arm, viewed per lane at its size.
-    old = np.empty((m + 1, 2))
-    qd = np.empty(m + 1)
-    qn = np.empty((m + 1, 2))
-    qt = np.empty((m + 1, 2))
-    qw = np.empty(m + 1, dtype=np.int64)
-    lam = np.empty((m, 2))
-    active = np.empty(m, dtype=np.bool_)
-    spts = np.empty((m + 1, 2))
+    # the box culls' margin (as the compiled evaluator's): every coordinate is within
+    # |base| + the arm's length, or a wall's largest coordinate
+    wall_scale = 0.0
+    for w in range(wall_a.shape[0]):
+        for c in range(2):
+            wall_scale = max(wall_scale, abs(wall_a[w, c]), abs(wall_b[w, c]))
+    base_scale = abs(base[0]) + abs(base[1])
+    # Scratch of the largest arm, and its views at the size of the lane's arm (rebuilt only
+    # when a lane's DOF differs from the previous lane's).
+    old_full = np.empty((m + 1, 2))
+    qd_full = np.empty(m + 1)
+    qn_full = np.empty((m + 1, 2))
+    qt_full = np.empty((m + 1, 2))
+    qw_full = np.empty(m + 1, dtype=np.int64)
+    spts_full = np.empty((m + 1, 2))
     jp_flat = np.empty(2 * m)
-    jinv = np.empty((m, 2))
-    td = np.empty(m)
-    chord_d = np.empty(m + 1)
-    chord_w = np.empty(m + 1, dtype=np.int64)
-    link_d = np.empty(m)
-    link_w = np.empty(m, dtype=np.int64)
-    link_c = np.empty(m, dtype=np.int64)
-    link_s = np.empty(m, dtype=np.int64)
+    jinv_full = np.empty((m, 2))
+    td_full = np.empty(m)
+    chord_d_full = np.empty(m + 1)
+    chord_w_full = np.empty(m + 1, dtype=np.int64)
     t = np.empty(6)
+    size = m
+    first = min(2, size)
+    k_q = size + 1 - first
+    n_obs = k_q - 1
+    old = old_full[: size + 1]
+    qd = qd_full[:k_q]
+    qn = qn_full[:k_q]
+    qt = qt_full[:k_q]
+    qw = qw_full[:k_q]
+    spts = spts_full[: size + 1]
+    jp = jp_flat[: 2 * size].reshape((2, size))
+    jinv = jinv_full[:size]
+    theta_dot = td_full[:size]
+    chord_d = chord_d_full[:k_q]
+    chord_w = chord_w_full[:k_q]
+    count = 0
     for lane in range(lo, hi):
         if not run[lane]:
             continue
+        n = ints[lane, _DOF]
+        if n != size:
+            size = n
+            first = min(2, size)
+            k_q = size + 1 - first
+            n_obs = k_q - 1
+            old = old_full[: size + 1]
+            qd = qd_full[:k_q]
+            qn = qn_full[:k_q]
+            qt = qt_full[:k_q]
+            qw = qw_full[:k_q]
+            spts = spts_full[: size + 1]
+            jp = jp_flat[: 2 * size].reshape((2, size))
+            jinv = jinv_full[:size]
+            theta_dot = td_full[:size]
+            chord_d = chord_d_full[:k_q]
+            chord_w = chord_w_full[:k_q]
         li = ints[lane]
         lf = floats[lane]
-        n = li[_DOF]
-        first = min(2, n)
-        k_q = n + 1 - first
-        n_obs = k_q - 1
         lens = lengths[lane, :n]
         ang = angles[lane, :n]
         pts = points[lane, : n + 1]
         lv = live[lane]
-        theta_dot = td[:n]
+        scale = base_scale
+        for i in range(n):
+            scale += abs(lens[i])
+        slack = cull_slack(2.0 * max(scale, wall_scale))
         for i in range(n):  # ArmBoxEnv.joint_velocity
             a = action[lane, lv[i]]
             theta_dot[i] = min(max(a, -1.0), 1.0) * max_speed
-        jp = jp_flat[: 2 * n].reshape((2, n))
         # The clip bounds every joint speed by max_speed, so TestTrajectory.step's singular
         # test (fastest > max_joint_speed) never fires here; the caller rejects non-finite
         # actions, as the env does.
-        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts[: n + 1], jp, jinv[:n])
+        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts, jp, jinv)
         steps = li[_STEPS]
         tidx = li[_TIDX]
         before = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
@@ -283,20 +344,18 @@ def _step_chunk(
             ang[i] = ang[i] + theta_dot[i]
         # TestTrajectory._update_pose
         fk_kernel(lens, ang, base[0], base[1], pts)
-        nearest_wall_kernel(
-            pts[first:], wall_a, wall_b, wall_n, wall_t, wall_radius, max_distance,
-            qd[:k_q], qn[:k_q], qt[:k_q], qw[:k_q],
+        nearest_wall_culled_kernel(
+            pts[first:], wall_a, wall_b, wall_n, wall_t, boxes, wall_radius, max_distance, slack,
+            qd, qn, qt, qw,
         )  # fmt: skip
-        depth = repel_kernel(
-            qd[:n_obs], qw[:n_obs], fields[0], fields[1], fields[2], fields[3], fields[4],
-            qn[:n_obs], qt[:n_obs], d_abort, ee_speed, lam[:n_obs], active[:n_obs],
-        )  # fmt: skip
-        crashed_chord, crossing, sweeping, nearest_link = step_sweep_kernel(
-            old[: n + 1], pts, first, wall_a, wall_b, wall_radius, d_abort,
-            chord_d[:k_q], chord_w[:k_q], link_d[:n], link_w[:n], link_c[:n], link_s[:n],
+        depth = field_depth_kernel(qd, qw, thickness, d_abort, n_obs)
+        # step_sweep_kernel's answers (least: the nearest link's distance where below reach,
+        # else reach; the contact test and the penetration need no more)
+        crashed_chord, crossing, _, sweeping, least = step_contact_kernel(
+            old, pts, first, wall_a, wall_b, boxes, wall_radius, d_abort, reach, slack, chord_d,
+            chord_w,
         )  # fmt: skip
         # TestTrajectory._record_contact
-        least = link_d[nearest_link] if nearest_link >= 0 else math.inf
         contact = least < reach or sweeping >= 0 or crossing >= 0
         if contact:
             pen = max(reach - least, 0.0)
@@ -305,18 +364,21 @@ def _step_chunk(
             li[_CONTACT] += 1
             if pen > lf[_MAXPEN]:
                 lf[_MAXPEN] = pen
-        angles_log[lane, steps + 1, :n] = ang
+        for i in range(n):
+            angles_log[lane, steps + 1, i] = ang[i]
         coar_log[lane, steps] = coar
         w_log[lane, steps] = w
         steps += 1
         li[_STEPS] = steps
         if li[_T0] < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
             li[_T0] = steps
-        progress = before - _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        # (each target distance computed once: a hypot of the same differences gives the same)
+        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        progress = before - dist
         # TestTrajectory._skip_reached
         phase = li[_PHASE]
         reached = 0
-        while phase != 2 and _target_distance(targets, tidx, pts[n, 0], pts[n, 1]) <= (goal_radius):
+        while phase != 2 and dist <= goal_radius:
             reached += 1
             if tidx == first_subgoal and li[_T1] < 0:
                 li[_T1] = steps
@@ -325,6 +387,7 @@ def _step_chunk(
             if tidx >= n_targets:
                 li[_T2] = steps
                 phase = 2
+            dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         li[_TIDX] = tidx
         li[_PHASE] = phase
         # the crash tests: at the new pose, along the chords, a crossing link
@@ -363,37 +426,58 @@ def _step_chunk(
         if crashed:
             t[5] = -weights[5] - _py_max(0.0, lf[_GAIN] - steps * lf[_STILL])
         for k in range(6):
-            terms[lane, k] = t[k]
+            info_f[k, lane] = t[k]
         reward[lane] = _py_sum(t, 6, neumaier)
         terminated[lane] = outcome >= 0
         truncated[lane] = steps >= max_episode_steps
-        measures[lane, 0] = coar
-        measures[lane, 1] = w
-        measures[lane, 2] = depth
+        ended[lane] = outcome >= 0 or steps >= max_episode_steps
+        if ended[lane]:
+            count += 1
+        info_f[6, lane] = coar
+        info_f[7, lane] = w
+        info_f[8, lane] = depth
+        info_i[0, lane] = li[_PHASE]
+        info_i[1, lane] = li[_TIDX]
+        info_b[0, lane] = outcome == 0
+        info_b[1, lane] = completed
         _observe(
             n_slots, lv, n, ang, pts, targets, li[_TIDX], li[_PHASE], qd, qn, qw, thickness,
             lf[_INV], template[lane], obs[lane], clear[lane],
         )  # fmt: skip
+    return count
+
+
+@nb.njit(cache=True, fastmath=False)
+def _first_nonfinite(run, action):  # pragma: no cover - compiled
+    """The first lane to run whose action has a non-finite entry, or -1."""
+    for lane in range(run.shape[0]):
+        if run[lane]:
+            for j in range(action.shape[1]):
+                if not math.isfinite(action[lane, j]):
+                    return lane
+    return -1
 
 
 @nb.njit(cache=True, fastmath=False)
 def step_lanes(
-    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields, targets,
+    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
     first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
     live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
-    truncated, terms, measures, clear,
+    truncated, ended, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """One env step of every lane with ``run[i]``, in place (the others are left untouched).
 
     Args:
         run: (N,) bool, the lanes to step.
-        action: (N, n_slots) float64 actions (finite; checked by the caller).
+        action: (N, n_slots) float64 actions.
         max_episode_steps: the TimeLimit, steps.
         n_slots: link slots of the action and observation layout.
         wall_a: (W, 2) first ends of the walls, cm (``CompiledScene.wall_a``).
         wall_b: (W, 2) second ends, cm.
         wall_n: (W, 2) the walls' Chipmunk normals.
         wall_t: (W, 2) the walls' unit tangents.
+        boxes: (W, 4) the walls' bounding boxes
+            (:func:`~armbox_gym.core.wall_kernels.wall_boxes`), for the culled kernels.
         fields: (5, W+1) the field tables.
         targets: (T, 2) poles and subgoals, cm.
         first_subgoal: index of the first subgoal in ``targets``.
@@ -417,36 +501,52 @@ def step_lanes(
         reward: (N,) float64, written.
         terminated: (N,) bool, written.
         truncated: (N,) bool, written: the TimeLimit's verdict.
-        terms: (N, 6) written: the reward terms (:data:`REWARD_TERMS`).
-        measures: (N, 3) written: ``coar_step``, ``manipulability``, ``field_depth``.
+        ended: (N,) bool, written: terminated or truncated (the lanes to reset next).
+        info_f: (9, N) written: the reward terms (:data:`REWARD_TERMS`), then ``coar_step``,
+            ``manipulability``, ``field_depth`` (the step's float ``info``, one row a key).
+        info_i: (2, N) int64 written: ``info["phase"]``, ``info["target_index"]``.
+        info_b: (2, N) bool written: ``info["is_success"]``, ``info["completed"]``.
         clear: (N, n_slots) written: ``info["clearances"]``, cm.
+
+    Returns:
+        How many lanes ended (terminated or truncated; ``ended`` written: which), or, when a
+        lane to run has a non-finite action, ``-1 - lane`` for the first such lane, with
+        nothing written (the env raises).
     """
-    _step_chunk(
+    bad = _first_nonfinite(run, action)
+    if bad >= 0:
+        return -1 - bad
+    return _step_chunk(
         0, run.shape[0], run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n,
-        wall_t, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
+        wall_t, boxes, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
         neumaier, lengths, angles, points, live, template, ints, floats, angles_log, coar_log,
-        w_log, obs, reward, terminated, truncated, terms, measures, clear,
+        w_log, obs, reward, terminated, truncated, ended, info_f, info_i, info_b, clear,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, fastmath=False, parallel=True)
 def step_lanes_parallel(
-    chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, fields,
+    chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields,
     targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
     points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, terms, measures, clear,
+    terminated, truncated, ended, info_f, info_i, info_b, clear,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`step_lanes` in ``chunks`` contiguous blocks of lanes, one ``prange`` lane each.
 
     Lanes share nothing, so the results are those of :func:`step_lanes` whatever the number
     of threads.
     """
+    bad = _first_nonfinite(run, action)
+    if bad >= 0:
+        return -1 - bad
     n = run.shape[0]
+    count = 0
     for c in nb.prange(chunks):
-        _step_chunk(
-            c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots,
-            wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate, base, params,
-            max_speed, weights, neumaier, lengths, angles, points, live, template, ints,
-            floats, angles_log, coar_log, w_log, obs, reward, terminated, truncated, terms,
-            measures, clear,
+        count += _step_chunk(
+            c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots, wall_a,
+            wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate, base, params,
+            max_speed, weights, neumaier, lengths, angles, points, live, template, ints, floats,
+            angles_log, coar_log, w_log, obs, reward, terminated, truncated, ended, info_f, info_i,
+            info_b, clear,
         )  # fmt: skip
+    return count
