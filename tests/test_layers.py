@@ -20,6 +20,7 @@ PACKAGES = ("armbox_gym", "agents", "experiments")
 
 def test_import_contracts_are_kept(capsys: pytest.CaptureFixture[str]) -> None:
     from importlinter import cli as importlinter_cli  # the dev extra: the contract must run
+
     cwd = os.getcwd()
     os.chdir(ROOT)  # the root packages must be importable from here
     try:
