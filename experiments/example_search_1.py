@@ -81,7 +81,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "## Why our counts differ\n\nOur example1 is built from the paper's primitives, but "
         "its exact geometry, field settings and speeds are not given in the paper; our "
         "enclosure lets far more designs through (the paper's 31 successes among 3,326 against "
-        "our counts above). The search rules are the paper's: see `agents/heuristic_search.py`."
+        "our counts above). The search rules are the paper's: see `agents/search/algorithm.py`."
     )
     out.write_report("Example 1: heuristic design search in example1", sections)
     print(sr.counts_table({"example1": (summary, spec.paper)}), end="")
