@@ -49,7 +49,6 @@ import numpy as np
 from armbox_gym.core.kernels import (
     coar_of_jacobian_kernel,
     fk_kernel,
-    hypot_kernel,
     pairwise_sum_kernel,
     repel_kernel,
     step_into_kernel,
@@ -63,6 +62,12 @@ from armbox_gym.core.wall_kernels import (
     wall_normals,
 )
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.task_kernels import (
+    beyond_gate,
+    contact_penetration,
+    skip_reached,
+    target_distance,
+)
 from armbox_gym.sim.world import clearance_range, scene_field_tables, wall_ends
 
 __all__ = [
@@ -241,44 +246,6 @@ def _update_pose(
 
 
 @nb.njit(cache=True, fastmath=False)
-def _beyond(gate, x, y):  # pragma: no cover - compiled
-    """:meth:`Scene.beyond_gate` of (x, y) from the gate frame."""
-    return (x - gate[1]) * gate[3] + (y - gate[2]) * gate[4] > 0.0
-
-
-@nb.njit(cache=True, fastmath=False)
-def _target_distance(targets, index, x, y):  # pragma: no cover - compiled
-    k = min(index, targets.shape[0] - 1)
-    return hypot_kernel(targets[k, 0] - x, targets[k, 1] - y)
-
-
-@nb.njit(cache=True, fastmath=False)
-def _skip_reached(
-    targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, x, y
-):  # pragma: no cover - compiled
-    """TestTrajectory._skip_reached: advance past every target within the goal radius.
-
-    Returns (tidx, phase, t1, t2, reached, dist): the new target index and phase, t1 and t2
-    (-1 until set), how many targets were reached, and the distance to the current target.
-    Each target distance is computed once (a hypot of the same differences gives the same).
-    """
-    n_targets = targets.shape[0]
-    dist = _target_distance(targets, tidx, x, y)
-    reached = 0
-    while phase != 2 and dist <= goal_radius:
-        reached += 1
-        if tidx == first_subgoal and t1 < 0:
-            t1 = steps
-            phase = 1
-        tidx += 1
-        if tidx >= n_targets:
-            t2 = steps
-            phase = 2
-        dist = _target_distance(targets, tidx, x, y)
-    return tidx, phase, t1, t2, reached, dist
-
-
-@nb.njit(cache=True, fastmath=False)
 def _trajectory(
     lengths, angles, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate,
     base, params, out_i, out_f,
@@ -365,14 +332,15 @@ def _trajectory(
     msg = 0
     msg_a = 0
     msg_b = 0
-    best_dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+    best_dist = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
     best_step = 0
-    if gate[0] == 0.0 or _beyond(gate, pts[n, 0], pts[n, 1]):
+    if gate[0] == 0.0 or beyond_gate(gate, pts[n, 0], pts[n, 1]):
         t0 = 0
     # _skip_reached at the start pose
-    tidx, phase, t1, t2, reached, dist = _skip_reached(
-        targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, pts[n, 0], pts[n, 1]
-    )
+    tidx, phase, t1, t2, reached, dist = skip_reached(
+        targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, pts[n, 0], pts[n, 1],
+        target_distance(targets, tidx, pts[n, 0], pts[n, 1]),
+    )  # fmt: skip
     if reached:
         best_dist = dist
         best_step = steps
@@ -416,11 +384,8 @@ def _trajectory(
             old, pts, first, wall_a, wall_b, boxes, wall_radius, d_abort, reach, slack, chord_d,
             chord_w,
         )  # fmt: skip
-        contact = least < reach or sweeping >= 0 or crossing >= 0
+        contact, pen = contact_penetration(least, reach, sweeping, crossing)
         if contact:
-            pen = max(reach - least, 0.0)
-            if sweeping >= 0:
-                pen = max(pen, reach)
             contact_steps += 1
             if pen > max_pen:
                 max_pen = pen
@@ -430,11 +395,12 @@ def _trajectory(
         coar_log[steps] = coar
         w_log[steps] = w
         steps += 1
-        if t0 < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
+        if t0 < 0 and gate[0] != 0.0 and beyond_gate(gate, pts[n, 0], pts[n, 1]):
             t0 = steps
-        tidx, phase, t1, t2, reached, dist = _skip_reached(
-            targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, pts[n, 0], pts[n, 1]
-        )
+        tidx, phase, t1, t2, reached, dist = skip_reached(
+            targets, tidx, phase, t1, t2, steps, first_subgoal, goal_radius, pts[n, 0],
+            pts[n, 1], target_distance(targets, tidx, pts[n, 0], pts[n, 1]),
+        )  # fmt: skip
         if reached:
             best_dist = dist
             best_step = steps

@@ -33,10 +33,16 @@ from dataclasses import dataclass
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.kernels import coar_kernel, fk_kernel, hypot_kernel
+from armbox_gym.core.kernels import coar_kernel, fk_kernel
 from armbox_gym.core.sweep import step_contact_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import cull_slack, nearest_wall_culled_kernel
+from armbox_gym.sim.task_kernels import (
+    beyond_gate,
+    contact_penetration,
+    skip_reached,
+    target_distance,
+)
 
 __all__ = [
     "LANE_FLOATS",
@@ -177,18 +183,6 @@ def _py_sum(terms, count, neumaier):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
-def _target_distance(targets, index, x, y):  # pragma: no cover - compiled
-    k = min(index, targets.shape[0] - 1)
-    return hypot_kernel(targets[k, 0] - x, targets[k, 1] - y)
-
-
-@nb.njit(cache=True, fastmath=False)
-def _beyond(gate, x, y):  # pragma: no cover - compiled
-    """:meth:`Scene.beyond_gate` of (x, y) from the gate frame."""
-    return (x - gate[1]) * gate[3] + (y - gate[2]) * gate[4] > 0.0
-
-
-@nb.njit(cache=True, fastmath=False)
 def field_depth_kernel(distance, wall, thickness, d_abort, count):  # pragma: no cover - compiled
     """:func:`~armbox_gym.core.kernels.repel_kernel`'s return of the first ``count`` points.
 
@@ -258,7 +252,6 @@ def _step_chunk(
     wall_radius = params[5]
     max_distance = params[7]
     crossing_crashes = params[8] > 0.0
-    n_targets = targets.shape[0]
     thickness = fields[0]
     # the box culls' margin (as the compiled evaluator's): every coordinate is within
     # |base| + the arm's length, or a wall's largest coordinate
@@ -336,7 +329,7 @@ def _step_chunk(
         coar, w, _ = coar_kernel(lens, ang, theta_dot, spts, jp, jinv)
         steps = li[_STEPS]
         tidx = li[_TIDX]
-        before = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        before = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         for i in range(n + 1):
             old[i, 0] = pts[i, 0]
             old[i, 1] = pts[i, 1]
@@ -356,11 +349,8 @@ def _step_chunk(
             chord_w,
         )  # fmt: skip
         # TestTrajectory._record_contact
-        contact = least < reach or sweeping >= 0 or crossing >= 0
+        contact, pen = contact_penetration(least, reach, sweeping, crossing)
         if contact:
-            pen = max(reach - least, 0.0)
-            if sweeping >= 0:
-                pen = max(pen, reach)
             li[_CONTACT] += 1
             if pen > lf[_MAXPEN]:
                 lf[_MAXPEN] = pen
@@ -370,26 +360,19 @@ def _step_chunk(
         w_log[lane, steps] = w
         steps += 1
         li[_STEPS] = steps
-        if li[_T0] < 0 and gate[0] != 0.0 and _beyond(gate, pts[n, 0], pts[n, 1]):
+        if li[_T0] < 0 and gate[0] != 0.0 and beyond_gate(gate, pts[n, 0], pts[n, 1]):
             li[_T0] = steps
         # (each target distance computed once: a hypot of the same differences gives the same)
-        dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        dist = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
         progress = before - dist
-        # TestTrajectory._skip_reached
-        phase = li[_PHASE]
-        reached = 0
-        while phase != 2 and dist <= goal_radius:
-            reached += 1
-            if tidx == first_subgoal and li[_T1] < 0:
-                li[_T1] = steps
-                phase = 1
-            tidx += 1
-            if tidx >= n_targets:
-                li[_T2] = steps
-                phase = 2
-            dist = _target_distance(targets, tidx, pts[n, 0], pts[n, 1])
+        tidx, phase, t1, t2, reached, dist = skip_reached(
+            targets, tidx, li[_PHASE], li[_T1], li[_T2], steps, first_subgoal, goal_radius,
+            pts[n, 0], pts[n, 1], dist,
+        )  # fmt: skip
         li[_TIDX] = tidx
         li[_PHASE] = phase
+        li[_T1] = t1
+        li[_T2] = t2
         # the crash tests: at the new pose, along the chords, a crossing link
         nearest = math.inf
         for i in range(n_obs):
