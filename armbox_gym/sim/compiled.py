@@ -500,6 +500,24 @@ def _coprime_stride(count):  # pragma: no cover - compiled
     return 1
 
 
+@nb.njit(cache=True, fastmath=False)
+def _run_design(
+    d, lengths, dof, angles, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
+    first_subgoal, gate, base, params, out_i, out_f,
+):  # fmt: skip  # pragma: no cover - compiled
+    """Design ``d`` of a batch: its reduced lengths and angles copied out, its row written."""
+    n = dof[d]
+    lens = np.empty(n)
+    ang = np.empty(n)
+    for i in range(n):
+        lens[i] = lengths[d, i]
+        ang[i] = angles[d, i]
+    _trajectory(
+        lens, ang, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate,
+        base, params, out_i[d], out_f[d],
+    )  # fmt: skip
+
+
 @nb.njit(cache=True, fastmath=False, parallel=True)
 def run_trajectories(
     lengths, dof, angles, wall_a, wall_b, wall_n, wall_t, fields, targets, first_subgoal, gate,
@@ -533,16 +551,9 @@ def run_trajectories(
     n_designs = lengths.shape[0]
     stride = _coprime_stride(n_designs)
     for j in nb.prange(n_designs):
-        d = (j * stride) % n_designs
-        n = dof[d]
-        lens = np.empty(n)
-        ang = np.empty(n)
-        for i in range(n):
-            lens[i] = lengths[d, i]
-            ang[i] = angles[d, i]
-        _trajectory(
-            lens, ang, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal,
-            gate, base, params, out_i[d], out_f[d],
+        _run_design(
+            (j * stride) % n_designs, lengths, dof, angles, wall_a, wall_b, wall_n, wall_t,
+            boxes, fields, targets, first_subgoal, gate, base, params, out_i, out_f,
         )  # fmt: skip
 
 
@@ -555,15 +566,9 @@ def run_trajectories_serial(
     boxes = np.empty((wall_a.shape[0], 4))
     wall_boxes(wall_a, wall_b, boxes)
     for d in range(lengths.shape[0]):
-        n = dof[d]
-        lens = np.empty(n)
-        ang = np.empty(n)
-        for i in range(n):
-            lens[i] = lengths[d, i]
-            ang[i] = angles[d, i]
-        _trajectory(
-            lens, ang, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal,
-            gate, base, params, out_i[d], out_f[d],
+        _run_design(
+            d, lengths, dof, angles, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
+            first_subgoal, gate, base, params, out_i, out_f,
         )  # fmt: skip
 
 
