@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import ast
 import math
 import pickle
 from pathlib import Path
@@ -36,35 +35,8 @@ def test_every_kernel_is_public_and_documented() -> None:
             assert "(" in doc, name  # shapes
 
 
-def test_no_private_name_is_imported_across_folders() -> None:
-    """No ``from armbox_gym.<folder>.x import _y`` from another folder (single- or multi-line)."""
-    offenders = []
-    for path in PACKAGE.rglob("*.py"):
-        folder = path.relative_to(PACKAGE).parts[0]
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            module = (node.module or "") if isinstance(node, ast.ImportFrom) else ""
-            parts = module.split(".")
-            if module.startswith("armbox_gym.") and parts[1] != folder:
-                offenders += [
-                    f"{path.relative_to(PACKAGE)}: {node.module}.{a.name}"
-                    for a in node.names
-                    if a.name.startswith("_") and a.name != "__version__"
-                ]
-    assert offenders == []
-
-
-def test_core_imports_neither_pymunk_nor_gymnasium_nor_the_scene() -> None:
-    for path in (PACKAGE / "core").glob("*.py"):
-        tree = ast.parse(path.read_text())
-        for node in ast.walk(tree):
-            names = []
-            if isinstance(node, ast.ImportFrom):
-                names = [node.module or ""]
-            elif isinstance(node, ast.Import):
-                names = [a.name for a in node.names]
-            for name in names:
-                assert not name.startswith(("pymunk", "gymnasium", "armbox_gym.scene")), path
+# The layering (no private name across folders, core without pymunk, gymnasium or the scene)
+# is tests/test_layers.py's, through the import-linter contracts.
 
 
 def test_field_tables_have_the_sentinel_row_and_the_scene_weights() -> None:
