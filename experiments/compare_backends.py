@@ -68,6 +68,7 @@ def differences(scene: Scene, designs: Sequence[Design]) -> list[tuple[Design, s
 def _fields(a: Evaluation, b: Evaluation) -> str:
     names = ("outcome", "steps", "t0", "t1", "t2", "minor_hits", "contact_steps", "message")
     names += ("joint_displacement", "coar", "manipulability", "max_penetration")
+    names += ("targets_reached", "target_distance")
     return ", ".join(
         f"{n}: {getattr(a, n)!r} vs {getattr(b, n)!r}"
         for n in names

@@ -101,6 +101,13 @@ class Evaluation:
             included: ``minor_hits`` plus 1 when the trajectory ended in a crash with a link
             in contact, so equal to ``minor_hits`` for a completed trajectory.
         message: a short human-readable reason for the outcome.
+        targets_reached: how many targets of the route (poles, then the target path's subgoals,
+            in order) the end effector reached: how far along the test trajectory it got.
+            0 for a design not simulated.
+        target_distance: the end effector's least distance to the target it was heading for
+            when the trajectory ended (the next one after ``targets_reached``), cm, since it
+            became the current target; NaN for a design not simulated. With
+            ``targets_reached`` the progress signal of :mod:`agents.setup`'s shaped objective.
         trajectory: the recorded trajectory when ``record=True``, else None.
     """
 
@@ -118,6 +125,8 @@ class Evaluation:
     message: str = ""
     max_penetration: float = 0.0
     contact_steps: int = 0
+    targets_reached: int = 0
+    target_distance: float = math.nan
     trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
 
     @property

@@ -100,12 +100,23 @@ INT_FIELDS = (
     "message",
     "message_a",
     "message_b",
+    "targets_reached",
 )
-"""Columns of the kernel's integer output (event times -1 for None; message codes below)."""
+"""Columns of the kernel's integer output (event times -1 for None; message codes below;
+``targets_reached`` the poles and subgoals reached, :attr:`Evaluation.targets_reached`)."""
 
-FLOAT_FIELDS = ("max_penetration", "joint_displacement", "coar", "manipulability", "fastest")
+FLOAT_FIELDS = (
+    "max_penetration",
+    "joint_displacement",
+    "coar",
+    "manipulability",
+    "fastest",
+    "target_distance",
+)
 """Columns of the float output: cm, R02 in rad, mean COAR02, mean w12 in cm^2 (not normalised;
-the three NaN unless completed), and the fastest joint speed of a singular step, rad/step.
+the three NaN unless completed), the fastest joint speed of a singular step, rad/step, and the
+end effector's least distance to the target it was last heading for, cm
+(:attr:`Evaluation.target_distance`).
 Outcome -1 marks event times out of order (t0 <= t1 <= t2 fails), where the reference's
 :func:`~armbox_gym.core.metrics.trajectory_measures` raises."""
 
@@ -344,6 +355,7 @@ def _trajectory(
     if reached:
         best_dist = dist
         best_step = steps
+    closest = dist  # the least distance to the current target (the progress signal)
 
     while True:
         # baseline_velocity: end_effector_velocity toward the target, then eq. (20); ``dist``
@@ -404,6 +416,9 @@ def _trajectory(
         if reached:
             best_dist = dist
             best_step = steps
+            closest = dist
+        elif dist < closest:
+            closest = dist
         # crash tests: at the new pose, then along the chords, then a crossing link
         nearest = math.inf
         arg = -1
@@ -462,6 +477,7 @@ def _trajectory(
     out_i[7] = msg
     out_i[8] = msg_a
     out_i[9] = msg_b
+    out_i[10] = tidx
     out_f[0] = max_pen
     # trajectory_measures (eqs. 26-30) over the logs, with NumPy's summation
     out_f[1] = math.nan
@@ -478,6 +494,7 @@ def _trajectory(
         else:
             out_f[3] = w_log[max(t1 - 1, 0)] if steps else 0.0
     out_f[4] = fastest
+    out_f[5] = closest
 
 
 @nb.njit(cache=True, fastmath=False)

@@ -106,6 +106,22 @@ def _loaded(scene: Scene | str) -> Scene:
     return load_scene(scene)
 
 
+def _checked_angles(
+    scene: Scene, angles: Sequence[Sequence[float] | FloatArray] | None, count: int
+) -> list[FloatArray]:
+    """Each design's start angles (rad): the scene's, or the rows given, checked."""
+    n = len(scene.initial_angles)
+    if angles is None:
+        return [scene.initial_angles] * count
+    rows = [np.asarray(a, dtype=np.float64) for a in angles]
+    if len(rows) != count:
+        raise ValueError(f"angles: {len(rows)} rows for {count} designs")
+    for row in rows:
+        if row.shape != (n,) or not np.all(np.isfinite(row)):
+            raise ValueError(f"angles: each row must be {n} finite angles (rad), got {row}")
+    return rows
+
+
 def _checked_design(scene: Scene, lengths: Sequence[float] | FloatArray) -> FloatArray:
     arr = validate_lengths(lengths)
     if arr.size != len(scene.initial_angles):
@@ -137,6 +153,7 @@ def evaluate_designs(
     *,
     backend: EvalBackend = "compiled",
     threads: int | None = None,
+    angles: Sequence[Sequence[float] | FloatArray] | None = None,
 ) -> list[Evaluation]:
     """Evaluate many designs in one call: :func:`evaluate_design` of each, in order.
 
@@ -153,18 +170,25 @@ def evaluate_designs(
         backend: ``"compiled"`` or ``"pymunk"``.
         threads: numba threads for the batch (None: numba's current setting; 1 runs the
             serial kernel, as a worker of a process pool should). Results do not depend on it.
+        angles: each design's initial joint angles, rad (one row per design, the scene's
+            number of links), or None for the scene's ``initial_angles`` (e.g. perturbed start
+            poses evaluated in one batch).
 
     Returns:
         One evaluation per design, in order.
 
     Raises:
-        ValueError: for a malformed design, an unknown scene or backend.
+        ValueError: for a malformed design or angles, an unknown scene or backend.
     """
     _checked_backend(backend)
     scene = _loaded(scene)
     arrays = [_checked_design(scene, d) for d in designs]
+    starts = _checked_angles(scene, angles, len(arrays))
     if backend == "pymunk":
-        return [evaluate_design(scene, a, backend="pymunk") for a in arrays]
+        return [
+            evaluate_design(scene, a, backend="pymunk", angles=s)
+            for a, s in zip(arrays, starts, strict=True)
+        ]
     out: list[Evaluation | None] = [None] * len(arrays)
     run: list[int] = []
     reduced: list[tuple[FloatArray, FloatArray]] = []
@@ -175,7 +199,7 @@ def evaluate_designs(
             out[k] = Evaluation(design, Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
             continue
         run.append(k)
-        reduced.append(reduce_design(arr, scene.initial_angles))
+        reduced.append(reduce_design(arr, starts[k]))
     if run:
         cs = compile_scene(scene)
         m = max(r[0].size for r in reduced)
@@ -222,6 +246,8 @@ def _evaluation(
         minor_hits=int(row_i[5]),
         max_penetration=float(row_f[0]),
         contact_steps=int(row_i[6]),
+        targets_reached=int(row_i[10]),
+        target_distance=float(row_f[5]),
         message=format_message(cs, int(lengths.size), row_i, float(row_f[4])),
     )
     if not outcome.completed or t0 is None or t1 is None or t2 is None:
@@ -243,6 +269,7 @@ def evaluate_design(
     *,
     record: bool = False,
     backend: EvalBackend = "compiled",
+    angles: Sequence[float] | FloatArray | None = None,
 ) -> Evaluation:
     """Run a design's test trajectory under the null-space controller and measure it.
 
@@ -253,6 +280,7 @@ def evaluate_design(
             always runs on the pymunk world (the compiled kernel keeps no trajectory).
         backend: ``"compiled"`` (default; :func:`evaluate_designs` of one design) or
             ``"pymunk"`` (:class:`TestTrajectory` on the pymunk world, the reference).
+        angles: (n,) initial joint angles, rad; default the scene's ``initial_angles``.
 
     Returns:
         The evaluation: outcome, S02, R02, COAR02, normalised manipulability, DOF. A design
@@ -264,14 +292,15 @@ def evaluate_design(
     _checked_backend(backend)
     scene = _loaded(scene)
     arr = _checked_design(scene, lengths)
+    start = _checked_angles(scene, None if angles is None else [angles], 1)[0]
     if backend == "compiled" and not record:
-        return evaluate_designs(scene, [arr])[0]
+        return evaluate_designs(scene, [arr], angles=[start])[0]
     why = check_reachable(scene, arr)
     n = dof(arr)
     if why is not None:
         design = tuple(float(v) for v in arr)
         return Evaluation(design, Outcome.UNREACHABLE, 0, dof=n, message=why)
-    task = TestTrajectory(_shared_world(scene, n), arr, record=record)
+    task = TestTrajectory(_shared_world(scene, n), arr, start, record=record)
     while not task.done:
         task.step(task.baseline_velocity())
     return task.result(design_max_manipulability)

@@ -258,6 +258,7 @@ class TestTrajectory:
         self.max_penetration = 0.0
         self._best_distance = self.target_distance()
         self._best_step = 0
+        self._closest = self._best_distance
         self._angles_log = [self.angles.copy()]
         self._coar_log: list[float] = []
         self._w_log: list[float] = []
@@ -332,6 +333,7 @@ class TestTrajectory:
         if reached:
             self._best_distance = self.target_distance()
             self._best_step = self.steps
+            self._closest = self._best_distance
         return reached
 
     # ------------------------------------------------------------------ the baseline
@@ -410,6 +412,8 @@ class TestTrajectory:
             self.events.append((self.steps, "t0", "entered the enclosure"))
         progress = before - self.target_distance()
         reached = self._skip_reached()
+        if not reached:
+            self._closest = min(self._closest, self.target_distance())
         if self.record:
             self._phase_log.append(self.phase)
         depth = self._field_depth()
@@ -576,6 +580,8 @@ class TestTrajectory:
             minor_hits=self.minor_hits,
             max_penetration=self.max_penetration,
             contact_steps=self.contact_steps,
+            targets_reached=self.target_index,
+            target_distance=self._closest,
             message=self.message or "not finished",
             trajectory=trajectory,
         )
