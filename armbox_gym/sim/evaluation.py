@@ -204,16 +204,16 @@ def evaluate_designs(
         cs = compile_scene(scene)
         m = max(r[0].size for r in reduced)
         lengths = np.zeros((len(run), m))
-        angles = np.zeros((len(run), m))
+        start = np.zeros((len(run), m))
         n_links = np.empty(len(run), dtype=np.int64)
         for row, (lens, ang) in enumerate(reduced):
             lengths[row, : lens.size] = lens
-            angles[row, : ang.size] = ang
+            start[row, : ang.size] = ang
             n_links[row] = lens.size
         out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
         out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         args = (
-            lengths, n_links, angles, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields,
+            lengths, n_links, start, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields,
             cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params, out_i, out_f,
         )  # fmt: skip
         if len(run) == 1 or threads == 1:

@@ -1,0 +1,160 @@
+"""The set-up's shaped objective: how far a trial got, and how well it did when it got there.
+
+The paper's criterion is the lowest mean COAR02 (eq. 26) of a successful test trajectory; a
+search that sees only "success or not" has nothing to climb while every attempt fails. So
+:func:`trial_score` ranks every trial on one scale (lower is better), in tiers:
+
+====================  ===========================================================
+score                 the trial
+====================  ===========================================================
+[0, 1)                solved: success, robust, the first generation discriminated;
+                      COAR02 / (1 + COAR02)
+[1, 2.5]              success, but not robust (1 - fraction of the perturbed starts
+                      that succeed) or not discriminating (+0.5)
+[3, 4]                completed with mid-link hits (more contact steps, worse)
+[4, 9]                crash, stuck or singular: 4 + 5 (1 - progress)
+[10, 11)              the start pose or the route does not exist (how badly)
+====================  ===========================================================
+
+*Progress* (:func:`progress`) is how far along the test trajectory the end effector got: the
+route's poles are the first half, the target path's subgoals the second, and the distance
+still to go to the next target counts as a fraction of the last leg.
+
+Units: cm, rad.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from armbox_gym.core.kinematics import forward_kinematics, reduce_design
+from armbox_gym.core.types import Evaluation, FloatArray, Outcome
+from armbox_gym.scene.model import Scene
+from armbox_gym.scene.route import segment_clearance
+
+__all__ = [
+    "INFEASIBLE",
+    "SOLVED_BELOW",
+    "Robustness",
+    "pose_violations",
+    "progress",
+    "target_names",
+    "trial_score",
+]
+
+SOLVED_BELOW = 1.0
+"""Scores below this are solved settings."""
+INFEASIBLE = 10.0
+"""The score of a setting whose start pose or route does not exist (plus how badly)."""
+POSE_MARGIN = 1.0
+"""A start pose keeps this much more than d_abort (points) and the link radius (links), cm."""
+
+
+@dataclass(frozen=True)
+class Robustness:
+    """How a nominal success holds up.
+
+    Attributes:
+        perturbed: successes among the perturbed start poses.
+        perturbations: how many perturbed start poses were run.
+        generation: successes among the first generation of two-link permutations.
+        generation_size: its size.
+    """
+
+    perturbed: int
+    perturbations: int
+    generation: int
+    generation_size: int
+
+    @property
+    def fraction(self) -> float:
+        """Fraction of the perturbed starts that succeed (1 with none run)."""
+        return self.perturbed / self.perturbations if self.perturbations else 1.0
+
+    @property
+    def discriminated(self) -> bool:
+        """Neither all nor none of the first generation succeed (True with none run)."""
+        return self.generation_size == 0 or 0 < self.generation < self.generation_size
+
+
+def pose_violations(scene: Scene, angles: FloatArray) -> int:
+    """How many parts of the start pose are not clear: 0 for a usable start pose.
+
+    A link closer than ``link_radius + POSE_MARGIN`` to a wall (or through it), an
+    obstacle-avoidance point or the end effector closer than ``d_abort + POSE_MARGIN``, and an
+    end effector already beyond the gate (the pose must start outside the enclosure) each
+    count one.
+    """
+    lengths, reduced = reduce_design(scene.initial_design, angles)
+    pts = forward_kinematics(lengths, reduced, scene.base)
+    wa = np.array([w.a for w in scene.walls], float).reshape(-1, 2)
+    wb = np.array([w.b for w in scene.walls], float).reshape(-1, 2)
+    if not len(wa):
+        return 0
+    links = segment_clearance(pts[:-1], pts[1:], wa, wb).min(axis=1)
+    bad = int(np.sum(links < scene.link_radius + POSE_MARGIN))
+    checked = pts[min(2, len(lengths)) :]
+    near = segment_clearance(checked, checked, wa, wb).min(axis=1)
+    bad += int(np.sum(near < scene.d_abort + POSE_MARGIN))
+    if scene.gate is not None and scene.beyond_gate(pts[-1]):
+        bad += 1
+    return bad
+
+
+def target_names(scene: Scene) -> list[str]:
+    """How a report names each target of the test trajectory, in order (poles, subgoals)."""
+    names = [f"pole of {p.name!r}" for p in scene.primitives if p.pole is not None]
+    subgoals = len(scene.target.subgoals())
+    names += ["the target path's first point (t1)"] + [
+        f"target-path subgoal {k} of {subgoals - 1}" for k in range(1, subgoals)
+    ]
+    return names
+
+
+def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
+    """How far along the test trajectory a trajectory got, in [0, 1].
+
+    Args:
+        scene: the scene it ran in.
+        ev: its evaluation (``targets_reached``, ``target_distance``).
+        start: (2,) the end effector's start position, cm.
+    """
+    targets = np.vstack([scene.route, scene.target.subgoals()])
+    n_total = len(targets)
+    k = int(ev.targets_reached)
+    if k >= n_total or ev.outcome.completed:
+        return 1.0
+    prev = np.asarray(start, float) if k == 0 else targets[k - 1]
+    leg = max(float(np.hypot(*(targets[k] - prev))), scene.goal_radius)
+    dist = ev.target_distance if math.isfinite(ev.target_distance) else leg
+    frac = min(max(1.0 - (dist - scene.goal_radius) / leg, 0.0), 1.0)
+    poles = len(scene.route)
+    subgoals = n_total - poles
+    if k < poles:
+        return 0.5 * (k + frac) / poles
+    return 0.5 * (poles > 0) + (1.0 - 0.5 * (poles > 0)) * (k - poles + frac) / subgoals
+
+
+def trial_score(
+    ev: Evaluation, prog: float, robustness: Robustness | None, robust_fraction: float
+) -> float:
+    """The shaped objective of a trial (lower is better; see the module docstring).
+
+    Args:
+        ev: the nominal evaluation.
+        prog: its :func:`progress`.
+        robustness: for a nominal success, how it holds up; else None.
+        robust_fraction: the fraction of perturbed starts that must succeed.
+    """
+    if ev.outcome is Outcome.SUCCESS:
+        r = robustness if robustness is not None else Robustness(0, 0, 0, 0)
+        if r.fraction >= robust_fraction and r.discriminated:
+            coar = ev.coar if math.isfinite(ev.coar) else 1e9
+            return coar / (1.0 + coar)
+        return 1.0 + (1.0 - r.fraction) + 0.5 * (not r.discriminated)
+    if ev.outcome is Outcome.MINOR_HIT:
+        return 3.0 + min(ev.contact_steps, 50) / 50.0
+    return 4.0 + 5.0 * (1.0 - prog)

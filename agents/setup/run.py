@@ -1,0 +1,597 @@
+"""Setting up a new enclosure: :func:`setup_scene` searches the start pose, fields and route.
+
+The paper finds the repelling-field strengths "using repeated trial trajectories" and notes that
+they go with the initial orientation (section 3). :func:`setup_scene` automates that, with the
+route: an Optuna study (a seeded TPE sampler, ask and tell, one trial at a time) proposes
+:class:`~agents.setup.space.Setting` s, each is evaluated by the compiled evaluator (the
+nominal start and its perturbations in one batch, then the first generation of two-link
+permutations for a nominal success) and scored by the shaped objective of
+:mod:`agents.setup.objective`, which ranks failures by how far along the test trajectory they
+got, so the search climbs toward success, and successes by COAR02 (eq. 26).
+
+Determinism and resumption: trial ``k`` is proposed by a TPE sampler seeded with ``seed`` and
+``k`` (a fresh one per trial, so the proposal depends only on the seed and the trials before
+it), every told trial is durable in Optuna's storage before the next is asked (SQLite with
+``storage=PATH``), and a trial left running by an interruption is evaluated again with the
+parameters it was given. So a resumed set-up ends as the uninterrupted one does.
+
+Units: cm, rad (degrees in the trial parameters).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import json
+import math
+import time
+import warnings
+from collections.abc import Callable, Sequence
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from agents.permutations import two_link_permutations
+from agents.setup.objective import (
+    INFEASIBLE,
+    SOLVED_BELOW,
+    Robustness,
+    pose_violations,
+    progress,
+    target_names,
+    trial_score,
+)
+from agents.setup.space import (
+    FieldMode,
+    PoseMode,
+    RouteMode,
+    SearchSpace,
+    Setting,
+    coil_angles,
+    scene_for,
+)
+from armbox_gym.core.kinematics import forward_kinematics, reduce_design
+from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
+from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.sim.evaluation import evaluate_designs
+
+__all__ = ["SetupError", "SetupResult", "SetupSettings", "TrialRecord", "setup_scene"]
+
+
+ROBUSTNESS_CHECKS = 3
+"""At most this many of a trial's nominal successes (lowest COAR02 first) get robustness runs."""
+
+
+class SetupError(ValueError):
+    """A set-up that cannot start: bad settings, a missing extra, nothing to resume."""
+
+
+@dataclass(frozen=True)
+class SetupSettings:
+    """The settings of a set-up search.
+
+    Attributes:
+        budget: trials (the study's total, a resumed one included); None with a time limit.
+        time_limit: stop after this many seconds of this call (s), or None.
+        seed: the sampler's and the perturbations' seed.
+        fields: how fields are searched (:data:`~agents.setup.space.FieldMode`).
+        pose: whether the start pose is searched (:data:`~agents.setup.space.PoseMode`).
+        route: the route (:data:`~agents.setup.space.RouteMode`).
+        perturbations: perturbed start poses run beside each trial's nominal one.
+        perturbation: their Gaussian noise per joint, rad.
+        robust_fraction: fraction of the perturbed starts that must succeed for "robust".
+        step: the two-link permutations' step for the discrimination check, cm (0: no check).
+        stop_when_solved: stop at the first solved trial instead of spending the budget on a
+            lower COAR02.
+        startup_trials: TPE's random trials before it models the results.
+        poses_per_trial: start poses each trial runs in one batch (its coil and neighbours);
+            the trial is scored by the best of them.
+    """
+
+    budget: int | None = 300
+    time_limit: float | None = None
+    seed: int = 0
+    fields: FieldMode = "global"
+    pose: PoseMode = "search"
+    route: RouteMode = "auto"
+    perturbations: int = 8
+    perturbation: float = 0.03
+    robust_fraction: float = 0.75
+    step: float = 10.0
+    stop_when_solved: bool = False
+    startup_trials: int = 16
+    poses_per_trial: int = 16
+
+    def check(self) -> None:
+        """Raise :class:`SetupError` for settings that cannot run."""
+        if self.budget is None and self.time_limit is None:
+            raise SetupError("give a budget of trials or a time limit")
+        if self.budget is not None and (isinstance(self.budget, bool) or self.budget < 1):
+            raise SetupError(f"the budget must be at least 1 trial, got {self.budget}")
+        if self.time_limit is not None and not self.time_limit > 0:
+            raise SetupError(f"the time limit must be > 0 s, got {self.time_limit}")
+        for name, allowed in (
+            ("fields", ("global", "per_primitive", "scene")),
+            ("pose", ("search", "scene")),
+            ("route", ("auto", "scene", "planned")),
+        ):
+            if getattr(self, name) not in allowed:
+                raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if self.poses_per_trial < 1:
+            raise SetupError(f"poses_per_trial must be >= 1, got {self.poses_per_trial}")
+        if self.perturbations < 0 or not self.perturbation >= 0:
+            raise SetupError("perturbations and perturbation must be >= 0")
+        if not 0.0 <= self.robust_fraction <= 1.0:
+            raise SetupError(f"robust_fraction must be in [0, 1], got {self.robust_fraction}")
+        if not self.step >= 0:
+            raise SetupError(f"step must be >= 0 cm, got {self.step}")
+
+    def identity(self) -> dict[str, Any]:
+        """What makes two set-ups the same study (the budget and time limit do not)."""
+        d = asdict(self)
+        for key in ("budget", "time_limit", "stop_when_solved"):
+            d.pop(key)
+        return d
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One trial of the set-up, as the report lists it.
+
+    Attributes:
+        number: the trial's number (0-based).
+        score: its shaped objective (lower is better).
+        state: ``"evaluated"``, ``"pose not clear"``, ``"no route"`` or ``"invalid scene"``.
+        outcome: the nominal trajectory's outcome (None unless evaluated).
+        message: its message (or why it was not evaluated).
+        steps: its steps (S02 when completed).
+        progress: how far along the test trajectory it got, in [0, 1].
+        heading_for: the target it was heading for when it ended.
+        coar: its COAR02 (NaN unless completed).
+        robust: successes among the perturbed starts, or -1 if not run.
+        generation: successes among the first generation of permutations, or -1 if not run.
+        generation_size: that generation's size.
+        elapsed: seconds from the set-up's start to this trial's end (this call's clock).
+        params: the trial's parameters.
+        angles: the start pose it chose among its candidates, rad (None if none was clear).
+    """
+
+    number: int
+    score: float
+    state: str
+    outcome: str | None
+    message: str
+    steps: int
+    progress: float
+    heading_for: str
+    coar: float
+    robust: int
+    generation: int
+    generation_size: int
+    elapsed: float
+    params: dict[str, Any] = field(default_factory=dict)
+    angles: tuple[float, ...] | None = None
+
+    @property
+    def solved(self) -> bool:
+        """Whether this trial is a solved setting (success, robust, discriminated)."""
+        return self.score < SOLVED_BELOW
+
+
+@dataclass(frozen=True)
+class SetupResult:
+    """What :func:`setup_scene` found.
+
+    Attributes:
+        source: the scene set up (its name).
+        design: the design, cm.
+        settings: the settings.
+        trials: every trial, in order.
+        best: index of the best trial in ``trials``.
+        scene: the best trial's scene (start pose, fields, route).
+        evaluation: the design's evaluation there.
+        robustness: its robustness (None unless it succeeded).
+        first_solved: index of the first solved trial, or None.
+        seconds: this call's wall time, s.
+        study_name: the Optuna study's name.
+    """
+
+    source: str
+    design: Design
+    settings: SetupSettings
+    trials: tuple[TrialRecord, ...]
+    best: int
+    scene: Scene
+    evaluation: Evaluation
+    robustness: Robustness | None
+    first_solved: int | None
+    seconds: float
+    study_name: str
+
+    @property
+    def solved(self) -> bool:
+        """Whether a solved setting was found."""
+        return self.trials[self.best].solved
+
+    @property
+    def best_trial(self) -> TrialRecord:
+        """The best trial's record."""
+        return self.trials[self.best]
+
+    def outcome_counts(self) -> dict[str, int]:
+        """How the trials ended: outcomes of the evaluated ones, else their state."""
+        counts: dict[str, int] = {}
+        for t in self.trials:
+            key = t.outcome if t.outcome is not None else t.state
+            if t.solved:
+                key = "solved"
+            counts[key] = counts.get(key, 0) + 1
+        return dict(sorted(counts.items(), key=lambda kv: -kv[1]))
+
+
+# --------------------------------------------------------------------------- optuna
+
+
+def _optuna() -> Any:
+    try:
+        import optuna
+    except ImportError:  # pragma: no cover - the extra is installed in the tests
+        raise SetupError(
+            "armbox setup needs Optuna: pip install 'armbox[setup]' (or pip install optuna)"
+        ) from None
+    optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
+    return optuna
+
+
+def _sampler(optuna: Any, settings: SetupSettings, number: int) -> Any:
+    """Trial ``number``'s sampler, seeded with the seed and the number (see the module doc).
+
+    Even trials are TPE's (multivariate, grouped for the route's conditional parameters), odd
+    ones uniform draws (Optuna's random sampler): TPE alone settles into the first basin it
+    finds (often settings that complete with mid-link hits), and the uniform half keeps the
+    search exploring at half the rate of a random search.
+    """
+    seed = (settings.seed * 1_000_003 + number) % 2**32
+    if number % 2 == 1:
+        return optuna.samplers.RandomSampler(seed=seed)
+    return optuna.samplers.TPESampler(
+        seed=seed,
+        n_startup_trials=settings.startup_trials,
+        multivariate=True,
+        group=True,
+    )
+
+
+def study_name(scene: Scene, design: Design, settings: SetupSettings) -> str:
+    """The study's name: the scene's content, the design and the settings that shape it."""
+    key = json.dumps(
+        [scene.source_hash, list(design), settings.identity()], sort_keys=True, default=str
+    )
+    return f"armbox-setup-{scene.name}-{hashlib.sha256(key.encode()).hexdigest()[:16]}"
+
+
+def _storage(optuna: Any, storage: str | Path | None) -> Any:
+    if storage is None:
+        return optuna.storages.InMemoryStorage()
+    path = Path(storage)
+    if not path.parent.is_dir():
+        raise SetupError(f"folder {path.parent} does not exist (for {path})")
+    return optuna.storages.RDBStorage(f"sqlite:///{path}")
+
+
+# --------------------------------------------------------------------------- trials
+
+
+@dataclass
+class _Candidate:
+    """One start pose of a trial, as scored: its score, index, progress, robustness."""
+
+    score: float
+    index: int
+    progress: float
+    robust: Robustness | None = None
+
+
+class _Evaluator:
+    """Evaluates settings: the nominal start, its perturbations and the first generation."""
+
+    def __init__(self, space: SearchSpace, design: Design, settings: SetupSettings) -> None:
+        self.space = space
+        self.design = design
+        self.settings = settings
+        rng = np.random.default_rng(settings.seed)
+        self.noise = rng.normal(0.0, settings.perturbation, (settings.perturbations, len(design)))
+        self.generation = two_link_permutations(design, settings.step) if settings.step else []
+        self.start = time.perf_counter()
+
+    def scene_of(self, setting: Setting) -> Scene:
+        """The scene of a setting (see :meth:`SearchSpace.apply`)."""
+        return self.space.apply(setting)
+
+    def candidates(self, setting: Setting, number: int) -> list[FloatArray]:
+        """The start poses a trial tries: its own coil, then ``poses_per_trial - 1`` around it.
+
+        Each neighbour's coil parameters are jittered (heading by up to 20 degrees, the curls
+        by up to 12) and each joint by 4 degrees (Gaussian), from a generator seeded by the
+        seed and the trial's number.
+        """
+        if setting.coil is None or self.settings.poses_per_trial <= 1:
+            return [setting.angles]
+        rng = np.random.default_rng([self.settings.seed, number])
+        out = [setting.angles]
+        h, a, b = setting.coil
+        for _ in range(self.settings.poses_per_trial - 1):
+            dh, da, db = rng.uniform(-1.0, 1.0, 3) * np.radians([20.0, 12.0, 12.0])
+            joint = rng.normal(0.0, math.radians(4.0), len(self.design))
+            out.append(coil_angles(len(self.design), h + dh, a + da, b + db) + joint)
+        return out
+
+    def robustness(self, scene: Scene, angles: FloatArray) -> Robustness:
+        """A nominal success's perturbed starts and first generation, from ``angles``."""
+        starts = [angles + d for d in self.noise]
+        evs = evaluate_designs(scene, [self.design] * len(starts), angles=starts, threads=1)
+        gen: list[Evaluation] = []
+        if self.generation:
+            gen = evaluate_designs(
+                scene, self.generation, angles=[angles] * len(self.generation), threads=1
+            )
+        return Robustness(
+            sum(e.outcome is Outcome.SUCCESS for e in evs),
+            len(evs),
+            sum(e.outcome is Outcome.SUCCESS for e in gen),
+            len(gen),
+        )
+
+    def run(self, trial: Any) -> tuple[TrialRecord, dict[str, Any]]:
+        """Evaluate one trial: its record and the user attributes to store.
+
+        The trial's start poses (:meth:`candidates`) run in one batch; the best of them by the
+        shaped objective is the trial's (a nominal success's robustness is run for the
+        :data:`ROBUSTNESS_CHECKS` successes of lowest COAR02).
+        """
+        space = self.space
+        setting = space.suggest(trial)
+        number = int(trial.number)
+        if isinstance(setting, str):
+            return self._record(number, INFEASIBLE + 0.5, "no route", setting, trial.params)
+        poses = self.candidates(setting, number)
+        bad = [pose_violations(space.scene, a) for a in poses]
+        poses = [a for a, k in zip(poses, bad, strict=True) if k == 0]
+        if not poses:
+            score = INFEASIBLE + min(min(bad) / (len(self.design) + 3), 0.99)
+            why = f"{min(bad)} part(s) of the start pose not clear of the walls"
+            return self._record(number, score, "pose not clear", why, trial.params)
+        try:
+            scene = space.apply(setting)
+        except SceneError as exc:
+            return self._record(number, INFEASIBLE + 0.99, "invalid scene", str(exc), trial.params)
+        evs = evaluate_designs(scene, [self.design] * len(poses), angles=poses, threads=1)
+        scored: list[_Candidate] = []
+        for k, (a, ev) in enumerate(zip(poses, evs, strict=True)):
+            lengths, reduced = reduce_design(self.design, a)
+            ee = forward_kinematics(lengths, reduced, scene.base)[-1]
+            prog = progress(scene, ev, ee)
+            scored.append(_Candidate(trial_score(ev, prog, None, 0.0), k, prog))
+        wins = sorted(
+            (c for c in scored if evs[c.index].outcome is Outcome.SUCCESS),
+            key=lambda c: (evs[c.index].coar, c.index),
+        )
+        for c in wins[:ROBUSTNESS_CHECKS]:
+            c.robust = self.robustness(scene, poses[c.index])
+            c.score = trial_score(evs[c.index], c.progress, c.robust, self.settings.robust_fraction)
+        for c in wins[ROBUSTNESS_CHECKS:]:
+            c.score = 2.5  # not checked: ranked behind every checked success
+        best = min(scored, key=lambda c: (c.score, c.index))
+        score, k, prog, robust = best.score, best.index, best.progress, best.robust
+        nominal = evs[k]
+        names = target_names(scene)
+        heading = names[min(nominal.targets_reached, len(names) - 1)]
+        if nominal.outcome.completed:
+            heading = "done"
+        return self._record(
+            number, score, "evaluated", nominal.message, trial.params, nominal, prog, heading,
+            robust, poses[k],
+        )  # fmt: skip
+
+    def _record(
+        self,
+        number: int,
+        score: float,
+        state: str,
+        message: str,
+        params: dict[str, Any],
+        ev: Evaluation | None = None,
+        prog: float = 0.0,
+        heading: str = "",
+        robust: Robustness | None = None,
+        angles: FloatArray | None = None,
+    ) -> tuple[TrialRecord, dict[str, Any]]:
+        attrs: dict[str, Any] = {
+            "angles": None if angles is None else [float(v) for v in angles],
+            "state": state,
+            "outcome": None if ev is None else ev.outcome.value,
+            "message": message,
+            "steps": 0 if ev is None else int(ev.steps),
+            "progress": float(prog),
+            "heading_for": heading,
+            "coar": None if ev is None or not math.isfinite(ev.coar) else float(ev.coar),
+            "robust": -1 if robust is None else robust.perturbed,
+            "generation": -1 if robust is None else robust.generation,
+            "generation_size": len(self.generation) if robust is not None else 0,
+            "elapsed": time.perf_counter() - self.start,
+        }
+        return _record_from(number, score, attrs, dict(params)), attrs
+
+
+def _record_from(
+    number: int, score: float, attrs: dict[str, Any], params: dict[str, Any]
+) -> TrialRecord:
+    coar = attrs.get("coar")
+    return TrialRecord(
+        number=number,
+        score=float(score),
+        state=str(attrs["state"]),
+        outcome=attrs.get("outcome"),
+        message=str(attrs.get("message", "")),
+        steps=int(attrs.get("steps", 0)),
+        progress=float(attrs.get("progress", 0.0)),
+        heading_for=str(attrs.get("heading_for", "")),
+        coar=math.nan if coar is None else float(coar),
+        robust=int(attrs.get("robust", -1)),
+        generation=int(attrs.get("generation", -1)),
+        generation_size=int(attrs.get("generation_size", 0)),
+        elapsed=float(attrs.get("elapsed", 0.0)),
+        params=params,
+        angles=None if attrs.get("angles") is None else tuple(attrs["angles"]),
+    )
+
+
+# --------------------------------------------------------------------------- the search
+
+
+ProgressCallback = Callable[[TrialRecord, TrialRecord, int], None]
+"""Called after each trial with (the trial, the best so far, trials done)."""
+
+
+def setup_scene(
+    scene: Scene | str,
+    design: Sequence[float] | None = None,
+    settings: SetupSettings | None = None,
+    *,
+    storage: str | Path | None = None,
+    resume: bool = False,
+    callback: ProgressCallback | None = None,
+) -> SetupResult:
+    """Find a start pose, fields and route for which ``design`` completes its test trajectory.
+
+    Args:
+        scene: the scene (a :class:`Scene`, a shipped scene's name or a path).
+        design: link lengths, cm (any number of links); default the scene's initial design.
+        settings: the search's settings (default :class:`SetupSettings`).
+        storage: an SQLite file for the Optuna study (resumable), or None (in memory).
+        resume: continue the study of the same scene, design and settings in ``storage``.
+        callback: called after every trial (a progress bar).
+
+    Returns:
+        The result; ``solved`` says whether a setting succeeded, robustly, with the first
+        generation discriminated; else the best trial is the furthest attempt
+        (:func:`~agents.setup.diagnosis.diagnose` says why).
+
+    Raises:
+        SetupError: for bad settings, a resume with nothing to resume, a study that exists
+            without ``resume``, or a missing Optuna.
+        SceneError: for a design that cannot reach the task, or an invalid scene.
+    """
+    settings = settings or SetupSettings()
+    settings.check()
+    if not isinstance(scene, Scene):
+        from armbox_gym.scene.library import load_scene
+
+        scene = load_scene(scene)
+    source = scene.name
+    lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
+    base = scene_for(scene, lengths)
+    optuna = _optuna()
+    space = SearchSpace(base, fields=settings.fields, pose=settings.pose, route=settings.route)
+    name = study_name(base, lengths, settings)
+    store = _storage(optuna, storage)
+    existing = {s.study_name for s in optuna.get_all_study_summaries(store)}
+    if resume and name not in existing:
+        where = storage if storage is not None else "memory"
+        raise SetupError(
+            f"nothing to resume: {where} holds no set-up of scene {source!r} with this design "
+            "and these settings"
+        )
+    if not resume and name in existing:
+        raise SetupError(
+            f"{storage} already holds this set-up of scene {source!r}; pass resume=True "
+            "(--resume) to continue it, or use another file"
+        )
+    study = optuna.create_study(
+        storage=store, study_name=name, direction="minimize", load_if_exists=resume
+    )
+    evaluator = _Evaluator(space, lengths, settings)
+    if not resume:
+        study.set_user_attr("scene", source)
+        study.set_user_attr("design", list(lengths))
+        enqueue = space.scene_params()
+        if enqueue:
+            study.enqueue_trial(enqueue)
+    t_start = time.perf_counter()
+    State = optuna.trial.TrialState
+
+    def finished() -> list[Any]:
+        return [t for t in study.get_trials(deepcopy=False) if t.state == State.COMPLETE]
+
+    def best_of(records: list[TrialRecord]) -> TrialRecord:
+        return min(records, key=lambda r: (r.score, r.number))
+
+    records = [_record_from(t.number, float(t.value), t.user_attrs, t.params) for t in finished()]
+    # a trial left running by an interruption: evaluated again with the parameters it has
+    for stale in study.get_trials(deepcopy=False, states=(State.RUNNING,)):
+        study.sampler = _sampler(optuna, settings, stale.number)
+        trial = optuna.trial.Trial(study, stale._trial_id)
+        rec, attrs = evaluator.run(trial)
+        for k, v in attrs.items():
+            trial.set_user_attr(k, v)
+        study.tell(trial, rec.score)
+        records.append(rec)
+    records.sort(key=lambda r: r.number)
+
+    def more() -> bool:
+        if settings.budget is not None and len(records) >= settings.budget:
+            return False
+        if settings.time_limit is not None and time.perf_counter() - t_start >= settings.time_limit:
+            return False
+        return not (settings.stop_when_solved and any(r.solved for r in records))
+
+    while more():
+        study.sampler = _sampler(optuna, settings, len(study.get_trials(deepcopy=False)))
+        trial = study.ask()
+        rec, attrs = evaluator.run(trial)
+        for k, v in attrs.items():
+            trial.set_user_attr(k, v)
+        study.tell(trial, rec.score)
+        records.append(rec)
+        if callback is not None:
+            callback(rec, best_of(records), len(records))
+    if not records:
+        raise SetupError("no trial was run (a time limit too short?)")
+    best = best_of(records)
+    best_index = records.index(best)
+    fixed = optuna.trial.FixedTrial(best.params, number=best.number)
+    setting = space.suggest(fixed)
+    if not isinstance(setting, str) and best.angles is not None:
+        setting = dataclasses.replace(setting, angles=np.array(best.angles))
+    if isinstance(setting, str):
+        best_scene = base
+    else:
+        try:
+            best_scene = space.apply(setting)
+        except SceneError:
+            best_scene = base
+    if not isinstance(setting, str):
+        best_scene = best_scene.replace(name=f"{source}-setup")
+    ev = evaluate_designs(best_scene, [lengths], threads=1)[0]
+    robustness = None
+    if best.robust >= 0:
+        robustness = Robustness(
+            best.robust, settings.perturbations, best.generation, best.generation_size
+        )
+    first = next((k for k, r in enumerate(records) if r.solved), None)
+    return SetupResult(
+        source=source,
+        design=lengths,
+        settings=settings,
+        trials=tuple(records),
+        best=best_index,
+        scene=best_scene,
+        evaluation=ev,
+        robustness=robustness,
+        first_solved=first,
+        seconds=time.perf_counter() - t_start,
+        study_name=name,
+    )

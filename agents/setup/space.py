@@ -1,0 +1,271 @@
+"""What the set-up searches: a start pose, the repelling fields and the route (paper section 3).
+
+A :class:`Setting` is one point of the search: the initial joint angles, each primitive's
+repelling field (eqs. 23-24: thickness t_j, strength V_j, angle u_j, exponent E) and the
+attractive poles of the route. :class:`SearchSpace` draws settings from an Optuna trial and
+:meth:`SearchSpace.apply` builds the scene a setting describes.
+
+The start pose is a *coil*: link 1 points ``heading`` degrees from the direction from the base
+to the gate's midpoint (to the first pole or the target without an opening), the next joints
+bend by ``curl_a`` degrees each and the joints of the second half by ``curl_b``; so the pose
+reaches toward the gate and folds the rest of the arm in front of it, the family the shipped
+scenes' hand-found poses belong to (``hyperredundant``: -86 degrees then about -30 per joint).
+
+The fields: one thickness, strength and exponent for every primitive (``fields="global"``) or
+a strength factor per primitive as well (``"per_primitive"``), and a repelling angle per
+primitive from the paper's set {0, +-45, +-90} degrees (a primitive holding the target keeps 90,
+the paper's note to Fig. 8).
+
+The route (``route="auto"``): the scene's own poles, or poles along a planned collision-free
+path from the gate to the target (:func:`~armbox_gym.scene.route.plan_route`) at a searched
+clearance, which moves them between the walls.
+
+Units: cm, degrees in the trial parameters, radians in the scene.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Literal
+
+import numpy as np
+
+from armbox_gym.core.types import Design, FloatArray
+from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Primitive, Scene
+from armbox_gym.scene.route import Route, RouteError, plan_route, route_poles
+
+if TYPE_CHECKING:  # pragma: no cover
+    import optuna
+
+__all__ = ["FieldMode", "PoseMode", "RouteMode", "SearchSpace", "Setting", "coil_angles"]
+
+FieldMode = Literal["global", "per_primitive", "scene"]
+"""How fields are searched: one t, V, E for all (angles per primitive), a strength factor per
+primitive as well, or not at all (the scene's)."""
+PoseMode = Literal["search", "scene"]
+"""Whether the start pose is searched or the scene's is kept."""
+RouteMode = Literal["auto", "scene", "planned"]
+"""The route: searched between the scene's and a planned one, the scene's, or planned."""
+
+STRENGTH_RANGE = (0.02, 2.0)
+"""V_j searched on a log scale (fraction of V_e at the wall)."""
+THICKNESS_RANGE = (3.0, 40.0)
+"""t_j searched on a log scale, cm (the low end at least d_abort + 1)."""
+EXPONENT_RANGE = (0.5, 4.0)
+"""E searched on a log scale."""
+FACTOR_RANGE = (0.25, 4.0)
+"""A primitive's strength factor (``per_primitive``), log scale."""
+HEADING_RANGE = (-150.0, 150.0)
+"""Link 1's direction from the base-to-gate direction, degrees."""
+CURL_RANGE = (-90.0, 90.0)
+"""Bend per joint of the coil, degrees."""
+
+
+def coil_angles(n: int, heading: float, curl_a: float, curl_b: float) -> FloatArray:
+    """(n,) relative joint angles of a coil, rad (angles given in rad).
+
+    Link 1 at ``heading``; joints 2..k bend by ``curl_a`` and joints k+1..n by ``curl_b``,
+    k = max(2, n // 2).
+
+    >>> np.degrees(coil_angles(4, 0.1, 0.2, 0.3)).round(2).tolist()
+    [5.73, 11.46, 17.19, 17.19]
+    """
+    k = max(2, n // 2)
+    out = np.empty(n)
+    out[0] = heading
+    out[1:k] = curl_a
+    out[k:] = curl_b
+    return out
+
+
+@dataclass(frozen=True)
+class Setting:
+    """One point of the search.
+
+    Attributes:
+        angles: (n,) initial relative joint angles, rad.
+        fields: the ``[fields]`` defaults (attractors get these).
+        primitive_fields: each primitive's field, in file order.
+        poles: (p, 2) the planned route's poles, cm, or None for the scene's own route.
+        route_clearance: the clearance the route was planned at, cm (None: the scene's).
+    """
+
+    angles: FloatArray
+    fields: Field
+    primitive_fields: tuple[Field, ...]
+    poles: FloatArray | None = None
+    route_clearance: float | None = None
+    coil: tuple[float, float, float] | None = None
+
+
+class SearchSpace:
+    """The parameters of a set-up search and the scenes they describe.
+
+    Args:
+        scene: the scene to set up (its design already the one searched for).
+        fields: :data:`FieldMode`.
+        pose: :data:`PoseMode`.
+        route: :data:`RouteMode`; a scene without an opening always keeps its route.
+    """
+
+    def __init__(
+        self, scene: Scene, *, fields: FieldMode, pose: PoseMode, route: RouteMode
+    ) -> None:
+        self.scene = scene
+        self.fields = fields
+        self.pose = pose
+        self.route: RouteMode = route if scene.gate is not None else "scene"
+        self.n = len(scene.initial_design)
+        ref = scene.target.path[0] if scene.gate is None else 0.5 * (scene.gate[0] + scene.gate[1])
+        if scene.gate is None and len(scene.route):
+            ref = scene.route[0]
+        d = np.asarray(ref, float) - scene.base
+        self.reference = math.atan2(float(d[1]), float(d[0]))
+        self.tunable = [k for k, p in enumerate(scene.primitives) if p.walls and not p.holds_target]
+        lo = max(THICKNESS_RANGE[0], scene.d_abort + 1.0)
+        self.thickness_range = (lo, max(THICKNESS_RANGE[1], lo + 1.0))
+        if scene.gate is not None:
+            width = float(np.hypot(*(scene.gate[1] - scene.gate[0])))
+            lo = math.ceil(scene.d_abort + 2.0)
+            self.clearance_range = (float(lo), float(max(lo + 1, math.floor(0.45 * width))))
+        self._routes: dict[float, Route | None] = {}
+
+    # ------------------------------------------------------------------ sampling
+
+    def suggest(self, trial: optuna.trial.BaseTrial) -> Setting | str:
+        """A setting drawn from the trial, or why the route it asks for does not exist."""
+        scene = self.scene
+        if self.pose == "search":
+            heading = trial.suggest_float("heading_deg", *HEADING_RANGE)
+            curl_a = trial.suggest_float("curl_a_deg", *CURL_RANGE)
+            curl_b = trial.suggest_float("curl_b_deg", *CURL_RANGE)
+            coil = (
+                self.reference + math.radians(heading),
+                math.radians(curl_a),
+                math.radians(curl_b),
+            )
+            angles = coil_angles(self.n, *coil)
+        else:
+            coil = None
+            angles = np.array(scene.initial_angles, dtype=float)
+        if self.fields == "scene":
+            defaults = scene.fields
+            per = tuple(p.field for p in scene.primitives)
+        else:
+            t = trial.suggest_float("thickness", *self.thickness_range, log=True)
+            v = trial.suggest_float("strength", *STRENGTH_RANGE, log=True)
+            e = trial.suggest_float("exponent", *EXPONENT_RANGE, log=True)
+            defaults = Field(t, v, scene.fields.angle_deg, e)
+            fields = []
+            for k, p in enumerate(scene.primitives):
+                if k not in self.tunable:
+                    fields.append(dataclasses.replace(defaults, angle_deg=p.field.angle_deg))
+                    continue
+                angle = trial.suggest_categorical(f"angle_{k}", REPELLING_ANGLES_DEG)
+                factor = 1.0
+                if self.fields == "per_primitive":
+                    factor = trial.suggest_float(f"factor_{k}", *FACTOR_RANGE, log=True)
+                fields.append(Field(t, v * factor, float(angle), e))
+            per = tuple(fields)
+        poles = None
+        clearance = None
+        if self.route != "scene":
+            choice = "planned"
+            if self.route == "auto":
+                choice = str(trial.suggest_categorical("route", ("scene", "planned")))
+            if choice == "planned":
+                clearance = trial.suggest_float("route_clearance", *self.clearance_range, step=1.0)
+                planned = self.planned(clearance)
+                if planned is None:
+                    return f"no collision-free route keeps {clearance:g} cm from the walls"
+                poles = route_poles(planned)
+        return Setting(angles, defaults, per, poles, clearance, coil)
+
+    def planned(self, clearance: float) -> Route | None:
+        """The planned route at a clearance (cm), None if none exists; cached."""
+        key = round(float(clearance), 6)
+        if key not in self._routes:
+            try:
+                self._routes[key] = plan_route(self.scene, key)
+            except RouteError:
+                self._routes[key] = None
+        return self._routes[key]
+
+    def scene_params(self) -> dict[str, Any]:
+        """The trial parameters of the scene's own fields and route (a first trial to enqueue).
+
+        Only the parameters the scene's values fit: a field setting per primitive is not
+        expressible in ``global`` mode, so the defaults' values are used.
+        """
+        if self.fields == "scene":
+            out: dict[str, Any] = {}
+        else:
+            f = self.scene.fields
+            lo, hi = self.thickness_range
+            out = {
+                "thickness": min(max(f.thickness, lo), hi),
+                "strength": min(max(f.strength, STRENGTH_RANGE[0]), STRENGTH_RANGE[1]),
+                "exponent": min(max(f.exponent, EXPONENT_RANGE[0]), EXPONENT_RANGE[1]),
+            }
+            for k in self.tunable:
+                out[f"angle_{k}"] = self.scene.primitives[k].field.angle_deg
+        if self.route == "auto":
+            out["route"] = "scene"
+        return out
+
+    # ------------------------------------------------------------------ the scene
+
+    def apply(self, setting: Setting) -> Scene:
+        """The scene of a setting: its start pose, fields and route.
+
+        A planned route disables every pole of the scene (an attractor is dropped) and adds one
+        ``attractor`` primitive per planned pole, after the others, in route order.
+
+        Raises:
+            SceneError: if the scene is invalid (a pole out of the design's reach).
+        """
+        scene = self.scene
+        prims: list[Primitive] = []
+        for p, f in zip(scene.primitives, setting.primitive_fields, strict=True):
+            if setting.poles is not None and p.kind == "attractor":
+                continue
+            q = dataclasses.replace(p, field=f)
+            if setting.poles is not None and not p.holds_target and p.kind != "attractor":
+                spec = tuple((k, v) for k, v in p.spec if k != "pole") + (("pole", False),)
+                q = dataclasses.replace(q, spec=spec, pole=None)
+            prims.append(q)
+        if setting.poles is not None:
+            for j, pole in enumerate(setting.poles):
+                prims.append(
+                    Primitive(
+                        kind="attractor",
+                        name=f"route pole {j + 1}",
+                        walls=(),
+                        pole=np.asarray(pole, float),
+                        gate=None,
+                        field=setting.fields,
+                        spec=(("pole", np.asarray(pole, float)),),
+                    )
+                )
+        return scene.replace(
+            primitives=tuple(prims),
+            fields=setting.fields,
+            initial_angles=np.asarray(setting.angles, float),
+        )
+
+
+def scene_for(scene: Scene, design: Design) -> Scene:
+    """``scene`` with ``design`` as its initial design (start angles resized if needed).
+
+    Raises:
+        SceneError: if the design cannot reach the task, naming the key.
+    """
+    design = tuple(float(v) for v in design)
+    if design == tuple(scene.initial_design):
+        return scene
+    angles = np.array(scene.initial_angles, float)
+    if len(design) != len(angles):
+        angles = np.resize(angles, len(design))
+    return scene.replace(initial_design=design, initial_angles=angles)

@@ -1,0 +1,215 @@
+"""A collision-free route through an enclosure's free space, from the gate to the target.
+
+The test trajectory's route is its attractive poles (paper section 3): the end effector is
+drawn from pole to pole into the enclosure, then to the target workspace. A scene written by
+hand places them by eye; :func:`plan_route` finds them: the shortest path from a point just
+inside the opening's gate to the target path's first point (t1) that keeps ``clearance`` cm
+from every wall, through a *visibility graph*. The graph's nodes are the start, the goal and
+points offset around every wall end (the shortest path in a polygonal free space bends only
+around obstacle vertices, here around discs of the clearance's size); an edge joins two nodes
+when the segment between them keeps the clearance from every wall and does not cross the gate
+(so the route cannot leave the enclosure and come back in elsewhere). Dijkstra on it gives the
+path; :func:`route_poles` turns it into attractive poles.
+
+Pure geometry on a :class:`~armbox_gym.scene.model.Scene` (NumPy only). Units: cm.
+
+>>> from armbox_gym.scene.library import load_scene
+>>> route = plan_route(load_scene("hyperredundant"), clearance=15.0)
+>>> len(route.path) >= 3, route.length > 200.0
+(True, True)
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.model import Scene
+
+__all__ = ["Route", "RouteError", "gate_entry", "plan_route", "route_poles", "segment_clearance"]
+
+_DIRECTIONS = 8
+"""Offsets placed around each wall end (evenly spaced directions)."""
+
+
+class RouteError(ValueError):
+    """No collision-free route exists at the clearance asked for (or the scene has no gate)."""
+
+
+@dataclass(frozen=True)
+class Route:
+    """A collision-free polyline from just inside the gate to the target path's first point.
+
+    Attributes:
+        path: (k, 2) the polyline, cm: ``path[0]`` inside the gate, ``path[-1]`` the target
+            path's first point.
+        clearance: the least distance kept from every wall along the interior edges, cm.
+        length: the polyline's length, cm.
+    """
+
+    path: FloatArray
+    clearance: float
+    length: float
+
+
+def segment_clearance(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distances between E segments p-q and W segments a-b (0 where they cross), cm.
+
+    Args:
+        p: (E, 2) first ends, cm.
+        q: (E, 2) second ends, cm.
+        a: (W, 2) first ends of the walls, cm.
+        b: (W, 2) second ends of the walls, cm.
+
+    Returns:
+        (E, W) shortest distances, cm.
+
+    >>> d = segment_clearance(np.array([[0.0, 1]]), np.array([[2.0, 1]]),
+    ...                       np.array([[0.0, 0], [1.0, -1]]), np.array([[2.0, 0], [1.0, 3]]))
+    >>> d.round(6).tolist()
+    [[1.0, 0.0]]
+    """
+    p, q, a, b = (np.asarray(x, dtype=float) for x in (p, q, a, b))
+    P, Q = p[:, None, :], q[:, None, :]
+    A, B = a[None, :, :], b[None, :, :]
+
+    def point_seg(x: FloatArray, s0: FloatArray, s1: FloatArray) -> FloatArray:
+        d = s1 - s0
+        den = np.sum(d * d, axis=-1)
+        t = np.where(den > 0, np.sum((x - s0) * d, axis=-1) / np.where(den > 0, den, 1.0), 0.0)
+        t = np.clip(t, 0.0, 1.0)
+        c = s0 + t[..., None] * d
+        return np.hypot(*(x - c).transpose(2, 0, 1))
+
+    out = np.minimum(
+        np.minimum(point_seg(P, A, B), point_seg(Q, A, B)),
+        np.minimum(point_seg(A, P, Q), point_seg(B, P, Q)),
+    )
+
+    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    d1, d2 = Q - P, B - A
+    o1, o2 = cross(d1, A - P), cross(d1, B - P)
+    o3, o4 = cross(d2, P - A), cross(d2, Q - A)
+    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
+    return np.where(crossing, 0.0, out)
+
+
+def gate_entry(scene: Scene, depth: float | None = None) -> FloatArray:
+    """(2,) the route's start: ``depth`` cm inside the gate's midpoint (default a quarter gap).
+
+    Raises:
+        RouteError: for a scene without an opening.
+    """
+    gate, frame = scene.gate, scene.gate_frame
+    if gate is None or frame is None:
+        raise RouteError(f"scene {scene.name!r} has no opening: no gate to plan a route from")
+    width = float(np.hypot(*(gate[1] - gate[0])))
+    d = 0.25 * width if depth is None else float(depth)
+    return np.asarray(0.5 * (gate[0] + gate[1]) + d * np.array(frame[2:]), dtype=float)
+
+
+def plan_route(scene: Scene, clearance: float, *, depth: float | None = None) -> Route:
+    """The shortest path from inside the gate to the target keeping ``clearance`` from walls.
+
+    The clearance is kept along every edge except where an edge meets the start or the goal
+    (those may lie nearer a wall: there it is the smaller of ``clearance`` and 0.9 times the
+    point's own clearance).
+
+    Args:
+        scene: the scene (it needs an opening).
+        clearance: the distance to keep from every wall, cm (> 0).
+        depth: how far inside the gate's midpoint the route starts, cm (default a quarter of
+            the gap).
+
+    Returns:
+        The route.
+
+    Raises:
+        RouteError: without an opening, or when no path keeps the clearance.
+        ValueError: for a clearance that is not > 0.
+    """
+    if not clearance > 0.0:
+        raise ValueError(f"clearance must be > 0 cm, got {clearance}")
+    start = gate_entry(scene, depth)
+    goal = np.asarray(scene.target.path[0], dtype=float)
+    gate = scene.gate
+    assert gate is not None
+    walls = scene.walls
+    wa = np.array([w.a for w in walls], dtype=float).reshape(-1, 2)
+    wb = np.array([w.b for w in walls], dtype=float).reshape(-1, 2)
+    ends = np.unique(np.round(np.vstack([wa, wb]), 9), axis=0)
+    angles = 2.0 * math.pi * (np.arange(_DIRECTIONS) + 0.5) / _DIRECTIONS
+    ring = 1.5 * clearance * np.column_stack([np.cos(angles), np.sin(angles)])
+    cand = (ends[:, None, :] + ring[None, :, :]).reshape(-1, 2)
+    keep = segment_clearance(cand, cand, wa, wb).min(axis=1) >= clearance
+    nodes = np.vstack([start, goal, cand[keep]])
+    own = segment_clearance(nodes[:2], nodes[:2], wa, wb).min(axis=1)
+    need = np.full(len(nodes), clearance)
+    need[:2] = np.minimum(clearance, 0.9 * own)
+    i, j = np.triu_indices(len(nodes), k=1)
+    ok = segment_clearance(nodes[i], nodes[j], wa, wb).min(axis=1) >= np.minimum(need[i], need[j])
+    through_gate = segment_clearance(nodes[i], nodes[j], gate[:1], gate[1:])[:, 0] == 0.0
+    ok &= ~through_gate
+    i, j = i[ok], j[ok]
+    weight = np.hypot(*(nodes[i] - nodes[j]).T)
+    adj: list[list[tuple[int, float]]] = [[] for _ in range(len(nodes))]
+    for u, v, w in zip(i.tolist(), j.tolist(), weight.tolist(), strict=True):
+        adj[u].append((v, w))
+        adj[v].append((u, w))
+    dist = [math.inf] * len(nodes)
+    prev = [-1] * len(nodes)
+    dist[0] = 0.0
+    heap = [(0.0, 0)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        if u == 1:
+            break
+        for v, w in adj[u]:
+            if d + w < dist[v]:
+                dist[v], prev[v] = d + w, u
+                heapq.heappush(heap, (d + w, v))
+    if not math.isfinite(dist[1]):
+        raise RouteError(
+            f"no collision-free path from the gate to the target keeps {clearance:g} cm from "
+            f"every wall in scene {scene.name!r}"
+        )
+    order = [1]
+    while order[-1] != 0:
+        order.append(prev[order[-1]])
+    path = nodes[order[::-1]]
+    return Route(path=path, clearance=float(clearance), length=float(dist[1]))
+
+
+def route_poles(route: Route, spacing: float | None = None) -> FloatArray:
+    """Attractive poles along a route: its start and bends, optionally every ``spacing`` cm.
+
+    The goal (the target path's first point) is not a pole: the test trajectory heads for it
+    after the last pole.
+
+    Args:
+        route: the route.
+        spacing: if given, also a pole every ``spacing`` cm along each edge (cm, > 0).
+
+    Returns:
+        (p, 2) poles in route order, cm.
+    """
+    pts = route.path
+    out = [pts[0]]
+    for k in range(1, len(pts)):
+        a, b = pts[k - 1], pts[k]
+        if spacing is not None:
+            seg = float(np.hypot(*(b - a)))
+            m = int(seg // spacing)
+            for s in range(1, m):
+                out.append(a + (b - a) * (s * spacing / seg))
+        if k < len(pts) - 1:
+            out.append(b)
+    return np.array(out, dtype=float).reshape(-1, 2)
