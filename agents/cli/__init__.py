@@ -22,7 +22,7 @@ import select
 import sys
 from collections.abc import Sequence
 
-from agents.cli import design, rl
+from agents.cli import design, rl, setup
 from agents.cli.args import CliError, Parser
 from agents.cli.design import DEFAULT_DB
 
@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     sub = p.add_subparsers(dest="command", required=True)
     design.add_commands(sub)
     rl.add_commands(sub)
+    setup.add_commands(sub)
     return p
 
 

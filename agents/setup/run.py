@@ -88,6 +88,7 @@ class SetupSettings:
         startup_trials: TPE's random trials before it models the results.
         poses_per_trial: start poses each trial runs in one batch (its coil and neighbours);
             the trial is scored by the best of them.
+        primitives: names of the primitives whose fields are searched (None: all).
     """
 
     budget: int | None = 300
@@ -103,6 +104,7 @@ class SetupSettings:
     stop_when_solved: bool = False
     startup_trials: int = 16
     poses_per_trial: int = 16
+    primitives: tuple[str, ...] | None = None
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -196,6 +198,7 @@ class SetupResult:
         first_solved: index of the first solved trial, or None.
         seconds: this call's wall time, s.
         study_name: the Optuna study's name.
+        space: the search space it ran in (for the diagnosis's route planner).
     """
 
     source: str
@@ -209,6 +212,7 @@ class SetupResult:
     first_solved: int | None
     seconds: float
     study_name: str
+    space: SearchSpace | None = field(default=None, compare=False, repr=False)
 
     @property
     def solved(self) -> bool:
@@ -495,7 +499,16 @@ def setup_scene(
     lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
     base = scene_for(scene, lengths)
     optuna = _optuna()
-    space = SearchSpace(base, fields=settings.fields, pose=settings.pose, route=settings.route)
+    try:
+        space = SearchSpace(
+            base,
+            fields=settings.fields,
+            pose=settings.pose,
+            route=settings.route,
+            primitives=settings.primitives,
+        )
+    except ValueError as exc:
+        raise SetupError(str(exc)) from None
     name = study_name(base, lengths, settings)
     store = _storage(optuna, storage)
     existing = {s.study_name for s in optuna.get_all_study_summaries(store)}
@@ -594,4 +607,5 @@ def setup_scene(
         first_solved=first,
         seconds=time.perf_counter() - t_start,
         study_name=name,
+        space=space,
     )

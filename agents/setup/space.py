@@ -108,10 +108,21 @@ class SearchSpace:
         fields: :data:`FieldMode`.
         pose: :data:`PoseMode`.
         route: :data:`RouteMode`; a scene without an opening always keeps its route.
+        primitives: the names of the primitives whose fields are searched (None: all with
+            walls that do not hold the target); the others keep the scene's angle.
+
+    Raises:
+        ValueError: for a primitive name the scene does not have (naming the ones it has).
     """
 
     def __init__(
-        self, scene: Scene, *, fields: FieldMode, pose: PoseMode, route: RouteMode
+        self,
+        scene: Scene,
+        *,
+        fields: FieldMode,
+        pose: PoseMode,
+        route: RouteMode,
+        primitives: tuple[str, ...] | None = None,
     ) -> None:
         self.scene = scene
         self.fields = fields
