@@ -221,8 +221,8 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
     for k, v in sorted(best.params.items()):
         lines.append(f"  {k} = {v:.4g}" if isinstance(v, float) else f"  {k} = {v}")
     if best.angles is not None:
-        shown = ", ".join(f"{math.degrees(a):.1f}" for a in best.angles)
-        lines.append(f"  initial_angles_deg = [{shown}]")
+        degrees = ", ".join(f"{math.degrees(a):.1f}" for a in best.angles)
+        lines.append(f"  initial_angles_deg = [{degrees}]")
     rows = sorted(result.trials, key=lambda t: (t.score, t.number))
     shown = rows if top is None else rows[:top]
     lines += [
