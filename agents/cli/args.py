@@ -132,10 +132,13 @@ nonnegative_int = int_at_least(0)
 """An argparse type: a whole number >= 0."""
 
 
-def load_scene_arg(scene_arg: str) -> Scene:
-    """The scene a command names (a shipped name or a file), or a one-line :class:`CliError`."""
+def load_scene_arg(scene_arg: str, *, check_start: bool = True) -> Scene:
+    """The scene a command names (a shipped name or a file), or a one-line :class:`CliError`.
+
+    ``check_start=False``: the initial pose is not checked (``armbox setup`` searches it).
+    """
     try:
-        return load_scene(scene_arg)
+        return load_scene(scene_arg, check_start=check_start)
     except SceneError as exc:
         raise CliError(str(exc)) from None
     except (FileNotFoundError, KeyError, ValueError) as exc:

@@ -43,7 +43,7 @@ def _positive_float(text: str) -> float:
 
 def cmd_setup(args: argparse.Namespace) -> int:
     """Run the set-up search on a scene; write the scene, its report and its picture."""
-    scene = load_scene_arg(args.scene)
+    scene = load_scene_arg(args.scene, check_start=args.keep_pose)
     out = Path(args.out or f"{scene.name}-setup.toml")
     if not out.parent.is_dir():
         raise CliError(f"--out: folder {out.parent} does not exist")

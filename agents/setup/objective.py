@@ -146,11 +146,14 @@ def trial_score(
     Args:
         ev: the nominal evaluation.
         prog: its :func:`progress`.
-        robustness: for a nominal success, how it holds up; else None.
+        robustness: for a nominal success, how it holds up; None if not checked (a success
+            then scores 2.5, behind every checked one).
         robust_fraction: the fraction of perturbed starts that must succeed.
     """
     if ev.outcome is Outcome.SUCCESS:
-        r = robustness if robustness is not None else Robustness(0, 0, 0, 0)
+        if robustness is None:  # not checked: behind every checked success
+            return 2.5
+        r = robustness
         if r.fraction >= robust_fraction and r.discriminated:
             coar = ev.coar if math.isfinite(ev.coar) else 1e9
             return coar / (1.0 + coar)

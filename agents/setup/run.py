@@ -386,8 +386,6 @@ class _Evaluator:
         for c in wins[:ROBUSTNESS_CHECKS]:
             c.robust = self.robustness(scene, poses[c.index])
             c.score = trial_score(evs[c.index], c.progress, c.robust, self.settings.robust_fraction)
-        for c in wins[ROBUSTNESS_CHECKS:]:
-            c.score = 2.5  # not checked: ranked behind every checked success
         best = min(scored, key=lambda c: (c.score, c.index))
         score, k, prog, robust = best.score, best.index, best.progress, best.robust
         nominal = evs[k]
@@ -494,7 +492,7 @@ def setup_scene(
     if not isinstance(scene, Scene):
         from armbox_gym.scene.library import load_scene
 
-        scene = load_scene(scene)
+        scene = load_scene(scene, check_start=settings.pose == "scene")
     source = scene.name
     lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
     base = scene_for(scene, lengths)

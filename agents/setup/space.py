@@ -135,6 +135,15 @@ class SearchSpace:
         d = np.asarray(ref, float) - scene.base
         self.reference = math.atan2(float(d[1]), float(d[0]))
         self.tunable = [k for k, p in enumerate(scene.primitives) if p.walls and not p.holds_target]
+        if primitives is not None:
+            names = [p.name for p in scene.primitives]
+            unknown = [n for n in primitives if n not in names]
+            if unknown:
+                raise ValueError(
+                    f"scene {scene.name!r} has no primitive named {', '.join(map(repr, unknown))}"
+                    f"; its primitives: {', '.join(map(repr, names))}"
+                )
+            self.tunable = [k for k in self.tunable if scene.primitives[k].name in primitives]
         lo = max(THICKNESS_RANGE[0], scene.d_abort + 1.0)
         self.thickness_range = (lo, max(THICKNESS_RANGE[1], lo + 1.0))
         if scene.gate is not None:

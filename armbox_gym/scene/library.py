@@ -24,10 +24,12 @@ def list_scenes() -> list[str]:
     return sorted(p.stem for p in SCENE_DIR.glob("*.toml"))
 
 
-def load_scene(name_or_path: str | Path | Scene) -> Scene:
+def load_scene(name_or_path: str | Path | Scene, *, check_start: bool = True) -> Scene:
     """Load a shipped scene by name, a scene file by path, or pass a Scene through.
 
     A string without a path separator or ``.toml`` suffix is a shipped scene's name.
+    ``check_start=False`` skips the initial pose's checks (and lets a file leave the pose out;
+    see :func:`~armbox_gym.scene.toml_io.parse_scene`): for ``armbox setup``, which searches it.
 
     Raises:
         SceneError: if there is no such scene or the file is invalid.
@@ -42,5 +44,5 @@ def load_scene(name_or_path: str | Path | Scene) -> Scene:
             raise SceneError(
                 f"{name_or_path}: no shipped scene of that name; known: {', '.join(list_scenes())}"
             )
-        return read_scene(path)
-    return read_scene(Path(name_or_path))
+        return read_scene(path, check_start=check_start)
+    return read_scene(Path(name_or_path), check_start=check_start)

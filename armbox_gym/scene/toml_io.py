@@ -92,7 +92,12 @@ _TARGET_KEYS = ("path", "region", "spacing")
 
 
 def parse_scene(
-    data: Any, *, source: str = "<scene>", path: Path | None = None, source_hash: str = ""
+    data: Any,
+    *,
+    source: str = "<scene>",
+    path: Path | None = None,
+    source_hash: str = "",
+    check_start: bool = True,
 ) -> Scene:
     """Validate a scene dict (as parsed from TOML) and build a :class:`Scene`.
 
@@ -102,25 +107,33 @@ def parse_scene(
         path: the file it came from, if any.
         source_hash: the identity to record; empty (the default) for the scene's content hash
             (:meth:`Scene.content_hash`).
+        check_start: check the initial pose (default). ``armbox setup`` reads a new
+            enclosure's file with False: it searches the start pose, so the file's may be
+            anything, or left out (then a straight arm, all angles 0).
 
     Raises:
         SceneError: for any invalid content, naming ``source``, the key and the problem.
     """
     try:
-        return _parse(data, Checker(source), path, source_hash)
+        return _parse(data, Checker(source), path, source_hash, check_start)
     except SceneError:
         raise
     except Exception as exc:  # a safety net: never leak a traceback from deep inside
         raise SceneError(f"{source}: unexpected invalid content ({exc!r})") from exc
 
 
-def _parse(data: Any, c: Checker, path: Path | None, source_hash: str) -> Scene:
+def _parse(
+    data: Any, c: Checker, path: Path | None, source_hash: str, check_start: bool = True
+) -> Scene:
     d = _read_top(c, data)
     name = c.string(d.get("name", path.stem if path is not None else "scene"), "name")
     description = c.string(d.get("description", ""), "description")
     base = c.point(c.get(d, "base", ""), "base")
     design = check_lengths(c, c.get(d, "initial_design", ""), "initial_design")
-    angles = _read_angles(c, d, len(design))
+    if not check_start and "initial_angles_deg" not in d and "initial_angles" not in d:
+        angles = readonly(np.zeros(len(design)))
+    else:
+        angles = _read_angles(c, d, len(design))
     scalars = _read_scalars(c, d)
     defaults = _read_defaults(c, d)
     primitives = _read_primitives(c, d, defaults)
@@ -139,6 +152,7 @@ def _parse(data: Any, c: Checker, path: Path | None, source_hash: str) -> Scene:
         path=path,
         source_hash=source_hash,
         angles_key="initial_angles_deg" if "initial_angles_deg" in d else "initial_angles",
+        check_start=check_start,
         link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
     )
 
@@ -230,8 +244,10 @@ def _read_target(c: Checker, d: Mapping[str, Any], ee_speed: float) -> Target:
     return Target(tpath, region, spacing)
 
 
-def load_scene_bytes(raw: bytes, *, source: str = "<bytes>", path: Path | None = None) -> Scene:
-    """Parse and validate TOML bytes.
+def load_scene_bytes(
+    raw: bytes, *, source: str = "<bytes>", path: Path | None = None, check_start: bool = True
+) -> Scene:
+    """Parse and validate TOML bytes (``check_start``: as :func:`parse_scene`'s).
 
     Raises:
         SceneError: for empty or undecodable bytes, invalid TOML, or invalid content.
@@ -248,11 +264,11 @@ def load_scene_bytes(raw: bytes, *, source: str = "<bytes>", path: Path | None =
         raise SceneError(f"{source}: scene: invalid TOML: {exc}") from None
     except Exception as exc:  # tomllib can raise others on odd input
         raise SceneError(f"{source}: scene: invalid TOML: {exc!r}") from None
-    return parse_scene(data, source=source, path=path)
+    return parse_scene(data, source=source, path=path, check_start=check_start)
 
 
-def read_scene(path: str | Path) -> Scene:
-    """Read and validate a scene file.
+def read_scene(path: str | Path, *, check_start: bool = True) -> Scene:
+    """Read and validate a scene file (``check_start``: as :func:`parse_scene`'s).
 
     Raises:
         SceneError: if the file cannot be read or is invalid.
@@ -262,7 +278,7 @@ def read_scene(path: str | Path) -> Scene:
         raw = p.read_bytes()
     except OSError as exc:
         raise SceneError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    return load_scene_bytes(raw, source=str(p), path=p)
+    return load_scene_bytes(raw, source=str(p), path=p, check_start=check_start)
 
 
 # ------------------------------------------------------------------------------ writing

@@ -1,0 +1,250 @@
+"""The set-up search (agents.setup): start pose, fields and route of a new enclosure."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+import agents.setup.run as run_module
+from agents.cli import main
+from agents.setup import SetupError, SetupSettings, setup_scene
+from agents.setup.diagnosis import diagnose, report
+from agents.setup.objective import Robustness, progress, trial_score
+from armbox_gym.core.types import Evaluation, Outcome
+from armbox_gym.scene.library import load_scene
+from armbox_gym.scene.model import SceneError
+from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
+
+# A box behind a baffle hanging from the ceiling: the target is behind it, the way goes under
+# it. No start pose is given: the set-up searches it.
+BAFFLE = """
+name = "baffle"
+description = "A box behind a baffle: the way to the target goes under it (test scene)."
+base = [-60.0, 50.0]
+initial_design = [26.0, 26.0, 26.0, 26.0, 26.0, 26.0, 26.0, 26.0]
+d_abort = 2.0
+ee_speed = 4.0
+goal_radius = 3.0
+max_steps = 300
+link_radius = 1.0
+
+[fields]
+thickness = 10.0
+strength = 0.3
+angle_deg = 90.0
+exponent = 1.0
+
+[[primitive]]
+kind = "opening"
+name = "door"
+from = [0.0, 20.0]
+to = [0.0, 80.0]
+stub = 20.0
+
+[[primitive]]
+kind = "corner"
+name = "baffle"
+from = [0.0, 100.0]
+vertex = [45.0, 100.0]
+to = [45.0, BAFFLE_BOTTOM]
+
+[[primitive]]
+kind = "wall"
+name = "floor"
+from = [0.0, 0.0]
+to = [100.0, 0.0]
+
+[[primitive]]
+kind = "corner"
+name = "back"
+from = [100.0, 0.0]
+vertex = [100.0, 100.0]
+to = [45.0, 100.0]
+holds_target = true
+
+[target]
+path = [[85.0, 50.0], [85.0, 80.0]]
+spacing = 5.0
+"""
+
+
+def write(tmp_path: Path, bottom: float, name: str) -> Path:
+    path = tmp_path / f"{name}.toml"
+    path.write_text(BAFFLE.replace("BAFFLE_BOTTOM", f"{bottom:.1f}").replace("baffle", name, 1))
+    return path
+
+
+@pytest.fixture(scope="module")
+def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    return Path(tmp_path_factory.mktemp("setup"))
+
+
+@pytest.fixture(scope="module")
+def baffle(folder: Path):
+    return load_scene(write(folder, 60.0, "baffle"), check_start=False)
+
+
+@pytest.fixture(scope="module")
+def walled(folder: Path):
+    """The baffle down to 0.5 cm above the floor: the target is walled off."""
+    return load_scene(write(folder, 0.5, "walled"), check_start=False)
+
+
+SMALL = SetupSettings(budget=40, seed=0)
+
+
+@pytest.fixture(scope="module")
+def solved(baffle):
+    return setup_scene(baffle, settings=SMALL)
+
+
+def test_finds_a_working_setting_on_a_small_scene(solved, baffle) -> None:
+    assert solved.solved
+    assert solved.trials[0].outcome != "success"  # the scene as written does not work
+    best = solved.best_trial
+    assert best.score == min(t.score for t in solved.trials)
+    # the returned scene reproduces it: a success from its start pose, at its COAR02
+    ev = evaluate_design(solved.scene, solved.design)
+    assert ev.outcome is Outcome.SUCCESS
+    assert ev == solved.evaluation
+    assert math.isclose(ev.coar, best.coar)
+    np.testing.assert_allclose(solved.scene.initial_angles, best.angles)
+    r = solved.robustness
+    assert r is not None
+    assert r.discriminated
+    assert r.fraction >= SMALL.robust_fraction
+    # the perturbed starts really succeed that often
+    noise = np.random.default_rng(SMALL.seed).normal(
+        0.0, SMALL.perturbation, (SMALL.perturbations, len(solved.design))
+    )
+    starts = [solved.scene.initial_angles + d for d in noise]
+    evs = evaluate_designs(solved.scene, [solved.design] * len(starts), angles=starts)
+    assert sum(e.outcome is Outcome.SUCCESS for e in evs) == r.perturbed
+
+
+def test_same_seed_same_result(solved, baffle) -> None:
+    again = setup_scene(baffle, settings=SMALL)
+    assert again.trials == tuple(
+        type(t)(**{**t.__dict__, "elapsed": a.elapsed})
+        for t, a in zip(solved.trials, again.trials, strict=True)
+    )
+    assert again.scene == solved.scene
+
+
+def test_a_resumed_setup_ends_as_an_uninterrupted_one(baffle, tmp_path, monkeypatch) -> None:
+    settings = SetupSettings(budget=24, seed=3)
+    whole = setup_scene(baffle, settings=settings, storage=tmp_path / "whole.sqlite")
+    db = tmp_path / "cut.sqlite"
+    real = run_module._Evaluator.run
+
+    def interrupted(self, trial):
+        if trial.number == 13:  # mid-trial: trial 13 is left running in the storage
+            raise KeyboardInterrupt
+        return real(self, trial)
+
+    monkeypatch.setattr(run_module._Evaluator, "run", interrupted)
+    with pytest.raises(KeyboardInterrupt):
+        setup_scene(baffle, settings=settings, storage=db)
+    monkeypatch.setattr(run_module._Evaluator, "run", real)
+    with pytest.raises(SetupError, match="resume"):
+        setup_scene(baffle, settings=settings, storage=db)
+    resumed = setup_scene(baffle, settings=settings, storage=db, resume=True)
+    key = [(t.number, t.score, t.params, t.angles, t.message) for t in whole.trials]
+    assert [(t.number, t.score, t.params, t.angles, t.message) for t in resumed.trials] == key
+    assert resumed.scene == whole.scene
+    with pytest.raises(SetupError, match="nothing to resume"):
+        setup_scene(baffle, settings=SetupSettings(budget=24, seed=4), storage=db, resume=True)
+
+
+def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
+    result = setup_scene(walled, settings=SetupSettings(budget=30))
+    assert not result.solved
+    d = diagnose(result)
+    assert sum(d.counts.values()) == 30
+    assert set(d.counts) <= {"crash", "stuck", "singular", "minor_hit", "pose not clear",
+                             "no route", "success, not robust"}  # fmt: skip
+    assert any("no collision-free path" in s for s in d.suggestions)
+    assert d.furthest == result.best_trial
+    assert "furthest attempt" in d.text()
+    assert "suggestions" in d.text()
+    # the command line: exit 1, the diagnosis printed, no scene written, report and picture
+    out = folder / "walled-setup.toml"
+    code = main(["setup", str(folder / "walled.toml"), "--budget", "20", "--quiet",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 1
+    text = capsys.readouterr()
+    assert "diagnosis" in text.out
+    assert "no collision-free path" in text.out
+    assert "armbox: error:" in text.err
+    assert not out.exists()
+    assert "diagnosis" in Path(f"{out}.report.txt").read_text()
+    assert Path(f"{out}.png").stat().st_size > 0
+
+
+def test_cli_writes_a_scene_that_loads_and_succeeds(folder, capsys) -> None:
+    out = folder / "baffle-setup.toml"
+    code = main(["setup", str(folder / "baffle.toml"), "--budget", "40", "--quiet",
+                 "--out", str(out)])  # fmt: skip
+    assert code == 0, capsys.readouterr()
+    scene = load_scene(out)  # with the start pose checked
+    assert evaluate_design(scene, scene.initial_design).outcome is Outcome.SUCCESS
+    assert "solved" in Path(f"{out}.report.txt").read_text()
+
+
+def test_bad_inputs_get_clear_errors(baffle, folder, capsys) -> None:
+    with pytest.raises(SceneError, match="reach"):
+        setup_scene(baffle, (10.0, 10.0, 10.0), settings=SMALL)
+    with pytest.raises(SetupError, match="at least 1"):
+        setup_scene(baffle, settings=SetupSettings(budget=0))
+    with pytest.raises(SetupError, match="no primitive named 'celing'.*'floor'"):
+        setup_scene(baffle, settings=SetupSettings(budget=5, primitives=("celing",)))
+    path = str(folder / "baffle.toml")
+    assert main(["setup", path, "--design", "10,10,10", "--quiet"]) == 2
+    assert "reach" in capsys.readouterr().err
+    assert main(["setup", path, "--budget", "0"]) == 2
+    assert "--budget: expected a number >= 1, got 0" in capsys.readouterr().err
+    assert main(["setup", path, "--primitives", "celing", "--quiet"]) == 2
+    assert "no primitive named 'celing'" in capsys.readouterr().err
+    assert main(["setup", path, "--resume", "--quiet"]) == 2
+    assert "--db" in capsys.readouterr().err
+
+
+def test_report_lists_every_trial(solved) -> None:
+    text = report(solved)
+    assert "solved" in text.splitlines()[1]
+    assert len([ln for ln in text.splitlines() if ln.strip().startswith(tuple("0123456789"))]) >= 40
+
+
+def test_the_objective_ranks_further_failures_better(baffle) -> None:
+    def failing(reached: int, distance: float) -> Evaluation:
+        return Evaluation((26.0,) * 8, Outcome.CRASH, 10, targets_reached=reached,
+                          target_distance=distance)  # fmt: skip
+
+    start = np.array([-60.0, 50.0])
+    ranked = [failing(0, 40.0), failing(0, 10.0), failing(1, 30.0), failing(1, 5.0),
+              failing(3, 4.0)]  # fmt: skip
+    progs = [progress(baffle, ev, start) for ev in ranked]
+    assert progs == sorted(progs)
+    assert len(set(progs)) == len(progs)
+    scores = [trial_score(ev, p, None, 0.75) for ev, p in zip(ranked, progs, strict=True)]
+    assert scores == sorted(scores, reverse=True)
+    ok = Evaluation((26.0,) * 8, Outcome.SUCCESS, 50, coar=0.3)
+    robust = Robustness(8, 8, 3, 20)
+    assert trial_score(ok, 1.0, robust, 0.75) < 1.0 < trial_score(ok, 1.0, None, 0.75)
+    assert trial_score(ok, 1.0, Robustness(8, 8, 20, 20), 0.75) >= 1.0  # all succeed
+    assert max(scores) < 10.0
+
+
+def test_progress_signal_is_the_same_on_both_paths() -> None:
+    scene = load_scene("hyperredundant")
+    rng = np.random.default_rng(1)
+    starts = [scene.initial_angles + rng.normal(0.0, 0.15, 10) for _ in range(6)]
+    designs = [scene.initial_design] * len(starts)
+    fast = evaluate_designs(scene, designs, angles=starts)
+    ref = evaluate_designs(scene, designs, angles=starts, backend="pymunk")
+    assert fast == ref
+    assert {e.outcome for e in fast} != {Outcome.SUCCESS}  # some fail part way
+    assert all(e.target_distance >= 0.0 for e in fast)
