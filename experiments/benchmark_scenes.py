@@ -1,0 +1,225 @@
+"""The untuned benchmark scenes in ``experiments/scenes/``, and how far their targets lie.
+
+Each scene is an enclosure written from a use the README names (an engine bay, ducts with
+bends, a cabinet, a car door, a wing box, a shaft, an oven) with a plausible initial design
+and a *naive* set-up: a straight start pose, one default repelling field for the whole
+enclosure and only the opening's default attractive pole. None was tuned to succeed; they are
+the test bed for an automatic set-up (start pose, fields and route). They are not shipped
+scenes: ``armbox_gym/scene/shipped/`` does not hold them and ``armbox scenes`` does not list
+them; pass their paths wherever a scene goes (``armbox show experiments/scenes/duct_90.toml``).
+
+Two measures of how far a target lies, both along a path from the base through the gate:
+
+* :func:`gate_lower_bound`: the straight lines base -> gate -> target point, the shortest any
+  path entering through the gate can be (a string pulled tight through the gap).
+* :func:`free_path_length`: the shortest path that keeps ``clearance`` cm from every wall, on
+  a visibility graph round the walls' ends (each end a 16-gon of that radius); an arm lying
+  along it needs at least that length.
+
+Units: centimetres.
+
+``python -m experiments.benchmark_scenes`` prints both, the initial design's total length and
+its ``evaluate_design`` outcome, scene by scene.
+"""
+
+from __future__ import annotations
+
+import argparse
+import heapq
+import math
+from pathlib import Path
+
+import numpy as np
+
+from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.library import load_scene
+from armbox_gym.scene.model import Scene
+
+__all__ = [
+    "BENCHMARK_DIR",
+    "BENCHMARK_SCENES",
+    "benchmark_scene_path",
+    "free_path_length",
+    "gate_lower_bound",
+    "load_benchmark_scene",
+    "target_points",
+]
+
+BENCHMARK_DIR = Path(__file__).resolve().parent / "scenes"
+"""Where the benchmark scene files live."""
+
+BENCHMARK_SCENES: tuple[str, ...] = (
+    "engine_bay",
+    "duct_30",
+    "duct_60",
+    "duct_90",
+    "cabinet",
+    "car_door",
+    "wing_box",
+    "shaft",
+    "oven",
+)
+"""The benchmark scenes' names (file stems in :data:`BENCHMARK_DIR`)."""
+
+
+def benchmark_scene_path(name: str) -> Path:
+    """The file of benchmark scene ``name``.
+
+    Raises:
+        KeyError: if ``name`` is not one of :data:`BENCHMARK_SCENES`.
+    """
+    if name not in BENCHMARK_SCENES:
+        raise KeyError(f"{name!r}: no benchmark scene of that name; known: {BENCHMARK_SCENES}")
+    return BENCHMARK_DIR / f"{name}.toml"
+
+
+def load_benchmark_scene(name: str) -> Scene:
+    """Load benchmark scene ``name`` (validated like any scene file)."""
+    return load_scene(benchmark_scene_path(name))
+
+
+def target_points(scene: Scene) -> FloatArray:
+    """(k, 2) the points the end effector must reach: the target path's points and subgoals, cm."""
+    return np.vstack([scene.target.path, scene.target.subgoals()])
+
+
+def gate_lower_bound(scene: Scene) -> float:
+    """The longest of the shortest base -> gate -> target-point polylines, cm.
+
+    Every path from the base (outside) to a point inside crosses the gate, so no path, and no
+    arm lying along one, is shorter. For a target point p the shortest polyline through the
+    gate segment bends where the straight line base -> p meets the gate line, clamped to the
+    gate (the length is convex along the gate).
+
+    Raises:
+        ValueError: if the scene has no opening.
+    """
+    if scene.gate is None:
+        raise ValueError(f"{scene.name}: no opening, so no gate")
+    a, b = scene.gate
+    base = scene.base
+    d = b - a
+    longest = 0.0
+    for p in target_points(scene):
+        # Where base + s (p - base) meets a + t d: solve for t, clamp to the gate.
+        m = np.column_stack([p - base, -d])
+        t = float(np.linalg.solve(m, a - base)[1]) if abs(np.linalg.det(m)) > 1e-12 else 0.0
+        g = a + min(max(t, 0.0), 1.0) * d
+        longest = max(longest, float(np.hypot(*(g - base)) + np.hypot(*(p - g))))
+    return longest
+
+
+def _segment_wall_distance(p: FloatArray, q: FloatArray, wa: FloatArray, wb: FloatArray) -> float:
+    """Distance between segment p-q and the nearest of the walls wa[i]-wb[i], cm (0 if crossing).
+
+    Args:
+        p: (e, 2) segment starts, cm.
+        q: (e, 2) segment ends, cm.
+        wa: (w, 2) wall starts, cm.
+        wb: (w, 2) wall ends, cm.
+
+    Returns:
+        (e,) the smallest distance of each segment to any wall.
+    """
+    p, q = p[:, None, :], q[:, None, :]
+    wa, wb = wa[None, :, :], wb[None, :, :]
+
+    def point_seg(x: FloatArray, s0: FloatArray, s1: FloatArray) -> FloatArray:
+        d = s1 - s0
+        t = np.clip(np.sum((x - s0) * d, -1) / np.maximum(np.sum(d * d, -1), 1e-12), 0.0, 1.0)
+        return np.hypot(*np.moveaxis(x - (s0 + t[..., None] * d), -1, 0))
+
+    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
+        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
+
+    dist = np.minimum.reduce(
+        [point_seg(p, wa, wb), point_seg(q, wa, wb), point_seg(wa, p, q), point_seg(wb, p, q)]
+    )
+    r, s = q - p, wb - wa
+    den = cross(r, s)
+    ok = np.abs(den) > 1e-12
+    den = np.where(ok, den, 1.0)
+    t, u = cross(wa - p, s) / den, cross(wa - p, r) / den
+    crossing = ok & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
+    return np.min(np.where(crossing, 0.0, dist), axis=1)
+
+
+def free_path_length(scene: Scene, clearance: float | None = None) -> float:
+    """The longest shortest path from the base to a target point that keeps clear of the walls.
+
+    The shortest paths keep ``clearance`` cm from every wall's centre line, through the gate
+    or any other gap; they run on a visibility graph whose nodes are the base, the target
+    points (:func:`target_points`) and a 16-gon round each wall end (a path bending round a
+    wall's end, at the clearance), so each is within about 1% of the true shortest path.
+
+    Args:
+        scene: the scene.
+        clearance: cm from the walls; default ``link_radius + d_abort`` (a link centre line
+            any closer would crash or touch).
+
+    Returns:
+        The length in cm (inf if some target point cannot be reached at that clearance).
+    """
+    c = scene.link_radius + scene.d_abort if clearance is None else clearance
+    wa = np.array([w.a for w in scene.walls])
+    wb = np.array([w.b for w in scene.walls])
+    ends = np.unique(np.round(np.vstack([wa, wb]), 9), axis=0)
+    k = 16
+    ring = 1.02 * c / math.cos(math.pi / k)
+    ang = 2.0 * math.pi * (np.arange(k) + 0.5) / k
+    circle = ring * np.column_stack([np.cos(ang), np.sin(ang)])
+    corners = (ends[:, None, :] + circle[None, :, :]).reshape(-1, 2)
+    targets = target_points(scene)
+    nodes = np.vstack([scene.base[None, :], targets, corners])
+    zero = np.zeros((len(nodes), 2))
+    keep = _segment_wall_distance(nodes, nodes + zero, wa, wb) >= c
+    keep[: 1 + len(targets)] = True  # the base and the targets are checked at load
+    nodes = nodes[keep]
+    n = len(nodes)
+    i, j = np.triu_indices(n, 1)
+    free = _segment_wall_distance(nodes[i], nodes[j], wa, wb) >= c * (1.0 - 1e-9)
+    i, j = i[free], j[free]
+    length = np.hypot(*(nodes[i] - nodes[j]).T)
+    adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
+    for a, b, w in zip(i.tolist(), j.tolist(), length.tolist(), strict=True):
+        adj[a].append((b, w))
+        adj[b].append((a, w))
+    best = np.full(n, np.inf)
+    best[0] = 0.0
+    heap = [(0.0, 0)]
+    while heap:
+        d, a = heapq.heappop(heap)
+        if d > best[a]:
+            continue
+        for b, w in adj[a]:
+            if d + w < best[b]:
+                best[b] = d + w
+                heapq.heappush(heap, (d + w, b))
+    return float(np.max(best[1 : 1 + len(targets)]))
+
+
+def main(argv: list[str] | None = None) -> int:
+    """Print each benchmark scene's design, reach measures and ``evaluate_design`` outcome."""
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--no-eval", action="store_true", help="skip evaluate_design")
+    args = parser.parse_args(argv)
+    from armbox_gym.sim.evaluation import evaluate_design
+
+    print("| scene | DOF | total (cm) | gate bound (cm) | free path (cm) | ratio | outcome |")
+    print("|---|---:|---:|---:|---:|---:|---|")
+    for name in BENCHMARK_SCENES:
+        s = load_benchmark_scene(name)
+        bound, free = gate_lower_bound(s), free_path_length(s)
+        outcome = "-"
+        if not args.no_eval:
+            ev = evaluate_design(s, s.initial_design)
+            outcome = f"{ev.outcome.value} at step {ev.steps}: {ev.message}"
+        print(
+            f"| `{name}` | {len(s.initial_design)} | {s.total_length:.0f} | {bound:.0f} | "
+            f"{free:.0f} | {s.total_length / free:.2f} | {outcome} |"
+        )
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
