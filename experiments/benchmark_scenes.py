@@ -18,8 +18,9 @@ Two measures of how far a target lies, both along a path from the base through t
 
 Units: centimetres.
 
-``python -m experiments.benchmark_scenes`` prints both, the initial design's total length and
-its ``evaluate_design`` outcome, scene by scene.
+``python -m experiments.benchmark_scenes [--curl -10 10]`` prints both, the initial design's
+total length and its ``evaluate_design`` outcome (and, with ``--curl``, the outcomes from the
+start pose bent by those angles at every joint after the first, a diagnostic), scene by scene.
 """
 
 from __future__ import annotations
@@ -39,6 +40,8 @@ __all__ = [
     "BENCHMARK_DIR",
     "BENCHMARK_SCENES",
     "benchmark_scene_path",
+    "curled",
+    "draw_benchmark",
     "free_path_length",
     "gate_lower_bound",
     "load_benchmark_scene",
@@ -154,13 +157,18 @@ def free_path_length(scene: Scene, clearance: float | None = None) -> float:
 
     Args:
         scene: the scene.
-        clearance: cm from the walls; default ``link_radius + d_abort`` (a link centre line
-            any closer would crash or touch).
+        clearance: cm from the walls (> 0); default ``link_radius + d_abort`` (a link
+            centre line any closer would crash or touch).
 
     Returns:
         The length in cm (inf if some target point cannot be reached at that clearance).
+
+    Raises:
+        ValueError: for a clearance that is not > 0 (at 0 every line would count as free).
     """
     c = scene.link_radius + scene.d_abort if clearance is None else clearance
+    if not c > 0.0:
+        raise ValueError(f"clearance must be > 0 cm, got {c}")
     wa = np.array([w.a for w in scene.walls])
     wb = np.array([w.b for w in scene.walls])
     ends = np.unique(np.round(np.vstack([wa, wb]), 9), axis=0)
@@ -198,25 +206,72 @@ def free_path_length(scene: Scene, clearance: float | None = None) -> float:
     return float(np.max(best[1 : 1 + len(targets)]))
 
 
+def curled(scene: Scene, curl_deg: float) -> Scene:
+    """The scene with every joint after the first bent by ``curl_deg`` degrees (a diagnostic).
+
+    A straight arm's Jacobian has rank 1, so the naive start pose fails at once; a gentle,
+    untuned curl shows what fails next. The pose is not checked (:meth:`Scene.replace`).
+    """
+    angles = np.array(scene.initial_angles)
+    angles[1:] = math.radians(curl_deg)
+    return scene.replace(initial_angles=angles)
+
+
+def draw_benchmark(out: str | Path) -> Path:
+    """One figure of every benchmark scene with its start pose (needs the ``render`` extra).
+
+    Returns:
+        The PNG written.
+    """
+    from armbox_gym.core.kinematics import forward_kinematics
+    from armbox_gym.render.canvas import new_figure, save_figure, set_frame
+    from armbox_gym.render.scene_figure import draw_scene
+    from armbox_gym.render.view import scene_points
+
+    cols = 3
+    rows = -(-len(BENCHMARK_SCENES) // cols)
+    fig = new_figure((4.2 * cols, 3.8 * rows))
+    for k, name in enumerate(BENCHMARK_SCENES):
+        s = load_benchmark_scene(name)
+        ax = draw_scene(s, fig.add_subplot(rows, cols, k + 1))
+        pts = forward_kinematics(np.asarray(s.initial_design), s.initial_angles, s.base)
+        ax.plot(pts[:, 0], pts[:, 1], "-o", color="#1f3b73", lw=1.6, ms=2.5, zorder=7)
+        set_frame(ax, np.vstack([scene_points(s), pts]))  # the whole arm in view
+        ax.set_title(f"{name}: {len(s.initial_design)} DOF, {s.total_length:g} cm", fontsize=9)
+    return save_figure(fig, out)
+
+
 def main(argv: list[str] | None = None) -> int:
     """Print each benchmark scene's design, reach measures and ``evaluate_design`` outcome."""
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--no-eval", action="store_true", help="skip evaluate_design")
+    parser.add_argument(
+        "--curl",
+        type=float,
+        nargs="*",
+        default=[],
+        help="also evaluate from the start pose curled by these angles, deg (e.g. -10 10)",
+    )
+    parser.add_argument("--figure", help="also draw every scene and its start pose to this PNG")
     args = parser.parse_args(argv)
     from armbox_gym.sim.evaluation import evaluate_design
 
-    print("| scene | DOF | total (cm) | gate bound (cm) | free path (cm) | ratio | outcome |")
-    print("|---|---:|---:|---:|---:|---:|---|")
+    if args.figure:
+        print(f"picture: {draw_benchmark(args.figure)}")
+
+    head = "| scene | DOF | total (cm) | gate bound (cm) | free path (cm) | ratio | outcome |"
+    print(head + "".join(f" curl {c:g} deg |" for c in args.curl))
+    print("|---|---:|---:|---:|---:|---:|---|" + "---|" * len(args.curl))
     for name in BENCHMARK_SCENES:
         s = load_benchmark_scene(name)
         bound, free = gate_lower_bound(s), free_path_length(s)
-        outcome = "-"
-        if not args.no_eval:
-            ev = evaluate_design(s, s.initial_design)
-            outcome = f"{ev.outcome.value} at step {ev.steps}: {ev.message}"
+        cells = []
+        for scene in [] if args.no_eval else [s, *(curled(s, c) for c in args.curl)]:
+            ev = evaluate_design(scene, scene.initial_design)
+            cells.append(f"{ev.outcome.value} at step {ev.steps}: {ev.message}")
         print(
             f"| `{name}` | {len(s.initial_design)} | {s.total_length:.0f} | {bound:.0f} | "
-            f"{free:.0f} | {s.total_length / free:.2f} | {outcome} |"
+            f"{free:.0f} | {s.total_length / free:.2f} | {' | '.join(cells) or '-'} |"
         )
     return 0
 
