@@ -318,19 +318,19 @@ class _Evaluator:
     def candidates(self, setting: Setting, number: int) -> list[FloatArray]:
         """The start poses a trial tries: its own coil, then ``poses_per_trial - 1`` around it.
 
-        Each neighbour's coil parameters are jittered (heading by up to 20 degrees, the curls
-        by up to 12) and each joint by 4 degrees (Gaussian), from a generator seeded by the
-        seed and the trial's number.
+        Each neighbour's coil parameters are jittered (heading and bend by up to 20 degrees,
+        the curls by up to 12) and each joint by 4 degrees (Gaussian), from a generator seeded
+        by the seed and the trial's number.
         """
         if setting.coil is None or self.settings.poses_per_trial <= 1:
             return [setting.angles]
         rng = np.random.default_rng([self.settings.seed, number])
         out = [setting.angles]
-        h, a, b = setting.coil
+        h, bend, a, b = setting.coil
         for _ in range(self.settings.poses_per_trial - 1):
-            dh, da, db = rng.uniform(-1.0, 1.0, 3) * np.radians([20.0, 12.0, 12.0])
+            dh, dbend, da, db = rng.uniform(-1.0, 1.0, 4) * np.radians([20.0, 20.0, 12.0, 12.0])
             joint = rng.normal(0.0, math.radians(4.0), len(self.design))
-            out.append(coil_angles(len(self.design), h + dh, a + da, b + db) + joint)
+            out.append(coil_angles(len(self.design), h + dh, bend + dbend, a + da, b + db) + joint)
         return out
 
     def robustness(self, scene: Scene, angles: FloatArray) -> Robustness:
@@ -362,7 +362,7 @@ class _Evaluator:
         if isinstance(setting, str):
             return self._record(number, INFEASIBLE + 0.5, "no route", setting, trial.params)
         poses = self.candidates(setting, number)
-        bad = [pose_violations(space.scene, a) for a in poses]
+        bad = [int(k) for k in pose_violations(space.scene, np.array(poses))]
         poses = [a for a, k in zip(poses, bad, strict=True) if k == 0]
         if not poses:
             score = INFEASIBLE + min(min(bad) / (len(self.design) + 3), 0.99)

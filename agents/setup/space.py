@@ -6,10 +6,11 @@ attractive poles of the route. :class:`SearchSpace` draws settings from an Optun
 :meth:`SearchSpace.apply` builds the scene a setting describes.
 
 The start pose is a *coil*: link 1 points ``heading`` degrees from the direction from the base
-to the gate's midpoint (to the first pole or the target without an opening), the next joints
-bend by ``curl_a`` degrees each and the joints of the second half by ``curl_b``; so the pose
-reaches toward the gate and folds the rest of the arm in front of it, the family the shipped
-scenes' hand-found poses belong to (``hyperredundant``: -86 degrees then about -30 per joint).
+to the gate's midpoint (to the first pole or the target without an opening), joint 2 bends by
+``bend`` (up to a hairpin), the next joints by ``curl_a`` degrees each and the joints of the
+second half by ``curl_b``; so the pose reaches toward the gate and folds the rest of the arm in
+front of it, the family the shipped scenes' hand-found poses belong to (``hyperredundant``:
+-86 degrees then about -30 per joint; ``example1``: -30, -116, then about -50).
 
 The fields: one thickness, strength and exponent for every primitive (``fields="global"``) or
 a strength factor per primitive as well (``"per_primitive"``), and a repelling angle per
@@ -59,23 +60,27 @@ FACTOR_RANGE = (0.25, 4.0)
 """A primitive's strength factor (``per_primitive``), log scale."""
 HEADING_RANGE = (-150.0, 150.0)
 """Link 1's direction from the base-to-gate direction, degrees."""
+BEND_RANGE = (-175.0, 175.0)
+"""Joint 2's bend, degrees (up to a hairpin: link 2 back along link 1)."""
 CURL_RANGE = (-90.0, 90.0)
-"""Bend per joint of the coil, degrees."""
+"""Bend per joint of the rest of the coil, degrees."""
 
 
-def coil_angles(n: int, heading: float, curl_a: float, curl_b: float) -> FloatArray:
+def coil_angles(n: int, heading: float, bend: float, curl_a: float, curl_b: float) -> FloatArray:
     """(n,) relative joint angles of a coil, rad (angles given in rad).
 
-    Link 1 at ``heading``; joints 2..k bend by ``curl_a`` and joints k+1..n by ``curl_b``,
-    k = max(2, n // 2).
+    Link 1 at ``heading``, joint 2 bent by ``bend``; joints 3..k bend by ``curl_a`` and
+    joints k+1..n by ``curl_b``, k = max(3, n // 2 + 1).
 
-    >>> np.degrees(coil_angles(4, 0.1, 0.2, 0.3)).round(2).tolist()
-    [5.73, 11.46, 17.19, 17.19]
+    >>> np.degrees(coil_angles(5, 0.1, 3.0, 0.2, 0.3)).round(1).tolist()
+    [5.7, 171.9, 11.5, 17.2, 17.2]
     """
-    k = max(2, n // 2)
+    k = max(3, n // 2 + 1)
     out = np.empty(n)
     out[0] = heading
-    out[1:k] = curl_a
+    if n > 1:
+        out[1] = bend
+    out[2:k] = curl_a
     out[k:] = curl_b
     return out
 
@@ -97,7 +102,7 @@ class Setting:
     primitive_fields: tuple[Field, ...]
     poles: FloatArray | None = None
     route_clearance: float | None = None
-    coil: tuple[float, float, float] | None = None
+    coil: tuple[float, float, float, float] | None = None
 
 
 class SearchSpace:
@@ -159,10 +164,12 @@ class SearchSpace:
         scene = self.scene
         if self.pose == "search":
             heading = trial.suggest_float("heading_deg", *HEADING_RANGE)
+            bend = trial.suggest_float("bend_deg", *BEND_RANGE)
             curl_a = trial.suggest_float("curl_a_deg", *CURL_RANGE)
             curl_b = trial.suggest_float("curl_b_deg", *CURL_RANGE)
             coil = (
                 self.reference + math.radians(heading),
+                math.radians(bend),
                 math.radians(curl_a),
                 math.radians(curl_b),
             )
