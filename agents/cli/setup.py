@@ -61,6 +61,7 @@ def cmd_setup(args: argparse.Namespace) -> int:
         pose="scene" if args.keep_pose else "search",
         route=args.route,
         stop_when_solved=args.stop_when_solved,
+        patience=args.patience,
         primitives=primitives,
     )
     bar = _bar(budget, quiet=args.quiet)
@@ -182,5 +183,8 @@ def add_commands(sub: Any) -> None:
     s.add_argument("--primitives", help="comma-separated names: search only their fields")
     s.add_argument("--keep-pose", action="store_true", help="keep the scene's start pose")
     s.add_argument("--stop-when-solved", action="store_true", help="stop at the first solved trial")
+    s.add_argument(
+        "--patience", type=positive_int, help="once solved, stop after N trials without a better"
+    )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_setup)

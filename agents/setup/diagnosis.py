@@ -173,6 +173,14 @@ def _suggest(
             "not robustly (perturbed starts, or the first generation all or none): a bigger "
             "budget, or a lower robust_fraction"
         )
+    base_links = sum(1 for t in result.trials if re.match(r"link [12] crosses", t.message or ""))
+    if base_links >= max(1, len(evaluated) // 4):
+        out.append(
+            f"{base_links} attempts end with link 1 or 2 across a wall: those links carry no "
+            "obstacle-avoidance point (eq. 20 repels the joints from the third on), so the "
+            "base and the first link must let them pass the gate by geometry alone: move the "
+            "base in line with the gate, or shorten the first link"
+        )
     failing = {k: n for k, n in counts.items() if k in ("crash", "stuck", "singular")}
     top = max(failing, key=lambda k: failing[k]) if failing else None
     gate_prim = next((p.name for p in scene.primitives if p.kind == "opening"), None)

@@ -85,6 +85,8 @@ class SetupSettings:
         step: the two-link permutations' step for the discrimination check, cm (0: no check).
         stop_when_solved: stop at the first solved trial instead of spending the budget on a
             lower COAR02.
+        patience: once solved, stop after this many trials without a lower score (None: spend
+            the budget).
         startup_trials: TPE's random trials before it models the results.
         poses_per_trial: start poses each trial runs in one batch (its coil and neighbours);
             the trial is scored by the best of them.
@@ -94,7 +96,7 @@ class SetupSettings:
     budget: int | None = 300
     time_limit: float | None = None
     seed: int = 0
-    fields: FieldMode = "global"
+    fields: FieldMode = "per_primitive"
     pose: PoseMode = "search"
     route: RouteMode = "auto"
     perturbations: int = 8
@@ -102,6 +104,7 @@ class SetupSettings:
     robust_fraction: float = 0.75
     step: float = 10.0
     stop_when_solved: bool = False
+    patience: int | None = None
     startup_trials: int = 16
     poses_per_trial: int = 16
     primitives: tuple[str, ...] | None = None
@@ -121,6 +124,8 @@ class SetupSettings:
         ):
             if getattr(self, name) not in allowed:
                 raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
+        if self.patience is not None and self.patience < 1:
+            raise SetupError(f"patience must be >= 1 trial, got {self.patience}")
         if self.poses_per_trial < 1:
             raise SetupError(f"poses_per_trial must be >= 1, got {self.poses_per_trial}")
         if self.perturbations < 0 or not self.perturbation >= 0:
@@ -133,7 +138,7 @@ class SetupSettings:
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
         d = asdict(self)
-        for key in ("budget", "time_limit", "stop_when_solved"):
+        for key in ("budget", "time_limit", "stop_when_solved", "patience"):
             d.pop(key)
         return d
 
@@ -158,6 +163,8 @@ class TrialRecord:
         elapsed: seconds from the set-up's start to this trial's end (this call's clock).
         params: the trial's parameters.
         angles: the start pose it chose among its candidates, rad (None if none was clear).
+        evaluations: the test trajectories it simulated (its start poses, then the perturbed
+            starts and first generation of the successes checked).
     """
 
     number: int
@@ -175,6 +182,7 @@ class TrialRecord:
     elapsed: float
     params: dict[str, Any] = field(default_factory=dict)
     angles: tuple[float, ...] | None = None
+    evaluations: int = 0
 
     @property
     def solved(self) -> bool:
@@ -218,6 +226,17 @@ class SetupResult:
     def solved(self) -> bool:
         """Whether a solved setting was found."""
         return self.trials[self.best].solved
+
+    @property
+    def evaluations(self) -> int:
+        """Test trajectories simulated over all trials."""
+        return sum(t.evaluations for t in self.trials)
+
+    def evaluations_to_first_solved(self) -> int | None:
+        """Test trajectories simulated up to and including the first solved trial, or None."""
+        if self.first_solved is None:
+            return None
+        return sum(t.evaluations for t in self.trials[: self.first_solved + 1])
 
     @property
     def best_trial(self) -> TrialRecord:
@@ -373,6 +392,7 @@ class _Evaluator:
         except SceneError as exc:
             return self._record(number, INFEASIBLE + 0.99, "invalid scene", str(exc), trial.params)
         evs = evaluate_designs(scene, [self.design] * len(poses), angles=poses, threads=1)
+        simulated = len(poses)
         scored: list[_Candidate] = []
         for k, (a, ev) in enumerate(zip(poses, evs, strict=True)):
             lengths, reduced = reduce_design(self.design, a)
@@ -385,6 +405,7 @@ class _Evaluator:
         )
         for c in wins[:ROBUSTNESS_CHECKS]:
             c.robust = self.robustness(scene, poses[c.index])
+            simulated += c.robust.perturbations + c.robust.generation_size
             c.score = trial_score(evs[c.index], c.progress, c.robust, self.settings.robust_fraction)
         best = min(scored, key=lambda c: (c.score, c.index))
         score, k, prog, robust = best.score, best.index, best.progress, best.robust
@@ -395,7 +416,7 @@ class _Evaluator:
             heading = "done"
         return self._record(
             number, score, "evaluated", nominal.message, trial.params, nominal, prog, heading,
-            robust, poses[k],
+            robust, poses[k], simulated,
         )  # fmt: skip
 
     def _record(
@@ -410,8 +431,10 @@ class _Evaluator:
         heading: str = "",
         robust: Robustness | None = None,
         angles: FloatArray | None = None,
+        simulated: int = 0,
     ) -> tuple[TrialRecord, dict[str, Any]]:
         attrs: dict[str, Any] = {
+            "evaluations": simulated,
             "angles": None if angles is None else [float(v) for v in angles],
             "state": state,
             "outcome": None if ev is None else ev.outcome.value,
@@ -448,6 +471,7 @@ def _record_from(
         elapsed=float(attrs.get("elapsed", 0.0)),
         params=params,
         angles=None if attrs.get("angles") is None else tuple(attrs["angles"]),
+        evaluations=int(attrs.get("evaluations", 0)),
     )
 
 
@@ -557,7 +581,12 @@ def setup_scene(
             return False
         if settings.time_limit is not None and time.perf_counter() - t_start >= settings.time_limit:
             return False
-        return not (settings.stop_when_solved and any(r.solved for r in records))
+        best = best_of(records) if records else None
+        if best is None or not best.solved:
+            return True
+        if settings.stop_when_solved:
+            return False
+        return settings.patience is None or records[-1].number - best.number < settings.patience
 
     while more():
         study.sampler = _sampler(optuna, settings, len(study.get_trials(deepcopy=False)))
