@@ -184,22 +184,32 @@ def _suggest(
     failing = {k: n for k, n in counts.items() if k in ("crash", "stuck", "singular")}
     top = max(failing, key=lambda k: failing[k]) if failing else None
     gate_prim = next((p.name for p in scene.primitives if p.kind == "opening"), None)
-    if furthest.progress < 0.5:
+    if gate_prim is not None and walls and walls.most_common(1)[0][0] == gate_prim:
+        out.append(
+            f"most crashes are on the opening {gate_prim!r} ({walls[gate_prim]} of them): a "
+            "wider gap, or the base in line with it"
+        )
+    if "subgoal" in furthest.heading_for:
+        out.append(
+            "the furthest attempts reach the target workspace but fail along its path: a longer "
+            f"design (--design {longer}), one link more (--design {design}), or a base nearer "
+            "the target"
+        )
+    else:
         if top in ("stuck", "singular"):
             out.append(
                 f"most attempts end {top} before the target workspace: a longer design "
                 f"(--design {longer}) or one link more (--design {design})"
             )
-        if gate_prim is not None and walls and walls.most_common(1)[0][0] == gate_prim:
-            out.append(f"most crashes are on the opening {gate_prim!r}: a wider gap")
+        if furthest.progress >= 0.5:
+            out.append(
+                "the furthest attempts pass every pole but do not reach the target workspace: a "
+                f"longer design (--design {longer}), one link more (--design {design}), or a "
+                "base nearer the target"
+            )
         out.append(
             "another base position, nearer the gate and in line with the way in "
             f"(now {list(np.round(scene.base, 1))} cm)"
-        )
-    else:
-        out.append(
-            "attempts reach the target workspace but fail along its path: a longer design "
-            f"(--design {longer}), one link more (--design {design}), or a base nearer the target"
         )
     if len(result.trials) < 1000:
         out.append(f"a bigger budget (--budget {max(1000, 4 * len(result.trials))})")
