@@ -103,7 +103,9 @@ def solved(baffle):
 
 def test_finds_a_working_setting_on_a_small_scene(solved, baffle) -> None:
     assert solved.solved
-    assert solved.trials[0].outcome != "success"  # the scene as written does not work
+    # the scene as written (a straight arm: no start pose given) does not work
+    assert evaluate_design(baffle, baffle.initial_design).outcome is not Outcome.SUCCESS
+    assert not solved.trials[0].solved
     best = solved.best_trial
     assert best.score == min(t.score for t in solved.trials)
     # the returned scene reproduces it: a success from its start pose, at its COAR02

@@ -184,7 +184,10 @@ def add_commands(sub: Any) -> None:
     s.add_argument("--keep-pose", action="store_true", help="keep the scene's start pose")
     s.add_argument("--stop-when-solved", action="store_true", help="stop at the first solved trial")
     s.add_argument(
-        "--patience", type=positive_int, help="once solved, stop after N trials without a better"
+        "--patience",
+        type=positive_int,
+        default=300,
+        help="once solved, stop after N trials without a better one (default 300)",
     )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_setup)

@@ -9,11 +9,12 @@ permutations for a nominal success) and scored by the shaped objective of
 :mod:`agents.setup.objective`, which ranks failures by how far along the test trajectory they
 got, so the search climbs toward success, and successes by COAR02 (eq. 26).
 
-Determinism and resumption: trial ``k`` is proposed by a TPE sampler seeded with ``seed`` and
+Determinism and resumption: trial ``k`` is proposed by a sampler seeded with ``seed`` and
 ``k`` (a fresh one per trial, so the proposal depends only on the seed and the trials before
-it), every told trial is durable in Optuna's storage before the next is asked (SQLite with
-``storage=PATH``), and a trial left running by an interruption is evaluated again with the
-parameters it was given. So a resumed set-up ends as the uninterrupted one does.
+it), and every told trial is durable in Optuna's storage (SQLite with ``storage=PATH``) before
+the next is asked; a trial cut short by an interruption was never told, so a resumed set-up
+asks it again, with the same seed and the same history. So a resumed set-up ends as the
+uninterrupted one does.
 
 Units: cm, rad (degrees in the trial parameters).
 """
@@ -302,7 +303,21 @@ def _storage(optuna: Any, storage: str | Path | None) -> Any:
     path = Path(storage)
     if not path.parent.is_dir():
         raise SetupError(f"folder {path.parent} does not exist (for {path})")
-    return optuna.storages.RDBStorage(f"sqlite:///{path}")
+    from sqlalchemy import event
+
+    def wal(connection: Any, _record: Any) -> None:
+        # Write-ahead logging, synced at checkpoints: a commit survives the process being
+        # killed (what --resume is for), without an fsync per trial.
+        cursor = connection.cursor()
+        cursor.execute("PRAGMA journal_mode=WAL")
+        cursor.execute("PRAGMA synchronous=NORMAL")
+        cursor.close()
+
+    engine_kwargs = {"connect_args": {"timeout": 30}}
+    storage_ = optuna.storages.RDBStorage(f"sqlite:///{path}", engine_kwargs=engine_kwargs)
+    event.listen(storage_.engine, "connect", wal)
+    storage_.engine.dispose()  # reconnect with the pragmas
+    return storage_
 
 
 # --------------------------------------------------------------------------- trials
@@ -545,36 +560,35 @@ def setup_scene(
             f"{storage} already holds this set-up of scene {source!r}; pass resume=True "
             "(--resume) to continue it, or use another file"
         )
-    study = optuna.create_study(
-        storage=store, study_name=name, direction="minimize", load_if_exists=resume
-    )
-    evaluator = _Evaluator(space, lengths, settings)
-    if not resume:
-        study.set_user_attr("scene", source)
-        study.set_user_attr("design", list(lengths))
-        enqueue = space.scene_params()
-        if enqueue:
-            study.enqueue_trial(enqueue)
-    t_start = time.perf_counter()
+    # The search runs on an in-memory study; every told trial is copied, in one transaction,
+    # into the durable one (an SQLite file): Optuna's RDB storage commits each suggested
+    # parameter and attribute on its own, twenty times slower than the evaluations.
+    durable = None
+    if storage is not None:
+        durable = optuna.create_study(
+            storage=store, study_name=name, direction="minimize", load_if_exists=resume
+        )
+        if not resume:
+            durable.set_user_attr("scene", source)
+            durable.set_user_attr("design", list(lengths))
+    study = optuna.create_study(storage=optuna.storages.InMemoryStorage(), direction="minimize")
     State = optuna.trial.TrialState
-
-    def finished() -> list[Any]:
-        return [t for t in study.get_trials(deepcopy=False) if t.state == State.COMPLETE]
+    if durable is not None:
+        done = durable.get_trials(deepcopy=True, states=(State.COMPLETE,))
+        study.add_trials(sorted(done, key=lambda t: t.number))
+    evaluator = _Evaluator(space, lengths, settings)
+    enqueue = space.scene_params()
+    if enqueue and not study.get_trials(deepcopy=False):
+        study.enqueue_trial(enqueue)
+    t_start = time.perf_counter()
 
     def best_of(records: list[TrialRecord]) -> TrialRecord:
         return min(records, key=lambda r: (r.score, r.number))
 
-    records = [_record_from(t.number, float(t.value), t.user_attrs, t.params) for t in finished()]
-    # a trial left running by an interruption: evaluated again with the parameters it has
-    for stale in study.get_trials(deepcopy=False, states=(State.RUNNING,)):
-        study.sampler = _sampler(optuna, settings, stale.number)
-        trial = optuna.trial.Trial(study, stale._trial_id)
-        rec, attrs = evaluator.run(trial)
-        for k, v in attrs.items():
-            trial.set_user_attr(k, v)
-        study.tell(trial, rec.score)
-        records.append(rec)
-    records.sort(key=lambda r: r.number)
+    records = [
+        _record_from(t.number, float(t.value), t.user_attrs["setup"], t.params)
+        for t in study.get_trials(deepcopy=False, states=(State.COMPLETE,))
+    ]
 
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
@@ -589,12 +603,13 @@ def setup_scene(
         return settings.patience is None or records[-1].number - best.number < settings.patience
 
     while more():
-        study.sampler = _sampler(optuna, settings, len(study.get_trials(deepcopy=False)))
+        study.sampler = _sampler(optuna, settings, len(records))
         trial = study.ask()
         rec, attrs = evaluator.run(trial)
-        for k, v in attrs.items():
-            trial.set_user_attr(k, v)
+        trial.set_user_attr("setup", attrs)  # one attribute: one row per trial in the file
         study.tell(trial, rec.score)
+        if durable is not None:
+            durable.add_trial(study.get_trials(deepcopy=False)[-1])
         records.append(rec)
         if callback is not None:
             callback(rec, best_of(records), len(records))
