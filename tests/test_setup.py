@@ -250,3 +250,16 @@ def test_progress_signal_is_the_same_on_both_paths() -> None:
     assert fast == ref
     assert {e.outcome for e in fast} != {Outcome.SUCCESS}  # some fail part way
     assert all(e.target_distance >= 0.0 for e in fast)
+
+
+def test_per_design_start_angles_are_checked() -> None:
+    scene = load_scene("figure7")
+    d = scene.initial_design
+    with pytest.raises(ValueError, match="angles: 1 rows for 2 designs"):
+        evaluate_designs(scene, [d, d], angles=[scene.initial_angles])
+    with pytest.raises(ValueError, match="5 finite angles"):
+        evaluate_designs(scene, [d], angles=[[0.0, 1.0]])
+    # the scene's own angles given explicitly: the same evaluation
+    assert evaluate_designs(scene, [d], angles=[scene.initial_angles]) == evaluate_designs(
+        scene, [d]
+    )

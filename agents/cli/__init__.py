@@ -1,13 +1,14 @@
 """The ``armbox`` command line: scenes, designs, searches, calibration, and RL agents.
 
 One argument parser for every command: :mod:`agents.cli.design` (scenes, show, search,
-select, export, calibrate) and :mod:`agents.cli.rl` (train, evaluate; the ``rl`` extra).
+select, export, calibrate), :mod:`agents.cli.rl` (train, evaluate; the ``rl`` extra) and
+:mod:`agents.cli.setup` (setup; the ``setup`` extra).
 The library never imports this package.
 
 Every error a user can cause (unknown scene, malformed design, bad weights, missing database,
 nothing to resume, bad agent config, missing extra) prints one clear line on stderr and exits
-with status 2; an interrupted search exits 130; ``calibrate`` exits 1, with one
-``armbox: error:`` line naming its report, when no field setting makes the design succeed.
+with status 2; an interrupted search exits 130; ``calibrate`` and ``setup`` exit 1, with one
+``armbox: error:`` line naming the report, when no setting makes the design succeed.
 Output piped into a reader that stops early (``armbox scenes | head -1``) ends the command
 quietly with status 141 (128 + SIGPIPE, what the shell reports for a program killed by a
 closed pipe), with no traceback. Torch and SB3 are imported only by ``train`` and

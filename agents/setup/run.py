@@ -345,10 +345,6 @@ class _Evaluator:
         self.generation = two_link_permutations(design, settings.step) if settings.step else []
         self.start = time.perf_counter()
 
-    def scene_of(self, setting: Setting) -> Scene:
-        """The scene of a setting (see :meth:`SearchSpace.apply`)."""
-        return self.space.apply(setting)
-
     def candidates(self, setting: Setting, number: int) -> list[FloatArray]:
         """The start poses a trial tries: its own coil, then ``poses_per_trial - 1`` around it.
 
