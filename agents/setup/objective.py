@@ -147,6 +147,8 @@ def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
         ev: its evaluation (``targets_reached``, ``target_distance``).
         start: (2,) the end effector's start position, cm.
     """
+    if ev.outcome is Outcome.UNREACHABLE:
+        return 0.0
     targets = np.vstack([scene.route, scene.target.subgoals()])
     n_total = len(targets)
     k = int(ev.targets_reached)
@@ -154,7 +156,7 @@ def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
         return 1.0
     prev = np.asarray(start, float) if k == 0 else targets[k - 1]
     leg = max(float(np.hypot(*(targets[k] - prev))), scene.goal_radius)
-    dist = ev.target_distance if math.isfinite(ev.target_distance) else leg
+    dist = ev.target_distance
     frac = min(max(1.0 - (dist - scene.goal_radius) / leg, 0.0), 1.0)
     poles = len(scene.route)
     subgoals = n_total - poles

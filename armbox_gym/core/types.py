@@ -106,7 +106,8 @@ class Evaluation:
             0 for a design not simulated.
         target_distance: the end effector's least distance to the target it was heading for
             when the trajectory ended (the next one after ``targets_reached``), cm, since it
-            became the current target; NaN for a design not simulated. With
+            became the current target; 0 for a design not simulated (kept a number, not NaN,
+            so that evaluations built without it still compare equal). With
             ``targets_reached`` the progress signal of :mod:`agents.setup`'s shaped objective.
         trajectory: the recorded trajectory when ``record=True``, else None.
     """
@@ -126,7 +127,7 @@ class Evaluation:
     max_penetration: float = 0.0
     contact_steps: int = 0
     targets_reached: int = 0
-    target_distance: float = math.nan
+    target_distance: float = 0.0
     trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
 
     @property
