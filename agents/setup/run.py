@@ -530,6 +530,13 @@ def setup_scene(
         scene = load_scene(scene, check_start=settings.pose == "scene")
     source = scene.name
     lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
+    need = scene.reach_required()
+    if sum(lengths) < need:
+        raise SceneError(
+            f"design {list(lengths)} cannot reach the task: its {sum(lengths):g} cm are shorter "
+            f"than the {need:.1f} cm from the base to the farthest pole or target point; give a "
+            "longer design"
+        )
     base = scene_for(scene, lengths)
     optuna = _optuna()
     try:
