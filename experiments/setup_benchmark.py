@@ -185,8 +185,9 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
         f"Budget per scene: {cfg.time_limit:g} s or {cfg.budget} trials on one core "
         f"(patience {cfg.patience} trials once solved), seed {cfg.seed}. "
         f"**{solved} of {len(bench)} benchmark scenes solved**, {quick60} with the first solved "
-        "trial within 60 s; the shipped scenes are set up from scratch (their files' start "
-        "poses are not used). `calibrate` is today's grid (10 field settings) on the scene as "
+        "trial within 60 s; the shipped scenes are set up from a searched start pose (their "
+        "files' hand-found poses are not used; the first trial tries each file's own fields, "
+        "as for every scene). `calibrate` is today's grid (10 field settings) on the scene as "
         "written. Robust: successes among 8 starts perturbed by 0.03 rad per joint; generation: "
         "successes among the first generation of two-link permutations (10 cm)."
     )
