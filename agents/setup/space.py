@@ -40,7 +40,15 @@ from armbox_gym.scene.route import Route, RouteError, plan_route, route_poles
 if TYPE_CHECKING:  # pragma: no cover
     import optuna
 
-__all__ = ["FieldMode", "PoseMode", "RouteMode", "SearchSpace", "Setting", "coil_angles"]
+__all__ = [
+    "FieldMode",
+    "PoseMode",
+    "RouteMode",
+    "SearchSpace",
+    "Setting",
+    "coil_angles",
+    "scene_for",
+]
 
 FieldMode = Literal["global", "per_primitive", "scene"]
 """How fields are searched: one t, V, E for all (angles per primitive), a strength factor per
@@ -95,6 +103,8 @@ class Setting:
         primitive_fields: each primitive's field, in file order.
         poles: (p, 2) the planned route's poles, cm, or None for the scene's own route.
         route_clearance: the clearance the route was planned at, cm (None: the scene's).
+        coil: (heading, bend, curl_a, curl_b) of the start pose, rad (heading absolute), or
+            None when the scene's pose is kept.
     """
 
     angles: FloatArray
