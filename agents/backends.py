@@ -5,7 +5,10 @@ the same two interfaces. :meth:`Backend.submit` starts a chunk of designs and re
 :class:`Pending` to collect it from; :meth:`Backend.capacity` says how many chunks to keep
 submitted (enough for every worker) and how large. The search uses them to keep the workers
 busy ahead of the record it is committing and collects chunks in submission order, so an
-interrupted search always leaves a prefix of its test order in the store. :meth:`Backend.map`
+interrupted search always leaves a prefix of its test order in the store; a chunk may carry a
+*follow-up* (``then``), run in the worker on each design's evaluation, so that what a caller does
+with every result (the search: generate the design's children) scales with the workers too.
+:meth:`Backend.map`
 yields results **in input order** as soon as the next one in order is ready. Backends are
 context managers; leaving the ``with`` block shuts down the workers they started.
 
@@ -38,6 +41,10 @@ from armbox_gym.sim.evaluation import EvalBackend, evaluate_design_cached, evalu
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
 
+FollowUp = Callable[[Design, Evaluation], Any]
+"""A picklable callable run where a chunk is evaluated, on each ``(design, evaluation)``; its
+results come back in place of the evaluations (see :meth:`Backend.submit`)."""
+
 DEFAULT_CHUNK = 64
 """Designs per batch a backend hands over at once (a worker's task, a serial kernel call)."""
 POOL_CHUNK = 32
@@ -65,6 +72,19 @@ def evaluate_batch(
     return list(many(designs, threads=threads))
 
 
+def run_chunk(
+    evaluator: Evaluator,
+    designs: list[Design],
+    then: FollowUp | None = None,
+    threads: int | None = None,
+) -> list[Any]:
+    """A submitted chunk's work: :func:`evaluate_batch`, then ``then`` on each result if given."""
+    evaluations = evaluate_batch(evaluator, designs, threads)
+    if then is None:
+        return evaluations
+    return [then(d, ev) for d, ev in zip(designs, evaluations, strict=True)]
+
+
 def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
     it = iter(designs)
     while batch := [tuple(d) for d in itertools.islice(it, size)]:
@@ -74,23 +94,27 @@ def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
 class Pending(Protocol):
     """A chunk of evaluations submitted with :meth:`Backend.submit`."""
 
-    def result(self) -> list[Evaluation]:
-        """The chunk's evaluations, in input order (waits for them; raises the worker's error)."""
+    def result(self) -> list[Any]:
+        """The chunk's evaluations or follow-ups, in input order (waits; raises its error)."""
         ...
 
     def cancel(self) -> None:
         """Drop the chunk if it has not run (its result will not be asked for)."""
         ...
 
+    def ready(self) -> bool:
+        """Whether :meth:`result` would return at once (the chunk is evaluated)."""
+        ...
+
 
 class _Deferred:
     """A chunk evaluated in this process when its result is first asked for."""
 
-    def __init__(self, compute: Callable[[], list[Evaluation]]) -> None:
-        self._compute: Callable[[], list[Evaluation]] | None = compute
-        self._result: list[Evaluation] | None = None
+    def __init__(self, compute: Callable[[], list[Any]]) -> None:
+        self._compute: Callable[[], list[Any]] | None = compute
+        self._result: list[Any] | None = None
 
-    def result(self) -> list[Evaluation]:
+    def result(self) -> list[Any]:
         if self._result is None:
             assert self._compute is not None
             self._result, self._compute = self._compute(), None
@@ -99,27 +123,38 @@ class _Deferred:
     def cancel(self) -> None:
         self._compute = None
 
+    def ready(self) -> bool:
+        """Only once computed: a deferred chunk runs when its result is asked for."""
+        return self._result is not None
+
 
 class _PoolPending:
     def __init__(self, async_result: Any) -> None:
         self._async = async_result
 
-    def result(self) -> list[Evaluation]:
+    def result(self) -> list[Any]:
         return list(self._async.get())
 
     def cancel(self) -> None:
         """A pool task cannot be withdrawn; its result is simply never collected."""
+
+    def ready(self) -> bool:
+        return bool(self._async.ready())
 
 
 class _RayPending:
     def __init__(self, ray: Any, ref: Any) -> None:
         self._ray, self._ref = ray, ref
 
-    def result(self) -> list[Evaluation]:
+    def result(self) -> list[Any]:
         return list(self._ray.get(self._ref))
 
     def cancel(self) -> None:
         self._ray.cancel(self._ref)
+
+    def ready(self) -> bool:
+        done, _ = self._ray.wait([self._ref], timeout=0)
+        return bool(done)
 
 
 class Capacity(NamedTuple):
@@ -263,7 +298,9 @@ class Backend:
         """
         raise NotImplementedError
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
         """Start evaluating a chunk of designs; collect it with ``.result()``.
 
         A caller may keep :attr:`Capacity.window` chunks submitted at once (so that the workers
@@ -273,9 +310,19 @@ class Backend:
         Args:
             evaluator: a picklable callable ``evaluator(lengths) -> Evaluation``.
             designs: link lengths, cm.
+            then: a picklable follow-up run where the chunk is evaluated, on each
+                ``(design, evaluation)``; ``.result()`` then gives its results instead of the
+                evaluations. None returns the evaluations.
         """
         batch = [tuple(d) for d in designs]
-        return _Deferred(lambda: list(self.map(evaluator, batch)))
+
+        def compute() -> list[Any]:
+            evaluations = list(self.map(evaluator, batch))
+            if then is None:
+                return evaluations
+            return [then(d, ev) for d, ev in zip(batch, evaluations, strict=True)]
+
+        return _Deferred(compute)
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """The window and largest chunk :meth:`submit` should be fed with (starts workers)."""
@@ -319,10 +366,12 @@ class SerialBackend(Backend):
         for batch in _chunks(designs, self.chunk):
             yield from evaluate_batch(evaluator, batch, self.threads)
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
         """See :meth:`Backend.submit` (evaluated in one batch when its result is asked for)."""
         batch = [tuple(d) for d in designs]
-        return _Deferred(lambda: evaluate_batch(evaluator, batch, self.threads))
+        return _Deferred(lambda: run_chunk(evaluator, batch, then, self.threads))
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """One chunk at a time: ``chunk`` designs, or one for an evaluator that does not batch.
@@ -372,10 +421,10 @@ def _evaluate_in_worker(design: Design) -> Evaluation:
     return _WORKER_EVALUATOR(design)
 
 
-def _evaluate_chunk_in_worker(designs: list[Design]) -> list[Evaluation]:
+def _evaluate_chunk_in_worker(designs: list[Design], then: FollowUp | None = None) -> list[Any]:
     if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("pool worker has no evaluator installed")
-    return evaluate_batch(_WORKER_EVALUATOR, designs, threads=1)
+    return run_chunk(_WORKER_EVALUATOR, designs, then, threads=1)
 
 
 class ProcessPoolBackend(Backend):
@@ -447,11 +496,13 @@ class ProcessPoolBackend(Backend):
         while len(pids) < self.workers:
             pids.update(pool.map(_worker_pid, range(2 * self.workers), chunksize=1))
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
-        """See :meth:`Backend.submit` (one pool task)."""
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
+        """See :meth:`Backend.submit` (one pool task; ``then`` runs in the worker)."""
         pool = self._started(evaluator)
         batch = [tuple(d) for d in designs]
-        return _PoolPending(pool.apply_async(_evaluate_chunk_in_worker, (batch,)))
+        return _PoolPending(pool.apply_async(_evaluate_chunk_in_worker, (batch, then)))
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """Two chunks per worker (one running, one queued), ``chunk`` or :data:`POOL_CHUNK`."""
@@ -470,8 +521,10 @@ class ProcessPoolBackend(Backend):
         return f"ProcessPoolBackend(workers={self.workers})"
 
 
-def _ray_call(evaluator: Evaluator, designs: list[Design]) -> list[Evaluation]:
-    return evaluate_batch(evaluator, designs, threads=1)
+def _ray_call(
+    evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+) -> list[Any]:
+    return run_chunk(evaluator, designs, then, threads=1)
 
 
 class RayBackend(Backend):
@@ -569,11 +622,13 @@ class RayBackend(Backend):
             self._evaluator = evaluator
         return self._evaluator_ref
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
-        """See :meth:`Backend.submit` (one Ray task)."""
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
+        """See :meth:`Backend.submit` (one Ray task; ``then`` runs in it)."""
         ray = self._ray()
         ref = self._remote.remote(
-            self._evaluator_in_store(ray, evaluator), [tuple(d) for d in designs]
+            self._evaluator_in_store(ray, evaluator), [tuple(d) for d in designs], then
         )
         return _RayPending(ray, ref)
 

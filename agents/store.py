@@ -6,13 +6,14 @@ commits each chunk of designs its backend evaluated as it arrives, before it rep
 interrupted search (Ctrl-C, a killed process, a power cut) keeps every batch committed so far,
 loses at most the batch in flight, and can be resumed.
 
-Durability: the database runs in WAL mode with ``synchronous=FULL``, which syncs the log on
-every commit, so a committed result survives power loss, not only a crash of the application.
-``NORMAL`` under WAL would also survive a killed process but could lose the last commits on
-power loss. With batched commits the difference is small, so we keep ``FULL``: measured on the
-example1 search's 1,098 designs (ext4, shared 2-core VM), committing one design per transaction
-costs 0.46 s with ``FULL`` and 0.08 s with ``NORMAL``; in batches of 16 designs 0.065 s and
-0.024 s; in batches of 64, 0.038 s and 0.028 s -- against about 1 s for the whole search.
+Durability: the database runs in WAL mode with ``synchronous=NORMAL`` (SQLite's advice for WAL):
+a commit is durable against a crash of the application (Ctrl-C, a killed process, an exception)
+and the file is never corrupted; only a power cut or an OS crash can roll back the commits since
+the last checkpoint, which a resumed search re-evaluates. ``FULL`` would sync the log on every
+commit, and with the compiled evaluator that sync became most of a search's time: measured
+2026-12-16 (ext4, shared 2-core VM, unibody designs, chunks of 32 as the process pool commits
+them), 133 us per design with ``FULL`` against 15 us with ``NORMAL``, when a design takes
+about 200 us to evaluate.
 
 The file is marked as ours twice: ``PRAGMA application_id`` (:data:`APPLICATION_ID`) and a
 ``meta`` row ``schema = armbox-results``. A file that is not SQLite, or a SQLite database of
@@ -199,10 +200,13 @@ PendingResult = tuple[int, Design, int | None, int, Evaluation]
 def _row(
     seq: int, design: Design, parent: int | None, generation: int, ev: Evaluation
 ) -> tuple[Any, ...]:
-    """A ``designs`` row (without ``run_id``) in :data:`_DESIGN_COLUMNS` order."""
+    """A ``designs`` row (without ``run_id``) in :data:`_DESIGN_COLUMNS` order.
+
+    ``design`` must be normalised (:func:`~armbox_gym.core.design_space.normalize`).
+    """
     return (
         int(seq),
-        design_json(design),
+        "[" + ",".join(map(float.__repr__, map(float, design))) + "]",  # canonical_json's
         parent,
         int(generation),
         Outcome(ev.outcome).value,
@@ -252,7 +256,7 @@ class ResultStore:
             self._conn.execute("PRAGMA busy_timeout = 30000")
             if not memory:
                 self._conn.execute("PRAGMA journal_mode = WAL")
-            self._conn.execute("PRAGMA synchronous = FULL")
+            self._conn.execute("PRAGMA synchronous = NORMAL")
             self._conn.execute("PRAGMA foreign_keys = ON")
             self._initialise()
         except BaseException:
@@ -458,7 +462,9 @@ class ResultStore:
             StoreError: if a ``seq`` or a design is already stored for this run (or repeats
                 within the batch); nothing of the batch is stored then.
         """
-        rows = [_row(*result) for result in results]
+        results = list(results)
+        designs = [normalize(r[1]) for r in results]
+        rows = [_row(r[0], d, *r[2:]) for r, d in zip(results, designs, strict=True)]
         if not rows:
             return []
         try:
@@ -474,7 +480,8 @@ class ResultStore:
                 f"run {run_id} already has one of seq {seqs[0]}..{seqs[-1]} or one of their "
                 f"designs stored (nothing of the batch was stored): {exc}"
             ) from exc
-        return [self._record(row) for row in rows]
+        # the stored JSON reads back as the normalised design exactly (floats round-trip)
+        return [self._record(row, d) for row, d in zip(rows, designs, strict=True)]
 
     def results(self, run_id: int) -> list[DesignRecord]:
         """The run's stored results ordered by ``seq``."""
@@ -484,10 +491,12 @@ class ResultStore:
         return [self._record(row) for row in rows]
 
     @staticmethod
-    def _record(row: Sequence[Any]) -> DesignRecord:
+    def _record(row: Sequence[Any], design: Design | None = None) -> DesignRecord:
+        """The record a ``designs`` row reads back as (``design``: the row's, if known)."""
         (seq, lengths, parent, generation, outcome, steps, r02, coar, w12, n_dof) = row[:10]
         t0, t1, t2, minor_hits, message, penetration, contact_steps = row[10:]
-        design = tuple(float(x) for x in json.loads(lengths))
+        if design is None:
+            design = tuple(float(x) for x in json.loads(lengths))
         evaluation = Evaluation(
             lengths=design,
             outcome=Outcome(outcome),

@@ -3,8 +3,11 @@ import sqlite3
 
 import _fake_evaluator as fake
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
-from agents.store import APPLICATION_ID, ResultStore, StoreError
+from agents.store import APPLICATION_ID, ResultStore, StoreError, canonical_json, design_json
+from armbox_gym.core.design_space import normalize
 from armbox_gym.core.types import Evaluation, Outcome
 
 HASH = "ab" * 32
@@ -52,7 +55,7 @@ def test_durability_pragmas(tmp_path):
     assert dict(conn.execute("SELECT key, value FROM meta"))["schema"] == "armbox-results"
     conn.close()
     store = ResultStore(path)
-    assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == 2  # FULL
+    assert store._conn.execute("PRAGMA synchronous").fetchone()[0] == 1  # NORMAL (WAL)
     store.close()
 
 
@@ -156,3 +159,26 @@ def test_add_results_commits_a_batch_in_one_transaction(tmp_path):
         assert store.results(run) == first
     with ResultStore(path) as store:  # committed: a new connection reads the same records
         assert store.results(run) == first
+
+
+@settings(max_examples=200, deadline=None)
+@given(
+    st.lists(
+        st.floats(min_value=0.0, max_value=1e6, allow_nan=False, allow_infinity=False),
+        min_size=1,
+        max_size=10,
+    )
+)
+def test_stored_lengths_are_canonical_json_and_read_back_as_written(lengths):
+    """The row's JSON is ``design_json`` (canonical_json of the normalised design), and the
+    record ``add_results`` returns is the one ``results`` reads back."""
+    design = normalize(lengths)
+    store = ResultStore(":memory:")
+    run = store.create_run("demo", HASH, "{}")
+    (returned,) = store.add_results(run, [(0, design, None, 0, _evaluation(design))])
+    (raw,) = store._conn.execute("SELECT lengths FROM designs").fetchone()
+    assert raw == design_json(design) == canonical_json(list(design))
+    (read,) = store.results(run)
+    assert returned == read
+    assert returned.design == design
+    store.close()

@@ -6,15 +6,19 @@ constant (:func:`agents.permutations.two_link_permutations`); designs generated 
 eliminated before testing. The search ends when a generation yields no new success.
 
 The search is deterministic: its test order is a pure function of the settings, the initial
-design and the results so far. Every result is committed to a :class:`~agents.store.ResultStore`
-as it arrives (:mod:`agents.search.runs`), so an interrupted search resumes where it stopped.
+design and the results so far. Results are committed to a :class:`~agents.store.ResultStore`
+in test order as they arrive, a batch per transaction (see :data:`COMMIT_INTERVAL` and
+:mod:`agents.search.runs`), so an interrupted search resumes where it stopped.
 """
 
 from __future__ import annotations
 
+import contextlib
 import sys
+import time
 from collections import deque
 from collections.abc import Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
 
@@ -28,7 +32,15 @@ from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
 
-__all__ = ["SceneLike", "heuristic_search"]
+__all__ = ["COMMIT_INTERVAL", "SceneLike", "heuristic_search"]
+
+COMMIT_INTERVAL = 0.25
+"""Seconds: the longest results wait for their commit while the workers keep the parent busy.
+
+Results are committed (one transaction) whenever the parent would otherwise wait for the next
+chunk, and at least this often while chunks keep arriving; a killed search loses at most this
+much work, an interrupted one or one stopped by an error nothing (it commits before it ends).
+"""
 
 
 class SceneLike(Protocol):
@@ -54,6 +66,30 @@ def _expandable(ev: Evaluation, settings: SearchSettings) -> bool:
     return ev.outcome is Outcome.SUCCESS or (
         settings.expand_minor_hits and ev.outcome is Outcome.MINOR_HIT
     )
+
+
+@dataclass(frozen=True)
+class _Children:
+    """The follow-up a chunk carries (:meth:`agents.backends.Backend.submit`'s ``then``).
+
+    Run where the chunk is evaluated, so generating the permutations scales with the workers:
+    ``(evaluation, children)``, the children of an expandable design before duplicate
+    elimination (which needs the search's state), None for any other.
+    """
+
+    settings: SearchSettings
+
+    def __call__(self, design: Design, evaluation: Evaluation) -> _Evaluated:
+        s = self.settings
+        if not _expandable(evaluation, s):
+            return evaluation, None
+        children = two_link_permutations(
+            design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
+        )
+        return evaluation, children
+
+
+_Evaluated = tuple[Evaluation, list[Design] | None]
 
 
 def heuristic_search(
@@ -158,6 +194,11 @@ def heuristic_search(
         )
 
 
+def _head_ready(pending: deque[tuple[int, int, Pending | None]]) -> bool:
+    """Whether the next pending chunk is submitted and evaluated."""
+    return bool(pending) and pending[0][2] is not None and pending[0][2].ready()
+
+
 class _Search:
     """The state of one search: records so far, generated designs, the stored prefix."""
 
@@ -177,6 +218,7 @@ class _Search:
         if [r.seq for r in stored] != list(range(len(stored))):
             raise StoreError(f"run {run_id} has gaps in its stored test order; cannot resume")
         self.settings = settings
+        self.then = _Children(settings)
         self.initial = initial
         self.evaluator = evaluator
         self.backend = backend
@@ -193,6 +235,9 @@ class _Search:
         """At most this many designs are tested (the budget)."""
         self.n_success = 0
         self.generation = 0
+        self._uncommitted: list[PendingResult] = []
+        """Results evaluated and expanded, in order, not yet committed (nor reported)."""
+        self._committed_at = time.monotonic()
         self._bar = tqdm(
             total=0, unit="design", desc="designs", disable=not progress, dynamic_ncols=True
         )
@@ -208,7 +253,10 @@ class _Search:
         record appends its new children. Chunks of the queue are submitted to the backend
         ahead of the record being accepted -- a generation's children as soon as their parents
         are known, before the generation is complete -- up to the backend's window, and are
-        collected, committed (one transaction per chunk) and accepted strictly in order. So
+        collected, expanded, committed and accepted strictly in order. The children of a
+        collected chunk are submitted before it is committed, and a commit (one transaction)
+        takes every result collected so far whenever the next chunk is not ready yet, or after
+        :data:`COMMIT_INTERVAL` at the latest, so the workers never wait on the store. So
         the records, their ``seq`` and the stop reason are those of evaluating one generation
         after another (paper section 4); a chunk evaluated ahead of a stop is discarded.
         """
@@ -218,90 +266,132 @@ class _Search:
         window, max_chunk = self.backend.capacity(self.evaluator)
         pending: deque[tuple[int, int, Pending | None]] = deque()
         submitted = 0
+
+        def fill() -> None:
+            """Submit chunks of the queue until ``window`` are pending or nothing is left."""
+            nonlocal submitted
+            available = min(len(self.order), self.limit)
+            while len(pending) < window and submitted < available:
+                if submitted < len(self.stored):  # resuming: reuse the stored prefix
+                    end = min(available, len(self.stored))
+                    pending.append((submitted, end, None))
+                else:
+                    size = min(max_chunk, max(1, -(-(available - submitted) // window)))
+                    end = min(available, submitted + size)
+                    if window == 1:  # nothing to overlap: never evaluate ahead of a stop
+                        g = self.order[submitted][2]
+                        end = next((k for k in range(submitted, end) if self.order[k][2] != g), end)
+                    designs = [d for d, _, _ in self.order[submitted:end]]
+                    chunk = self.backend.submit(self.evaluator, designs, self.then)
+                    pending.append((submitted, end, chunk))
+                submitted = end
+
         try:
             while True:
-                available = min(len(self.order), self.limit)
-                while len(pending) < window and submitted < available:
-                    if submitted < len(self.stored):  # resuming: reuse the stored prefix
-                        end = min(available, len(self.stored))
-                        pending.append((submitted, end, None))
-                    else:
-                        size = min(max_chunk, max(1, -(-(available - submitted) // window)))
-                        end = min(available, submitted + size)
-                        if window == 1:  # nothing to overlap: never evaluate ahead of a stop
-                            g = self.order[submitted][2]
-                            end = next(
-                                (k for k in range(submitted, end) if self.order[k][2] != g), end
-                            )
-                        designs = [d for d, _, _ in self.order[submitted:end]]
-                        pending.append(
-                            (submitted, end, self.backend.submit(self.evaluator, designs))
-                        )
-                    submitted = end
+                fill()
                 if not pending:  # pragma: no cover - every path below returns first
                     raise RuntimeError("the search queue ran dry without a stop reason")
                 start, end, chunk = pending.popleft()
-                stop = self._collect(start, end, chunk)
+                if chunk is None:
+                    stop = self._reuse(start, end)
+                else:
+                    evaluations = self._evaluated(chunk, end - start)
+                    new, stop = self._queue_children(start, end, evaluations)
+                    self._uncommitted += new
+                    if stop is None:
+                        fill()  # the workers get the new children before this commits
+                    # commit when the parent would wait for the next chunk anyway (or it is due)
+                    if stop is not None or not _head_ready(pending) or self._commit_due():
+                        self.flush()
+                self._bar.update(len(self.records) - self._bar.n)
+                self._bar.set_postfix(generation=self.generation, successes=self.n_success)
                 if stop is not None:
                     return stop
+        except BaseException:
+            with contextlib.suppress(Exception):  # keep what was evaluated (a prefix)
+                self.flush()
+            raise
         finally:
             for _, _, chunk in pending:  # stopped or interrupted: drop the chunks ahead
                 if chunk is not None:
                     chunk.cancel()
 
-    def _collect(self, start: int, end: int, chunk: Pending | None) -> str | None:
-        """Accept ``order[start:end]`` (committed first, in one transaction); the stop reason."""
-        if chunk is None:
-            found = self.stored[start:end]
-            for rec in found:
-                design, parent, g = self.order[rec.seq]
-                if (rec.design, rec.parent, rec.generation) != (design, parent, g):
-                    raise StoreError(
-                        f"run {self.run_id}: stored result {rec.seq} is design {rec.design} "
-                        f"(parent {rec.parent}, generation {rec.generation}) but the search "
-                        f"now generates {design} (parent {parent}, generation {g}); the run "
-                        "was made by a different search version or a non-deterministic "
-                        "evaluator"
-                    )
-            evaluations = [rec.evaluation for rec in found]
-        else:
-            evaluations = chunk.result()
-            if len(evaluations) != end - start:
-                raise RuntimeError(
-                    f"backend {self.backend!r} returned {len(evaluations)} results "
-                    f"for {end - start} designs"
+    def _commit_due(self) -> bool:
+        return time.monotonic() - self._committed_at >= COMMIT_INTERVAL
+
+    def flush(self) -> None:
+        """Commit the uncommitted results in one transaction, then report them."""
+        if self._uncommitted:
+            for rec in self.store.add_results(self.run_id, self._uncommitted):
+                self._accept(rec)
+            self._uncommitted = []
+        self._committed_at = time.monotonic()
+
+    def _evaluated(self, chunk: Pending, size: int) -> list[_Evaluated]:
+        """A chunk's evaluations and children, ``size`` of them (waits for the chunk)."""
+        evaluations = chunk.result()
+        if len(evaluations) != size:
+            raise RuntimeError(
+                f"backend {self.backend!r} returned {len(evaluations)} results for {size} designs"
+            )
+        return evaluations
+
+    def _reuse(self, start: int, end: int) -> str | None:
+        """Accept the stored records ``order[start:end]`` (resuming); the stop reason."""
+        found = self.stored[start:end]
+        for rec in found:
+            design, parent, g = self.order[rec.seq]
+            if (rec.design, rec.parent, rec.generation) != (design, parent, g):
+                raise StoreError(
+                    f"run {self.run_id}: stored result {rec.seq} is design {rec.design} "
+                    f"(parent {rec.parent}, generation {rec.generation}) but the search "
+                    f"now generates {design} (parent {parent}, generation {g}); the run "
+                    "was made by a different search version or a non-deterministic "
+                    "evaluator"
                 )
-        new: list[PendingResult] = []
         stop = None
-        for seq, evaluation in zip(range(start, end), evaluations, strict=True):
-            design, parent, g = self.order[seq]
-            new.append((seq, design, parent, g, evaluation))
-            stop = self._expand(seq, evaluation)
+        for rec in found:
+            stop = self._expand(rec.seq, self.then(rec.design, rec.evaluation))
+            self._accept(rec)
             if stop is not None:
                 break
-        if chunk is None:
-            records = self.stored[start : start + len(new)]
-        else:  # durable before it is reported
-            records = self.store.add_results(self.run_id, new)
-        for rec in records:
-            self._accept(rec)
         return stop
 
-    def _expand(self, seq: int, evaluation: Evaluation) -> str | None:
+    def _queue_children(
+        self, start: int, end: int, evaluations: list[_Evaluated]
+    ) -> tuple[list[PendingResult], str | None]:
+        """Expand ``order[start:end]`` in order: its results to commit, and the stop reason.
+
+        Designs after a stop are dropped (evaluated ahead, never committed).
+        """
+        new: list[PendingResult] = []
+        stop = None
+        for seq, evaluated in zip(range(start, end), evaluations, strict=True):
+            design, parent, g = self.order[seq]
+            new.append((seq, design, parent, g, evaluated[0]))
+            stop = self._expand(seq, evaluated)
+            if stop is not None:
+                break
+        return new, stop
+
+    def _expand(self, seq: int, evaluated: _Evaluated) -> str | None:
         """Queue the new children of design ``seq``; the stop reason if the search ends here.
 
         Generation g+1 is tested only if generation g (g >= 1) had a success, and at most
         ``budget`` designs are tested in all.
+
+        Args:
+            seq: the design's place in the test order.
+            evaluated: its evaluation and permutations (:class:`_Children`).
         """
         s = self.settings
+        evaluation, permutations = evaluated
         design, _, g = self.order[seq]
         if evaluation.outcome is Outcome.SUCCESS:
             self.has_success.add(g)
         children: list[tuple[Design, int | None, int]] = []
-        if _expandable(evaluation, s):
-            for child in two_link_permutations(
-                design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
-            ):
+        if permutations is not None:
+            for child in permutations:
                 if child not in self.seen:  # eliminated before testing (section 4)
                     self.seen.add(child)
                     children.append((child, seq, g + 1))
@@ -326,5 +416,3 @@ class _Search:
         self.generation = rec.generation
         if rec.evaluation.outcome is Outcome.SUCCESS:
             self.n_success += 1
-        self._bar.update(1)
-        self._bar.set_postfix(generation=self.generation, successes=self.n_success, refresh=False)

@@ -72,6 +72,13 @@ def apply_move(
     shorter than ``min_length`` (never negative; with ``min_length=0`` it may reach exactly 0,
     which removes it).
 
+    Args:
+        design: a normalised design (:func:`normalize`), cm; the result is normalised too.
+        i: the link that receives ``step``.
+        j: the link that gives it.
+        step: the length moved, cm.
+        min_length: the shortest link ``j`` may become, cm.
+
     >>> apply_move((100.0, 10.0), 0, 1, 10.0)
     (110.0, 0.0)
     >>> apply_move((100.0, 10.0), 0, 1, 10.0, min_length=5.0) is None
@@ -83,6 +90,8 @@ def apply_move(
     if shorter < min_length - _TOLERANCE or shorter < -_TOLERANCE:
         return None
     new = list(design)
-    new[i] = design[i] + step
-    new[j] = shorter
-    return normalize(new)
+    # only links i and j change: rounding them alone is normalize(new) for a normalised design
+    # (rounding to DECIMALS is idempotent), at a fraction of its cost in the search's hot loop
+    new[i] = round(design[i] + step, DECIMALS) + 0.0
+    new[j] = round(shorter, DECIMALS) + 0.0
+    return tuple(new)
