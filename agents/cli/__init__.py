@@ -1,8 +1,9 @@
 """The ``armbox`` command line: scenes, designs, searches, calibration, and RL agents.
 
 One argument parser for every command: :mod:`agents.cli.design` (scenes, show, search,
-select, export, calibrate) and :mod:`agents.cli.rl` (train, evaluate; the ``rl`` extra).
-The library never imports this package.
+select, export, calibrate), :mod:`agents.cli.report` (report, the HTML page of a search) and
+:mod:`agents.cli.rl` (train, evaluate; the ``rl`` extra). The library never imports this
+package.
 
 Every error a user can cause (unknown scene, malformed design, bad weights, missing database,
 nothing to resume, bad agent config, missing extra) prints one clear line on stderr and exits
@@ -22,7 +23,7 @@ import select
 import sys
 from collections.abc import Sequence
 
-from agents.cli import design, rl
+from agents.cli import design, report, rl
 from agents.cli.args import CliError, Parser
 from agents.cli.design import DEFAULT_DB
 
@@ -40,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
     design.add_commands(sub)
+    report.add_commands(sub)
     rl.add_commands(sub)
     return p
 

@@ -1,5 +1,8 @@
 """The design commands of ``armbox``: scenes, show, search, select, export, calibrate.
 
+``search`` writes its table (Markdown, CSV), its report (HTML, :mod:`agents.report`) and a
+gallery of the best designs beside the results database.
+
 Lengths in cm, R02 in rad, S02 in control steps.
 """
 
@@ -25,6 +28,7 @@ from agents.cli.args import (
     weights_arg,
 )
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
+from agents.report import report_path, write_report
 from agents.search.runs import describe_runs, stored_runs
 from agents.store import StoreError
 from armbox_gym.core.metrics import format_measure
@@ -184,12 +188,17 @@ def _announce_run(db: str, scene: str, resume: bool) -> None:
 
 
 def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace) -> None:
-    """Table (Markdown, CSV) and gallery of the best designs beside the database."""
+    """Table (Markdown, CSV), HTML report and gallery of the best designs beside the database."""
     stem = Path(args.db).with_suffix("")
     md, csv = f"{stem}-{scene.name}.md", f"{stem}-{scene.name}.csv"
     Path(md).write_text(result.to_markdown(weights=args.weights))
     result.to_csv(csv, weights=args.weights)
     print(f"table: {md}, {csv}")
+    run = next((r for r in stored_runs(args.db) if r.id == result.run_id), None)
+    report = write_report(
+        report_path(args.db, scene.name), result, scene, weights=args.weights, run=run
+    )
+    print(f"report: {report}")
     try:
         from armbox_gym.render import draw_gallery
     except ImportError:  # pragma: no cover - depends on extras

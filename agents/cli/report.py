@@ -1,0 +1,55 @@
+"""The ``report`` command of ``armbox``: a search's report as one HTML file to open in a browser.
+
+``armbox report DB [--run R] [--top K] [--out FILE] [--weights ...] [--scene FILE]`` writes
+the page :mod:`agents.report` builds (default ``<db stem>-<scene>-report.html`` beside the
+database) and prints its path.
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+from typing import Any
+
+from agents.cli.args import CliError, one_line, positive_int, weights_arg
+from agents.report import DEFAULT_TOP, ReportError, load_run, report_path, write_report
+
+__all__ = ["add_commands", "cmd_report"]
+
+
+def cmd_report(args: argparse.Namespace) -> int:
+    """Write the report of a stored search run and print where it is."""
+    try:
+        result, scene, run = load_run(args.db, args.run, args.scene)
+    except ReportError as exc:
+        raise CliError(str(exc)) from None
+    out = Path(args.out) if args.out else report_path(args.db, result.scene)
+    if not out.parent.is_dir():
+        raise CliError(f"--out: folder {out.parent} does not exist")
+    try:
+        write_report(out, result, scene, top=args.top, weights=args.weights, run=run)
+    except ValueError as exc:
+        raise CliError(one_line(exc)) from None
+    except OSError as exc:
+        raise CliError(f"cannot write {out}: {one_line(exc)}") from None
+    size = out.stat().st_size / 1e6
+    ok = len(result.successes())
+    print(f"report: {out} ({size:.1f} MB; run {result.run_id}, {ok} successful designs)")
+    return 0
+
+
+def add_commands(sub: Any) -> None:
+    """Add the ``report`` command to the ``armbox`` subparsers."""
+    s = sub.add_parser("report", help="write a search's report to open in a browser (HTML)")
+    s.add_argument("db", help="results database")
+    s.add_argument("--run", type=positive_int, help="run id (default: the latest)")
+    s.add_argument(
+        "--top",
+        type=positive_int,
+        default=DEFAULT_TOP,
+        help=f"record the trajectories of the best K designs by P (default {DEFAULT_TOP})",
+    )
+    s.add_argument("--out", help="HTML file to write (default DB-STEM-SCENE-report.html)")
+    s.add_argument("--weights", type=weights_arg, help="eq. (25) weights the page starts with")
+    s.add_argument("--scene", help="the run's scene file, if it is not a shipped scene")
+    s.set_defaults(func=cmd_report)
