@@ -121,7 +121,10 @@ def test_search_prints_a_table_and_writes_outputs(
     md = tmp_path / "tmp-example1.md"
     csv_path = tmp_path / "tmp-example1.csv"
     gallery = tmp_path / "tmp-example1-gallery.png"
+    report = tmp_path / "tmp-example1-report.html"
     assert md.read_text().startswith("| # | L1 (cm) |")
+    assert f"report: {report}" in out
+    assert report.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
     header = next(csv.reader(io.StringIO(csv_path.read_text())))
     assert header[:2] == ["#", "L1 (cm)"]
     assert gallery.read_bytes()[:8] == PNG_MAGIC
