@@ -1,10 +1,11 @@
 """The search report in a real browser: Debian's chromium driven by Playwright for Python.
 
 Nothing is downloaded here: the tests launch the system chromium (``executable_path``), which
-``.ci/run`` installs with apt-get. Without chromium or Playwright they skip and say how to get
-them. The page loads with no console errors (from ``file://`` and from ``python -m
-http.server``), lists every successful design, sorts, re-ranks with the eq. (25) weights
-exactly as :func:`~armbox_gym.core.metrics.performance_scores` does, and animates.
+``.ci/run`` installs with apt-get; ``ARMBOX_CHROMIUM=/path/to/chromium`` points them at another
+build. Without chromium or Playwright they skip and say how to get them. The page loads with
+no console errors (from ``file://`` and from ``python -m http.server``), lists every
+successful design, sorts, re-ranks with the eq. (25) weights exactly as
+:func:`~armbox_gym.core.metrics.performance_scores` does, and animates.
 """
 
 from __future__ import annotations
@@ -12,6 +13,7 @@ from __future__ import annotations
 import functools
 import http.server
 import importlib.util
+import os
 import shutil
 import threading
 from collections.abc import Iterator
@@ -26,7 +28,8 @@ from agents.report import load_run, write_report
 from agents.search.result import SearchResult
 from armbox_gym.core.metrics import SCORE_COLUMNS, performance_scores
 
-CHROMIUM = shutil.which("chromium") or "/usr/bin/chromium"
+CHROMIUM = os.environ.get("ARMBOX_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
+"""The browser: ``$ARMBOX_CHROMIUM`` if set, else the system chromium."""
 CHROMIUM_ARGS = [
     "--no-sandbox",
     "--disable-gpu",
@@ -38,16 +41,15 @@ CHROMIUM_ARGS = [
 TOP = 5
 """Designs animated in the test report (fewer than the successes, to see a row without)."""
 
-if importlib.util.find_spec("playwright") is None:
+MISSING = [
+    *(["Playwright for Python"] if importlib.util.find_spec("playwright") is None else []),
+    *([f"chromium (not at {CHROMIUM})"] if not Path(CHROMIUM).is_file() else []),
+]
+if MISSING:
     pytest.skip(
-        "the report's browser tests need Playwright for Python: "
-        "pip install playwright (or pip install -e '.[report-tests]'); no browser download",
-        allow_module_level=True,
-    )
-if not Path(CHROMIUM).is_file():
-    pytest.skip(
-        "the report's browser tests need the system chromium: apt-get install chromium "
-        "(Debian's package; .ci/run installs it)",
+        f"the report's browser tests need {' and '.join(MISSING)}: apt-get install chromium "
+        "(Debian's package; .ci/run installs it) and pip install playwright (or the "
+        "report-tests extra); no browser is downloaded",
         allow_module_level=True,
     )
 
