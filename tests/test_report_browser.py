@@ -247,6 +247,8 @@ def test_the_animation_advances_frames(page: Page, stored: tuple[SearchResult, P
     arm = page.locator("#scene .arm-links")
     start = arm.get_attribute("points")
     assert page.get_attribute("#frame-label", "data-frame") == "0"
+    assert page.locator("#coar-plot").is_visible()
+    assert page.locator("#player").is_visible()
     page.click("#play")
     page.wait_for_function(
         "() => Number(document.getElementById('frame-label').dataset.frame) >= 10"
@@ -274,7 +276,19 @@ def test_a_design_without_a_recording_says_so(
     page.click(f'#designs-body tr[data-seq="{unrecorded}"]')
     assert "no trajectory recorded" in page.text_content("#caption")  # type: ignore[operator]
     assert page.locator("#player").is_hidden()
+    assert page.locator("#coar-plot").is_hidden()
     recorded = stored[0].ranked()[1].record.seq
     page.click(f'#designs-body tr[data-seq="{recorded}"]')
     assert page.locator("#player").is_visible()
+    assert page.locator("#coar-plot").is_visible()
     assert page.get_attribute("#frame-label", "data-frame") == "0"
+
+
+def test_the_readme_screenshot_script_writes_a_small_png(
+    browser: Browser, stored: tuple[SearchResult, Path], tmp_path: Path
+) -> None:
+    from experiments.report_screenshot import screenshot
+
+    png = screenshot(stored[1], tmp_path / "report.png", browser=browser, size=(900, 600))
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert png.stat().st_size < 200_000

@@ -254,6 +254,15 @@
     return m;
   }
 
+  // Where a milestone's label goes: up and right, or away from a pole it would cover.
+  const poles = [...sceneSvg.querySelectorAll(".pole circle")].map((c) => [Number(c.getAttribute("cx")), Number(c.getAttribute("cy"))]);
+  function labelOffset(x, y) {
+    const near = poles.filter(([px, py]) => Math.hypot(px - x, py - y) < 3 * unit);
+    if (near.length === 0) return [0.7 * unit, -0.7 * unit];
+    const [px, py] = near[0];
+    return [x >= px ? 0.7 * unit : -0.7 * unit, y >= py ? 1.6 * unit : -0.9 * unit];
+  }
+
   function select(seq) {
     state.selected = seq;
     renderTable();
@@ -263,8 +272,8 @@
     armLayer.replaceChildren();
     $("coar-plot").replaceChildren();
     player = null;
-    $("player").hidden = !t;
-    $("coar-plot").hidden = !t;
+    $("player").toggleAttribute("hidden", !t);
+    $("coar-plot").toggleAttribute("hidden", !t); // an <svg>: no .hidden property
     if (!t) return;
     const p = data.palette, T = t.frames.length - 1, n = t.frames[0].length / 2;
     const thin = { "vector-effect": "non-scaling-stroke", fill: "none" };
@@ -275,7 +284,8 @@
       const f = t.frames[Math.min(m.step, T)], g = svg("g", { class: "milestone" }, armLayer);
       const x = f[f.length - 2], y = -f[f.length - 1];
       svg("circle", { cx: x, cy: y, r: 0.45 * unit, fill: p.path, stroke: p.white, "stroke-width": 1, "vector-effect": "non-scaling-stroke" }, g);
-      const label = svg("text", { x: x + 0.7 * unit, y: y - 0.7 * unit, "font-size": 1.5 * unit, fill: p.path, "font-weight": "bold" }, g);
+      const [dx, dy] = labelOffset(x, y);
+      const label = svg("text", { x: x + dx, y: y + dy, "font-size": 1.5 * unit, fill: p.path, "font-weight": "bold", class: "halo", "text-anchor": dx < 0 ? "end" : "start" }, g);
       label.textContent = m.name;
       return { ...m, el: g };
     });
@@ -325,10 +335,10 @@
     }
     player.plot.dot.setAttribute("visibility", c === null || c === undefined ? "hidden" : "visible");
     $("scrub").value = String(f);
-    const phase = traj.t1 !== null && f >= traj.t1 ? "in the target workspace"
-      : traj.t0 !== null && f >= traj.t0 ? "in the enclosure" : "approaching";
-    const done = traj.t2 !== null && f >= traj.t2 ? "task done" : phase;
-    $("frame-label").textContent = `step ${f} / ${T} · COAR ${fmt(c, 2)} · ${done}`;
+    const phase = traj.t2 !== null && f >= traj.t2 ? "task done"
+      : traj.t1 !== null && f >= traj.t1 ? "target workspace"
+        : traj.t0 !== null && f >= traj.t0 ? "in the enclosure" : "approaching";
+    $("frame-label").textContent = `step ${f}/${T} · COAR ${fmt(c, 2)} · ${phase}`;
     $("frame-label").dataset.frame = String(f);
   }
 
