@@ -292,3 +292,46 @@ def test_the_readme_screenshot_script_writes_a_small_png(
     png = screenshot(stored[1], tmp_path / "report.png", browser=browser, size=(900, 600))
     assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
     assert png.stat().st_size < 200_000
+
+
+def test_a_run_without_successes_loads_and_says_so(
+    browser: Browser, tmp_path: Path, errors: list[str]
+) -> None:
+    from agents.search.settings import SearchSettings, run_settings_json
+    from agents.store import ResultStore
+    from armbox_gym.core.types import Evaluation, Outcome
+    from armbox_gym.scene.library import load_scene
+
+    scene = load_scene("example1")
+    db = tmp_path / "failed.sqlite"
+    with ResultStore(db) as store:
+        settings = run_settings_json(SearchSettings(), scene.initial_design)
+        run = store.create_run("example1", scene.source_hash, settings)
+        crash = Evaluation(scene.initial_design, Outcome.CRASH, 12, dof=5, message="crash")
+        store.add_result(run, 0, scene.initial_design, None, 0, crash)
+    result, scene, info = load_run(db)
+    html = write_report(tmp_path / "failed.html", result, scene, run=info)
+    pg = browser.new_page()
+    watch(pg, errors)
+    pg.goto(html.resolve().as_uri())
+    pg.wait_for_selector("#history-table td")
+    assert rows(pg) == []
+    assert "no successful design" in pg.text_content("#table-note")  # type: ignore[operator]
+    assert pg.locator("#player").is_hidden()
+    pg.close()
+    assert errors == []
+
+
+def test_the_keyboard_steps_and_plays(page: Page) -> None:
+    page.click("#title")  # focus on the page, not on a control
+    page.keyboard.press("ArrowRight")
+    page.keyboard.press("ArrowRight")
+    assert page.get_attribute("#frame-label", "data-frame") == "2"
+    page.keyboard.press("ArrowLeft")
+    assert page.get_attribute("#frame-label", "data-frame") == "1"
+    page.keyboard.press(" ")
+    page.wait_for_function("() => Number(document.getElementById('frame-label').dataset.frame) > 5")
+    page.keyboard.press(" ")
+    paused = page.get_attribute("#frame-label", "data-frame")
+    page.wait_for_timeout(150)
+    assert page.get_attribute("#frame-label", "data-frame") == paused

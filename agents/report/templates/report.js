@@ -219,9 +219,11 @@
         ? (state.sort.dir > 0 ? "ascending" : "descending") : "none");
     }
     $("row-count").textContent = `${visible.length} of ${designs.length} shown`;
-    $("table-note").textContent = state.minorHits
-      ? "Minor hits completed the trajectory with a link touching the enclosure; eq. (25) ranks the successful designs only, so they have no P."
-      : "";
+    $("table-note").textContent = successes.length === 0
+      ? "This run has no successful design: there is nothing to rank."
+      : state.minorHits
+        ? "Minor hits completed the trajectory with a link touching the enclosure; eq. (25) ranks the successful designs only, so they have no P."
+        : "";
   }
 
   function update() {
@@ -420,7 +422,8 @@
     $("scrub").addEventListener("input", (e) => { stop(); showFrame(Number(e.target.value)); });
     $("speed").addEventListener("change", (e) => { state.speed = Number(e.target.value); });
     document.addEventListener("keydown", (e) => {
-      if (!player || e.target.matches("input, select, textarea")) return;
+      // Controls handle their own keys (a focused button clicks on space by itself).
+      if (!player || e.target.matches("input, select, textarea, button")) return;
       if (e.key === " ") { e.preventDefault(); state.playing ? stop() : play(); }
       else if (e.key === "ArrowRight") { stop(); showFrame(state.frame + 1); }
       else if (e.key === "ArrowLeft") { stop(); showFrame(state.frame - 1); }
