@@ -183,6 +183,10 @@ def test_the_table_lists_every_successful_design(
     assert {r["outcome"] for r in shown} == {"success"}
     page.check("#show-minor-hits")
     assert len(rows(page)) == len(result.successes()) + len(result.minor_hits())
+    page.uncheck("#show-successes")
+    assert {r["outcome"] for r in rows(page)} == {"minor_hit"}
+    assert len(rows(page)) == len(result.minor_hits())
+    page.check("#show-successes")
     page.uncheck('input[data-dof="5"]')
     assert rows(page) == []
     assert "0 of" in page.text_content("#row-count")  # type: ignore[operator]

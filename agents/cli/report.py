@@ -12,6 +12,7 @@ from pathlib import Path
 from typing import Any
 
 from agents.cli.args import CliError, one_line, positive_int, weights_arg
+from agents.cli.design import WEIGHTS_HELP
 from agents.report import DEFAULT_TOP, ReportError, load_run, report_path, write_report
 
 __all__ = ["add_commands", "cmd_report"]
@@ -41,15 +42,22 @@ def cmd_report(args: argparse.Namespace) -> int:
 def add_commands(sub: Any) -> None:
     """Add the ``report`` command to the ``armbox`` subparsers."""
     s = sub.add_parser("report", help="write a search's report to open in a browser (HTML)")
-    s.add_argument("db", help="results database")
-    s.add_argument("--run", type=positive_int, help="run id (default: the latest)")
+    s.add_argument("db", metavar="DB", help="results database")
+    s.add_argument("--run", metavar="R", type=positive_int, help="run id (default: the latest)")
     s.add_argument(
         "--top",
+        metavar="K",
         type=positive_int,
         default=DEFAULT_TOP,
         help=f"record the trajectories of the best K designs by P (default {DEFAULT_TOP})",
     )
-    s.add_argument("--out", help="HTML file to write (default DB-STEM-SCENE-report.html)")
-    s.add_argument("--weights", type=weights_arg, help="eq. (25) weights the page starts with")
-    s.add_argument("--scene", help="the run's scene file, if it is not a shipped scene")
+    s.add_argument(
+        "--out", metavar="FILE", help="HTML file to write (default DB-STEM-SCENE-report.html)"
+    )
+    s.add_argument(
+        "--weights", type=weights_arg, help=f"the weights the page starts with: {WEIGHTS_HELP}"
+    )
+    s.add_argument(
+        "--scene", metavar="FILE", help="the run's scene file, if it is not a shipped scene"
+    )
     s.set_defaults(func=cmd_report)

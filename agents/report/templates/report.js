@@ -20,6 +20,7 @@
     weights: { ...data.weights },
     sort: { key: "P", dir: 1 },
     dofs: new Set(dofs),
+    successes: true,
     minorHits: false,
     selected: null,
     frame: 0,
@@ -165,12 +166,16 @@
     const box = $("filters");
     box.innerHTML = '<span class="small muted">DOF</span>'
       + dofs.map((n) => `<label><input type="checkbox" data-dof="${n}" checked> ${n}</label>`).join("")
-      + `<label><input type="checkbox" id="show-minor-hits"> include minor hits (${data.counts.minor_hits})</label>`
+      + '<span class="small muted sep">outcome</span>'
+      + `<label><input type="checkbox" id="show-successes" checked> success (${data.counts.successes})</label>`
+      + `<label><input type="checkbox" id="show-minor-hits"> minor hit (${data.counts.minor_hits})</label>`
       + '<span id="row-count" class="small muted"></span>';
     box.addEventListener("change", (e) => {
       if (e.target.dataset.dof) {
         const n = Number(e.target.dataset.dof);
         if (e.target.checked) state.dofs.add(n); else state.dofs.delete(n);
+      } else if (e.target.id === "show-successes") {
+        state.successes = e.target.checked;
       } else if (e.target.id === "show-minor-hits") {
         state.minorHits = e.target.checked;
       }
@@ -204,8 +209,8 @@
   }
 
   function renderTable() {
-    const visible = designs.filter((d) =>
-      state.dofs.has(d.dof) && (d.outcome === "success" || (state.minorHits && d.outcome === "minor_hit")));
+    const visible = designs.filter((d) => state.dofs.has(d.dof)
+      && ((state.successes && d.outcome === "success") || (state.minorHits && d.outcome === "minor_hit")));
     const col = byKey.get(state.sort.key);
     visible.sort(compareBy(col, state.sort.dir));
     $("designs-body").innerHTML = visible.map((d) => {
