@@ -129,8 +129,8 @@ def python_scores(result: SearchResult, weights: dict[str, float]) -> dict[int, 
 
 
 def page_weights(pg: Page) -> dict[str, float]:
-    """The weights the page's sliders show, parsed as Python parses them."""
-    return {c: float(pg.input_value(f"#k-{c}")) for c in SCORE_COLUMNS}
+    """The weights the page's number boxes show (the sliders' values, or typed beyond them)."""
+    return {c: float(pg.input_value(f"#k-{c}-value")) for c in SCORE_COLUMNS}
 
 
 def assert_ranked_as_python(pg: Page, result: SearchResult) -> None:
@@ -231,6 +231,8 @@ def test_moving_a_weight_slider_reranks_as_python_does(
     assert [r["seq"] for r in rows(page)] != before, "the weights should change the ranking"
     page.fill("#k-steps-value", "2.35")  # the number box drives the slider too
     assert page.input_value("#k-steps") == "2.35"
+    assert_ranked_as_python(page, result)
+    page.fill("#k-manipulability-value", "12.5")  # beyond the slider's range
     assert_ranked_as_python(page, result)
     assert "coar=5" in page.text_content("#cli-hint")  # type: ignore[operator]
 

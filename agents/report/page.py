@@ -27,7 +27,10 @@ def template(name: str) -> str:
 
 
 def css_palette() -> str:
-    """The palette of :mod:`armbox_gym.render.style` as CSS custom properties on ``:root``."""
+    """The palette of :mod:`armbox_gym.render.style` as CSS: custom properties on ``:root``.
+
+    Plus one class per outcome, ``.o-<outcome>``, whose background and fill are its colour.
+    """
     colours = {
         "wall": style.WALL,
         "field": style.FIELD,
@@ -44,7 +47,11 @@ def css_palette() -> str:
         "mean-line": style.MEAN_LINE,
         **{f"outcome-{o.value}": c for o, c in style.OUTCOME_COLORS.items()},
     }
-    return ":root{" + "".join(f"--{k}:{v};" for k, v in colours.items()) + "}"
+    outcomes = "".join(
+        f".o-{o.value}{{background:var(--outcome-{o.value});fill:var(--outcome-{o.value})}}"
+        for o in style.OUTCOME_COLORS
+    )
+    return ":root{" + "".join(f"--{k}:{v};" for k, v in colours.items()) + "}" + outcomes
 
 
 def _json_in_script(payload: Any) -> str:

@@ -194,15 +194,5 @@ def report_payload(
         "settings": settings,
         "versions": _versions(),
         "generated": datetime.now(timezone.utc).isoformat(timespec="seconds"),
-        "palette": {
-            "arm": style.ARM,
-            "oa_point": style.OA_POINT,
-            "path": style.PATH,
-            "target": style.TARGET,
-            "span": style.SPAN,
-            "mean_line": style.MEAN_LINE,
-            "wall": style.WALL,
-            "white": style.WHITE,
-            "outcomes": {o.value: c for o, c in style.OUTCOME_COLORS.items()},
-        },
+        "outcomes": [o.value for o in style.OUTCOME_COLORS],
     }

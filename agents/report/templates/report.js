@@ -1,5 +1,6 @@
 // armbox search report: Table 1, the weights of eq. (25) and the animated test trajectories.
-// Vanilla JS, no network. The data is the JSON in #armbox-data (agents/report/payload.py).
+// Vanilla JS, no network. The data is the JSON in #armbox-data (agents/report/payload.py);
+// colours are the CSS variables of armbox_gym/render/style.py, used through report.css.
 "use strict";
 (function () {
   const data = JSON.parse(document.getElementById("armbox-data").textContent);
@@ -28,7 +29,7 @@
     speed: 1,
   };
 
-  // ---- eq. (25), exactly as armbox_gym.core.metrics.performance_scores -----------------------
+  // ---- eq. (25), exactly as armbox_gym.core.metrics.performance_scores ---------------------
   // Each column is divided by its maximum over the successful designs (0 if that maximum is 0);
   // the terms are added in the same order as in Python, so the doubles come out identical.
   function performanceScores(rows, w) {
@@ -45,7 +46,7 @@
   // The check of armbox_gym.core.metrics.score_weights: finite, >= 0, not all 0.
   function weightsProblem(w) {
     for (const c of COLUMNS) {
-      if (!Number.isFinite(w[c])) return `weight ${c} must be a number`;
+      if (!Number.isFinite(w[c])) return `weight ${c} must be a finite number`;
       if (w[c] < 0) return `weight ${c} must be >= 0`;
     }
     if (COLUMNS.every((c) => w[c] === 0)) return "at least one weight must be > 0";
@@ -60,18 +61,22 @@
     if (problem) return;
     const p = performanceScores(successes, state.weights);
     successes.forEach((d, i) => { d.P = p[i]; });
-    [...successes].sort((a, b) => a.P - b.P || a.seq - b.seq).forEach((d, i) => { d.rank = i + 1; });
+    const ranked = [...successes].sort((a, b) => a.P - b.P || a.seq - b.seq);
+    ranked.forEach((d, i) => { d.rank = i + 1; });
   }
 
-  // ---- formatting -------------------------------------------------------------------------
-  const fmt = (x, digits) => (x === null || x === undefined || Number.isNaN(x) ? "–" : x.toFixed(digits));
+  // ---- helpers ----------------------------------------------------------------------------
+  const missing = (x) => x === null || x === undefined || Number.isNaN(x);
+  const fmt = (x, digits) => (missing(x) ? "–" : x.toFixed(digits));
   const fmtLength = (x) => (x === undefined ? "" : String(+x.toFixed(2)));
-  const esc = (s) => String(s).replace(/[&<>"]/g, (ch) => ({ "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" })[ch]);
-  const designText = (d) => d.lengths.map(fmtLength).join(", ");
-  function svg(tag, attrs, parent) {
+  const ENTITIES = { "&": "&amp;", "<": "&lt;", ">": "&gt;", '"': "&quot;" };
+  const esc = (s) => String(s).replace(/[&<>"]/g, (ch) => ENTITIES[ch]);
+  const outcomeName = (o) => o.replace("_", " ");
+  function svg(tag, attrs, parent, text) {
     const el = document.createElementNS(SVG_NS, tag);
-    for (const [k, v] of Object.entries(attrs || {})) el.setAttribute(k, v);
-    if (parent) parent.appendChild(el);
+    for (const [k, v] of Object.entries(attrs)) el.setAttribute(k, v);
+    if (text !== undefined) el.textContent = text;
+    parent.appendChild(el);
     return el;
   }
 
@@ -90,26 +95,20 @@
     $("summary").textContent = parts.join(" · ");
     $("footer").textContent = `Generated ${data.generated} by armbox ${data.versions.armbox}. `
       + `Trajectories recorded for the best ${data.trajectories.length} designs by P `
-      + `(armbox report --top K records more).`;
+      + "(armbox report --top K records more).";
   }
 
   // ---- weights ----------------------------------------------------------------------------
   function renderWeights() {
     const box = $("weights");
-    for (const c of COLUMNS) {
-      const row = document.createElement("div");
-      row.className = "weight";
-      row.innerHTML = `<label for="k-${c}">${WEIGHT_LABELS[c]}</label>`
-        + `<input type="range" id="k-${c}" data-weight="${c}" min="0" max="5" step="0.05">`
-        + `<input type="number" id="k-${c}-value" data-weight="${c}" min="0" step="0.05" aria-label="${c} weight">`;
-      box.appendChild(row);
-    }
-    const tools = document.createElement("div");
-    tools.innerHTML = '<button type="button" id="weights-reset">reset (paper: all 1)</button>';
-    box.appendChild(tools);
-    const msg = document.createElement("p");
-    msg.id = "weights-message";
-    box.appendChild(msg);
+    box.innerHTML = COLUMNS.map((c) => `<div class="weight">
+        <label for="k-${c}">${WEIGHT_LABELS[c]}</label>
+        <input type="range" id="k-${c}" data-weight="${c}" min="0" max="5" step="0.05">
+        <input type="number" id="k-${c}-value" data-weight="${c}" min="0" step="0.05"
+               aria-label="${c} weight">
+      </div>`).join("")
+      + '<div><button type="button" id="weights-reset">reset (paper: all 1)</button></div>'
+      + '<p id="weights-message"></p>';
     syncWeightInputs();
     box.addEventListener("input", (e) => {
       const c = e.target.dataset.weight;
@@ -143,46 +142,53 @@
   }
 
   // ---- Table 1 ----------------------------------------------------------------------------
-  const nLinks = data.n_links;
+  // One entry per column: its key (for sorting), header, tooltip, sort value and cell HTML.
+  const column = (key, label, title, value, text, cls = "num") =>
+    ({ key, label, title, value, text, cls });
+  const measure = (key, label, title, digits) =>
+    column(key, label, title, (d) => d[key], (d) => (digits ? fmt(d[key], digits) : d[key]));
   const columns = [
-    { key: "rank", label: "#", title: "rank by P (successful designs)", value: (d) => d.rank, text: (d) => (d.rank ?? "–") },
-    { key: "seq", label: "seq", title: "position in the search's test order", value: (d) => d.seq, text: (d) => d.seq },
-    ...Array.from({ length: nLinks }, (_, i) => ({
-      key: `L${i + 1}`, label: `L${i + 1}`, title: `length of link ${i + 1}, cm`,
-      value: (d) => d.lengths[i], text: (d) => fmtLength(d.lengths[i]),
-    })),
-    { key: "steps", label: "S02", title: "control steps from t0 to t2", value: (d) => d.steps, text: (d) => d.steps },
-    { key: "joint_displacement", label: "R02", title: "joint displacement t0..t2, rad (eq. 27)", value: (d) => d.joint_displacement, text: (d) => fmt(d.joint_displacement, 2) },
-    { key: "manipulability", label: "ŵ12", title: "normalised mean manipulability t1..t2 (eq. 30)", value: (d) => d.manipulability, text: (d) => fmt(d.manipulability, 2) },
-    { key: "dof", label: "DOF", title: "degrees of freedom (non-zero links)", value: (d) => d.dof, text: (d) => d.dof },
-    { key: "coar", label: "COAR02", title: "mean consumption of available redundancy t0..t2 (eq. 26)", value: (d) => d.coar, text: (d) => fmt(d.coar, 2) },
-    { key: "P", label: "P", title: "selection score, eq. (25); lower is better", value: (d) => d.P, text: (d) => fmt(d.P, 2) },
-    { key: "outcome", label: "outcome", title: "how the test trajectory ended", value: (d) => d.outcome, text: (d) => `<span class="dot" style="background:${data.palette.outcomes[d.outcome]}"></span>${d.outcome.replace("_", " ")}`, cls: "outcome" },
-    { key: "recorded", label: "▶", title: "trajectory recorded (click the row to play it)", value: (d) => (trajectories.has(d.seq) ? 0 : 1), text: (d) => (trajectories.has(d.seq) ? '<span class="rec">▶</span>' : "") },
+    column("rank", "#", "rank by P (successful designs)", (d) => d.rank, (d) => d.rank ?? "–"),
+    column("seq", "seq", "position in the search's test order", (d) => d.seq, (d) => d.seq),
+    ...Array.from({ length: data.n_links }, (_, i) => column(
+      `L${i + 1}`, `L${i + 1}`, `length of link ${i + 1}, cm`,
+      (d) => d.lengths[i], (d) => fmtLength(d.lengths[i]))),
+    measure("steps", "S02", "control steps from t0 to t2", 0),
+    measure("joint_displacement", "R02", "joint displacement t0..t2, rad (eq. 27)", 2),
+    measure("manipulability", "ŵ12", "normalised mean manipulability t1..t2 (eq. 30)", 2),
+    measure("dof", "DOF", "degrees of freedom (non-zero links)", 0),
+    measure("coar", "COAR02", "mean consumption of available redundancy t0..t2 (eq. 26)", 2),
+    measure("P", "P", "selection score, eq. (25); lower is better", 2),
+    column("outcome", "outcome", "how the test trajectory ended", (d) => d.outcome,
+      (d) => `<span class="dot o-${d.outcome}"></span>${outcomeName(d.outcome)}`, "outcome"),
+    column("recorded", "▶", "trajectory recorded (click the row to play it)",
+      (d) => (trajectories.has(d.seq) ? 0 : 1),
+      (d) => (trajectories.has(d.seq) ? '<span class="rec">▶</span>' : "")),
   ];
   const byKey = new Map(columns.map((c) => [c.key, c]));
 
   function renderFilters() {
-    const box = $("filters");
-    box.innerHTML = '<span class="small muted">DOF</span>'
-      + dofs.map((n) => `<label><input type="checkbox" data-dof="${n}" checked> ${n}</label>`).join("")
+    const n = data.counts;
+    $("filters").innerHTML = '<span class="small muted">DOF</span>'
+      + dofs.map((d) => `<label><input type="checkbox" data-dof="${d}" checked> ${d}</label>`).join("")
       + '<span class="small muted sep">outcome</span>'
-      + `<label><input type="checkbox" id="show-successes" checked> success (${data.counts.successes})</label>`
-      + `<label><input type="checkbox" id="show-minor-hits"> minor hit (${data.counts.minor_hits})</label>`
+      + `<label><input type="checkbox" id="show-successes" checked> success (${n.successes})</label>`
+      + `<label><input type="checkbox" id="show-minor-hits"> minor hit (${n.minor_hits})</label>`
       + '<span id="row-count" class="small muted"></span>';
-    box.addEventListener("change", (e) => {
-      if (e.target.dataset.dof) {
-        const n = Number(e.target.dataset.dof);
-        if (e.target.checked) state.dofs.add(n); else state.dofs.delete(n);
-      } else if (e.target.id === "show-successes") {
-        state.successes = e.target.checked;
-      } else if (e.target.id === "show-minor-hits") {
-        state.minorHits = e.target.checked;
+    $("filters").addEventListener("change", (e) => {
+      const box = e.target;
+      if (box.dataset.dof) {
+        const dof = Number(box.dataset.dof);
+        if (box.checked) state.dofs.add(dof); else state.dofs.delete(dof);
+      } else if (box.id === "show-successes") {
+        state.successes = box.checked;
+      } else if (box.id === "show-minor-hits") {
+        state.minorHits = box.checked;
       }
       renderTable();
     });
     $("designs-head").innerHTML = columns.map((c) =>
-      `<th data-key="${c.key}" title="${esc(c.title)}" class="${c.cls || ""}">${esc(c.label)}</th>`).join("");
+      `<th data-key="${c.key}" title="${esc(c.title)}" class="${c.cls}">${esc(c.label)}</th>`).join("");
     $("designs-head").addEventListener("click", (e) => {
       const th = e.target.closest("th");
       if (!th) return;
@@ -200,35 +206,44 @@
   function compareBy(col, dir) {
     return (a, b) => {
       const x = col.value(a), y = col.value(b);
-      const xn = x === null || x === undefined, yn = y === null || y === undefined;
-      if (xn || yn) return xn === yn ? a.seq - b.seq : (xn ? 1 : -1);
+      if (missing(x) || missing(y)) {
+        return missing(x) === missing(y) ? a.seq - b.seq : (missing(x) ? 1 : -1);
+      }
       if (x < y) return -dir;
       if (x > y) return dir;
       return a.seq - b.seq;
     };
   }
 
+  function shown(d) {
+    const wanted = d.outcome === "success" ? state.successes
+      : d.outcome === "minor_hit" && state.minorHits;
+    return wanted && state.dofs.has(d.dof);
+  }
+
   function renderTable() {
-    const visible = designs.filter((d) => state.dofs.has(d.dof)
-      && ((state.successes && d.outcome === "success") || (state.minorHits && d.outcome === "minor_hit")));
-    const col = byKey.get(state.sort.key);
-    visible.sort(compareBy(col, state.sort.dir));
+    const order = compareBy(byKey.get(state.sort.key), state.sort.dir);
+    const visible = designs.filter(shown).sort(order);
     $("designs-body").innerHTML = visible.map((d) => {
-      const cells = columns.map((c) => `<td class="${c.cls || "num"}">${c.text(d)}</td>`).join("");
-      const sel = d.seq === state.selected ? ' class="selected"' : "";
+      const cells = columns.map((c) => `<td class="${c.cls}">${c.text(d)}</td>`).join("");
+      const selected = d.seq === state.selected ? ' class="selected"' : "";
       return `<tr data-seq="${d.seq}" data-p="${d.P ?? ""}" data-rank="${d.rank ?? ""}" `
-        + `data-coar="${d.coar ?? ""}" data-dof="${d.dof}" data-outcome="${d.outcome}"${sel}>${cells}</tr>`;
+        + `data-coar="${d.coar ?? ""}" data-dof="${d.dof}" data-outcome="${d.outcome}"${selected}>`
+        + `${cells}</tr>`;
     }).join("");
     for (const th of $("designs-head").children) {
-      th.setAttribute("aria-sort", th.dataset.key === state.sort.key
-        ? (state.sort.dir > 0 ? "ascending" : "descending") : "none");
+      const sorted = th.dataset.key === state.sort.key;
+      const dir = state.sort.dir > 0 ? "ascending" : "descending";
+      th.setAttribute("aria-sort", sorted ? dir : "none");
     }
     $("row-count").textContent = `${visible.length} of ${designs.length} shown`;
-    $("table-note").textContent = successes.length === 0
-      ? "This run has no successful design: there is nothing to rank."
-      : state.minorHits
-        ? "Minor hits completed the trajectory with a link touching the enclosure; eq. (25) ranks the successful designs only, so they have no P."
-        : "";
+    let note = "";
+    if (successes.length === 0) note = "This run has no successful design: there is nothing to rank.";
+    else if (state.minorHits) {
+      note = "Minor hits completed the trajectory with a link touching the enclosure; eq. (25) "
+        + "ranks the successful designs only, so they have no P.";
+    }
+    $("table-note").textContent = note;
   }
 
   function update() {
@@ -239,22 +254,25 @@
   }
 
   // ---- trajectory player --------------------------------------------------------------------
+  // Scene points (x, y) in cm are drawn at (x, -y): the SVG's y points down (scene_svg.py).
   const sceneSvg = $("scene");
   const unit = Number(sceneSvg.dataset.unit) || 5; // cm: a pole's radius
   const armLayer = $("arm");
-  let player = null; // the selected design's drawing: {traj, links, joints, done, milestones}
+  let player = null; // the selected design's drawing and recording
 
   const pts = (frame) => {
     const out = [];
     for (let i = 0; i < frame.length; i += 2) out.push(`${frame[i]},${-frame[i + 1]}`);
     return out.join(" ");
   };
-  const eePath = (frames, upto) => frames.slice(0, upto + 1).map((f) => `${f[f.length - 2]},${-f[f.length - 1]}`).join(" ");
+  const endEffector = (frame) => [frame[frame.length - 2], -frame[frame.length - 1]];
+  const eePath = (frames, upto) => frames.slice(0, upto + 1).map((f) => endEffector(f).join(",")).join(" ");
 
+  // t0, t1, t2 as {name, step}; milestones at the same step share one mark ("t1/t2").
   function milestones(t) {
     const m = [];
     for (const [name, step] of [["t0", t.t0], ["t1", t.t1], ["t2", t.t2]]) {
-      if (step === null || step === undefined) continue;
+      if (missing(step)) continue;
       const same = m.find((x) => x.step === step);
       if (same) same.name += "/" + name; else m.push({ name, step });
     }
@@ -262,45 +280,45 @@
   }
 
   // Where a milestone's label goes: up and right, or away from a pole it would cover.
-  const poles = [...sceneSvg.querySelectorAll(".pole circle")].map((c) => [Number(c.getAttribute("cx")), Number(c.getAttribute("cy"))]);
+  const poles = [...sceneSvg.querySelectorAll(".pole circle")]
+    .map((c) => [Number(c.getAttribute("cx")), Number(c.getAttribute("cy"))]);
   function labelOffset(x, y) {
-    const near = poles.filter(([px, py]) => Math.hypot(px - x, py - y) < 3 * unit);
-    if (near.length === 0) return [0.7 * unit, -0.7 * unit];
-    const [px, py] = near[0];
-    return [x >= px ? 0.7 * unit : -0.7 * unit, y >= py ? 1.6 * unit : -0.9 * unit];
+    const near = poles.find(([px, py]) => Math.hypot(px - x, py - y) < 3 * unit);
+    if (!near) return [0.7 * unit, -0.7 * unit];
+    return [x >= near[0] ? 0.7 * unit : -0.7 * unit, y >= near[1] ? 1.6 * unit : -0.9 * unit];
   }
 
   function select(seq) {
     state.selected = seq;
     renderTable();
     renderCaption();
-    const t = trajectories.get(seq);
     stop();
     armLayer.replaceChildren();
     $("coar-plot").replaceChildren();
+    const t = trajectories.get(seq);
     player = null;
     $("player").toggleAttribute("hidden", !t);
     $("coar-plot").toggleAttribute("hidden", !t); // an <svg>: no .hidden property
     if (!t) return;
-    const p = data.palette, T = t.frames.length - 1, n = t.frames[0].length / 2;
-    const thin = { "vector-effect": "non-scaling-stroke", fill: "none" };
-    svg("polyline", { ...thin, points: pts(t.frames[0]), stroke: p.arm, "stroke-opacity": 0.25, "stroke-width": 2, "stroke-dasharray": "4 3", class: "start-pose" }, armLayer);
-    svg("polyline", { ...thin, points: eePath(t.frames, T), stroke: p.path, "stroke-opacity": 0.3, "stroke-width": 1.2 }, armLayer);
-    const done = svg("polyline", { ...thin, stroke: p.path, "stroke-width": 2 }, armLayer);
+    const T = t.frames.length - 1, n = t.frames[0].length / 2;
+    svg("polyline", { class: "start-pose", points: pts(t.frames[0]) }, armLayer);
+    svg("polyline", { class: "ee-path", points: eePath(t.frames, T) }, armLayer);
+    const done = svg("polyline", { class: "ee-done" }, armLayer);
     const marks = milestones(t).map((m) => {
-      const f = t.frames[Math.min(m.step, T)], g = svg("g", { class: "milestone" }, armLayer);
-      const x = f[f.length - 2], y = -f[f.length - 1];
-      svg("circle", { cx: x, cy: y, r: 0.45 * unit, fill: p.path, stroke: p.white, "stroke-width": 1, "vector-effect": "non-scaling-stroke" }, g);
+      const g = svg("g", { class: "milestone" }, armLayer);
+      const [x, y] = endEffector(t.frames[Math.min(m.step, T)]);
       const [dx, dy] = labelOffset(x, y);
-      const label = svg("text", { x: x + dx, y: y + dy, "font-size": 1.5 * unit, fill: p.path, "font-weight": "bold", class: "halo", "text-anchor": dx < 0 ? "end" : "start" }, g);
-      label.textContent = m.name;
+      svg("circle", { cx: x, cy: y, r: 0.45 * unit }, g);
+      const anchor = dx < 0 ? "end" : "start";
+      svg("text", { x: x + dx, y: y + dy, "font-size": 1.5 * unit, "text-anchor": anchor }, g, m.name);
       return { ...m, el: g };
     });
-    const links = svg("polyline", { points: pts(t.frames[0]), fill: "none", stroke: p.arm, "stroke-width": 5, "stroke-linecap": "round", "stroke-linejoin": "round", "vector-effect": "non-scaling-stroke", class: "arm-links" }, armLayer);
+    const links = svg("polyline", { class: "arm-links", points: pts(t.frames[0]) }, armLayer);
     const joints = [];
     for (let i = 1; i < n; i++) {
-      const oa = i >= 2 && i < n - 1; // obstacle-avoidance points: the joints from the third on
-      joints.push(svg("circle", { r: (i === n - 1 ? 0.5 : 0.4) * unit, fill: oa ? p.oa_point : (i === n - 1 ? p.wall : p.white), stroke: p.wall, "stroke-width": 1, "vector-effect": "non-scaling-stroke" }, armLayer));
+      // obstacle-avoidance points: the joints from the third on (paper section 2)
+      const kind = i === n - 1 ? "joint ee" : i >= 2 ? "joint oa" : "joint";
+      joints.push(svg("circle", { class: kind, r: (i === n - 1 ? 0.5 : 0.4) * unit }, armLayer));
     }
     player = { traj: t, T, links, joints, done, marks, plot: drawCoarPlot(t) };
     $("scrub").max = String(T);
@@ -311,16 +329,21 @@
     const d = designs.find((x) => x.seq === state.selected);
     if (!d) return;
     const t = trajectories.get(d.seq);
-    let text = `seq ${d.seq} · ${designText(d)} cm · DOF ${d.dof} · S02 ${d.steps} · COAR02 ${fmt(d.coar, 2)}`;
+    let text = `seq ${d.seq} · ${d.lengths.map(fmtLength).join(", ")} cm · DOF ${d.dof} · `
+      + `S02 ${d.steps} · COAR02 ${fmt(d.coar, 2)}`;
     if (d.P !== null) text += ` · P ${fmt(d.P, 2)} (#${d.rank})`;
-    if (!t) text += ` — no trajectory recorded: only the best ${data.trajectories.length} by P are (armbox report --top K).`;
-    else if (!t.matches) text += ` — note: re-run ended as ${t.outcome}, the store says ${d.outcome}.`;
+    if (!t) {
+      text += ` — no trajectory recorded: only the best ${data.trajectories.length} by P are `
+        + "(armbox report --top K).";
+    } else if (!t.matches) {
+      text += ` — note: the re-run ended as ${t.outcome}, the store says ${d.outcome}.`;
+    }
     $("caption").textContent = text;
   }
 
   function showFrame(f) {
     if (!player) return;
-    const { traj, T } = player;
+    const { traj, T, plot } = player;
     f = Math.max(0, Math.min(T, Math.round(f)));
     state.frame = f;
     const frame = traj.frames[f];
@@ -330,21 +353,19 @@
       c.setAttribute("cy", -frame[2 * (i + 1) + 1]);
     });
     player.done.setAttribute("points", eePath(traj.frames, f));
-    for (const m of player.marks) m.el.classList.toggle("passed", f >= m.step);
-    for (const m of player.plot.marks) m.el.classList.toggle("passed", f >= m.step);
-    const x = player.plot.x(f);
-    player.plot.cursor.setAttribute("x1", x);
-    player.plot.cursor.setAttribute("x2", x);
-    const c = f > 0 ? traj.coar[f - 1] : null;
-    if (c !== null && c !== undefined) {
-      player.plot.dot.setAttribute("cx", x);
-      player.plot.dot.setAttribute("cy", player.plot.y(c));
+    for (const m of [...player.marks, ...plot.marks]) m.el.classList.toggle("passed", f >= m.step);
+    plot.cursor.setAttribute("x1", plot.x(f));
+    plot.cursor.setAttribute("x2", plot.x(f));
+    const c = f > 0 ? traj.coar[f - 1] : null; // coar[s] belongs to step s, which ends in frame s+1
+    if (!missing(c)) {
+      plot.dot.setAttribute("cx", plot.x(f));
+      plot.dot.setAttribute("cy", plot.y(c));
     }
-    player.plot.dot.setAttribute("visibility", c === null || c === undefined ? "hidden" : "visible");
+    plot.dot.setAttribute("visibility", missing(c) ? "hidden" : "visible");
     $("scrub").value = String(f);
-    const phase = traj.t2 !== null && f >= traj.t2 ? "task done"
-      : traj.t1 !== null && f >= traj.t1 ? "target workspace"
-        : traj.t0 !== null && f >= traj.t0 ? "in the enclosure" : "approaching";
+    const past = (t) => !missing(t) && f >= t;
+    const phase = past(traj.t2) ? "task done" : past(traj.t1) ? "target workspace"
+      : past(traj.t0) ? "in the enclosure" : "approaching";
     $("frame-label").textContent = `step ${f}/${T} · COAR ${fmt(c, 2)} · ${phase}`;
     $("frame-label").dataset.frame = String(f);
   }
@@ -355,46 +376,51 @@
     return [1, 2, 5, 10].map((m) => m * p).find((s) => s >= x);
   }
 
-  // COAR per step (eq. 22), as armbox_gym.render.coar.plot_coar draws it (paper Fig. 10b).
+  // COAR per step (eq. 22), as armbox_gym.render.coar.plot_coar draws it (paper Fig. 10b):
+  // t0..t1 shaded grey, t1..t2 green, the mean COAR02 dotted, t0/t1/t2 dashed, crashes red.
   function drawCoarPlot(t) {
-    const plot = $("coar-plot"), p = data.palette;
+    const plot = $("coar-plot");
     const W = 640, H = 200, L = 40, R = 10, TOP = 16, B = 28;
-    const T = Math.max(t.coar.length, 1);
-    const finite = t.coar.filter((c) => c !== null);
-    const ymax = Math.max(1, 1.08 * Math.max(0, ...finite));
+    const end = t.coar.length, T = Math.max(end, 1);
+    const finite = t.coar.filter((c) => !missing(c));
+    const ymax = Math.max(1, 1.08 * finite.reduce((m, c) => Math.max(m, c), 0));
     const x = (s) => L + (W - L - R) * s / T;
     const y = (c) => H - B - (H - B - TOP) * c / ymax;
-    const end = t.coar.length;
-    if (t.t0 !== null) svg("rect", { x: x(t.t0), y: TOP, width: x(t.t1 ?? end) - x(t.t0), height: H - B - TOP, fill: p.span, "fill-opacity": 0.15 }, plot);
-    if (t.t1 !== null) svg("rect", { x: x(t.t1), y: TOP, width: x(t.t2 ?? end) - x(t.t1), height: H - B - TOP, fill: p.target, "fill-opacity": 0.12 }, plot);
-    svg("line", { x1: L, y1: H - B, x2: W - R, y2: H - B, stroke: "#999" }, plot);
-    svg("line", { x1: L, y1: TOP, x2: L, y2: H - B, stroke: "#999" }, plot);
+    const band = (from, to, cls) =>
+      svg("rect", { class: cls, x: x(from), y: TOP, width: x(to) - x(from), height: H - B - TOP }, plot);
+    const vline = (s, cls, parent = plot) =>
+      svg("line", { class: cls, x1: x(s), x2: x(s), y1: TOP, y2: H - B }, parent);
+    if (!missing(t.t0)) band(t.t0, t.t1 ?? end, "span-enclosure");
+    if (!missing(t.t1)) band(t.t1, t.t2 ?? end, "span-target");
+    svg("polyline", { class: "axis", points: `${L},${TOP} ${L},${H - B} ${W - R},${H - B}` }, plot);
     const tick = niceStep(ymax / 4);
     for (let v = 0; v <= ymax + 1e-9; v += tick) {
-      svg("line", { x1: L, x2: W - R, y1: y(v), y2: y(v), stroke: "#000", "stroke-opacity": 0.07 }, plot);
-      svg("text", { x: L - 4, y: y(v) + 4, "text-anchor": "end" }, plot).textContent = String(+v.toFixed(2));
+      svg("line", { class: "grid", x1: L, x2: W - R, y1: y(v), y2: y(v) }, plot);
+      svg("text", { x: L - 4, y: y(v) + 4, "text-anchor": "end" }, plot, String(+v.toFixed(2)));
     }
     for (const s of [0, Math.round(T / 2), T]) {
-      svg("text", { x: x(s), y: H - B + 14, "text-anchor": "middle" }, plot).textContent = String(s);
+      svg("text", { x: x(s), y: H - B + 14, "text-anchor": "middle" }, plot, String(s));
     }
-    svg("text", { x: W - R, y: H - 2, "text-anchor": "end" }, plot).textContent = "step";
-    svg("text", { x: L, y: 11 }, plot).textContent = "COAR per step (eq. 22)";
-    const line = t.coar.map((c, i) => (c === null ? null : `${x(i + 1)},${y(c)}`)).filter(Boolean).join(" ");
-    svg("polyline", { points: line, fill: "none", stroke: p.arm, "stroke-width": 1.5 }, plot);
-    if (t.coar02 !== null) {
-      svg("line", { x1: L, x2: W - R, y1: y(t.coar02), y2: y(t.coar02), stroke: p.mean_line, "stroke-dasharray": "2 3" }, plot);
-      svg("text", { x: W - R - 2, y: y(t.coar02) - 4, "text-anchor": "end" }, plot).textContent = `mean COAR02 = ${t.coar02.toFixed(2)}`;
+    svg("text", { x: W - R, y: H - 2, "text-anchor": "end" }, plot, "step");
+    svg("text", { x: L, y: 11 }, plot, "COAR per step (eq. 22)");
+    const curve = t.coar.map((c, i) => (missing(c) ? null : `${x(i + 1)},${y(c)}`)).filter(Boolean);
+    svg("polyline", { class: "curve", points: curve.join(" ") }, plot);
+    if (!missing(t.coar02)) {
+      svg("line", { class: "mean", x1: L, x2: W - R, y1: y(t.coar02), y2: y(t.coar02) }, plot);
+      const label = `mean COAR02 = ${t.coar02.toFixed(2)}`;
+      svg("text", { x: W - R - 2, y: y(t.coar02) - 4, "text-anchor": "end" }, plot, label);
     }
-    for (const [s] of t.events) svg("line", { x1: x(s), x2: x(s), y1: TOP, y2: H - B, stroke: p.outcomes.crash, "stroke-width": 1.5 }, plot);
+    for (const [s] of t.events) vline(s, "crash");
     const marks = milestones(t).map((m) => {
       const g = svg("g", { class: "milestone" }, plot);
-      svg("line", { x1: x(m.step), x2: x(m.step), y1: TOP, y2: H - B, stroke: p.path, "stroke-dasharray": "4 3" }, g);
+      vline(m.step, "", g);
       const right = m.step > 0.9 * T;
-      svg("text", { x: x(m.step) + (right ? -3 : 3), y: TOP + 10, "text-anchor": right ? "end" : "start" }, g).textContent = m.name;
+      const at = { x: x(m.step) + (right ? -3 : 3), y: TOP + 10, "text-anchor": right ? "end" : "start" };
+      svg("text", at, g, m.name);
       return { ...m, el: g };
     });
-    const cursor = svg("line", { y1: TOP, y2: H - B, stroke: p.wall, "stroke-width": 1 }, plot);
-    const dot = svg("circle", { r: 3.5, fill: p.arm, stroke: p.white }, plot);
+    const cursor = svg("line", { class: "cursor", y1: TOP, y2: H - B }, plot);
+    const dot = svg("circle", { class: "now", r: 3.5 }, plot);
     return { x, y, cursor, dot, marks };
   }
 
@@ -413,7 +439,8 @@
     if (!player) return;
     if (state.frame >= player.T) showFrame(0);
     state.playing = true;
-    last = null; carry = 0;
+    last = null;
+    carry = 0;
     $("play").innerHTML = "&#10074;&#10074;";
     requestAnimationFrame(tick);
   }
@@ -429,16 +456,19 @@
     document.addEventListener("keydown", (e) => {
       // Controls handle their own keys (a focused button clicks on space by itself).
       if (!player || e.target.matches("input, select, textarea, button")) return;
-      if (e.key === " ") { e.preventDefault(); state.playing ? stop() : play(); }
-      else if (e.key === "ArrowRight") { stop(); showFrame(state.frame + 1); }
-      else if (e.key === "ArrowLeft") { stop(); showFrame(state.frame - 1); }
+      if (e.key === " ") {
+        e.preventDefault();
+        if (state.playing) stop(); else play();
+      } else if (e.key === "ArrowRight" || e.key === "ArrowLeft") {
+        stop();
+        showFrame(state.frame + (e.key === "ArrowRight" ? 1 : -1));
+      }
     });
   }
 
   // ---- history, settings, versions ----------------------------------------------------------
   function renderHistory() {
-    const gens = data.history, chart = $("history-chart"), p = data.palette;
-    const outcomes = Object.keys(p.outcomes);
+    const gens = data.history, chart = $("history-chart"), outcomes = data.outcomes;
     const W = 640, H = 190, L = 44, B = 30, TOP = 22;
     chart.setAttribute("viewBox", `0 0 ${W} ${H}`);
     const most = Math.max(1, ...gens.map((g) => g.tested));
@@ -449,27 +479,27 @@
         const n = g.outcomes[o] || 0;
         if (!n) continue;
         const h = (H - B - TOP) * n / most;
-        svg("rect", { x: L + i * bw + 0.12 * bw, y: y0 - h, width: 0.76 * bw, height: h, fill: p.outcomes[o] }, chart)
-          .appendChild(document.createElementNS(SVG_NS, "title")).textContent = `generation ${g.generation}: ${n} ${o.replace("_", " ")}`;
+        const bar = { class: `o-${o}`, x: L + (i + 0.12) * bw, y: y0 - h, width: 0.76 * bw, height: h };
+        svg("title", {}, svg("rect", bar, chart), `generation ${g.generation}: ${n} ${outcomeName(o)}`);
         y0 -= h;
       }
-      svg("text", { x: L + (i + 0.5) * bw, y: H - B + 14, "text-anchor": "middle" }, chart).textContent = String(g.generation);
+      const at = { x: L + (i + 0.5) * bw, y: H - B + 14, "text-anchor": "middle" };
+      svg("text", at, chart, String(g.generation));
     });
-    svg("text", { x: L - 4, y: TOP + 4, "text-anchor": "end" }, chart).textContent = String(most);
-    svg("text", { x: L - 4, y: H - B, "text-anchor": "end" }, chart).textContent = "0";
-    svg("text", { x: L + (W - L) / 2, y: H - 2, "text-anchor": "middle" }, chart).textContent = "generation";
+    svg("text", { x: L - 4, y: TOP + 4, "text-anchor": "end" }, chart, String(most));
+    svg("text", { x: L - 4, y: H - B, "text-anchor": "end" }, chart, "0");
+    svg("text", { x: L + (W - L) / 2, y: H - 2, "text-anchor": "middle" }, chart, "generation");
     let lx = L;
     for (const o of outcomes) {
-      svg("rect", { x: lx, y: 4, width: 10, height: 10, fill: p.outcomes[o] }, chart);
-      const label = svg("text", { x: lx + 14, y: 13 }, chart);
-      label.textContent = o.replace("_", " ");
+      svg("rect", { class: `o-${o}`, x: lx, y: 4, width: 10, height: 10 }, chart);
+      svg("text", { x: lx + 14, y: 13 }, chart, outcomeName(o));
       lx += 24 + 7 * o.length;
     }
-    const head = ["generation", "tested", ...outcomes.map((o) => o.replace("_", " "))];
-    $("history-table").innerHTML = `<thead><tr>${head.map((h) => `<th>${h}</th>`).join("")}</tr></thead><tbody>`
-      + gens.map((g) => `<tr><td>${g.generation}</td><td>${g.tested}</td>`
-        + outcomes.map((o) => `<td>${g.outcomes[o] || 0}</td>`).join("") + "</tr>").join("")
-      + "</tbody>";
+    const head = ["generation", "tested", ...outcomes.map(outcomeName)];
+    const body = gens.map((g) => `<tr><td>${g.generation}</td><td>${g.tested}</td>`
+      + outcomes.map((o) => `<td>${g.outcomes[o] || 0}</td>`).join("") + "</tr>");
+    const headRow = head.map((h) => `<th>${h}</th>`).join("");
+    $("history-table").innerHTML = `<thead><tr>${headRow}</tr></thead><tbody>${body.join("")}</tbody>`;
   }
 
   function renderAbout() {
@@ -481,7 +511,8 @@
       ...Object.entries(data.settings).map(([k, v]) => [k, JSON.stringify(v)]),
       ["trajectories recorded", `best ${data.trajectories.length} by P (top ${data.top})`],
     ];
-    const table = (pairs) => pairs.map(([k, v]) => `<tr><th>${esc(k)}</th><td><code>${esc(v)}</code></td></tr>`).join("");
+    const table = (pairs) => pairs
+      .map(([k, v]) => `<tr><th>${esc(k)}</th><td><code>${esc(v)}</code></td></tr>`).join("");
     $("settings-table").innerHTML = table(rows);
     $("versions-table").innerHTML = table(Object.entries(data.versions));
   }
@@ -493,7 +524,7 @@
   renderHistory();
   renderAbout();
   update();
-  const first = [...successes].sort((a, b) => (a.rank ?? Infinity) - (b.rank ?? Infinity))[0];
-  if (first && trajectories.has(first.seq)) select(first.seq);
+  const best = successes.find((d) => d.rank === 1);
+  if (best && trajectories.has(best.seq)) select(best.seq);
   window.armboxReport = { performanceScores, data }; // for a console or a test
 }());
