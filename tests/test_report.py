@@ -315,3 +315,14 @@ def test_the_page_scores_as_python_does_in_its_own_terms(stored: SearchResult) -
     by_seq = {r.record.seq: r.score for r in ranked}
     for d, score in zip(ok, p, strict=True):
         assert math.isclose(by_seq[d["seq"]], float(score), rel_tol=0, abs_tol=0)
+
+
+def test_a_full_example1_search_reports_in_under_3_mb(tmp_path: Path) -> None:
+    from agents.heuristic_search import heuristic_search
+
+    db = tmp_path / "full.sqlite"
+    heuristic_search("example1", store=db, progress=False)  # the main job: about 1,100 designs
+    result, scene, run = load_run(db)
+    assert len(result.successes()) > 100
+    out = write_report(tmp_path / "full.html", result, scene, run=run)
+    assert out.stat().st_size <= MAX_BYTES  # measured: 0.68 MB (docs/results.md)
