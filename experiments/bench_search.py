@@ -15,8 +15,13 @@ evaluations per second, the ratios to serial pymunk and to serial compiled, the 
 ``--workers`` pool against one worker, and whether every run stored identical records (design,
 parent, generation, outcome and measures, in test order: ``seq`` included).
 
+``--scaling R`` measures the pool's scaling alone: a warm pool of one worker and a warm pool of
+``--workers`` run the same search R times each, interleaved (1, W, 1, W, ...), and the best of
+each is compared (on a shared machine the best run is the one least disturbed by other jobs); it
+also says where the parent's time goes (its CPU time against the workers').
+
 Usage: PYTHONPATH=. python -m experiments.bench_search [--budget 300 | --full] [--workers 2]
-       [--no-ray] [--no-pymunk]
+       [--no-ray] [--no-pymunk] [--scene NAME] [--scaling R]
 """
 
 from __future__ import annotations
@@ -119,6 +124,46 @@ def run(
     return times[0], times[-1], keys[0], result.stop_reason
 
 
+def scaling(scene_name: str, settings: SearchSettings, workers: int, repeat: int) -> None:
+    """Best-of-``repeat`` interleaved searches on warm pools of 1 and ``workers`` workers.
+
+    Each search gets a new pool, started and warmed before the clock starts (a pool that ran
+    the search before would answer from its workers' evaluation caches).
+    """
+    scene = load_scene(scene_name)
+    evaluator = SceneEvaluator(scene)
+    sizes = (1, workers)
+    walls: dict[int, list[float]] = {w: [] for w in sizes}
+    parent: dict[int, list[float]] = {w: [] for w in sizes}
+    count = 0
+    load_before = os.getloadavg()
+    with tempfile.TemporaryDirectory(prefix="bench_search-") as tmp:
+        for k in range(repeat):
+            for w in sizes:
+                with ProcessPoolBackend(workers=w) as pool:
+                    pool.start(evaluator)
+                    db = Path(tmp) / f"s{w}-{k}.sqlite"
+                    cpu, t = time.process_time(), time.perf_counter()
+                    result = _search(pool, evaluator, settings, db)
+                    walls[w].append(time.perf_counter() - t)
+                    parent[w].append(time.process_time() - cpu)
+                    count = len(result.records)
+    load_after = os.getloadavg()
+    print(
+        f"{scene_name}: {count} designs per search, {repeat} interleaved runs per pool size; "
+        f"{os.cpu_count()} cores, load {load_before[0]:.2f} before, {load_after[0]:.2f} after"
+    )
+    print("| workers | best wall (s) | all runs (s) | designs/s (best) | parent CPU (s, least) |")
+    print("|---:|---:|---|---:|---:|")
+    for w in sizes:
+        runs = ", ".join(f"{x:.2f}" for x in walls[w])
+        print(
+            f"| {w} | {min(walls[w]):.2f} | {runs} | {count / min(walls[w]):,.0f} | "
+            f"{min(parent[w]):.2f} |"
+        )
+    print(f"\n{workers} workers vs 1 (best of {repeat}): {min(walls[1]) / min(walls[workers]):.2f}x")
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--scene", default="example1", help="a shipped scene or a TOML file")
@@ -127,8 +172,14 @@ def main() -> None:
     parser.add_argument("--workers", type=int, default=2)
     parser.add_argument("--no-ray", action="store_true", help="skip the Ray backend")
     parser.add_argument("--no-pymunk", action="store_true", help="skip the pymunk serial run")
+    parser.add_argument(
+        "--scaling", type=int, metavar="R", help="only the pool's scaling, best of R runs each"
+    )
     args = parser.parse_args()
     settings = SearchSettings(budget=None if args.full else args.budget)
+    if args.scaling:
+        scaling(args.scene, settings, args.workers, args.scaling)
+        return
 
     backends: list[tuple[str, Callable[[], Backend], str]] = [
         ("serial, pymunk evaluator", SerialBackend, "pymunk"),
