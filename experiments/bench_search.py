@@ -161,7 +161,8 @@ def scaling(scene_name: str, settings: SearchSettings, workers: int, repeat: int
             f"| {w} | {min(walls[w]):.2f} | {runs} | {count / min(walls[w]):,.0f} | "
             f"{min(parent[w]):.2f} |"
         )
-    print(f"\n{workers} workers vs 1 (best of {repeat}): {min(walls[1]) / min(walls[workers]):.2f}x")
+    ratio = min(walls[1]) / min(walls[workers])
+    print(f"\n{workers} workers vs 1 (best of {repeat}): {ratio:.2f}x")
 
 
 def main() -> None:

@@ -26,7 +26,20 @@ ENV_ALGOS: dict[str, tuple[str, ...]] = {
 }
 """The algorithms :func:`train` runs on each env id; the first is the default."""
 
-_SPECIAL_KEYS = ("algo", "n_timesteps", "policy", "n_envs", "normalize", "env_kwargs")
+_SPECIAL_KEYS = (
+    "algo",
+    "n_timesteps",
+    "policy",
+    "n_envs",
+    "normalize",
+    "env_kwargs",
+    "vectorization",
+)
+VECTORIZATIONS = ("sync", "native")
+"""How the ``n_envs`` envs are stepped: ``sync``, SB3's ``DummyVecEnv`` over
+``gymnasium.make`` envs; ``native``, ``ArmBox-v0``'s compiled vector env
+(``armbox/ArmBox-v0``, :class:`armbox_gym.envs.vector.ArmBoxVectorEnv`) through
+:class:`agents.rl.vector.GymnasiumVecEnv`: the same trajectories, one compiled call per step."""
 _RESIDUAL_KEY = "residual_scale"
 _SET_BY_TRAIN = ("env", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model")
 _NORMALIZE_KEYS = ("norm_obs", "norm_reward", "clip_obs", "clip_reward", "gamma", "epsilon")
@@ -120,7 +133,8 @@ class AgentConfig:
         n_timesteps: env steps to train (summed over the ``n_envs`` envs); 0 is an untrained
             model.
         policy: SB3 policy name, e.g. ``"MlpPolicy"``.
-        n_envs: envs in the ``DummyVecEnv``.
+        n_envs: envs in the vector env.
+        vectorization: ``"sync"`` or ``"native"`` (see :data:`VECTORIZATIONS`).
         normalize: ``VecNormalize`` keyword arguments, or None for no normalisation.
         env_kwargs: keyword arguments of ``gymnasium.make(env_id, ...)`` (cm, rad).
         residual_scale: ``ArmBox-v0`` only: the agent's action is a residual on the null-space
@@ -135,6 +149,7 @@ class AgentConfig:
     n_timesteps: int
     policy: str = "MlpPolicy"
     n_envs: int = 1
+    vectorization: str = "sync"
     normalize: dict[str, Any] | None = None
     env_kwargs: dict[str, Any] = field(default_factory=dict)
     residual_scale: float | None = None
@@ -229,6 +244,12 @@ def resolve_config(
         raise ConfigError(f"{where}: n_timesteps is missing (or pass timesteps)")
     n_timesteps = _whole(section.pop("n_timesteps"), "n_timesteps", 0, where)
     n_envs = _whole(section.pop("n_envs", 1), "n_envs", 1, where)
+    vectorization = section.pop("vectorization", "sync")
+    if vectorization not in VECTORIZATIONS:
+        raise ConfigError(
+            f"{where}: vectorization must be one of {', '.join(VECTORIZATIONS)}, "
+            f"got {vectorization!r}"
+        )
     policy = section.pop("policy", "MlpPolicy")
     if not isinstance(policy, str):
         raise ConfigError(f"{where}: policy must be a policy name such as 'MlpPolicy'")
@@ -245,6 +266,11 @@ def resolve_config(
         if not (math.isfinite(residual) and residual > 0):
             raise ConfigError(f"{where}: {_RESIDUAL_KEY} must be > 0, got {residual}")
         residual = float(residual)
+    if vectorization == "native" and (env_id != "ArmBox-v0" or residual is not None):
+        raise ConfigError(
+            f"{where}: vectorization = 'native' is ArmBox-v0's compiled vector env, without "
+            f"{_RESIDUAL_KEY} (the null-space baseline runs on single envs); use 'sync'"
+        )
     cls = algo_class(algo)
     accepted = _accepted_keys(cls)
     for key in section:
@@ -272,6 +298,7 @@ def resolve_config(
         n_timesteps=n_timesteps,
         policy=policy,
         n_envs=n_envs,
+        vectorization=vectorization,
         normalize=normalize,
         env_kwargs=env_kwargs,
         residual_scale=residual,

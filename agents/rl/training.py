@@ -38,7 +38,19 @@ def _make_vec_env(config: AgentConfig, monitor_dir: Path | None) -> Any:
 
         return make
 
-    venv = vec_env.DummyVecEnv([factory(i) for i in range(config.n_envs)])
+    if config.vectorization == "native":
+        from agents.rl.vector import GymnasiumVecEnv
+
+        native = gym.make_vec(
+            "armbox/ArmBox-v0",
+            config.n_envs,
+            vectorization_mode="vector_entry_point",
+            **config.env_kwargs,
+        )
+        filename = None if monitor_dir is None else str(monitor_dir / "native")
+        venv = vec_env.VecMonitor(GymnasiumVecEnv(native), filename, info_keywords=("is_success",))
+    else:
+        venv = vec_env.DummyVecEnv([factory(i) for i in range(config.n_envs)])
     if config.normalize is not None:
         kwargs = {"gamma": config.hyperparams.get("gamma", 0.99), **config.normalize}
         venv = vec_env.VecNormalize(venv, **kwargs)
