@@ -53,6 +53,10 @@ class ControlComparisonConfig:
     """Std of the Gaussian noise on each initial joint angle, rad, in training and evaluation."""
     ppo_timesteps: int = 200_000
     """Training steps of PPO from scratch (control steps, summed over its envs)."""
+    ppo_vectorization: str = "native"
+    """How PPO from scratch steps its envs: ``native``, the compiled vector env (the same
+    trained parameters as ``sync``, SB3's DummyVecEnv, in less time; the residual PPO needs the
+    single envs' controller and runs ``sync``). See ``experiments/bench_training.py``."""
     residual_timesteps: int = 200_000
     """Training steps of the residual PPO."""
     residual_scale: float = 0.1
@@ -133,6 +137,8 @@ def run_job(cfg: ControlComparisonConfig, scene: str, method: str, seed: int, mo
         "env_kwargs": {"scene": scene, "angle_noise": cfg.angle_noise},
     }
     timesteps = cfg.ppo_timesteps
+    if method == "ppo":
+        overrides["vectorization"] = cfg.ppo_vectorization
     if method == "residual_ppo":
         timesteps = cfg.residual_timesteps
         overrides["residual_scale"] = cfg.residual_scale

@@ -33,23 +33,26 @@ __all__ = ["GymnasiumVecEnv", "unbatch_info"]
 def unbatch_info(info: dict[str, Any], n: int) -> list[dict[str, Any]]:
     """A vector env's batched ``info`` as ``n`` per-env dicts (each key where its mask is set).
 
+    One value per sub-env comes back as the Python scalar a single env reports (``float``,
+    ``int``, ``bool``), a row of a 2-D array as its own array.
+
     >>> unbatch_info({"a": np.array([1, 2]), "_a": np.array([True, False])}, 2)
-    [{'a': np.int64(1)}, {}]
+    [{'a': 1}, {}]
     """
     out: list[dict[str, Any]] = [{} for _ in range(n)]
     for key, value in info.items():
         if key.startswith("_"):
             continue
         mask = info.get(f"_{key}")
+        where = range(n) if mask is None else np.flatnonzero(mask).tolist()
         if isinstance(value, dict):
-            nested = unbatch_info(value, n)
-            for i in range(n):
-                if mask is None or mask[i]:
-                    out[i][key] = nested[i]
-            continue
-        for i in range(n):
-            if mask is None or mask[i]:
-                out[i][key] = value[i]
+            per_env = unbatch_info(value, n)
+        elif isinstance(value, np.ndarray) and value.ndim == 1:
+            per_env = value.tolist()
+        else:
+            per_env = value
+        for i in where:
+            out[i][key] = per_env[i]
     return out
 
 
