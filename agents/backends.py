@@ -32,6 +32,7 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any, NamedTuple, Protocol
 
+from agents.pool import WorkerPool
 from armbox_gym.core.types import Design, Evaluation
 from armbox_gym.scene.extend import scene_for_design
 from armbox_gym.scene.library import load_scene
@@ -129,17 +130,18 @@ class _Deferred:
 
 
 class _PoolPending:
-    def __init__(self, async_result: Any) -> None:
-        self._async = async_result
+    def __init__(self, pool: WorkerPool, task_id: int) -> None:
+        self._pool, self._id = pool, task_id
 
     def result(self) -> list[Any]:
-        return list(self._async.get())
+        return list(self._pool.result(self._id))
 
     def cancel(self) -> None:
-        """A pool task cannot be withdrawn; its result is simply never collected."""
+        """A queued task cannot be withdrawn; its result is discarded when it arrives."""
+        self._pool.drop(self._id)
 
     def ready(self) -> bool:
-        return bool(self._async.ready())
+        return self._pool.ready(self._id)
 
 
 class _RayPending:
@@ -408,13 +410,6 @@ def _install_evaluator(evaluator: Evaluator) -> None:
         warm_up()
 
 
-def _worker_pid(_: int) -> int:
-    import time
-
-    time.sleep(0.02)  # long enough for every idle worker to take one
-    return os.getpid()
-
-
 def _evaluate_in_worker(design: Design) -> Evaluation:
     if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("pool worker has no evaluator installed")
@@ -428,14 +423,17 @@ def _evaluate_chunk_in_worker(designs: list[Design], then: FollowUp | None = Non
 
 
 class ProcessPoolBackend(Backend):
-    """Evaluate in a pool of local worker processes (``multiprocessing``).
+    """Evaluate in a pool of local worker processes (:class:`agents.pool.WorkerPool`).
 
     Workers are started with the ``spawn`` method by default (safe with threads, numba and
     pymunk in the parent, and the same on every OS); they inherit the parent's ``sys.path``.
     The pool is started on first use with the evaluator passed to each worker once, through the
     pool initializer (a :class:`SceneEvaluator` carries its scene, so the scene is unpickled
-    once per worker); tasks carry only designs. Later calls with the same evaluator object
-    reuse the pool; another evaluator restarts it.
+    once per worker); tasks carry only designs (and a chunk's follow-up). Later calls with the
+    same evaluator object reuse the pool; another evaluator restarts it. Idle workers take the
+    next task from one shared queue; the parent runs no helper thread (``WorkerPool``'s
+    docstring says why), and a worker that dies raises :class:`agents.pool.WorkerDied` rather
+    than hanging the search.
 
     Tasks are chunks of designs (each worker evaluates its chunk with :func:`evaluate_batch`,
     one compiled call on one numba thread): ``chunk`` designs, or by default a quarter of a
@@ -462,39 +460,43 @@ class ProcessPoolBackend(Backend):
             raise ValueError(f"start_method must be 'spawn' or 'forkserver', got {start_method!r}")
         self.workers = workers or os.cpu_count() or 1
         self.start_method = start_method
-        self._pool: Any = None
+        self._pool: WorkerPool | None = None
         self._evaluator: Evaluator | None = None
 
-    def _started(self, evaluator: Evaluator) -> Any:
+    def _started(self, evaluator: Evaluator) -> WorkerPool:
         if self._pool is not None and self._evaluator is not evaluator:
             self.close()
         if self._pool is None:
-            import multiprocessing
-
-            context = multiprocessing.get_context(self.start_method)
-            self._pool = context.Pool(
-                self.workers, initializer=_install_evaluator, initargs=(evaluator,)
+            self._pool = WorkerPool(
+                self.workers, _install_evaluator, (evaluator,), start_method=self.start_method
             )
             self._evaluator = evaluator
         return self._pool
 
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
-        """See :meth:`Backend.map` (``Pool.imap`` over chunks of designs, ordered)."""
+        """See :meth:`Backend.map` (chunks of designs, a window of them queued, in order)."""
         pool = self._started(evaluator)
         todo = [tuple(d) for d in designs]
         size = self.chunk or max(1, min(DEFAULT_CHUNK, len(todo) // (4 * self.workers)))
-        for batch in pool.imap(_evaluate_chunk_in_worker, _chunks(todo, size)):
-            yield from batch
+        chunks = _chunks(todo, size)
+        pending: deque[int] = deque()
+        try:
+            while True:
+                while len(pending) < 2 * self.workers and (batch := next(chunks, None)):
+                    pending.append(pool.submit(_evaluate_chunk_in_worker, batch))
+                if not pending:
+                    return
+                yield from pool.result(pending.popleft())
+        finally:
+            for task_id in pending:  # closed early: drop the tasks ahead
+                pool.drop(task_id)
 
     def start(self, evaluator: Evaluator) -> None:
         """Start the pool for ``evaluator`` and wait until every worker has installed it.
 
         Optional (the pool starts on first use); it lets a benchmark time a search alone.
         """
-        pool = self._started(evaluator)
-        pids: set[int] = set()
-        while len(pids) < self.workers:
-            pids.update(pool.map(_worker_pid, range(2 * self.workers), chunksize=1))
+        self._started(evaluator).wait_started()
 
     def submit(
         self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
@@ -502,7 +504,7 @@ class ProcessPoolBackend(Backend):
         """See :meth:`Backend.submit` (one pool task; ``then`` runs in the worker)."""
         pool = self._started(evaluator)
         batch = [tuple(d) for d in designs]
-        return _PoolPending(pool.apply_async(_evaluate_chunk_in_worker, (batch, then)))
+        return _PoolPending(pool, pool.submit(_evaluate_chunk_in_worker, batch, then))
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """Two chunks per worker (one running, one queued), ``chunk`` or :data:`POOL_CHUNK`."""
@@ -512,8 +514,7 @@ class ProcessPoolBackend(Backend):
     def close(self) -> None:
         """Terminate the worker processes (results not yet yielded are discarded)."""
         if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
+            self._pool.close()
             self._pool = None
             self._evaluator = None
 

@@ -1,0 +1,182 @@
+"""A lean pool of worker processes for chunks of design evaluations.
+
+:class:`multiprocessing.pool.Pool` runs three helper threads in the parent (task feeding, result
+collection, worker supervision) that wake on every task; with the compiled evaluator a chunk of
+designs takes a few milliseconds, and those threads cost about as much CPU as the search's own
+bookkeeping (measured on a full unibody search: 0.22 s of the parent's 0.5 s). Here the parent
+does the work itself, in the thread that asks: tasks go onto one shared queue that idle workers
+take from (so the work stays balanced), results come back on one result queue and are read
+when a caller waits for one or asks whether one is ready. No helper thread runs.
+
+A worker that dies (killed, out of memory) is noticed: waiting for a result raises
+:class:`WorkerDied` instead of hanging (the pool is then broken: close it). An exception
+raised in a worker is re-raised in the parent with the worker's traceback as its cause, as
+``Pool`` does.
+
+Each worker runs ``initializer(*initargs)`` once, then serves ``function(*args)`` tasks.
+"""
+
+from __future__ import annotations
+
+import itertools
+import multiprocessing
+import os
+from collections.abc import Callable
+from multiprocessing.connection import wait
+from multiprocessing.pool import ExceptionWithTraceback  # type: ignore[attr-defined]
+from typing import Any
+
+__all__ = ["WorkerDied", "WorkerPool"]
+
+_READY = -1
+"""The task id of a worker's first message: its initializer has run."""
+
+
+class WorkerDied(RuntimeError):
+    """A worker process ended while results were still expected of it."""
+
+
+def _serve(
+    tasks: Any, results: Any, initializer: Callable[..., None], initargs: tuple[Any, ...]
+) -> None:
+    """A worker's life: initialise, say so, then run tasks until the ``None`` sentinel."""
+    initializer(*initargs)
+    results.put((_READY, True, os.getpid()))
+    while True:
+        item = tasks.get()
+        if item is None:
+            return
+        task_id, function, args = item
+        try:
+            out = (task_id, True, function(*args))
+        except BaseException as exc:  # re-raised in the parent, with this traceback
+            out = (task_id, False, ExceptionWithTraceback(exc, exc.__traceback__))
+        results.put(out)
+
+
+class WorkerPool:
+    """``workers`` processes serving tasks from one queue, results collected by the caller.
+
+    Args:
+        workers: the number of processes.
+        initializer: run once in each worker, with ``initargs``, before any task.
+        initargs: its arguments (pickled once per worker).
+        start_method: ``"spawn"`` or ``"forkserver"``.
+    """
+
+    def __init__(
+        self,
+        workers: int,
+        initializer: Callable[..., None],
+        initargs: tuple[Any, ...] = (),
+        start_method: str = "spawn",
+    ) -> None:
+        context: Any = multiprocessing.get_context(start_method)
+        self._tasks = context.SimpleQueue()
+        self._results = context.SimpleQueue()
+        self._processes = [
+            context.Process(
+                target=_serve,
+                args=(self._tasks, self._results, initializer, initargs),
+                daemon=True,
+            )
+            for _ in range(workers)
+        ]
+        for process in self._processes:
+            process.start()
+        self._ids = itertools.count()
+        self._done: dict[int, tuple[bool, Any]] = {}
+        self._dropped: set[int] = set()
+        self._ready_pids: set[int] = set()
+        self._closed = False
+
+    @property
+    def size(self) -> int:
+        """The number of worker processes."""
+        return len(self._processes)
+
+    def submit(self, function: Callable[..., Any], *args: Any) -> int:
+        """Queue ``function(*args)`` for the next idle worker; its task id."""
+        if self._closed:
+            raise RuntimeError("the worker pool is closed")
+        task_id = next(self._ids)
+        self._tasks.put((task_id, function, args))
+        return task_id
+
+    def result(self, task_id: int) -> Any:
+        """The task's result, waiting for it; re-raises the task's exception.
+
+        Raises:
+            WorkerDied: if a worker ended before the result arrived.
+        """
+        while task_id not in self._done:
+            self._receive(block=True)
+        ok, value = self._done.pop(task_id)
+        if not ok:
+            raise value
+        return value
+
+    def ready(self, task_id: int) -> bool:
+        """Whether the task's result has arrived (never waits)."""
+        while task_id not in self._done and self._receive(block=False):
+            pass
+        return task_id in self._done
+
+    def drop(self, task_id: int) -> None:
+        """Forget a task: its result is discarded when it arrives (it cannot be withdrawn)."""
+        if self._done.pop(task_id, None) is None:
+            self._dropped.add(task_id)
+
+    def wait_started(self) -> None:
+        """Wait until every worker has run its initializer."""
+        while len(self._ready_pids) < self.size:
+            self._receive(block=True)
+
+    def close(self) -> None:
+        """Stop every worker at once (tasks still queued are abandoned); idempotent."""
+        if self._closed:
+            return
+        self._closed = True
+        for process in self._processes:
+            process.terminate()
+        for process in self._processes:
+            process.join()
+        for queue in (self._tasks, self._results):
+            queue.close()
+
+    def _receive(self, block: bool) -> bool:
+        """Read one message from the result queue if there is one (waiting if ``block``).
+
+        Returns whether a message was read.
+
+        Raises:
+            WorkerDied: if, while waiting, a worker has ended and no message is left.
+        """
+        reader = self._results._reader  # wait() needs the Connection
+        while True:
+            if reader.poll():
+                task_id, ok, value = self._results.get()
+                if task_id == _READY:
+                    self._ready_pids.add(value)
+                elif task_id in self._dropped:
+                    self._dropped.discard(task_id)
+                else:
+                    self._done[task_id] = (ok, value)
+                return True
+            if not block:
+                return False
+            sentinels = [p.sentinel for p in self._processes]
+            woke = wait([reader, *sentinels])
+            if reader not in woke and not reader.poll():
+                for process in self._processes:
+                    if process.sentinel in woke:
+                        process.join(1.0)  # reap it, for its exit code
+                dead = [p for p in self._processes if p.exitcode is not None]
+                codes = ", ".join(f"pid {p.pid} exit code {p.exitcode}" for p in dead)
+                raise WorkerDied(f"a worker process ended while results were pending ({codes})")
+
+    def __del__(self) -> None:  # pragma: no cover - a pool left open at interpreter exit
+        try:
+            self.close()
+        except Exception:
+            pass
