@@ -185,6 +185,10 @@ def _now() -> str:
     return datetime.now(timezone.utc).isoformat(timespec="seconds")
 
 
+_OUTCOMES = {o.value: o for o in Outcome}
+"""Stored outcome strings to outcomes (a dict lookup: ``Outcome(value)`` costs a few us)."""
+
+
 def _nan_to_none(x: float) -> float | None:
     return None if math.isnan(x) else float(x)
 
@@ -209,7 +213,7 @@ def _row(
         "[" + ",".join(map(float.__repr__, map(float, design))) + "]",  # canonical_json's
         parent,
         int(generation),
-        Outcome(ev.outcome).value,
+        ev.outcome.value if type(ev.outcome) is Outcome else Outcome(ev.outcome).value,
         int(ev.steps),
         _nan_to_none(ev.joint_displacement),
         _nan_to_none(ev.coar),
@@ -499,7 +503,7 @@ class ResultStore:
             design = tuple(float(x) for x in json.loads(lengths))
         evaluation = Evaluation(
             lengths=design,
-            outcome=Outcome(outcome),
+            outcome=_OUTCOMES[outcome],
             steps=int(steps),
             joint_displacement=_none_to_nan(r02),
             coar=_none_to_nan(coar),

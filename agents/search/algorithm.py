@@ -35,12 +35,11 @@ from armbox_gym.scene.model import Scene
 __all__ = ["COMMIT_INTERVAL", "SceneLike", "heuristic_search"]
 
 COMMIT_INTERVAL = 0.25
-"""Seconds: the longest results wait for their commit while the workers keep the parent busy.
-
-Results are committed (one transaction) whenever the parent would otherwise wait for the next
-chunk, and at least this often while chunks keep arriving; a killed search loses at most this
-much work, an interrupted one or one stopped by an error nothing (it commits before it ends).
-"""
+"""Seconds between commits: the results collected since the last commit are committed in one
+transaction once this much time has passed, and when the search stops. A killed search loses
+at most this much work; an interrupted one, or one stopped by an error, loses nothing (it
+commits what it has collected before it ends). Committing every chunk instead cost the parent
+about 0.3 ms per chunk, a tenth of its time in a compiled search on two workers."""
 
 
 class SceneLike(Protocol):
@@ -194,11 +193,6 @@ def heuristic_search(
         )
 
 
-def _head_ready(pending: deque[tuple[int, int, Pending | None]]) -> bool:
-    """Whether the next pending chunk is submitted and evaluated."""
-    return bool(pending) and pending[0][2] is not None and pending[0][2].ready()
-
-
 class _Search:
     """The state of one search: records so far, generated designs, the stored prefix."""
 
@@ -255,8 +249,8 @@ class _Search:
         are known, before the generation is complete -- up to the backend's window, and are
         collected, expanded, committed and accepted strictly in order. The children of a
         collected chunk are submitted before it is committed, and a commit (one transaction)
-        takes every result collected so far whenever the next chunk is not ready yet, or after
-        :data:`COMMIT_INTERVAL` at the latest, so the workers never wait on the store. So
+        takes every result collected in the last :data:`COMMIT_INTERVAL`, so the workers never
+        wait on the store. So
         the records, their ``seq`` and the stop reason are those of evaluating one generation
         after another (paper section 4); a chunk evaluated ahead of a stop is discarded.
         """
@@ -300,8 +294,7 @@ class _Search:
                     self._uncommitted += new
                     if stop is None:
                         fill()  # the workers get the new children before this commits
-                    # commit when the parent would wait for the next chunk anyway (or it is due)
-                    if stop is not None or not _head_ready(pending) or self._commit_due():
+                    if stop is not None or self._commit_due():
                         self.flush()
                 self._bar.update(len(self.records) - self._bar.n)
                 self._bar.set_postfix(generation=self.generation, successes=self.n_success)
