@@ -27,17 +27,10 @@ from _report_store import small_search
 from agents.report import load_run, write_report
 from agents.search.result import SearchResult
 from armbox_gym.core.metrics import SCORE_COLUMNS, performance_scores
+from experiments.report_screenshot import CHROMIUM_ARGS
 
 CHROMIUM = os.environ.get("ARMBOX_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
 """The browser: ``$ARMBOX_CHROMIUM`` if set, else the system chromium."""
-CHROMIUM_ARGS = [
-    "--no-sandbox",
-    "--disable-gpu",
-    "--disable-background-networking",
-    "--disable-component-update",
-    "--disable-sync",
-    "--no-first-run",
-]
 TOP = 5
 """Designs animated in the test report (fewer than the successes, to see a row without)."""
 
