@@ -5,7 +5,10 @@ the same two interfaces. :meth:`Backend.submit` starts a chunk of designs and re
 :class:`Pending` to collect it from; :meth:`Backend.capacity` says how many chunks to keep
 submitted (enough for every worker) and how large. The search uses them to keep the workers
 busy ahead of the record it is committing and collects chunks in submission order, so an
-interrupted search always leaves a prefix of its test order in the store. :meth:`Backend.map`
+interrupted search always leaves a prefix of its test order in the store; a chunk may carry a
+*follow-up* (``then``), run in the worker on each design's evaluation, so that what a caller does
+with every result (the search: generate the design's children) scales with the workers too.
+:meth:`Backend.map`
 yields results **in input order** as soon as the next one in order is ready. Backends are
 context managers; leaving the ``with`` block shuts down the workers they started.
 
@@ -29,6 +32,7 @@ from collections.abc import Callable, Iterable, Iterator
 from pathlib import Path
 from typing import Any, NamedTuple, Protocol
 
+from agents.pool import WorkerPool
 from armbox_gym.core.types import Design, Evaluation
 from armbox_gym.scene.extend import scene_for_design
 from armbox_gym.scene.library import load_scene
@@ -37,6 +41,10 @@ from armbox_gym.sim.evaluation import EvalBackend, evaluate_design_cached, evalu
 
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
+
+FollowUp = Callable[[Design, Evaluation], Any]
+"""A picklable callable run where a chunk is evaluated, on each ``(design, evaluation)``; its
+results come back in place of the evaluations (see :meth:`Backend.submit`)."""
 
 DEFAULT_CHUNK = 64
 """Designs per batch a backend hands over at once (a worker's task, a serial kernel call)."""
@@ -65,6 +73,19 @@ def evaluate_batch(
     return list(many(designs, threads=threads))
 
 
+def run_chunk(
+    evaluator: Evaluator,
+    designs: list[Design],
+    then: FollowUp | None = None,
+    threads: int | None = None,
+) -> list[Any]:
+    """A submitted chunk's work: :func:`evaluate_batch`, then ``then`` on each result if given."""
+    evaluations = evaluate_batch(evaluator, designs, threads)
+    if then is None:
+        return evaluations
+    return [then(d, ev) for d, ev in zip(designs, evaluations, strict=True)]
+
+
 def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
     it = iter(designs)
     while batch := [tuple(d) for d in itertools.islice(it, size)]:
@@ -74,23 +95,27 @@ def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
 class Pending(Protocol):
     """A chunk of evaluations submitted with :meth:`Backend.submit`."""
 
-    def result(self) -> list[Evaluation]:
-        """The chunk's evaluations, in input order (waits for them; raises the worker's error)."""
+    def result(self) -> list[Any]:
+        """The chunk's evaluations or follow-ups, in input order (waits; raises its error)."""
         ...
 
     def cancel(self) -> None:
         """Drop the chunk if it has not run (its result will not be asked for)."""
         ...
 
+    def ready(self) -> bool:
+        """Whether :meth:`result` would return at once (the chunk is evaluated)."""
+        ...
+
 
 class _Deferred:
     """A chunk evaluated in this process when its result is first asked for."""
 
-    def __init__(self, compute: Callable[[], list[Evaluation]]) -> None:
-        self._compute: Callable[[], list[Evaluation]] | None = compute
-        self._result: list[Evaluation] | None = None
+    def __init__(self, compute: Callable[[], list[Any]]) -> None:
+        self._compute: Callable[[], list[Any]] | None = compute
+        self._result: list[Any] | None = None
 
-    def result(self) -> list[Evaluation]:
+    def result(self) -> list[Any]:
         if self._result is None:
             assert self._compute is not None
             self._result, self._compute = self._compute(), None
@@ -99,27 +124,39 @@ class _Deferred:
     def cancel(self) -> None:
         self._compute = None
 
+    def ready(self) -> bool:
+        """Only once computed: a deferred chunk runs when its result is asked for."""
+        return self._result is not None
+
 
 class _PoolPending:
-    def __init__(self, async_result: Any) -> None:
-        self._async = async_result
+    def __init__(self, pool: WorkerPool, task_id: int) -> None:
+        self._pool, self._id = pool, task_id
 
-    def result(self) -> list[Evaluation]:
-        return list(self._async.get())
+    def result(self) -> list[Any]:
+        return list(self._pool.result(self._id))
 
     def cancel(self) -> None:
-        """A pool task cannot be withdrawn; its result is simply never collected."""
+        """A queued task cannot be withdrawn; its result is discarded when it arrives."""
+        self._pool.drop(self._id)
+
+    def ready(self) -> bool:
+        return self._pool.ready(self._id)
 
 
 class _RayPending:
     def __init__(self, ray: Any, ref: Any) -> None:
         self._ray, self._ref = ray, ref
 
-    def result(self) -> list[Evaluation]:
+    def result(self) -> list[Any]:
         return list(self._ray.get(self._ref))
 
     def cancel(self) -> None:
         self._ray.cancel(self._ref)
+
+    def ready(self) -> bool:
+        done, _ = self._ray.wait([self._ref], timeout=0)
+        return bool(done)
 
 
 class Capacity(NamedTuple):
@@ -263,7 +300,9 @@ class Backend:
         """
         raise NotImplementedError
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
         """Start evaluating a chunk of designs; collect it with ``.result()``.
 
         A caller may keep :attr:`Capacity.window` chunks submitted at once (so that the workers
@@ -273,9 +312,19 @@ class Backend:
         Args:
             evaluator: a picklable callable ``evaluator(lengths) -> Evaluation``.
             designs: link lengths, cm.
+            then: a picklable follow-up run where the chunk is evaluated, on each
+                ``(design, evaluation)``; ``.result()`` then gives its results instead of the
+                evaluations. None returns the evaluations.
         """
         batch = [tuple(d) for d in designs]
-        return _Deferred(lambda: list(self.map(evaluator, batch)))
+
+        def compute() -> list[Any]:
+            evaluations = list(self.map(evaluator, batch))
+            if then is None:
+                return evaluations
+            return [then(d, ev) for d, ev in zip(batch, evaluations, strict=True)]
+
+        return _Deferred(compute)
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """The window and largest chunk :meth:`submit` should be fed with (starts workers)."""
@@ -319,10 +368,12 @@ class SerialBackend(Backend):
         for batch in _chunks(designs, self.chunk):
             yield from evaluate_batch(evaluator, batch, self.threads)
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
         """See :meth:`Backend.submit` (evaluated in one batch when its result is asked for)."""
         batch = [tuple(d) for d in designs]
-        return _Deferred(lambda: evaluate_batch(evaluator, batch, self.threads))
+        return _Deferred(lambda: run_chunk(evaluator, batch, then, self.threads))
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """One chunk at a time: ``chunk`` designs, or one for an evaluator that does not batch.
@@ -359,34 +410,30 @@ def _install_evaluator(evaluator: Evaluator) -> None:
         warm_up()
 
 
-def _worker_pid(_: int) -> int:
-    import time
-
-    time.sleep(0.02)  # long enough for every idle worker to take one
-    return os.getpid()
-
-
 def _evaluate_in_worker(design: Design) -> Evaluation:
     if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("pool worker has no evaluator installed")
     return _WORKER_EVALUATOR(design)
 
 
-def _evaluate_chunk_in_worker(designs: list[Design]) -> list[Evaluation]:
+def _evaluate_chunk_in_worker(designs: list[Design], then: FollowUp | None = None) -> list[Any]:
     if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("pool worker has no evaluator installed")
-    return evaluate_batch(_WORKER_EVALUATOR, designs, threads=1)
+    return run_chunk(_WORKER_EVALUATOR, designs, then, threads=1)
 
 
 class ProcessPoolBackend(Backend):
-    """Evaluate in a pool of local worker processes (``multiprocessing``).
+    """Evaluate in a pool of local worker processes (:class:`agents.pool.WorkerPool`).
 
     Workers are started with the ``spawn`` method by default (safe with threads, numba and
     pymunk in the parent, and the same on every OS); they inherit the parent's ``sys.path``.
     The pool is started on first use with the evaluator passed to each worker once, through the
     pool initializer (a :class:`SceneEvaluator` carries its scene, so the scene is unpickled
-    once per worker); tasks carry only designs. Later calls with the same evaluator object
-    reuse the pool; another evaluator restarts it.
+    once per worker); tasks carry only designs (and a chunk's follow-up). Later calls with the
+    same evaluator object reuse the pool; another evaluator restarts it. Idle workers take the
+    next task from one shared queue; the parent runs no helper thread (``WorkerPool``'s
+    docstring says why), and a worker that dies raises :class:`agents.pool.WorkerDied` rather
+    than hanging the search.
 
     Tasks are chunks of designs (each worker evaluates its chunk with :func:`evaluate_batch`,
     one compiled call on one numba thread): ``chunk`` designs, or by default a quarter of a
@@ -413,45 +460,51 @@ class ProcessPoolBackend(Backend):
             raise ValueError(f"start_method must be 'spawn' or 'forkserver', got {start_method!r}")
         self.workers = workers or os.cpu_count() or 1
         self.start_method = start_method
-        self._pool: Any = None
+        self._pool: WorkerPool | None = None
         self._evaluator: Evaluator | None = None
 
-    def _started(self, evaluator: Evaluator) -> Any:
+    def _started(self, evaluator: Evaluator) -> WorkerPool:
         if self._pool is not None and self._evaluator is not evaluator:
             self.close()
         if self._pool is None:
-            import multiprocessing
-
-            context = multiprocessing.get_context(self.start_method)
-            self._pool = context.Pool(
-                self.workers, initializer=_install_evaluator, initargs=(evaluator,)
+            self._pool = WorkerPool(
+                self.workers, _install_evaluator, (evaluator,), start_method=self.start_method
             )
             self._evaluator = evaluator
         return self._pool
 
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
-        """See :meth:`Backend.map` (``Pool.imap`` over chunks of designs, ordered)."""
+        """See :meth:`Backend.map` (chunks of designs, a window of them queued, in order)."""
         pool = self._started(evaluator)
         todo = [tuple(d) for d in designs]
         size = self.chunk or max(1, min(DEFAULT_CHUNK, len(todo) // (4 * self.workers)))
-        for batch in pool.imap(_evaluate_chunk_in_worker, _chunks(todo, size)):
-            yield from batch
+        chunks = _chunks(todo, size)
+        pending: deque[int] = deque()
+        try:
+            while True:
+                while len(pending) < 2 * self.workers and (batch := next(chunks, None)):
+                    pending.append(pool.submit(_evaluate_chunk_in_worker, batch))
+                if not pending:
+                    return
+                yield from pool.result(pending.popleft())
+        finally:
+            for task_id in pending:  # closed early: drop the tasks ahead
+                pool.drop(task_id)
 
     def start(self, evaluator: Evaluator) -> None:
         """Start the pool for ``evaluator`` and wait until every worker has installed it.
 
         Optional (the pool starts on first use); it lets a benchmark time a search alone.
         """
-        pool = self._started(evaluator)
-        pids: set[int] = set()
-        while len(pids) < self.workers:
-            pids.update(pool.map(_worker_pid, range(2 * self.workers), chunksize=1))
+        self._started(evaluator).wait_started()
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
-        """See :meth:`Backend.submit` (one pool task)."""
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
+        """See :meth:`Backend.submit` (one pool task; ``then`` runs in the worker)."""
         pool = self._started(evaluator)
         batch = [tuple(d) for d in designs]
-        return _PoolPending(pool.apply_async(_evaluate_chunk_in_worker, (batch,)))
+        return _PoolPending(pool, pool.submit(_evaluate_chunk_in_worker, batch, then))
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """Two chunks per worker (one running, one queued), ``chunk`` or :data:`POOL_CHUNK`."""
@@ -461,8 +514,7 @@ class ProcessPoolBackend(Backend):
     def close(self) -> None:
         """Terminate the worker processes (results not yet yielded are discarded)."""
         if self._pool is not None:
-            self._pool.terminate()
-            self._pool.join()
+            self._pool.close()
             self._pool = None
             self._evaluator = None
 
@@ -470,8 +522,10 @@ class ProcessPoolBackend(Backend):
         return f"ProcessPoolBackend(workers={self.workers})"
 
 
-def _ray_call(evaluator: Evaluator, designs: list[Design]) -> list[Evaluation]:
-    return evaluate_batch(evaluator, designs, threads=1)
+def _ray_call(
+    evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+) -> list[Any]:
+    return run_chunk(evaluator, designs, then, threads=1)
 
 
 class RayBackend(Backend):
@@ -569,11 +623,13 @@ class RayBackend(Backend):
             self._evaluator = evaluator
         return self._evaluator_ref
 
-    def submit(self, evaluator: Evaluator, designs: list[Design]) -> Pending:
-        """See :meth:`Backend.submit` (one Ray task)."""
+    def submit(
+        self, evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
+    ) -> Pending:
+        """See :meth:`Backend.submit` (one Ray task; ``then`` runs in it)."""
         ray = self._ray()
         ref = self._remote.remote(
-            self._evaluator_in_store(ray, evaluator), [tuple(d) for d in designs]
+            self._evaluator_in_store(ray, evaluator), [tuple(d) for d in designs], then
         )
         return _RayPending(ray, ref)
 

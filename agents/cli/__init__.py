@@ -1,9 +1,9 @@
 """The ``armbox`` command line: scenes, designs, searches, calibration, and RL agents.
 
 One argument parser for every command: :mod:`agents.cli.design` (scenes, show, search,
-select, export, calibrate), :mod:`agents.cli.rl` (train, evaluate; the ``rl`` extra) and
-:mod:`agents.cli.setup` (setup; the ``setup`` extra).
-The library never imports this package.
+select, export, calibrate), :mod:`agents.cli.report` (report, the HTML page of a search),
+:mod:`agents.cli.rl` (train, evaluate; the ``rl`` extra) and :mod:`agents.cli.setup` (setup;
+the ``setup`` extra). The library never imports this package.
 
 Every error a user can cause (unknown scene, malformed design, bad weights, missing database,
 nothing to resume, bad agent config, missing extra) prints one clear line on stderr and exits
@@ -23,7 +23,7 @@ import select
 import sys
 from collections.abc import Sequence
 
-from agents.cli import design, rl, setup
+from agents.cli import design, report, rl, setup
 from agents.cli.args import CliError, Parser
 from agents.cli.design import DEFAULT_DB
 
@@ -41,6 +41,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     sub = p.add_subparsers(dest="command", required=True)
     design.add_commands(sub)
+    report.add_commands(sub)
     rl.add_commands(sub)
     setup.add_commands(sub)
     return p
