@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pymunk
@@ -10,7 +11,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from armbox_gym.core.geometry import segment_distance
+from armbox_gym.core.geometry import point_segment_distance, segment_distance
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.sim.world import World
 from tests.references import clearance_reference, link_contacts_reference, wall_ends
@@ -233,3 +234,85 @@ def test_every_scene_builds(name: str) -> None:
     s = load_scene(name)
     w = World(s, s.initial_design)
     assert len(w.wall_shapes) == len(s.walls)
+
+
+def _two_walls_scene(y_top: float = 30.0):
+    """Two parallel walls y = 0 and y = y_top (x 0..60) and a corner sharing (60, 0), each
+    primitive with its own field: ties between walls of different fields are possible."""
+    from armbox_gym.scene.toml_io import load_scene_bytes
+
+    text = f"""
+name = "ties"
+base = [-40.0, 15.0]
+initial_angles = [0.0, 0.0, 0.0, 0.0, 0.0]
+initial_design = [25.0, 25.0, 25.0, 25.0, 25.0]
+d_abort = 2.0
+ee_speed = 3.0
+goal_radius = 3.0
+max_steps = 300
+link_radius = 2.0
+max_joint_speed = 0.25
+[fields]
+thickness = 20.0
+strength = 0.3
+angle_deg = 90.0
+exponent = 2.0
+[[primitive]]
+kind = "wall"
+name = "top"
+from = [0.0, {y_top}]
+to = [60.0, {y_top}]
+strength = 0.1
+holds_target = true
+[[primitive]]
+kind = "corner"
+name = "floor and end"
+from = [0.0, 0.0]
+vertex = [60.0, 0.0]
+to = [60.0, {y_top}]
+strength = 0.5
+angle_deg = -45.0
+[target]
+path = [[40.0, 24.0], [20.0, 24.0]]
+"""
+    return load_scene_bytes(text.encode(), check_start=False)
+
+
+def test_exact_ties_go_to_the_lowest_wall_index() -> None:
+    """Midway between the parallel walls, and at the vertex two walls share, every wall is
+    exactly as near: the first in scene order is the one reported (the compiled evaluator's
+    rule), whatever order Chipmunk's tree visits them in."""
+    scene = _two_walls_scene()
+    world = World(scene, scene.initial_design)
+    walls = scene.walls
+    pts = np.array([[x, 15.0] for x in (5.0, 17.5, 30.0, 41.25)] + [[65.0, -5.0]])
+    c = world.clearance(pts)
+    for p, d, w in zip(pts, c.distance, c.wall, strict=True):
+        exact = [
+            i
+            for i, wall in enumerate(walls)
+            if float(point_segment_distance(p[0], p[1], wall.a, wall.b)) - world.wall_radius == d
+        ]
+        assert len(exact) >= 2, (p, exact)  # a real tie
+        assert w == min(exact), (p, w, exact)
+    assert np.allclose(c.tangent[:4], [walls[0].tangent] * 4)
+
+
+def test_compiled_equals_pymunk_where_walls_tie() -> None:
+    """The scene armbox setup found on duct_90: its trajectory passes points tied between two
+    walls of different fields; both backends follow the same one (it once diverged at step 50:
+    a success against a crash)."""
+    from armbox_gym.scene.library import load_scene as load
+    from armbox_gym.sim.evaluation import evaluate_design
+
+    scene = load(Path(__file__).parent / "data" / "tied_walls_duct.toml")
+    compiled = evaluate_design(scene, scene.initial_design)
+    reference = evaluate_design(scene, scene.initial_design, backend="pymunk")
+    assert compiled == reference
+    assert compiled.outcome.value == "success"
+    scene2 = _two_walls_scene()
+    for angles in ([0.0] * 5, [0.3, -0.3, 0.2, 0.1, -0.1]):
+        s = scene2.replace(initial_angles=np.array(angles))
+        assert evaluate_design(s, s.initial_design) == evaluate_design(
+            s, s.initial_design, backend="pymunk"
+        )

@@ -30,6 +30,7 @@ __all__ = [
     "cull_slack",
     "nearest_wall_culled_kernel",
     "nearest_wall_kernel",
+    "lowest_tied_wall_kernel",
     "wall_boxes",
     "wall_normals",
 ]
@@ -167,6 +168,54 @@ def box_gap(px, py, boxes, w):  # pragma: no cover - compiled
     if h > g:
         g = h
     return g
+
+
+@nb.njit(cache=True, fastmath=False)
+def lowest_tied_wall_kernel(
+    points, wall_a, wall_b, wall_n, wall_t, radius, distance, nearest, normal, tangent, wall
+):  # fmt: skip  # pragma: no cover - compiled
+    """Among walls exactly as near as the one found, take the first in index order, in place.
+
+    The rule of :func:`nearest_wall_kernel` (walls in index order, the strictly nearer one
+    replaces the best): a point can be exactly as far from two walls -- at the vertex two walls
+    share, or midway between two parallel walls -- and which one it reads its field from
+    matters when their fields differ. Chipmunk's nearest-point query walks its bounding-box
+    tree instead and keeps the first it meets, so the pymunk world passes its answers through
+    here: for each point, every wall of lower index than the one found whose distance (the same
+    arithmetic, :func:`_closest`) equals it exactly takes its place, with its normal, tangent
+    and closest point.
+
+    Args:
+        points: (k, 2) query points, cm.
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        wall_n: (W, 2) segment normals (:func:`wall_normals`).
+        wall_t: (W, 2) unit tangents along a -> b.
+        radius: wall thickness radius r, cm.
+        distance: (k,) the distances found, cm (unchanged: a tie is the same distance).
+        nearest: (k, 2) closest points, cm, updated.
+        normal: (k, 2) unit normals, updated.
+        tangent: (k, 2) unit tangents, updated.
+        wall: (k,) integer wall indices (-1: none within range), updated.
+    """
+    for p in range(points.shape[0]):
+        found = wall[p]
+        if found <= 0:
+            continue
+        px = points[p, 0]
+        py = points[p, 1]
+        for w in range(found):
+            d, ex, ey = _closest(px, py, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1])
+            if d - radius == distance[p]:
+                gx, gy = _normal(d, ex, ey, wall_n[w, 0], wall_n[w, 1])
+                normal[p, 0] = gx
+                normal[p, 1] = gy
+                tangent[p, 0] = wall_t[w, 0]
+                tangent[p, 1] = wall_t[w, 1]
+                nearest[p, 0] = px - ex
+                nearest[p, 1] = py - ey
+                wall[p] = w
+                break
 
 
 @nb.njit(cache=True, fastmath=False)

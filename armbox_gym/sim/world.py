@@ -33,6 +33,7 @@ import pymunk
 from armbox_gym.core.controller import FieldTables, field_tables
 from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import FloatArray
+from armbox_gym.core.wall_kernels import lowest_tied_wall_kernel, wall_normals
 from armbox_gym.scene.model import Scene
 
 try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nearest.
@@ -179,8 +180,10 @@ class World:
         self.wall_a, self.wall_b = wall_ends(scene)
         """(W, 2) first and second ends of the walls, cm (``scene.walls`` order), read-only,
         for the sweep kernels."""
-        tangents = np.array([w.tangent for w in walls]).reshape(-1, 2)
+        tangents = np.array([w.tangent for w in walls], dtype=np.float64).reshape(-1, 2)
         self._tangent_rows = [tuple(t) for t in tangents.tolist()]
+        self._wall_t = np.ascontiguousarray(tangents)
+        self._wall_n = wall_normals(self.wall_a, self.wall_b)
 
         link_filter = pymunk.ShapeFilter(
             group=LINK_GROUP, categories=LINK_CATEGORY, mask=WALL_CATEGORY
@@ -297,7 +300,15 @@ class World:
                 pt, g = hit.point, hit.gradient
                 rows += (hit.distance, pt.x, pt.y, g.x, g.y, *tangents[i], i)
         a = np.array(rows, dtype=np.float64).reshape(-1, 8)
-        return Clearance(a[:, 0], a[:, 1:3], a[:, 3:5], a[:, 5:7], a[:, 7].astype(np.intp))
+        distance, nearest, normal = a[:, 0], a[:, 1:3], a[:, 3:5]
+        tangent, wall = a[:, 5:7], a[:, 7].astype(np.intp)
+        # exact ties go to the lowest wall index, as in the compiled evaluator
+        lowest_tied_wall_kernel(
+            np.asarray(points, dtype=np.float64).reshape(-1, 2), self.wall_a, self.wall_b,
+            self._wall_n, self._wall_t, self.wall_radius, distance, nearest, normal, tangent,
+            wall,
+        )  # fmt: skip
+        return Clearance(distance, nearest, normal, tangent, wall)
 
     def link_contacts(self, points: FloatArray | None = None) -> np.ndarray:
         """Which links touch a wall (a "minor hit" when mid-link, section 4).
