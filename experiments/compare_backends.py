@@ -5,12 +5,16 @@ For each scene, designs are evaluated with ``evaluate_designs(..., backend="comp
 world); every design whose two :class:`~armbox_gym.core.types.Evaluation` differ is listed with
 the reason found by :func:`explain`: it re-runs the reference and reports the first pose where
 the closed-form nearest-wall query (:func:`~armbox_gym.core.wall_kernels.nearest_wall_kernel`)
-names another wall than Chipmunk, and whether the two walls were at exactly the same distance
-(a tie at a shared corner: the one known, accepted source of difference).
+names another wall than the pymunk world, and whether the two walls were at exactly the same
+distance. Such exact ties (at a vertex two walls share, or midway between parallel walls) once
+made the backends diverge where the two walls' fields differ; the world now gives a tie to the
+lowest wall index, as the kernels do
+(:func:`~armbox_gym.core.wall_kernels.lowest_tied_wall_kernel`).
 
 Designs: every shipped scene's initial design and its first generation of two-link
-permutations; with ``--search``, every design a full ``example1`` heuristic search tests
-(about 5,800; a few minutes on the pymunk path).
+permutations, the same for every scene ``armbox setup`` wrote in
+``experiments/results/setup_benchmark/`` (the optimizer seeks out such corners: it found the
+tie); with ``--search``, every design a full ``example1`` heuristic search tests.
 
 Usage: PYTHONPATH=. python -m experiments.compare_backends [--search] [--budget N]
 """
@@ -20,6 +24,7 @@ from __future__ import annotations
 import argparse
 import time
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
@@ -31,6 +36,9 @@ from armbox_gym.scene.model import Scene
 from armbox_gym.sim.compiled import compile_scene
 from armbox_gym.sim.evaluation import evaluate_designs
 from armbox_gym.sim.task import TestTrajectory
+
+SETUP_RESULTS = Path(__file__).parent / "results" / "setup_benchmark"
+"""Where ``python -m experiments.setup_benchmark`` writes the scenes it set up."""
 
 
 def first_generation(scene: Scene, step: float = 10.0) -> list[Design]:
@@ -121,6 +129,9 @@ def main() -> None:
     cases: list[tuple[Scene, list[Design]]] = []
     for name in list_scenes():
         scene = load_scene(name)
+        cases.append((scene, first_generation(scene)))
+    for path in sorted(SETUP_RESULTS.glob("*-setup.toml")):
+        scene = load_scene(path)
         cases.append((scene, first_generation(scene)))
     if args.search:
         t = time.perf_counter()
