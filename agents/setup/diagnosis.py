@@ -209,7 +209,7 @@ def _suggest(
             )
         out.append(
             "another base position, nearer the gate and in line with the way in "
-            f"(now {list(np.round(scene.base, 1))} cm)"
+            f"(now ({scene.base[0]:g}, {scene.base[1]:g}) cm)"
         )
     if len(result.trials) < 1000:
         out.append(f"a bigger budget (--budget {max(1000, 4 * len(result.trials))})")
