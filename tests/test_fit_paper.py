@@ -1,0 +1,73 @@
+"""The fit of example1 and unibody to the paper's counts (experiments/fit_paper.py)."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import warnings
+from pathlib import Path
+
+import pytest
+
+from armbox_gym.scene.library import list_scenes, load_scene
+from experiments import fit_paper as fp
+
+RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results" / "fit_paper"
+
+
+def test_objective_is_zero_exactly_at_the_papers_counts():
+    paper = fp.PAPER_EXAMPLE1
+    assert fp.objective_value(paper, paper) == 0.0
+    assert fp.objective_value(paper, paper, kind_ok=False) == fp.KIND_PENALTY
+
+
+def test_objective_grows_with_the_error():
+    paper = fp.PAPER_EXAMPLE1
+    values = [
+        fp.objective_value({**paper, "new_successes": paper["new_successes"] * f}, paper)
+        for f in (1, 1.5, 2, 4, 10)
+    ]
+    assert values == sorted(values)
+    assert values[0] == 0.0 < values[1]
+    low = fp.objective_value({**paper, "tested": paper["tested"] / 2}, paper)
+    high = fp.objective_value({**paper, "tested": paper["tested"] * 2}, paper)
+    assert low == pytest.approx(high, rel=1e-3)  # a factor too few ~ a factor too many
+
+
+def test_default_parameters_rebuild_the_original_scenes():
+    for name, problem in fp.PROBLEMS.items():
+        scene = problem.build(fp.defaults(problem.space, name))
+        assert scene.source_hash == load_scene(name).replace(name=scene.name).source_hash
+
+
+def _tiny(tmp_path: Path, name: str, trials: int):
+    problem = dataclasses.replace(fp.PROBLEMS["example1"], name="tiny")
+    study = fp.fit(
+        problem, trials, f"sqlite:///{tmp_path / name}", seed=3, budget=12, progress=False
+    )
+    return [(t.params, t.value) for t in study.trials]
+
+
+def test_a_tiny_fit_is_deterministic_and_resumes(tmp_path):
+    whole = _tiny(tmp_path, "a.sqlite", 3)
+    assert len(whole) == 3
+    assert whole == _tiny(tmp_path, "b.sqlite", 3)
+    part = _tiny(tmp_path, "c.sqlite", 2)
+    assert part == whole[:2]
+    assert _tiny(tmp_path, "c.sqlite", 3) == whole  # resumed: only the third trial is new
+
+
+@pytest.mark.parametrize("name", ["example1_fitted", "unibody_fitted"])
+def test_fitted_scenes_are_shipped_and_load_without_warnings(name):
+    assert name in list_scenes()
+    with warnings.catch_warnings():
+        warnings.simplefilter("error")
+        load_scene(name)
+
+
+def test_example1_fitted_gives_its_stored_counts():
+    stored = json.loads((RESULTS / "best_params.json").read_text())["example1"]["counts"]
+    counts = fp.measure_example1(load_scene("example1_fitted"))
+    for key in (*fp.PAPER_EXAMPLE1, "stop_reason"):
+        assert counts[key] == stored[key], key
+    assert list(counts["winner"]["design"]) == stored["winner"]["design"]
