@@ -10,12 +10,14 @@ compiled evaluator.
 Objective (:func:`objective_value`): the sum over the paper's counts of the squared log-ratio
 ``log((ours + 1) / (paper + 1))**2`` (zero exactly at the paper's counts), plus
 :data:`KIND_PENALTY` when the chosen design (eq. 25, all k = 1) is not of the paper's kind.
-A scene the parameters cannot build scores :data:`FAILED`.
+The same penalty again when the initial design does not succeed (in the paper it does,
+Table 1's row 1). A scene the parameters cannot build, or whose file would not load, scores
+:data:`FAILED`; a search whose initial design fails is ranked by how far that design got.
 
-Example 1's winner kind (Table 1, designs 22, 25, 28): a 4-DOF design whose remaining links
-are each within 40 cm of the initial design's (the removed link, 60 cm at the start, is the
-only one further away: Table 1's largest change in any kept link is 30-50 cm; the issue's "40
-cm per link" holds for every kept link of the 4-DOF designs).
+Example 1's winner kind (Table 1, designs 22, 25, 28): a 4-DOF design whose kept links are
+each within 40 cm of the initial design's. (The issue's "all 31 designs within 40 cm per link"
+does not hold as stated: designs 21 and 23 take link 4 from 60 to 10 cm, and the 4-DOF ones
+remove it; their kept links move at most 30 cm.)
 
 Writes ``experiments/results/fit_paper/``: ``results.md`` (every figure beside the paper's with
 the relative error), ``config.json``, ``best_params.json``, a picture of each fitted scene, and
@@ -44,10 +46,15 @@ from experiments.common import Output, experiment_parser, markdown_table
 from experiments.search_report import SEARCHES, summarize
 
 NAME = "fit_paper"
+TRIALS = {"example1": 650, "unibody": 120}
+"""Trials per fit of the committed results (each seeded, so a rerun gives the same fit)."""
 KIND_PENALTY = 2.0
-"""Added to the objective when the chosen design is not of the paper's kind."""
+"""Added to the objective when the chosen design is not of the paper's kind, and again when
+the initial design does not succeed."""
 FAILED = 1.0e3
 """The objective of a trial whose scene cannot be built."""
+UNGUARDED = 200_000
+"""The budget of the report's check of a fitted scene whose fit ran into the guard."""
 BUDGET_FACTOR = 3
 """Each search is guarded by a budget of this many times the paper's designs tested."""
 
@@ -129,6 +136,12 @@ class Param:
 
 
 ANGLES = (-90.0, -45.0, 0.0, 45.0, 90.0)
+SPEEDS = (0.0625, 0.125, 0.25, 0.5)
+"""unibody's joint-speed limits, rad per step: powers of two, so that ``ArmBox-v0``'s action
+scaling stays exact and its baseline policy reproduces ``evaluate_design`` bit for bit.
+example1's limit is continuous (0.09-0.25): there it is a knife edge (at 0.125 the fitted
+start is singular, at 0.25 the search tests 9,882 designs), so example1_fitted gives that up.
+"""
 
 EXAMPLE1_SPACE: tuple[Param, ...] = (
     Param("width", 225.0, 275.0, doc="box width, cm (250 in example1)"),
@@ -168,7 +181,7 @@ UNIBODY_SPACE: tuple[Param, ...] = (
     Param("angle_door", choices=ANGLES, doc="door's repelling angle, deg (90)"),
     Param("angle_floor", choices=ANGLES, doc="floor and firewall's angle, deg (90)"),
     Param("d_abort", 2.5, 4.0, doc="crash distance d_ABORT, cm (3)"),
-    Param("max_joint_speed", 0.09, 0.25, doc="singular above this, rad/step (0.25)"),
+    Param("max_joint_speed", choices=SPEEDS, doc="singular above this, rad/step (0.25)"),
     Param("link_crossing", choices=("crash", "minor_hit"), doc="a link across a wall (crash)"),
     *(Param(f"dtheta{i}", -4.0, 4.0, doc=f"start angle {i + 1} offset, deg") for i in range(5)),
 )
@@ -251,6 +264,8 @@ def build_example1(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     target = dataclasses.replace(s.target, path=path, region=region)
     return s.replace(
         name="example1_fitted",
+        description="example1 with its free parameters fitted to the paper's Example 1 counts "
+        "(experiments/fit_paper.py).",
         primitives=prims,
         target=target,
         base=np.array([-110.0, yc]),
@@ -297,6 +312,8 @@ def build_unibody(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     )
     return s.replace(
         name="unibody_fitted",
+        description="unibody with its free parameters fitted to the paper's Example 2 counts "
+        "(experiments/fit_paper.py).",
         primitives=prims,
         base=np.array([-100.0, (sill + rail) / 2.0 - 10.0]),
         initial_angles=_angles(s, p),
@@ -372,7 +389,9 @@ def measure_example1(scene: Scene, budget: int | None = None) -> dict[str, Any]:
     t = time.perf_counter()
     budget = budget or BUDGET_FACTOR * PAPER_EXAMPLE1["tested"]
     result = _search(scene, budget)
-    counts = {k: summarize(result)[k] for k in (*PAPER_EXAMPLE1, "stop_reason")}
+    summary = summarize(result)
+    counts = {k: summary[k] for k in (*PAPER_EXAMPLE1, "stop_reason")}
+    counts["initial_ok"] = summary["successes"] > summary["new_successes"]
     counts["winner"] = winner_kind(result, tuple(scene.initial_design))
     counts["seconds"] = time.perf_counter() - t
     return counts
@@ -383,8 +402,10 @@ def measure_unibody(scene: Scene, budget: int | None = None) -> dict[str, Any]:
     t = time.perf_counter()
     budget = budget or BUDGET_FACTOR * PAPER_UNIBODY["tested"]
     full = summarize(_search(scene, budget))
+    full["initial_ok"] = full["successes"] > full["new_successes"]
     reduced = summarize(_search(scene, budget, reduce_link=3))
-    counts = {k: full[k] for k in ("tested", "new_successes", "dof_reduced", "stop_reason")}
+    keys = ("tested", "new_successes", "dof_reduced", "stop_reason", "initial_ok")
+    counts = {k: full[k] for k in keys}
     counts["minor_hits"] = full["minor_hits"]
     counts["reduced_dof_reduced"] = reduced["dof_reduced"]
     counts["reduced_tested"] = reduced["tested"]
@@ -401,6 +422,8 @@ class Problem:
     build: Callable[[Mapping[str, Any]], Scene]
     measure: Callable[[Scene, int | None], dict[str, Any]]
     paper: dict[str, int]
+    scene: str
+    """The shipped scene whose free parameters are fitted."""
 
     def score(self, params: Mapping[str, Any], budget: int | None = None) -> tuple[float, Any]:
         """(objective, counts) of one parameter set; :data:`FAILED` if no scene can be built."""
@@ -418,6 +441,8 @@ class Problem:
         counts = self.measure(scene, budget)
         kind_ok = counts["winner"]["ok"] if "winner" in counts else True
         value = objective_value(counts, self.paper, kind_ok)
+        if not counts["initial_ok"]:  # the paper's initial designs succeed (Table 1, row 1)
+            value += KIND_PENALTY
         if counts["new_successes"] == 0:
             # Rank the failures: the further the initial design got, the better (at most 1).
             from armbox_gym.sim.evaluation import evaluate_design
@@ -430,9 +455,11 @@ class Problem:
 
 PROBLEMS = {
     "example1": Problem(
-        "example1", EXAMPLE1_SPACE, build_example1, measure_example1, PAPER_EXAMPLE1
+        "example1", EXAMPLE1_SPACE, build_example1, measure_example1, PAPER_EXAMPLE1, "example1"
     ),
-    "unibody": Problem("unibody", UNIBODY_SPACE, build_unibody, measure_unibody, PAPER_UNIBODY),
+    "unibody": Problem(
+        "unibody", UNIBODY_SPACE, build_unibody, measure_unibody, PAPER_UNIBODY, "unibody"
+    ),
 }
 
 
@@ -467,7 +494,7 @@ def fit(
     )
     done = len(study.trials)
     if done == 0:
-        study.enqueue_trial(defaults(problem.space, problem.name))
+        study.enqueue_trial(defaults(problem.space, problem.scene))
     bar = None
     if progress and trials > done:
         from tqdm.auto import tqdm
@@ -506,11 +533,123 @@ def loads(scene: Scene) -> bool:
 def best_loadable(problem: Problem, study: Any) -> Any:
     """The best finished trial whose scene loads from its file (the one that can ship)."""
     done = sorted((t for t in study.trials if t.value is not None), key=lambda t: t.value)
-    return next(t for t in done if t.value < FAILED and loads(problem.build(t.params)))
+    return next(
+        t
+        for t in done
+        if t.value < FAILED
+        and t.user_attrs["counts"].get("initial_ok")
+        and loads(problem.build(t.params))
+    )
 
 
-def _fmt(v: Any) -> str:
-    return f"{v:,}" if isinstance(v, int) else str(v)
+CONTRACTED_DEG = (180.0, -180.0, 180.0, -180.0)
+"""Fig. 14's fully contracted start: every link folded back onto the previous one (deg)."""
+
+
+def contracted_start(
+    speeds: tuple[float, ...] = (0.125, 0.25, 0.5, 1.0),
+    directions: tuple[float, ...] = tuple(float(a) for a in range(-180, 180, 30)),
+) -> list[dict[str, Any]]:
+    """Fig. 14: the fully contracted start in example1 (fields unchanged) per joint-speed limit.
+
+    The first joint points in each of ``directions`` (deg); the other joints fold by 180 deg.
+    ``max_joint_speed`` (rad per step) is the one setting changed: above it a commanded joint
+    speed is "singular", and a straight-folded arm's Jacobian has rank 1.
+    """
+    from armbox_gym.sim.evaluation import evaluate_design
+
+    base = load_scene("example1")
+    rows = []
+    for speed in speeds:
+        for th1 in directions:
+            angles = np.radians([th1, *CONTRACTED_DEG])
+            scene = base.replace(initial_angles=angles, max_joint_speed=speed)
+            ev = evaluate_design(scene, scene.initial_design)
+            rows.append(
+                {
+                    "max_joint_speed": speed,
+                    "theta1_deg": th1,
+                    "outcome": ev.outcome.value,
+                    "steps": int(ev.steps),
+                    "coar": None if not math.isfinite(ev.coar) else float(ev.coar),
+                }
+            )
+    return rows
+
+
+def fig14_section(rows: list[dict[str, Any]]) -> str:
+    """Markdown: the contracted start's outcomes by joint-speed limit."""
+    table = []
+    for speed in sorted({r["max_joint_speed"] for r in rows}):
+        these = [r for r in rows if r["max_joint_speed"] == speed]
+        ok = [r for r in these if r["outcome"] == "success"]
+        where = ", ".join(f"{r['theta1_deg']:g} (COAR02 {r['coar']:.2f})" for r in ok) or "-"
+        worst = {r["outcome"] for r in these if r["outcome"] != "success"}
+        table.append([f"{speed:g}", f"{len(ok)} of {len(these)}", where, ", ".join(sorted(worst))])
+    return (
+        "## Fig. 14: the fully contracted start\n\n"
+        "`example1`'s design (100, 110, 75, 60, 50) cm with every link folded back onto the "
+        "previous one (relative angles θ1, 180, -180, 180, -180 deg), its fields, poles and "
+        "task unchanged; only the joint-speed limit `max_joint_speed` (rad per step, above "
+        'which a commanded joint speed is "singular") varies. A probe of 150 Optuna TPE '
+        "trials over the fields (strength, thickness, exponent), the limit and θ1 found the "
+        "limit the setting that matters; this sweep shows it:\n\n"
+        + markdown_table(
+            ["max_joint_speed", "successes", "θ1 (deg) that succeed", "other outcomes"], table
+        )
+        + "\nAt example1's 0.125 rad per step every direction is singular (at step 7 or "
+        "earlier). At the library's default 0.25 the contracted arm pointing 60 deg up or "
+        "down reaches the goal and completes the task, at COAR02 0.53-0.60 against the "
+        "calibrated start's 0.36: the paper's \"managed to reach the goal (but not with a "
+        'desirable trajectory)".'
+    )
+
+
+def coupling_note(name: str, study: Any) -> str:
+    """Markdown: what the trials measured about the counts the fit could not move apart."""
+    done = [t.user_attrs["counts"] for t in study.trials if "tested" in t.user_attrs["counts"]]
+    if name == "example1":
+        conv = [c for c in done if c["stop_reason"] == "converged" and c["tested"] >= 1000]
+        ratios = [c["tested"] / (c["new_successes"] + 1 + c["minor_hits"]) for c in conv]
+        top = max(ratios, default=float("nan"))
+        kind = sum(1 for c in done if c.get("winner", {}).get("ok"))
+        return (
+            "### What the fit could not move apart\n\n"
+            "Every success and minor hit is expanded into 20 permutations, and the search "
+            "stops at the first generation without a success, so the designs tested are tied "
+            "to the designs expanded. The paper tested 3,326 designs from 206 expanded ones "
+            f"(31 + 174 + the initial design): {3326 / 206:.1f} per expanded design, that is "
+            "few duplicates among their permutations. Over the "
+            f"{len(conv)} trials that converged after at least 1,000 designs, at most "
+            f"{top:.1f} designs were tested per expanded design: our successes and minor hits "
+            "lie in compact clusters whose permutations overlap. So tested ~3,300 needs about "
+            f"{3326 / top:.0f} expanded designs where the paper had 206, and the fit trades "
+            "too few designs tested against too many successes. "
+            f"{kind} of {len(done)} trials chose a design of the paper's kind (4 DOF, every "
+            "kept link within 40 cm of the initial design); in the others the chosen 4-DOF "
+            "or 5-DOF design has a link moved further, or no 4-DOF design succeeds."
+        )
+    reduced = sum(1 for c in done if c["reduced_dof_reduced"] > 0)
+    full = [c for c in done if c.get("initial_ok")]
+    capped = sum(1 for c in full if c["stop_reason"] == "budget")
+    return (
+        "### What the fit could not move apart\n\n"
+        f"The reduced search on link 4 found a four-DOF design in {reduced} of {len(done)} "
+        "trials: it moves 10 cm out of link 4 per generation and stops at the first "
+        "generation without a success, and with link 4 at 10-20 cm joints 4 and 5 (both "
+        "obstacle-avoidance points, both repelled) sit close together and crash; with none of "
+        "those succeeding the search never reaches link 4 = 0 cm, although the full search "
+        "finds such designs. Its count alone contributes log(16)^2 = 7.7 to the objective. "
+        f"Of the {len(full)} trials whose initial design succeeded, {capped} ran into the "
+        f"budget guard of {BUDGET_FACTOR} x 3,123 designs: our interior lets far more "
+        "designs through than the paper's (its search tested only 1.4 designs per new "
+        "success, a compact region where almost everything succeeds)."
+    )
+
+
+def _fmt(v: Any, capped: bool = False) -> str:
+    text = f"{v:,}" if isinstance(v, int) else str(v)
+    return f">= {text} (guard)" if capped else text
 
 
 def report_rows(
@@ -523,11 +662,11 @@ def report_rows(
         rows.append(
             [
                 k,
-                _fmt(counts[k]),
+                _fmt(counts[k], k == "tested" and counts["stop_reason"] == "budget"),
                 _fmt(v),
                 f"{relative_error(counts[k], v):+.0%}",
                 "yes" if ratio <= 1.5 else "no",
-                _fmt(original.get(k, "-")),
+                _fmt(original.get(k, "-"), k == "tested" and original["stop_reason"] == "budget"),
             ]
         )
     return rows
@@ -535,7 +674,9 @@ def report_rows(
 
 def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = experiment_parser(NAME, __doc__)
-    parser.add_argument("--trials", type=int, default=150, help="trials per fit (total)")
+    parser.add_argument(
+        "--trials", type=int, default=None, help=f"trials per fit, in total (default {TRIALS})"
+    )
     parser.add_argument("--which", choices=("example1", "unibody", "both"), default="both")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument(
@@ -545,9 +686,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     )
     args = parser.parse_args(argv)
     out = Output(NAME, args.out, args.quick)
-    trials = 3 if args.quick else args.trials
     budget = 60 if args.quick else None
     names = ("example1", "unibody") if args.which == "both" else (args.which,)
+    trials = {n: 3 if args.quick else (args.trials or TRIALS[n]) for n in names}
     out.save_config(
         {
             "trials": trials,
@@ -568,11 +709,13 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "search reproduces the paper's counts (Examples 1 and 2). Objective: sum of "
         "log((ours+1)/(paper+1))^2 over the paper's counts, plus "
         f"{KIND_PENALTY} if Example 1's chosen design is not 4-DOF with every kept link within "
-        "40 cm of the initial design. Target: every count within a factor of 1.5."
+        "40 cm of the initial design, and again if the initial design does not succeed. Each "
+        f"search is guarded by a budget of {BUDGET_FACTOR} x the paper's designs tested. "
+        "Target: every count within a factor of 1.5."
     ]
     for name in names:
         problem = PROBLEMS[name]
-        study = fit(problem, trials, storage, args.seed, budget)
+        study = fit(problem, trials[name], storage, args.seed, budget)
         best = best_loadable(problem, study)
         counts = best.user_attrs["counts"]
         original = study.trials[0].user_attrs["counts"]
@@ -620,9 +763,24 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 [[q.name, best.params[q.name], q.doc] for q in problem.space],
             )
         )
+        if counts["stop_reason"] == "budget" and not args.quick:
+            free = problem.measure(scene, UNGUARDED)
+            summary[name]["unguarded"] = free
+            part.append(
+                "The fit's searches stopped at the budget guard; run to its own stop, the same "
+                "scene gives: "
+                + ", ".join(f"{k} {_fmt(free[k])}" for k in problem.paper)
+                + f" ({free['stop_reason']}). The fit matched the counts of a search cut off at "
+                "the guard, not those of a whole search."
+            )
         if picture:
             part.append(f"![{name}_fitted]({picture})")
+        part.append(coupling_note(name, study))
         sections += part
+    if not args.quick:
+        fig14 = contracted_start()
+        summary["fig14"] = fig14
+        sections.append(fig14_section(fig14))
     out.write_json("best_params.json", summary)
     out.write_report("Scenes fitted to the paper's Examples 1 and 2", sections)
     return summary

@@ -37,7 +37,8 @@ def test_objective_grows_with_the_error():
 def test_default_parameters_rebuild_the_original_scenes():
     for name, problem in fp.PROBLEMS.items():
         scene = problem.build(fp.defaults(problem.space, name))
-        assert scene.source_hash == load_scene(name).replace(name=scene.name).source_hash
+        original = load_scene(name).replace(name=scene.name, description=scene.description)
+        assert scene.source_hash == original.source_hash
 
 
 def _tiny(tmp_path: Path, name: str, trials: int):
@@ -71,3 +72,15 @@ def test_example1_fitted_gives_its_stored_counts():
     for key in (*fp.PAPER_EXAMPLE1, "stop_reason"):
         assert counts[key] == stored[key], key
     assert list(counts["winner"]["design"]) == stored["winner"]["design"]
+
+
+def test_fit_paper_quick(tmp_path):
+    from _experiments import run_quick
+
+    config = run_quick("fit_paper", tmp_path)
+    assert config["settings"]["trials"] == {"example1": 3, "unibody": 3}
+    summary = json.loads((tmp_path / "best_params.json").read_text())
+    assert set(summary) == {"example1", "unibody"}
+    report = (tmp_path / "results.md").read_text()
+    assert "| tested |" in report
+    assert (tmp_path / "example1_fitted.png").stat().st_size > 1000
