@@ -57,6 +57,9 @@ UNGUARDED = 200_000
 """The budget of the report's check of a fitted scene whose fit ran into the guard."""
 BUDGET_FACTOR = 3
 """Each search is guarded by a budget of this many times the paper's designs tested."""
+UNIBODY_BUDGET_FACTOR = 6
+"""unibody's guard: at 3 x 3,123 nearly every trial was cut off, and the fit matched the counts
+of a truncated search; whole searches of our unibody run to 10,000-14,000 designs."""
 
 PAPER_EXAMPLE1 = dict(SEARCHES["example1"].paper)
 PAPER_UNIBODY = {
@@ -400,7 +403,7 @@ def measure_example1(scene: Scene, budget: int | None = None) -> dict[str, Any]:
 def measure_unibody(scene: Scene, budget: int | None = None) -> dict[str, Any]:
     """The paper's Example 2 counts for ``scene``: the full search and the reduced one."""
     t = time.perf_counter()
-    budget = budget or BUDGET_FACTOR * PAPER_UNIBODY["tested"]
+    budget = budget or UNIBODY_BUDGET_FACTOR * PAPER_UNIBODY["tested"]
     full = summarize(_search(scene, budget))
     full["initial_ok"] = full["successes"] > full["new_successes"]
     reduced = summarize(_search(scene, budget, reduce_link=3))
@@ -641,9 +644,15 @@ def coupling_note(name: str, study: Any) -> str:
         "those succeeding the search never reaches link 4 = 0 cm, although the full search "
         "finds such designs. Its count alone contributes log(16)^2 = 7.7 to the objective. "
         f"Of the {len(full)} trials whose initial design succeeded, {capped} ran into the "
-        f"budget guard of {BUDGET_FACTOR} x 3,123 designs: our interior lets far more "
+        f"budget guard of {UNIBODY_BUDGET_FACTOR} x 3,123 designs: our interior lets far more "
         "designs through than the paper's (its search tested only 1.4 designs per new "
-        "success, a compact region where almost everything succeeds)."
+        "success, a compact region where almost everything succeeds). No trial beat the "
+        "original parameters on whole searches, so unibody_fitted is unibody renamed. "
+        "(With a guard of 3 x 3,123 designs, an earlier run of this fit matched 2,225 new "
+        "successes and 104 fewer-DOF successes within the guard, but that scene's whole "
+        "search tested 13,564 designs, with 3,449 new successes and 420 fewer-DOF ones: "
+        "further from the paper than the original, which is why the guard is now "
+        f"{UNIBODY_BUDGET_FACTOR} x.)"
     )
 
 
@@ -710,7 +719,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "log((ours+1)/(paper+1))^2 over the paper's counts, plus "
         f"{KIND_PENALTY} if Example 1's chosen design is not 4-DOF with every kept link within "
         "40 cm of the initial design, and again if the initial design does not succeed. Each "
-        f"search is guarded by a budget of {BUDGET_FACTOR} x the paper's designs tested. "
+        f"search is guarded by a budget of {BUDGET_FACTOR} x the paper's designs tested "
+        f"({UNIBODY_BUDGET_FACTOR} x in unibody). "
         "Target: every count within a factor of 1.5."
     ]
     for name in names:
