@@ -21,8 +21,9 @@ remove it; their kept links move at most 30 cm.)
 
 Writes ``experiments/results/fit_paper/``: ``results.md`` (every figure beside the paper's with
 the relative error), ``config.json``, ``best_params.json``, a picture of each fitted scene, and
-the resumable Optuna store ``fit.sqlite`` (git-ignored). ``--ship`` also writes the best scenes
-to ``armbox_gym/scene/shipped/{example1,unibody}_fitted.toml``.
+the resumable Optuna store ``fit.sqlite`` (git-ignored), and the best scenes as
+``{example1,unibody}_fitted.toml`` beside them. ``--ship`` also copies them into
+``armbox_gym/scene/shipped/``: for a fit that meets the targets (none has yet; see the report).
 
 Run ``python -m experiments.fit_paper [--trials N] [--which example1|unibody|both] [--ship]``.
 """
@@ -691,7 +692,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument(
         "--ship",
         action="store_true",
-        help="write the best scenes to armbox_gym/scene/shipped/*_fitted.toml",
+        help="also copy the best scenes into armbox_gym/scene/shipped/ (*_fitted.toml)",
     )
     args = parser.parse_args(argv)
     out = Output(NAME, args.out, args.quick)
@@ -738,7 +739,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
             "trials": len(study.trials),
         }
         scene = problem.build(best.params)
-        if args.ship and not args.quick:
+        if not args.quick:
             from armbox_gym.scene.toml_io import write_scene
 
             header = (
@@ -746,7 +747,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
                 f"(trial {best.number}, objective {best.value:.3f}).\n"
                 f"# Parameters: {json.dumps(best.params)}\n\n"
             )
-            write_scene(scene, SCENE_DIR / f"{name}_fitted.toml", header=header)
+            write_scene(scene, out.path(f"{name}_fitted.toml"), header=header)
+            if args.ship:
+                write_scene(scene, SCENE_DIR / f"{name}_fitted.toml", header=header)
         picture = _draw(scene, out, name)
         rows = report_rows(counts, problem.paper, original)
         part = [

@@ -279,19 +279,8 @@ def test_baseline_policy_reproduces_evaluate_design_exactly() -> None:
         env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)
         info, steps, terminated, truncated = run_policy(env)
         got = env.unwrapped.task.result()
-        assert got.measures().keys() == expected.measures().keys()
-        if math.frexp(load_scene(scene).max_joint_speed)[0] != 0.5:
-            # A fitted scene's (example1_fitted) action scale is not a power of two: scaling
-            # an action by it and back may round by one ulp, so the measures agree to 1e-9.
-            assert got.outcome == expected.outcome, scene
-            assert got.steps == expected.steps, scene
-            for key, value in expected.measures().items():
-                if isinstance(value, float):
-                    value = pytest.approx(value, rel=1e-9, nan_ok=True)
-                assert got.measures()[key] == value, key
-            assert terminated
-            continue
         assert got == expected, scene
+        assert got.measures().keys() == expected.measures().keys()
         for key, value in expected.measures().items():  # NaN-aware, field by field
             other = got.measures()[key]
             assert other == value or (value != value and other != other), key

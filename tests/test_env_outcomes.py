@@ -89,14 +89,10 @@ def test_episode_end_measures_are_evaluate_designs(scene: str) -> None:
         pytest.skip(f"{scene}: the initial design does not complete ({expected.outcome})")
     env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)
     info, _ = drive_baseline(env, seed=0)
-    # Bit for bit when the action scale (max_joint_speed) is a power of two; a fitted scene's
-    # (example1_fitted) is not, and scaling an action by it and back can round by one ulp.
-    exact = math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5
-    same = (lambda a, b: a == b) if exact else (lambda a, b: a == pytest.approx(b, rel=1e-9))
     assert info["s02"] == expected.steps
-    assert same(info["r02"], expected.joint_displacement)
-    assert same(info["coar02"], expected.coar)
-    assert same(info["w12"], expected.manipulability)
+    assert info["r02"] == expected.joint_displacement
+    assert info["coar02"] == expected.coar
+    assert info["w12"] == expected.manipulability
     assert info["dof"] == expected.dof
 
 

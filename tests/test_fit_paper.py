@@ -58,17 +58,17 @@ def test_a_tiny_fit_is_deterministic_and_resumes(tmp_path):
     assert _tiny(tmp_path, "c.sqlite", 3) == whole  # resumed: only the third trial is new
 
 
-@pytest.mark.parametrize("name", ["example1_fitted", "unibody_fitted"])
-def test_fitted_scenes_are_shipped_and_load_without_warnings(name):
-    assert name in list_scenes()
+def test_the_fitted_example1_loads_without_warnings_and_is_not_shipped():
+    """The fit's best scene is a result, not a library default (it misses two counts)."""
+    assert "example1_fitted" not in list_scenes()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        load_scene(name)
+        load_scene(RESULTS / "example1_fitted.toml")
 
 
 def test_example1_fitted_gives_its_stored_counts():
     stored = json.loads((RESULTS / "best_params.json").read_text())["example1"]["counts"]
-    counts = fp.measure_example1(load_scene("example1_fitted"))
+    counts = fp.measure_example1(load_scene(RESULTS / "example1_fitted.toml"))
     for key in (*fp.PAPER_EXAMPLE1, "stop_reason"):
         assert counts[key] == stored[key], key
     assert list(counts["winner"]["design"]) == stored["winner"]["design"]

@@ -20,7 +20,7 @@ import armbox_gym  # noqa: F401  (registers the envs)
 from armbox_gym.core.geometry import point_in_polygon, segment_distance
 from armbox_gym.core.types import Outcome
 from armbox_gym.envs.policies import NullSpacePolicy
-from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
+from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene
 from armbox_gym.scene.toml_io import parse_scene, scene_to_toml
 from armbox_gym.sim.evaluation import evaluate_design
@@ -254,8 +254,6 @@ def test_link_across_a_wall_is_a_minor_hit_with_the_option() -> None:
 def test_shipped_scenes_keep_their_identity_without_the_key() -> None:
     """The default ``link_crossing`` is not part of the hash: no stored run goes stale."""
     for name in list_scenes():
-        if "link_crossing" in (SCENE_DIR / f"{name}.toml").read_text():
-            continue  # sets the key on purpose (example1_fitted counts crossings as minor hits)
         scene = load_scene(name)
         assert scene.link_crossing == "crash"
         assert "link_crossing" not in scene_to_toml(scene)
