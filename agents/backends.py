@@ -48,10 +48,12 @@ results come back in place of the evaluations (see :meth:`Backend.submit`)."""
 
 DEFAULT_CHUNK = 64
 """Designs per batch a backend hands over at once (a worker's task, a serial kernel call)."""
-POOL_CHUNK = 32
+POOL_CHUNK = 64
 """The most designs per pool task fed through :meth:`Backend.submit`: a task's overhead (a
-fraction of a millisecond) is small against 32 evaluations, and small chunks keep a
-breadth-first search's short generations spread over every worker."""
+fraction of a millisecond) is small against 64 evaluations, and a short generation is still
+split over every worker (the chunk is at most a window's share of what is queued). Measured
+with ``bench_search --scene unibody --full --scaling 3``: 64 gave 7,776 designs/s on two
+workers, 32 gave 7,190 and 16 gave 7,135."""
 
 
 def evaluate_batch(
