@@ -296,9 +296,14 @@ class _Search:
                         fill()  # the workers get the new children before this commits
                     if stop is not None or self._commit_due():
                         self.flush()
-                self._bar.update(len(self.records) - self._bar.n)
-                self._bar.set_postfix(generation=self.generation, successes=self.n_success)
+                # progress counts the designs evaluated (commits follow within COMMIT_INTERVAL)
+                self._bar.set_postfix(
+                    generation=self.generation, successes=self.n_success, refresh=False
+                )
+                self._bar.update(len(self.records) + len(self._uncommitted) - self._bar.n)
                 if stop is not None:
+                    self._bar.total = self._bar.n  # the designs queued beyond the stop: untested
+                    self._bar.refresh()
                     return stop
         except BaseException:
             with contextlib.suppress(Exception):  # keep what was evaluated (a prefix)
@@ -380,8 +385,10 @@ class _Search:
         s = self.settings
         evaluation, permutations = evaluated
         design, _, g = self.order[seq]
+        self.generation = g  # for the progress bar, which counts designs evaluated
         if evaluation.outcome is Outcome.SUCCESS:
             self.has_success.add(g)
+            self.n_success += 1
         children: list[tuple[Design, int | None, int]] = []
         if permutations is not None:
             for child in permutations:
@@ -406,6 +413,3 @@ class _Search:
 
     def _accept(self, rec: DesignRecord) -> None:
         self.records.append(rec)
-        self.generation = rec.generation
-        if rec.evaluation.outcome is Outcome.SUCCESS:
-            self.n_success += 1
