@@ -82,7 +82,13 @@ def run_chunk(
     threads: int | None = None,
 ) -> list[Any]:
     """A submitted chunk's work: :func:`evaluate_batch`, then ``then`` on each result if given."""
-    evaluations = evaluate_batch(evaluator, designs, threads)
+    return _followed(designs, evaluate_batch(evaluator, designs, threads), then)
+
+
+def _followed(
+    designs: list[Design], evaluations: list[Evaluation], then: FollowUp | None
+) -> list[Any]:
+    """The evaluations, or ``then`` of each ``(design, evaluation)`` if a follow-up is given."""
     if then is None:
         return evaluations
     return [then(d, ev) for d, ev in zip(designs, evaluations, strict=True)]
@@ -105,10 +111,6 @@ class Pending(Protocol):
         """Drop the chunk if it has not run (its result will not be asked for)."""
         ...
 
-    def ready(self) -> bool:
-        """Whether :meth:`result` would return at once (the chunk is evaluated)."""
-        ...
-
 
 class _Deferred:
     """A chunk evaluated in this process when its result is first asked for."""
@@ -126,10 +128,6 @@ class _Deferred:
     def cancel(self) -> None:
         self._compute = None
 
-    def ready(self) -> bool:
-        """Only once computed: a deferred chunk runs when its result is asked for."""
-        return self._result is not None
-
 
 class _PoolPending:
     def __init__(self, pool: WorkerPool, task_id: int) -> None:
@@ -142,9 +140,6 @@ class _PoolPending:
         """A queued task cannot be withdrawn; its result is discarded when it arrives."""
         self._pool.drop(self._id)
 
-    def ready(self) -> bool:
-        return self._pool.ready(self._id)
-
 
 class _RayPending:
     def __init__(self, ray: Any, ref: Any) -> None:
@@ -155,10 +150,6 @@ class _RayPending:
 
     def cancel(self) -> None:
         self._ray.cancel(self._ref)
-
-    def ready(self) -> bool:
-        done, _ = self._ray.wait([self._ref], timeout=0)
-        return bool(done)
 
 
 class Capacity(NamedTuple):
@@ -319,14 +310,7 @@ class Backend:
                 evaluations. None returns the evaluations.
         """
         batch = [tuple(d) for d in designs]
-
-        def compute() -> list[Any]:
-            evaluations = list(self.map(evaluator, batch))
-            if then is None:
-                return evaluations
-            return [then(d, ev) for d, ev in zip(batch, evaluations, strict=True)]
-
-        return _Deferred(compute)
+        return _Deferred(lambda: _followed(batch, list(self.map(evaluator, batch)), then))
 
     def capacity(self, evaluator: Evaluator) -> Capacity:
         """The window and largest chunk :meth:`submit` should be fed with (starts workers)."""
@@ -410,12 +394,6 @@ def _install_evaluator(evaluator: Evaluator) -> None:
     warm_up = getattr(evaluator, "warm_up", None)
     if warm_up is not None:  # load the compiled kernels now, in every worker at once
         warm_up()
-
-
-def _evaluate_in_worker(design: Design) -> Evaluation:
-    if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
-        raise RuntimeError("pool worker has no evaluator installed")
-    return _WORKER_EVALUATOR(design)
 
 
 def _evaluate_chunk_in_worker(designs: list[Design], then: FollowUp | None = None) -> list[Any]:

@@ -6,7 +6,7 @@ designs takes a few milliseconds, and those threads cost about as much CPU as th
 bookkeeping (measured on a full unibody search: 0.22 s of the parent's 0.5 s). Here the parent
 does the work itself, in the thread that asks: tasks go onto one shared queue that idle workers
 take from (so the work stays balanced), results come back on one result queue and are read
-when a caller waits for one or asks whether one is ready. No helper thread runs.
+when a caller waits for one. No helper thread runs.
 
 A worker that dies (killed, out of memory) is noticed: waiting for a result raises
 :class:`WorkerDied` instead of hanging (the pool is then broken: close it). An exception
@@ -110,17 +110,11 @@ class WorkerPool:
             WorkerDied: if a worker ended before the result arrived.
         """
         while task_id not in self._done:
-            self._receive(block=True)
+            self._receive()
         ok, value = self._done.pop(task_id)
         if not ok:
             raise value
         return value
-
-    def ready(self, task_id: int) -> bool:
-        """Whether the task's result has arrived (never waits)."""
-        while task_id not in self._done and self._receive(block=False):
-            pass
-        return task_id in self._done
 
     def drop(self, task_id: int) -> None:
         """Forget a task: its result is discarded when it arrives (it cannot be withdrawn)."""
@@ -130,7 +124,7 @@ class WorkerPool:
     def wait_started(self) -> None:
         """Wait until every worker has run its initializer."""
         while len(self._ready_pids) < self.size:
-            self._receive(block=True)
+            self._receive()
 
     def close(self) -> None:
         """Stop every worker at once (tasks still queued are abandoned); idempotent."""
@@ -144,10 +138,8 @@ class WorkerPool:
         for queue in (self._tasks, self._results):
             queue.close()
 
-    def _receive(self, block: bool) -> bool:
-        """Read one message from the result queue if there is one (waiting if ``block``).
-
-        Returns whether a message was read.
+    def _receive(self) -> None:
+        """Read one message from the result queue, waiting for it.
 
         Raises:
             WorkerDied: if, while waiting, a worker has ended and no message is left.
@@ -162,9 +154,7 @@ class WorkerPool:
                     self._dropped.discard(task_id)
                 else:
                     self._done[task_id] = (ok, value)
-                return True
-            if not block:
-                return False
+                return
             sentinels = [p.sentinel for p in self._processes]
             woke = wait([reader, *sentinels])
             if reader not in woke and not reader.poll():

@@ -57,14 +57,13 @@ def test_a_task_error_is_raised_with_the_worker_traceback(pool):
     assert pool.result(pool.submit(_add, 1)) == 101  # the pool still works
 
 
-def test_ready_never_waits_and_dropped_results_are_discarded(pool):
+def test_dropped_results_are_discarded(pool):
     slow = pool.submit(_pid_after, 0.5)
-    assert not pool.ready(slow)
     pool.drop(slow)
     fast = pool.submit(_add, 2)
     assert pool.result(fast) == 102
     time.sleep(0.6)
-    assert pool.ready(fast) is False  # already collected
+    assert pool.result(pool.submit(_add, 3)) == 103  # reads past the dropped result
     assert not pool._done  # the dropped result did not linger
 
 
