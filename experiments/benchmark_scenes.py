@@ -26,7 +26,6 @@ start pose bent by those angles at every joint after the first, a diagnostic), s
 from __future__ import annotations
 
 import argparse
-import heapq
 import math
 from pathlib import Path
 
@@ -35,6 +34,7 @@ import numpy as np
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
+from armbox_gym.scene.route import segment_clearance, shortest_paths
 
 __all__ = [
     "BENCHMARK_DIR",
@@ -112,41 +112,6 @@ def gate_lower_bound(scene: Scene) -> float:
     return longest
 
 
-def _segment_wall_distance(p: FloatArray, q: FloatArray, wa: FloatArray, wb: FloatArray) -> float:
-    """Distance between segment p-q and the nearest of the walls wa[i]-wb[i], cm (0 if crossing).
-
-    Args:
-        p: (e, 2) segment starts, cm.
-        q: (e, 2) segment ends, cm.
-        wa: (w, 2) wall starts, cm.
-        wb: (w, 2) wall ends, cm.
-
-    Returns:
-        (e,) the smallest distance of each segment to any wall.
-    """
-    p, q = p[:, None, :], q[:, None, :]
-    wa, wb = wa[None, :, :], wb[None, :, :]
-
-    def point_seg(x: FloatArray, s0: FloatArray, s1: FloatArray) -> FloatArray:
-        d = s1 - s0
-        t = np.clip(np.sum((x - s0) * d, -1) / np.maximum(np.sum(d * d, -1), 1e-12), 0.0, 1.0)
-        return np.hypot(*np.moveaxis(x - (s0 + t[..., None] * d), -1, 0))
-
-    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
-        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-    dist = np.minimum.reduce(
-        [point_seg(p, wa, wb), point_seg(q, wa, wb), point_seg(wa, p, q), point_seg(wb, p, q)]
-    )
-    r, s = q - p, wb - wa
-    den = cross(r, s)
-    ok = np.abs(den) > 1e-12
-    den = np.where(ok, den, 1.0)
-    t, u = cross(wa - p, s) / den, cross(wa - p, r) / den
-    crossing = ok & (t >= 0) & (t <= 1) & (u >= 0) & (u <= 1)
-    return np.min(np.where(crossing, 0.0, dist), axis=1)
-
-
 def free_path_length(scene: Scene, clearance: float | None = None) -> float:
     """The longest shortest path from the base to a target point that keeps clear of the walls.
 
@@ -179,31 +144,13 @@ def free_path_length(scene: Scene, clearance: float | None = None) -> float:
     corners = (ends[:, None, :] + circle[None, :, :]).reshape(-1, 2)
     targets = target_points(scene)
     nodes = np.vstack([scene.base[None, :], targets, corners])
-    zero = np.zeros((len(nodes), 2))
-    keep = _segment_wall_distance(nodes, nodes + zero, wa, wb) >= c
+    keep = segment_clearance(nodes, nodes, wa, wb).min(axis=1) >= c
     keep[: 1 + len(targets)] = True  # the base and the targets are checked at load
     nodes = nodes[keep]
-    n = len(nodes)
-    i, j = np.triu_indices(n, 1)
-    free = _segment_wall_distance(nodes[i], nodes[j], wa, wb) >= c * (1.0 - 1e-9)
-    i, j = i[free], j[free]
-    length = np.hypot(*(nodes[i] - nodes[j]).T)
-    adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
-    for a, b, w in zip(i.tolist(), j.tolist(), length.tolist(), strict=True):
-        adj[a].append((b, w))
-        adj[b].append((a, w))
-    best = np.full(n, np.inf)
-    best[0] = 0.0
-    heap = [(0.0, 0)]
-    while heap:
-        d, a = heapq.heappop(heap)
-        if d > best[a]:
-            continue
-        for b, w in adj[a]:
-            if d + w < best[b]:
-                best[b] = d + w
-                heapq.heappush(heap, (d + w, b))
-    return float(np.max(best[1 : 1 + len(targets)]))
+    i, j = np.triu_indices(len(nodes), 1)
+    free = segment_clearance(nodes[i], nodes[j], wa, wb).min(axis=1) >= c * (1.0 - 1e-9)
+    best, _ = shortest_paths(nodes, i[free], j[free])
+    return float(max(best[1 : 1 + len(targets)]))
 
 
 def curled(scene: Scene, curl_deg: float) -> Scene:

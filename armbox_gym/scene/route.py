@@ -30,7 +30,15 @@ import numpy as np
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
-__all__ = ["Route", "RouteError", "gate_entry", "plan_route", "route_poles", "segment_clearance"]
+__all__ = [
+    "Route",
+    "RouteError",
+    "gate_entry",
+    "plan_route",
+    "route_poles",
+    "segment_clearance",
+    "shortest_paths",
+]
 
 _DIRECTIONS = 8
 """Offsets placed around each wall end (evenly spaced directions)."""
@@ -100,6 +108,45 @@ def segment_clearance(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray
     return np.where(crossing, 0.0, out)
 
 
+def shortest_paths(
+    nodes: FloatArray, i: FloatArray, j: FloatArray, source: int = 0, goal: int | None = None
+) -> tuple[list[float], list[int]]:
+    """Dijkstra over the visibility graph whose edges are ``nodes[i]``-``nodes[j]``, cm.
+
+    Args:
+        nodes: (N, 2) the graph's points, cm.
+        i: (E,) one end of each edge (indices into ``nodes``); edges are undirected.
+        j: (E,) the other end.
+        source: where the paths start.
+        goal: stop once this node is settled (None: every node).
+
+    Returns:
+        ``(dist, prev)``: each node's path length from ``source`` (``inf`` if unreachable) and
+        its predecessor on that path (-1 for none).
+    """
+    weight = np.hypot(*(nodes[i] - nodes[j]).T)
+    adj: list[list[tuple[int, float]]] = [[] for _ in range(len(nodes))]
+    ends = zip(np.asarray(i).tolist(), np.asarray(j).tolist(), weight.tolist(), strict=True)
+    for u, v, w in ends:
+        adj[u].append((v, w))
+        adj[v].append((u, w))
+    dist = [math.inf] * len(nodes)
+    prev = [-1] * len(nodes)
+    dist[source] = 0.0
+    heap = [(0.0, source)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        if u == goal:
+            break
+        for v, w in adj[u]:
+            if d + w < dist[v]:
+                dist[v], prev[v] = d + w, u
+                heapq.heappush(heap, (d + w, v))
+    return dist, prev
+
+
 def gate_entry(scene: Scene, depth: float | None = None) -> FloatArray:
     """(2,) the route's start: ``depth`` cm inside the gate's midpoint (default a quarter gap).
 
@@ -156,26 +203,7 @@ def plan_route(scene: Scene, clearance: float, *, depth: float | None = None) ->
     ok = segment_clearance(nodes[i], nodes[j], wa, wb).min(axis=1) >= np.minimum(need[i], need[j])
     through_gate = segment_clearance(nodes[i], nodes[j], gate[:1], gate[1:])[:, 0] == 0.0
     ok &= ~through_gate
-    i, j = i[ok], j[ok]
-    weight = np.hypot(*(nodes[i] - nodes[j]).T)
-    adj: list[list[tuple[int, float]]] = [[] for _ in range(len(nodes))]
-    for u, v, w in zip(i.tolist(), j.tolist(), weight.tolist(), strict=True):
-        adj[u].append((v, w))
-        adj[v].append((u, w))
-    dist = [math.inf] * len(nodes)
-    prev = [-1] * len(nodes)
-    dist[0] = 0.0
-    heap = [(0.0, 0)]
-    while heap:
-        d, u = heapq.heappop(heap)
-        if d > dist[u]:
-            continue
-        if u == 1:
-            break
-        for v, w in adj[u]:
-            if d + w < dist[v]:
-                dist[v], prev[v] = d + w, u
-                heapq.heappush(heap, (d + w, v))
+    dist, prev = shortest_paths(nodes, i[ok], j[ok], source=0, goal=1)
     if not math.isfinite(dist[1]):
         raise RouteError(
             f"no collision-free path from the gate to the target keeps {clearance:g} cm from "
