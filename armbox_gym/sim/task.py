@@ -450,33 +450,20 @@ class TestTrajectory:
         if not self.stop_when_stuck:
             return StepReport(None, False, hit, reached, progress, depth, coar, w, penetration)
         dist = self.target_distance()
+        stuck = None
         if dist < self._best_distance - STUCK_PROGRESS:
             self._best_distance = dist
             self._best_step = self.steps
         elif self.steps - self._best_step >= STUCK_WINDOW:
-            return self._finish(
-                Outcome.STUCK,
+            stuck = (
                 f"local minimum: no progress toward target {self.target_index} "
-                f"in {STUCK_WINDOW} steps",
-                coar,
-                w,
-                depth,
-                hit,
-                reached,
-                progress,
-                penetration,
+                f"in {STUCK_WINDOW} steps"
             )
-        if self.steps >= self.scene.max_steps:
+        if stuck is None and self.steps >= self.scene.max_steps:
+            stuck = f"step limit {self.scene.max_steps}"
+        if stuck is not None:
             return self._finish(
-                Outcome.STUCK,
-                f"step limit {self.scene.max_steps}",
-                coar,
-                w,
-                depth,
-                hit,
-                reached,
-                progress,
-                penetration,
+                Outcome.STUCK, stuck, coar, w, depth, hit, reached, progress, penetration
             )
         return StepReport(None, False, hit, reached, progress, depth, coar, w, penetration)
 
