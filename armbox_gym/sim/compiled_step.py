@@ -236,6 +236,25 @@ def _observe(
     obs[5 * n_slots + 2 + min(max(phase, 0), 2)] = 1.0
 
 
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _scratch_views(
+    size, old_full, qd_full, qn_full, qt_full, qw_full, spts_full, jp_flat, jinv_full, td_full,
+    chord_d_full, chord_w_full,
+):  # fmt: skip  # pragma: no cover - compiled
+    """The scratch of the largest arm seen at a ``size``-link arm's shapes (views, no copies).
+
+    Returns ``(first, k_q, n_obs)`` (the first obstacle-avoidance point, the clearance queries,
+    the repelled points) and the views, in :func:`_step_chunk`'s order.
+    """
+    first = min(2, size)
+    k_q = size + 1 - first
+    return (
+        first, k_q, k_q - 1, old_full[: size + 1], qd_full[:k_q], qn_full[:k_q], qt_full[:k_q],
+        qw_full[:k_q], spts_full[: size + 1], jp_flat[: 2 * size].reshape((2, size)),
+        jinv_full[:size], td_full[:size], chord_d_full[:k_q], chord_w_full[:k_q],
+    )  # fmt: skip
+
+
 @nb.njit(cache=True, fastmath=False)
 def _step_chunk(
     lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes,
@@ -260,8 +279,7 @@ def _step_chunk(
         for c in range(2):
             wall_scale = max(wall_scale, abs(wall_a[w, c]), abs(wall_b[w, c]))
     base_scale = abs(base[0]) + abs(base[1])
-    # Scratch of the largest arm, and its views at the size of the lane's arm (rebuilt only
-    # when a lane's DOF differs from the previous lane's).
+    # Scratch of the largest arm, and its views at the size of the lane's arm
     old_full = np.empty((m + 1, 2))
     qd_full = np.empty(m + 1)
     qn_full = np.empty((m + 1, 2))
@@ -275,20 +293,12 @@ def _step_chunk(
     chord_w_full = np.empty(m + 1, dtype=np.int64)
     t = np.empty(6)
     size = m
-    first = min(2, size)
-    k_q = size + 1 - first
-    n_obs = k_q - 1
-    old = old_full[: size + 1]
-    qd = qd_full[:k_q]
-    qn = qn_full[:k_q]
-    qt = qt_full[:k_q]
-    qw = qw_full[:k_q]
-    spts = spts_full[: size + 1]
-    jp = jp_flat[: 2 * size].reshape((2, size))
-    jinv = jinv_full[:size]
-    theta_dot = td_full[:size]
-    chord_d = chord_d_full[:k_q]
-    chord_w = chord_w_full[:k_q]
+    (first, k_q, n_obs, old, qd, qn, qt, qw, spts, jp, jinv, theta_dot, chord_d, chord_w) = (
+        _scratch_views(
+            size, old_full, qd_full, qn_full, qt_full, qw_full, spts_full, jp_flat, jinv_full,
+            td_full, chord_d_full, chord_w_full,
+        )
+    )  # fmt: skip  # the views at the largest arm; rebuilt when a lane's DOF differs
     count = 0
     for lane in range(lo, hi):
         if not run[lane]:
@@ -296,20 +306,11 @@ def _step_chunk(
         n = ints[lane, _DOF]
         if n != size:
             size = n
-            first = min(2, size)
-            k_q = size + 1 - first
-            n_obs = k_q - 1
-            old = old_full[: size + 1]
-            qd = qd_full[:k_q]
-            qn = qn_full[:k_q]
-            qt = qt_full[:k_q]
-            qw = qw_full[:k_q]
-            spts = spts_full[: size + 1]
-            jp = jp_flat[: 2 * size].reshape((2, size))
-            jinv = jinv_full[:size]
-            theta_dot = td_full[:size]
-            chord_d = chord_d_full[:k_q]
-            chord_w = chord_w_full[:k_q]
+            (first, k_q, n_obs, old, qd, qn, qt, qw, spts, jp, jinv, theta_dot, chord_d,
+             chord_w) = _scratch_views(
+                size, old_full, qd_full, qn_full, qt_full, qw_full, spts_full, jp_flat,
+                jinv_full, td_full, chord_d_full, chord_w_full,
+            )  # fmt: skip
         li = ints[lane]
         lf = floats[lane]
         lens = lengths[lane, :n]
