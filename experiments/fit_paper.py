@@ -207,6 +207,22 @@ def _angles(base: Scene, p: Mapping[str, Any]) -> np.ndarray:
     return base.initial_angles + np.radians([p.get(f"dtheta{i}", 0.0) for i in range(5)])
 
 
+def _field_values(p: Mapping[str, Any]) -> dict[str, float]:
+    """The fitted field settings every primitive starts from (cm, dimensionless)."""
+    return {k: float(p[k]) for k in ("thickness", "strength", "exponent")}
+
+
+def _shared_changes(s: Scene, p: Mapping[str, Any]) -> dict[str, Any]:
+    """The :meth:`Scene.replace` changes both fits make (start pose, limits, default fields)."""
+    return {
+        "initial_angles": _angles(s, p),
+        "d_abort": float(p["d_abort"]),
+        "max_joint_speed": float(p["max_joint_speed"]),
+        "link_crossing": str(p["link_crossing"]),
+        "fields": dataclasses.replace(s.fields, **_field_values(p)),
+    }
+
+
 def build_example1(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     """example1 with the parameters ``p`` (:data:`EXAMPLE1_SPACE`) applied.
 
@@ -219,11 +235,7 @@ def build_example1(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     yc, g = h / 2.0, float(p["gap"])
     stub = float(p["stub_frac"]) * (yc - g / 2.0)
     ly, ld, th = float(p["ledge_y"]), float(p["ledge_depth"]), float(p["shelf"])
-    fld = {
-        "thickness": float(p["thickness"]),
-        "strength": float(p["strength"]),
-        "exponent": float(p["exponent"]),
-    }
+    fld = _field_values(p)
     prims = (
         _prim(
             s,
@@ -273,11 +285,7 @@ def build_example1(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
         primitives=prims,
         target=target,
         base=np.array([-110.0, yc]),
-        initial_angles=_angles(s, p),
-        d_abort=float(p["d_abort"]),
-        max_joint_speed=float(p["max_joint_speed"]),
-        link_crossing=str(p["link_crossing"]),
-        fields=dataclasses.replace(s.fields, **fld),
+        **_shared_changes(s, p),
     )
 
 
@@ -291,11 +299,7 @@ def build_unibody(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     s = base or load_scene("unibody")
     sill, rail = float(p["sill"]), float(p["rail"])
     stub = min(sill, 160.0 - rail)
-    fld = {
-        "thickness": float(p["thickness"]),
-        "strength": float(p["strength"]),
-        "exponent": float(p["exponent"]),
-    }
+    fld = _field_values(p)
     prims = (
         _prim(
             s,
@@ -320,11 +324,7 @@ def build_unibody(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
         "(experiments/fit_paper.py).",
         primitives=prims,
         base=np.array([-100.0, (sill + rail) / 2.0 - 10.0]),
-        initial_angles=_angles(s, p),
-        d_abort=float(p["d_abort"]),
-        max_joint_speed=float(p["max_joint_speed"]),
-        link_crossing=str(p["link_crossing"]),
-        fields=dataclasses.replace(s.fields, **fld),
+        **_shared_changes(s, p),
     )
 
 
