@@ -270,7 +270,8 @@ class World:
         Returns:
             The :class:`Clearance` of the k points.
         """
-        pts = np.asarray(points, dtype=np.float64).reshape(-1, 2).tolist()
+        query_points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        pts = query_points.tolist()
         rows: list[float] = []
         tangents = self._tangent_rows
         maxd = self.max_distance
@@ -304,7 +305,7 @@ class World:
         tangent, wall = a[:, 5:7], a[:, 7].astype(np.intp)
         # exact ties go to the lowest wall index, as in the compiled evaluator
         lowest_tied_wall_kernel(
-            np.asarray(points, dtype=np.float64).reshape(-1, 2), self.wall_a, self.wall_b,
+            query_points, self.wall_a, self.wall_b,
             self._wall_n, self._wall_t, self.wall_radius, distance, nearest, normal, tangent,
             wall,
         )  # fmt: skip
