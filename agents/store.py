@@ -200,19 +200,25 @@ def _none_to_nan(x: float | None) -> float:
 PendingResult = tuple[int, Design, int | None, int, Evaluation]
 """``(seq, design, parent, generation, evaluation)``: one result to store (see ``add_result``)."""
 
+StoredForm = tuple[tuple[Any, ...], Evaluation]
+"""What the store keeps of one evaluated design (:func:`stored_form`): its ``designs`` row from
+``lengths`` on, without ``parent`` and ``generation``, and the evaluation as it reads back."""
 
-def _row(
-    seq: int, design: Design, parent: int | None, generation: int, ev: Evaluation
-) -> tuple[Any, ...]:
-    """A ``designs`` row (without ``run_id``) in :data:`_DESIGN_COLUMNS` order.
+StoredResult = tuple[int, int | None, int, StoredForm]
+"""``(seq, parent, generation, stored form)``: one result to store (see ``add_stored``)."""
 
-    ``design`` must be normalised (:func:`~armbox_gym.core.design_space.normalize`).
+
+def stored_form(design: Design, ev: Evaluation) -> StoredForm:
+    """The row tail and the read-back evaluation of ``ev``, the result of ``design``.
+
+    Needs nothing of the store, so it can run where the design was evaluated (a search's
+    worker process), leaving the store only the insert. The evaluation is the one
+    :meth:`ResultStore.results` reads back: the normalised design as its lengths, and only the
+    stored measures (``targets_reached`` and ``target_distance`` are not stored).
     """
-    return (
-        int(seq),
+    design = normalize(design)
+    tail = (
         "[" + ",".join(map(float.__repr__, map(float, design))) + "]",  # canonical_json's
-        parent,
-        int(generation),
         ev.outcome.value if type(ev.outcome) is Outcome else Outcome(ev.outcome).value,
         int(ev.steps),
         _nan_to_none(ev.joint_displacement),
@@ -226,6 +232,32 @@ def _row(
         ev.message,
         _nan_to_none(ev.max_penetration),
         int(ev.contact_steps),
+    )
+    return tail, _stored_evaluation(design, tail)
+
+
+def _stored_evaluation(design: Design, tail: Sequence[Any]) -> Evaluation:
+    """The evaluation a row tail of :func:`stored_form` reads back as (``design`` normalised).
+
+    Only ``tail[1:]`` is read: the columns from ``outcome`` on.
+    """
+    (outcome, steps, r02, coar, w12, n_dof, t0, t1, t2, minor_hits, message) = tail[1:12]
+    penetration, contact_steps = tail[12:]
+    return Evaluation(
+        lengths=design,
+        outcome=_OUTCOMES[outcome],
+        steps=int(steps),
+        joint_displacement=_none_to_nan(r02),
+        coar=_none_to_nan(coar),
+        manipulability=_none_to_nan(w12),
+        dof=int(n_dof),
+        t0=t0,
+        t1=t1,
+        t2=t2,
+        minor_hits=int(minor_hits),
+        message=message,
+        max_penetration=_none_to_nan(penetration),
+        contact_steps=int(minor_hits if contact_steps is None else contact_steps),
     )
 
 
@@ -450,10 +482,6 @@ class ResultStore:
     def add_results(self, run_id: int, results: Iterable[PendingResult]) -> list[DesignRecord]:
         """Commit a batch of results in ONE transaction: all of them, durable, or none.
 
-        The search stores each chunk its backend evaluated with one call, so one commit (one
-        sync of the log) serves the whole chunk; an interruption loses at most the chunk in
-        flight, and a resume re-evaluates exactly the designs that are missing.
-
         Args:
             run_id: the run.
             results: ``(seq, design, parent, generation, evaluation)`` tuples, as for
@@ -466,26 +494,48 @@ class ResultStore:
             StoreError: if a ``seq`` or a design is already stored for this run (or repeats
                 within the batch); nothing of the batch is stored then.
         """
+        return self.add_stored(
+            run_id, [(r[0], r[2], r[3], stored_form(r[1], r[4])) for r in results]
+        )
+
+    def add_stored(self, run_id: int, results: Iterable[StoredResult]) -> list[DesignRecord]:
+        """:meth:`add_results` for results already in their :func:`stored_form`.
+
+        The search commits what it collected with one call, so one commit serves many chunks;
+        its workers make the stored forms, so the search's process only inserts them.
+
+        Args:
+            run_id: the run.
+            results: ``(seq, parent, generation, stored form)`` tuples.
+
+        Returns:
+            The records as stored, in the order given (their evaluations are the stored
+            forms' own).
+
+        Raises:
+            StoreError: as :meth:`add_results`.
+        """
         results = list(results)
-        designs = [normalize(r[1]) for r in results]
-        rows = [_row(r[0], d, *r[2:]) for r, d in zip(results, designs, strict=True)]
-        if not rows:
+        if not results:
             return []
+        rows = [(run_id, seq, f[0][0], parent, g, *f[0][1:]) for seq, parent, g, f in results]
         try:
             with self._transaction():
                 self._conn.executemany(
                     f"INSERT INTO designs (run_id, {_DESIGN_COLUMNS}) "
                     "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                    [(run_id, *row) for row in rows],
+                    rows,
                 )
         except sqlite3.IntegrityError as exc:
-            seqs = [row[0] for row in rows]
+            seqs = [r[0] for r in results]
             raise StoreError(
                 f"run {run_id} already has one of seq {seqs[0]}..{seqs[-1]} or one of their "
                 f"designs stored (nothing of the batch was stored): {exc}"
             ) from exc
-        # the stored JSON reads back as the normalised design exactly (floats round-trip)
-        return [self._record(row, d) for row, d in zip(rows, designs, strict=True)]
+        return [
+            DesignRecord(int(seq), f[1].lengths, parent, int(g), f[1])
+            for seq, parent, g, f in results
+        ]
 
     def results(self, run_id: int) -> list[DesignRecord]:
         """The run's stored results ordered by ``seq``."""
@@ -495,28 +545,12 @@ class ResultStore:
         return [self._record(row) for row in rows]
 
     @staticmethod
-    def _record(row: Sequence[Any], design: Design | None = None) -> DesignRecord:
-        """The record a ``designs`` row reads back as (``design``: the row's, if known)."""
-        (seq, lengths, parent, generation, outcome, steps, r02, coar, w12, n_dof) = row[:10]
-        t0, t1, t2, minor_hits, message, penetration, contact_steps = row[10:]
-        if design is None:
-            design = tuple(float(x) for x in json.loads(lengths))
-        evaluation = Evaluation(
-            lengths=design,
-            outcome=_OUTCOMES[outcome],
-            steps=int(steps),
-            joint_displacement=_none_to_nan(r02),
-            coar=_none_to_nan(coar),
-            manipulability=_none_to_nan(w12),
-            dof=int(n_dof),
-            t0=t0,
-            t1=t1,
-            t2=t2,
-            minor_hits=int(minor_hits),
-            message=message,
-            max_penetration=_none_to_nan(penetration),
-            contact_steps=int(minor_hits if contact_steps is None else contact_steps),
-        )
+    def _record(row: Sequence[Any]) -> DesignRecord:
+        """The record a ``designs`` row (:data:`_DESIGN_COLUMNS`) reads back as."""
+        seq, lengths, parent, generation = row[:4]
+        design = tuple(float(x) for x in json.loads(lengths))
+        tail = (lengths, *row[4:])
+        evaluation = _stored_evaluation(design, tail)
         return DesignRecord(int(seq), design, parent, int(generation), evaluation)
 
     # -- plumbing ---------------------------------------------------------------------------

@@ -55,3 +55,29 @@ def test_recorded_trajectory_is_consistent_with_the_measures() -> None:
     assert kinds.index("t0") < kinds.index("t1") < kinds.index("t2")
     # the end effector ends on the last subgoal
     assert np.linalg.norm(tr.points[-1, -1] - scene.target.subgoals()[-1]) <= scene.goal_radius
+
+
+def test_evaluations_compare_nan_measures_as_equal_and_hash_alike():
+    """An evaluation sent to another process (or computed twice) equals itself: its NaN
+    measures are new float objects there, and NaN != NaN."""
+    import dataclasses
+    import pickle
+
+    from armbox_gym.core.types import Evaluation, Outcome
+
+    crash = Evaluation((100.0, 50.0), Outcome.CRASH, 12, message="crash at joint 3")
+    copy = pickle.loads(pickle.dumps(crash))
+    assert copy.coar is not crash.coar  # two different NaN objects
+    assert copy == crash
+    assert hash(copy) == hash(crash)
+    assert len({crash, copy}) == 1
+    for f in dataclasses.fields(Evaluation):
+        if not f.compare:
+            continue
+        value = getattr(crash, f.name)
+        other = {int: 1, float: 1.5, str: "x", type(None): 3}.get(type(value))
+        if f.name == "outcome":
+            other = Outcome.SUCCESS
+        elif f.name == "lengths":
+            other = (1.0,)
+        assert dataclasses.replace(crash, **{f.name: other}) != crash, f.name

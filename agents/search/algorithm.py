@@ -27,7 +27,14 @@ from agents.permutations import add_link, normalize, two_link_permutations
 from agents.search.result import SearchResult
 from agents.search.runs import opened_store, start_run
 from agents.search.settings import SearchSettings
-from agents.store import DesignRecord, PendingResult, ResultStore, StoreError
+from agents.store import (
+    DesignRecord,
+    ResultStore,
+    StoredForm,
+    StoredResult,
+    StoreError,
+    stored_form,
+)
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -71,24 +78,27 @@ def _expandable(ev: Evaluation, settings: SearchSettings) -> bool:
 class _Children:
     """The follow-up a chunk carries (:meth:`agents.backends.Backend.submit`'s ``then``).
 
-    Run where the chunk is evaluated, so generating the permutations scales with the workers:
-    ``(evaluation, children)``, the children of an expandable design before duplicate
-    elimination (which needs the search's state), None for any other.
+    Run where the chunk is evaluated, so that the work scales with the workers:
+    ``(stored form, children)``: the result as the store keeps it
+    (:func:`agents.store.stored_form`, so the search's process only inserts it), and the
+    children of an expandable design before duplicate elimination (which needs the search's
+    state), None for any other.
     """
 
     settings: SearchSettings
 
     def __call__(self, design: Design, evaluation: Evaluation) -> _Evaluated:
         s = self.settings
+        stored = stored_form(design, evaluation)
         if not _expandable(evaluation, s):
-            return evaluation, None
+            return stored, None
         children = two_link_permutations(
             design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
         )
-        return evaluation, children
+        return stored, children
 
 
-_Evaluated = tuple[Evaluation, list[Design] | None]
+_Evaluated = tuple[StoredForm, list[Design] | None]
 
 
 def heuristic_search(
@@ -229,7 +239,7 @@ class _Search:
         """At most this many designs are tested (the budget)."""
         self.n_success = 0
         self.generation = 0
-        self._uncommitted: list[PendingResult] = []
+        self._uncommitted: list[StoredResult] = []
         """Results evaluated and expanded, in order, not yet committed (nor reported)."""
         self._committed_at = time.monotonic()
         self._bar = tqdm(
@@ -320,7 +330,7 @@ class _Search:
     def flush(self) -> None:
         """Commit the uncommitted results in one transaction, then report them."""
         if self._uncommitted:
-            for rec in self.store.add_results(self.run_id, self._uncommitted):
+            for rec in self.store.add_stored(self.run_id, self._uncommitted):
                 self._accept(rec)
             self._uncommitted = []
         self._committed_at = time.monotonic()
@@ -357,16 +367,16 @@ class _Search:
 
     def _queue_children(
         self, start: int, end: int, evaluations: list[_Evaluated]
-    ) -> tuple[list[PendingResult], str | None]:
+    ) -> tuple[list[StoredResult], str | None]:
         """Expand ``order[start:end]`` in order: its results to commit, and the stop reason.
 
         Designs after a stop are dropped (evaluated ahead, never committed).
         """
-        new: list[PendingResult] = []
+        new: list[StoredResult] = []
         stop = None
         for seq, evaluated in zip(range(start, end), evaluations, strict=True):
-            design, parent, g = self.order[seq]
-            new.append((seq, design, parent, g, evaluated[0]))
+            _, parent, g = self.order[seq]
+            new.append((seq, parent, g, evaluated[0]))
             stop = self._expand(seq, evaluated)
             if stop is not None:
                 break
@@ -383,8 +393,8 @@ class _Search:
             evaluated: its evaluation and permutations (:class:`_Children`).
         """
         s = self.settings
-        evaluation, permutations = evaluated
-        design, _, g = self.order[seq]
+        (_, evaluation), permutations = evaluated
+        g = self.order[seq][2]
         self.generation = g  # for the progress bar, which counts designs evaluated
         if evaluation.outcome is Outcome.SUCCESS:
             self.has_success.add(g)

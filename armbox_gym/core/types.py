@@ -73,11 +73,18 @@ class Trajectory:
     events: tuple[tuple[int, str, str], ...] = ()
 
 
-@dataclass(frozen=True)
+def _nan_free(x: Any) -> Any:
+    """``x``, or None for a NaN float (NaN != NaN, and NaNs hash by identity)."""
+    return None if type(x) is float and x != x else x
+
+
+@dataclass(frozen=True, eq=False)
 class Evaluation:
     """The result of running a design's test trajectory, with the paper's measures.
 
-    Measures not defined for an incomplete trajectory are NaN.
+    Measures not defined for an incomplete trajectory are NaN. Two evaluations are equal when
+    every field but ``trajectory`` is, a NaN equal to a NaN (so an evaluation sent between
+    processes, or computed twice, equals itself), and hash alike then.
 
     Attributes:
         lengths: the design as given (cm), zero-length links included.
@@ -129,6 +136,33 @@ class Evaluation:
     targets_reached: int = 0
     target_distance: float = 0.0
     trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
+
+    def _key(self) -> tuple[Any, ...]:
+        """Every compared field, in order, NaN as None."""
+        return (
+            self.lengths,
+            self.outcome,
+            self.steps,
+            *map(_nan_free, (self.joint_displacement, self.coar, self.manipulability)),
+            self.dof,
+            self.t0,
+            self.t1,
+            self.t2,
+            self.minor_hits,
+            self.message,
+            _nan_free(self.max_penetration),
+            self.contact_steps,
+            self.targets_reached,
+            _nan_free(self.target_distance),
+        )
+
+    def __eq__(self, other: object) -> bool:
+        if other.__class__ is not self.__class__:
+            return NotImplemented
+        return self._key() == other._key()
+
+    def __hash__(self) -> int:
+        return hash(self._key())
 
     @property
     def completed(self) -> bool:
