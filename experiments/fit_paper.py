@@ -7,12 +7,14 @@ sampler so that the full heuristic search (section 4: 10 cm moves, two links at 
 may reach 0 cm) reproduces the paper's counts. Each trial is one or two whole searches on the
 compiled evaluator.
 
-Objective (:func:`objective_value`): the sum over the paper's counts of the squared log-ratio
-``log((ours + 1) / (paper + 1))**2`` (zero exactly at the paper's counts), plus
-:data:`KIND_PENALTY` when the chosen design (eq. 25, all k = 1) is not of the paper's kind.
-The same penalty again when the initial design does not succeed (in the paper it does,
-Table 1's row 1). A scene the parameters cannot build, or whose file would not load, scores
-:data:`FAILED`; a search whose initial design fails is ranked by how far that design got.
+Objective (:func:`objective_value`): for every count of the paper's, how far its log-ratio
+``log((ours + 1) / (paper + 1))`` lies outside ``log(BAND)`` (squared, weighted), plus a small
+share of the plain squared log-ratios, plus :data:`KIND_PENALTY` when the chosen design
+(eq. 25, all k = 1) is not of the paper's kind. The same penalty when the initial design does
+not succeed (in the paper it does, Table 1's row 1). (A first fit minimised the plain squared
+log-ratios alone: it traded counts against each other and left two outside the target.) A
+scene the parameters cannot build, or whose file would not load, scores :data:`FAILED`; a
+search whose initial design fails is ranked by how far that design got.
 
 Example 1's winner kind (Table 1, designs 22, 25, 28): a 4-DOF design whose kept links are
 each within 40 cm of the initial design's. (The issue's "all 31 designs within 40 cm per link"
@@ -50,8 +52,14 @@ NAME = "fit_paper"
 TRIALS = {"example1": 650, "unibody": 120}
 """Trials per fit of the committed results (each seeded, so a rerun gives the same fit)."""
 KIND_PENALTY = 2.0
-"""Added to the objective when the chosen design is not of the paper's kind, and again when
-the initial design does not succeed."""
+"""Added to the objective when the initial design does not succeed, and when the chosen design
+is not of the paper's kind (half of it when that design is 4-DOF but moves a link too far)."""
+BAND = 1.4
+"""The fit aims every count within this factor of the paper's (the target is 1.5: a margin)."""
+BAND_WEIGHT = 10.0
+"""Weight of the counts outside :data:`BAND` in the objective."""
+PLAIN_WEIGHT = 0.1
+"""Weight of the plain squared log-ratios: ranks the trials within the band."""
 FAILED = 1.0e3
 """The objective of a trial whose scene cannot be built."""
 UNGUARDED = 200_000
@@ -80,16 +88,32 @@ def log_error(ours: float, paper: float) -> float:
     return math.log((ours + 1.0) / (paper + 1.0)) ** 2
 
 
+def band_error(ours: float, paper: float, band: float = BAND) -> float:
+    """How far ``ours`` lies outside the factor ``band`` around ``paper``, squared in log.
+
+    0 anywhere within ``paper / band .. paper * band`` (in the +1 shifted counts).
+    """
+    excess = abs(math.log((ours + 1.0) / (paper + 1.0))) - math.log(band)
+    return max(0.0, excess) ** 2
+
+
 def objective_value(
-    ours: Mapping[str, float], paper: Mapping[str, float], kind_ok: bool = True
+    ours: Mapping[str, float], paper: Mapping[str, float], kind_miss: float = 0.0
 ) -> float:
-    """Sum of squared log-ratios over the paper's counts, plus the winner-kind penalty.
+    """The fit's objective: counts outside the band, then closeness, then the winner's kind.
+
+    The band error of every count weighted by :data:`BAND_WEIGHT`, plus :data:`PLAIN_WEIGHT`
+    times the plain squared log-ratios (closer is better within the band), plus ``kind_miss``
+    times :data:`KIND_PENALTY`.
 
     >>> objective_value({"tested": 3326}, {"tested": 3326})
     0.0
+    >>> objective_value({"tested": 3000}, {"tested": 3326}) < 0.01
+    True
     """
-    total = sum(log_error(float(ours[k]), float(v)) for k, v in paper.items())
-    return total + (0.0 if kind_ok else KIND_PENALTY)
+    band = sum(band_error(float(ours[k]), float(v)) for k, v in paper.items())
+    plain = sum(log_error(float(ours[k]), float(v)) for k, v in paper.items())
+    return BAND_WEIGHT * band + PLAIN_WEIGHT * plain + KIND_PENALTY * kind_miss
 
 
 def relative_error(ours: float, paper: float) -> float:
@@ -104,12 +128,14 @@ def winner_kind(result: SearchResult, initial: tuple[float, ...]) -> dict[str, A
     """
     ranked = result.ranked(top=1)
     if not ranked:
-        return {"design": None, "dof": None, "ok": False, "coar": None, "steps": None}
+        return {"design": None, "dof": None, "ok": False, "miss": 1.0, "coar": None, "steps": None}
     rec = ranked[0].record
     design = tuple(float(x) for x in rec.design)
     kept = [abs(a - b) for a, b in zip(design, initial, strict=False) if a > 0]
-    ok = rec.evaluation.dof == len(initial) - 1 and max(kept, default=0.0) <= 40.0
+    fewer = rec.evaluation.dof == len(initial) - 1
+    ok = fewer and max(kept, default=0.0) <= 40.0
     return {
+        "miss": 0.0 if ok else (0.5 if fewer else 1.0),
         "design": design,
         "dof": int(rec.evaluation.dof),
         "ok": bool(ok),
@@ -151,7 +177,6 @@ EXAMPLE1_SPACE: tuple[Param, ...] = (
     Param("width", 225.0, 275.0, doc="box width, cm (250 in example1)"),
     Param("height", 180.0, 220.0, doc="box height, cm (200)"),
     Param("gap", 75.0, 125.0, doc="opening height, cm (110)"),
-    Param("stub_frac", 0.6, 1.0, doc="stub length / distance from gap to floor or ceiling"),
     Param("pole_depth", 10.0, 40.0, doc="opening pole inside the gap, cm (25)"),
     Param("ledge_y", 95.0, 125.0, doc="ledge height, cm (110)"),
     Param("ledge_depth", 35.0, 65.0, doc="ledge depth, cm (50)"),
@@ -233,7 +258,7 @@ def build_example1(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     s = base or load_scene("example1")
     w, h = float(p["width"]), float(p["height"])
     yc, g = h / 2.0, float(p["gap"])
-    stub = float(p["stub_frac"]) * (yc - g / 2.0)
+    stub = yc - g / 2.0  # the stubs close the left wall to the floor and the ceiling
     ly, ld, th = float(p["ledge_y"]), float(p["ledge_depth"]), float(p["shelf"])
     fld = _field_values(p)
     prims = (
@@ -328,6 +353,22 @@ def build_unibody(p: Mapping[str, Any], base: Scene | None = None) -> Scene:
     )
 
 
+WARM_STARTS: dict[str, tuple[dict[str, Any], ...]] = {
+    "example1": (
+        {  # the first fit's best (trial 424 of 650, plain objective), rounded; stubs closed
+            "width": 272.85, "height": 204.22, "gap": 109.71, "pole_depth": 10.33,
+            "ledge_y": 111.99, "ledge_depth": 47.61, "shelf": 4.28, "pole_x": 109.9,
+            "pole_y": 107.53, "thickness": 21.39, "strength": 0.769, "exponent": 1.797,
+            "angle_opening": 0.0, "angle_floor": -90.0, "angle_right": 90.0,
+            "d_abort": 4.089, "max_joint_speed": 0.13, "link_crossing": "minor_hit",
+            "dtheta0": -6.51, "dtheta1": 1.05, "dtheta2": 3.18, "dtheta3": 6.59,
+            "dtheta4": -2.02,
+        },
+    ),
+}  # fmt: skip
+"""Trials asked after the shipped scene's values, before the sampler's own."""
+
+
 def defaults(space: tuple[Param, ...], scene: str) -> dict[str, Any]:
     """The shipped scene's values of a space's parameters (the fit's first trial)."""
     if scene == "example1":
@@ -335,7 +376,6 @@ def defaults(space: tuple[Param, ...], scene: str) -> dict[str, Any]:
             "width": 250.0,
             "height": 200.0,
             "gap": 110.0,
-            "stub_frac": 1.0,
             "pole_depth": 25.0,
             "ledge_y": 110.0,
             "ledge_depth": 50.0,
@@ -443,8 +483,8 @@ class Problem:
         if np.any(pts[:, 0] >= 0.0):  # the start pose must stay outside the enclosure
             return FAILED, {"error": "start pose reaches into the enclosure"}
         counts = self.measure(scene, budget)
-        kind_ok = counts["winner"]["ok"] if "winner" in counts else True
-        value = objective_value(counts, self.paper, kind_ok)
+        miss = counts["winner"]["miss"] if "winner" in counts else 0.0
+        value = objective_value(counts, self.paper, miss)
         if not counts["initial_ok"]:  # the paper's initial designs succeed (Table 1, row 1)
             value += KIND_PENALTY
         if counts["new_successes"] == 0:
@@ -487,9 +527,12 @@ def fit(
     Returns:
         The study.
     """
+    import warnings
+
     import optuna
 
     optuna.logging.set_verbosity(optuna.logging.WARNING)
+    warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     study = optuna.create_study(
         study_name=problem.name,
         storage=optuna.storages.RDBStorage(storage),
@@ -499,13 +542,17 @@ def fit(
     done = len(study.trials)
     if done == 0:
         study.enqueue_trial(defaults(problem.space, problem.scene))
+        for start in WARM_STARTS.get(problem.name, ()):
+            study.enqueue_trial(start)
     bar = None
     if progress and trials > done:
         from tqdm.auto import tqdm
 
         bar = tqdm(total=trials, initial=done, desc=f"fit {problem.name}", unit="trial")
     for k in range(done, trials):
-        study.sampler = optuna.samplers.TPESampler(seed=seed + k, n_startup_trials=10)
+        study.sampler = optuna.samplers.TPESampler(
+            seed=seed + k, n_startup_trials=20, multivariate=True
+        )
         trial = study.ask()
         params = {q.name: q.suggest(trial) for q in problem.space}
         value, counts = problem.score(params, budget)
@@ -716,10 +763,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     sections = [
         "The free parameters of `example1` and `unibody` (geometry the paper does not give, "
         "field settings, poles, start pose) fitted with Optuna TPE so that the full heuristic "
-        "search reproduces the paper's counts (Examples 1 and 2). Objective: sum of "
-        "log((ours+1)/(paper+1))^2 over the paper's counts, plus "
+        "search reproduces the paper's counts (Examples 1 and 2). Objective: over the paper's "
+        f"counts, {BAND_WEIGHT:g} x the squared amount by which |log((ours+1)/(paper+1))| "
+        f"exceeds log({BAND:g}), plus {PLAIN_WEIGHT:g} x the plain squared log-ratios, plus "
         f"{KIND_PENALTY} if Example 1's chosen design is not 4-DOF with every kept link within "
-        "40 cm of the initial design, and again if the initial design does not succeed. Each "
+        "40 cm of the initial design (half as much if it is 4-DOF but moves a link further), "
+        f"and {KIND_PENALTY} if the initial design does not succeed. Each "
         f"search is guarded by a budget of {BUDGET_FACTOR} x the paper's designs tested "
         f"({UNIBODY_BUDGET_FACTOR} x in unibody). "
         "Target: every count within a factor of 1.5."

@@ -18,7 +18,19 @@ RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results" / "fit
 def test_objective_is_zero_exactly_at_the_papers_counts():
     paper = fp.PAPER_EXAMPLE1
     assert fp.objective_value(paper, paper) == 0.0
-    assert fp.objective_value(paper, paper, kind_ok=False) == fp.KIND_PENALTY
+    assert fp.objective_value(paper, paper, kind_miss=1.0) == fp.KIND_PENALTY
+
+
+def test_band_error_is_zero_inside_the_band_and_grows_outside():
+    paper = 100.0
+    inside = [fp.band_error(paper * f, paper) for f in (1 / 1.35, 0.9, 1.0, 1.2, 1.35)]
+    assert inside == [0.0] * 5
+    outside = [fp.band_error(paper * f, paper) for f in (1.5, 2.0, 4.0)]
+    assert 0.0 < outside[0] < outside[1] < outside[2]
+    # outside the band the weighted term dominates the plain one
+    near = fp.objective_value({"n": 130.0}, {"n": paper})
+    far = fp.objective_value({"n": 200.0}, {"n": paper})
+    assert near < 0.01 < 1.0 < far
 
 
 def test_objective_grows_with_the_error():
