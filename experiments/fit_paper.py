@@ -25,7 +25,8 @@ Writes ``experiments/results/fit_paper/``: ``results.md`` (every figure beside t
 the relative error), ``config.json``, ``best_params.json``, a picture of each fitted scene, and
 the resumable Optuna store ``fit.sqlite`` (git-ignored), and the best scenes as
 ``{example1,unibody}_fitted.toml`` beside them. ``--ship`` also copies them into
-``armbox_gym/scene/shipped/``: for a fit that meets the targets (none has yet; see the report).
+``armbox_gym/scene/shipped/`` (as the committed ones were shipped; the report says which counts
+they meet).
 
 Run ``python -m experiments.fit_paper [--trials N] [--which example1|unibody|both] [--ship]``.
 """
@@ -49,7 +50,7 @@ from experiments.common import Output, experiment_parser, markdown_table
 from experiments.search_report import SEARCHES, summarize
 
 NAME = "fit_paper"
-TRIALS = {"example1": 650, "unibody": 120}
+TRIALS = {"example1": 2000, "unibody": 150}
 """Trials per fit of the committed results (each seeded, so a rerun gives the same fit)."""
 KIND_PENALTY = 2.0
 """Added to the objective when the initial design does not succeed, and when the chosen design
@@ -114,6 +115,31 @@ def objective_value(
     band = sum(band_error(float(ours[k]), float(v)) for k, v in paper.items())
     plain = sum(log_error(float(ours[k]), float(v)) for k, v in paper.items())
     return BAND_WEIGHT * band + PLAIN_WEIGHT * plain + KIND_PENALTY * kind_miss
+
+
+def max_tested(expanded: int, moves: int = 20, new_after_first: int = 13) -> int:
+    """The most designs a search that expands ``expanded`` designs can test (section 4).
+
+    The first expanded design adds its ``moves`` two-link moves; every later one at most
+    ``new_after_first`` (its parent and the 6 moves it shares with its parent are known).
+
+    >>> max_tested(206)
+    2686
+    """
+    return 1 + moves + new_after_first * (expanded - 1)
+
+
+def factor(ours: float, paper: float) -> float:
+    """How many times the larger of the two counts is the smaller (inf if one is 0).
+
+    >>> factor(14, 9) > 1.5 >= factor(2, 3)
+    True
+    """
+    if ours == paper:
+        return 1.0
+    if min(ours, paper) <= 0:
+        return math.inf
+    return max(ours / paper, paper / ours)
 
 
 def relative_error(ours: float, paper: float) -> float:
@@ -664,25 +690,37 @@ def coupling_note(name: str, study: Any) -> str:
         ratios = [c["tested"] / (c["new_successes"] + 1 + c["minor_hits"]) for c in conv]
         top = max(ratios, default=float("nan"))
         kind = sum(1 for c in done if c.get("winner", {}).get("ok"))
+        paper_expanded = 1 + PAPER_EXAMPLE1["new_successes"] + PAPER_EXAMPLE1["minor_hits"]
+        bound = max_tested(paper_expanded)
         return (
             "### What the fit could not move apart\n\n"
-            "Every success and minor hit is expanded into 20 permutations, and the search "
-            "stops at the first generation without a success, so the designs tested are tied "
-            "to the designs expanded. The paper tested 3,326 designs from 206 expanded ones "
-            f"(31 + 174 + the initial design): {3326 / 206:.1f} per expanded design, that is "
-            "few duplicates among their permutations. Over the "
-            f"{len(conv)} trials that converged after at least 1,000 designs, at most "
-            f"{top:.1f} designs were tested per expanded design: our successes and minor hits "
-            "lie in compact clusters whose permutations overlap. So tested ~3,300 needs about "
-            f"{3326 / top:.0f} expanded designs where the paper had 206, and the fit trades "
-            "too few designs tested against too many successes. "
+            "Every success and minor hit is expanded into its 20 two-link moves, and the "
+            "search stops at the first generation without a success, so the designs tested "
+            "are tied to the designs expanded. Of a design's 20 moves, one gives back its "
+            "parent and 6 give designs its parent's moves gave already (+10 cm on link i and "
+            "-10 cm on link j through a third link), so a design expanded after the first adds "
+            "at most 13 new designs (`tests/test_search.py` checks the bound, and that it is "
+            f"reached). The paper expanded {paper_expanded} designs (31 successes, 174 minor "
+            "hits and the initial design), so the search as the paper describes it can test at "
+            f"most 1 + 20 + 13 x {paper_expanded - 1} = {bound:,} designs, not 3,326: no scene "
+            f"matches all five counts. Over the {len(conv)} trials that converged after at "
+            f"least 1,000 designs, at most {top:.1f} designs were tested per expanded design "
+            "(13 would be a chain of designs, each in open space): our successes and minor hits "
+            "lie in compact clusters whose moves overlap. So designs tested within 1.5x of "
+            "3,326 needs far more expanded designs than the paper's 206, and the fit trades too "
+            "few designs tested against too many successes. "
             f"{kind} of {len(done)} trials chose a design of the paper's kind (4 DOF, every "
             "kept link within 40 cm of the initial design); in the others the chosen 4-DOF "
             "or 5-DOF design has a link moved further, or no 4-DOF design succeeds."
         )
     reduced = sum(1 for c in done if c["reduced_dof_reduced"] > 0)
-    full = [c for c in done if c.get("initial_ok")]
-    capped = sum(1 for c in full if c["stop_reason"] == "budget")
+    whole = [c for c in done if c.get("initial_ok") and c["stop_reason"] != "budget"]
+    per_success = min(
+        (c["tested"] / c["new_successes"] for c in whole if c["new_successes"] > 100),
+        default=float("nan"),
+    )
+    paper = PAPER_UNIBODY["tested"] / PAPER_UNIBODY["new_successes"]
+    inside, outside = ball_sizes(5, 5)
     return (
         "### What the fit could not move apart\n\n"
         f"The reduced search on link 4 found a four-DOF design in {reduced} of {len(done)} "
@@ -690,18 +728,40 @@ def coupling_note(name: str, study: Any) -> str:
         "generation without a success, and with link 4 at 10-20 cm joints 4 and 5 (both "
         "obstacle-avoidance points, both repelled) sit close together and crash; with none of "
         "those succeeding the search never reaches link 4 = 0 cm, although the full search "
-        "finds such designs. Its count alone contributes log(16)^2 = 7.7 to the objective. "
-        f"Of the {len(full)} trials whose initial design succeeded, {capped} ran into the "
-        f"budget guard of {UNIBODY_BUDGET_FACTOR} x 3,123 designs: our interior lets far more "
-        "designs through than the paper's (its search tested only 1.4 designs per new "
-        "success, a compact region where almost everything succeeds). No trial beat the "
-        "original parameters on whole searches, so unibody_fitted is unibody renamed. "
-        "(With a guard of 3 x 3,123 designs, an earlier run of this fit matched 2,225 new "
-        "successes and 104 fewer-DOF successes within the guard, but that scene's whole "
-        "search tested 13,564 designs, with 3,449 new successes and 420 fewer-DOF ones: "
-        "further from the paper than the original, which is why the guard is now "
-        f"{UNIBODY_BUDGET_FACTOR} x.)"
+        "finds such designs. The paper's search tested "
+        f"{paper:.2f} designs per new success; over the {len(whole)} trials whose whole "
+        "search succeeded from the initial design (more than 100 new successes), the fewest "
+        f"was {per_success:.2f}. A search tests every move of every success, so that ratio is "
+        "1 plus the untested neighbours of the success region per success: even a ball of "
+        f"{inside:,} designs (all within 5 two-link moves of one design) has {outside:,} "
+        f"neighbours outside it, {(inside + outside) / inside:.2f} designs tested per "
+        "success. The paper's ratio needs a success region more compact than a ball of its "
+        "size, cut off by the zero-length bound (links 4 and 5 are 4-5 moves from 0 cm), or "
+        "a search that counted its designs otherwise."
     )
+
+
+def ball_sizes(links: int, radius: int) -> tuple[int, int]:
+    """The designs within ``radius`` two-link moves of one design, and those one move further.
+
+    In the lattice of ``links`` link lengths with their sum fixed, a move adds a step to one
+    link and takes it from another, so the distance between two designs is the sum of the
+    positive differences (in steps). Counted in open space (no zero-length bound).
+
+    >>> ball_sizes(5, 1)  # a design and its 20 moves; 110 designs two moves away
+    (21, 110)
+    """
+    import itertools
+
+    def within(r: int) -> int:
+        return sum(
+            1
+            for x in itertools.product(range(-r, r + 1), repeat=links - 1)
+            if sum(v for v in (*x, -sum(x)) if v > 0) <= r
+        )
+
+    inside = within(radius)
+    return inside, within(radius + 1) - inside
 
 
 def _fmt(v: Any, capped: bool = False) -> str:
@@ -715,7 +775,7 @@ def report_rows(
     """Rows: count, fitted, paper, relative error, within 1.5x, original scene."""
     rows = []
     for k, v in paper.items():
-        ratio = max((counts[k] + 1) / (v + 1), (v + 1) / (counts[k] + 1))
+        ratio = factor(counts[k], v)
         rows.append(
             [
                 k,

@@ -64,7 +64,16 @@ SEARCHES: dict[str, PaperSearch] = {
         {"dof_reduced": 15},
     ),
 }
-"""The paper's searches by name (sections 6.1-6.2), with the counts the paper gives."""
+SEARCHES.update(
+    {  # example1 -> example1_fitted, unibody_reduced -> unibody_fitted_reduced, ...
+        name.replace(spec.scene, f"{spec.scene}_fitted", 1): replace(
+            spec, scene=f"{spec.scene}_fitted"
+        )
+        for name, spec in list(SEARCHES.items())
+    }
+)
+"""The paper's searches by name (sections 6.1-6.2), with the counts the paper gives; each
+also on the scene fitted to those counts (``*_fitted``, :mod:`experiments.fit_paper`)."""
 
 COUNT_LABELS = {
     "tested": "designs tested",

@@ -309,7 +309,10 @@ def test_baseline_policy_follows_the_controller_step_for_step(scene: str) -> Non
         if terminated or truncated:
             break
     k = min(len(angles), len(expected))
-    np.testing.assert_array_equal(np.array(angles[:k]), expected[:k])
+    if math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5:
+        np.testing.assert_array_equal(np.array(angles[:k]), expected[:k])
+    else:  # the action's scaling by the limit (a / s * s) is exact only for powers of two
+        np.testing.assert_allclose(np.array(angles[:k]), expected[:k], rtol=1e-9, atol=1e-12)
 
 
 def test_evaluate_policy_single_env_and_dummy_vec_env() -> None:

@@ -70,20 +70,30 @@ def test_a_tiny_fit_is_deterministic_and_resumes(tmp_path):
     assert _tiny(tmp_path, "c.sqlite", 3) == whole  # resumed: only the third trial is new
 
 
-def test_the_fitted_example1_loads_without_warnings_and_is_not_shipped():
-    """The fit's best scene is a result, not a library default (it misses two counts)."""
-    assert "example1_fitted" not in list_scenes()
+@pytest.mark.parametrize("name", ["example1", "unibody"])
+def test_the_fitted_scenes_ship_and_equal_the_fits_result(name):
+    """Shipped beside the originals, loading without warnings, the file the fit wrote."""
+    assert f"{name}_fitted" in list_scenes()
     with warnings.catch_warnings():
         warnings.simplefilter("error")
-        load_scene(RESULTS / "example1_fitted.toml")
+        shipped = load_scene(f"{name}_fitted")
+    result = load_scene(RESULTS / f"{name}_fitted.toml")
+    assert shipped.source_hash == result.source_hash
+    params = json.loads((RESULTS / "best_params.json").read_text())[name]["params"]
+    rebuilt = fp.PROBLEMS[name].build(params)
+    assert rebuilt.replace(name=shipped.name).source_hash == shipped.source_hash
 
 
-def test_example1_fitted_gives_its_stored_counts():
-    stored = json.loads((RESULTS / "best_params.json").read_text())["example1"]["counts"]
-    counts = fp.measure_example1(load_scene(RESULTS / "example1_fitted.toml"))
-    for key in (*fp.PAPER_EXAMPLE1, "stop_reason"):
+@pytest.mark.parametrize("name", ["example1", "unibody"])
+def test_the_fitted_scenes_give_their_reported_counts(name):
+    """The report's figures are those of a whole search on the shipped scene, now."""
+    problem = fp.PROBLEMS[name]
+    stored = json.loads((RESULTS / "best_params.json").read_text())[name]["counts"]
+    counts = problem.measure(load_scene(f"{name}_fitted"), None)
+    for key in (*problem.paper, "stop_reason"):
         assert counts[key] == stored[key], key
-    assert list(counts["winner"]["design"]) == stored["winner"]["design"]
+    if "winner" in stored:
+        assert list(counts["winner"]["design"]) == stored["winner"]["design"]
 
 
 def test_fit_paper_quick(tmp_path):

@@ -133,6 +133,28 @@ def test_duplicates_are_eliminated_before_testing():
     assert generated > len(calls)  # there were duplicates to eliminate
 
 
+def test_an_expanded_design_after_the_first_adds_at_most_13_new_designs():
+    """The bound behind fit_paper's explanation of Example 1's counts (section 4's moves).
+
+    A design's 20 two-link moves include its parent and the 6 moves it shares with its
+    parent (+step on link i and -step on link j: the parent's own moves through a third
+    link k), all generated before: at most 13 are new. So E expanded designs give at most
+    1 + 20 + 13 (E - 1) designs tested, and a search tests fewer when they cluster.
+    """
+    result = _search()
+    children: dict[int, int] = {}
+    for record in result.records[1:]:
+        children[record.parent] = children.get(record.parent, 0) + 1
+    assert children.pop(0) <= 20
+    assert max(children.values()) == 13  # the bound is reached (a design in open space)
+    expanded = 1 + sum(
+        r.evaluation.outcome in COMPLETED
+        for r in result.records[1:]
+        if r.generation < result.records[-1].generation
+    )
+    assert len(result.records) <= 1 + 20 + 13 * (expanded - 1)
+
+
 def test_budget_is_respected_and_can_grow_on_resume(tmp_path):
     db = tmp_path / "r.sqlite"
     part = _search(settings=SearchSettings(budget=37), store=db)

@@ -255,8 +255,11 @@ def test_shipped_scenes_keep_their_identity_without_the_key() -> None:
     """The default ``link_crossing`` is not part of the hash: no stored run goes stale."""
     for name in list_scenes():
         scene = load_scene(name)
-        assert scene.link_crossing == "crash"
+        if scene.link_crossing != "crash":  # example1_fitted sets it (the fit chose it)
+            assert f'link_crossing = "{scene.link_crossing}"' in scene_to_toml(scene)
+            continue
         assert "link_crossing" not in scene_to_toml(scene)
+    assert load_scene("example1").link_crossing == "crash"
     # example1's hash from before the option existed
     expected = "a77ecf211dc872aa16f1b9d68261f3dc2d12b5786b86dc3650a7648ad7d9c050"
     assert load_scene("example1").source_hash == expected
