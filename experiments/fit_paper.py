@@ -55,6 +55,8 @@ TRIALS = {"example1": 2000, "unibody": 150}
 KIND_PENALTY = 2.0
 """Added to the objective when the initial design does not succeed, and when the chosen design
 is not of the paper's kind (half of it when that design is 4-DOF but moves a link too far)."""
+TARGET = 1.5
+"""Every count within this factor of the paper's: the target."""
 BAND = 1.4
 """The fit aims every count within this factor of the paper's (the target is 1.5: a margin)."""
 BAND_WEIGHT = 10.0
@@ -607,16 +609,23 @@ def loads(scene: Scene) -> bool:
     return True
 
 
+def within_target(counts: Mapping[str, Any], paper: Mapping[str, int]) -> int:
+    """How many of the paper's counts ``counts`` matches within :data:`TARGET`."""
+    return sum(factor(counts[k], v) <= TARGET for k, v in paper.items())
+
+
 def best_loadable(problem: Problem, study: Any) -> Any:
-    """The best finished trial whose scene loads from its file (the one that can ship)."""
-    done = sorted((t for t in study.trials if t.value is not None), key=lambda t: t.value)
-    return next(
+    """The trial to ship: the most counts within :data:`TARGET`, then the lowest objective.
+
+    Among the finished trials whose initial design succeeds and whose scene loads from its file.
+    """
+    done = [
         t
-        for t in done
-        if t.value < FAILED
-        and t.user_attrs["counts"].get("initial_ok")
-        and loads(problem.build(t.params))
-    )
+        for t in study.trials
+        if t.value is not None and t.value < FAILED and t.user_attrs["counts"].get("initial_ok")
+    ]
+    done.sort(key=lambda t: (-within_target(t.user_attrs["counts"], problem.paper), t.value))
+    return next(t for t in done if loads(problem.build(t.params)))
 
 
 CONTRACTED_DEG = (180.0, -180.0, 180.0, -180.0)
@@ -782,7 +791,7 @@ def report_rows(
                 _fmt(counts[k], k == "tested" and counts["stop_reason"] == "budget"),
                 _fmt(v),
                 f"{relative_error(counts[k], v):+.0%}",
-                "yes" if ratio <= 1.5 else "no",
+                "yes" if ratio <= TARGET else "no",
                 _fmt(original.get(k, "-"), k == "tested" and original["stop_reason"] == "budget"),
             ]
         )
@@ -863,8 +872,9 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         rows = report_rows(counts, problem.paper, original)
         part = [
             f"## {name}_fitted\n\nBest of {len(study.trials)} trials: trial "
-            f"{best.number}, objective {best.value:.3f} (the original scene: "
-            f"{study.trials[0].value:.3f}).\n\n"
+            f"{best.number}, {within_target(counts, problem.paper)} of {len(problem.paper)} "
+            f"counts within {TARGET:g}x (the most of any trial), objective {best.value:.3f} "
+            f"among those (the original scene: {study.trials[0].value:.3f}).\n\n"
             + markdown_table(
                 ["count", "fitted", "paper", "relative error", "within 1.5x", f"{name} (original)"],
                 rows,
