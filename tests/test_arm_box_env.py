@@ -270,6 +270,13 @@ def completing_scenes() -> list[str]:
     return [s for s in list_scenes() if evaluate_design(s, load_scene(s).initial_design).completed]
 
 
+def _exact_actions(scene: str) -> bool:
+    """Whether the policy's actions scale back exactly: ``a / s * s == a`` for the scene's
+    joint-speed limit ``s`` a power of two (example1_fitted's fitted 0.096 is not; there the
+    env reproduces evaluate_design to rounding, 1e-9 relative)."""
+    return math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5
+
+
 def test_baseline_policy_reproduces_evaluate_design_exactly() -> None:
     scenes = completing_scenes()
     if not scenes:
@@ -279,11 +286,16 @@ def test_baseline_policy_reproduces_evaluate_design_exactly() -> None:
         env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)
         info, steps, terminated, truncated = run_policy(env)
         got = env.unwrapped.task.result()
-        assert got == expected, scene
+        exact = _exact_actions(scene)
+        if exact:
+            assert got == expected, scene
         assert got.measures().keys() == expected.measures().keys()
         for key, value in expected.measures().items():  # NaN-aware, field by field
             other = got.measures()[key]
-            assert other == value or (value != value and other != other), key
+            if not exact and isinstance(value, float):
+                assert other == pytest.approx(value, rel=1e-9, nan_ok=True), (scene, key)
+                continue
+            assert other == value or (value != value and other != other), (scene, key)
         assert terminated
         assert not truncated
         assert info["outcome"] == expected.outcome.value
@@ -309,7 +321,7 @@ def test_baseline_policy_follows_the_controller_step_for_step(scene: str) -> Non
         if terminated or truncated:
             break
     k = min(len(angles), len(expected))
-    if math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5:
+    if _exact_actions(scene):
         np.testing.assert_array_equal(np.array(angles[:k]), expected[:k])
     else:  # the action's scaling by the limit (a / s * s) is exact only for powers of two
         np.testing.assert_allclose(np.array(angles[:k]), expected[:k], rtol=1e-9, atol=1e-12)

@@ -90,10 +90,16 @@ def test_episode_end_measures_are_evaluate_designs(scene: str) -> None:
     env = gym.make("ArmBox-v0", scene=scene, angle_noise=0.0)
     info, _ = drive_baseline(env, seed=0)
     assert info["s02"] == expected.steps
-    assert info["r02"] == expected.joint_displacement
-    assert info["coar02"] == expected.coar
-    assert info["w12"] == expected.manipulability
     assert info["dof"] == expected.dof
+    # the policy's actions scale back exactly only for a power-of-two joint-speed limit
+    # (example1_fitted's fitted 0.096 rad per step is not): then equal to rounding
+    exact = math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5
+    for key, value in (
+        ("r02", expected.joint_displacement),
+        ("coar02", expected.coar),
+        ("w12", expected.manipulability),
+    ):
+        assert info[key] == (value if exact else pytest.approx(value, rel=1e-9)), key
 
 
 def test_per_step_coar_has_its_own_name() -> None:
