@@ -485,3 +485,32 @@ def test_pool_stores_the_serial_records_and_stop_reason(tmp_path, budget):
     assert pooled.stop_reason == serial.stop_reason
     assert pooled.records == serial.records
     assert load_result(tmp_path / "p.sqlite").records == serial.records
+
+
+@pytest.mark.parametrize("enabled", [True, False])
+def test_the_collector_is_off_during_a_search_and_restored_after(enabled):
+    """The search runs without automatic full collections (they scanned every record so far)
+    and leaves the collector as it found it, also when the search raises."""
+    import gc
+
+    inner = fake.FakeEvaluator()
+    during = []
+
+    def recording(lengths):
+        during.append(gc.isenabled())
+        return inner(lengths)
+
+    def failing(lengths):
+        raise RuntimeError("evaluator broke")
+
+    (gc.enable if enabled else gc.disable)()
+    try:
+        _search(evaluator=recording, settings=SearchSettings(budget=30))
+        assert during
+        assert not any(during)
+        assert gc.isenabled() is enabled
+        with pytest.raises(RuntimeError, match="evaluator broke"):
+            _search(evaluator=failing)
+        assert gc.isenabled() is enabled
+    finally:
+        gc.enable()

@@ -14,10 +14,11 @@ in test order as they arrive, a batch per transaction (see :data:`COMMIT_INTERVA
 from __future__ import annotations
 
 import contextlib
+import gc
 import sys
 import time
 from collections import deque
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Protocol
@@ -175,7 +176,8 @@ def heuristic_search(
         stored = db.results(run_id)
         search = _Search(settings, initial, evaluator, runner, db, run_id, stored, progress)
         try:
-            stop_reason = search.run()
+            with _young_collections_only():
+                stop_reason = search.run()
         except KeyboardInterrupt:
             search.close_progress()
             where = "in memory only: they are lost" if db.path == ":memory:" else db.path
@@ -201,6 +203,27 @@ def heuristic_search(
             stop_reason=stop_reason,
             store_path=None if db.path == ":memory:" else db.path,
         )
+
+
+@contextlib.contextmanager
+def _young_collections_only() -> Iterator[None]:
+    """Python's automatic garbage collector off while a search runs (its state restored after).
+
+    The search collects the young generations itself at each commit (:meth:`_Search.flush`),
+    so cycles that die young, such as an evaluation's, are still freed within
+    :data:`COMMIT_INTERVAL`; anything older waits for the first full collection after the
+    search. The records a search keeps are long-lived, and each automatic full collection
+    scanned all of them: on a full unibody search on two workers (9,744 designs), 43-95 ms of
+    the parent's 0.29-0.34 s of CPU, in pauses of up to 58 ms during which both workers
+    waited for new designs; without them the parent's CPU was 0.23-0.24 s.
+    """
+    enabled = gc.isenabled()
+    gc.disable()
+    try:
+        yield
+    finally:
+        if enabled:
+            gc.enable()
 
 
 class _Search:
@@ -328,11 +351,15 @@ class _Search:
         return time.monotonic() - self._committed_at >= COMMIT_INTERVAL
 
     def flush(self) -> None:
-        """Commit the uncommitted results in one transaction, then report them."""
+        """Commit the uncommitted results in one transaction, then report them.
+
+        Also collects the young generations (see :func:`_young_collections_only`).
+        """
         if self._uncommitted:
             for rec in self.store.add_stored(self.run_id, self._uncommitted):
                 self._accept(rec)
             self._uncommitted = []
+        gc.collect(1)
         self._committed_at = time.monotonic()
 
     def _evaluated(self, chunk: Pending, size: int) -> list[_Evaluated]:
