@@ -18,8 +18,8 @@ then ``experiments``.
 Units throughout: centimetres, radians, control steps.
 
 >>> import armbox_gym
->>> armbox_gym.list_scenes()[:2]
-['example1', 'figure7']
+>>> armbox_gym.list_scenes()[:3]
+['example1', 'example1_fitted', 'figure7']
 """
 
 from __future__ import annotations
