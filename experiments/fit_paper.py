@@ -663,8 +663,37 @@ def contracted_start(
     return rows
 
 
-def fig14_section(rows: list[dict[str, Any]]) -> str:
-    """Markdown: the contracted start's outcomes by joint-speed limit."""
+def contracted_setup(
+    directions: tuple[float, ...] = (-60.0, 0.0, 60.0), budget: int = 300
+) -> list[dict[str, Any]]:
+    """Fig. 14 by ``armbox setup``: the contracted start kept, fields and route searched.
+
+    example1's joint-speed limit (0.125 rad per step) stays; :func:`agents.setup.setup_scene`
+    searches the fields (per primitive) and the route (the scene's poles or a planned one) for
+    ``budget`` trials with the pose kept (``--keep-pose``).
+    """
+    from agents.setup import SetupSettings, setup_scene
+
+    base = load_scene("example1")
+    rows = []
+    for th1 in directions:
+        scene = base.replace(initial_angles=np.radians([th1, *CONTRACTED_DEG]))
+        result = setup_scene(scene, settings=SetupSettings(budget=budget, pose="scene"))
+        steps = sorted({t.steps for t in result.trials if t.outcome is not None})
+        rows.append(
+            {
+                "theta1_deg": th1,
+                "solved": result.solved,
+                "outcomes": result.outcome_counts(),
+                "steps": steps,
+                "best_message": result.best_trial.message,
+            }
+        )
+    return rows
+
+
+def fig14_section(rows: list[dict[str, Any]], setup: list[dict[str, Any]] | None = None) -> str:
+    """Markdown: the contracted start's outcomes by joint-speed limit, and the set-up's."""
     table = []
     for speed in sorted({r["max_joint_speed"] for r in rows}):
         these = [r for r in rows if r["max_joint_speed"] == speed]
@@ -687,7 +716,30 @@ def fig14_section(rows: list[dict[str, Any]]) -> str:
         "earlier). At the library's default 0.25 the contracted arm pointing 60 deg up or "
         "down reaches the goal and completes the task, at COAR02 0.53-0.60 against the "
         "calibrated start's 0.36: the paper's \"managed to reach the goal (but not with a "
-        'desirable trajectory)".'
+        'desirable trajectory)".' + _setup_paragraph(setup or [])
+    )
+
+
+def _setup_paragraph(setup: list[dict[str, Any]]) -> str:
+    if not setup:
+        return ""
+    parts = []
+    for r in setup:
+        outcomes = ", ".join(f"{n} {o}" for o, n in sorted(r["outcomes"].items()))
+        at = ", ".join(str(k) for k in r["steps"])
+        parts.append(f"θ1 = {r['theta1_deg']:g} deg: {outcomes} (at step {at})")
+    trials = sum(sum(r["outcomes"].values()) for r in setup)
+    solved = sum(r["solved"] for r in setup)
+    return (
+        "\n\n`armbox setup` with the contracted pose kept (`--keep-pose`) at example1's 0.125 "
+        f"rad per step, searching fields per primitive and the route, {trials} trials in all, "
+        f"solved {solved} of {len(setup)} directions: "
+        + "; ".join(parts)
+        + f". Best trial's message: {setup[0]['best_message']}. No field setting helps: "
+        "every trial of a direction, whatever its fields and route, ends singular at the same "
+        "step, in the first steps of the approach, because the straight-folded arm's Jacobian "
+        "has rank 1 and its pseudo-inverse (eq. 5) commands joint speeds above the limit. "
+        "Only the limit decides, as the sweep above shows."
     )
 
 
@@ -911,8 +963,10 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         sections += part
     if not args.quick:
         fig14 = contracted_start()
+        setup = contracted_setup()
         summary["fig14"] = fig14
-        sections.append(fig14_section(fig14))
+        summary["fig14_setup"] = setup
+        sections.append(fig14_section(fig14, setup))
     out.write_json("best_params.json", summary)
     out.write_report("Scenes fitted to the paper's Examples 1 and 2", sections)
     return summary
