@@ -41,6 +41,7 @@ __all__ = [
     "link_cross_kernel",
     "link_depth_kernel",
     "point_in_quad",
+    "pairwise_segment_distance_kernel",
     "point_segment_distance_nb",
     "segment_distance_nb",
     "step_contact_kernel",
@@ -97,6 +98,24 @@ def segment_distance_nb(ax, ay, bx, by, cx, cy, dx, dy):  # pragma: no cover - c
         point_segment_distance_nb(cx, cy, ax, ay, bx, by),
         point_segment_distance_nb(dx, dy, ax, ay, bx, by),
     )
+
+
+@nb.njit(cache=True, fastmath=False)
+def pairwise_segment_distance_kernel(p, q, a, b, out):  # pragma: no cover - compiled
+    """:func:`segment_distance_nb` of every segment p-q against every segment a-b, in place.
+
+    Args:
+        p: (E, 2) first ends, cm.
+        q: (E, 2) second ends, cm.
+        a: (W, 2) first ends of the other segments (walls), cm.
+        b: (W, 2) their second ends, cm.
+        out: (E, W) distances, cm, written.
+    """
+    for e in range(p.shape[0]):
+        for w in range(a.shape[0]):
+            out[e, w] = segment_distance_nb(
+                p[e, 0], p[e, 1], q[e, 0], q[e, 1], a[w, 0], a[w, 1], b[w, 0], b[w, 1]
+            )
 
 
 @nb.njit(cache=True, fastmath=False)

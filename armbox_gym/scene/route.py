@@ -27,6 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armbox_gym.core.sweep import pairwise_segment_distance_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
@@ -67,6 +68,9 @@ class Route:
 def segment_clearance(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
     """Distances between E segments p-q and W segments a-b (0 where they cross), cm.
 
+    :func:`armbox_gym.core.sweep.segment_distance_nb` of every pair (the one source of the
+    formula, as in the crash and contact tests).
+
     Args:
         p: (E, 2) first ends, cm.
         q: (E, 2) second ends, cm.
@@ -81,31 +85,10 @@ def segment_clearance(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray
     >>> d.round(6).tolist()
     [[1.0, 0.0]]
     """
-    p, q, a, b = (np.asarray(x, dtype=float) for x in (p, q, a, b))
-    P, Q = p[:, None, :], q[:, None, :]
-    A, B = a[None, :, :], b[None, :, :]
-
-    def point_seg(x: FloatArray, s0: FloatArray, s1: FloatArray) -> FloatArray:
-        d = s1 - s0
-        den = np.sum(d * d, axis=-1)
-        t = np.where(den > 0, np.sum((x - s0) * d, axis=-1) / np.where(den > 0, den, 1.0), 0.0)
-        t = np.clip(t, 0.0, 1.0)
-        c = s0 + t[..., None] * d
-        return np.hypot(*(x - c).transpose(2, 0, 1))
-
-    out = np.minimum(
-        np.minimum(point_seg(P, A, B), point_seg(Q, A, B)),
-        np.minimum(point_seg(A, P, Q), point_seg(B, P, Q)),
-    )
-
-    def cross(u: FloatArray, v: FloatArray) -> FloatArray:
-        return u[..., 0] * v[..., 1] - u[..., 1] * v[..., 0]
-
-    d1, d2 = Q - P, B - A
-    o1, o2 = cross(d1, A - P), cross(d1, B - P)
-    o3, o4 = cross(d2, P - A), cross(d2, Q - A)
-    crossing = (o1 * o2 < 0) & (o3 * o4 < 0)
-    return np.where(crossing, 0.0, out)
+    p, q, a, b = (np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 2) for x in (p, q, a, b))
+    out = np.empty((p.shape[0], a.shape[0]))
+    pairwise_segment_distance_kernel(p, q, a, b, out)
+    return out
 
 
 def shortest_paths(
