@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
 from armbox_gym.scene.route import segment_clearance
@@ -97,35 +98,22 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     arr = np.asarray(angles, dtype=float)
     one = arr.ndim == 1
     arr = np.atleast_2d(arr)
-    design = np.asarray(scene.initial_design, dtype=float)
-    keep = design > 0.0
-    lengths = design[keep]
-    # zero-length links removed as reduce_design does: an angle goes to the next kept link
-    group: np.ndarray = np.cumsum(keep) - keep
-    reduced = np.zeros((len(arr), len(lengths)))
-    for j in range(arr.shape[1]):
-        if group[j] < len(lengths):  # a trailing zero link's angle is dropped
-            reduced[:, group[j]] += arr[:, j]
-    heading = np.cumsum(reduced, axis=1)
-    steps = lengths * np.stack([np.cos(heading), np.sin(heading)], axis=-1).transpose(2, 0, 1)
-    base = np.broadcast_to(scene.base, (len(arr), 1, 2))
-    pts = np.concatenate([base, base + np.cumsum(steps.transpose(1, 2, 0), axis=1)], axis=1)
+    # eq. (1) of the reduced arm (zero-length links removed, as the test trajectory does)
+    pts = np.array(
+        [forward_kinematics(*reduce_design(scene.initial_design, a), scene.base) for a in arr]
+    )
+    m = pts.shape[1] - 1
     bad = np.zeros(len(arr), dtype=np.int64)
     wa = np.array([w.a for w in scene.walls], float).reshape(-1, 2)
     wb = np.array([w.b for w in scene.walls], float).reshape(-1, 2)
     if len(wa):
-        m = len(lengths)
         a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
         links = segment_clearance(a, b, wa, wb).min(axis=1).reshape(len(arr), m)
         bad += np.sum(links < scene.link_radius + POSE_MARGIN, axis=1)
         checked = pts[:, min(2, m) :].reshape(-1, 2)
         near = segment_clearance(checked, checked, wa, wb).min(axis=1).reshape(len(arr), -1)
         bad += np.sum(near < scene.d_abort + POSE_MARGIN, axis=1)
-    frame = scene.gate_frame
-    if frame is not None:
-        ax, ay, nx, ny = frame
-        ee = pts[:, -1]
-        bad += ((ee[:, 0] - ax) * nx + (ee[:, 1] - ay) * ny > 0.0).astype(np.int64)
+    bad += np.array([scene.beyond_gate(p[-1]) for p in pts], dtype=np.int64)
     return bad[0] if one else bad
 
 
