@@ -34,7 +34,7 @@ import numpy as np
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
-from armbox_gym.scene.route import segment_clearance, shortest_paths
+from armbox_gym.scene.route import corner_nodes, segment_clearance, shortest_paths
 
 __all__ = [
     "BENCHMARK_DIR",
@@ -136,12 +136,8 @@ def free_path_length(scene: Scene, clearance: float | None = None) -> float:
         raise ValueError(f"clearance must be > 0 cm, got {c}")
     wa = np.array([w.a for w in scene.walls])
     wb = np.array([w.b for w in scene.walls])
-    ends = np.unique(np.round(np.vstack([wa, wb]), 9), axis=0)
-    k = 16
-    ring = 1.02 * c / math.cos(math.pi / k)
-    ang = 2.0 * math.pi * (np.arange(k) + 0.5) / k
-    circle = ring * np.column_stack([np.cos(ang), np.sin(ang)])
-    corners = (ends[:, None, :] + circle[None, :, :]).reshape(-1, 2)
+    k = 16  # a polygon around each end whose edges keep 1.02 c from it
+    corners = corner_nodes(wa, wb, 1.02 * c / math.cos(math.pi / k), k)
     targets = target_points(scene)
     nodes = np.vstack([scene.base[None, :], targets, corners])
     keep = segment_clearance(nodes, nodes, wa, wb).min(axis=1) >= c

@@ -37,6 +37,7 @@ __all__ = [
     "gate_entry",
     "plan_route",
     "route_poles",
+    "corner_nodes",
     "segment_clearance",
     "shortest_paths",
 ]
@@ -89,6 +90,27 @@ def segment_clearance(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray
     out = np.empty((p.shape[0], a.shape[0]))
     pairwise_segment_distance_kernel(p, q, a, b, out)
     return out
+
+
+def corner_nodes(wa: FloatArray, wb: FloatArray, radius: float, k: int) -> FloatArray:
+    """Visibility-graph nodes: ``k`` points on a circle of ``radius`` around every wall end.
+
+    A shortest path keeping a clearance from the walls bends only around wall ends; the
+    points sit at angles ``2 pi (i + 1/2) / k``. Ends shared by two walls count once.
+
+    Args:
+        wa: (W, 2) first ends of the walls, cm.
+        wb: (W, 2) second ends, cm.
+        radius: the circle's radius, cm.
+        k: points per wall end.
+
+    Returns:
+        (E k, 2) nodes, cm.
+    """
+    ends = np.unique(np.round(np.vstack([wa, wb]), 9), axis=0)
+    angles = 2.0 * math.pi * (np.arange(k) + 0.5) / k
+    ring = radius * np.column_stack([np.cos(angles), np.sin(angles)])
+    return (ends[:, None, :] + ring[None, :, :]).reshape(-1, 2)
 
 
 def shortest_paths(
@@ -173,10 +195,7 @@ def plan_route(scene: Scene, clearance: float, *, depth: float | None = None) ->
     walls = scene.walls
     wa = np.array([w.a for w in walls], dtype=float).reshape(-1, 2)
     wb = np.array([w.b for w in walls], dtype=float).reshape(-1, 2)
-    ends = np.unique(np.round(np.vstack([wa, wb]), 9), axis=0)
-    angles = 2.0 * math.pi * (np.arange(_DIRECTIONS) + 0.5) / _DIRECTIONS
-    ring = 1.5 * clearance * np.column_stack([np.cos(angles), np.sin(angles)])
-    cand = (ends[:, None, :] + ring[None, :, :]).reshape(-1, 2)
+    cand = corner_nodes(wa, wb, 1.5 * clearance, _DIRECTIONS)
     keep = segment_clearance(cand, cand, wa, wb).min(axis=1) >= clearance
     nodes = np.vstack([start, goal, cand[keep]])
     own = segment_clearance(nodes[:2], nodes[:2], wa, wb).min(axis=1)
