@@ -89,14 +89,16 @@ class _Children:
     settings: SearchSettings
 
     def __call__(self, design: Design, evaluation: Evaluation) -> _Evaluated:
+        return stored_form(design, evaluation), self.children(design, evaluation)
+
+    def children(self, design: Design, evaluation: Evaluation) -> list[Design] | None:
+        """The design's two-link permutations if it is expanded, else None."""
         s = self.settings
-        stored = stored_form(design, evaluation)
         if not _expandable(evaluation, s):
-            return stored, None
-        children = two_link_permutations(
+            return None
+        return two_link_permutations(
             design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
         )
-        return stored, children
 
 
 _Evaluated = tuple[StoredForm, list[Design] | None]
@@ -386,7 +388,8 @@ class _Search:
                 )
         stop = None
         for rec in found:
-            stop = self._expand(rec.seq, self.then(rec.design, rec.evaluation))
+            children = self.then.children(rec.design, rec.evaluation)  # stored already
+            stop = self._expand(rec.seq, rec.evaluation, children)
             self._accept(rec)
             if stop is not None:
                 break
@@ -404,12 +407,14 @@ class _Search:
         for seq, evaluated in zip(range(start, end), evaluations, strict=True):
             _, parent, g = self.order[seq]
             new.append((seq, parent, g, evaluated[0]))
-            stop = self._expand(seq, evaluated)
+            stop = self._expand(seq, evaluated[0][1], evaluated[1])
             if stop is not None:
                 break
         return new, stop
 
-    def _expand(self, seq: int, evaluated: _Evaluated) -> str | None:
+    def _expand(
+        self, seq: int, evaluation: Evaluation, permutations: list[Design] | None
+    ) -> str | None:
         """Queue the new children of design ``seq``; the stop reason if the search ends here.
 
         Generation g+1 is tested only if generation g (g >= 1) had a success, and at most
@@ -417,10 +422,10 @@ class _Search:
 
         Args:
             seq: the design's place in the test order.
-            evaluated: its evaluation and permutations (:class:`_Children`).
+            evaluation: its evaluation.
+            permutations: its permutations (:meth:`_Children.children`), None if not expanded.
         """
         s = self.settings
-        (_, evaluation), permutations = evaluated
         g = self.order[seq][2]
         self.generation = g  # for the progress bar, which counts designs evaluated
         if evaluation.outcome is Outcome.SUCCESS:
