@@ -7,7 +7,7 @@ control steps for time (one step is one controller update, so velocities are "pe
 from __future__ import annotations
 
 import math
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from enum import Enum
 from typing import Any
 
@@ -138,23 +138,8 @@ class Evaluation:
     trajectory: Trajectory | None = field(default=None, compare=False, repr=False)
 
     def _key(self) -> tuple[Any, ...]:
-        """Every compared field, in order, NaN as None."""
-        return (
-            self.lengths,
-            self.outcome,
-            self.steps,
-            *map(_nan_free, (self.joint_displacement, self.coar, self.manipulability)),
-            self.dof,
-            self.t0,
-            self.t1,
-            self.t2,
-            self.minor_hits,
-            self.message,
-            _nan_free(self.max_penetration),
-            self.contact_steps,
-            self.targets_reached,
-            _nan_free(self.target_distance),
-        )
+        """Every compared field (all but ``trajectory``), in order, NaN as None."""
+        return tuple(_nan_free(getattr(self, name)) for name in _COMPARED)
 
     def __eq__(self, other: object) -> bool:
         if other.__class__ is not self.__class__:
@@ -176,3 +161,7 @@ class Evaluation:
         d["outcome"] = self.outcome.value
         d["lengths"] = list(self.lengths)
         return d
+
+
+_COMPARED = tuple(f.name for f in fields(Evaluation) if f.compare)
+"""The fields two evaluations are compared (and hashed) by, in declaration order."""
