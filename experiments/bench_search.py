@@ -27,7 +27,6 @@ Usage: PYTHONPATH=. python -m experiments.bench_search [--budget 300 | --full] [
 from __future__ import annotations
 
 import argparse
-import math
 import os
 import tempfile
 import time
@@ -43,31 +42,9 @@ from agents.backends import (
     SerialBackend,
 )
 from agents.heuristic_search import SearchSettings, heuristic_search, load_result
+from agents.store import DesignRecord
 from armbox_gym.scene.library import load_scene
 from armbox_gym.sim import evaluation
-
-
-def record_key(rec) -> tuple:
-    """Everything a stored record says, NaN made comparable."""
-    ev = rec.evaluation
-    measures = tuple(
-        None if isinstance(x, float) and math.isnan(x) else x
-        for x in (
-            ev.steps,
-            ev.joint_displacement,
-            ev.coar,
-            ev.manipulability,
-            ev.dof,
-            ev.t0,
-            ev.t1,
-            ev.t2,
-            ev.minor_hits,
-            ev.max_penetration,
-            ev.contact_steps,
-            ev.message,
-        )
-    )
-    return (rec.seq, rec.design, rec.parent, rec.generation, ev.outcome, measures)
 
 
 @dataclass
@@ -96,12 +73,12 @@ def run(
     tmp: Path,
     eval_backend: str,
     scene_name: str = "example1",
-) -> tuple[float, float, list[tuple], str | None]:
+) -> tuple[float, float, list[DesignRecord], str | None]:
     """Total time (backend started inside the clock), search time (warm backend), records."""
     scene = load_scene(scene_name)
     split = max((k for k, x in enumerate(scene.initial_design) if x > 0), default=None)
     times = []
-    keys: list[list[tuple]] = []
+    keys: list[list[DesignRecord]] = []
     # the pymunk reference starts nothing and loads no kernels: one run serves as both
     for warm in (False,) if eval_backend == "pymunk" else (False, True):
         evaluation.clear_caches()  # the serial runs must simulate every design
@@ -119,7 +96,7 @@ def run(
             times.append(time.perf_counter() - t)
         stored = load_result(db)
         assert len(stored.records) == len(result.records)
-        keys.append([record_key(r) for r in stored.records])
+        keys.append(list(stored.records))  # records compare NaN measures as equal
     assert keys[0] == keys[-1], f"{name}: the cold and warm runs stored different records"
     return times[0], times[-1], keys[0], result.stop_reason
 
