@@ -6,8 +6,9 @@ the same two interfaces. :meth:`Backend.submit` starts a chunk of designs and re
 submitted (enough for every worker) and how large. The search uses them to keep the workers
 busy ahead of the record it is committing and collects chunks in submission order, so an
 interrupted search always leaves a prefix of its test order in the store; a chunk may carry a
-*follow-up* (``then``), run in the worker on each design's evaluation, so that what a caller does
-with every result (the search: generate the design's children) scales with the workers too.
+*follow-up* (``then``), run in the worker on the chunk's designs and evaluations, so that what a
+caller does with every result (the search: store it, generate the design's children) scales with
+the workers too.
 :meth:`Backend.map`
 yields results **in input order** as soon as the next one in order is ready. Backends are
 context managers; leaving the ``with`` block shuts down the workers they started.
@@ -42,9 +43,10 @@ from armbox_gym.sim.evaluation import EvalBackend, evaluate_design_cached, evalu
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
 
-FollowUp = Callable[[Design, Evaluation], Any]
-"""A picklable callable run where a chunk is evaluated, on each ``(design, evaluation)``; its
-results come back in place of the evaluations (see :meth:`Backend.submit`)."""
+FollowUp = Callable[[list[Design], list[Evaluation]], Any]
+"""A picklable callable run where a chunk is evaluated, on the chunk's designs and their
+evaluations (in order); what it returns comes back in place of the evaluations (see
+:meth:`Backend.submit`)."""
 
 DEFAULT_CHUNK = 64
 """Designs per batch a backend hands over at once (a worker's task, a serial kernel call)."""
@@ -80,18 +82,14 @@ def run_chunk(
     designs: list[Design],
     then: FollowUp | None = None,
     threads: int | None = None,
-) -> list[Any]:
-    """A submitted chunk's work: :func:`evaluate_batch`, then ``then`` on each result if given."""
+) -> Any:
+    """A submitted chunk's work: :func:`evaluate_batch`, then ``then`` on the results if given."""
     return _followed(designs, evaluate_batch(evaluator, designs, threads), then)
 
 
-def _followed(
-    designs: list[Design], evaluations: list[Evaluation], then: FollowUp | None
-) -> list[Any]:
-    """The evaluations, or ``then`` of each ``(design, evaluation)`` if a follow-up is given."""
-    if then is None:
-        return evaluations
-    return [then(d, ev) for d, ev in zip(designs, evaluations, strict=True)]
+def _followed(designs: list[Design], evaluations: list[Evaluation], then: FollowUp | None) -> Any:
+    """The evaluations, or ``then(designs, evaluations)`` if a follow-up is given."""
+    return evaluations if then is None else then(designs, evaluations)
 
 
 def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
@@ -103,8 +101,11 @@ def _chunks(designs: Iterable[Design], size: int) -> Iterator[list[Design]]:
 class Pending(Protocol):
     """A chunk of evaluations submitted with :meth:`Backend.submit`."""
 
-    def result(self) -> list[Any]:
-        """The chunk's evaluations or follow-ups, in input order (waits; raises its error)."""
+    def result(self) -> Any:
+        """The chunk's evaluations in input order, or its follow-up's result (waits).
+
+        Raises the chunk's error, if it raised one.
+        """
         ...
 
     def cancel(self) -> None:
@@ -115,14 +116,15 @@ class Pending(Protocol):
 class _Deferred:
     """A chunk evaluated in this process when its result is first asked for."""
 
-    def __init__(self, compute: Callable[[], list[Any]]) -> None:
-        self._compute: Callable[[], list[Any]] | None = compute
-        self._result: list[Any] | None = None
+    def __init__(self, compute: Callable[[], Any]) -> None:
+        self._compute: Callable[[], Any] | None = compute
+        self._result: Any = None
+        self._done = False
 
-    def result(self) -> list[Any]:
-        if self._result is None:
+    def result(self) -> Any:
+        if not self._done:
             assert self._compute is not None
-            self._result, self._compute = self._compute(), None
+            self._result, self._compute, self._done = self._compute(), None, True
         return self._result
 
     def cancel(self) -> None:
@@ -133,8 +135,8 @@ class _PoolPending:
     def __init__(self, pool: WorkerPool, task_id: int) -> None:
         self._pool, self._id = pool, task_id
 
-    def result(self) -> list[Any]:
-        return list(self._pool.result(self._id))
+    def result(self) -> Any:
+        return self._pool.result(self._id)
 
     def cancel(self) -> None:
         """A queued task cannot be withdrawn; its result is discarded when it arrives."""
@@ -145,8 +147,8 @@ class _RayPending:
     def __init__(self, ray: Any, ref: Any) -> None:
         self._ray, self._ref = ray, ref
 
-    def result(self) -> list[Any]:
-        return list(self._ray.get(self._ref))
+    def result(self) -> Any:
+        return self._ray.get(self._ref)
 
     def cancel(self) -> None:
         self._ray.cancel(self._ref)
@@ -305,9 +307,9 @@ class Backend:
         Args:
             evaluator: a picklable callable ``evaluator(lengths) -> Evaluation``.
             designs: link lengths, cm.
-            then: a picklable follow-up run where the chunk is evaluated, on each
-                ``(design, evaluation)``; ``.result()`` then gives its results instead of the
-                evaluations. None returns the evaluations.
+            then: a picklable follow-up run where the chunk is evaluated, on the chunk's
+                designs and evaluations; ``.result()`` then gives what it returns instead of
+                the evaluations. None returns the evaluations.
         """
         batch = [tuple(d) for d in designs]
         return _Deferred(lambda: _followed(batch, list(self.map(evaluator, batch)), then))
@@ -396,7 +398,7 @@ def _install_evaluator(evaluator: Evaluator) -> None:
         warm_up()
 
 
-def _evaluate_chunk_in_worker(designs: list[Design], then: FollowUp | None = None) -> list[Any]:
+def _evaluate_chunk_in_worker(designs: list[Design], then: FollowUp | None = None) -> Any:
     if _WORKER_EVALUATOR is None:  # pragma: no cover - the initializer always runs first
         raise RuntimeError("pool worker has no evaluator installed")
     return run_chunk(_WORKER_EVALUATOR, designs, then, threads=1)
@@ -502,9 +504,7 @@ class ProcessPoolBackend(Backend):
         return f"ProcessPoolBackend(workers={self.workers})"
 
 
-def _ray_call(
-    evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None
-) -> list[Any]:
+def _ray_call(evaluator: Evaluator, designs: list[Design], then: FollowUp | None = None) -> Any:
     return run_chunk(evaluator, designs, then, threads=1)
 
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import multiprocessing
 import os
+import select
 from collections.abc import Callable
 from multiprocessing.connection import wait
 from multiprocessing.pool import ExceptionWithTraceback  # type: ignore[attr-defined]
@@ -89,6 +90,7 @@ class WorkerPool:
         self._dropped: set[int] = set()
         self._ready_pids: set[int] = set()
         self._closed = False
+        self._poller = _Poller(self._results._reader, [p.sentinel for p in self._processes])
 
     @property
     def size(self) -> int:
@@ -144,9 +146,8 @@ class WorkerPool:
         Raises:
             WorkerDied: if, while waiting, a worker has ended and no message is left.
         """
-        reader = self._results._reader  # wait() needs the Connection
         while True:
-            if reader.poll():
+            if self._poller.wait():
                 task_id, ok, value = self._results.get()
                 if task_id == _READY:
                     self._ready_pids.add(value)
@@ -155,13 +156,11 @@ class WorkerPool:
                 else:
                     self._done[task_id] = (ok, value)
                 return
-            sentinels = [p.sentinel for p in self._processes]
-            woke = wait([reader, *sentinels])
-            if reader not in woke and not reader.poll():
-                for process in self._processes:
-                    if process.sentinel in woke:
-                        process.join(1.0)  # reap it, for its exit code
-                dead = [p for p in self._processes if p.exitcode is not None]
+            for process in self._processes:
+                if process.exitcode is None and not process.is_alive():
+                    process.join(1.0)  # reap it, for its exit code
+            dead = [p for p in self._processes if p.exitcode is not None]
+            if dead:
                 codes = ", ".join(f"pid {p.pid} exit code {p.exitcode}" for p in dead)
                 raise WorkerDied(f"a worker process ended while results were pending ({codes})")
 
@@ -170,3 +169,30 @@ class WorkerPool:
             self.close()
         except Exception:
             pass
+
+
+class _Poller:
+    """Waits until the result queue has a message or a worker has ended.
+
+    One ``select.poll`` object registered once: ``multiprocessing.connection.wait`` builds and
+    registers a new selector on every call, which cost the parent of a two-worker search
+    about as much CPU as unpickling a chunk's results. Falls back to ``wait`` where
+    ``select.poll`` is missing.
+    """
+
+    def __init__(self, reader: Any, sentinels: list[int]) -> None:
+        self._reader = reader
+        self._sentinels = sentinels
+        self._fd = reader.fileno()
+        self._poll: Any = None
+        if hasattr(select, "poll"):
+            self._poll = select.poll()
+            for fd in (self._fd, *sentinels):
+                self._poll.register(fd, select.POLLIN)
+
+    def wait(self) -> bool:
+        """Block until a message is waiting (True) or a worker has ended (False)."""
+        if self._poll is None:
+            return self._reader in wait([self._reader, *self._sentinels])
+        events = self._poll.poll()
+        return any(fd == self._fd for fd, _ in events)

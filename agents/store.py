@@ -200,21 +200,27 @@ def _none_to_nan(x: float | None) -> float:
 PendingResult = tuple[int, Design, int | None, int, Evaluation]
 """``(seq, design, parent, generation, evaluation)``: one result to store (see ``add_result``)."""
 
-StoredForm = tuple[tuple[Any, ...], Evaluation]
-"""What the store keeps of one evaluated design (:func:`stored_form`): its ``designs`` row from
-``lengths`` on, without ``parent`` and ``generation``, and the evaluation as it reads back."""
-
-StoredResult = tuple[int, int | None, int, StoredForm]
-"""``(seq, parent, generation, stored form)``: one result to store (see ``add_stored``)."""
+StoredRow = tuple[Any, ...]
+"""One ``designs`` row, ``run_id`` first, in the column order of ``_DESIGN_COLUMNS``."""
 
 
-def stored_form(design: Design, ev: Evaluation) -> StoredForm:
-    """The row tail and the read-back evaluation of ``ev``, the result of ``design``.
+def stored_record(
+    run_id: int, seq: int, design: Design, parent: int | None, generation: int, ev: Evaluation
+) -> tuple[StoredRow, DesignRecord]:
+    """The ``designs`` row of one result and the record it reads back as.
 
     Needs nothing of the store, so it can run where the design was evaluated (a search's
-    worker process), leaving the store only the insert. The evaluation is the one
-    :meth:`ResultStore.results` reads back: the normalised design as its lengths, and only the
+    worker process), leaving the store only the insert (:meth:`ResultStore.add_rows`). The
+    record is the one :meth:`ResultStore.results` returns: the normalised design, and only the
     stored measures (``targets_reached`` and ``target_distance`` are not stored).
+
+    Args:
+        run_id: the run.
+        seq: the design's position in the search order.
+        design: link lengths, cm (stored normalised).
+        parent: ``seq`` of the parent design, or None.
+        generation: search generation.
+        ev: the design's evaluation.
     """
     design = normalize(design)
     tail = (
@@ -233,13 +239,16 @@ def stored_form(design: Design, ev: Evaluation) -> StoredForm:
         _nan_to_none(ev.max_penetration),
         int(ev.contact_steps),
     )
-    return tail, _stored_evaluation(design, tail)
+    seq, generation = int(seq), int(generation)
+    row = (run_id, seq, tail[0], parent, generation, *tail[1:])
+    return row, DesignRecord(seq, design, parent, generation, _stored_evaluation(design, tail))
 
 
 def _stored_evaluation(design: Design, tail: Sequence[Any]) -> Evaluation:
-    """The evaluation a row tail of :func:`stored_form` reads back as (``design`` normalised).
+    """The evaluation a row tail reads back as (``design`` normalised).
 
-    Only ``tail[1:]`` is read: the columns from ``outcome`` on.
+    The tail is the ``designs`` columns from ``lengths`` on, without ``parent`` and
+    ``generation``; only ``tail[1:]`` is read: the columns from ``outcome`` on.
     """
     (outcome, steps, r02, coar, w12, n_dof, t0, t1, t2, minor_hits, message) = tail[1:12]
     penetration, contact_steps = tail[12:]
@@ -494,31 +503,21 @@ class ResultStore:
             StoreError: if a ``seq`` or a design is already stored for this run (or repeats
                 within the batch); nothing of the batch is stored then.
         """
-        return self.add_stored(
-            run_id, [(r[0], r[2], r[3], stored_form(r[1], r[4])) for r in results]
-        )
+        stored = [stored_record(run_id, *r) for r in results]
+        self.add_rows([row for row, _ in stored])
+        return [record for _, record in stored]
 
-    def add_stored(self, run_id: int, results: Iterable[StoredResult]) -> list[DesignRecord]:
-        """:meth:`add_results` for results already in their :func:`stored_form`.
+    def add_rows(self, rows: Sequence[StoredRow]) -> None:
+        """Commit rows made by :func:`stored_record` in ONE transaction: all of them, or none.
 
         The search commits what it collected with one call, so one commit serves many chunks;
-        its workers make the stored forms, so the search's process only inserts them.
-
-        Args:
-            run_id: the run.
-            results: ``(seq, parent, generation, stored form)`` tuples.
-
-        Returns:
-            The records as stored, in the order given (their evaluations are the stored
-            forms' own).
+        its workers make the rows, so the search's process only inserts them.
 
         Raises:
             StoreError: as :meth:`add_results`.
         """
-        results = list(results)
-        if not results:
-            return []
-        rows = [(run_id, seq, f[0][0], parent, g, *f[0][1:]) for seq, parent, g, f in results]
+        if not rows:
+            return
         try:
             with self._transaction():
                 self._conn.executemany(
@@ -527,15 +526,12 @@ class ResultStore:
                     rows,
                 )
         except sqlite3.IntegrityError as exc:
-            seqs = [r[0] for r in results]
+            runs = sorted({r[0] for r in rows})
             raise StoreError(
-                f"run {run_id} already has one of seq {seqs[0]}..{seqs[-1]} or one of their "
-                f"designs stored (nothing of the batch was stored): {exc}"
+                f"run {', '.join(map(str, runs))} already has one of seq {rows[0][1]}.."
+                f"{rows[-1][1]} or one of their designs stored (nothing of the batch was "
+                f"stored): {exc}"
             ) from exc
-        return [
-            DesignRecord(int(seq), f[1].lengths, parent, int(g), f[1])
-            for seq, parent, g, f in results
-        ]
 
     def results(self, run_id: int) -> list[DesignRecord]:
         """The run's stored results ordered by ``seq``."""

@@ -15,27 +15,21 @@ from __future__ import annotations
 
 import contextlib
 import gc
+import itertools
 import sys
 import time
 from collections import deque
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Protocol
+from typing import NamedTuple, Protocol
 
 from agents.backends import Backend, Evaluator, Pending, SceneEvaluator, SerialBackend
 from agents.permutations import add_link, normalize, two_link_permutations
 from agents.search.result import SearchResult
 from agents.search.runs import opened_store, start_run
 from agents.search.settings import SearchSettings
-from agents.store import (
-    DesignRecord,
-    ResultStore,
-    StoredForm,
-    StoredResult,
-    StoreError,
-    stored_form,
-)
+from agents.store import DesignRecord, ResultStore, StoredRow, StoreError, stored_record
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -75,33 +69,67 @@ def _expandable(ev: Evaluation, settings: SearchSettings) -> bool:
     )
 
 
-@dataclass(frozen=True)
-class _Children:
-    """The follow-up a chunk carries (:meth:`agents.backends.Backend.submit`'s ``then``).
+def _children(design: Design, evaluation: Evaluation, s: SearchSettings) -> list[Design] | None:
+    """The design's two-link permutations if it is expanded, else None."""
+    if not _expandable(evaluation, s):
+        return None
+    return two_link_permutations(design, s.step, min_length=s.min_length, reduce_link=s.reduce_link)
 
-    Run where the chunk is evaluated, so that the work scales with the workers:
-    ``(stored form, children)``: the result as the store keeps it
-    (:func:`agents.store.stored_form`, so the search's process only inserts it), and the
-    children of an expandable design before duplicate elimination (which needs the search's
-    state), None for any other.
+
+class _Chunk(NamedTuple):
+    """A chunk's results as the search takes them (:class:`_FollowUp` makes it)."""
+
+    rows: list[StoredRow]
+    """The results' ``designs`` rows (:func:`agents.store.stored_record`), in order."""
+    records: list[DesignRecord]
+    """The records they read back as."""
+    children: list[list[Design] | None]
+    """Each design's permutations if it is expanded, else None, without the designs the chunk
+    itself holds or an earlier design of the chunk generated (which the search has seen
+    before it comes to them)."""
+
+
+@dataclass(frozen=True)
+class _FollowUp:
+    """What a chunk's worker does with its results (``then`` of ``Backend.submit``).
+
+    It makes the rows to insert, the records and the children (before the search's duplicate
+    elimination, which needs its state; see :class:`_Chunk`), so that the work scales with the
+    workers.
+
+    Attributes:
+        settings: the search settings.
+        run_id: the run the rows belong to.
+        start: ``seq`` of the chunk's first design.
+        entries: ``(parent, generation)`` of each design of the chunk.
     """
 
     settings: SearchSettings
+    run_id: int
+    start: int
+    entries: list[tuple[int | None, int]]
 
-    def __call__(self, design: Design, evaluation: Evaluation) -> _Evaluated:
-        return stored_form(design, evaluation), self.children(design, evaluation)
-
-    def children(self, design: Design, evaluation: Evaluation) -> list[Design] | None:
-        """The design's two-link permutations if it is expanded, else None."""
-        s = self.settings
-        if not _expandable(evaluation, s):
-            return None
-        return two_link_permutations(
-            design, s.step, min_length=s.min_length, reduce_link=s.reduce_link
-        )
-
-
-_Evaluated = tuple[StoredForm, list[Design] | None]
+    def __call__(self, designs: list[Design], evaluations: list[Evaluation]) -> _Chunk:
+        rows: list[StoredRow] = []
+        records: list[DesignRecord] = []
+        children: list[list[Design] | None] = []
+        known = set(designs)
+        for seq, design, evaluation, (parent, g) in zip(
+            range(self.start, self.start + len(designs)),
+            designs,
+            evaluations,
+            self.entries,
+            strict=True,
+        ):
+            row, record = stored_record(self.run_id, seq, design, parent, g, evaluation)
+            rows.append(row)
+            records.append(record)
+            permutations = _children(design, evaluation, self.settings)
+            if permutations is not None:
+                permutations = [d for d in permutations if d not in known]
+                known.update(permutations)
+            children.append(permutations)
+        return _Chunk(rows, records, children)
 
 
 def heuristic_search(
@@ -178,7 +206,7 @@ def heuristic_search(
         stored = db.results(run_id)
         search = _Search(settings, initial, evaluator, runner, db, run_id, stored, progress)
         try:
-            with _young_collections_only():
+            with _no_collections():
                 stop_reason = search.run()
         except KeyboardInterrupt:
             search.close_progress()
@@ -208,22 +236,25 @@ def heuristic_search(
 
 
 @contextlib.contextmanager
-def _young_collections_only() -> Iterator[None]:
-    """Python's automatic garbage collector off while a search runs (its state restored after).
+def _no_collections() -> Iterator[None]:
+    """Python's cyclic garbage collector kept away from the search's objects while it runs.
 
-    The search collects the young generations itself at each commit (:meth:`_Search.flush`),
-    so cycles that die young, such as an evaluation's, are still freed within
-    :data:`COMMIT_INTERVAL`; anything older waits for the first full collection after the
-    search. The records a search keeps are long-lived, and each automatic full collection
-    scanned all of them: on a full unibody search on two workers (9,744 designs), 43-95 ms of
-    the parent's 0.29-0.34 s of CPU, in pauses of up to 58 ms during which both workers
-    waited for new designs; without them the parent's CPU was 0.23-0.24 s.
+    A search makes long-lived objects (its records) and almost no cyclic garbage (10 cycles in
+    a whole serial unibody search with the collector off), yet every collection scanned them:
+    automatic full collections cost a full unibody search on two workers (9,744 designs)
+    43-95 ms of the parent's 0.29-0.34 s of CPU, in pauses of up to 58 ms that stalled both
+    workers, and a young collection at each commit still cost about 2 us per design. So the
+    collector is off, and each commit (:meth:`_Search.flush`) moves every object alive into
+    the permanent generation (``gc.freeze``, which scans nothing); when the search ends they
+    join the oldest generation (``gc.unfreeze``) as if they had survived the collections they
+    missed, and the collector's state is restored.
     """
     enabled = gc.isenabled()
     gc.disable()
     try:
         yield
     finally:
+        gc.unfreeze()
         if enabled:
             gc.enable()
 
@@ -247,7 +278,6 @@ class _Search:
         if [r.seq for r in stored] != list(range(len(stored))):
             raise StoreError(f"run {run_id} has gaps in its stored test order; cannot resume")
         self.settings = settings
-        self.then = _Children(settings)
         self.initial = initial
         self.evaluator = evaluator
         self.backend = backend
@@ -264,8 +294,10 @@ class _Search:
         """At most this many designs are tested (the budget)."""
         self.n_success = 0
         self.generation = 0
-        self._uncommitted: list[StoredResult] = []
-        """Results evaluated and expanded, in order, not yet committed (nor reported)."""
+        self._rows: list[StoredRow] = []
+        """The rows of the results evaluated and expanded, in order, not yet committed."""
+        self._records: list[DesignRecord] = []
+        """Their records (reported once committed)."""
         self._committed_at = time.monotonic()
         self._bar = tqdm(
             total=0, unit="design", desc="designs", disable=not progress, dynamic_ncols=True
@@ -310,8 +342,11 @@ class _Search:
                     if window == 1:  # nothing to overlap: never evaluate ahead of a stop
                         g = self.order[submitted][2]
                         end = next((k for k in range(submitted, end) if self.order[k][2] != g), end)
-                    designs = [d for d, _, _ in self.order[submitted:end]]
-                    chunk = self.backend.submit(self.evaluator, designs, self.then)
+                    entries = self.order[submitted:end]
+                    then = _FollowUp(
+                        self.settings, self.run_id, submitted, [(p, g) for _, p, g in entries]
+                    )
+                    chunk = self.backend.submit(self.evaluator, [d for d, _, _ in entries], then)
                     pending.append((submitted, end, chunk))
                 submitted = end
 
@@ -321,21 +356,24 @@ class _Search:
                 if not pending:  # pragma: no cover - every path below returns first
                     raise RuntimeError("the search queue ran dry without a stop reason")
                 start, end, chunk = pending.popleft()
+                report = chunk is None
                 if chunk is None:
                     stop = self._reuse(start, end)
                 else:
-                    evaluations = self._evaluated(chunk, end - start)
-                    new, stop = self._queue_children(start, end, evaluations)
-                    self._uncommitted += new
+                    stop = self._take(start, end, chunk)
                     if stop is None:
                         fill()  # the workers get the new children before this commits
                     if stop is not None or self._commit_due():
                         self.flush()
-                # progress counts the designs evaluated (commits follow within COMMIT_INTERVAL)
-                self._bar.set_postfix(
-                    generation=self.generation, successes=self.n_success, refresh=False
-                )
-                self._bar.update(len(self.records) + len(self._uncommitted) - self._bar.n)
+                        report = True
+                # progress counts the designs evaluated (commits follow within COMMIT_INTERVAL);
+                # the generation and successes are updated at each commit (formatting them for
+                # every chunk cost a few per cent of the search's own time)
+                if report:
+                    self._bar.set_postfix(
+                        generation=self.generation, successes=self.n_success, refresh=False
+                    )
+                self._bar.update(len(self.records) + len(self._records) - self._bar.n)
                 if stop is not None:
                     self._bar.total = self._bar.n  # the designs queued beyond the stop: untested
                     self._bar.refresh()
@@ -355,23 +393,32 @@ class _Search:
     def flush(self) -> None:
         """Commit the uncommitted results in one transaction, then report them.
 
-        Also collects the young generations (see :func:`_young_collections_only`).
+        Also freezes the objects alive (see :func:`_no_collections`).
         """
-        if self._uncommitted:
-            for rec in self.store.add_stored(self.run_id, self._uncommitted):
-                self._accept(rec)
-            self._uncommitted = []
-        gc.collect(1)
+        if self._rows:
+            self.store.add_rows(self._rows)
+            self.records += self._records
+            self._rows, self._records = [], []
+        gc.freeze()
         self._committed_at = time.monotonic()
 
-    def _evaluated(self, chunk: Pending, size: int) -> list[_Evaluated]:
-        """A chunk's evaluations and children, ``size`` of them (waits for the chunk)."""
-        evaluations = chunk.result()
-        if len(evaluations) != size:
+    def _take(self, start: int, end: int, chunk: Pending) -> str | None:
+        """Expand the evaluated designs ``order[start:end]`` (waits for them); the stop reason.
+
+        Their rows and records wait for the next commit; designs after a stop are dropped
+        (evaluated ahead, never committed).
+        """
+        result = chunk.result()
+        if not isinstance(result, _Chunk) or [r.seq for r in result.records] != list(
+            range(start, end)
+        ):
             raise RuntimeError(
-                f"backend {self.backend!r} returned {len(evaluations)} results for {size} designs"
+                f"backend {self.backend!r} did not return the results of designs {start}..{end - 1}"
             )
-        return evaluations
+        taken, stop = self._advance(start, result.records, result.children)
+        self._rows += result.rows[:taken]
+        self._records += result.records[:taken]
+        return stop
 
     def _reuse(self, start: int, end: int) -> str | None:
         """Accept the stored records ``order[start:end]`` (resuming); the stop reason."""
@@ -386,72 +433,60 @@ class _Search:
                     "was made by a different search version or a non-deterministic "
                     "evaluator"
                 )
-        stop = None
-        for rec in found:
-            children = self.then.children(rec.design, rec.evaluation)  # stored already
-            stop = self._expand(rec.seq, rec.evaluation, children)
-            self._accept(rec)
-            if stop is not None:
-                break
+        s = self.settings
+        children = [_children(rec.design, rec.evaluation, s) for rec in found]  # stored already
+        taken, stop = self._advance(start, found, children)
+        self.records += found[:taken]
         return stop
 
-    def _queue_children(
-        self, start: int, end: int, evaluations: list[_Evaluated]
-    ) -> tuple[list[StoredResult], str | None]:
-        """Expand ``order[start:end]`` in order: its results to commit, and the stop reason.
-
-        Designs after a stop are dropped (evaluated ahead, never committed).
-        """
-        new: list[StoredResult] = []
-        stop = None
-        for seq, evaluated in zip(range(start, end), evaluations, strict=True):
-            _, parent, g = self.order[seq]
-            new.append((seq, parent, g, evaluated[0]))
-            stop = self._expand(seq, evaluated[0][1], evaluated[1])
-            if stop is not None:
-                break
-        return new, stop
-
-    def _expand(
-        self, seq: int, evaluation: Evaluation, permutations: list[Design] | None
-    ) -> str | None:
-        """Queue the new children of design ``seq``; the stop reason if the search ends here.
+    def _advance(
+        self, start: int, records: list[DesignRecord], children: list[list[Design] | None]
+    ) -> tuple[int, str | None]:
+        """Queue the new children of the records ``start, start + 1, ...`` in order.
 
         Generation g+1 is tested only if generation g (g >= 1) had a success, and at most
         ``budget`` designs are tested in all.
 
         Args:
-            seq: the design's place in the test order.
-            evaluation: its evaluation.
-            permutations: its permutations (:meth:`_Children.children`), None if not expanded.
-        """
-        s = self.settings
-        g = self.order[seq][2]
-        self.generation = g  # for the progress bar, which counts designs evaluated
-        if evaluation.outcome is Outcome.SUCCESS:
-            self.has_success.add(g)
-            self.n_success += 1
-        children: list[tuple[Design, int | None, int]] = []
-        if permutations is not None:
-            for child in permutations:
-                if child not in self.seen:  # eliminated before testing (section 4)
-                    self.seen.add(child)
-                    children.append((child, seq, g + 1))
-        elif seq == 0 and s.add_link_if_initial_fails and self.limit > 1:
-            added = add_link(self.initial)
-            if added not in self.seen:  # tested as a child of the initial design, generation 0
-                self.seen.add(added)
-                children.append((added, seq, 0))
-        self.order.extend(children)
-        self._bar.total = min(len(self.order), self.limit)
-        done = seq + 1
-        if done == len(self.order):
-            return "exhausted" if g == 0 or g in self.has_success else "converged"
-        if self.order[done][2] > g and g > 0 and g not in self.has_success:
-            return "converged"
-        if done >= self.limit:
-            return "budget"
-        return None
+            start: the first record's place in the test order.
+            records: the records, in test order.
+            children: each one's permutations (:func:`_children`), None if not expanded.
 
-    def _accept(self, rec: DesignRecord) -> None:
-        self.records.append(rec)
+        Returns:
+            How many records were taken (all of them, or up to a stop) and the stop reason if
+            the search ends at the last of them (None if it goes on).
+        """
+        # one loop over the chunk, its state in locals: this is the search's inner loop
+        order, seen, has_success, limit = self.order, self.seen, self.has_success, self.limit
+        success = Outcome.SUCCESS
+        stop = None
+        seq, g, n_success = start - 1, self.generation, 0
+        for seq, rec, permutations in zip(itertools.count(start), records, children):
+            g = rec.generation
+            if rec.evaluation.outcome is success:
+                has_success.add(g)
+                n_success += 1
+            if permutations is not None:
+                for child in permutations:
+                    if child not in seen:  # eliminated before testing (section 4)
+                        seen.add(child)
+                        order.append((child, seq, g + 1))
+            elif seq == 0 and self.settings.add_link_if_initial_fails and limit > 1:
+                added = add_link(self.initial)
+                if added not in seen:  # tested as a child of the initial design, generation 0
+                    seen.add(added)
+                    order.append((added, seq, 0))
+            done = seq + 1
+            if done == len(order):
+                stop = "exhausted" if g == 0 or g in has_success else "converged"
+                break
+            if g > 0 and order[done][2] > g and g not in has_success:
+                stop = "converged"
+                break
+            if done >= limit:
+                stop = "budget"
+                break
+        self.n_success += n_success
+        self.generation = g  # for the progress bar, which counts designs evaluated
+        self._bar.total = min(len(order), limit)
+        return seq + 1 - start, stop
