@@ -5,6 +5,7 @@ import sqlite3
 import subprocess
 import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import _fake_evaluator as fake
@@ -94,8 +95,21 @@ def _as_int(design):
     return tuple(int(round(x)) for x in design)
 
 
-def test_search_matches_reference_bfs():
-    result = _search()
+@dataclass(frozen=True)
+class _BatchedFake(fake.FakeEvaluator):
+    """The fake, evaluated a chunk at a time (as a SceneEvaluator is)."""
+
+    batched: bool = True
+
+    def evaluate_many(self, designs, threads=None):
+        return [self(d) for d in designs]
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 64])
+def test_search_matches_reference_bfs(chunk):
+    """Also when a chunk holds many designs: its worker then sends only the children that
+    neither the chunk's designs nor an earlier design of the chunk generated."""
+    result = _search(evaluator=_BatchedFake(), backend=SerialBackend(chunk=chunk))
     initial = _as_int(fake.INITIAL)
     expected = _reference_generations(initial)
     got = [[] for _ in expected]
@@ -489,8 +503,8 @@ def test_pool_stores_the_serial_records_and_stop_reason(tmp_path, budget):
 
 @pytest.mark.parametrize("enabled", [True, False])
 def test_the_collector_is_off_during_a_search_and_restored_after(enabled):
-    """The search runs without automatic full collections (they scanned every record so far)
-    and leaves the collector as it found it, also when the search raises."""
+    """The search runs without automatic collections (they scanned every record so far) and
+    leaves the collector as it found it, also when the search raises."""
     import gc
 
     inner = fake.FakeEvaluator()
@@ -509,6 +523,7 @@ def test_the_collector_is_off_during_a_search_and_restored_after(enabled):
         assert during
         assert not any(during)
         assert gc.isenabled() is enabled
+        assert gc.get_freeze_count() == 0  # the objects frozen at each commit are handed back
         with pytest.raises(RuntimeError, match="evaluator broke"):
             _search(evaluator=failing)
         assert gc.isenabled() is enabled
