@@ -212,15 +212,8 @@ def stored_record(
     Needs nothing of the store, so it can run where the design was evaluated (a search's
     worker process), leaving the store only the insert (:meth:`ResultStore.add_rows`). The
     record is the one :meth:`ResultStore.results` returns: the normalised design, and only the
-    stored measures (``targets_reached`` and ``target_distance`` are not stored).
-
-    Args:
-        run_id: the run.
-        seq: the design's position in the search order.
-        design: link lengths, cm (stored normalised).
-        parent: ``seq`` of the parent design, or None.
-        generation: search generation.
-        ev: the design's evaluation.
+    stored measures (``targets_reached`` and ``target_distance`` are not stored). The
+    arguments are :meth:`ResultStore.add_result`'s (``ev`` its ``evaluation``).
     """
     design = normalize(design)
     tail = (
