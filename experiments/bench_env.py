@@ -7,9 +7,10 @@ random actions (``action_space.sample()`` each step, resets included); ArmBox-v0
 The second table times vector envs of N sub-envs (sub-env steps per second, autoresets
 included, one ``action_space.sample()`` of the batch per step): the native
 ``armbox/ArmBox-v0`` (:class:`armbox_gym.envs.vector.ArmBoxVectorEnv`, one compiled call per
-step) against ``SyncVectorEnv`` of ``ArmBox-v0``, each as a multiple of the single-env steps/s
-of Reacher-v5 (or of CartPole-v1 when MuJoCo is not installed), the reference being timed
-before and after the vector envs and averaged.
+step, on one numba thread as by default and on two) against ``SyncVectorEnv`` of
+``ArmBox-v0``, each as a multiple of the single-env steps/s of Reacher-v5 (or of CartPole-v1
+when MuJoCo is not installed), the reference being timed before and after the vector envs and
+averaged.
 
 Run: ``python -m experiments.bench_env`` (``--steps`` to change the budget, ``--vector-only``
 for the second table alone, ``--vector-parts`` for where the native vector env's time goes).
@@ -52,6 +53,8 @@ class BenchConfig:
     """Sub-env steps timed per vector env (at least 20 vector steps)."""
     references: tuple[str, ...] = ("Reacher-v5", "CartPole-v1")
     """Single envs the vector envs are compared with: the first that can be made."""
+    vector_threads: tuple[int, ...] = (1, 2)
+    """Numba threads of the native vector env's step (its ``threads``; 1 is the default)."""
 
 
 def time_env(env: gym.Env, choose: Callable[[np.ndarray], np.ndarray], cfg: BenchConfig) -> float:
@@ -190,11 +193,21 @@ def bench_vector(cfg: BenchConfig) -> tuple[str, float, list[tuple[str, int, flo
     before = time_ref()
     rows: list[tuple[str, int, float]] = []
     for n in cfg.vector_sizes:
-        for label, mode in (("armbox/ArmBox-v0", "vector_entry_point"), ("ArmBox-v0", "sync")):
-            venv = gym.make_vec(label, n, vectorization_mode=mode, scene=cfg.vector_scene)
-            name = "native" if mode == "vector_entry_point" else "SyncVectorEnv"
-            rows.append((f"{name} ({cfg.vector_scene})", n, time_vector_env(venv, cfg)))
+        for threads in cfg.vector_threads:
+            venv = gym.make_vec(
+                "armbox/ArmBox-v0",
+                n,
+                vectorization_mode="vector_entry_point",
+                scene=cfg.vector_scene,
+                threads=threads,
+            )
+            on = f", {threads} threads" if threads > 1 else ""
+            label = f"native ({cfg.vector_scene}{on})"
+            rows.append((label, n, time_vector_env(venv, cfg)))
             venv.close()
+        venv = gym.make_vec("ArmBox-v0", n, vectorization_mode="sync", scene=cfg.vector_scene)
+        rows.append((f"SyncVectorEnv ({cfg.vector_scene})", n, time_vector_env(venv, cfg)))
+        venv.close()
     after = time_ref()
     print(f"{ref_id} single env: {before:,.0f} steps/s before the vector envs, {after:,.0f} after")
     return ref_id, 0.5 * (before + after), rows

@@ -220,7 +220,9 @@ def test_bench_vector_table_runs() -> None:
     assert ref_sps > 0
     table = bench_env.format_vector_rows(ref_id, ref_sps, rows)
     assert "native (figure7)" in table
+    assert "native (figure7, 2 threads)" in table
     assert "SyncVectorEnv (figure7)" in table
+    assert [n for _, n, _ in rows] == [2, 2, 2]
 
 
 def test_field_depth_is_repel_kernels_return() -> None:
