@@ -524,6 +524,13 @@ def test_the_collector_is_off_during_a_search_and_restored_after(enabled):
         assert not any(during)
         assert gc.isenabled() is enabled
         assert gc.get_freeze_count() == 0  # the objects frozen at each commit are handed back
+        held = [[k] for k in range(1000)]  # a process that froze objects itself keeps them
+        gc.freeze()
+        before = gc.get_freeze_count()
+        assert before >= len(held)
+        _search(evaluator=recording, settings=SearchSettings(budget=30))
+        assert gc.get_freeze_count() == before
+        gc.unfreeze()
         with pytest.raises(RuntimeError, match="evaluator broke"):
             _search(evaluator=failing)
         assert gc.isenabled() is enabled

@@ -206,7 +206,8 @@ def heuristic_search(
         stored = db.results(run_id)
         search = _Search(settings, initial, evaluator, runner, db, run_id, stored, progress)
         try:
-            with _no_collections():
+            with _no_collections() as freeze:
+                search.freeze = freeze
                 stop_reason = search.run()
         except KeyboardInterrupt:
             search.close_progress()
@@ -236,7 +237,7 @@ def heuristic_search(
 
 
 @contextlib.contextmanager
-def _no_collections() -> Iterator[None]:
+def _no_collections() -> Iterator[bool]:
     """Python's cyclic garbage collector kept away from the search's objects while it runs.
 
     A search makes long-lived objects (its records) and almost no cyclic garbage (10 cycles in
@@ -248,13 +249,21 @@ def _no_collections() -> Iterator[None]:
     the permanent generation (``gc.freeze``, which scans nothing); when the search ends they
     join the oldest generation (``gc.unfreeze``) as if they had survived the collections they
     missed, and the collector's state is restored.
+
+    A process that froze objects itself (a server before it forks, say) keeps them frozen: the
+    search then collects the young generations at each commit instead.
+
+    Yields:
+        Whether the search's commits freeze (True) or collect (False).
     """
     enabled = gc.isenabled()
+    freeze = gc.get_freeze_count() == 0
     gc.disable()
     try:
-        yield
+        yield freeze
     finally:
-        gc.unfreeze()
+        if freeze:
+            gc.unfreeze()
         if enabled:
             gc.enable()
 
@@ -299,6 +308,8 @@ class _Search:
         self._records: list[DesignRecord] = []
         """Their records (reported once committed)."""
         self._committed_at = time.monotonic()
+        self.freeze = False
+        """Whether each commit freezes the objects alive (see :func:`_no_collections`)."""
         self._bar = tqdm(
             total=0, unit="design", desc="designs", disable=not progress, dynamic_ncols=True
         )
@@ -393,13 +404,17 @@ class _Search:
     def flush(self) -> None:
         """Commit the uncommitted results in one transaction, then report them.
 
-        Also freezes the objects alive (see :func:`_no_collections`).
+        Also freezes the objects alive, or collects the young generations if the process had
+        objects frozen already (see :func:`_no_collections`).
         """
         if self._rows:
             self.store.add_rows(self._rows)
             self.records += self._records
             self._rows, self._records = [], []
-        gc.freeze()
+        if self.freeze:
+            gc.freeze()
+        else:
+            gc.collect(1)
         self._committed_at = time.monotonic()
 
     def _take(self, start: int, end: int, chunk: Pending) -> str | None:
