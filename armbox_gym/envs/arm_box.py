@@ -407,6 +407,8 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
 
         self._default_task = self._make_task(design, self.scene.initial_angles)
+        self._default_start = reduce_design(design, self.scene.initial_angles)[1]
+        """The default design's start angles (its reduced arm's), rad: every plain reset's."""
         self.task = self._default_task
         self.live_slots: np.ndarray = np.empty(0, dtype=np.intp)
         """(dof,) the action/observation slot of each joint of the reduced arm."""
@@ -492,25 +494,36 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         nominal = options.get("nominal", False)
         if not isinstance(nominal, bool | np.bool_):
             raise ValueError(f"options['nominal'] must be True or False, got {nominal!r}")
-        start = reduce_design(design, angles)[1]
+        if task is self._default_task and angles is self.scene.initial_angles:
+            start = self._default_start  # not modified: the resets below copy it
+        else:
+            start = reduce_design(design, angles)[1]
+        touching = None
         if self.angle_noise > 0.0 and not nominal:
             self._noisy_start(task, start)
+            touching = False  # a noisy start is drawn clear of the walls
         else:
             task.reset(start)
         if task is not self.task:
             self.task = task
             self._bind()
-        self._start_reward_bookkeeping()
+        self._start_reward_bookkeeping(touching)
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
 
-    def _start_reward_bookkeeping(self) -> None:
-        """r_still of the task's start and G = 0, for the crash term (class docstring, Rewards)."""
+    def _start_reward_bookkeeping(self, touching: bool | None = None) -> None:
+        """r_still of the task's start and G = 0, for the crash term (class docstring, Rewards).
+
+        Args:
+            touching: whether a link touches a wall at the start, if known (None asks the world).
+        """
         task = self.task
+        if touching is None:
+            touching = bool(task.world.link_contacts().any())
         # A zero action keeps the pose, so its field depth and contacts: it earns this every step.
         self._still_reward = -self.depth_weight * task._field_depth() - self.minor_hit_weight * (
-            float(task.world.link_contacts().any())
+            float(touching)
         )
         self._gain = 0.0
 
