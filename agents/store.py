@@ -216,8 +216,7 @@ def stored_record(
     arguments are :meth:`ResultStore.add_result`'s (``ev`` its ``evaluation``).
     """
     design = normalize(design)
-    tail = (
-        "[" + ",".join(map(float.__repr__, map(float, design))) + "]",  # canonical_json's
+    measures = (
         ev.outcome.value if type(ev.outcome) is Outcome else Outcome(ev.outcome).value,
         int(ev.steps),
         _nan_to_none(ev.joint_displacement),
@@ -232,19 +231,20 @@ def stored_record(
         _nan_to_none(ev.max_penetration),
         int(ev.contact_steps),
     )
+    lengths = "[" + ",".join(map(float.__repr__, map(float, design))) + "]"  # canonical_json's
     seq, generation = int(seq), int(generation)
-    row = (run_id, seq, tail[0], parent, generation, *tail[1:])
-    return row, DesignRecord(seq, design, parent, generation, _stored_evaluation(design, tail))
+    row = (run_id, seq, lengths, parent, generation, *measures)
+    return row, DesignRecord(seq, design, parent, generation, _stored_evaluation(design, measures))
 
 
-def _stored_evaluation(design: Design, tail: Sequence[Any]) -> Evaluation:
-    """The evaluation a row tail reads back as (``design`` normalised).
+def _stored_evaluation(design: Design, measures: Sequence[Any]) -> Evaluation:
+    """The evaluation stored measures read back as (``design`` normalised).
 
-    The tail is the ``designs`` columns from ``lengths`` on, without ``parent`` and
-    ``generation``; only ``tail[1:]`` is read: the columns from ``outcome`` on.
+    ``measures`` are the ``designs`` columns from ``outcome`` on, in :data:`_DESIGN_COLUMNS`
+    order.
     """
-    (outcome, steps, r02, coar, w12, n_dof, t0, t1, t2, minor_hits, message) = tail[1:12]
-    penetration, contact_steps = tail[12:]
+    (outcome, steps, r02, coar, w12, n_dof, t0, t1, t2, minor_hits, message) = measures[:11]
+    penetration, contact_steps = measures[11:]
     return Evaluation(
         lengths=design,
         outcome=_OUTCOMES[outcome],
@@ -538,8 +538,7 @@ class ResultStore:
         """The record a ``designs`` row (:data:`_DESIGN_COLUMNS`) reads back as."""
         seq, lengths, parent, generation = row[:4]
         design = tuple(float(x) for x in json.loads(lengths))
-        tail = (lengths, *row[4:])
-        evaluation = _stored_evaluation(design, tail)
+        evaluation = _stored_evaluation(design, row[4:])
         return DesignRecord(int(seq), design, parent, int(generation), evaluation)
 
     # -- plumbing ---------------------------------------------------------------------------
