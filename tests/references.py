@@ -7,12 +7,15 @@ Each is the obviously-right, slow version of a fast path of the library:
 * :func:`clearance_reference`: closed-form point-to-segment clearance over all walls, for
   :meth:`armbox_gym.sim.world.World.clearance` (pymunk's spatial index);
 * :func:`link_contacts_reference`: closed-form segment-to-segment contacts, for
-  :meth:`armbox_gym.sim.world.World.link_contacts`.
+  :meth:`armbox_gym.sim.world.World.link_contacts`;
+* :func:`scales_exactly`: whether an env action round-trips a joint speed bit for bit.
 
 Units: cm, rad, control steps.
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -131,3 +134,14 @@ def link_contacts_reference(world: World, points: FloatArray) -> np.ndarray:
                 out[i] = True
                 break
     return out
+
+
+def scales_exactly(max_joint_speed: float) -> bool:
+    """Whether ``theta_dot / s * s == theta_dot`` for every float, ``s`` the joint-speed limit.
+
+    True for a power of two: then a policy's action (``theta_dot / s``) and the env's joint
+    velocity (``action * s``) reproduce the controller's step bit for bit. False otherwise,
+    where the round trip may round (it does for example1_fitted's fitted 0.096 rad per step),
+    so a test compares to rounding instead.
+    """
+    return math.frexp(max_joint_speed)[0] == 0.5

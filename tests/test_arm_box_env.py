@@ -20,6 +20,7 @@ from armbox_gym.envs.arm_box import (
     observation_slices,
     observation_table,
 )
+from tests.references import scales_exactly
 
 FAST = "figure7"  # the quickest shipped scene
 
@@ -271,10 +272,8 @@ def completing_scenes() -> list[str]:
 
 
 def _exact_actions(scene: str) -> bool:
-    """Whether the policy's actions scale back exactly: ``a / s * s == a`` for the scene's
-    joint-speed limit ``s`` a power of two (example1_fitted's fitted 0.096 is not; there the
-    env reproduces evaluate_design to rounding, 1e-9 relative)."""
-    return math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5
+    """Whether the policy's actions scale back exactly in ``scene`` (else to 1e-9 relative)."""
+    return scales_exactly(load_scene(scene).max_joint_speed)
 
 
 def test_baseline_policy_reproduces_evaluate_design_exactly() -> None:

@@ -17,6 +17,7 @@ import armbox_gym  # noqa: F401  (registers the envs)
 from armbox_gym import NullSpacePolicy, evaluate_design, list_scenes, load_scene
 from armbox_gym.core.design_space import move_pairs
 from armbox_gym.envs.design import ArmBoxDesignEnv
+from tests.references import scales_exactly
 
 MINOR_HIT_DESIGN = (110.0, 110.0, 65.0, 50.0, 60.0)  # example1: completes, a link touches
 MINOR_HIT_PARENT = (100.0, 110.0, 75.0, 50.0, 60.0)  # one move (10 cm from link 3 to 1) away
@@ -93,7 +94,7 @@ def test_episode_end_measures_are_evaluate_designs(scene: str) -> None:
     assert info["dof"] == expected.dof
     # the policy's actions scale back exactly only for a power-of-two joint-speed limit
     # (example1_fitted's fitted 0.096 rad per step is not): then equal to rounding
-    exact = math.frexp(load_scene(scene).max_joint_speed)[0] == 0.5
+    exact = scales_exactly(load_scene(scene).max_joint_speed)
     for key, value in (
         ("r02", expected.joint_displacement),
         ("coar02", expected.coar),
@@ -124,3 +125,12 @@ def test_crash_measures_are_nan_but_dof() -> None:
     assert math.isnan(info["s02"])
     assert math.isnan(info["coar02"])
     assert info["dof"] == 5
+
+
+@pytest.mark.parametrize("limit", [0.0625, 0.125, 0.25, 0.5, 0.0961641321719009, 0.3])
+def test_actions_round_trip_exactly_for_a_power_of_two_limit(limit: float) -> None:
+    """The rule the env tests above lean on (tests.references.scales_exactly): exact for a
+    power of two, and not for example1_fitted's fitted limit (nor 0.3)."""
+    theta_dot = np.random.default_rng(0).uniform(-limit, limit, 10_000)
+    exact = bool(np.all(theta_dot / limit * limit == theta_dot))
+    assert exact == scales_exactly(limit)
