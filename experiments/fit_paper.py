@@ -86,9 +86,14 @@ PAPER_UNIBODY = {
 # --------------------------------------------------------------------------- the objective
 
 
+def _log_ratio(ours: float, paper: float) -> float:
+    """``log((ours + 1) / (paper + 1))``: counts compared as ratios (shifted so 0 is finite)."""
+    return math.log((ours + 1.0) / (paper + 1.0))
+
+
 def log_error(ours: float, paper: float) -> float:
     """The squared log-ratio ``log((ours + 1) / (paper + 1))**2``; 0 exactly at the paper's."""
-    return math.log((ours + 1.0) / (paper + 1.0)) ** 2
+    return _log_ratio(ours, paper) ** 2
 
 
 def band_error(ours: float, paper: float, band: float = BAND) -> float:
@@ -96,8 +101,7 @@ def band_error(ours: float, paper: float, band: float = BAND) -> float:
 
     0 anywhere within ``paper / band .. paper * band`` (in the +1 shifted counts).
     """
-    excess = abs(math.log((ours + 1.0) / (paper + 1.0))) - math.log(band)
-    return max(0.0, excess) ** 2
+    return max(0.0, abs(_log_ratio(ours, paper)) - math.log(band)) ** 2
 
 
 def objective_value(

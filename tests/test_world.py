@@ -302,10 +302,9 @@ def test_compiled_equals_pymunk_where_walls_tie() -> None:
     """The scene armbox setup found on duct_90: its trajectory passes points tied between two
     walls of different fields; both backends follow the same one (it once diverged at step 50:
     a success against a crash)."""
-    from armbox_gym.scene.library import load_scene as load
     from armbox_gym.sim.evaluation import evaluate_design
 
-    scene = load(Path(__file__).parent / "data" / "tied_walls_duct.toml")
+    scene = load_scene(Path(__file__).parent / "data" / "tied_walls_duct.toml")
     compiled = evaluate_design(scene, scene.initial_design)
     reference = evaluate_design(scene, scene.initial_design, backend="pymunk")
     assert compiled == reference
