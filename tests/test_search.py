@@ -529,7 +529,9 @@ def test_the_collector_is_off_during_a_search_and_restored_after(enabled):
         before = gc.get_freeze_count()
         assert before >= len(held)
         _search(evaluator=recording, settings=SearchSettings(budget=30))
-        assert gc.get_freeze_count() == before
+        # neither handed back (0) nor frozen more (the search's records); frozen objects
+        # that die meanwhile still leave the count
+        assert len(held) <= gc.get_freeze_count() <= before
         gc.unfreeze()
         with pytest.raises(RuntimeError, match="evaluator broke"):
             _search(evaluator=failing)
