@@ -17,6 +17,7 @@ from agents.report.scene_svg import scene_svg
 from agents.search.result import SearchResult
 from agents.search.runs import describe_runs, load_result, stored_runs
 from agents.store import RunInfo, StoreError
+from armbox_gym.core.files import atomic_write_text
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene, SceneError
 
@@ -115,7 +116,5 @@ def write_report(
     weights: Mapping[str, float] | None = None,
     run: RunInfo | None = None,
 ) -> Path:
-    """Write :func:`build_report`'s page to ``path`` (UTF-8) and return the path."""
-    out = Path(path)
-    out.write_text(build_report(result, scene, top=top, weights=weights, run=run), "utf-8")
-    return out
+    """Write :func:`build_report`'s page to ``path`` (UTF-8, atomically); return the path."""
+    return atomic_write_text(path, build_report(result, scene, top=top, weights=weights, run=run))

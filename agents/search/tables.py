@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from agents.store import DesignRecord
+from armbox_gym.core.files import atomic_write_text
 
 __all__ = [
     "CONTACT_MEASURES",
@@ -130,5 +131,5 @@ def csv_text(
     writer.writerows(rows)
     text = buffer.getvalue()
     if path is not None:
-        Path(path).write_text(text, encoding="utf-8")
+        atomic_write_text(path, text)
     return text

@@ -12,6 +12,7 @@ import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from armbox_gym.core.files import atomic_path
 from armbox_gym.core.types import FloatArray
 from armbox_gym.render.style import BACKGROUND, DPI
 from armbox_gym.render.view import MARGIN, view_limits
@@ -75,10 +76,15 @@ def new_figure(figsize: tuple[float, float]) -> Figure:
 
 
 def save_figure(fig: Figure, path: str | Path) -> Path:
-    """Write ``fig`` as a PNG (parent folders created), release its artists, return the path."""
+    """Write ``fig`` as a PNG (parent folders created, atomically), release its artists.
+
+    Returns:
+        The path written.
+    """
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(p, dpi=DPI, facecolor=BACKGROUND)
+    with atomic_path(p) as tmp:  # a full disk or Ctrl-C leaves the previous picture intact
+        fig.savefig(tmp, dpi=DPI, facecolor=BACKGROUND, format="png")
     fig.clear()  # drop the artists now; the figure is not registered anywhere else
     return p
 

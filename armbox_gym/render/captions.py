@@ -13,7 +13,37 @@ from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.scene.model import Scene
 
-__all__ = ["design_text", "measures_text", "milestones", "outcome_label", "trajectory_title"]
+__all__ = [
+    "design_text",
+    "math_safe",
+    "measures_text",
+    "milestones",
+    "outcome_label",
+    "plain_text",
+    "trajectory_title",
+]
+
+
+def plain_text(text: str) -> str:
+    """User text (a scene's or a primitive's name) as one printable line for a picture.
+
+    Characters that cannot be drawn on a line (NUL, newline, other controls) become U+FFFD.
+    Draw the result with ``parse_math=False`` so a ``$`` in it is just a dollar sign;
+    :func:`math_safe` is for text drawn together with mathtext.
+    """
+    return "".join(ch if ch.isprintable() else "\ufffd" for ch in text)
+
+
+def math_safe(text: str) -> str:
+    r"""User text to put in a string that also holds mathtext (``$S_{02}$``): shown literally.
+
+    Every ``$`` is escaped (``\$``, matplotlib's literal dollar), so ``$\frac{1}{$`` in a name is
+    drawn as typed instead of being parsed (and failing) as mathtext.
+
+    >>> math_safe("a$b")
+    'a\\$b'
+    """
+    return plain_text(text).replace("$", r"\$")
 
 
 def outcome_label(outcome: Outcome) -> str:
@@ -40,12 +70,13 @@ def measures_text(ev: Evaluation) -> str:
 
 def trajectory_title(scene: Scene, ev: Evaluation) -> str:
     """Scene, design and outcome; the measures; why it stopped, if it did not finish."""
-    head = f"{scene.name}: design {design_text(ev.lengths)} — {outcome_label(ev.outcome)}"
+    name = math_safe(scene.name)
+    head = f"{name}: design {design_text(ev.lengths)} — {outcome_label(ev.outcome)}"
     if ev.minor_hits and ev.outcome is Outcome.MINOR_HIT:
         head += f" ({ev.minor_hits} mid-link hits)"
     lines = [head, measures_text(ev)]
     if not ev.completed:
-        lines.append(f"{ev.message or 'not finished'} (after {ev.steps} steps)")
+        lines.append(f"{math_safe(ev.message or 'not finished')} (after {ev.steps} steps)")
     return "\n".join(lines)
 
 

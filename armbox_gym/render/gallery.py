@@ -8,15 +8,31 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from armbox_gym.core.metrics import format_measure
-from armbox_gym.core.types import Evaluation
+from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.render.canvas import new_figure, save_figure
-from armbox_gym.render.captions import design_text, outcome_label
-from armbox_gym.render.style import FRAME, OUTCOME_COLORS, TEXT
+from armbox_gym.render.captions import design_text, outcome_label, plain_text
+from armbox_gym.render.style import (
+    ARM_CMAP,
+    BASE,
+    FIELD,
+    FRAME,
+    GATE,
+    OUTCOME_COLORS,
+    PATH,
+    TARGET,
+    TARGET_ALPHA,
+    TEXT,
+    WALL,
+)
 from armbox_gym.render.trajectory import draw_stroboscope
 from armbox_gym.render.view import scene_aspect
 from armbox_gym.scene.model import Scene
+
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
 
 __all__ = ["GALLERY_POSES", "draw_gallery"]
 
@@ -84,5 +100,48 @@ def draw_gallery(
         ax.set_ylabel("")
         for side in ax.spines.values():
             side.set_color(FRAME)
-    fig.suptitle(f"{scene.name}: {n} designs", fontsize=11, x=0.01, ha="left")
+    head = f"{plain_text(scene.name)}: {n} designs"
+    if scores is not None:
+        head += "; P is the selection score of eq. (25): lower P is better"
+    fig.suptitle(head, fontsize=11, x=0.01, ha="left", parse_math=False)
+    _legend(fig)
     return save_figure(fig, path)
+
+
+def _legend(fig: Figure) -> None:
+    """What the marks of every panel mean, once, below the panels."""
+    from matplotlib.colors import to_rgba
+    from matplotlib.lines import Line2D
+    from matplotlib.patches import Patch
+
+    mid = _arm_color(0.65)
+    handles = [
+        Line2D(
+            [], [], color=mid, lw=1.6, marker="o", ms=3, label="arm, light (start) to dark (end)"
+        ),
+        Line2D([], [], color=PATH, lw=1.0, label="end-effector path"),
+        Line2D([], [], color=WALL, lw=3.0, label="walls"),
+        Patch(fc=to_rgba(FIELD, 0.35), ec="none", label="repelling field (darker: stronger)"),
+        Patch(fc=to_rgba(TARGET, TARGET_ALPHA), ec=TARGET, label="target workspace"),
+        Line2D([], [], color=TARGET, ls=":", marker="o", ms=2, label="target path, subgoals"),
+        Line2D([], [], ls=(0, (5, 3)), color=GATE, lw=1.3, label="opening (gate)"),
+        Line2D([], [], ls="", marker="s", ms=6, mfc=BASE, mec=WALL, label="base"),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="X",
+            ms=6,
+            mfc=OUTCOME_COLORS[Outcome.CRASH],
+            mec="white",
+            label="crash",
+        ),
+    ]
+    fig.legend(handles=handles, loc="outside lower center", ncols=4, fontsize=7, frameon=False)
+
+
+def _arm_color(u: float) -> tuple[float, float, float, float]:
+    """The arm's colour at ``u`` in [0, 1] of its fade (as :func:`draw_stroboscope` draws it)."""
+    from matplotlib import colormaps
+
+    return tuple(colormaps[ARM_CMAP](0.35 + 0.6 * u))  # type: ignore[return-value]

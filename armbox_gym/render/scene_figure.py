@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from armbox_gym.render.canvas import new_figure, set_frame
+from armbox_gym.render.captions import plain_text
 from armbox_gym.render.shading import field_grid, field_intensity, field_rgba
 from armbox_gym.render.style import (
     BASE,
@@ -147,7 +148,8 @@ def _draw_labels(ax: Axes, scene: Scene) -> None:
             offset = tuple(9.0 * d / (float(np.hypot(*d)) or 1.0))
         else:
             continue
-        ax.annotate(prim.name, xy=tuple(xy), xytext=offset, color=WALL, **style)
+        name = plain_text(prim.name)
+        ax.annotate(name, xy=tuple(xy), xytext=offset, color=WALL, parse_math=False, **style)
     ax.annotate("base", xy=tuple(scene.base), xytext=(0.0, -12.0), color=WALL, **style)
     c = scene.target.region.mean(axis=0)
     ax.annotate("target", xy=tuple(c), xytext=(0.0, 0.0), color=TARGET, **style)

@@ -22,7 +22,6 @@ Writing: :func:`scene_to_toml` gives text that reads back to an equal scene (wit
 from __future__ import annotations
 
 import dataclasses
-import json
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -30,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.files import atomic_write_text
 from armbox_gym.scene.model import (
     DEFAULT_MAX_JOINT_SPEED,
     Field,
@@ -39,6 +39,7 @@ from armbox_gym.scene.model import (
     Target,
     build_scene,
 )
+from armbox_gym.scene.names import check_name
 from armbox_gym.scene.validation import (
     FIELD_KEYS,
     GEOMETRY_KEYS,
@@ -122,11 +123,16 @@ def parse_scene(
         raise SceneError(f"{source}: unexpected invalid content ({exc!r})") from exc
 
 
+def _default_name(path: Path | None) -> str:
+    """The name of a scene whose file gives none: the file's stem (display text only)."""
+    return path.stem if path is not None else "scene"
+
+
 def _parse(
     data: Any, c: Checker, path: Path | None, source_hash: str, check_start: bool = True
 ) -> Scene:
     d = _read_top(c, data)
-    name = c.string(d.get("name", path.stem if path is not None else "scene"), "name")
+    name = check_name(c, d["name"], "name") if "name" in d else _default_name(path)
     description = c.string(d.get("description", ""), "description")
     base = c.point(c.get(d, "base", ""), "base")
     design = check_lengths(c, c.get(d, "initial_design", ""), "initial_design")
@@ -212,7 +218,7 @@ def _read_primitive(c: Checker, d: Any, i: int, defaults: Field) -> PrimitiveSpe
     kind = check_kind(c, c.get(d, "kind", where), where)
     allowed = _COMMON_KEYS + GEOMETRY_KEYS[kind] + (FIELD_KEYS if kind != "attractor" else ())
     c.keys(d, allowed, where)
-    name = c.string(d.get("name", f"{kind}{i}"), join(where, "name"))
+    name = check_name(c, d.get("name", f"{kind}{i}"), join(where, "name"))
     holds = c.boolean(d.get("holds_target", False), join(where, "holds_target"))
     if holds and "angle_deg" in d and d["angle_deg"] != 90:
         raise c.fail(join(where, "angle_deg"), "holds_target forces a repelling angle of 90")
@@ -328,14 +334,45 @@ def scene_to_toml(scene: Scene) -> str:
 
 
 def write_scene(scene: Scene, path: str | Path, *, header: str = "") -> Path:
-    """Write :func:`scene_to_toml` text to ``path``, after ``header`` (e.g. ``# ...`` lines).
+    """Write :func:`scene_to_toml` text to ``path`` (UTF-8, atomically) after ``header``.
+
+    ``header`` is comment lines (``# ...``), each ending in a newline.
 
     Returns:
         The path written.
     """
-    p = Path(path)
-    p.write_text(header + scene_to_toml(scene))
-    return p
+    return atomic_write_text(path, header + scene_to_toml(scene))
+
+
+_TOML_ESCAPES = {'"': '\\"', "\\": "\\\\", "\b": "\\b", "\t": "\\t", "\n": "\\n"}
+_TOML_ESCAPES |= {"\f": "\\f", "\r": "\\r"}
+
+
+def toml_string(text: str) -> str:
+    r"""A TOML basic string of ``text``: every Unicode character round-trips through tomllib.
+
+    TOML (1.0, "Basic strings") forbids only the quotation mark, the backslash and the control
+    characters U+0000-U+001F and U+007F unescaped; those are escaped (``\n``, ``\u0000``),
+    everything else, an emoji included, is written as itself (the file is UTF-8). ``json.dumps``
+    is not TOML: it writes an emoji as a surrogate pair (``\ud83d\ude00``), which TOML
+    refuses. A lone surrogate (not a Unicode scalar value, so not storable in any TOML file) is
+    refused with ``ValueError``.
+
+    >>> toml_string('say "hi"\n')
+    '"say \\"hi\\"\\n"'
+    """
+    out = []
+    for ch in text:
+        code = ord(ch)
+        if ch in _TOML_ESCAPES:
+            out.append(_TOML_ESCAPES[ch])
+        elif code < 0x20 or code == 0x7F:
+            out.append(f"\\u{code:04X}")
+        elif 0xD800 <= code <= 0xDFFF:
+            raise ValueError(f"cannot write a lone surrogate (U+{code:04X}) to TOML")
+        else:
+            out.append(ch)
+    return '"' + "".join(out) + '"'
 
 
 def toml_value(v: Any) -> str:
@@ -356,7 +393,7 @@ def toml_value(v: Any) -> str:
     if isinstance(v, float):
         return repr(v)
     if isinstance(v, str):
-        return json.dumps(v)
+        return toml_string(v)
     if isinstance(v, list | tuple):
         return "[" + ", ".join(toml_value(x) for x in v) + "]"
     raise TypeError(f"cannot write {type(v).__name__} to TOML")

@@ -31,6 +31,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
+from armbox_gym.core.files import atomic_write_text
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Scene
@@ -317,5 +318,5 @@ def calibrate(
         if best_scene is not None:
             header = "".join(f"# {line}\n" for line in (f"calibrated from {name!r}", message))
             write_scene(best_scene, out_path, header=header)
-        Path(f"{out_path}.report.txt").write_text(report)
+        atomic_write_text(f"{out_path}.report.txt", report)
     return result
