@@ -318,6 +318,13 @@ class Backend:
         """The window and largest chunk :meth:`submit` should be fed with (starts workers)."""
         return Capacity(1, DEFAULT_CHUNK if getattr(evaluator, "batched", False) else 1)
 
+    def connect(self) -> None:
+        """Reach the workers now (a cluster), so a bad address fails before any work is stored.
+
+        Raises:
+            ConnectionError: if the workers cannot be reached; the message names where.
+        """
+
     def close(self) -> None:
         """Release the workers this backend started (idempotent)."""
 
@@ -508,6 +515,18 @@ def _ray_call(evaluator: Evaluator, designs: list[Design], then: FollowUp | None
     return run_chunk(evaluator, designs, then, threads=1)
 
 
+def ray_problem(address: str | None, exc: BaseException) -> str:
+    """One line for a failed ``ray.init``: what Ray said, the address, how to start a cluster."""
+    said = " ".join(str(exc).split())[:300] or type(exc).__name__
+    if address is None:
+        return f"could not start a local Ray instance ({said})"
+    return (
+        f"could not connect to a Ray cluster at address {address!r} ({said}); start one with "
+        "`ray start --head` on the head node and pass its address (e.g. --address auto on "
+        "that machine, or --address ray://HEAD:10001)"
+    )
+
+
 class RayBackend(Backend):
     """Evaluate as Ray tasks, on a local Ray instance or an existing cluster.
 
@@ -569,12 +588,27 @@ class RayBackend(Backend):
             }
             if self.num_cpus is not None:
                 kwargs["num_cpus"] = self.num_cpus
-            ray.init(**kwargs)
+            try:
+                ray.init(**kwargs)
+            except (KeyboardInterrupt, ImportError):
+                raise
+            except Exception as exc:  # ray raises ConnectionError, ValueError, RuntimeError...
+                raise ConnectionError(ray_problem(self.address, exc)) from exc
             self._started_ray = True
             self._evaluator = self._evaluator_ref = None  # a new Ray: a new object store
         if self._remote is None:
             self._remote = ray.remote(_ray_call)
         return ray
+
+    def connect(self) -> None:
+        """Start or reach Ray now (see :meth:`Backend.connect`).
+
+        Raises:
+            ImportError: if ray is not installed.
+            ConnectionError: if ``ray.init`` fails (no cluster at the address, an unreachable
+                or malformed address): one line naming the address and ``ray start --head``.
+        """
+        self._ray()
 
     def map(self, evaluator: Evaluator, designs: Iterable[Design]) -> Iterator[Evaluation]:
         """See :meth:`Backend.map` (a bounded window of tasks, yielded in submission order)."""

@@ -29,7 +29,7 @@ Example (``"example1"`` stands for any scene name or file ``load_scene`` accepts
 
 from __future__ import annotations
 
-from agents.search.algorithm import SceneLike, heuristic_search
+from agents.search.algorithm import ALREADY_FINISHED, SceneLike, heuristic_search
 from agents.search.result import SearchResult
 from agents.search.runs import load_result
 from agents.search.settings import SearchSettings
@@ -37,6 +37,7 @@ from agents.search.tables import RankedDesign
 from agents.store import DesignRecord
 
 __all__ = [
+    "ALREADY_FINISHED",
     "DesignRecord",
     "RankedDesign",
     "SceneLike",

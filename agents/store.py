@@ -39,10 +39,12 @@ the old rule counted as contacts).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
+import os
 import sqlite3
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Iterator, Sequence
 from dataclasses import dataclass
 from datetime import datetime, timezone
 from pathlib import Path
@@ -269,9 +271,14 @@ class ResultStore:
     Args:
         path: the database file (created if missing or empty), or ``":memory:"`` for a
             throw-away store.
+        readonly: open an existing database to read only (SQLite's ``mode=ro``): nothing is
+            created, migrated or written, and a missing or empty file is an error. ``select``,
+            ``report`` and ``export`` open their database so.
 
     Raises:
-        StoreError: if the file is not an armbox results database; the file is left untouched.
+        StoreError: if the file is not an armbox results database (left untouched), is
+            corrupt, or cannot be opened (a missing or read-only folder); the message names
+            the file. Every SQLite error of a later call is a ``StoreError`` too.
 
     >>> store = ResultStore(":memory:")
     >>> run = store.create_run("demo", "0" * 64, "{}")
@@ -280,26 +287,54 @@ class ResultStore:
     >>> store.close()
     """
 
-    def __init__(self, path: str | Path) -> None:
+    def __init__(self, path: str | Path, *, readonly: bool = False) -> None:
         self.path = str(path)
+        self.readonly = readonly
         memory = self.path == _MEMORY
         if not memory:
             p = Path(self.path)
             if p.is_dir():
                 raise StoreError(f"{p} is a directory, not a results database")
+            if readonly:
+                _check_readable(p)
+            elif not p.parent.is_dir():
+                raise StoreError(f"cannot create {p}: its folder {p.parent} does not exist")
             if p.exists() and p.stat().st_size > 0:
                 _check_ours(p)
-        self._conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
+        with self._errors("open"):
+            if readonly:
+                self._conn = _connect_readonly(Path(self.path))
+            else:
+                self._conn = sqlite3.connect(self.path, timeout=30.0, isolation_level=None)
         try:
-            self._conn.execute("PRAGMA busy_timeout = 30000")
-            if not memory:
-                self._conn.execute("PRAGMA journal_mode = WAL")
-            self._conn.execute("PRAGMA synchronous = NORMAL")
-            self._conn.execute("PRAGMA foreign_keys = ON")
-            self._initialise()
+            with self._errors("open"):
+                self._conn.execute("PRAGMA busy_timeout = 30000")
+                if readonly:
+                    self._conn.execute("PRAGMA query_only = ON")
+                    _check_connection(self._conn, self.path)
+                    self._columns = _readable_columns(self._conn)
+                    return
+                if not memory:
+                    self._conn.execute("PRAGMA journal_mode = WAL")
+                self._conn.execute("PRAGMA synchronous = NORMAL")
+                self._conn.execute("PRAGMA foreign_keys = ON")
+                self._initialise()
+                self._columns = _DESIGN_COLUMNS
         except BaseException:
             self._conn.close()
             raise
+
+    @contextlib.contextmanager
+    def _errors(self, doing: str) -> Iterator[None]:
+        """SQLite's errors as one :class:`StoreError` naming the file and what went wrong."""
+        try:
+            yield
+        except (StoreError, sqlite3.IntegrityError):
+            raise
+        except sqlite3.Error as exc:
+            raise StoreError(sqlite_problem(self.path, doing, exc)) from exc
+        except OSError as exc:  # the file system under SQLite (a full disk, a lost folder)
+            raise StoreError(f"cannot {doing} {self.path}: {exc.strerror or exc}") from exc
 
     def _initialise(self) -> None:
         conn = self._conn
@@ -357,11 +392,12 @@ class ResultStore:
         Raises:
             StoreError: if there is no such run.
         """
-        row = self._conn.execute(
-            "SELECT id, scene, scene_hash, settings, armbox_version, created, finished "
-            "FROM runs WHERE id = ?",
-            (run_id,),
-        ).fetchone()
+        with self._errors("read"):
+            row = self._conn.execute(
+                "SELECT id, scene, scene_hash, settings, armbox_version, created, finished "
+                "FROM runs WHERE id = ?",
+                (run_id,),
+            ).fetchone()
         if row is None:
             raise StoreError(f"{self.path} has no run with id {run_id}")
         return RunInfo(*row)
@@ -373,7 +409,8 @@ class ResultStore:
         if scene is not None:
             sql += " WHERE scene = ?"
             args = (scene,)
-        return [RunInfo(*row) for row in self._conn.execute(sql + " ORDER BY id", args)]
+        with self._errors("read"):
+            return [RunInfo(*row) for row in self._conn.execute(sql + " ORDER BY id", args)]
 
     def find_run(
         self,
@@ -528,23 +565,55 @@ class ResultStore:
 
     def results(self, run_id: int) -> list[DesignRecord]:
         """The run's stored results ordered by ``seq``."""
-        rows = self._conn.execute(
-            f"SELECT {_DESIGN_COLUMNS} FROM designs WHERE run_id = ? ORDER BY seq", (run_id,)
-        )
-        return [self._record(row) for row in rows]
+        """The run's stored results ordered by ``seq``.
+
+        Raises:
+            StoreError: for a row that does not hold a result (an unknown outcome, text in a
+                number column, lengths that are not a JSON array of numbers), naming it.
+        """
+        with self._errors("read"):
+            rows = self._conn.execute(
+                f"SELECT {self._columns} FROM designs WHERE run_id = ? ORDER BY seq", (run_id,)
+            ).fetchall()
+        return [self._record(row, self.path, run_id) for row in rows]
 
     @staticmethod
-    def _record(row: Sequence[Any]) -> DesignRecord:
+    def _record(row: Sequence[Any], path: str = "", run_id: int = 0) -> DesignRecord:
         """The record a ``designs`` row (:data:`_DESIGN_COLUMNS`) reads back as."""
-        seq, lengths, parent, generation = row[:4]
-        design = tuple(float(x) for x in json.loads(lengths))
-        evaluation = _stored_evaluation(design, row[4:])
-        return DesignRecord(int(seq), design, parent, int(generation), evaluation)
+        try:
+            seq, lengths, parent, generation = row[:4]
+            design = tuple(float(x) for x in json.loads(lengths))
+            evaluation = _stored_evaluation(design, row[4:])
+            if parent is not None:
+                parent = int(parent)
+            return DesignRecord(int(seq), design, parent, int(generation), evaluation)
+        except (KeyError, ValueError, TypeError, OverflowError) as exc:
+            raise StoreError(
+                f"{path}: run {run_id} holds a row that is not a design result (seq "
+                f"{str(row[0])[:20]!r}: {' '.join(str(exc).split())[:120]}); the database was "
+                "changed by something other than armbox"
+            ) from None
 
     # -- plumbing ---------------------------------------------------------------------------
 
-    def _transaction(self) -> _Transaction:
-        return _Transaction(self._conn)
+    @contextlib.contextmanager
+    def _transaction(self) -> Iterator[None]:
+        """``BEGIN IMMEDIATE`` ... ``COMMIT``, or ``ROLLBACK`` on any exception (Ctrl-C too).
+
+        SQLite's errors (a full disk, a read-only file) become :class:`StoreError`; a
+        constraint violation stays ``sqlite3.IntegrityError`` for the caller to name.
+        """
+        if self.readonly:
+            raise StoreError(f"{self.path} is open read-only; nothing can be written to it")
+        with self._errors("write to"):
+            self._conn.execute("BEGIN IMMEDIATE")
+            try:
+                yield
+                self._conn.execute("COMMIT")
+            except BaseException:
+                with contextlib.suppress(sqlite3.Error):  # SQLite may have rolled back already
+                    self._conn.execute("ROLLBACK")
+                raise
 
     def close(self) -> None:
         """Close the database (everything is already committed)."""
@@ -560,19 +629,6 @@ class ResultStore:
         return f"ResultStore({self.path!r})"
 
 
-class _Transaction:
-    """``BEGIN IMMEDIATE`` ... ``COMMIT`` (or ``ROLLBACK`` on any exception, Ctrl-C included)."""
-
-    def __init__(self, conn: sqlite3.Connection) -> None:
-        self._conn = conn
-
-    def __enter__(self) -> None:
-        self._conn.execute("BEGIN IMMEDIATE")
-
-    def __exit__(self, exc_type: type[BaseException] | None, *exc: object) -> None:
-        self._conn.execute("ROLLBACK" if exc_type is not None else "COMMIT")
-
-
 def _check_ours(path: Path) -> None:
     """Refuse a non-empty file that is not an armbox results database, without writing to it."""
     with path.open("rb") as f:
@@ -583,15 +639,88 @@ def _check_ours(path: Path) -> None:
             "an armbox results file. It was not modified."
         )
     try:
-        conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+        conn = _connect_readonly(path)
     except sqlite3.Error as exc:
-        raise StoreError(f"{path} could not be opened as SQLite ({exc}); not modified.") from exc
+        raise StoreError(sqlite_problem(str(path), "open", exc) + "; not modified") from exc
     try:
         _check_connection(conn, str(path))
-    except sqlite3.DatabaseError as exc:
-        raise StoreError(f"{path} is a corrupt SQLite database ({exc}); not modified.") from exc
+    except sqlite3.Error as exc:
+        raise StoreError(sqlite_problem(str(path), "read", exc) + "; not modified") from exc
     finally:
         conn.close()
+
+
+def _check_readable(path: Path) -> None:
+    """Refuse to read a results database that is missing or empty (nothing is created)."""
+    if not path.exists():
+        raise StoreError(f"no results database at {path}")
+    if not path.is_file():
+        raise StoreError(f"{path} is not a file, so not a results database")
+    if path.stat().st_size == 0:
+        raise StoreError(f"{path} is an empty file (0 bytes), not a results database")
+
+
+def _connect_readonly(path: Path) -> sqlite3.Connection:
+    """A read-only connection (``mode=ro``): SQLite creates, migrates and writes nothing.
+
+    A database in WAL mode needs its ``-shm`` file to be read; in a read-only folder where it
+    cannot be made and no ``-wal`` file holds commits, the file is opened ``immutable``.
+    """
+    uri = path.resolve().as_uri()
+    conn = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None)
+    try:
+        conn.execute("SELECT 1 FROM sqlite_master LIMIT 1").fetchall()
+        return conn
+    except sqlite3.OperationalError:
+        conn.close()
+        wal = path.with_name(path.name + "-wal")
+        if os.access(path.parent, os.W_OK) or (wal.exists() and wal.stat().st_size > 0):
+            raise
+    return sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None)
+
+
+def _readable_columns(conn: sqlite3.Connection) -> str:
+    """The ``designs`` columns to select, with NULL for those an older schema lacks."""
+    have = {r[1] for r in conn.execute("PRAGMA table_info(designs)")}
+    return ", ".join(
+        c if c in have else f"NULL AS {c}" for c in (x.strip() for x in _DESIGN_COLUMNS.split(","))
+    )
+
+
+def sqlite_problem(path: str, doing: str, exc: BaseException) -> str:
+    """One line saying what a SQLite error means for the file ``path`` (for messages).
+
+    Args:
+        path: the database file.
+        doing: what was tried: ``"open"``, ``"read"``, ``"write to"``.
+        exc: SQLite's error.
+    """
+    msg = " ".join(str(exc).split())
+    code = getattr(exc, "sqlite_errorname", "")
+    low = msg.lower()
+    if code in ("SQLITE_CORRUPT", "SQLITE_NOTADB") or "malformed" in low or "not a database" in low:
+        return (
+            f"{path} is a corrupt SQLite database ({msg}); recover what you can with "
+            f"`sqlite3 {Path(path).name} .recover`, or use another results file"
+        )
+    if code == "SQLITE_FULL" or "disk is full" in low:
+        return (
+            f"cannot {doing} {path}: the disk is full ({msg}); what was committed before is "
+            "kept, so free some space and resume"
+        )
+    if code.startswith("SQLITE_READONLY") or "readonly" in low:
+        return (
+            f"cannot {doing} {path}: it is read-only ({msg}); make it and its folder "
+            "writable, or use another results file"
+        )
+    if code.startswith("SQLITE_CANTOPEN") or "unable to open" in low:
+        return (
+            f"cannot {doing} {path} ({msg}): its folder is missing or not writable (SQLite "
+            "writes -wal and -shm files beside the database)"
+        )
+    if code.startswith(("SQLITE_BUSY", "SQLITE_LOCKED")) or "locked" in low:
+        return f"cannot {doing} {path}: another process holds it locked ({msg})"
+    return f"cannot {doing} {path}: {msg}"
 
 
 def _check_connection(conn: sqlite3.Connection, path: str) -> None:
@@ -600,6 +729,11 @@ def _check_connection(conn: sqlite3.Connection, path: str) -> None:
         tables = sorted(
             r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type = 'table'")
         )
+        if {"studies", "trials", "version_info"} <= set(tables):
+            raise StoreError(
+                f"{path} is an Optuna study database (the --db of `armbox setup`), not an "
+                "armbox results file; it was not modified. Use another results file."
+            )
         raise StoreError(
             f"{path} is a SQLite database of another application (application_id "
             f"{app_id:#x}, tables {tables}), not an armbox results file; it was not modified."
@@ -610,7 +744,13 @@ def _check_connection(conn: sqlite3.Connection, path: str) -> None:
         raise StoreError(f"{path} is marked as armbox but has no meta table ({exc})") from exc
     if meta.get("schema") != SCHEMA_NAME:
         raise StoreError(f"{path}: meta schema is {meta.get('schema')!r}, not {SCHEMA_NAME!r}")
-    version = int(meta.get("version", "-1"))
+    try:
+        version = int(meta.get("version", "-1"))
+    except ValueError:
+        raise StoreError(
+            f"{path}: meta version is {meta.get('version')!r:.40}, not a whole number; the "
+            "database was changed by something other than armbox"
+        ) from None
     if version != SCHEMA_VERSION and version not in _MIGRATABLE:
         raise StoreError(
             f"{path} has armbox results schema version {version}; this armbox reads version "

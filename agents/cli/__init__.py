@@ -50,6 +50,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the ``armbox`` console script."""
     parser = build_parser()
+    args = None
     try:
         args = parser.parse_args(argv)
         if getattr(args, "backend", None) == "local":
@@ -66,8 +67,20 @@ def main(argv: Sequence[str] | None = None) -> int:
         print(f"armbox: error: {exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
-        print("armbox: interrupted; rerun with --resume to continue", file=sys.stderr)
+        print(f"armbox: interrupted{_resume_hint(args)}", file=sys.stderr)
         return 130
+
+
+def _resume_hint(args: argparse.Namespace | None) -> str:
+    """How to continue an interrupted command, if it stored anything to continue from."""
+    command = getattr(args, "command", None)
+    if command == "search":
+        return "; rerun with --resume to continue"
+    if command == "setup":
+        if getattr(args, "db", None):
+            return f"; rerun with --resume --db {args.db} to continue"  # type: ignore[union-attr]
+        return "; nothing was stored (a set-up given --db FILE can be resumed)"
+    return ""
 
 
 def _stdout_reader_gone() -> bool:

@@ -27,10 +27,18 @@ from agents.cli.args import (
     positive_int,
     weights_arg,
 )
-from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
-from agents.report import report_path, write_report
+from agents.cli.outputs import check_out, ignore_outputs, run_outputs, scene_stem
+from agents.heuristic_search import (
+    ALREADY_FINISHED,
+    SearchResult,
+    SearchSettings,
+    heuristic_search,
+    load_result,
+)
+from agents.report import write_report
 from agents.search.runs import describe_runs, stored_runs
 from agents.store import StoreError
+from armbox_gym.core.files import atomic_write_text
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
 from armbox_gym.scene.library import list_scenes, load_scene
@@ -78,12 +86,15 @@ def cmd_show(args: argparse.Namespace) -> int:
         f"R02 {format_measure(ev.joint_displacement)} rad, COAR02 {format_measure(ev.coar)}, "
         f"w12 {format_measure(ev.manipulability)}, DOF {ev.dof}"
     )
-    out = args.out or f"{scene.name}.png"
+    out = check_out(args.out or f"{scene_stem(scene)}.png", scene.path)
     try:
         from armbox_gym.render import draw_evaluation
     except ImportError as exc:  # pragma: no cover - depends on extras
         raise CliError(str(exc)) from None
-    draw_evaluation(scene, ev, out)
+    try:
+        draw_evaluation(scene, ev, out)
+    except OSError as exc:
+        raise CliError(f"cannot write {out}: {one_line(exc)}") from None
     print(f"picture: {out}")
     return 0
 
@@ -126,13 +137,16 @@ def cmd_search(args: argparse.Namespace) -> int:
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    if not Path(args.db).parent.is_dir():
+        raise CliError(f"--db: folder {Path(args.db).parent} does not exist")
     _announce_run(args.db, scene.name, args.resume)
-    if not args.quiet:
-        _warm_up_compiled(scene)
     try:
         backend = make_backend(args.backend, workers=args.workers, address=args.address)
-    except (ImportError, ValueError) as exc:
-        raise CliError(str(exc)) from None
+        backend.connect()  # a bad Ray address fails here, before a run is stored
+    except (ImportError, ValueError, ConnectionError) as exc:
+        raise CliError(one_line(exc)) from None
+    if not args.quiet:
+        _warm_up_compiled(scene)
     try:
         with backend:
             result = heuristic_search(
@@ -145,8 +159,13 @@ def cmd_search(args: argparse.Namespace) -> int:
                 initial_design=design,
             )
     except StoreError as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(one_line(exc)) from None
+    if result.stop_reason == ALREADY_FINISHED:
+        _say_finished(args.db, result)
+        return 0
     ok = len(result.successes())
+    # Files first, then stdout: a reader that stops early (`| head -1`) loses nothing.
+    written = _write_outputs(scene, result, args) if ok else []
     print(
         f"\n{scene.name}: {len(result.records)} designs tested, {ok} succeeded, "
         f"{len(result.minor_hits())} minor hits ({result.stop_reason}); "
@@ -154,8 +173,21 @@ def cmd_search(args: argparse.Namespace) -> int:
     )
     if ok:
         print(result.to_markdown(weights=args.weights, top=args.top), end="")
-        _write_outputs(scene, result, args)
+        for line in written:
+            print(line)
     return 0
+
+
+def _say_finished(db: str, result: SearchResult) -> None:
+    """Say that a resumed run had finished, so nothing was done (nor rewritten)."""
+    info = next((r for r in stored_runs(db) if r.id == result.run_id), None)
+    when = f" on {_when(info.finished)}" if info is not None and info.finished else ""
+    print(
+        f"run {result.run_id} ({result.scene}) in {db} already finished{when} with "
+        f"{len(result.records):,} designs; nothing to do, nothing rewritten (`armbox select "
+        f"{db} --run {result.run_id}` shows it; a --budget above {len(result.records)} "
+        "extends a run stopped by its budget)"
+    )
 
 
 def _announce_run(db: str, scene: str, resume: bool) -> None:
@@ -168,7 +200,7 @@ def _announce_run(db: str, scene: str, resume: bool) -> None:
     try:
         runs = stored_runs(db)
     except StoreError as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(one_line(exc)) from None
     if resume:
         if not Path(db).exists():
             raise CliError(
@@ -187,22 +219,48 @@ def _announce_run(db: str, scene: str, resume: bool) -> None:
         )
 
 
-def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace) -> None:
-    """Table (Markdown, CSV), HTML report and gallery of the best designs beside the database."""
-    stem = Path(args.db).with_suffix("")
-    md, csv = f"{stem}-{scene.name}.md", f"{stem}-{scene.name}.csv"
-    Path(md).write_text(result.to_markdown(weights=args.weights))
-    result.to_csv(csv, weights=args.weights)
-    print(f"table: {md}, {csv}")
-    run = next((r for r in stored_runs(args.db) if r.id == result.run_id), None)
-    report = write_report(
-        report_path(args.db, scene.name), result, scene, weights=args.weights, run=run
-    )
-    print(f"report: {report}")
+def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace) -> list[str]:
+    """Table (Markdown, CSV), HTML report and gallery of the best designs beside the database.
+
+    Named after the database, the scene *file* and the run (:func:`run_outputs`), each written
+    atomically after the results are committed; the ``.gitignore`` beside the database covers
+    them. Returns the lines saying where they are (printed by the caller).
+
+    Raises:
+        CliError: if a file cannot be written (a full disk); the results stay in the database.
+    """
+    paths = run_outputs(args.db, scene_stem(scene), result.run_id)
+    lines: list[str] = []
+    target = paths["md"]
+    try:
+        atomic_write_text(paths["md"], result.to_markdown(weights=args.weights))
+        target = paths["csv"]
+        result.to_csv(paths["csv"], weights=args.weights)
+        lines.append(f"table: {paths['md']}, {paths['csv']}")
+        target = paths["report"]
+        run = next((r for r in stored_runs(args.db) if r.id == result.run_id), None)
+        write_report(paths["report"], result, scene, weights=args.weights, run=run)
+        lines.append(f"report: {paths['report']}")
+        target = paths["gallery"]
+        if _draw_gallery(scene, result, args, paths["gallery"]):
+            lines.append(f"gallery: {paths['gallery']}")
+        target = Path(args.db).with_name(".gitignore")
+        ignore_outputs(args.db)
+    except OSError as exc:
+        raise CliError(
+            f"cannot write {target}: {one_line(exc)}; the results are safe in run "
+            f"{result.run_id} of {args.db} (`armbox report {args.db} --run {result.run_id}` "
+            "writes the report again)"
+        ) from None
+    return lines
+
+
+def _draw_gallery(scene: Scene, result: SearchResult, args: argparse.Namespace, out: Path) -> bool:
+    """The gallery of the best designs by P (False without the ``render`` extra)."""
     try:
         from armbox_gym.render import draw_gallery
     except ImportError:  # pragma: no cover - depends on extras
-        return
+        return False
     best = result.ranked(weights=args.weights, top=min(args.top or 8, 8))
     split = last_link(result.initial_design)
     evals = [
@@ -211,9 +269,8 @@ def _write_outputs(scene: Scene, result: SearchResult, args: argparse.Namespace)
         )
         for r in best
     ]
-    gallery = f"{stem}-{scene.name}-gallery.png"
-    draw_gallery(scene, evals, gallery, scores=[r.score for r in best])
-    print(f"gallery: {gallery}")
+    draw_gallery(scene, evals, out, scores=[r.score for r in best])
+    return True
 
 
 def _when(iso: str) -> str:
@@ -243,15 +300,15 @@ def _open_result(args: argparse.Namespace) -> tuple[SearchResult, str, str]:
         (the run's result, a line naming it: id, scene, designs, start, duration, and a hint
         naming the other runs in the file, or "" when it holds only this one).
     """
-    if not Path(args.db).exists():
-        raise CliError(f"no results database at {args.db}")
     try:
-        runs = stored_runs(args.db)
+        runs = stored_runs(args.db) if Path(args.db).exists() else []
+        if not runs:
+            load_result(args.db)  # says why: no file, an empty file, not ours, no runs
         if args.run is not None and all(r.id != args.run for r in runs):
             raise CliError(f"{args.db} has no run {args.run}; it holds {describe_runs(runs)}")
         result = load_result(args.db, args.run)
     except (StoreError, ValueError, LookupError) as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(one_line(exc)) from None
     info = next(r for r in runs if r.id == result.run_id)
     ended = (
         f"finished in {_took(info.created, info.finished)}"
@@ -295,7 +352,11 @@ def cmd_export(args: argparse.Namespace) -> int:
     else:
         text = result.to_csv(None, weights=args.weights, top=args.top)
     if args.out:
-        Path(args.out).write_text(text)
+        out = check_out(args.out, args.db)
+        try:
+            atomic_write_text(out, text)
+        except OSError as exc:
+            raise CliError(f"cannot write {out}: {one_line(exc)}") from None
         print(f"wrote {args.out}: {header}")
     else:
         print(header, file=sys.stderr)
@@ -313,10 +374,8 @@ def cmd_calibrate(args: argparse.Namespace) -> int:
     """
     scene = load_scene_arg(args.scene)
     design = check_design(scene, args.design)
-    out = Path(args.out or f"{scene.name}-calibrated.toml")
-    report = Path(f"{out}.report.txt")
-    if not out.parent.is_dir():
-        raise CliError(f"--out: folder {out.parent} does not exist")
+    out = check_out(args.out or f"{scene_stem(scene)}-calibrated.toml", scene.path)
+    report = check_out(f"{out}.report.txt", scene.path)
     existed = out.exists()
     try:
         result = calibrate(

@@ -1,18 +1,18 @@
 """The ``report`` command of ``armbox``: a search's report as one HTML file to open in a browser.
 
 ``armbox report DB [--run R] [--top K] [--out FILE] [--weights ...] [--scene FILE]`` writes
-the page :mod:`agents.report` builds (default ``<db stem>-<scene>-report.html`` beside the
-database) and prints its path.
+the page :mod:`agents.report` builds (default ``<db stem>-<scene file stem>-run<R>-report.html``
+beside the database) and prints its path. The database is only read.
 """
 
 from __future__ import annotations
 
 import argparse
-from pathlib import Path
 from typing import Any
 
 from agents.cli.args import CliError, one_line, positive_int, weights_arg
 from agents.cli.design import WEIGHTS_HELP
+from agents.cli.outputs import check_out, scene_stem
 from agents.report import DEFAULT_TOP, ReportError, load_run, report_path, write_report
 
 __all__ = ["add_commands", "cmd_report"]
@@ -24,9 +24,9 @@ def cmd_report(args: argparse.Namespace) -> int:
         result, scene, run = load_run(args.db, args.run, args.scene)
     except ReportError as exc:
         raise CliError(str(exc)) from None
-    out = Path(args.out) if args.out else report_path(args.db, result.scene)
-    if not out.parent.is_dir():
-        raise CliError(f"--out: folder {out.parent} does not exist")
+    flag = "--out" if args.out else "the report's default path (beside DB; --out picks another)"
+    default = report_path(args.db, scene_stem(scene), result.run_id)
+    out = check_out(args.out or default, args.db, scene.path, flag=flag)
     try:
         write_report(out, result, scene, top=args.top, weights=args.weights, run=run)
     except ValueError as exc:
@@ -52,7 +52,9 @@ def add_commands(sub: Any) -> None:
         help=f"record the trajectories of the best K designs by P (default {DEFAULT_TOP})",
     )
     s.add_argument(
-        "--out", metavar="FILE", help="HTML file to write (default DB-STEM-SCENE-report.html)"
+        "--out",
+        metavar="FILE",
+        help="HTML file to write (default DB-STEM-SCENE-FILE-STEM-runR-report.html beside DB)",
     )
     s.add_argument(
         "--weights", type=weights_arg, help=f"the weights the page starts with: {WEIGHTS_HELP}"

@@ -1,6 +1,7 @@
 """``armbox setup``: find the start pose, the fields and the route of a new enclosure.
 
-Writes, beside ``--out`` (default ``SCENE-setup.toml``): the set-up scene (only when solved),
+Writes ``--out`` (default ``<scene file stem>-setup.toml`` in the current folder; never a name
+taken from the file's contents): the set-up scene (only when solved),
 ``OUT.report.txt`` (everything tried, and the diagnosis when nothing worked) and ``OUT.png``
 (the best attempt's test trajectory; the ``render`` extra). Exit status 0 when solved, 1 with
 one ``armbox: error:`` line when no setting worked (the diagnosis printed above it), 2 for a
@@ -10,6 +11,7 @@ usage error. Lengths in cm.
 from __future__ import annotations
 
 import argparse
+import sqlite3
 import sys
 from pathlib import Path
 from typing import Any
@@ -19,12 +21,16 @@ from agents.cli.args import (
     CliError,
     design_arg,
     load_scene_arg,
+    nonnegative_int,
     one_line,
     positive_int,
 )
+from agents.cli.outputs import check_out, scene_stem
 from agents.setup import SetupError, SetupSettings, setup_scene
 from agents.setup.diagnosis import diagnose, draw_best, recorded_best, report
 from agents.setup.run import TrialRecord
+from agents.store import sqlite_problem
+from armbox_gym.core.files import atomic_write_text
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.toml_io import write_scene
 
@@ -44,13 +50,13 @@ def _positive_float(text: str) -> float:
 def cmd_setup(args: argparse.Namespace) -> int:
     """Run the set-up search on a scene; write the scene, its report and its picture."""
     scene = load_scene_arg(args.scene, check_start=args.keep_pose)
-    out = Path(args.out or f"{scene.name}-setup.toml")
-    if not out.parent.is_dir():
-        raise CliError(f"--out: folder {out.parent} does not exist")
-    if scene.path is not None and out.resolve() == Path(scene.path).resolve():
-        raise CliError(f"--out: refusing to overwrite the input scene file {scene.path}")
+    out = check_out(args.out or f"{scene_stem(scene)}-setup.toml", scene.path, args.db)
+    for extra in (f"{out}.report.txt", f"{out}.png"):
+        check_out(extra, scene.path, args.db)
     if args.resume and args.db is None:
         raise CliError("--resume needs the --db file the set-up was stored in")
+    if args.db is not None:
+        check_out(args.db, scene.path, flag="--db")
     budget = args.budget if args.budget is not None else (None if args.time else 300)
     primitives = tuple(args.primitives.split(",")) if args.primitives else None
     settings = SetupSettings(
@@ -75,7 +81,12 @@ def cmd_setup(args: argparse.Namespace) -> int:
             callback=bar.update if bar is not None else None,
         )
     except (SetupError, SceneError) as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(one_line(exc)) from None
+    except Exception as exc:
+        problem = _storage_problem(args.db, exc)
+        if problem is None:
+            raise
+        raise CliError(problem) from None
     finally:
         if bar is not None:
             bar.close()
@@ -86,7 +97,7 @@ def cmd_setup(args: argparse.Namespace) -> int:
     report_path = Path(f"{out}.report.txt")
     picture = Path(f"{out}.png")
     try:
-        report_path.write_text(text)
+        atomic_write_text(report_path, text)
         if result.solved:
             header = "".join(
                 f"# {line}\n"
@@ -95,7 +106,10 @@ def cmd_setup(args: argparse.Namespace) -> int:
             write_scene(result.scene, out, header=header)
     except OSError as exc:
         raise CliError(f"cannot write {out} or {report_path}: {one_line(exc)}") from None
-    drawn = _draw(result, picture)
+    try:
+        drawn = _draw(result, picture)
+    except OSError as exc:
+        raise CliError(f"cannot write {picture}: {one_line(exc)}") from None
     print(report(result, top=10), end="")
     if diagnosis is not None:
         print("\ndiagnosis\n" + diagnosis.text())
@@ -109,6 +123,24 @@ def cmd_setup(args: argparse.Namespace) -> int:
         file=sys.stderr,
     )
     return 1
+
+
+def _storage_problem(db: str | None, exc: BaseException) -> str | None:
+    """One line for an error of the set-up's Optuna storage (a full disk, a corrupt file).
+
+    None if ``exc`` is not one (a bug, to show as it is).
+    """
+    orig = getattr(exc, "orig", None)  # sqlalchemy's DBAPIError wraps sqlite3's error
+    if isinstance(orig, sqlite3.Error):
+        exc = orig
+    if isinstance(exc, sqlite3.Error):
+        return sqlite_problem(db or "the set-up's database", "use", exc)
+    if isinstance(exc, OSError):
+        where = db if db is not None else "the set-up's files"
+        return f"cannot write {where}: {one_line(exc)}"
+    if type(exc).__module__.startswith("sqlalchemy"):
+        return f"the set-up database {db}: {one_line(exc)[:300]}"
+    return None
 
 
 def _first(text: str) -> str:
@@ -163,10 +195,12 @@ def add_commands(sub: Any) -> None:
         "--budget", type=positive_int, help=f"trials (default {defaults.budget}; >= 1)"
     )
     size.add_argument("--time", type=_positive_float, help="seconds to search instead")
-    s.add_argument("--out", help="scene file to write (default SCENE-setup.toml)")
+    s.add_argument("--out", help="scene file to write (default SCENE-FILE-STEM-setup.toml, here)")
     s.add_argument("--db", help="SQLite file of the Optuna study (resumable)")
     s.add_argument("--resume", action="store_true", help="continue the set-up stored in --db")
-    s.add_argument("--seed", type=int, default=defaults.seed, help="the sampler's seed")
+    s.add_argument(
+        "--seed", type=nonnegative_int, default=defaults.seed, help="the sampler's seed (>= 0)"
+    )
     s.add_argument(
         "--fields",
         choices=("global", "per_primitive", "scene"),

@@ -1,7 +1,7 @@
 """Building a search report: open a run and its scene, gather the payload, write the page.
 
->>> report_path("results/armbox-results.sqlite", "example1").as_posix()
-'results/armbox-results-example1-report.html'
+>>> report_path("results/armbox-results.sqlite", "example1", 2).as_posix()
+'results/armbox-results-example1-run2-report.html'
 """
 
 from __future__ import annotations
@@ -28,9 +28,17 @@ class ReportError(ValueError):
     """A report that cannot be made as asked (no database, no such run, wrong scene file)."""
 
 
-def report_path(db: str | Path, scene: str) -> Path:
-    """Where a search's report goes by default: ``<db stem>-<scene>-report.html`` beside it."""
-    return Path(f"{Path(db).with_suffix('')}-{scene}-report.html")
+def report_path(db: str | Path, stem: str, run_id: int | None = None) -> Path:
+    """Where a run's report goes by default: ``<db stem>-<stem>-run<N>-report.html`` beside it.
+
+    Args:
+        db: the results database.
+        stem: the scene *file*'s stem (never the name written inside the file, which is display
+            text and may hold ``/``).
+        run_id: the run (two runs of one scene, two reports); None leaves it out.
+    """
+    run = "" if run_id is None else f"-run{run_id}"
+    return Path(db).with_name(f"{Path(db).stem}-{stem}{run}-report.html")
 
 
 def load_run(
@@ -56,6 +64,7 @@ def load_run(
     try:
         runs = stored_runs(db)
         if not runs:
+            load_result(db)  # says why: an empty file, not a results database, ...
             raise ReportError(f"{db} holds no runs")
         if run_id is not None and all(r.id != run_id for r in runs):
             raise ReportError(f"{db} has no run {run_id}; it holds {describe_runs(runs)}")

@@ -21,6 +21,7 @@ from collections import Counter
 from collections.abc import Mapping
 from datetime import datetime, timezone
 from importlib.metadata import PackageNotFoundError, version
+from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -133,7 +134,7 @@ def _run(result: SearchResult, run: RunInfo | None) -> dict[str, Any]:
         "scene": result.scene,
         "finished": result.finished,
         "stop_reason": result.stop_reason,
-        "store": result.store_path,
+        "store": None if result.store_path is None else Path(result.store_path).name,
     }
     if run is not None:
         out |= {

@@ -34,7 +34,10 @@ from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
 
-__all__ = ["COMMIT_INTERVAL", "SceneLike", "heuristic_search"]
+__all__ = ["ALREADY_FINISHED", "COMMIT_INTERVAL", "SceneLike", "heuristic_search"]
+
+ALREADY_FINISHED = "already finished"
+"""``stop_reason`` of a resumed run that had finished: nothing was evaluated or changed."""
 
 COMMIT_INTERVAL = 0.25
 """Seconds between commits: the results collected since the last commit are committed in one
@@ -172,7 +175,10 @@ def heuristic_search(
         initial_design: link lengths in cm overriding the scene's initial design.
 
     Returns:
-        The search's records and ranking helpers.
+        The search's records and ranking helpers. Resuming a run that already finished
+        changes nothing (its records and finish time stay) unless ``settings.budget`` is
+        larger than its number of records and the search finds more; otherwise the result
+        holds its stored records with ``stop_reason`` :data:`ALREADY_FINISHED`.
 
     Raises:
         StoreError: if the store is not an armbox results file, or a resumed run used a
@@ -204,6 +210,20 @@ def heuristic_search(
     with opened_store(store) as db:
         run_id = start_run(db, scene.name, scene.source_hash, settings, initial, resume)
         stored = db.results(run_id)
+        finished_before = resume and db.get_run(run_id).finished is not None
+        if finished_before and (settings.budget is None or settings.budget <= len(stored)):
+            if own_backend:
+                runner.close()
+            return SearchResult(
+                run_id=run_id,
+                scene=scene.name,
+                settings=settings,
+                initial_design=initial,
+                records=tuple(stored),
+                finished=True,
+                stop_reason=ALREADY_FINISHED,
+                store_path=None if db.path == ":memory:" else db.path,
+            )
         search = _Search(settings, initial, evaluator, runner, db, run_id, stored, progress)
         try:
             with _no_collections() as freeze:
@@ -223,7 +243,10 @@ def heuristic_search(
             search.close_progress()
             if own_backend:
                 runner.close()
-        db.mark_finished(run_id)
+        if finished_before and len(search.records) <= len(stored):
+            stop_reason = ALREADY_FINISHED  # a larger budget found nothing new: keep the time
+        else:
+            db.mark_finished(run_id)
         return SearchResult(
             run_id=run_id,
             scene=scene.name,

@@ -38,7 +38,8 @@ class SearchResult:
         records: every tested design in test order (``records[k].seq == k``).
         finished: whether the search ran to its end (not interrupted).
         stop_reason: ``"converged"`` (a generation without a new success), ``"exhausted"``
-            (nothing left to permute), ``"budget"``, or None if not known (a loaded run).
+            (nothing left to permute), ``"budget"``, ``"already finished"`` (a resumed run
+            that had finished: nothing changed), or None if not known (a loaded run).
         store_path: the results database, or None for an in-memory store.
     """
 

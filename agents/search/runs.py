@@ -78,11 +78,10 @@ def load_result(db_path: str | Path, run_id: int | None = None) -> SearchResult:
         The run's records (``stop_reason`` is None: it is not stored).
 
     Raises:
-        StoreError: if the file is not an armbox results database or has no such run.
+        StoreError: if the file is missing, empty, not an armbox results database, corrupt,
+            or has no such run. The file is opened read-only: nothing is created or changed.
     """
-    if not Path(db_path).exists():
-        raise StoreError(f"{db_path} does not exist")
-    with ResultStore(db_path) as db:
+    with ResultStore(db_path, readonly=True) as db:
         if run_id is None:
             runs = db.runs()
             if not runs:
@@ -90,12 +89,20 @@ def load_result(db_path: str | Path, run_id: int | None = None) -> SearchResult:
             run = runs[-1]
         else:
             run = db.get_run(run_id)
-        stored = json.loads(run.settings)
-        initial = normalize(stored.pop("initial_design", ()))
+        try:
+            stored = json.loads(run.settings)
+            initial = normalize(stored.pop("initial_design", ()))
+            settings = SearchSettings.from_json(canonical_json(stored))
+        except (ValueError, TypeError, AttributeError, KeyError) as exc:
+            raise StoreError(
+                f"{db_path}: run {run.id}'s settings are not search settings "
+                f"({' '.join(str(exc).split())[:120]}); the database was changed by something "
+                "other than armbox"
+            ) from None
         return SearchResult(
             run_id=run.id,
             scene=run.scene,
-            settings=SearchSettings.from_json(canonical_json(stored)),
+            settings=settings,
             initial_design=initial,
             records=tuple(db.results(run.id)),
             finished=run.finished is not None,
@@ -107,7 +114,7 @@ def load_result(db_path: str | Path, run_id: int | None = None) -> SearchResult:
 def stored_runs(db_path: str | Path) -> list[RunInfo]:
     """The runs already in a results database, oldest first; [] if the file does not exist.
 
-    A missing or empty file is not created.
+    The file is opened read-only: a missing or empty file is not created.
 
     Raises:
         StoreError: if the file is not an armbox results database (it is left untouched).
@@ -115,7 +122,7 @@ def stored_runs(db_path: str | Path) -> list[RunInfo]:
     path = Path(db_path)
     if not path.exists() or (path.is_file() and path.stat().st_size == 0):
         return []
-    with ResultStore(path) as db:
+    with ResultStore(path, readonly=True) as db:
         return db.runs()
 
 

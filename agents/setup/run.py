@@ -25,6 +25,7 @@ import dataclasses
 import hashlib
 import json
 import math
+import sqlite3
 import time
 import warnings
 from collections.abc import Callable, Sequence
@@ -53,6 +54,7 @@ from agents.setup.space import (
     coil_angles,
     scene_for,
 )
+from agents.store import APPLICATION_ID
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene, SceneError
@@ -297,12 +299,53 @@ def study_name(scene: Scene, design: Design, settings: SetupSettings) -> str:
     return f"armbox-setup-{scene.name}-{hashlib.sha256(key.encode()).hexdigest()[:16]}"
 
 
-def _storage(optuna: Any, storage: str | Path | None) -> Any:
+def _check_storage_file(path: Path, resume: bool) -> None:
+    """Refuse a set-up database that is missing on resume, or not an Optuna study database.
+
+    Nothing is created or written: a failed ``--resume`` leaves no file behind, and an armbox
+    results database or a text file is refused before Optuna would add its tables to it.
+
+    Raises:
+        SetupError: naming the file and what it is.
+    """
+    empty = not path.exists() or (path.is_file() and path.stat().st_size == 0)
+    if resume and empty:
+        raise SetupError(f"nothing to resume: no set-up database at {path}")
+    if empty:
+        return
+    if not path.is_file():
+        raise SetupError(f"{path} is not a file, so not a set-up database")
+    with path.open("rb") as f:
+        header = f.read(16)
+    if header != b"SQLite format 3\x00":
+        raise SetupError(f"{path} is not a SQLite database, so not a set-up database; not modified")
+    conn = sqlite3.connect(f"{path.resolve().as_uri()}?mode=ro", uri=True)
+    try:
+        app_id = conn.execute("PRAGMA application_id").fetchone()[0]
+        tables = {r[0] for r in conn.execute("SELECT name FROM sqlite_master WHERE type='table'")}
+    except sqlite3.Error as exc:
+        raise SetupError(f"{path} cannot be read as SQLite ({exc}); not modified") from None
+    finally:
+        conn.close()
+    if app_id == APPLICATION_ID:
+        raise SetupError(
+            f"{path} is an armbox results database (of `armbox search`), not a set-up "
+            "database; give armbox setup a --db file of its own. It was not modified."
+        )
+    if tables and "studies" not in tables:
+        raise SetupError(
+            f"{path} is a SQLite database of another application (tables {sorted(tables)}), "
+            "not an Optuna set-up database; it was not modified"
+        )
+
+
+def _storage(optuna: Any, storage: str | Path | None, resume: bool = False) -> Any:
     if storage is None:
         return optuna.storages.InMemoryStorage()
     path = Path(storage)
     if not path.parent.is_dir():
         raise SetupError(f"folder {path.parent} does not exist (for {path})")
+    _check_storage_file(path, resume)
     from sqlalchemy import event
 
     def wal(connection: Any, _record: Any) -> None:
@@ -550,7 +593,7 @@ def setup_scene(
     except ValueError as exc:
         raise SetupError(str(exc)) from None
     name = study_name(base, lengths, settings)
-    store = _storage(optuna, storage)
+    store = _storage(optuna, storage, resume)
     existing = {s.study_name for s in optuna.get_all_study_summaries(store)}
     if resume and name not in existing:
         where = storage if storage is not None else "memory"
