@@ -118,10 +118,10 @@ def test_search_prints_a_table_and_writes_outputs(
     assert "| # | L1 (cm) |" in out
     table_rows = [line for line in out.splitlines() if line.startswith("| 1 |")]
     assert len(table_rows) == 1
-    md = tmp_path / "tmp-example1.md"
-    csv_path = tmp_path / "tmp-example1.csv"
-    gallery = tmp_path / "tmp-example1-gallery.png"
-    report = tmp_path / "tmp-example1-report.html"
+    md = tmp_path / "tmp-example1-run1.md"
+    csv_path = tmp_path / "tmp-example1-run1.csv"
+    gallery = tmp_path / "tmp-example1-run1-gallery.png"
+    report = tmp_path / "tmp-example1-run1-report.html"
     assert md.read_text().startswith("| # | L1 (cm) |")
     assert f"report: {report}" in out
     assert report.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
@@ -346,7 +346,7 @@ def test_subprocess_end_to_end(tmp_path: Path) -> None:
     )
     assert done.returncode == 0, done.stderr
     assert "8 designs tested" in done.stdout
-    assert (tmp_path / "sub-example1.csv").exists()
+    assert (tmp_path / "sub-example1-run1.csv").exists()
     done = armbox("export", str(db), "--format", "csv")
     assert done.returncode == 0, done.stderr
     assert done.stdout.startswith("#,L1 (cm)")

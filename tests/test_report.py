@@ -240,8 +240,8 @@ def test_report_writes_beside_the_database(
 ) -> None:
     code, out, err = run_cli(capsys, "report", str(db), "--top", "2")
     assert code == 0, err
-    path = report_path(db, "example1")
-    assert path == db.parent / "small-example1-report.html"
+    path = report_path(db, "example1", 1)
+    assert path == db.parent / "small-example1-run1-report.html"
     assert out.startswith(f"report: {path} (")
     assert f"{len(stored.successes())} successful designs" in out
     assert path.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")

@@ -160,6 +160,11 @@ def cmd_search(args: argparse.Namespace) -> int:
             )
     except StoreError as exc:
         raise CliError(one_line(exc)) from None
+    except OSError as exc:  # the file system under the store (a full disk, a lost folder)
+        raise CliError(
+            f"cannot write {args.db}: {one_line(exc)}; what was committed before is kept "
+            "(--resume continues)"
+        ) from None
     if result.stop_reason == ALREADY_FINISHED:
         _say_finished(args.db, result)
         return 0

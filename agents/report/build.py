@@ -64,7 +64,8 @@ def load_run(
     try:
         runs = stored_runs(db)
         if not runs:
-            load_result(db)  # says why: an empty file, not a results database, ...
+            if Path(db).stat().st_size == 0:
+                load_result(db)  # says so: an empty file is not a results database
             raise ReportError(f"{db} holds no runs")
         if run_id is not None and all(r.id != run_id for r in runs):
             raise ReportError(f"{db} has no run {run_id}; it holds {describe_runs(runs)}")
