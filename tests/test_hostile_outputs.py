@@ -329,23 +329,24 @@ def test_resuming_a_finished_run_changes_nothing_and_says_so(
     capsys: pytest.CaptureFixture[str], tmp_path: Path, searched: Path
 ) -> None:
     db = copy_db(searched, tmp_path)
-    code, _, err = run(capsys, "search", "example1", *SEARCH, "--db", str(db))
-    assert code == 0, err  # a second run: its own outputs
+    base = ["search", "example1", "--workers", "1", "--quiet", "--db", str(db)]
+    code, out, err = run(capsys, *base, "--step", "50")  # a second run, to convergence
+    assert code == 0, err
+    assert "(converged)" in out
     outputs = run_outputs(db, "example1", 2)
     before = {k: (digest(p), p.stat().st_mtime_ns) for k, p in outputs.items()}
     with ResultStore(db, readonly=True) as store:
-        finished = store.get_run(2).finished
-    for budget in ("5", str(BUDGET), None):
+        finished, count = store.get_run(2).finished, len(store.results(2))
+    for budget in (None, "5", str(count), str(10 * count)):
         extra = ["--budget", budget] if budget else []
-        argv = ["search", "example1", "--workers", "1", "--quiet", "--db", str(db), "--resume"]
-        code, out, err = run(capsys, *argv, *extra)
+        code, out, err = run(capsys, *base, "--step", "50", "--resume", *extra)
         assert code == 0, err
-        assert "already finished" in out
+        assert f"run 2 (example1) in {db} already finished" in out
         assert "nothing rewritten" in out
     assert {k: (digest(p), p.stat().st_mtime_ns) for k, p in outputs.items()} == before
     with ResultStore(db, readonly=True) as store:
         assert store.get_run(2).finished == finished
-        assert len(store.results(2)) == BUDGET
+        assert len(store.results(2)) == count
 
 
 # --------------------------------------------------------------------------- read-only commands

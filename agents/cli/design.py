@@ -1,7 +1,10 @@
 """The design commands of ``armbox``: scenes, show, search, select, export, calibrate.
 
 ``search`` writes its table (Markdown, CSV), its report (HTML, :mod:`agents.report`) and a
-gallery of the best designs beside the results database.
+gallery of the best designs beside the results database, named after the database, the scene
+file and the run (:mod:`agents.cli.outputs`; never after the ``name`` inside the scene file),
+each atomically, after the results are committed and before anything is printed. ``select``
+and ``export`` only read the database.
 
 Lengths in cm, R02 in rad, S02 in control steps.
 """
@@ -429,7 +432,7 @@ def add_commands(sub: Subparsers) -> None:
     s = sub.add_parser("show", help="evaluate one design and draw its test trajectory")
     s.add_argument("scene", help="a shipped scene's name or a scene file")
     s.add_argument("--design", type=design_arg, help=f"{DESIGN_FORMAT} (default: the scene's)")
-    s.add_argument("--out", help="PNG to write (default SCENE.png)")
+    s.add_argument("--out", help="PNG to write (default SCENE-FILE-STEM.png, here)")
     s.set_defaults(func=cmd_show)
 
     defaults = SearchSettings()
@@ -475,7 +478,8 @@ def add_commands(sub: Subparsers) -> None:
     s.add_argument("scene", help="a shipped scene's name or a scene file")
     s.add_argument("--design", type=design_arg, help=f"design to calibrate for: {DESIGN_FORMAT}")
     s.add_argument(
-        "--out", help="scene file to write, never the input file (default SCENE-calibrated.toml)"
+        "--out",
+        help="scene file to write, never the input file (default SCENE-FILE-STEM-calibrated.toml)",
     )
     for flag, what in (
         ("strengths", "field strengths V_j (>= 0)"),

@@ -176,9 +176,10 @@ def heuristic_search(
 
     Returns:
         The search's records and ranking helpers. Resuming a run that already finished
-        changes nothing (its records and finish time stay) unless ``settings.budget`` is
-        larger than its number of records and the search finds more; otherwise the result
-        holds its stored records with ``stop_reason`` :data:`ALREADY_FINISHED`.
+        (converged, or stopped by its budget) replays its stored records; if that evaluates
+        nothing new (the search had converged, or the budget is not larger), nothing changes,
+        its finish time included, and the result holds its stored records with
+        ``stop_reason`` :data:`ALREADY_FINISHED`.
 
     Raises:
         StoreError: if the store is not an armbox results file, or a resumed run used a
@@ -211,19 +212,6 @@ def heuristic_search(
         run_id = start_run(db, scene.name, scene.source_hash, settings, initial, resume)
         stored = db.results(run_id)
         finished_before = resume and db.get_run(run_id).finished is not None
-        if finished_before and (settings.budget is None or settings.budget <= len(stored)):
-            if own_backend:
-                runner.close()
-            return SearchResult(
-                run_id=run_id,
-                scene=scene.name,
-                settings=settings,
-                initial_design=initial,
-                records=tuple(stored),
-                finished=True,
-                stop_reason=ALREADY_FINISHED,
-                store_path=None if db.path == ":memory:" else db.path,
-            )
         search = _Search(settings, initial, evaluator, runner, db, run_id, stored, progress)
         try:
             with _no_collections() as freeze:
@@ -243,8 +231,10 @@ def heuristic_search(
             search.close_progress()
             if own_backend:
                 runner.close()
-        if finished_before and len(search.records) <= len(stored):
-            stop_reason = ALREADY_FINISHED  # a larger budget found nothing new: keep the time
+        records = tuple(search.records)
+        if finished_before and len(records) <= len(stored):
+            # Nothing new (the stored prefix replayed, no evaluation): the run stays as it was.
+            stop_reason, records = ALREADY_FINISHED, tuple(stored)
         else:
             db.mark_finished(run_id)
         return SearchResult(
@@ -252,7 +242,7 @@ def heuristic_search(
             scene=scene.name,
             settings=settings,
             initial_design=initial,
-            records=tuple(search.records),
+            records=records,
             finished=True,
             stop_reason=stop_reason,
             store_path=None if db.path == ":memory:" else db.path,
