@@ -653,7 +653,7 @@ def _check_ours(path: Path) -> None:
 def _check_readable(path: Path) -> None:
     """Refuse to read a results database that is missing or empty (nothing is created)."""
     if not path.exists():
-        raise StoreError(f"no results database at {path}")
+        raise StoreError(f"no results database at {path}: the file does not exist")
     if not path.is_file():
         raise StoreError(f"{path} is not a file, so not a results database")
     if path.stat().st_size == 0:

@@ -129,7 +129,7 @@ def test_calibrate_names_its_outputs_after_the_file_and_round_trips_an_emoji(
 def test_search_outputs_are_named_after_db_file_and_run(
     capsys: pytest.CaptureFixture[str], tmp_path: Path
 ) -> None:
-    path = scene_file(tmp_path, "a/b $x$ ../c")
+    path = scene_file(tmp_path, "a/b $x$ ../c <i>d</i>")
     db = tmp_path / "out" / "res.sqlite"
     db.parent.mkdir()
     for run_id in (1, 2):
@@ -146,7 +146,9 @@ def test_search_outputs_are_named_after_db_file_and_run(
     )
     assert not list(tmp_path.glob("a*"))
     assert not (tmp_path / "out" / "a").exists()
-    assert "a/b $x$ ../c" in out  # the name is shown, as text
+    assert "a/b $x$ ../c <i>d</i>" in out  # the name is shown, as text
+    page = (db.parent / "res-hostile-run1-report.html").read_text(encoding="utf-8")
+    assert "<i>d</i>" not in page  # escaped in the page
 
 
 def test_setup_names_its_outputs_after_the_file(
