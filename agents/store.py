@@ -564,7 +564,6 @@ class ResultStore:
             ) from exc
 
     def results(self, run_id: int) -> list[DesignRecord]:
-        """The run's stored results ordered by ``seq``."""
         """The run's stored results ordered by ``seq``.
 
         Raises:

@@ -310,16 +310,27 @@ def test_a_failed_write_leaves_the_old_file_and_no_temporary(
 
 
 def test_a_closed_stdout_still_gets_every_output_written(tmp_path: Path) -> None:
-    """``armbox search example1 | head -1``: report and gallery written, then exit 141."""
+    """``armbox search example1 | head -1``: report and gallery written, then exit 141.
+
+    The reader is gone before the search prints anything (its end of the pipe closed at once),
+    which is what ``head`` does to a longer output; a real ``head`` may race the writer.
+    """
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     db = tmp_path / "p.sqlite"
-    cmd = (
-        f"{sys.executable} -m agents.cli search example1 --db {db} {' '.join(SEARCH)} | head -1;"
-        " exit ${PIPESTATUS[0]}"
-    )
-    done = subprocess.run(
-        ["bash", "-c", cmd], cwd=tmp_path, env=env, capture_output=True, text=True, timeout=240
-    )
+    read_end, write_end = os.pipe()
+    os.close(read_end)
+    try:
+        done = subprocess.run(
+            [sys.executable, "-m", "agents.cli", "search", "example1", "--db", str(db), *SEARCH],
+            cwd=tmp_path,
+            env=env,
+            stdout=write_end,
+            stderr=subprocess.PIPE,
+            text=True,
+            timeout=240,
+        )
+    finally:
+        os.close(write_end)
     assert done.returncode == 141, done.stderr
     assert "Traceback" not in done.stderr
     for kind, file in run_outputs(db, "example1", 1).items():
