@@ -9,7 +9,9 @@ status 2 (:class:`CliError`). Argument types check through the library's own che
 from __future__ import annotations
 
 import argparse
+import os
 import re
+import sys
 from collections.abc import Callable
 from typing import NoReturn
 
@@ -22,6 +24,7 @@ __all__ = [
     "DESIGN_FORMAT",
     "CliError",
     "Parser",
+    "cap_workers",
     "check_design",
     "design_arg",
     "int_at_least",
@@ -161,3 +164,16 @@ def check_design(scene: Scene, design: tuple[float, ...] | None) -> tuple[float,
             f"the design has {len(design)}"
         )
     return design
+
+
+def cap_workers(workers: int, *, cpus: int | None = None) -> int:
+    """``--workers`` at most the CPU count (``os.cpu_count()``), saying so on stderr when capped.
+
+    More worker processes than CPUs only add memory (about 150 MB each) and switching: 30
+    workers on 2 cores ran 7 times slower than 2.
+    """
+    cpus = cpus if cpus is not None else (os.cpu_count() or 1)
+    if workers <= cpus:
+        return workers
+    print(f"armbox: --workers {workers} capped at {cpus}, the number of CPUs", file=sys.stderr)
+    return cpus

@@ -20,6 +20,7 @@ from agents.backends import make_backend
 from agents.cli.args import (
     DESIGN_FORMAT,
     CliError,
+    cap_workers,
     check_design,
     design_arg,
     load_scene_arg,
@@ -30,6 +31,7 @@ from agents.cli.args import (
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
 from agents.report import report_path, write_report
 from agents.search.runs import describe_runs, stored_runs
+from agents.search.settings import check_for_design
 from agents.store import StoreError
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
@@ -111,6 +113,14 @@ def _warm_up_compiled(scene: Scene) -> None:
         timer.cancel()
 
 
+def _as_flag(message: str) -> str:
+    """A search setting's message naming its command-line flag (``step ...`` -> ``--step ...``)."""
+    first = message.split(" ", 1)[0]
+    if first in ("step", "min_length"):
+        return "--" + first.replace("_", "-") + message[len(first) :]
+    return message
+
+
 def cmd_search(args: argparse.Namespace) -> int:
     """Run (or resume) the heuristic search and print the ranked table."""
     scene = load_scene_arg(args.scene)
@@ -124,13 +134,15 @@ def cmd_search(args: argparse.Namespace) -> int:
             reduce_link=None if args.reduce_link is None else args.reduce_link - 1,
             budget=args.budget,
         )
+        check_for_design(settings, design)
     except ValueError as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(_as_flag(str(exc))) from None
+    workers = cap_workers(args.workers) if args.backend == "local" else args.workers
     _announce_run(args.db, scene.name, args.resume)
     if not args.quiet:
         _warm_up_compiled(scene)
     try:
-        backend = make_backend(args.backend, workers=args.workers, address=args.address)
+        backend = make_backend(args.backend, workers=workers, address=args.address)
     except (ImportError, ValueError) as exc:
         raise CliError(str(exc)) from None
     try:

@@ -28,7 +28,7 @@ from agents.backends import Backend, Evaluator, Pending, SceneEvaluator, SerialB
 from agents.permutations import add_link, normalize, two_link_permutations
 from agents.search.result import SearchResult
 from agents.search.runs import opened_store, start_run
-from agents.search.settings import SearchSettings
+from agents.search.settings import SearchSettings, check_for_design
 from agents.store import DesignRecord, ResultStore, StoredRow, StoreError, stored_record
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
@@ -185,6 +185,7 @@ def heuristic_search(
     initial = normalize(scene.initial_design if initial_design is None else initial_design)
     if not initial or any(x < 0 for x in initial):
         raise ValueError(f"initial design must be non-empty non-negative lengths, got {initial}")
+    check_for_design(settings, initial)
     if settings.reduce_link is not None and settings.reduce_link >= len(initial):
         raise ValueError(
             f"reduce_link={settings.reduce_link} is out of range for the "

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields
 from typing import Any
@@ -10,7 +11,25 @@ from typing import Any
 from agents.store import canonical_json
 from armbox_gym.sim.task import RULES_VERSION
 
-__all__ = ["SearchSettings", "identity_keys", "run_settings_json"]
+__all__ = [
+    "MIN_STEP",
+    "MIN_STEP_FRACTION",
+    "SearchSettings",
+    "check_for_design",
+    "identity_keys",
+    "run_settings_json",
+]
+
+MIN_STEP = 0.1
+"""The smallest permutation step, cm: below it neighbouring designs are the same arm."""
+
+MIN_STEP_FRACTION = 1e-3
+"""The smallest step as a fraction of the initial design's total length.
+
+A search moves ``step`` cm between two links per permutation; with steps a thousandth of the
+arm or less the generations grow without converging (``--step 1e-9`` tested 107,648
+near-identical designs in 120 s).
+"""
 
 
 @dataclass(frozen=True)
@@ -34,10 +53,10 @@ class SearchSettings:
     """Settings that may differ when a run is resumed; every other one must match."""
 
     def __post_init__(self) -> None:
-        if not self.step > 0:
-            raise ValueError(f"step must be > 0 cm, got {self.step}")
-        if not self.min_length >= 0:
-            raise ValueError(f"min_length must be >= 0 cm, got {self.min_length}")
+        if not math.isfinite(self.step) or self.step < MIN_STEP:
+            raise ValueError(f"step must be finite and >= {MIN_STEP} cm, got {self.step}")
+        if not math.isfinite(self.min_length) or not self.min_length >= 0:
+            raise ValueError(f"min_length must be finite and >= 0 cm, got {self.min_length}")
         if self.reduce_link is not None and self.reduce_link < 0:
             raise ValueError(f"reduce_link must be a 0-based link index, got {self.reduce_link}")
         if self.budget is not None and self.budget < 1:
@@ -57,6 +76,29 @@ class SearchSettings:
         data = json.loads(text)
         names = {f.name for f in fields(cls)}
         return cls(**{k: v for k, v in data.items() if k in names})
+
+
+def check_for_design(settings: SearchSettings, initial: Sequence[float]) -> None:
+    """The bounds of ``step`` and ``min_length`` that depend on the initial design (cm).
+
+    ``step`` must be at least :data:`MIN_STEP_FRACTION` of the design's total length;
+    ``min_length`` below the total length (so a design with a link that long exists).
+
+    Raises:
+        ValueError: naming the setting, its bound and the total length.
+    """
+    total = float(sum(initial))
+    smallest = MIN_STEP_FRACTION * total
+    if settings.step < smallest:
+        raise ValueError(
+            f"step must be >= {smallest:.3g} cm ({MIN_STEP_FRACTION:g} of the initial design's "
+            f"total length {total:g} cm) for the search to converge, got {settings.step:g}"
+        )
+    if settings.min_length >= total:
+        raise ValueError(
+            f"min_length must be < the initial design's total length {total:g} cm, "
+            f"got {settings.min_length:g}"
+        )
 
 
 def run_settings_json(settings: SearchSettings, initial: Sequence[float]) -> str:

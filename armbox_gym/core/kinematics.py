@@ -41,6 +41,7 @@ from armbox_gym.core.types import FloatArray
 
 __all__ = [
     "DLS_DAMPING",
+    "MAX_LENGTH",
     "MAX_LINKS",
     "RANK_RCOND",
     "SINGULAR_RATIO",
@@ -62,17 +63,26 @@ __all__ = [
 MAX_LINKS = 10
 """The largest arm armbox simulates (the paper's hyperredundant design has 10 DOF)."""
 
+MAX_LENGTH = 1e6
+"""The longest link, cm (ten kilometres): the one bound of a design's lengths.
+
+The same number bounds every coordinate of a scene file
+(:data:`armbox_gym.scene.validation.LIMIT`), so a design given to the API
+(``evaluate_design``, the envs) meets the bound a scene file's ``initial_design`` does.
+"""
+
 
 def validate_lengths(lengths: Sequence[float] | FloatArray, *, name: str = "lengths") -> FloatArray:
     """Check link lengths and return them as a float64 array of shape (n,).
 
     Raises:
-        ValueError: naming the bad entry, if a length is negative, NaN or infinite, if there are
-            not 1..10 links, if all are zero, or if the input is not a flat sequence of numbers.
+        ValueError: naming the bad entry, if a length is negative, NaN, infinite or over
+            :data:`MAX_LENGTH` (1e6 cm), if there are not 1..10 links, if all are zero, or if
+            the input is not a flat sequence of numbers.
     """
     try:
         arr = np.asarray(lengths, dtype=np.float64)
-    except (TypeError, ValueError) as exc:
+    except (TypeError, ValueError, OverflowError) as exc:
         raise ValueError(f"{name} must be a sequence of numbers (cm), got {lengths!r}") from exc
     if arr.ndim != 1:
         raise ValueError(f"{name} must be one-dimensional, got shape {arr.shape}")
@@ -83,6 +93,8 @@ def validate_lengths(lengths: Sequence[float] | FloatArray, *, name: str = "leng
             raise ValueError(f"{name}[{i}] is {v}: link lengths must be finite (cm)")
         if v < 0:
             raise ValueError(f"{name}[{i}] is {v}: link lengths must not be negative (cm)")
+        if v > MAX_LENGTH:
+            raise ValueError(f"{name}[{i}] is {v}: link lengths must be <= {MAX_LENGTH:,.0f} cm")
     if not np.any(arr > 0):
         raise ValueError(f"{name} are all zero: an arm needs at least one link")
     return arr

@@ -23,6 +23,8 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import os
+import stat
 import sys
 from collections.abc import Mapping
 from pathlib import Path
@@ -43,6 +45,7 @@ from armbox_gym.scene.validation import (
     FIELD_KEYS,
     GEOMETRY_KEYS,
     LINK_CROSSING_MODES,
+    MAX_PRIMITIVES,
     SCALAR_KEYS,
     Checker,
     check_angles,
@@ -63,6 +66,7 @@ else:  # pragma: no cover
     import tomli as tomllib
 
 __all__ = [
+    "MAX_SCENE_BYTES",
     "load_scene_bytes",
     "parse_scene",
     "read_scene",
@@ -70,6 +74,12 @@ __all__ = [
     "toml_value",
     "write_scene",
 ]
+
+MAX_SCENE_BYTES = 1 << 20
+"""The largest scene file read, bytes (1 MiB): 5,000 walls take about 400 KB."""
+
+_BOM = b"\xef\xbb\xbf"
+"""The UTF-8 byte order mark some editors put at the start of a file (accepted, skipped)."""
 
 _COMMON_KEYS = ("kind", "name", "pole", "holds_target")
 _TOP_KEYS = (
@@ -202,6 +212,8 @@ def _read_primitives(c: Checker, d: Mapping[str, Any], defaults: Field) -> list[
     raw = c.get(d, "primitive", "")
     if not isinstance(raw, list) or not raw:
         raise c.fail("primitive", "expected a non-empty array of [[primitive]] tables")
+    if len(raw) > MAX_PRIMITIVES:
+        raise c.fail("primitive", f"at most {MAX_PRIMITIVES:,} primitives, got {len(raw):,}")
     return [_read_primitive(c, p, i, defaults) for i, p in enumerate(raw)]
 
 
@@ -249,9 +261,12 @@ def load_scene_bytes(
 ) -> Scene:
     """Parse and validate TOML bytes (``check_start``: as :func:`parse_scene`'s).
 
+    A UTF-8 byte order mark at the start is skipped.
+
     Raises:
         SceneError: for empty or undecodable bytes, invalid TOML, or invalid content.
     """
+    raw = raw.removeprefix(_BOM)
     if not raw.strip():
         raise SceneError(f"{source}: scene: empty file")
     try:
@@ -270,15 +285,41 @@ def load_scene_bytes(
 def read_scene(path: str | Path, *, check_start: bool = True) -> Scene:
     """Read and validate a scene file (``check_start``: as :func:`parse_scene`'s).
 
+    Only a regular file of at most :data:`MAX_SCENE_BYTES` is read (:func:`_read_limited`).
+
     Raises:
-        SceneError: if the file cannot be read or is invalid.
+        SceneError: if the file cannot be read, is not a regular file, is too large, or is
+            invalid.
     """
     p = Path(path)
+    raw = _read_limited(p)
+    return load_scene_bytes(raw, source=str(p), path=p, check_start=check_start)
+
+
+def _read_limited(p: Path) -> bytes:
+    """The bytes of ``p``, refused before reading unless a regular file of <= 1 MiB.
+
+    A FIFO would block the read for ever and a device such as ``/dev/zero`` never ends, so
+    the file's type and size are checked with ``os.stat`` first, and at most one byte more
+    than the limit is read (a file growing meanwhile is refused too).
+    """
     try:
-        raw = p.read_bytes()
+        info = os.stat(p)
+        if not stat.S_ISREG(info.st_mode):
+            kind = "a folder" if stat.S_ISDIR(info.st_mode) else "a FIFO, device or socket"
+            raise SceneError(f"{p}: scene: not a regular file ({kind})")
+        if info.st_size > MAX_SCENE_BYTES:
+            raise SceneError(
+                f"{p}: scene: file too large ({info.st_size:,} bytes; at most "
+                f"{MAX_SCENE_BYTES:,} bytes, 1 MiB)"
+            )
+        with open(p, "rb") as f:
+            raw = f.read(MAX_SCENE_BYTES + 1)
     except OSError as exc:
         raise SceneError(f"{p}: cannot read: {exc.strerror or exc}") from None
-    return load_scene_bytes(raw, source=str(p), path=p, check_start=check_start)
+    if len(raw) > MAX_SCENE_BYTES:
+        raise SceneError(f"{p}: scene: file too large (more than {MAX_SCENE_BYTES:,} bytes)")
+    return raw
 
 
 # ------------------------------------------------------------------------------ writing

@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 from armbox_gym.core.geometry import point_in_polygon, segments_conflict, side_of_line
-from armbox_gym.core.kinematics import MAX_LINKS, validate_lengths
+from armbox_gym.core.kinematics import MAX_LENGTH, MAX_LINKS, validate_lengths
 from armbox_gym.core.types import FloatArray
 
 __all__ = [
@@ -39,6 +39,11 @@ __all__ = [
     "Checker",
     "SceneError",
     "LIMIT",
+    "MAX_POINTS",
+    "MAX_PRIMITIVES",
+    "MAX_STEPS",
+    "MAX_WALLS",
+    "SCALAR_BOUNDS",
     "SceneWarning",
     "Segment",
     "check_angles",
@@ -51,6 +56,7 @@ __all__ = [
     "check_reach",
     "check_scalar",
     "check_walls",
+    "wall_pairs",
     "gate_inward",
     "join",
     "primitive_segments",
@@ -58,8 +64,11 @@ __all__ = [
     "warn_if_radians",
 ]
 
-LIMIT = 1e6
+LIMIT = MAX_LENGTH
 """The largest magnitude of any number in a scene: coordinates and lengths within +-1e6 cm.
+
+The same number as :data:`armbox_gym.core.kinematics.MAX_LENGTH`, the longest link a design
+may have anywhere (a scene file or the API).
 
 Ten kilometres is far beyond any enclosure, and keeps every product of two coordinates (the
 crossing tests, squared distances) far from float64 overflow.
@@ -96,6 +105,35 @@ SCALAR_KEYS = (
     "max_joint_speed",
 )
 """The scene's scalar settings, in file order (read and written by the same list)."""
+
+MAX_STEPS = 100_000
+"""The largest ``max_steps`` (control steps): the paper's trajectories take a few hundred.
+
+Beyond it a test trajectory's arrays (one row per step) no longer fit in memory.
+"""
+
+SCALAR_BOUNDS: dict[str, tuple[float, bool, float]] = {
+    "d_abort": (0.0, True, 1000.0),
+    "ee_speed": (0.0, True, LIMIT),
+    "goal_radius": (0.0, True, 1000.0),
+    "link_radius": (0.0, False, 100.0),
+    "max_joint_speed": (0.0, True, LIMIT),
+}
+"""(minimum, strict, maximum) of each scalar setting except the integer ``max_steps``.
+
+Lengths in cm (``max_joint_speed`` in rad per step): ``d_abort`` and ``goal_radius`` in
+(0, 1000] cm, ``link_radius`` in [0, 100] cm, ``ee_speed`` and ``max_joint_speed`` > 0; every
+number within +-:data:`LIMIT`. ``max_steps`` is an integer in 1..:data:`MAX_STEPS`.
+"""
+
+MAX_PRIMITIVES = 5_000
+"""The most ``[[primitive]]`` tables a scene may have."""
+
+MAX_WALLS = 5_000
+"""The most wall segments a scene may have (a ledge is three, a corner two)."""
+
+MAX_POINTS = 10_000
+"""The most points of ``target.path`` and of ``target.region``."""
 
 LINK_CROSSING_MODES = ("crash", "minor_hit")
 """Values of a scene's optional ``link_crossing`` key; the first is the default."""
@@ -187,12 +225,14 @@ class Checker:
             raise self.fail(where, f"must be {'>' if strict else '>='} {minimum}, got {x}")
         return x
 
-    def integer(self, value: Any, where: str, *, minimum: int) -> int:
-        """An integer (not a boolean) ``>= minimum``."""
+    def integer(self, value: Any, where: str, *, minimum: int, maximum: int | None = None) -> int:
+        """An integer (not a boolean) ``>= minimum`` (and ``<= maximum`` if given)."""
         if isinstance(value, bool) or not isinstance(value, int):
             raise self.fail(where, f"expected an integer, got {type(value).__name__}")
         if value < minimum:
             raise self.fail(where, f"must be >= {minimum}, got {value}")
+        if maximum is not None and value > maximum:
+            raise self.fail(where, f"must be <= {maximum:,}, got {value:.3g}")
         return int(value)
 
     def string(self, value: Any, where: str) -> str:
@@ -225,37 +265,33 @@ class Checker:
         return readonly(xs)
 
     def points(self, value: Any, where: str, *, min_count: int) -> FloatArray:
-        """At least ``min_count`` points as a read-only (k, 2) array."""
+        """``min_count`` to :data:`MAX_POINTS` points as a read-only (k, 2) array."""
         if not isinstance(value, list | tuple):
             raise self.fail(where, f"expected an array of points, got {type(value).__name__}")
         if len(value) < min_count:
             raise self.fail(where, f"expected at least {min_count} point(s), got {len(value)}")
+        if len(value) > MAX_POINTS:
+            raise self.fail(where, f"at most {MAX_POINTS:,} points, got {len(value):,}")
         return readonly([self.point(v, f"{where}[{i}]") for i, v in enumerate(value)])
 
 
 # ------------------------------------------------------------------------------ values
 
 
-_SCALAR_RULES: dict[str, tuple[float, bool]] = {
-    "d_abort": (0.0, True),
-    "ee_speed": (0.0, True),
-    "goal_radius": (0.0, True),
-    "link_radius": (0.0, False),
-    "max_joint_speed": (0.0, True),
-}
-"""(minimum, strict) of each scalar setting except the integer ``max_steps`` (>= 1)."""
-
-
 def check_scalar(c: Checker, key: str, value: Any) -> float | int:
-    """One of :data:`SCALAR_KEYS`: ``max_steps`` an integer >= 1, the others numbers in cm.
+    """One of :data:`SCALAR_KEYS` within its bounds (:data:`SCALAR_BOUNDS`, :data:`MAX_STEPS`).
 
-    ``link_radius`` may be 0; ``d_abort``, ``ee_speed``, ``goal_radius`` and
-    ``max_joint_speed`` (rad per step) must be > 0.
+    ``max_steps`` an integer in 1..100,000; ``link_radius`` in [0, 100] cm; ``d_abort`` and
+    ``goal_radius`` in (0, 1000] cm; ``ee_speed`` (cm per step) and ``max_joint_speed`` (rad
+    per step) > 0.
     """
     if key == "max_steps":
-        return c.integer(value, key, minimum=1)
-    minimum, strict = _SCALAR_RULES[key]
-    return c.number(value, key, minimum=minimum, strict=strict)
+        return c.integer(value, key, minimum=1, maximum=MAX_STEPS)
+    minimum, strict, maximum = SCALAR_BOUNDS[key]
+    x = c.number(value, key, minimum=minimum, strict=strict)
+    if x > maximum:
+        raise c.fail(key, f"must be <= {maximum:g} cm, got {x:g}")
+    return x
 
 
 def check_link_crossing(c: Checker, value: Any) -> str:
@@ -415,9 +451,12 @@ def primitive_segments(c: Checker, kind: str, geo: Mapping[str, Any], i: int) ->
 
 
 def check_walls(c: Checker, segments: Sequence[Sequence[Segment]], names: Sequence[str]) -> None:
-    """No zero-length wall, and no two walls crossing in their interiors or overlapping.
+    """At most :data:`MAX_WALLS` walls, none of zero length, no two crossing or overlapping.
 
-    Touching at endpoints and T-junctions are allowed.
+    No two walls cross in their interiors or overlap collinearly; touching at endpoints and
+    T-junctions are allowed. Only pairs whose bounding boxes meet (:func:`wall_pairs`, a sort
+    and sweep) are tested, in file order, so the first conflict named is the one a test of
+    every pair would name.
 
     Args:
         c: the checker.
@@ -425,16 +464,54 @@ def check_walls(c: Checker, segments: Sequence[Sequence[Segment]], names: Sequen
         names: each primitive's name (for the message).
     """
     flat = [(i, j, a, b) for i, ss in enumerate(segments) for j, (a, b) in enumerate(ss)]
+    if len(flat) > MAX_WALLS:
+        raise c.fail("primitive", f"at most {MAX_WALLS:,} wall segments, got {len(flat):,}")
     for i, j, a, b in flat:
         if float(np.hypot(*(b - a))) <= EPS:
             raise c.fail(f"primitive[{i}]", f"wall {j} has zero length")
-    for m, (i1, j1, a1, b1) in enumerate(flat):
-        for i2, j2, a2, b2 in flat[m + 1 :]:
-            if segments_conflict(a1, b1, a2, b2, eps=EPS):
-                raise c.fail(
-                    f"primitive[{i2}]",
-                    f"wall {j2} crosses or overlaps wall {j1} of primitive[{i1}] ({names[i1]!r})",
-                )
+    if not flat:
+        return
+    ends = np.array([[a, b] for _, _, a, b in flat], dtype=np.float64).reshape(-1, 2, 2)
+    for m, n in wall_pairs(ends, pad=10.0 * EPS):
+        i1, j1, a1, b1 = flat[m]
+        i2, j2, a2, b2 = flat[n]
+        if segments_conflict(a1, b1, a2, b2, eps=EPS):
+            raise c.fail(
+                f"primitive[{i2}]",
+                f"wall {j2} crosses or overlaps wall {j1} of primitive[{i1}] ({names[i1]!r})",
+            )
+
+
+def wall_pairs(ends: FloatArray, *, pad: float) -> list[tuple[int, int]]:
+    """The pairs (m, n), m < n, of segments whose bounding boxes meet within ``pad`` cm.
+
+    A sort by the boxes' left edges and a sweep: each segment meets only those starting before
+    its box ends, so the work grows with the segments and the pairs found, not their square.
+
+    Args:
+        ends: (W, 2, 2) each segment's two ends, cm.
+        pad: how far apart two boxes may be and still count as meeting, cm.
+
+    Returns:
+        The pairs in lexicographic order.
+    """
+    lo, hi = ends.min(axis=1) - pad, ends.max(axis=1) + pad
+    order = np.argsort(lo[:, 0], kind="stable")
+    starts = lo[order, 0]
+    pairs: list[np.ndarray] = []
+    for k, m in enumerate(order):
+        stop = int(np.searchsorted(starts, hi[m, 0], side="right"))
+        others = order[k + 1 : stop]
+        if others.size == 0:
+            continue
+        meet = others[(lo[others, 1] <= hi[m, 1]) & (hi[others, 1] >= lo[m, 1])]
+        if meet.size:
+            pairs.append(np.column_stack([np.minimum(meet, m), np.maximum(meet, m)]))
+    if not pairs:
+        return []
+    both = np.vstack(pairs)
+    both = both[np.lexsort((both[:, 1], both[:, 0]))]
+    return [(int(m), int(n)) for m, n in both]
 
 
 def gate_inward(

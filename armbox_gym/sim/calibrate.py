@@ -208,7 +208,9 @@ def _check_grid(name: str, values: Sequence[float], *, positive: bool) -> tuple[
     if not vals:
         raise ValueError(f"{name}: the grid needs at least one value")
     for v in vals:
-        if not math.isfinite(v) or (v <= 0 if positive else v < 0):
+        if not math.isfinite(v):
+            raise ValueError(f"{name}: {v} must be finite")
+        if v <= 0 if positive else v < 0:
             raise ValueError(f"{name}: {v} must be {'> 0' if positive else '>= 0'}")
     return vals
 

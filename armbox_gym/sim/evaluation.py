@@ -131,14 +131,21 @@ def _checked_design(scene: Scene, lengths: Sequence[float] | FloatArray) -> Floa
     return arr
 
 
+def _checked_threads(threads: int | None) -> None:
+    """``threads`` is None or an int >= 1 (capped at numba's pool size when used)."""
+    if threads is None:
+        return
+    if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
+        raise ValueError(f"threads must be an int >= 1, got {threads!r}")
+
+
 @contextmanager
 def _numba_threads(threads: int | None) -> Iterator[None]:
     """Numba's thread count set to ``threads`` (at most the pool's size) for the block."""
     if threads is None:
         yield
         return
-    if threads < 1:
-        raise ValueError(f"threads must be >= 1, got {threads}")
+    _checked_threads(threads)
     before = nb.get_num_threads()
     nb.set_num_threads(min(int(threads), int(nb.config.NUMBA_NUM_THREADS)))  # type: ignore[attr-defined]
     try:
@@ -181,6 +188,7 @@ def evaluate_designs(
         ValueError: for a malformed design or angles, an unknown scene or backend.
     """
     _checked_backend(backend)
+    _checked_threads(threads)
     scene = _loaded(scene)
     arrays = [_checked_design(scene, d) for d in designs]
     starts = _checked_angles(scene, angles, len(arrays))
