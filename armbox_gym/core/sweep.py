@@ -42,6 +42,7 @@ __all__ = [
     "link_depth_kernel",
     "point_in_quad",
     "pairwise_segment_distance_kernel",
+    "segments_clear_kernel",
     "point_segment_distance_nb",
     "segment_distance_nb",
     "step_contact_kernel",
@@ -116,6 +117,40 @@ def pairwise_segment_distance_kernel(p, q, a, b, out):  # pragma: no cover - com
             out[e, w] = segment_distance_nb(
                 p[e, 0], p[e, 1], q[e, 0], q[e, 1], a[w, 0], a[w, 1], b[w, 0], b[w, 1]
             )
+
+
+@nb.njit(cache=True, fastmath=False)
+def segments_clear_kernel(p, q, a, b, need, out):  # pragma: no cover - compiled
+    """Whether each segment p-q keeps ``need`` cm from every segment a-b, in place.
+
+    ``out[e]`` is True when :func:`segment_distance_nb` of p-q against every wall is
+    ``>= need[e]`` (the minimum of :func:`pairwise_segment_distance_kernel`'s row compared
+    with ``need[e]``, without the (E, W) array: memory O(E + W)). A wall whose bounding box
+    lies more than ``need[e]`` (plus a margin far above rounding) from the segment's box cannot
+    be nearer and is skipped; the first wall nearer than ``need[e]`` ends the row.
+
+    Args:
+        p: (E, 2) first ends, cm.
+        q: (E, 2) second ends, cm.
+        a: (W, 2) first ends of the walls, cm.
+        b: (W, 2) their second ends, cm.
+        need: (E,) the clearance each segment must keep, cm.
+        out: (E,) booleans, written.
+    """
+    for e in range(p.shape[0]):
+        px, py, qx, qy = p[e, 0], p[e, 1], q[e, 0], q[e, 1]
+        r = need[e] * (1.0 + 1e-9) + 1e-9
+        xlo, xhi = min(px, qx) - r, max(px, qx) + r
+        ylo, yhi = min(py, qy) - r, max(py, qy) + r
+        ok = True
+        for w in range(a.shape[0]):
+            ax, ay, bx, by = a[w, 0], a[w, 1], b[w, 0], b[w, 1]
+            if max(ax, bx) < xlo or min(ax, bx) > xhi or max(ay, by) < ylo or min(ay, by) > yhi:
+                continue
+            if segment_distance_nb(px, py, qx, qy, ax, ay, bx, by) < need[e]:
+                ok = False
+                break
+        out[e] = ok
 
 
 @nb.njit(cache=True, fastmath=False)

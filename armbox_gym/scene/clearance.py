@@ -66,11 +66,26 @@ class Obstacles(NamedTuple):
         solids: (primitive index, (4, 2) polygon) of every solid footprint (a ledge's shelf),
             cm.
         names: each primitive's name, by index.
+        boxes: (W, 4) each wall's bounding box (x lo, y lo, x hi, y hi), cm, so a segment is
+            tested only against the walls its own box meets (:meth:`near`).
     """
 
     walls: list[tuple[FloatArray, FloatArray, int]]
     solids: list[tuple[int, FloatArray]]
     names: list[str]
+    boxes: FloatArray
+
+    def near(self, p: FloatArray, q: FloatArray, pad: float = 10.0 * EPS) -> list[int]:
+        """Indices (in order) of the walls whose box meets segment p-q's within ``pad`` cm.
+
+        A wall farther than that cannot touch or cross p-q, so the first hit among these is
+        the first hit among all walls.
+        """
+        lo = np.minimum(p, q) - pad
+        hi = np.maximum(p, q) + pad
+        b = self.boxes
+        meet = (b[:, 0] <= hi[0]) & (b[:, 2] >= lo[0]) & (b[:, 1] <= hi[1]) & (b[:, 3] >= lo[1])
+        return np.flatnonzero(meet).tolist()
 
     def wall_label(self, i: int) -> str:
         """How a message names primitive ``i``: ``wall 'floor' (primitive[1])``."""
@@ -87,12 +102,12 @@ class Obstacles(NamedTuple):
 
     def nearest_all(self, pts: FloatArray) -> tuple[FloatArray, np.ndarray]:
         """((m,) distances in cm, (m,) primitive indices) of the nearest wall to each point."""
-        if not self.walls:
-            return np.full(len(pts), np.inf), np.full(len(pts), -1)
-        d = np.array([point_segment_distance(pts[:, 0], pts[:, 1], a, b) for a, b, _ in self.walls])
-        k = np.argmin(d, axis=0)
-        prims = np.array([i for _, _, i in self.walls])
-        return d[k, np.arange(len(pts))], prims[k]
+        best, who = np.full(len(pts), np.inf), np.full(len(pts), -1)
+        for a, b, i in self.walls:  # one (m,) row at a time: memory O(walls + points)
+            d = point_segment_distance(pts[:, 0], pts[:, 1], a, b)
+            closer = d < best  # strict: the first nearest wall wins ties, as argmin did
+            best[closer], who[closer] = d[closer], i
+        return best, who
 
     def solid_hits(self, pts: FloatArray) -> list[int]:
         """Indices of the points (m, 2) inside a solid footprint, in order."""
@@ -107,14 +122,16 @@ class Obstacles(NamedTuple):
         Crossing as two walls may not (:func:`~armbox_gym.core.geometry.segments_conflict`):
         in both interiors, or overlapping; touching at an end (a joint on a wall) is not.
         """
-        for a, b, i in self.walls:
+        for k in self.near(p, q):
+            a, b, i = self.walls[k]
             if segments_conflict(p, q, a, b, eps=EPS):
                 return i
         return -1
 
     def touching(self, p: FloatArray, q: FloatArray) -> int:
         """The primitive of the first wall the segment p-q crosses or touches at all, or -1."""
-        for a, b, i in self.walls:
+        for k in self.near(p, q):
+            a, b, i = self.walls[k]
             if segment_distance(p, q, a, b) == 0.0:
                 return i
         return -1
@@ -147,7 +164,11 @@ def obstacles(
         for i, (kind, ss) in enumerate(zip(kinds, segments, strict=True))
         if kind == "ledge"
     ]
-    return Obstacles(walls, solids, list(names))
+    boxes = np.array(
+        [[min(a[0], b[0]), min(a[1], b[1]), max(a[0], b[0]), max(a[1], b[1])] for a, b, _ in walls],
+        dtype=np.float64,
+    ).reshape(-1, 4)
+    return Obstacles(walls, solids, list(names), boxes)
 
 
 def _fmt(p: FloatArray) -> str:

@@ -27,7 +27,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from armbox_gym.core.sweep import pairwise_segment_distance_kernel
+from armbox_gym.core.sweep import pairwise_segment_distance_kernel, segments_clear_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
@@ -39,6 +39,7 @@ __all__ = [
     "route_poles",
     "corner_nodes",
     "segment_clearance",
+    "segments_clear",
     "shortest_paths",
 ]
 
@@ -89,6 +90,36 @@ def segment_clearance(p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray
     p, q, a, b = (np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 2) for x in (p, q, a, b))
     out = np.empty((p.shape[0], a.shape[0]))
     pairwise_segment_distance_kernel(p, q, a, b, out)
+    return out
+
+
+def segments_clear(
+    p: FloatArray, q: FloatArray, a: FloatArray, b: FloatArray, need: FloatArray | float
+) -> np.ndarray:
+    """Whether each segment p-q keeps ``need`` cm from every wall a-b, memory O(E + W).
+
+    The same answer as ``segment_clearance(p, q, a, b).min(axis=1) >= need`` (one formula,
+    :func:`armbox_gym.core.sweep.segment_distance_nb`), without the (E, W) array: walls whose
+    bounding box is farther than ``need`` are skipped, and a row stops at its first near wall.
+
+    Args:
+        p: (E, 2) first ends, cm.
+        q: (E, 2) second ends, cm.
+        a: (W, 2) first ends of the walls, cm (at least one wall).
+        b: (W, 2) second ends of the walls, cm.
+        need: (E,) or a scalar: the clearance to keep, cm.
+
+    Returns:
+        (E,) booleans.
+
+    >>> segments_clear(np.array([[0.0, 1]]), np.array([[2.0, 1]]),
+    ...                np.array([[0.0, 0]]), np.array([[2.0, 0]]), 1.0).tolist()
+    [True]
+    """
+    p, q, a, b = (np.ascontiguousarray(x, dtype=np.float64).reshape(-1, 2) for x in (p, q, a, b))
+    need_e = np.ascontiguousarray(np.broadcast_to(need, (p.shape[0],)), dtype=np.float64)
+    out = np.empty(p.shape[0], dtype=np.bool_)
+    segments_clear_kernel(p, q, a, b, need_e, out)
     return out
 
 
@@ -196,16 +227,12 @@ def plan_route(scene: Scene, clearance: float, *, depth: float | None = None) ->
     wa = np.array([w.a for w in walls], dtype=float).reshape(-1, 2)
     wb = np.array([w.b for w in walls], dtype=float).reshape(-1, 2)
     cand = corner_nodes(wa, wb, 1.5 * clearance, _DIRECTIONS)
-    keep = segment_clearance(cand, cand, wa, wb).min(axis=1) >= clearance
+    keep = segments_clear(cand, cand, wa, wb, clearance)
     nodes = np.vstack([start, goal, cand[keep]])
     own = segment_clearance(nodes[:2], nodes[:2], wa, wb).min(axis=1)
     need = np.full(len(nodes), clearance)
     need[:2] = np.minimum(clearance, 0.9 * own)
-    i, j = np.triu_indices(len(nodes), k=1)
-    ok = segment_clearance(nodes[i], nodes[j], wa, wb).min(axis=1) >= np.minimum(need[i], need[j])
-    through_gate = segment_clearance(nodes[i], nodes[j], gate[:1], gate[1:])[:, 0] == 0.0
-    ok &= ~through_gate
-    dist, prev = shortest_paths(nodes, i[ok], j[ok], source=0, goal=1)
+    dist, prev = _route_dijkstra(nodes, need, wa, wb, gate)
     if not math.isfinite(dist[1]):
         raise RouteError(
             f"no collision-free path from the gate to the target keeps {clearance:g} cm from "
@@ -216,6 +243,47 @@ def plan_route(scene: Scene, clearance: float, *, depth: float | None = None) ->
         order.append(prev[order[-1]])
     path = nodes[order[::-1]]
     return Route(path=path, clearance=float(clearance), length=float(dist[1]))
+
+
+def _route_dijkstra(
+    nodes: FloatArray, need: FloatArray, wa: FloatArray, wb: FloatArray, gate: FloatArray
+) -> tuple[list[float], list[int]]:
+    """:func:`shortest_paths` from node 0 to node 1 over the visibility graph, built lazily.
+
+    An edge u-v exists when it keeps ``min(need[u], need[v])`` cm from every wall and does not
+    cross the gate. Instead of testing all N^2 / 2 node pairs up front, the edges of a node are
+    tested when Dijkstra settles it, and only to the nodes not yet settled (an edge back to a
+    settled node never shortens a path): memory O(N + W) per node, and nodes beyond the goal's
+    distance (walls out of the way) are never expanded. Edges are tested as ``nodes[min]`` to
+    ``nodes[max]`` and relaxed in increasing index, as :func:`shortest_paths` relaxes them, so
+    the distances and predecessors are the same as that of the full graph.
+
+    Returns:
+        ``(dist, prev)`` as :func:`shortest_paths`'s (the search stops once node 1 is settled).
+    """
+    n = len(nodes)
+    dist = [math.inf] * n
+    prev = [-1] * n
+    done = np.zeros(n, dtype=bool)
+    dist[0] = 0.0
+    heap = [(0.0, 0)]
+    while heap:
+        d, u = heapq.heappop(heap)
+        if d > dist[u]:
+            continue
+        done[u] = True
+        if u == 1:
+            break
+        v = np.flatnonzero(~done)
+        lo, hi = np.minimum(u, v), np.maximum(u, v)
+        ok = segments_clear(nodes[lo], nodes[hi], wa, wb, np.minimum(need[lo], need[hi]))
+        ok &= segment_clearance(nodes[lo], nodes[hi], gate[:1], gate[1:])[:, 0] != 0.0
+        weight = np.hypot(*(nodes[lo] - nodes[hi]).T)
+        for x, w in zip(v[ok].tolist(), weight[ok].tolist(), strict=True):
+            if d + w < dist[x]:
+                dist[x], prev[x] = d + w, u
+                heapq.heappush(heap, (d + w, x))
+    return dist, prev
 
 
 def route_poles(route: Route, spacing: float | None = None) -> FloatArray:
