@@ -155,7 +155,8 @@ def test_cli_search_flags_out_of_bounds_are_one_line(capsys, tmp_path, flags, ne
     code = main(["search", "example1", "--db", str(tmp_path / "r.db"), "--quiet", *flags])
     err = capsys.readouterr().err
     assert code == 2, err
-    assert err.count("\n") == 1 and err.startswith("armbox: error:"), err
+    assert err.count("\n") == 1, err
+    assert err.startswith("armbox: error:"), err
     assert needle in err, err
     assert not (tmp_path / "r.db").exists()  # refused before anything is written
 

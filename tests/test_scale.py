@@ -20,8 +20,8 @@ from armbox_gym.scene.clearance import obstacles
 from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.route import (
-    RouteError,
     _DIRECTIONS,
+    RouteError,
     corner_nodes,
     gate_entry,
     plan_route,
@@ -56,7 +56,8 @@ def test_wall_pairs_hold_every_conflicting_pair(seed):
         for n in range(m + 1, len(a))
         if segments_conflict(a[m], b[m], a[n], b[n], eps=EPS)
     }
-    assert conflicts and conflicts <= pairs
+    assert conflicts
+    assert conflicts <= pairs
     assert pairs == set(sorted(pairs))
 
 
@@ -66,7 +67,10 @@ def _first_conflict_reference(segs):
     for m, (i1, j1, a1, b1) in enumerate(flat):
         for i2, j2, a2, b2 in flat[m + 1 :]:
             if segments_conflict(a1, b1, a2, b2, eps=EPS):
-                return f"x: primitive[{i2}]: wall {j2} crosses or overlaps wall {j1} of primitive[{i1}]"
+                return (
+                    f"x: primitive[{i2}]: wall {j2} crosses or overlaps wall {j1} "
+                    f"of primitive[{i1}]"
+                )
     return None
 
 
@@ -91,7 +95,8 @@ def test_segments_clear_is_the_min_of_the_full_distance_array():
     a, b = _random_segments(rng, 40)
     need = rng.uniform(0.0, 15.0, 300)
     full = segment_clearance(p, q, a, b).min(axis=1) >= need
-    assert full.any() and not full.all()
+    assert full.any()
+    assert not full.all()
     np.testing.assert_array_equal(segments_clear(p, q, a, b, need), full)
 
 

@@ -7,6 +7,7 @@ links touched the enclosure (the minor hits by default) with how long and how de
 
 from __future__ import annotations
 
+import math
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
@@ -64,6 +65,10 @@ class SearchResult:
     ) -> list[RankedDesign]:
         """The successful designs by ascending P of eq. (25), ties broken by test order.
 
+        A success with an undefined measure (NaN COAR, say) has P NaN
+        (:func:`~armbox_gym.core.metrics.evaluation_scores`): it is ranked after every other,
+        in test order, and its table row shows ``-`` for P.
+
         Args:
             weights: the k's of eq. (25) by measure name ("dof", "coar", "joint_displacement",
                 "manipulability", "steps"); missing ones are 1 (the paper's choice).
@@ -78,7 +83,11 @@ class SearchResult:
         scores = evaluation_scores([r.evaluation for r in ok], weights)
         ranked = sorted(
             (RankedDesign(r, float(p)) for r, p in zip(ok, scores, strict=True)),
-            key=lambda x: (x.score, x.record.seq),
+            key=lambda x: (
+                math.isnan(x.score),
+                0.0 if math.isnan(x.score) else x.score,
+                x.record.seq,
+            ),
         )
         return ranked if top is None else ranked[:top]
 

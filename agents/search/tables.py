@@ -23,6 +23,7 @@ from pathlib import Path
 from typing import NamedTuple
 
 from agents.store import DesignRecord
+from armbox_gym.core.metrics import format_measure
 
 __all__ = [
     "CONTACT_MEASURES",
@@ -69,11 +70,11 @@ def table_rows(ranked: Sequence[RankedDesign], n_links: int) -> tuple[list[str],
                 str(k),
                 *lengths,
                 str(ev.steps),
-                f"{ev.joint_displacement:.2f}",
-                f"{ev.manipulability:.2f}",
+                format_measure(float(ev.joint_displacement)),
+                format_measure(float(ev.manipulability)),
                 str(ev.dof),
-                f"{ev.coar:.2f}",
-                f"{score:.2f}",
+                format_measure(float(ev.coar)),
+                format_measure(score),
             ]
         )
     return header, rows

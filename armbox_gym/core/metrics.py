@@ -5,6 +5,7 @@ Units: steps for S02, rad for R02, dimensionless COAR and normalised manipulabil
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 
@@ -214,6 +215,27 @@ def score_measures(evaluation: Evaluation) -> dict[str, float]:
 def evaluation_scores(
     evaluations: Sequence[Evaluation], weights: Mapping[str, float] | None = None
 ) -> FloatArray:
-    """P of eq. (25) of successful evaluations, each column normalised over them."""
+    """P of eq. (25) of successful evaluations, each column normalised over them.
+
+    A success whose measures are not all defined (finite and >= 0: e.g. the mean COAR of a
+    trajectory that succeeded before a step was taken is NaN) cannot be compared with the
+    others: its P is NaN, and the columns are normalised over the defined ones only, so one
+    such design changes no other's P.
+
+    >>> from armbox_gym.core.types import Outcome
+    >>> evs = [Evaluation((1.0,), Outcome.SUCCESS, 90, 11.3, 0.36, 0.46, 1),
+    ...        Evaluation((2.0,), Outcome.SUCCESS, 1, 0.0, float("nan"), 0.5, 1)]
+    >>> evaluation_scores(evs).round(2).tolist()
+    [3.0, nan]
+    """
     rows = [score_measures(ev) for ev in evaluations]
-    return performance_scores({c: [r[c] for r in rows] for c in SCORE_COLUMNS}, weights)
+    defined = [all(math.isfinite(r[c]) and r[c] >= 0 for c in SCORE_COLUMNS) for r in rows]
+    out = np.full(len(rows), np.nan)
+    keep = [r for r, ok in zip(rows, defined, strict=True) if ok]
+    if keep:
+        out[np.flatnonzero(defined)] = performance_scores(
+            {c: [r[c] for r in keep] for c in SCORE_COLUMNS}, weights
+        )
+    else:
+        score_weights(weights)  # the weights are checked even when no P is defined
+    return out
