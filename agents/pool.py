@@ -14,6 +14,14 @@ raised in a worker is re-raised in the parent with the worker's traceback as its
 ``Pool`` does.
 
 Each worker runs ``initializer(*initargs)`` once, then serves ``function(*args)`` tasks.
+
+A worker outlives no parent: a daemon thread in it checks every :data:`PARENT_POLL` s that its
+parent is the process that started it, and ends the worker when it is not (the parent killed,
+``kill -9`` included, so its exit handlers never ran). ``os.getppid`` works on every platform,
+where ``prctl(PR_SET_PDEATHSIG)`` is Linux only and fires when the parent's *thread* ends. The
+task queue's pipe cannot tell the worker: every worker holds its write end too, so it never
+reaches end of file. Once the workers are gone, the multiprocessing resource tracker (whose
+pipe they held open) sees end of file and ends as well.
 """
 
 from __future__ import annotations
@@ -22,12 +30,17 @@ import itertools
 import multiprocessing
 import os
 import select
+import threading
+import time
 from collections.abc import Callable
 from multiprocessing.connection import wait
 from multiprocessing.pool import ExceptionWithTraceback  # type: ignore[attr-defined]
 from typing import Any
 
-__all__ = ["WorkerDied", "WorkerPool"]
+__all__ = ["PARENT_POLL", "WorkerDied", "WorkerPool"]
+
+PARENT_POLL = 0.5
+"""How often a worker checks that its parent is alive, s."""
 
 _READY = -1
 """The task id of a worker's first message: its initializer has run."""
@@ -38,9 +51,18 @@ class WorkerDied(RuntimeError):
 
 
 def _serve(
-    tasks: Any, results: Any, initializer: Callable[..., None], initargs: tuple[Any, ...]
+    tasks: Any,
+    results: Any,
+    initializer: Callable[..., None],
+    initargs: tuple[Any, ...],
+    parent: int,
 ) -> None:
-    """A worker's life: initialise, say so, then run tasks until the ``None`` sentinel."""
+    """A worker's life: initialise, say so, then run tasks until the ``None`` sentinel.
+
+    ``parent`` is the pid of the process that started the worker, given by it (the worker's
+    own ``os.getppid()`` may already be another's if the parent died during the start-up).
+    """
+    _exit_with_parent(parent)
     initializer(*initargs)
     results.put((_READY, True, os.getpid()))
     while True:
@@ -53,6 +75,17 @@ def _serve(
         except BaseException as exc:  # re-raised in the parent, with this traceback
             out = (task_id, False, ExceptionWithTraceback(exc, exc.__traceback__))
         results.put(out)
+
+
+def _exit_with_parent(parent: int) -> None:
+    """Start a daemon thread that ends this process once ``parent`` is no longer its parent."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(PARENT_POLL)
+        os._exit(1)  # the parent died: nobody will read a result; exit handlers are moot
+
+    threading.Thread(target=watch, name="armbox-parent-watch", daemon=True).start()
 
 
 class WorkerPool:
@@ -78,7 +111,7 @@ class WorkerPool:
         self._processes = [
             context.Process(
                 target=_serve,
-                args=(self._tasks, self._results, initializer, initargs),
+                args=(self._tasks, self._results, initializer, initargs, os.getpid()),
                 daemon=True,
             )
             for _ in range(workers)
