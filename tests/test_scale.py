@@ -89,6 +89,12 @@ def test_check_walls_names_the_conflict_every_pair_would(seed):
         assert str(info.value).startswith(expected)
 
 
+def test_a_zero_length_segment_is_a_point_that_crosses_nothing():
+    p = np.array([1.0, 0.0])
+    assert not segments_conflict(p, p, np.array([0.0, 0.0]), np.array([2.0, 0.0]))
+    assert not segments_conflict(np.array([0.0, 0.0]), np.array([2.0, 0.0]), p, p)
+
+
 def test_segments_clear_is_the_min_of_the_full_distance_array():
     rng = np.random.default_rng(0)
     p, q = _random_segments(rng, 300, size=30.0)

@@ -82,10 +82,13 @@ def segments_conflict(
     """Whether two segments cross in their interiors or overlap collinearly.
 
     Touching at endpoints and T-junctions (an endpoint on the other segment) are allowed, with
-    ``eps`` cm of tolerance.
+    ``eps`` cm of tolerance. A segment of zero length (a link of 1e-300 cm ends where it
+    starts) is a point: it neither crosses nor overlaps anything.
     """
     d1, d2 = b1 - a1, b2 - a2
     l1, l2 = float(np.hypot(*d1)), float(np.hypot(*d2))
+    if l1 == 0.0 or l2 == 0.0:
+        return False
     denom = _cross(d1, d2)
     if abs(denom) > 1e-12 * l1 * l2:
         t = _cross(a2 - a1, d2) / denom

@@ -328,7 +328,9 @@ def check_angles(c: Checker, value: Any, key: str, n: int) -> list[float]:
     """The initial joint angles under ``key`` (in the file's unit): finite, one per link."""
     angles = c.numbers(value, key)
     if len(angles) != n:
-        raise c.fail(key, f"need one angle per link ({n}), got {len(angles)}")
+        raise c.fail(
+            key, f"need one angle per link ({n}), got {len(angles)} (initial_design has {n} links)"
+        )
     return angles
 
 
