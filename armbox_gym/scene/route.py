@@ -145,7 +145,7 @@ def corner_nodes(wa: FloatArray, wb: FloatArray, radius: float, k: int) -> Float
 
 
 def shortest_paths(
-    nodes: FloatArray, i: FloatArray, j: FloatArray, source: int = 0, goal: int | None = None
+    nodes: FloatArray, i: np.ndarray, j: np.ndarray, source: int = 0, goal: int | None = None
 ) -> tuple[list[float], list[int]]:
     """Dijkstra over the visibility graph whose edges are ``nodes[i]``-``nodes[j]``, cm.
 
