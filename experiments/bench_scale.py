@@ -1,10 +1,12 @@
 """How loading and ``armbox setup`` scale with the number of walls (issue 21).
 
 Builds scenes from the shipped ``example1`` with ``n`` extra walls: a jagged (zig-zag) wall of
-``n`` segments standing 20 to 24 cm right of the enclosure's right wall (outside the box, out
-of the arm's way, like the corrugated panel of a CAD drawing), and times, per ``n``:
+``n`` segments standing 50 to 54 cm right of the enclosure's right wall (outside the box and
+beyond its walls' 30 cm fields, out of the arm's way, like the corrugated panel of a CAD
+drawing), and times, per ``n``:
 
-- loading the file (:func:`armbox_gym.scene.toml_io.read_scene`, in this process, s);
+- loading the file (:func:`armbox_gym.scene.toml_io.read_scene`, in this process after one
+  warm-up load of ``example1``, s);
 - ``armbox setup SCENE --budget 5`` in a subprocess: its wall time (s) and the peak resident
   memory of the child (``resource.getrusage(RUSAGE_CHILDREN).ru_maxrss``, MB), one subprocess
   per ``n`` so each peak is its own.
@@ -33,7 +35,7 @@ BASE_SCENE = "example1"
 """The scene the extra walls are added to (shipped)."""
 
 
-def jagged_walls(n: int, *, x0: float = 270.0, amplitude: float = 4.0) -> list[str]:
+def jagged_walls(n: int, *, x0: float = 300.0, amplitude: float = 4.0) -> list[str]:
     """``n`` ``[[primitive]]`` wall tables: a zig-zag from y = 0 to 200 cm beside x = ``x0``.
 
     Segment ``k`` runs from (x0 + amplitude * (k % 2), 200 k / n) to the next point; every
@@ -79,6 +81,7 @@ def main(argv: list[str] | None = None) -> int:
     args = parser.parse_args(argv)
     folder = args.out or Path(tempfile.mkdtemp(prefix="bench_scale-"))
     folder.mkdir(parents=True, exist_ok=True)
+    read_scene(SCENE_DIR / f"{BASE_SCENE}.toml")  # imports and numba caches loaded once
     print("| extra walls | load (s) | setup --budget 5 (s) | setup peak RSS (MB) | exit |")
     print("|---:|---:|---:|---:|---:|")
     for n in args.walls:
