@@ -20,7 +20,7 @@ from armbox_gym.scene.clearance import obstacles
 from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.route import (
-    _DIRECTIONS,
+    CORNER_DIRECTIONS,
     RouteError,
     corner_nodes,
     gate_entry,
@@ -124,7 +124,7 @@ def _plan_reference(scene, clearance):
     gate = scene.gate
     wa = np.array([w.a for w in scene.walls], dtype=float).reshape(-1, 2)
     wb = np.array([w.b for w in scene.walls], dtype=float).reshape(-1, 2)
-    cand = corner_nodes(wa, wb, 1.5 * clearance, _DIRECTIONS)
+    cand = corner_nodes(wa, wb, 1.5 * clearance, CORNER_DIRECTIONS)
     keep = segment_clearance(cand, cand, wa, wb).min(axis=1) >= clearance
     nodes = np.vstack([start, goal, cand[keep]])
     own = segment_clearance(nodes[:2], nodes[:2], wa, wb).min(axis=1)

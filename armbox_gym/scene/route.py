@@ -32,6 +32,7 @@ from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import Scene
 
 __all__ = [
+    "CORNER_DIRECTIONS",
     "Route",
     "RouteError",
     "gate_entry",
@@ -43,7 +44,7 @@ __all__ = [
     "shortest_paths",
 ]
 
-_DIRECTIONS = 8
+CORNER_DIRECTIONS = 8
 """Offsets placed around each wall end (evenly spaced directions)."""
 
 
@@ -226,7 +227,7 @@ def plan_route(scene: Scene, clearance: float, *, depth: float | None = None) ->
     walls = scene.walls
     wa = np.array([w.a for w in walls], dtype=float).reshape(-1, 2)
     wb = np.array([w.b for w in walls], dtype=float).reshape(-1, 2)
-    cand = corner_nodes(wa, wb, 1.5 * clearance, _DIRECTIONS)
+    cand = corner_nodes(wa, wb, 1.5 * clearance, CORNER_DIRECTIONS)
     keep = segments_clear(cand, cand, wa, wb, clearance)
     nodes = np.vstack([start, goal, cand[keep]])
     own = segment_clearance(nodes[:2], nodes[:2], wa, wb).min(axis=1)
