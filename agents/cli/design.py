@@ -23,6 +23,7 @@ from agents.backends import make_backend
 from agents.cli.args import (
     DESIGN_FORMAT,
     CliError,
+    cap_workers,
     check_design,
     design_arg,
     load_scene_arg,
@@ -40,6 +41,7 @@ from agents.heuristic_search import (
 )
 from agents.report import write_report
 from agents.search.runs import describe_runs, stored_runs
+from agents.search.settings import check_for_design
 from agents.store import StoreError
 from armbox_gym.core.files import atomic_write_text
 from armbox_gym.core.metrics import format_measure
@@ -125,6 +127,14 @@ def _warm_up_compiled(scene: Scene) -> None:
         timer.cancel()
 
 
+def _as_flag(message: str) -> str:
+    """A search setting's message naming its command-line flag (``step ...`` -> ``--step ...``)."""
+    first = message.split(" ", 1)[0]
+    if first in ("step", "min_length"):
+        return "--" + first.replace("_", "-") + message[len(first) :]
+    return message
+
+
 def cmd_search(args: argparse.Namespace) -> int:
     """Run (or resume) the heuristic search and print the ranked table."""
     scene = load_scene_arg(args.scene)
@@ -138,13 +148,15 @@ def cmd_search(args: argparse.Namespace) -> int:
             reduce_link=None if args.reduce_link is None else args.reduce_link - 1,
             budget=args.budget,
         )
+        check_for_design(settings, design)
     except ValueError as exc:
-        raise CliError(str(exc)) from None
+        raise CliError(_as_flag(str(exc))) from None
     if not Path(args.db).parent.is_dir():
         raise CliError(f"--db: folder {Path(args.db).parent} does not exist")
+    workers = cap_workers(args.workers) if args.backend == "local" else args.workers
     _announce_run(args.db, scene.name, args.resume)
     try:
-        backend = make_backend(args.backend, workers=args.workers, address=args.address)
+        backend = make_backend(args.backend, workers=workers, address=args.address)
         backend.connect()  # a bad Ray address fails here, before a run is stored
     except (ImportError, ValueError, ConnectionError) as exc:
         raise CliError(one_line(exc)) from None
