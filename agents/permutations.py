@@ -10,10 +10,23 @@ permutations are over the non-zero links only.
 
 from __future__ import annotations
 
-from armbox_gym.core.design_space import apply_move, dof, move_pairs, normalize
+from armbox_gym.core.design_space import (
+    apply_move,
+    dof,
+    move_pairs,
+    normalize,
+    obeys_min_link_length,
+)
 from armbox_gym.core.types import Design
 
-__all__ = ["add_link", "dof", "normalize", "two_link_permutations"]
+__all__ = [
+    "add_link",
+    "dof",
+    "normalize",
+    "obeys_min_link_length",
+    "skipped_permutations",
+    "two_link_permutations",
+]
 
 
 def two_link_permutations(
@@ -22,6 +35,7 @@ def two_link_permutations(
     *,
     min_length: float = 0.0,
     reduce_link: int | None = None,
+    min_link_length: float = 0.0,
 ) -> list[Design]:
     """The designs one two-link move away, total length constant (paper section 4).
 
@@ -40,6 +54,10 @@ def two_link_permutations(
         reduce_link: the paper's *reduced heuristic search*: if given (0-based index), only
             moves that take length *from* this link are made, which quickly reaches designs
             with this link removed.
+        min_link_length: real link lengths (beyond the paper): a move whose changed links are
+            neither removed (0) nor at least this long, cm, is dropped
+            (:func:`~armbox_gym.core.design_space.obeys_min_link_length`); 0 is no rule.
+            Unlike ``min_length``, removal stays allowed.
 
     Returns:
         The candidate designs, normalised (see :func:`normalize`), in deterministic order
@@ -47,17 +65,53 @@ def two_link_permutations(
         the search eliminates designs it has already generated.
 
     Raises:
-        ValueError: if ``step <= 0``, ``min_length < 0`` or ``reduce_link`` is out of range.
+        ValueError: if ``step <= 0``, ``min_length < 0``, ``min_link_length < 0`` or
+            ``reduce_link`` is out of range.
 
     >>> len(two_link_permutations((100, 110, 75, 60, 50)))
     20
     >>> two_link_permutations((20, 10), reduce_link=1)
     [(30.0, 0.0)]
+    >>> two_link_permutations((30, 15), min_link_length=10)
+    [(20.0, 25.0)]
     """
+    return _permutations(design, step, min_length, reduce_link, min_link_length)[0]
+
+
+def skipped_permutations(
+    design: Design,
+    step: float = 10.0,
+    *,
+    min_length: float = 0.0,
+    reduce_link: int | None = None,
+    min_link_length: float = 0.0,
+) -> list[Design]:
+    """The moves :func:`two_link_permutations` drops for the ``min_link_length`` rule alone.
+
+    What the search skips (counted, never evaluated): the designs a move reaches with every
+    other rule kept but a changed link neither 0 nor at least ``min_link_length`` cm. Same
+    arguments, order and errors as :func:`two_link_permutations`.
+
+    >>> skipped_permutations((30, 15), min_link_length=10)
+    [(40.0, 5.0)]
+    """
+    return _permutations(design, step, min_length, reduce_link, min_link_length)[1]
+
+
+def _permutations(
+    design: Design,
+    step: float,
+    min_length: float,
+    reduce_link: int | None,
+    min_link_length: float,
+) -> tuple[list[Design], list[Design]]:
+    """(kept, skipped for ``min_link_length``) of :func:`two_link_permutations`."""
     if not step > 0.0:
         raise ValueError(f"step must be > 0 cm, got {step}")
     if not min_length >= 0.0:
         raise ValueError(f"min_length must be >= 0 cm, got {min_length}")
+    if not min_link_length >= 0.0:
+        raise ValueError(f"min_link_length must be >= 0 cm, got {min_link_length}")
     base = normalize(design)
     n = len(base)
     if reduce_link is not None and not 0 <= reduce_link < n:
@@ -65,13 +119,18 @@ def two_link_permutations(
     if any(x < 0.0 for x in base):
         raise ValueError(f"link lengths must be >= 0 cm, got {base}")
     out: list[Design] = []
+    skipped: list[Design] = []
     for i, j in move_pairs(n):
         if reduce_link is not None and j != reduce_link:
             continue
-        moved = apply_move(base, i, j, step, min_length=min_length)
+        moved = apply_move(base, i, j, step, min_length=min_length, min_link_length=min_link_length)
         if moved is not None:
             out.append(moved)
-    return out
+        elif min_link_length > 0.0:  # allowed but for the rule? then it is skipped
+            raw = apply_move(base, i, j, step, min_length=min_length)
+            if raw is not None:
+                skipped.append(raw)
+    return out, skipped
 
 
 def add_link(design: Design, length: float | None = None) -> Design:

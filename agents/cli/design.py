@@ -31,6 +31,7 @@ from agents.heuristic_search import SearchResult, SearchSettings, heuristic_sear
 from agents.report import report_path, write_report
 from agents.search.runs import describe_runs, stored_runs
 from agents.store import StoreError
+from armbox_gym.core.design_space import format_design, obeys_min_link_length
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
 from armbox_gym.scene.library import list_scenes, load_scene
@@ -123,9 +124,11 @@ def cmd_search(args: argparse.Namespace) -> int:
             min_length=args.min_length,
             reduce_link=None if args.reduce_link is None else args.reduce_link - 1,
             budget=args.budget,
+            min_link_length=args.min_link_length,
         )
     except ValueError as exc:
         raise CliError(str(exc)) from None
+    _check_link_rule(scene, design, settings)
     _announce_run(args.db, scene.name, args.resume)
     if not args.quiet:
         _warm_up_compiled(scene)
@@ -152,10 +155,34 @@ def cmd_search(args: argparse.Namespace) -> int:
         f"{len(result.minor_hits())} minor hits ({result.stop_reason}); "
         f"results in run {result.run_id} of {args.db}"
     )
+    if result.settings.link_rule > 0.0:
+        print(
+            f"min_link_length {result.settings.link_rule:g} cm: {len(result.skipped())} designs "
+            "skipped (a link neither removed nor that long), not evaluated"
+        )
     if ok:
         print(result.to_markdown(weights=args.weights, top=args.top), end="")
         _write_outputs(scene, result, args)
     return 0
+
+
+def _check_link_rule(scene: Scene, design: tuple[float, ...], settings: SearchSettings) -> None:
+    """Refuse an initial design that breaks the ``min_link_length`` rule, in one line.
+
+    Raises:
+        CliError: naming the short links and where the rule came from.
+    """
+    explicit = settings.min_link_length is not None
+    rule = settings.link_rule if explicit else scene.hardware.min_link_length
+    if obeys_min_link_length(design, rule):
+        return
+    short = ", ".join(f"{x:g}" for x in design if 0.0 < x < rule)
+    source = "--min-link-length" if explicit else f"the scene's min_link_length ({scene.name})"
+    raise CliError(
+        f"the initial design {format_design(design)} has links of {short} cm, shorter than "
+        f"{source} = {rule:g} cm; a link is either removed (0) or at least that long: give "
+        "--design with such lengths"
+    )
 
 
 def _announce_run(db: str, scene: str, resume: bool) -> None:
@@ -377,6 +404,12 @@ def add_commands(sub: Subparsers) -> None:
     s.add_argument("--step", type=float, default=defaults.step, help="cm moved per permutation")
     s.add_argument(
         "--min-length", type=float, default=defaults.min_length, help="shortest link, cm (0: DOF)"
+    )
+    s.add_argument(
+        "--min-link-length",
+        type=float,
+        help="each link either removed (0) or at least this long, cm (default: the scene's "
+        "min_link_length, 0 = no rule)",
     )
     s.add_argument("--reduce-link", type=int, help="reduced search: take length from link K")
     s.add_argument("--budget", type=positive_int, help="maximum number of evaluations")

@@ -14,6 +14,7 @@ in test order as they arrive, a batch per transaction (see :data:`COMMIT_INTERVA
 from __future__ import annotations
 
 import contextlib
+import dataclasses
 import gc
 import itertools
 import sys
@@ -25,11 +26,12 @@ from pathlib import Path
 from typing import NamedTuple, Protocol
 
 from agents.backends import Backend, Evaluator, Pending, SceneEvaluator, SerialBackend
-from agents.permutations import add_link, normalize, two_link_permutations
+from agents.permutations import add_link, normalize, obeys_min_link_length, two_link_permutations
 from agents.search.result import SearchResult
 from agents.search.runs import opened_store, start_run
 from agents.search.settings import SearchSettings
 from agents.store import DesignRecord, ResultStore, StoredRow, StoreError, stored_record
+from armbox_gym.core.design_space import format_design
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -73,7 +75,13 @@ def _children(design: Design, evaluation: Evaluation, s: SearchSettings) -> list
     """The design's two-link permutations if it is expanded, else None."""
     if not _expandable(evaluation, s):
         return None
-    return two_link_permutations(design, s.step, min_length=s.min_length, reduce_link=s.reduce_link)
+    return two_link_permutations(
+        design,
+        s.step,
+        min_length=s.min_length,
+        reduce_link=s.reduce_link,
+        min_link_length=s.link_rule,
+    )
 
 
 class _Chunk(NamedTuple):
@@ -185,6 +193,17 @@ def heuristic_search(
     initial = normalize(scene.initial_design if initial_design is None else initial_design)
     if not initial or any(x < 0 for x in initial):
         raise ValueError(f"initial design must be non-empty non-negative lengths, got {initial}")
+    if settings.min_link_length is None:  # the scene's rule (0 for one without the key)
+        hardware = getattr(scene, "hardware", None)
+        rule = 0.0 if hardware is None else float(hardware.min_link_length)
+        settings = dataclasses.replace(settings, min_link_length=rule)
+    if not obeys_min_link_length(initial, settings.link_rule):
+        short = [f"{x:g}" for x in initial if 0.0 < x < settings.link_rule]
+        raise ValueError(
+            f"the initial design {format_design(initial)} has links of {', '.join(short)} cm, "
+            f"shorter than min_link_length = {settings.link_rule:g} cm (a link is either removed, "
+            "0, or at least that long); give an initial design that obeys it"
+        )
     if settings.reduce_link is not None and settings.reduce_link >= len(initial):
         raise ValueError(
             f"reduce_link={settings.reduce_link} is out of range for the "
@@ -488,7 +507,8 @@ class _Search:
                         order.append((child, seq, g + 1))
             elif seq == 0 and self.settings.add_link_if_initial_fails and limit > 1:
                 added = add_link(self.initial)
-                if added not in seen:  # tested as a child of the initial design, generation 0
+                # tested as a child of the initial design, generation 0 (unless too short)
+                if added not in seen and obeys_min_link_length(added, self.settings.link_rule):
                     seen.add(added)
                     order.append((added, seq, 0))
             done = seq + 1

@@ -11,6 +11,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
+from agents.permutations import add_link, obeys_min_link_length, skipped_permutations
 from agents.search.settings import SearchSettings
 from agents.search.tables import (
     RankedDesign,
@@ -58,6 +59,45 @@ class SearchResult:
     def minor_hits(self) -> list[DesignRecord]:
         """The minor-hit designs, in test order."""
         return [r for r in self.records if r.evaluation.outcome is Outcome.MINOR_HIT]
+
+    def skipped(self) -> list[Design]:
+        """The designs the search's moves reached but skipped for ``min_link_length``.
+
+        Real link lengths (beyond the paper): a move that leaves a link neither removed nor
+        at least ``min_link_length`` cm long is never evaluated. These are those designs,
+        each once, in the order the search first reached them (from the records' expanded
+        designs, so a reloaded run gives the same list); [] without the rule. The last
+        generation's moves count only if it had a success (else the search stopped there,
+        converged, and would not have tested them anyway).
+        """
+        s = self.settings
+        rule = s.link_rule
+        if rule <= 0.0 or not self.records:
+            return []
+        last = self.records[-1].generation
+        if last > 0 and not any(
+            r.generation == last and r.evaluation.outcome is Outcome.SUCCESS for r in self.records
+        ):
+            last -= 1  # converged: the last generation was not expanded for testing
+        out: dict[Design, None] = {}
+        for r in self.records:
+            if r.generation > last:
+                break
+            outcome = r.evaluation.outcome
+            if outcome is Outcome.SUCCESS or (s.expand_minor_hits and outcome is Outcome.MINOR_HIT):
+                for d in skipped_permutations(
+                    r.design,
+                    s.step,
+                    min_length=s.min_length,
+                    reduce_link=s.reduce_link,
+                    min_link_length=rule,
+                ):
+                    out.setdefault(d)
+            elif r.seq == 0 and s.add_link_if_initial_fails and (s.budget or 2) > 1:
+                added = add_link(self.initial_design)
+                if not obeys_min_link_length(added, rule):
+                    out.setdefault(added)
+        return list(out)
 
     def ranked(
         self, weights: Mapping[str, float] | None = None, top: int | None = None

@@ -29,9 +29,16 @@ class SearchSettings:
     """Maximum number of evaluations, or None. May change when resuming (it only truncates)."""
     expand_minor_hits: bool = True
     """Permute minor-hit designs too (the paper does: they often lead to successes)."""
+    min_link_length: float | None = None
+    """Real link lengths (beyond the paper): every link either removed (0) or at least this
+    long, cm; moves that break it are skipped, counted and never evaluated. 0 is no rule; None
+    takes the scene's ``min_link_length`` (0 without one). Left out of the stored settings when
+    there is no rule, so such runs store what they stored before the rule existed."""
 
     RESUMABLE = ("budget",)
     """Settings that may differ when a run is resumed; every other one must match."""
+    OPTIONAL = ("min_link_length",)
+    """Settings stored only when they set a rule (not 0 or None)."""
 
     def __post_init__(self) -> None:
         if not self.step > 0:
@@ -42,10 +49,21 @@ class SearchSettings:
             raise ValueError(f"reduce_link must be a 0-based link index, got {self.reduce_link}")
         if self.budget is not None and self.budget < 1:
             raise ValueError(f"budget must be >= 1 evaluation or None, got {self.budget}")
+        if self.min_link_length is not None and not self.min_link_length >= 0:
+            raise ValueError(f"min_link_length must be >= 0 cm, got {self.min_link_length}")
+
+    @property
+    def link_rule(self) -> float:
+        """The ``min_link_length`` in force, cm (0: no rule)."""
+        return 0.0 if self.min_link_length is None else float(self.min_link_length)
 
     def to_dict(self) -> dict[str, Any]:
-        """The settings as a plain dict."""
-        return asdict(self)
+        """The settings as a plain dict (without the :data:`OPTIONAL` ones that set no rule)."""
+        d = asdict(self)
+        for key in self.OPTIONAL:
+            if not d[key]:
+                del d[key]
+        return d
 
     def to_json(self) -> str:
         """The settings as canonical JSON (sorted keys, compact)."""
@@ -53,10 +71,14 @@ class SearchSettings:
 
     @classmethod
     def from_json(cls, text: str) -> SearchSettings:
-        """Settings from :meth:`to_json` output (unknown keys are ignored)."""
+        """Settings from :meth:`to_json` output (unknown keys are ignored).
+
+        A missing :data:`OPTIONAL` key is its "no rule" value, 0: stored settings are resolved.
+        """
         data = json.loads(text)
         names = {f.name for f in fields(cls)}
-        return cls(**{k: v for k, v in data.items() if k in names})
+        given = {k: v for k, v in data.items() if k in names}
+        return cls(**{**dict.fromkeys(cls.OPTIONAL, 0.0), **given})
 
 
 def run_settings_json(settings: SearchSettings, initial: Sequence[float]) -> str:
@@ -72,5 +94,5 @@ def run_settings_json(settings: SearchSettings, initial: Sequence[float]) -> str
 
 def identity_keys(settings: SearchSettings) -> list[str]:
     """The stored settings keys a resumed run must match: all but ``RESUMABLE`` ones."""
-    keys = [k for k in settings.to_dict() if k not in SearchSettings.RESUMABLE]
+    keys = [f.name for f in fields(settings) if f.name not in SearchSettings.RESUMABLE]
     return [*keys, "initial_design", "rules"]

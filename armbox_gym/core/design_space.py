@@ -6,6 +6,11 @@ link that reaches zero is removed (one DOF less); **once removed, a DOF stays re
 gives length to, or takes it from, a zero link. Both the heuristic search
 (:func:`agents.permutations.two_link_permutations`) and the ``ArmBoxDesign-v0`` env's actions
 are built on :func:`apply_move`, in the order of :func:`move_pairs`.
+
+**Real link lengths** (beyond the paper): with a ``min_link_length`` rule a link is either
+removed (0) or at least that long, a length an arm can be built with
+(:func:`obeys_min_link_length`, the one statement of the rule). ``min_length`` keeps the
+paper-era meaning: the shortest any link may become, so a positive one forbids removal.
 """
 
 from __future__ import annotations
@@ -54,6 +59,22 @@ def format_design(lengths: Iterable[float]) -> str:
     return "(" + ", ".join(f"{x:g}" for x in lengths) + ")"
 
 
+def obeys_min_link_length(lengths: Iterable[float], min_link_length: float) -> bool:
+    """Whether every link is either removed (0 cm) or at least ``min_link_length`` cm long.
+
+    The rule of real link lengths, written once: the heuristic search, the design env and the
+    initial-design check all ask it. ``min_link_length = 0`` is no rule (always True).
+
+    Args:
+        lengths: link lengths, cm.
+        min_link_length: the shortest built link, cm (>= 0).
+
+    >>> obeys_min_link_length((100.0, 0.0, 10.0), 10.0), obeys_min_link_length((100.0, 5.0), 10.0)
+    (True, False)
+    """
+    return all(x == 0.0 or x >= min_link_length - _TOLERANCE for x in lengths)
+
+
 def move_pairs(n: int) -> list[tuple[int, int]]:
     """Every ordered pair (i, j), i != j, of an n-link design: receiving i outer, giving j inner.
 
@@ -64,13 +85,20 @@ def move_pairs(n: int) -> list[tuple[int, int]]:
 
 
 def apply_move(
-    design: Design, i: int, j: int, step: float, *, min_length: float = 0.0
+    design: Design,
+    i: int,
+    j: int,
+    step: float,
+    *,
+    min_length: float = 0.0,
+    min_link_length: float = 0.0,
 ) -> Design | None:
     """Move ``step`` cm from link j to link i, or None if the move is not allowed.
 
-    Not allowed: a zero link taking part (a removed DOF stays removed), or link j becoming
+    Not allowed: a zero link taking part (a removed DOF stays removed), link j becoming
     shorter than ``min_length`` (never negative; with ``min_length=0`` it may reach exactly 0,
-    which removes it).
+    which removes it), or a changed link breaking the ``min_link_length`` rule (neither 0 nor
+    at least ``min_link_length``: :func:`obeys_min_link_length`).
 
     Args:
         design: a normalised design (:func:`normalize`), cm; the result is normalised too.
@@ -78,10 +106,13 @@ def apply_move(
         j: the link that gives it.
         step: the length moved, cm.
         min_length: the shortest link ``j`` may become, cm.
+        min_link_length: a link is either removed or at least this long, cm (0: no rule).
 
     >>> apply_move((100.0, 10.0), 0, 1, 10.0)
     (110.0, 0.0)
     >>> apply_move((100.0, 10.0), 0, 1, 10.0, min_length=5.0) is None
+    True
+    >>> apply_move((100.0, 15.0), 0, 1, 10.0, min_link_length=10.0) is None
     True
     """
     if design[i] == 0.0 or design[j] == 0.0:
@@ -94,4 +125,6 @@ def apply_move(
     # (rounding to DECIMALS is idempotent), at a fraction of its cost in the search's hot loop
     new[i] = round(design[i] + step, DECIMALS) + 0.0
     new[j] = round(shorter, DECIMALS) + 0.0
+    if min_link_length > 0.0 and not obeys_min_link_length((new[i], new[j]), min_link_length):
+        return None
     return tuple(new)

@@ -10,7 +10,12 @@ import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from armbox_gym.core.design_space import apply_move, move_pairs, normalize
+from armbox_gym.core.design_space import (
+    apply_move,
+    move_pairs,
+    normalize,
+    obeys_min_link_length,
+)
 from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.metrics import SCORE_COLUMNS, score_measures, score_weights
 from armbox_gym.core.types import Design, Evaluation, Outcome
@@ -39,7 +44,8 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
     ## Action Space
     ``Discrete(n * (n - 1))``: action ``a`` is the ordered pair ``(i, j) = move_pairs(n)[a]``,
     "move ``step`` cm from link j to link i". :meth:`action_masks` marks the moves that are not
-    allowed (a length would fall below ``min_length`` or a zero link takes part) or that would
+    allowed (a length would fall below ``min_length``, a changed link would be neither removed
+    nor at least ``min_link_length``, or a zero link takes part) or that would
     revisit a design already seen this episode, for sb3-contrib's ``MaskablePPO``.
 
     ## Observation Space
@@ -90,6 +96,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
     | ``failure_reward`` | ``-1.0`` | reward of a failed design or a disallowed move |
     | ``minor_hit_reward`` | ``-0.5`` | reward of a minor-hit design |
     | ``render_mode`` | ``None`` | ``"rgb_array"``: :meth:`render` draws the design's trajectory |
+    | ``min_link_length`` | ``None`` | each link 0 or at least this long, cm (None: the scene's) |
 
     ## Version History
     * v0: initial version.
@@ -106,6 +113,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
         failure_reward: float = -1.0,
         minor_hit_reward: float = -0.5,
         render_mode: str | None = None,
+        min_link_length: float | None = None,
     ) -> None:
         self.scene = load_scene(scene)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
@@ -128,8 +136,13 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             raise ValueError(f"step must be a positive number of cm, got {step}")
         if not (math.isfinite(min_length) and min_length >= 0):
             raise ValueError(f"min_length must be >= 0 cm, got {min_length}")
+        if min_link_length is None:
+            min_link_length = self.scene.hardware.min_link_length
+        if not (math.isfinite(min_link_length) and min_link_length >= 0):
+            raise ValueError(f"min_link_length must be >= 0 cm, got {min_link_length}")
         self.step_size = float(step)
         self.min_length = float(min_length)
+        self.min_link_length = float(min_link_length)
         self.weights = score_weights(weights)  # ValueError naming a bad weight
         self.failure_reward = float(failure_reward)
         self.minor_hit_reward = float(minor_hit_reward)
@@ -215,7 +228,14 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
 
     def _moved(self, action: int) -> Design | None:
         i, j = self.pairs[action]
-        return apply_move(self.design, i, j, self.step_size, min_length=self.min_length)
+        return apply_move(
+            self.design,
+            i,
+            j,
+            self.step_size,
+            min_length=self.min_length,
+            min_link_length=self.min_link_length,
+        )
 
     def action_masks(self) -> np.ndarray:
         """(n(n-1),) bool: True for moves that are allowed and reach a design not seen yet."""
@@ -251,7 +271,13 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
             raise ValueError(
                 f"options['design'] must have {self.n} link lengths, got shape {arr.shape}"
             )
-        return normalize(arr)
+        out = normalize(arr)
+        if not obeys_min_link_length(out, self.min_link_length):
+            raise ValueError(
+                f"the start design {out} has a link neither removed (0) nor at least "
+                f"min_link_length = {self.min_link_length:g} cm"
+            )
+        return out
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one move and evaluate the new design."""

@@ -20,6 +20,11 @@ Link crossing: the optional top-level key ``link_crossing`` says what a link who
 crosses a wall's (at the end of a step) counts as: ``"crash"`` (the default: the link went to
 the far side of the wall) or ``"minor_hit"`` (a mid-link touch, as the paper counted it; to
 compare with its counts). See :class:`armbox_gym.sim.task.TestTrajectory` for every outcome.
+
+The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
+``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
+as :attr:`Scene.hardware` (:class:`~armbox_gym.scene.hardware.Hardware`, whose module
+documents them); left out of :meth:`Scene.content_hash` at their defaults.
 """
 
 from __future__ import annotations
@@ -35,8 +40,10 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.design_space import obeys_min_link_length
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
+from armbox_gym.scene.hardware import Hardware, check_hardware
 from armbox_gym.scene.parts import (
     ArrayEq,
     Field,
@@ -81,6 +88,7 @@ __all__ = [
     "KINDS",
     "REPELLING_ANGLES_DEG",
     "Field",
+    "Hardware",
     "Primitive",
     "PrimitiveSpec",
     "Scene",
@@ -132,6 +140,9 @@ class Scene(ArrayEq):
             ``"crash"`` (default) or ``"minor_hit"`` (the paper's count). Optional in a file;
             left out of :meth:`content_hash` at its default, so scenes without the key keep
             their identity.
+        hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
+            cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
+            :meth:`content_hash` at its default, like ``link_crossing``.
     """
 
     name: str
@@ -151,6 +162,7 @@ class Scene(ArrayEq):
     fields: Field
     max_joint_speed: float = DEFAULT_MAX_JOINT_SPEED
     link_crossing: str = LINK_CROSSING_MODES[0]
+    hardware: Hardware = Hardware()
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -272,6 +284,7 @@ def build_scene(
     check_start: bool = True,
     angles_key: str = "initial_angles",
     link_crossing: str = LINK_CROSSING_MODES[0],
+    hardware: Hardware = Hardware(),  # noqa: B008 (frozen, so safe to share)
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -301,6 +314,8 @@ def build_scene(
             does not (experiments try poses, and the test trajectory reports their crash).
         angles_key: the initial angles' key in the file, for the pose's message.
         link_crossing: what a link crossing a wall counts as (checked by the caller).
+        hardware: the arm as built (checked by the caller); the initial design must obey its
+            ``min_link_length``.
 
     Raises:
         SceneError: naming the key and the problem.
@@ -319,6 +334,7 @@ def build_scene(
     check_base_outside_target(c, base, target.region)
     poles = [(i, p.pole) for i, p in enumerate(built) if p.pole is not None]
     check_reach(c, poles, target.path, base, initial_design)
+    check_design_built(c, initial_design, hardware)
     obs = clearance.obstacles([p.kind for p in primitives], segs, [p.name for p in primitives])
     d_abort = float(scalars["d_abort"])
     if check_start:
@@ -344,7 +360,24 @@ def build_scene(
         target=target,
         fields=fields,
         link_crossing=link_crossing,
+        hardware=hardware,
     )
+
+
+def check_design_built(c: Checker, design: Sequence[float], hardware: Hardware) -> None:
+    """The initial design obeys ``min_link_length``: each link removed (0) or that long.
+
+    Raises:
+        SceneError: naming ``initial_design``, the short links and the rule.
+    """
+    rule = hardware.min_link_length
+    if not obeys_min_link_length(design, rule):
+        short = ", ".join(f"{x:g}" for x in design if 0.0 < x < rule)
+        raise c.fail(
+            "initial_design",
+            f"links of {short} cm are shorter than min_link_length = {rule:g} cm (a link is "
+            "either removed, 0, or at least that long)",
+        )
 
 
 def rechecked(s: Scene, c: Checker) -> Scene:
@@ -375,6 +408,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         target=target,
         check_start=False,
         link_crossing=check_link_crossing(c, s.link_crossing),
+        hardware=check_hardware(c, s.hardware),
     )
 
 
@@ -401,6 +435,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = checked_target(c, s.target)
         elif key == "link_crossing":
             new[key] = check_link_crossing(c, s.link_crossing)
+        elif key == "hardware":
+            new[key] = check_hardware(c, s.hardware)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")
@@ -410,6 +446,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
     target = new.get("target", s.target)
     if "target" in changed:
         check_base_outside_target(c, s.base, target.region)
+    if changed & {"initial_design", "hardware"}:
+        check_design_built(c, design, new.get("hardware", s.hardware))
     if changed & {"initial_design", "target"}:
         poles = [(i, p.pole) for i, p in enumerate(s.primitives) if p.pole is not None]
         check_reach(c, poles, target.path, s.base, design)

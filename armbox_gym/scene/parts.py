@@ -295,7 +295,12 @@ def build_primitive(
 
 
 def _default_crossing(value: Any, name: str) -> bool:
-    """Whether ``name`` is a scene's ``link_crossing`` at its default (left out of the hash)."""
+    """Whether ``name`` is a scene's optional field at its default (left out of the hash).
+
+    The optional fields: ``link_crossing`` and ``hardware`` (the arm as built).
+    """
+    if name == "hardware":
+        return value.hardware == type(value.hardware)()
     return name == "link_crossing" and value.link_crossing == LINK_CROSSING_MODES[0]
 
 

@@ -30,6 +30,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.scene.hardware import HARDWARE_KEYS, HARDWARE_UNITS, Hardware, read_hardware
 from armbox_gym.scene.model import (
     DEFAULT_MAX_JOINT_SPEED,
     Field,
@@ -84,6 +85,7 @@ _TOP_KEYS = (
     "primitive",
     "target",
     "link_crossing",
+    *HARDWARE_KEYS,
 )
 _TARGET_KEYS = ("path", "region", "spacing")
 
@@ -154,6 +156,7 @@ def _parse(
         angles_key="initial_angles_deg" if "initial_angles_deg" in d else "initial_angles",
         check_start=check_start,
         link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
+        hardware=read_hardware(c, d),
     )
 
 
@@ -304,6 +307,11 @@ def scene_to_toml(scene: Scene) -> str:
         out.append(f"{key} = {toml_value(getattr(scene, key))}")
     if scene.link_crossing != LINK_CROSSING_MODES[0]:
         out.append(f"link_crossing = {toml_value(scene.link_crossing)}")
+    default = Hardware()
+    for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
+        v = getattr(scene.hardware, key)
+        if v != getattr(default, key):
+            out.append(f"{key} = {toml_value(v)}  # {HARDWARE_UNITS[key]}")
     out += ["", "[fields]"]
     for key in FIELD_KEYS:
         out.append(f"{key} = {toml_value(getattr(scene.fields, key))}")
