@@ -17,9 +17,12 @@ import numpy as np
 from armbox_gym.core.types import FloatArray
 
 __all__ = [
+    "link_pair_distances",
+    "link_pairs",
     "point_in_polygon",
     "point_segment_distance",
     "segment_distance",
+    "segment_distances",
     "segments_conflict",
     "side_of_line",
 ]
@@ -121,3 +124,97 @@ def point_in_polygon(
         x_at = x1 + (y - y1) * (x2 - x1) / (y2 - y1)
         inside ^= crosses & (x < x_at)
     return bool(inside) if inside.ndim == 0 else inside
+
+
+def _points_to_segments(p: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distances from points ``p`` to segments a-b, broadcast over leading axes (last axis 2)."""
+    d = b - a
+    den = np.sum(d * d, axis=-1)
+    num = np.sum((p - a) * d, axis=-1)
+    t = np.clip(np.divide(num, den, out=np.zeros_like(num), where=den > 0.0), 0.0, 1.0)
+    return np.hypot(*np.moveaxis(p - a - t[..., None] * d, -1, 0))
+
+
+def segment_distances(p1: FloatArray, q1: FloatArray, p2: FloatArray, q2: FloatArray) -> FloatArray:
+    """Shortest distances between segments p1-q1 and p2-q2, vectorised (0 where they cross), cm.
+
+    The closed form of :func:`segment_distance` for arrays: two segments that cross in both
+    interiors are 0 apart; otherwise the distance is the least of the four end-to-segment
+    distances (which also covers touching and collinear overlap, where one of them is 0).
+
+    Args:
+        p1: (..., 2) first ends of the first segments, cm.
+        q1: (..., 2) their second ends.
+        p2: (..., 2) first ends of the second segments (broadcast against ``p1``).
+        q2: (..., 2) their second ends.
+
+    Returns:
+        (...) distances, cm.
+
+    >>> segment_distances(np.array([[0.0, 0], [0, 2]]), np.array([[2.0, 2], [2, 2]]),
+    ...                   np.array([0.0, 2]), np.array([2.0, 0])).tolist()
+    [0.0, 0.0]
+    """
+    p1, q1, p2, q2 = (np.asarray(x, dtype=np.float64) for x in (p1, q1, p2, q2))
+
+    def cross(o: FloatArray, u: FloatArray, v: FloatArray) -> FloatArray:
+        return (u[..., 0] - o[..., 0]) * (v[..., 1] - o[..., 1]) - (u[..., 1] - o[..., 1]) * (
+            v[..., 0] - o[..., 0]
+        )
+
+    crossing = (cross(p1, q1, p2) * cross(p1, q1, q2) < 0.0) & (
+        cross(p2, q2, p1) * cross(p2, q2, q1) < 0.0
+    )
+    ends = np.minimum(
+        np.minimum(_points_to_segments(p1, p2, q2), _points_to_segments(q1, p2, q2)),
+        np.minimum(_points_to_segments(p2, p1, q1), _points_to_segments(q2, p1, q1)),
+    )
+    return np.where(crossing, 0.0, ends)
+
+
+def link_pairs(n_links: int) -> np.ndarray:
+    """(P, 2) the index pairs (i, j), i + 2 <= j, of an arm's non-neighbour links, in order.
+
+    Neighbour links share a joint, so only non-neighbours can collide with each other.
+
+    >>> link_pairs(4).tolist()
+    [[0, 2], [0, 3], [1, 3]]
+    """
+    pairs = [(i, j) for i in range(n_links) for j in range(i + 2, n_links)]
+    return np.array(pairs, dtype=np.intp).reshape(-1, 2)
+
+
+def link_pair_distances(points: FloatArray, radius: float = 0.0) -> FloatArray:
+    """Clearance between every pair of non-neighbour links of an arm, cm, for one or many poses.
+
+    The self-collision test's distance (beyond the paper): link k is the segment from point k
+    to point k+1 of ``points`` (base, joints, end effector, as
+    :func:`~armbox_gym.core.kinematics.forward_kinematics` returns them), and the pairs are
+    :func:`link_pairs`. With ``radius`` the links are capsules of that radius and the result is
+    the gap between their surfaces: the centre-line distance minus ``2 * radius``, negative
+    where the capsules overlap.
+
+    Pass the points of the reduced arm (zero-length links removed, as a recorded trajectory
+    holds them): a zero-length link would make the two links around it non-neighbours, 0 cm
+    apart at their shared joint.
+
+    Args:
+        points: (..., n+1, 2) points of an n-link arm, cm (e.g. a trajectory's (T+1, n+1, 2)).
+        radius: the links' radius, cm (>= 0).
+
+    Returns:
+        (..., P) clearances in the order of :func:`link_pairs` (P = (n-1)(n-2)/2), cm.
+
+    >>> pts = np.array([[0.0, 0.0], [10.0, 0.0], [10.0, 5.0], [0.0, 5.0]])  # a U, 5 cm wide
+    >>> link_pair_distances(pts).tolist(), link_pair_distances(pts, radius=1.0).tolist()
+    ([5.0], [3.0])
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.ndim < 2 or pts.shape[-1] != 2 or pts.shape[-2] < 2:
+        raise ValueError(f"points must have shape (..., n+1, 2) with n >= 1, got {pts.shape}")
+    if not radius >= 0.0:
+        raise ValueError(f"radius must be >= 0 cm, got {radius}")
+    pairs = link_pairs(pts.shape[-2] - 1)
+    i, j = pairs[:, 0], pairs[:, 1]
+    d = segment_distances(pts[..., i, :], pts[..., i + 1, :], pts[..., j, :], pts[..., j + 1, :])
+    return d - 2.0 * radius
