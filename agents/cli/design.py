@@ -27,6 +27,7 @@ from agents.cli.args import (
     positive_int,
     weights_arg,
 )
+from agents.cli.arm_export import ARM_FORMATS, add_arm_arguments, arm_export_text
 from agents.heuristic_search import SearchResult, SearchSettings, heuristic_search, load_result
 from agents.report import report_path, write_report
 from agents.search.runs import describe_runs, stored_runs
@@ -317,7 +318,9 @@ def cmd_export(args: argparse.Namespace) -> int:
     """
     result, header, others = _open_result(args)
     header += f" · {others}" if others else ""
-    if args.format == "md":
+    if args.format in ARM_FORMATS:
+        text = arm_export_text(args, result)
+    elif args.format == "md":
         text = result.to_markdown(weights=args.weights, top=args.top)
     else:
         text = result.to_csv(None, weights=args.weights, top=args.top)
@@ -433,8 +436,15 @@ def add_commands(sub: Subparsers) -> None:
         s.add_argument("--weights", type=weights_arg, help=WEIGHTS_HELP)
         s.add_argument("--top", type=positive_int, help="keep the best K designs")
         if name == "export":
-            s.add_argument("--format", choices=("md", "csv"), default="md")
+            s.add_argument(
+                "--format",
+                choices=("md", "csv", *ARM_FORMATS),
+                default="md",
+                help="md, csv: the search's table; urdf, trajectory (CSV, rad), takeaways: "
+                "one design (--design, default the best P)",
+            )
             s.add_argument("--out", help="file to write (default stdout)")
+            add_arm_arguments(s)
         s.set_defaults(func=func)
 
     s = sub.add_parser(
