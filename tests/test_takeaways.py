@@ -130,3 +130,27 @@ def test_design_takeaways_in_a_scene():
     )
     assert t.wall_clearance_cm <= want - scene.link_radius + 1e-9
     assert len(t.peak_torque_nm) == 4
+
+
+def test_report_payload_carries_the_takeaways_and_the_skipped_count():
+    from agents.heuristic_search import SearchSettings, heuristic_search
+    from agents.report.payload import report_payload
+
+    scene = load_scene("example1")
+    result = heuristic_search(
+        scene,
+        SearchSettings(budget=8, min_link_length=45.0),
+        progress=False,
+        initial_design=(100, 110, 75, 60, 50),
+    )
+    payload = report_payload(result, scene, top=2)
+    assert payload["counts"]["skipped"] == len(result.skipped()) > 0
+    for t in payload["trajectories"]:
+        design = result.records[t["seq"]].design
+        _, want = design_takeaways(scene, design)
+        np.testing.assert_allclose(
+            t["takeaways"]["joint_range_deg"], want.joint_range_deg, atol=5e-4
+        )
+        assert t["takeaways"]["wall_clearance_cm"] == pytest.approx(
+            want.wall_clearance_cm, abs=5e-4
+        )

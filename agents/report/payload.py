@@ -7,7 +7,9 @@
   recomputes eq. (25) with the numbers :func:`~armbox_gym.core.metrics.performance_scores` uses;
 - ``trajectories``: the recorded test trajectories of the best ``top`` designs by P (each
   re-run with :func:`~armbox_gym.sim.evaluation.evaluate_design` and ``record=True``): the arm's
-  points per step (cm, 0.01 cm), COAR per step (eq. 22) and t0/t1/t2;
+  points per step (cm, 0.01 cm), COAR per step (eq. 22), t0/t1/t2 and the design's
+  ``takeaways`` (:class:`~armbox_gym.core.takeaways.Takeaways`: joint ranges in deg, peak
+  speeds, least wall and link-to-link clearance in cm, peak static torques in N·m);
 - ``history``: per search generation, how many designs were tested and how each ended;
 - ``run``, ``settings``, ``versions``: what made the results.
 """
@@ -33,6 +35,7 @@ from armbox_gym.render import style
 from armbox_gym.scene.extend import last_link, scene_for_design
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.evaluation import evaluate_design
+from armbox_gym.sim.takeaways import takeaways_of
 
 __all__ = ["DEFAULT_TOP", "PACKAGES", "record_trajectories", "report_payload"]
 
@@ -69,7 +72,20 @@ def _design_row(rec: DesignRecord) -> dict[str, Any]:
     }
 
 
-def _trajectory(rec: DesignRecord, ev: Evaluation) -> dict[str, Any]:
+def _takeaways(scene: Scene, ev: Evaluation) -> dict[str, Any]:
+    """A design's takeaways for the page, rounded (inf, no wall, as None)."""
+
+    def plain(v: Any) -> Any:
+        if isinstance(v, list):
+            return [plain(x) for x in v]
+        if isinstance(v, float):
+            return round(v, 3) if math.isfinite(v) else None
+        return v
+
+    return {k: plain(v) for k, v in takeaways_of(scene, ev).to_dict().items()}
+
+
+def _trajectory(rec: DesignRecord, ev: Evaluation, scene: Scene) -> dict[str, Any]:
     """A recorded evaluation for the page: points per step (cm), COAR per step, events."""
     tr = ev.trajectory
     assert tr is not None
@@ -86,6 +102,7 @@ def _trajectory(rec: DesignRecord, ev: Evaluation) -> dict[str, Any]:
         "t2": ev.t2,
         "coar02": _finite(ev.coar),
         "events": [[int(s), kind] for s, kind, _ in tr.events if kind == "crash"],
+        "takeaways": _takeaways(scene, ev),
     }
 
 
@@ -176,11 +193,14 @@ def report_payload(
     settings = json.loads(run.settings) if run is not None else result.settings.to_dict()
     settings.setdefault("initial_design", list(result.initial_design))
     listed = set(TABLE_OUTCOMES)
+    skipped = result.skipped()
     return {
         "scene": {"name": scene.name, "description": scene.description},
         "n_links": max((len(r.design) for r in result.records), default=0),
         "designs": [_design_row(r) for r in result.records if r.evaluation.outcome in listed],
-        "trajectories": [_trajectory(r, ev) for r, ev in zip(best, evaluations, strict=True)],
+        "trajectories": [
+            _trajectory(r, ev, scene) for r, ev in zip(best, evaluations, strict=True)
+        ],
         "weights": k,
         "score_columns": list(SCORE_COLUMNS),
         "top": top,
@@ -188,6 +208,8 @@ def report_payload(
             "tested": len(result.records),
             "successes": len(result.successes()),
             "minor_hits": len(result.minor_hits()),
+            # designs skipped for min_link_length, only under such a rule
+            **({"skipped": len(skipped)} if skipped else {}),
         },
         "history": _history(result),
         "run": _run(result, run),

@@ -62,8 +62,9 @@ class Takeaways:
         return tuple(b - a for a, b in zip(self.joint_min_deg, self.joint_max_deg, strict=True))
 
     def to_dict(self) -> dict[str, Any]:
-        """The fields as plain Python values (tuples as lists), for JSON."""
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
+        """The fields and ``joint_range_deg`` as plain Python values (tuples as lists)."""
+        d = {**asdict(self), "joint_range_deg": self.joint_range_deg}
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in d.items()}
 
 
 def _floats(x: FloatArray) -> tuple[float, ...]:

@@ -338,7 +338,20 @@
     } else if (!t.matches) {
       text += ` — note: the re-run ended as ${t.outcome}, the store says ${d.outcome}.`;
     }
+    if (t && t.takeaways) text += " · " + takeawaysText(t.takeaways);
     $("caption").textContent = text;
+  }
+
+  // What an engineer takes away (armbox export --format takeaways has the full table).
+  function takeawaysText(k) {
+    const list = (xs, digits) => xs.map((x) => fmt(x, digits)).join(", ");
+    let text = `joint ranges ${list(k.joint_range_deg, 0)}° · peak speeds `
+      + (k.peak_speed_deg_per_s ? `${list(k.peak_speed_deg_per_s, 0)}°/s`
+        : `${list(k.peak_speed_deg_per_step, 1)}°/step`)
+      + ` · least wall gap ${fmt(k.wall_clearance_cm, 1)} cm`;
+    if (k.link_clearance_cm !== null) text += ` · least link gap ${fmt(k.link_clearance_cm, 1)} cm`;
+    if (k.peak_torque_nm) text += ` · peak static torques ${list(k.peak_torque_nm, 2)} N·m`;
+    return text;
   }
 
   function showFrame(f) {
@@ -511,6 +524,9 @@
       ...Object.entries(data.settings).map(([k, v]) => [k, JSON.stringify(v)]),
       ["trajectories recorded", `best ${data.trajectories.length} by P (top ${data.top})`],
     ];
+    if (data.counts.skipped) {
+      rows.push(["skipped for min_link_length", `${data.counts.skipped} designs (not evaluated)`]);
+    }
     const table = (pairs) => pairs
       .map(([k, v]) => `<tr><th>${esc(k)}</th><td><code>${esc(v)}</code></td></tr>`).join("");
     $("settings-table").innerHTML = table(rows);
