@@ -342,7 +342,13 @@ class _Evaluator:
         self.settings = settings
         rng = np.random.default_rng(settings.seed)
         self.noise = rng.normal(0.0, settings.perturbation, (settings.perturbations, len(design)))
-        self.generation = two_link_permutations(design, settings.step) if settings.step else []
+        # the first generation the search would test (under the scene's min_link_length too)
+        rule = space.scene.hardware.min_link_length
+        self.generation = (
+            two_link_permutations(design, settings.step, min_link_length=rule)
+            if settings.step
+            else []
+        )
         self.start = time.perf_counter()
 
     def candidates(self, setting: Setting, number: int) -> list[FloatArray]:

@@ -20,13 +20,21 @@ static joint torques) and the URDF export (:mod:`armbox_gym.scene.urdf`).
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
 
+from armbox_gym.core.design_space import obeys_min_link_length
 from armbox_gym.scene.validation import Checker
 
-__all__ = ["HARDWARE_KEYS", "HARDWARE_UNITS", "Hardware", "check_hardware", "read_hardware"]
+__all__ = [
+    "HARDWARE_KEYS",
+    "HARDWARE_UNITS",
+    "Hardware",
+    "check_design_built",
+    "check_hardware",
+    "read_hardware",
+]
 
 HARDWARE_KEYS = ("min_link_length", "gravity", "link_mass_per_cm", "payload_kg", "dt_s")
 """The optional top-level keys of :class:`Hardware`, in file order."""
@@ -91,3 +99,19 @@ def check_hardware(c: Checker, h: Any) -> Hardware:
     payload = float(c.number(h.payload_kg, "payload_kg", minimum=0.0, strict=False))
     dt = None if h.dt_s is None else float(c.number(h.dt_s, "dt_s", minimum=0.0, strict=True))
     return Hardware(min_link, gravity, mass, payload, dt)
+
+
+def check_design_built(c: Checker, design: Sequence[float], hardware: Hardware) -> None:
+    """The initial design obeys ``min_link_length``: each link removed (0) or that long.
+
+    Raises:
+        SceneError: naming ``initial_design``, the short links and the rule.
+    """
+    rule = hardware.min_link_length
+    if not obeys_min_link_length(design, rule):
+        short = ", ".join(f"{x:g}" for x in design if 0.0 < x < rule)
+        raise c.fail(
+            "initial_design",
+            f"links of {short} cm are shorter than min_link_length = {rule:g} cm (a link is "
+            "either removed, 0, or at least that long)",
+        )

@@ -40,10 +40,9 @@ from typing import Any
 
 import numpy as np
 
-from armbox_gym.core.design_space import obeys_min_link_length
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
-from armbox_gym.scene.hardware import Hardware, check_hardware
+from armbox_gym.scene.hardware import Hardware, check_design_built, check_hardware
 from armbox_gym.scene.parts import (
     ArrayEq,
     Field,
@@ -362,22 +361,6 @@ def build_scene(
         link_crossing=link_crossing,
         hardware=hardware,
     )
-
-
-def check_design_built(c: Checker, design: Sequence[float], hardware: Hardware) -> None:
-    """The initial design obeys ``min_link_length``: each link removed (0) or that long.
-
-    Raises:
-        SceneError: naming ``initial_design``, the short links and the rule.
-    """
-    rule = hardware.min_link_length
-    if not obeys_min_link_length(design, rule):
-        short = ", ".join(f"{x:g}" for x in design if 0.0 < x < rule)
-        raise c.fail(
-            "initial_design",
-            f"links of {short} cm are shorter than min_link_length = {rule:g} cm (a link is "
-            "either removed, 0, or at least that long)",
-        )
 
 
 def rechecked(s: Scene, c: Checker) -> Scene:
