@@ -31,6 +31,7 @@ from agents.cli.args import (
     positive_int,
     weights_arg,
 )
+from agents.cli.arm_export import ARM_FORMATS, add_arm_arguments, arm_export_text
 from agents.cli.outputs import check_out, ignore_outputs, run_outputs, scene_stem
 from agents.heuristic_search import (
     ALREADY_FINISHED,
@@ -43,6 +44,7 @@ from agents.report import write_report
 from agents.search.runs import describe_runs, stored_runs
 from agents.search.settings import check_for_design
 from agents.store import StoreError
+from armbox_gym.core.design_space import format_design, obeys_min_link_length
 from armbox_gym.core.files import atomic_write_text
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
@@ -147,6 +149,7 @@ def cmd_search(args: argparse.Namespace) -> int:
             min_length=args.min_length,
             reduce_link=None if args.reduce_link is None else args.reduce_link - 1,
             budget=args.budget,
+            min_link_length=args.min_link_length,
         )
         check_for_design(settings, design)
     except ValueError as exc:
@@ -154,6 +157,7 @@ def cmd_search(args: argparse.Namespace) -> int:
     if not Path(args.db).parent.is_dir():
         raise CliError(f"--db: folder {Path(args.db).parent} does not exist")
     workers = cap_workers(args.workers) if args.backend == "local" else args.workers
+    _check_link_rule(scene, design, settings)
     _announce_run(args.db, scene.name, args.resume)
     try:
         backend = make_backend(args.backend, workers=workers, address=args.address)
@@ -191,6 +195,11 @@ def cmd_search(args: argparse.Namespace) -> int:
         f"{len(result.minor_hits())} minor hits ({result.stop_reason}); "
         f"results in run {result.run_id} of {args.db}"
     )
+    if result.settings.link_rule > 0.0:
+        print(
+            f"min_link_length {result.settings.link_rule:g} cm: {len(result.skipped())} designs "
+            "skipped (a link neither removed nor that long), not evaluated"
+        )
     if ok:
         print(result.to_markdown(weights=args.weights, top=args.top), end="")
         for line in written:
@@ -207,6 +216,25 @@ def _say_finished(db: str, result: SearchResult) -> None:
         f"{len(result.records):,} designs; nothing to do, nothing rewritten (`armbox select "
         f"{db} --run {result.run_id}` shows it; a --budget above {len(result.records)} "
         "extends a run stopped by its budget)"
+    )
+
+
+def _check_link_rule(scene: Scene, design: tuple[float, ...], settings: SearchSettings) -> None:
+    """Refuse an initial design that breaks the ``min_link_length`` rule, in one line.
+
+    Raises:
+        CliError: naming the short links and where the rule came from.
+    """
+    explicit = settings.min_link_length is not None
+    rule = settings.link_rule if explicit else scene.hardware.min_link_length
+    if obeys_min_link_length(design, rule):
+        return
+    short = ", ".join(f"{x:g}" for x in design if 0.0 < x < rule)
+    source = "--min-link-length" if explicit else f"the scene's min_link_length ({scene.name})"
+    raise CliError(
+        f"the initial design {format_design(design)} has links of {short} cm, shorter than "
+        f"{source} = {rule:g} cm; a link is either removed (0) or at least that long: give "
+        "--design with such lengths"
     )
 
 
@@ -367,7 +395,9 @@ def cmd_export(args: argparse.Namespace) -> int:
     """
     result, header, others = _open_result(args)
     header += f" · {others}" if others else ""
-    if args.format == "md":
+    if args.format in ARM_FORMATS:
+        text = arm_export_text(args, result)
+    elif args.format == "md":
         text = result.to_markdown(weights=args.weights, top=args.top)
     else:
         text = result.to_csv(None, weights=args.weights, top=args.top)
@@ -457,6 +487,12 @@ def add_commands(sub: Subparsers) -> None:
     s.add_argument(
         "--min-length", type=float, default=defaults.min_length, help="shortest link, cm (0: DOF)"
     )
+    s.add_argument(
+        "--min-link-length",
+        type=float,
+        help="each link either removed (0) or at least this long, cm (default: the scene's "
+        "min_link_length, 0 = no rule)",
+    )
     s.add_argument("--reduce-link", type=int, help="reduced search: take length from link K")
     s.add_argument("--budget", type=positive_int, help="maximum number of evaluations")
     s.add_argument("--workers", type=positive_int, default=os.cpu_count() or 1)
@@ -479,8 +515,15 @@ def add_commands(sub: Subparsers) -> None:
         s.add_argument("--weights", type=weights_arg, help=WEIGHTS_HELP)
         s.add_argument("--top", type=positive_int, help="keep the best K designs")
         if name == "export":
-            s.add_argument("--format", choices=("md", "csv"), default="md")
+            s.add_argument(
+                "--format",
+                choices=("md", "csv", *ARM_FORMATS),
+                default="md",
+                help="md, csv: the search's table; urdf, trajectory (CSV, rad), takeaways: "
+                "one design (--design, default the best P)",
+            )
             s.add_argument("--out", help="file to write (default stdout)")
+            add_arm_arguments(s)
         s.set_defaults(func=func)
 
     s = sub.add_parser(
