@@ -284,11 +284,13 @@ def read_scene(path: str | Path, *, check_start: bool = True) -> Scene:
 # ------------------------------------------------------------------------------ writing
 
 
-def scene_to_toml(scene: Scene) -> str:
+def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
     """The scene as TOML text that reads back to an equal :class:`Scene` (equal hash too).
 
     Angles are written in radians (``initial_angles``, with degrees in a comment); a
-    primitive's field keys only where they differ from ``[fields]``.
+    primitive's field keys only where they differ from ``[fields]``. ``start_pose=False``
+    leaves the initial angles out (a scene for ``armbox setup``, which searches them; read
+    back with ``check_start=False`` it is equal again if its angles were all 0).
     """
     out = [
         f"# Scene {scene.name!r}, written by armbox_gym.scene.toml_io.scene_to_toml.",
@@ -296,10 +298,13 @@ def scene_to_toml(scene: Scene) -> str:
         f"name = {toml_value(scene.name)}",
         f"description = {toml_value(scene.description)}",
         f"base = {toml_value(scene.base)}",
-        f"initial_angles = {toml_value(scene.initial_angles)}"
-        f"  # deg: {toml_value(np.round(np.degrees(scene.initial_angles), 6))}",
-        f"initial_design = {toml_value(scene.initial_design)}",
     ]
+    if start_pose:
+        out.append(
+            f"initial_angles = {toml_value(scene.initial_angles)}"
+            f"  # deg: {toml_value(np.round(np.degrees(scene.initial_angles), 6))}"
+        )
+    out.append(f"initial_design = {toml_value(scene.initial_design)}")
     for key in SCALAR_KEYS:
         out.append(f"{key} = {toml_value(getattr(scene, key))}")
     if scene.link_crossing != LINK_CROSSING_MODES[0]:
