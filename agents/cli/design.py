@@ -33,7 +33,7 @@ from agents.search.runs import describe_runs, stored_runs
 from agents.store import StoreError
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
-from armbox_gym.scene.library import list_scenes, load_scene
+from armbox_gym.scene.library import has_start_pose, list_scenes, load_scene
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.calibrate import calibrate
 from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
@@ -69,7 +69,10 @@ def cmd_scenes(args: argparse.Namespace) -> int:
 
 
 def cmd_show(args: argparse.Namespace) -> int:
-    """Evaluate one design and draw it."""
+    """Evaluate one design and draw it; preview a scene that has no start pose yet."""
+    scene = load_scene_arg(args.scene, check_start=False)
+    if args.preview or not has_start_pose(scene):
+        return _show_preview(scene, args)
     scene = load_scene_arg(args.scene)
     design = check_design(scene, args.design)
     ev = evaluate_design(scene, design, record=True)
@@ -84,6 +87,23 @@ def cmd_show(args: argparse.Namespace) -> int:
     except ImportError as exc:  # pragma: no cover - depends on extras
         raise CliError(str(exc)) from None
     draw_evaluation(scene, ev, out)
+    print(f"picture: {out}")
+    return 0
+
+
+def _show_preview(scene: Scene, args: argparse.Namespace) -> int:
+    """Draw the scene alone (geometry, fields, gate, target, base, poles): no test trajectory."""
+    design = check_design(scene, args.design)
+    out = args.out or f"{scene.name}.png"
+    try:
+        from armbox_gym.render.preview import draw_preview, preview_caption
+    except ImportError as exc:  # pragma: no cover - depends on extras
+        raise CliError(str(exc)) from None
+    posed = has_start_pose(scene)
+    print(preview_caption(scene, design, start_pose=posed))
+    if not posed:
+        print(f"(next: armbox setup {args.scene} finds a start pose, fields and route)")
+    draw_preview(scene, out, design, start_pose=posed)
     print(f"picture: {out}")
     return 0
 
@@ -366,6 +386,12 @@ def add_commands(sub: Subparsers) -> None:
     s.add_argument("scene", help="a shipped scene's name or a scene file")
     s.add_argument("--design", type=design_arg, help=f"{DESIGN_FORMAT} (default: the scene's)")
     s.add_argument("--out", help="PNG to write (default SCENE.png)")
+    s.add_argument(
+        "--preview",
+        action="store_true",
+        help="draw the scene only, no test trajectory (the default for a file without a "
+        "start pose)",
+    )
     s.set_defaults(func=cmd_show)
 
     defaults = SearchSettings()

@@ -8,12 +8,18 @@ True
 
 from __future__ import annotations
 
+import sys
 from pathlib import Path
 
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.scene.toml_io import read_scene
 
-__all__ = ["SCENE_DIR", "Scene", "SceneError", "list_scenes", "load_scene"]
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+__all__ = ["SCENE_DIR", "Scene", "SceneError", "has_start_pose", "list_scenes", "load_scene"]
 
 SCENE_DIR = Path(__file__).resolve().parent / "shipped"
 """Where the shipped scene files live."""
@@ -46,3 +52,18 @@ def load_scene(name_or_path: str | Path | Scene, *, check_start: bool = True) ->
             )
         return read_scene(path, check_start=check_start)
     return read_scene(Path(name_or_path), check_start=check_start)
+
+
+def has_start_pose(scene: Scene) -> bool:
+    """Whether the scene's file gives a start pose (``initial_angles_deg`` or ``initial_angles``).
+
+    A scene loaded with ``check_start=False`` from a file without one has all angles 0 (a
+    placeholder, not a pose); a scene built in memory (no file) counts as having one.
+    """
+    if scene.path is None:
+        return True
+    try:
+        data = tomllib.loads(Path(scene.path).read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, tomllib.TOMLDecodeError):
+        return True  # it loaded a moment ago; let the full load name any problem
+    return "initial_angles_deg" in data or "initial_angles" in data
