@@ -209,6 +209,15 @@ def report_sections(cfg: GeneratedConfig, rows: Sequence[dict[str, Any]]) -> lis
         + (f"`agents.plan.plan`, {cfg.plan_time:g} s each" if cfg.planner else "none (n/a)")
         + f". **{solved} of {len(rows)} solved.**"
     )
+    if cfg.planner:
+        feasible = [r for r in rows if r["feasible"]]
+        missed = [r["scene"] for r in rows if r["solved"] and r["feasible"] is False]
+        head += (
+            f" The planner found a path in {len(feasible)}; the set-up solved "
+            f"{sum(r['solved'] for r in feasible)} of those. A solved set-up is a path too: "
+            f"the planner found none in {len(missed)} solved scene(s)"
+            + (f" ({', '.join(missed)})." if missed else ".")
+        )
     summary = markdown_table(
         ["family", "level", "scenes", "planner-feasible", "set-up solved", "solved of feasible"],
         rates(rows),

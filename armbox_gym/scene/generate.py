@@ -15,8 +15,8 @@ Families (:data:`FAMILIES`):
 
 ``duct``
     A duct of constant width entered through its mouth, 1 (easy), 2 (medium) or 3 (hard)
-    bends of 30-90 degrees, each turning either way (S-ducts included); the task across the
-    end cap.
+    bends of 30-90 degrees, each turning either way (S-ducts included) but never more than
+    120 degrees from the mouth's heading in all (no U-turn); the task across the end cap.
 ``bay``
     A wing box: bay 1 entered from below through an access hole in the lower skin, then
     through the lightening hole of one rib (two ribs when hard) into the last bay (a turn);
@@ -35,7 +35,9 @@ Families (:data:`FAMILIES`):
 
 Levels (:data:`LEVELS`, :data:`LEVEL_SETTINGS`): the narrowest passage's width against the
 clearance a link needs (``link_radius + d_abort``), the bends (or ribs, shelves, lifters),
-the base's offset from the gate's axis and the reach margin.
+the base's offset from the gate's axis and the reach margin. One seed draws the same stream
+at every level, so where a level changes only widths and margins (a bay at easy and medium)
+the same seed gives the same layout, scaled: a comparison like ``duct_30/60/90``'s.
 
 Design rule (:func:`free_length`, :func:`design_for`): ``L`` is the longest of the shortest
 ways from the base to a target point (path points and subgoals) that keep ``link_radius +
@@ -116,6 +118,9 @@ MAX_LINK = 0.8
 
 MAX_LINK_DRAWN = 0.9
 """A draw whose links would be longer than this times the narrowest passage is drawn again."""
+
+MAX_TURN = 120.0
+"""A duct's heading stays within this many degrees of its mouth's (no U-turns)."""
 
 _ATTEMPTS = 200
 """Draws before :func:`generate` gives up (never reached over the tested seeds)."""
@@ -201,11 +206,14 @@ def _base(rng: np.random.Generator, a: np.ndarray, b: np.ndarray, out: np.ndarra
 
 def _duct(rng: np.random.Generator, lv: Level, c: float, w: float) -> _Draft:
     bends = lv.turns
-    angles = [float(5 * round(rng.uniform(30.0, 90.0) / 5)) for _ in range(bends)]
-    sign = 1.0 if rng.random() < 0.5 else -1.0
-    signs = [sign]
-    for _ in range(bends - 1):
-        signs.append(-signs[-1] if rng.random() < 0.6 else signs[-1])
+    while True:  # no U-turn: the duct's heading stays within MAX_TURN of the mouth's
+        angles = [float(5 * round(rng.uniform(30.0, 90.0) / 5)) for _ in range(bends)]
+        signs = [1.0 if rng.random() < 0.5 else -1.0]
+        for _ in range(bends - 1):
+            signs.append(-signs[-1] if rng.random() < 0.6 else signs[-1])
+        turned = np.cumsum([a * s for a, s in zip(angles, signs, strict=True)])
+        if np.all(np.abs(turned) <= MAX_TURN):
+            break
     tan = [math.tan(math.radians(a) / 2) for a in angles]
     legs = []
     for i in range(bends + 1):
