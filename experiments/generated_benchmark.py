@@ -290,12 +290,12 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     cfg = dataclasses.replace(
         cfg, planner=args.planner, **{k: v for k, v in changes.items() if v is not None}
     )
+    planner = load_planner() if cfg.planner and not args.figure_only else None
     out = Output(NAME, args.out, quick=args.quick)
     if args.figure or args.figure_only or args.quick:
         print(f"figure: {draw_grid(out.path('generated_scenes.png'), cfg.seed)}")
     if args.figure_only:
         return []
-    planner = load_planner() if cfg.planner else None
     out.save_config(cfg, seeds=[cfg.seed, cfg.setup_seed], argv=argv)
     rows = run_all(cfg, planner)
     out.write_json("results.json", rows)

@@ -4,12 +4,14 @@ from __future__ import annotations
 
 import dataclasses
 import json
+import sys
 from types import SimpleNamespace
 
+import pytest
 from _experiments import run_quick
 
 from armbox_gym.scene.generate import FAMILIES, LEVELS
-from experiments.generated_benchmark import QUICK, rates, run_all, scene_specs
+from experiments.generated_benchmark import QUICK, load_planner, rates, run_all, scene_specs
 
 TIMING = ("seconds", "first_seconds", "plan_seconds")
 
@@ -56,3 +58,9 @@ def test_one_and_two_workers_give_the_same_rows_under_a_trial_budget():
     assert all(r["verdict"] == "path found" and r["feasible"] for r in one)
     table = rates(one)
     assert [row[:4] for row in table] == [["duct", "easy", 1, 1], ["bay", "easy", 1, 1]]
+
+
+def test_without_the_planner_its_flag_says_so(monkeypatch):
+    monkeypatch.setitem(sys.modules, "agents.plan", None)  # as if the planner were not merged
+    with pytest.raises(SystemExit, match="--planner needs agents.plan.plan"):
+        load_planner()
