@@ -12,6 +12,8 @@
 - :mod:`~armbox_gym.scene.toml_io`: reading, validating and writing scene files.
 - :mod:`~armbox_gym.scene.library`: the shipped scenes (``shipped/*.toml``) and
   :func:`load_scene`.
+- :mod:`~armbox_gym.scene.drawing`: :func:`import_drawing`, a scene from a DXF or SVG
+  drawing (the ``drawing`` extra).
 
 Units: centimetres; angles in the files in degrees where a key ends in ``_deg``, radians in the
 model.
@@ -19,6 +21,7 @@ model.
 
 from __future__ import annotations
 
+from armbox_gym.scene.drawing import import_drawing
 from armbox_gym.scene.library import SCENE_DIR, list_scenes, load_scene
 from armbox_gym.scene.model import (
     Field,
@@ -40,6 +43,7 @@ __all__ = [
     "SceneWarning",
     "Target",
     "Wall",
+    "import_drawing",
     "list_scenes",
     "load_scene",
     "read_scene",
