@@ -93,7 +93,9 @@ def clean_walls(
     src = [s for s, k in zip(sources, keep, strict=True) if k]
     if len(p) == 0:
         raise DrawingError(f"{where}: no walls (no linework of non-zero length)")
-    xy, u, v = _snap(np.vstack([anchors, p, q]), len(anchors), len(p), tol)
+    pq = np.empty((2 * len(p), 2))
+    pq[0::2], pq[1::2] = p, q  # drawing order: each piece's ends in turn
+    xy, u, v = _snap(np.vstack([anchors, pq]), len(anchors), tol)
     same = u == v
     counts["snapped"] = int(np.count_nonzero(same))
     lo, hi = np.minimum(u, v), np.maximum(u, v)
@@ -116,9 +118,7 @@ def clean_walls(
     return CleanWalls(a, b, wsrc, counts)
 
 
-def _snap(
-    pts: FloatArray, n_anchor: int, n: int, tol: float
-) -> tuple[FloatArray, np.ndarray, np.ndarray]:
+def _snap(pts: FloatArray, n_anchor: int, tol: float) -> tuple[FloatArray, np.ndarray, np.ndarray]:
     """Greedy snapping: (node points, first-end node ids, second-end node ids)."""
     uniq, inv = np.unique(pts, axis=0, return_inverse=True)
     inv = inv.reshape(-1)
@@ -140,7 +140,7 @@ def _snap(
     reps, node = np.unique(rep, return_inverse=True)
     node = node.reshape(-1)[inv]
     xy = uniq[reps].copy()
-    return xy, node[n_anchor : n_anchor + n], node[n_anchor + n :]
+    return xy, node[n_anchor::2], node[n_anchor + 1 :: 2]
 
 
 def _anchor_nodes(xy: FloatArray, anchors: FloatArray) -> np.ndarray:

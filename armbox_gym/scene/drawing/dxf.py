@@ -1,8 +1,9 @@
 """Reading a DXF drawing's model space into a :class:`~.sketch.Sketch` (with ezdxf).
 
 Read: LINE, LWPOLYLINE and POLYLINE (bulges are arcs), ARC, CIRCLE, ELLIPSE and SPLINE, each
-flattened by ezdxf's path module (``ezdxf.path.make_path(...).flattening(d)``) into chords no
-farther than the tolerance from the curve (its sagitta), and POINT. Block references (INSERT)
+flattened by the entities' own ``flattening`` (polylines through their LINE and ARC pieces)
+into chords whose vertices lie on the curve and whose sagitta is within the tolerance, and
+POINT. Block references (INSERT)
 are resolved through ``virtual_entities()``, nested ones too; an entity on layer ``0`` inside
 a block takes the INSERT's layer, as in CAD. Everything else (TEXT, HATCH, DIMENSION, ...) is
 counted as ignored. Coordinates are the WCS x and y (z dropped).
@@ -19,7 +20,6 @@ from typing import Any
 
 import ezdxf
 import numpy as np
-from ezdxf import path as dxf_path
 from ezdxf import units as dxf_units
 
 from armbox_gym.scene.drawing.sketch import UNITS_CM, DrawingError, Frame, Shape, Sketch
@@ -51,8 +51,8 @@ def read_dxf(path: Path, units: str | None, tolerance: float) -> Sketch:
     """
     try:
         doc = ezdxf.readfile(str(path))
-    except OSError as exc:
-        raise DrawingError(f"{path}: cannot read: {exc.strerror or exc}") from None
+    except OSError as exc:  # ezdxf says IOError for a file that is not DXF
+        raise DrawingError(f"{path}: not a readable DXF file ({exc})") from None
     except Exception as exc:  # ezdxf.DXFStructureError and friends
         raise DrawingError(f"{path}: not a readable DXF file ({exc})") from None
     if units is not None:
@@ -107,7 +107,7 @@ def _entities(
 def _read_entity(
     sketch: Sketch, e: Any, layer: str, source: str, scale: float, flat: float
 ) -> None:
-    """Add one entity to the sketch (``flat``: the flattening distance, drawing units)."""
+    """Add one entity to the sketch (``flat``: the flattening sagitta, drawing units)."""
     kind = e.dxftype()
     if kind == "POINT":
         loc = e.dxf.location
@@ -118,18 +118,56 @@ def _read_entity(
         sketch.ignore(f"{kind} on layer {layer}")
         return
     try:
-        p = dxf_path.make_path(e)
-    except (TypeError, ValueError):  # e.g. a POLYLINE mesh
+        pts = _vertices(e, flat)
+    except Exception:  # e.g. a POLYLINE mesh, a degenerate spline
         sketch.ignore(f"{kind} (unsupported form) on layer {layer}")
         return
+    if len(pts) == 0:
+        return
+    pts = pts * scale
     centre = None
     if kind == "CIRCLE":
         c = e.ocs().to_wcs(e.dxf.center)
         centre = np.array([c[0], c[1]], dtype=float) * scale
-    for sub in p.sub_paths() if p.has_sub_paths else [p]:
-        pts = np.array([(v[0], v[1]) for v in sub.flattening(flat)], dtype=float) * scale
-        if len(pts) == 0:
-            continue
-        closed = len(pts) > 2 and bool(np.allclose(pts[0], pts[-1], rtol=0.0, atol=1e-12))
-        shape_kind = "circle" if centre is not None else "poly"
-        sketch.shapes.append(Shape(layer, shape_kind, pts, closed, centre, source))
+    closed = len(pts) > 2 and bool(np.array_equal(pts[0], pts[-1]))
+    shape_kind = "circle" if centre is not None else "poly"
+    sketch.shapes.append(Shape(layer, shape_kind, pts, closed, centre, source))
+
+
+def _vertices(e: Any, flat: float) -> np.ndarray:
+    """(k, 2) an entity's WCS vertices: exact points on its curves, chords within ``flat``.
+
+    ARC, CIRCLE, ELLIPSE and SPLINE by their own ``flattening``; a polyline with bulges by its
+    LINE and ARC pieces (``virtual_entities``), closed ones closed; LINE by its ends.
+    """
+    kind = e.dxftype()
+    if kind == "LINE":
+        a, b = e.dxf.start, e.dxf.end
+        return np.array([[a[0], a[1]], [b[0], b[1]]], dtype=float)
+    if kind in ("ARC", "CIRCLE"):
+        return _xy(e.flattening(flat))
+    if kind in ("ELLIPSE", "SPLINE"):
+        return _xy(e.flattening(flat, segments=8))
+    if kind == "POLYLINE" and (e.is_polygon_mesh or e.is_poly_face_mesh):
+        raise TypeError("a mesh")
+    pieces: list[np.ndarray] = []
+    for v in e.virtual_entities():  # LWPOLYLINE and POLYLINE: LINE and ARC pieces, WCS
+        piece = _vertices(v, flat)
+        if pieces:  # an ARC always runs counter-clockwise: turn pieces to join end to start
+            if len(pieces) == 1 and not _meets(pieces[0][-1], piece):
+                pieces[0] = pieces[0][::-1]
+            if not _meets(pieces[-1][-1], piece[:1]):
+                piece = piece[::-1]
+        pieces.append(piece)
+    if not pieces:
+        return np.zeros((0, 2))
+    return np.vstack([pieces[0]] + [p[1:] for p in pieces[1:]])
+
+
+def _meets(end: np.ndarray, piece: np.ndarray) -> bool:
+    """Whether ``end`` is where ``piece`` starts (or, for a multi-point piece, either end)."""
+    return any(bool(np.allclose(end, q, rtol=0.0, atol=1e-9)) for q in (piece[0], piece[-1]))
+
+
+def _xy(vertices: Iterable[Any]) -> np.ndarray:
+    return np.array([(v[0], v[1]) for v in vertices], dtype=float).reshape(-1, 2)

@@ -39,11 +39,11 @@ from armbox_gym.scene.drawing.sketch import (
 
 __all__ = ["read_svg"]
 
-_PX_CM = 2.54 / 96.0
-"""cm per CSS pixel (96 per inch), the unit svgelements resolves lengths to."""
+_ABSOLUTE_CM = {"mm": 0.1, "cm": 1.0, "in": 2.54, "pt": 2.54 / 72, "pc": 2.54 / 6, "q": 0.025}
+"""The absolute CSS units, in cm each (what counts as unit information)."""
 
-_ABSOLUTE = re.compile(r"^\s*[-+]?[0-9.eE+-]+\s*(mm|cm|in|pt|pc|q)\s*$", re.IGNORECASE)
-"""A length with an absolute unit (what counts as unit information)."""
+_LENGTH = re.compile(r"^\s*([-+]?[0-9.]+(?:[eE][-+]?[0-9]+)?)\s*([a-zA-Z]*)\s*$")
+"""A length attribute: a number and its unit."""
 
 _LABEL = "{http://www.inkscape.org/namespaces/inkscape}label"
 
@@ -81,13 +81,15 @@ def read_svg(path: Path, units: str | None, tolerance: float, layers: Layers) ->
         kx, ky, how, unit = UNITS_CM[units], UNITS_CM[units], f"--units {units}", units
     else:
         w, h = str(svg.values.get("width", "")), str(svg.values.get("height", ""))
-        if not (_ABSOLUTE.match(w) and _ABSOLUTE.match(h)):
+        w_cm, h_cm = _length_cm(w), _length_cm(h)
+        if w_cm is None or h_cm is None or not (vw and vh):
             raise DrawingError(
                 f"{path}: the drawing has no unit (width={w or 'none'!r}, "
                 f"height={h or 'none'!r}: not in mm, cm, in, pt, pc or Q): give the size of "
                 "one user unit with --units mm|cm|m|in|ft"
             )
-        kx, ky = _PX_CM * sx, _PX_CM * sy
+        # From the attributes, not svgelements' pixels (its cm is 37.795296 px, not 96/2.54).
+        kx, ky = w_cm / vw, h_cm / vh
         how, unit = f"width={w}, height={h}, viewBox {vx:g} {vy:g} {vw:g} {vh:g}", "user units"
     # cm = (d - origin) * k, d the user coordinates; origin the viewBox's lower-left corner.
     frame = Frame((vx, vy + vh), (kx, -ky), unit + ", y down" if unit == "user units" else unit)
@@ -101,6 +103,14 @@ def read_svg(path: Path, units: str | None, tolerance: float, layers: Layers) ->
     flat_px = tolerance / max(kx / sx, ky / sy)  # cm per px is k / s
     _walk(svg, None, "(no layer)", roles, sketch, to_cm, flat_px, 0)
     return sketch
+
+
+def _length_cm(text: str) -> float | None:
+    """A length attribute in cm, or None without an absolute unit."""
+    m = _LENGTH.match(text)
+    if m is None or m.group(2).lower() not in _ABSOLUTE_CM:
+        return None
+    return float(m.group(1)) * _ABSOLUTE_CM[m.group(2).lower()]
 
 
 def _names(e: Any) -> list[str]:
