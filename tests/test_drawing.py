@@ -490,3 +490,29 @@ def test_bad_arguments(tmp_path: Path) -> None:
         import_drawing(tmp_path / "bad.svg")
     with pytest.raises(DrawingError, match="tolerance"):
         import_drawing(tmp_path / "bad.svg", tolerance=0.0)
+
+
+# ------------------------------------------------------------- the realistic drawings
+
+
+@pytest.mark.parametrize("name", ["car_door", "wing_box_bay"])
+def test_committed_drawings_are_what_the_script_writes(name: str, tmp_path: Path) -> None:
+    from experiments.drawings.make_drawings import DRAWINGS
+
+    committed = ROOT / "experiments" / "drawings" / f"{name}.dxf"
+    assert committed.stat().st_size < 40_000
+    fresh = DRAWINGS[name](tmp_path / f"{name}.dxf")
+    with pytest.warns(DrawingWarning, match="NOTES"):  # the title, listed and ignored
+        want = import_drawing(committed)
+    with pytest.warns(DrawingWarning, match="NOTES"):
+        got = import_drawing(fresh, units="mm")
+    assert_same_walls(got, want, np.zeros(2), tol=1e-9)
+    assert got.gate is not None
+    assert want.gate is not None
+    np.testing.assert_allclose(got.gate, want.gate)
+    assert len(want.walls) > 30  # arcs, fillets, blocks: more than the hand-written scenes
+    assert doc_layers(committed) >= {"WALLS", "OPENING", "BASE", "TARGET", "NOTES"}
+
+
+def doc_layers(path: Path) -> set[str]:
+    return {layer.dxf.name for layer in ezdxf.readfile(str(path)).layers}

@@ -15,10 +15,10 @@ path (its polylines' points in drawing order), optional poles and a target regio
   90 degrees, exponent 2 (the benchmark scenes' naive set-up); ``d_abort`` and
   ``link_radius`` g/10 (within 0.5..4 and 0.5..2 cm), ``ee_speed`` = ``goal_radius`` g/5
   (within 1..6 cm), ``max_steps`` four times the steps the free path takes (at least 600);
-- the initial design, unless given: 1.3 times the free path (base to the gate, the route
-  :func:`~armbox_gym.scene.route.plan_route` finds from the gate to the target's first
-  point, then the farthest target point from it), in 5 to 10 equal links no longer than
-  0.8 g. A first guess, for ``armbox setup`` to start from;
+- the initial design, unless given: 1.3 times the free path measured straight (base to
+  just inside the gate, to the target's first point, then to the target point farthest
+  from it), in 5 to 10 equal links no longer than 0.8 g where 10 allow. A first guess, for
+  ``armbox setup`` to start from (``design`` for your own);
 - no start pose: ``armbox setup`` searches it.
 
 Units: cm.
@@ -39,7 +39,6 @@ from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.drawing.cleanup import TOUCH, CleanWalls, clean_walls
 from armbox_gym.scene.drawing.sketch import DrawingError, Layers, Shape, Sketch
 from armbox_gym.scene.model import Scene, SceneError
-from armbox_gym.scene.route import RouteError, gate_entry, plan_route
 from armbox_gym.scene.toml_io import parse_scene
 
 __all__ = ["ImportedDrawing", "build_drawing_scene"]
@@ -334,16 +333,18 @@ def _clip(x: float, lo: float, hi: float) -> float:
 
 
 def _first_design(scene: Scene, gap: float) -> tuple[float, ...]:
-    """A first-guess design (module docstring) for the provisional ``scene``."""
-    entry = gate_entry(scene)
+    """A first-guess design (module docstring) for the provisional ``scene``.
+
+    The free path is measured straight: base to the route's start (a quarter of the gap
+    inside its middle, as the opening's default pole), to the target's first point, to the
+    target point farthest from it; no route is planned, so that importing stays quick (the
+    planner's compiled kernels take seconds to load; ``armbox setup`` plans the route).
+    """
+    assert scene.gate is not None and scene.gate_frame is not None
+    entry = 0.5 * (scene.gate[0] + scene.gate[1]) + 0.25 * gap * np.array(scene.gate_frame[2:])
     path = scene.target.path
-    try:
-        route = plan_route(scene, clearance=max(scene.d_abort + scene.link_radius, 0.1 * gap))
-        inside = route.length
-    except RouteError:
-        inside = float(np.hypot(*(path[0] - entry)))
     farthest = float(np.max(np.hypot(*(path - path[0]).T)))
-    free = float(np.hypot(*(entry - scene.base))) + inside + farthest
+    free = float(np.hypot(*(entry - scene.base)) + np.hypot(*(path[0] - entry))) + farthest
     reach = max(float(np.max(np.hypot(*(np.vstack([scene.route, path]) - scene.base).T))), free)
     total = 1.3 * reach
     n = int(min(10, max(5, math.ceil(total / (0.8 * gap)))))
