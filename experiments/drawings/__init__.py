@@ -1,0 +1,1 @@
+"""Enclosures drawn as CAD drawings (DXF), and the script that draws them."""

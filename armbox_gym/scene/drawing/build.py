@@ -112,8 +112,7 @@ def build_drawing_scene(
     source = f"{name} (imported)"
     auto = design is None
     if design is None:
-        data["initial_design"] = [1e5]  # provisional: reaches anything, to plan the route
-        design = _first_design(_parse(data, source), gap)
+        design = _first_design(gate, base, target, poles, gap)
     data["initial_design"] = [float(x) for x in design]
     scene = _parse(data, source)
     c = walls.counts
@@ -332,20 +331,26 @@ def _clip(x: float, lo: float, hi: float) -> float:
     return round(min(max(x, lo), hi), 3)
 
 
-def _first_design(scene: Scene, gap: float) -> tuple[float, ...]:
-    """A first-guess design (module docstring) for the provisional ``scene``.
+def _first_design(
+    gate: FloatArray, base: FloatArray, target: FloatArray, poles: list[FloatArray], gap: float
+) -> tuple[float, ...]:
+    """A first-guess design (module docstring), cm.
 
     The free path is measured straight: base to the route's start (a quarter of the gap
     inside its middle, as the opening's default pole), to the target's first point, to the
-    target point farthest from it; no route is planned, so that importing stays quick (the
-    planner's compiled kernels take seconds to load; ``armbox setup`` plans the route).
+    target point farthest from it. No route is planned and no scene built, so that importing
+    stays quick (the planner's compiled kernels take seconds to load; ``armbox setup`` plans
+    the route); the design also reaches every pole.
     """
-    assert scene.gate is not None and scene.gate_frame is not None
-    entry = 0.5 * (scene.gate[0] + scene.gate[1]) + 0.25 * gap * np.array(scene.gate_frame[2:])
-    path = scene.target.path
-    farthest = float(np.max(np.hypot(*(path - path[0]).T)))
-    free = float(np.hypot(*(entry - scene.base)) + np.hypot(*(path[0] - entry))) + farthest
-    reach = max(float(np.max(np.hypot(*(np.vstack([scene.route, path]) - scene.base).T))), free)
-    total = 1.3 * reach
+    mid = 0.5 * (gate[0] + gate[1])
+    d = (gate[1] - gate[0]) / gap
+    inward = np.array([-d[1], d[0]])
+    if float(np.dot(base - mid, inward)) > 0.0:  # inward points away from the base
+        inward = -inward
+    entry = mid + 0.25 * gap * inward
+    farthest = float(np.max(np.hypot(*(target - target[0]).T)))
+    free = float(np.hypot(*(entry - base)) + np.hypot(*(target[0] - entry))) + farthest
+    points = np.vstack([entry[None], target, *(p[None] for p in poles)])
+    total = 1.3 * max(float(np.max(np.hypot(*(points - base).T))), free)
     n = int(min(10, max(5, math.ceil(total / (0.8 * gap)))))
     return tuple([round(total / n + 0.05, 1)] * n)
