@@ -46,7 +46,7 @@ def test_import_writes_a_scene_ready_for_setup(
     )
     assert code == 0, stderr
     assert "armbox: warning:" in stderr
-    assert "TEXT on layer NOTES (1)" in stderr
+    assert "not WALLS, OPENING, BASE, TARGET (or poles, region): NOTES (1)" in stderr
     assert "5 walls" in stdout
     assert f"armbox setup {out}" in stdout
     scene = read_scene(out, check_start=False)

@@ -103,7 +103,7 @@ def test_svg_round_trip_of_every_scene(scene_file: Path, tmp_path: Path) -> None
             import_drawing(svg, design=want.initial_design)
         return
     imported = read_drawing(svg, design=want.initial_design)
-    assert any("<text>" in w for w in imported.warnings)  # the note, listed and ignored
+    assert any("(no layer) (1)" in w for w in imported.warnings)  # the note, listed, ignored
     assert_round_trip(imported.scene, want, origin)
 
 
@@ -315,7 +315,7 @@ def test_collinear_pieces_merge_and_ten_thousand_tiny_segments_are_fast(tmp_path
     took = time.perf_counter() - t0
     a, b = wall_arrays(s)
     assert len(a) == 5  # floor and wiggly wall each one wall
-    assert took < 10.0  # seconds, loaded CI machine; about 1 s here
+    assert took < 30.0  # s; most of it ezdxf parsing 10,000 entities (2-7 s on 2 busy cores)
     assert seg_distance(np.array([[20.0, 5.0], [10.0, 0.0]]), a, b).max() <= 0.1
 
 
@@ -348,6 +348,7 @@ def test_crossings_and_overlaps_are_errors_in_drawing_terms(tmp_path: Path) -> N
         ("no base", "no base"),
         ("wall through the gap", "runs through the opening"),
         ("base inside", "base"),
+        ("target through a wall", r"wall \d+ is LINE #\w+ on layer WALLS from \(40, 10\) mm"),
     ],
 )
 def test_bad_drawings_are_one_clear_error(case: str, message: str, tmp_path: Path) -> None:
@@ -369,6 +370,8 @@ def test_bad_drawings_are_one_clear_error(case: str, message: str, tmp_path: Pat
         msp.add_line((0, 0), (0, 50), dxfattribs={"layer": "OPENING"})
     if case == "wall through the gap":
         msp.add_line((100, 90), (100, 110), dxfattribs={"layer": "WALLS"})
+    if case == "target through a wall":
+        msp.add_line((40, 10), (40, 95), dxfattribs={"layer": "WALLS"})
     if case == "base inside":
         msp.add_point((100, 50), dxfattribs={"layer": "BASE"})
     with pytest.raises(DrawingError, match=message):
@@ -473,7 +476,7 @@ def test_svg_unsupported_and_unmapped(tmp_path: Path) -> None:
     body = '<text x="1" y="1">hi</text><line id="dim1" x1="0" y1="0" x2="5" y2="5"/>'
     path.write_text(svg_box('width="200mm" height="200mm" viewBox="0 0 200 200"', body))
     r = read_drawing(path)
-    assert any("<text>" in w for w in r.warnings)
+    assert any("(no layer) (1)" in w for w in r.warnings)  # the <text>
     assert any("dim1 (1)" in w for w in r.warnings)
 
 

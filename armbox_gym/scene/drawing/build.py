@@ -27,6 +27,7 @@ Units: cm.
 from __future__ import annotations
 
 import math
+import re
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -37,7 +38,7 @@ import shapely
 
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.drawing.cleanup import TOUCH, CleanWalls, clean_walls
-from armbox_gym.scene.drawing.sketch import DrawingError, Layers, Shape, Sketch
+from armbox_gym.scene.drawing.sketch import DrawingError, Frame, Layers, Shape, Sketch
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.scene.toml_io import parse_scene
 
@@ -85,12 +86,23 @@ def build_drawing_scene(
             unmapped[s.layer] = unmapped.get(s.layer, 0) + 1
         else:
             by_role[role].append(s)
+    unsupported: dict[str, int] = {}
+    for (what, layer), n in sketch.ignored.items():
+        if layer.upper() in roles:
+            key = f"{what} on layer {layer}"
+            unsupported[key] = unsupported.get(key, 0) + n
+        else:  # on a layer that means nothing here: listed with that layer
+            unmapped[layer] = unmapped.get(layer, 0) + n
     warns = []
     if unmapped:
         listed = ", ".join(f"{k} ({n})" for k, n in sorted(unmapped.items()))
-        warns.append(f"{name}: ignored shapes on layers that mean nothing here: {listed}")
-    if sketch.ignored:
-        listed = ", ".join(f"{k} ({n})" for k, n in sorted(sketch.ignored.items()))
+        known = ", ".join(getattr(layers, r) for r in ("walls", "opening", "base", "target"))
+        warns.append(
+            f"{name}: ignored the shapes on layers that are not {known} (or poles, region): "
+            f"{listed}"
+        )
+    if unsupported:
+        listed = ", ".join(f"{k} ({n})" for k, n in sorted(unsupported.items()))
         warns.append(f"{name}: ignored unsupported shapes: {listed}")
     frame = sketch.frame
     gate = _opening(by_role["opening"], name, layers.opening)
@@ -114,7 +126,7 @@ def build_drawing_scene(
     if design is None:
         design = _first_design(gate, base, target, poles, gap)
     data["initial_design"] = [float(x) for x in design]
-    scene = _parse(data, source)
+    scene = _parse(data, source, walls, frame, layers)
     c = walls.counts
     summary = [
         f"units: {sketch.units}; tolerance {tolerance:g} cm",
@@ -134,11 +146,29 @@ def build_drawing_scene(
     )
 
 
-def _parse(data: dict[str, Any], source: str) -> Scene:
+def _parse(
+    data: dict[str, Any], source: str, walls: CleanWalls, frame: Frame, layers: Layers
+) -> Scene:
+    """The scene, or its validation's error said in the drawing's terms too.
+
+    The scene's message names primitives and cm; the walls it names are given again as the
+    shapes they came from, at their place in the drawing's coordinates and unit.
+    """
     try:
         return parse_scene(data, source=source, check_start=False)
     except SceneError as exc:
-        raise DrawingError(f"the imported scene is invalid: {exc}") from None
+        msg = str(exc)
+        named = sorted({int(k) for k in re.findall(r"'wall (\d+)'", msg)})
+        where = [
+            f"wall {k} is {walls.sources[k - 1]} on layer {layers.walls} from "
+            f"{frame.where(walls.a[k - 1])} to {frame.where(walls.b[k - 1])}"
+            for k in named
+            if 0 < k <= len(walls.sources)
+        ]
+        hint = f" ({'; '.join(where)})" if where else ""
+        raise DrawingError(
+            f"the imported scene is invalid (scene coordinates in cm): {msg}{hint}"
+        ) from None
 
 
 def _opening(shapes: list[Shape], name: str, layer: str) -> FloatArray:

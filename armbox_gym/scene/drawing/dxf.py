@@ -115,12 +115,12 @@ def _read_entity(
         sketch.shapes.append(Shape(layer, "point", p, False, p[0].copy(), source))
         return
     if kind not in _CURVES:
-        sketch.ignore(f"{kind} on layer {layer}")
+        sketch.ignore(kind, layer)
         return
     try:
         pts = _vertices(e, flat)
     except Exception:  # e.g. a POLYLINE mesh, a degenerate spline
-        sketch.ignore(f"{kind} (unsupported form) on layer {layer}")
+        sketch.ignore(f"{kind} (unsupported form)", layer)
         return
     if len(pts) == 0:
         return
@@ -138,7 +138,9 @@ def _vertices(e: Any, flat: float) -> np.ndarray:
     """(k, 2) an entity's WCS vertices: exact points on its curves, chords within ``flat``.
 
     ARC, CIRCLE, ELLIPSE and SPLINE by their own ``flattening``; a polyline with bulges by its
-    LINE and ARC pieces (``virtual_entities``), closed ones closed; LINE by its ends.
+    LINE and ARC pieces (``virtual_entities``), closed ones closed; LINE by its ends, and a
+    lightweight polyline without bulges by its vertices (OCS: x and y are WCS for the usual
+    extrusion (0, 0, 1)).
     """
     kind = e.dxftype()
     if kind == "LINE":
@@ -150,6 +152,10 @@ def _vertices(e: Any, flat: float) -> np.ndarray:
         return _xy(e.flattening(flat, segments=8))
     if kind == "POLYLINE" and (e.is_polygon_mesh or e.is_poly_face_mesh):
         raise TypeError("a mesh")
+    upright = tuple(e.dxf.extrusion) == (0.0, 0.0, 1.0)  # OCS x, y are WCS x, y
+    if kind == "LWPOLYLINE" and not e.has_arc and upright:  # the vertices as they are
+        pts = np.array(e.get_points("xy"), dtype=float).reshape(-1, 2)
+        return np.vstack([pts, pts[:1]]) if e.closed and len(pts) > 2 else pts
     pieces: list[np.ndarray] = []
     for v in e.virtual_entities():  # LWPOLYLINE and POLYLINE: LINE and ARC pieces, WCS
         piece = _vertices(v, flat)
@@ -166,7 +172,7 @@ def _vertices(e: Any, flat: float) -> np.ndarray:
 
 def _meets(end: np.ndarray, piece: np.ndarray) -> bool:
     """Whether ``end`` is where ``piece`` starts (or, for a multi-point piece, either end)."""
-    return any(bool(np.allclose(end, q, rtol=0.0, atol=1e-9)) for q in (piece[0], piece[-1]))
+    return any(max(abs(end[0] - q[0]), abs(end[1] - q[1])) <= 1e-9 for q in (piece[0], piece[-1]))
 
 
 def _xy(vertices: Iterable[Any]) -> np.ndarray:

@@ -133,18 +133,18 @@ class Sketch:
         frame: the drawing-to-scene map.
         units: how the units were found (``$INSUNITS = 4 (mm)``, ``--units mm``).
         shapes: the supported shapes in drawing order.
-        ignored: descriptions of what was not read (unsupported entity types), with counts.
+        ignored: what was not read (unsupported entity types), counted by (what, layer).
     """
 
     path: str
     frame: Frame
     units: str
     shapes: list[Shape] = field(default_factory=list)
-    ignored: dict[str, int] = field(default_factory=dict)
+    ignored: dict[tuple[str, str], int] = field(default_factory=dict)
 
-    def ignore(self, what: str) -> None:
-        """Count one shape that is not read (``TEXT on layer NOTES``)."""
-        self.ignored[what] = self.ignored.get(what, 0) + 1
+    def ignore(self, what: str, layer: str) -> None:
+        """Count one shape that is not read (``TEXT``, on layer ``NOTES``)."""
+        self.ignored[what, layer] = self.ignored.get((what, layer), 0) + 1
 
 
 def chord_count(angle: float, radius: float, tolerance: float) -> int:

@@ -150,7 +150,7 @@ def _walk(
                 _walk(e, name, where, roles, sketch, to_cm, flat_px, depth + 1)
         elif isinstance(e, se.SVGElement) and not isinstance(e, se.Title | se.Desc):
             tag = type(e).__name__.lower()
-            sketch.ignore(f"<{tag}> in {where}")
+            sketch.ignore(f"<{tag}>", where)
 
 
 def _tag(e: Any) -> str:
@@ -168,7 +168,7 @@ def _add_shape(sketch: Sketch, e: Any, layer: str, to_cm: Any, flat_px: float) -
     try:
         segments = list(se.Path(e).segments())
     except Exception:  # a degenerate shape svgelements cannot convert
-        sketch.ignore(f"{_tag(e)} (unreadable) in {layer}")
+        sketch.ignore(f"{_tag(e)} (unreadable)", layer)
         return
     subpaths: list[tuple[list[np.ndarray], bool]] = []
     for seg in segments:
