@@ -15,10 +15,12 @@ path (its polylines' points in drawing order), optional poles and a target regio
   90 degrees, exponent 2 (the benchmark scenes' naive set-up); ``d_abort`` and
   ``link_radius`` g/10 (within 0.5..4 and 0.5..2 cm), ``ee_speed`` = ``goal_radius`` g/5
   (within 1..6 cm), ``max_steps`` four times the steps the free path takes (at least 600);
-- the initial design, unless given: 1.3 times the free path measured straight (base to
+- the initial design, unless given: 1.5 times the free path measured straight (base to
   just inside the gate, to the target's first point, then to the target point farthest
   from it), in 5 to 10 equal links no longer than 0.8 g where 10 allow. A first guess, for
-  ``armbox setup`` to start from (``design`` for your own);
+  ``armbox setup`` to start from (``design`` for your own). 1.5, not the benchmark scenes'
+  1.2-1.5: the straight path is shorter than the way in, and on both drawings of
+  ``experiments/drawings`` set-up's diagnosis of a 1.3 guess asked for a 1.2x longer design;
 - no start pose: ``armbox setup`` searches it.
 
 Units: cm.
@@ -381,6 +383,6 @@ def _first_design(
     farthest = float(np.max(np.hypot(*(target - target[0]).T)))
     free = float(np.hypot(*(entry - base)) + np.hypot(*(target[0] - entry))) + farthest
     points = np.vstack([entry[None], target, *(p[None] for p in poles)])
-    total = 1.3 * max(float(np.max(np.hypot(*(points - base).T))), free)
+    total = 1.5 * max(float(np.max(np.hypot(*(points - base).T))), free)
     n = int(min(10, max(5, math.ceil(total / (0.8 * gap)))))
     return tuple([round(total / n + 0.05, 1)] * n)

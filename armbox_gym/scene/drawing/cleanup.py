@@ -8,7 +8,8 @@ pieces into the fewest straight walls that stay within the tolerance ``tol`` (cm
 2. **Snapping**: every end within ``tol`` of an earlier one (in drawing order; the opening's
    ends first) moves onto it. Greedy, not transitive, so a chain of pieces shorter than
    ``tol`` becomes pieces about ``tol`` long, not one point. Pieces whose ends meet are
-   dropped. A loose end within ``tol`` of another wall's interior moves onto it (a T-junction).
+   dropped. A loose end within ``tol`` of another wall's interior moves onto it (a T-junction),
+   and that wall is split there.
 3. **Duplicates** (the same two ends, either way round) are dropped.
 4. **Merging**: the walls are joined into chains through the points where exactly two meet,
    and each chain is simplified within ``tol`` (Douglas-Peucker, ``shapely.simplify``): its
@@ -104,7 +105,7 @@ def clean_walls(
     counts["duplicates"] = int(np.count_nonzero(~same)) - len(idx)
     u, v = u[idx], v[idx]
     src = [src[i] for i in idx]
-    xy = _t_snap(xy, u, v, tol)
+    xy, u, v, src = _t_snap(xy, u, v, src, tol)
     fixed = np.zeros(len(xy), bool)
     fixed[_anchor_nodes(xy, anchors)] = True
     a, b, wsrc = _merge(xy, u, v, src, tol, fixed)
@@ -151,17 +152,23 @@ def _anchor_nodes(xy: FloatArray, anchors: FloatArray) -> np.ndarray:
     return np.flatnonzero(d.min(axis=1) <= ZERO)
 
 
-def _t_snap(xy: FloatArray, u: np.ndarray, v: np.ndarray, tol: float) -> FloatArray:
-    """Loose ends (one wall) within ``tol`` of another wall's interior moved onto it."""
+def _t_snap(
+    xy: FloatArray, u: np.ndarray, v: np.ndarray, src: list[str], tol: float
+) -> tuple[FloatArray, np.ndarray, np.ndarray, list[str]]:
+    """Loose ends (one wall) within ``tol`` of another wall's interior moved onto it.
+
+    The wall it lands on is split there, so that the junction is a point where three walls
+    meet: merging never moves it (a simplified chord could leave the end hanging, or cross).
+    """
     deg = np.bincount(np.concatenate([u, v]), minlength=len(xy))
     loose = np.flatnonzero(deg == 1)
     if len(loose) == 0 or len(u) < 2:
-        return xy
+        return xy, u, v, src
     lines = shapely.linestrings(np.stack([xy[u], xy[v]], axis=1))
     tree = shapely.STRtree(lines)
     k, e = tree.query(shapely.points(xy[loose]), predicate="dwithin", distance=tol)
     out = xy.copy()
-    best: dict[int, tuple[float, FloatArray]] = {}
+    best: dict[int, tuple[float, int, float]] = {}
     for kk, ee in zip(k.tolist(), e.tolist(), strict=True):
         node = int(loose[kk])
         if node in (u[ee], v[ee]):
@@ -171,13 +178,23 @@ def _t_snap(xy: FloatArray, u: np.ndarray, v: np.ndarray, tol: float) -> FloatAr
         t = float(np.dot(xy[node] - a, d) / np.dot(d, d))
         if not 0.0 < t < 1.0:
             continue  # nearest to that wall's end: an end it did not snap to, left alone
-        foot = a + t * d
-        dist = float(np.hypot(*(xy[node] - foot)))
-        if ZERO < dist <= tol and dist < best.get(node, (np.inf, foot))[0]:
-            best[node] = (dist, foot)
-    for node, (_, foot) in best.items():
-        out[node] = foot
-    return out
+        dist = float(np.hypot(*(xy[node] - (a + t * d))))
+        if dist <= tol and dist < best.get(node, (np.inf, -1, 0.0))[0]:
+            best[node] = (dist, ee, t)
+    if not best:
+        return xy, u, v, src
+    splits: dict[int, list[tuple[float, int]]] = {}
+    for node, (_, ee, t) in best.items():
+        a, b = xy[u[ee]], xy[v[ee]]
+        out[node] = a + t * (b - a)
+        splits.setdefault(ee, []).append((t, node))
+    nu, nv, ns = [], [], []
+    for ee in range(len(u)):
+        chain = [int(u[ee])] + [n for _, n in sorted(splits.get(ee, []))] + [int(v[ee])]
+        nu += chain[:-1]
+        nv += chain[1:]
+        ns += [src[ee]] * (len(chain) - 1)
+    return out, np.array(nu), np.array(nv), ns
 
 
 def _merge(
