@@ -23,7 +23,7 @@ import select
 import sys
 from collections.abc import Sequence
 
-from agents.cli import design, generate, report, rl, setup
+from agents.cli import design, drawing, generate, report, rl, setup
 from agents.cli.args import CliError, Parser
 from agents.cli.design import DEFAULT_DB
 
@@ -45,6 +45,7 @@ def build_parser() -> argparse.ArgumentParser:
     rl.add_commands(sub)
     setup.add_commands(sub)
     generate.add_commands(sub)
+    drawing.add_commands(sub)
     return p
 
 
