@@ -54,11 +54,13 @@ def test_import_writes_a_scene_ready_for_setup(
     assert tuple(scene.initial_design) == (20.0,) * 5
     text = out.read_text()
     assert text.startswith("# Imported by `armbox import` from the drawing my box.dxf")
-    # no start pose: show refuses it in one line (the preview is another command's work)
-    code, _, stderr = run(capsys, "show", str(out))
-    assert code == 2
-    assert stderr.count("\n") == 1
-    assert "initial_angles" in stderr
+    # no start pose yet: show previews the geometry and says so (setup finds the pose)
+    picture = tmp_path / "preview.png"
+    code, stdout, stderr = run(capsys, "show", str(out), "--out", str(picture))
+    assert code == 0, stderr
+    assert "no start pose" in stdout
+    assert f"armbox setup {out}" in stdout
+    assert picture.stat().st_size > 0
 
 
 @pytest.mark.parametrize(
