@@ -63,13 +63,8 @@ from armbox_gym.core.wall_kernels import (
     wall_boxes,
 )
 from armbox_gym.scene.library import load_scene
-from armbox_gym.sim.compiled import (
-    FLOAT_FIELDS,
-    INT_FIELDS,
-    compile_scene,
-    run_trajectories,
-    run_trajectories_serial,
-)
+from armbox_gym.sim.codes import DOF, FLOAT_FIELDS, INT_FIELDS
+from armbox_gym.sim.compiled import compile_scene, run_trajectories, run_trajectories_serial
 from armbox_gym.sim.evaluation import clear_caches, evaluate_design, evaluate_designs
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
@@ -208,21 +203,18 @@ def kernel_arrays(scene, designs: list[Design]) -> tuple:
     m = max(r[0].size for r in reduced)
     lengths = np.zeros((len(reduced), m))
     angles = np.zeros((len(reduced), m))
-    dof = np.array([r[0].size for r in reduced], dtype=np.int64)
+    out_i = np.zeros((len(reduced), len(INT_FIELDS)), dtype=np.int64)
+    out_f = np.zeros((len(reduced), len(FLOAT_FIELDS)))
     for row, (lens, ang) in enumerate(reduced):
         lengths[row, : lens.size] = lens
         angles[row, : ang.size] = ang
-    out_i = np.zeros((len(reduced), len(INT_FIELDS)), dtype=np.int64)
-    out_f = np.zeros((len(reduced), len(FLOAT_FIELDS)))
-    return (
-        lengths, dof, angles, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields, cs.targets,
-        cs.first_subgoal, cs.gate, cs.base, cs.params, out_i, out_f,
-    )  # fmt: skip
+        out_i[row, DOF] = lens.size
+    return (lengths, angles, cs.arrays, cs.params, out_i, out_f)
 
 
 def time_kernel(kernel, args: tuple) -> float:
     """Seconds of one call of a trajectories kernel (the angles copied first: it writes them)."""
-    call = (*args[:2], args[2].copy(), *args[3:])
+    call = (args[0], args[1].copy(), *args[2:])
     t = time.perf_counter()
     kernel(*call)
     return time.perf_counter() - t
@@ -346,8 +338,8 @@ def subkernel_times(scene, designs: list[Design], reps: int = 20) -> tuple[dict[
 def _replay(scene, lengths: np.ndarray, trajectory, reps: int) -> dict[str, float]:
     """Seconds of ``reps`` replays of one recorded trajectory, per phase."""
     cs = compile_scene(scene)
-    boxes = np.empty((cs.wall_a.shape[0], 4))
-    wall_boxes(cs.wall_a, cs.wall_b, boxes)
+    boxes = np.empty((cs.arrays.wall_a.shape[0], 4))
+    wall_boxes(cs.arrays.wall_a, cs.arrays.wall_b, boxes)
     angles = np.ascontiguousarray(trajectory.angles)
     s_count, n = angles.shape
     first = min(2, n)
@@ -359,11 +351,11 @@ def _replay(scene, lengths: np.ndarray, trajectory, reps: int) -> dict[str, floa
     qw = np.empty((s_count, k_q), dtype=np.int64)
     lam = np.zeros((s_count, k_q - 1, 2))
     active = np.zeros((s_count, k_q - 1), dtype=np.bool_)
-    scale = float(np.abs(cs.base).sum() + lengths.sum())
-    scale = max(scale, float(np.abs(cs.wall_a).max()), float(np.abs(cs.wall_b).max()))
+    scale = float(np.abs(cs.arrays.base).sum() + lengths.sum())
+    scale = max(scale, float(np.abs(cs.arrays.wall_a).max()), float(np.abs(cs.arrays.wall_b).max()))
     slack = cull_slack(2.0 * scale)
-    a, b, nrm, tan = cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t
-    fields, params = cs.fields, cs.params
+    a, b, nrm, tan = cs.arrays.wall_a, cs.arrays.wall_b, cs.arrays.wall_n, cs.arrays.wall_t
+    fields, params = cs.arrays.fields, cs.params
     walls = (first, a, b, nrm, tan, boxes, params, slack, qd, qn, qt, qw)
     xd = np.zeros((s_count, 2))
 
@@ -380,7 +372,7 @@ def _replay(scene, lengths: np.ndarray, trajectory, reps: int) -> dict[str, floa
         _time_controller(lengths, angles, xd, lam, active, r)
 
     phases = {  # in this order: each fills the next one's inputs
-        SUBKERNELS[0]: lambda r: _time_fk(lengths, angles, cs.base, pts, r),
+        SUBKERNELS[0]: lambda r: _time_fk(lengths, angles, cs.arrays.base, pts, r),
         SUBKERNELS[1]: lambda r: _time_nearest(pts, *walls, True, r),
         SUBKERNELS[2]: lambda r: _time_fields(qd, qn, qt, qw, fields, params, lam, active, r),
         SUBKERNELS[3]: controller,

@@ -94,8 +94,8 @@ def explain(scene: Scene, design: Design) -> str:
     """
     cs = compile_scene(scene)
     task = TestTrajectory.from_scene(scene, np.array(design))
-    max_distance = float(cs.params[7])
-    radius = float(cs.params[5])
+    max_distance = float(cs.params.max_distance)
+    radius = float(cs.params.wall_radius)
     while True:
         first = min(2, task.n)
         query = np.ascontiguousarray(task.points[first:])
@@ -103,8 +103,8 @@ def explain(scene: Scene, design: Design) -> str:
         dist, normal, tangent = np.empty(k), np.empty((k, 2)), np.empty((k, 2))
         wall = np.empty(k, dtype=np.int64)
         nearest_wall_kernel(
-            query, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, radius, max_distance, dist,
-            normal, tangent, wall,
+            query, cs.arrays.wall_a, cs.arrays.wall_b, cs.arrays.wall_n, cs.arrays.wall_t, radius,
+            max_distance, dist, normal, tangent, wall,
         )  # fmt: skip
         c = task.world.clearance(query)
         for p in range(k):

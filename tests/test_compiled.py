@@ -13,17 +13,19 @@ walls at exactly equal distance, which Chipmunk and the closed form break differ
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
+import armbox_gym
 from agents.backends import ProcessPoolBackend, SceneEvaluator, SerialBackend
 from armbox_gym.core.kernels import hypot_kernel, pairwise_sum_kernel
 from armbox_gym.core.types import Design, Outcome
 from armbox_gym.scene.library import list_scenes, load_scene
-from armbox_gym.sim import compiled, task
+from armbox_gym.sim import codes, compiled, task
 from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs, evaluate_designs_cached
 from experiments.compare_backends import differences, explain, first_generation, search_designs
 
@@ -66,9 +68,18 @@ def test_pairwise_sum_kernel_is_numpys_sum() -> None:
         assert pairwise_sum_kernel(a, 3, n) == np.sum(a[3 : 3 + n])
 
 
-def test_constants_are_the_tasks() -> None:
-    assert compiled.STUCK_WINDOW == task.STUCK_WINDOW
-    assert compiled.STUCK_PROGRESS == task.STUCK_PROGRESS
+def test_constants_are_defined_once() -> None:
+    """The step's rules and codes are assigned in armbox_gym.sim.codes and nowhere else."""
+    root = Path(armbox_gym.__file__).parent
+    names = ("STUCK_WINDOW", "STUCK_PROGRESS", "OUTCOME_CODES", "MSG_", "LANE_", "ARM_INTS")
+    where = {
+        str(path.relative_to(root))
+        for path in root.rglob("*.py")
+        for line in path.read_text().splitlines()
+        if line.startswith(names) and "=" in line.split("#")[0]
+    }
+    assert where == {"sim/codes.py"}
+    assert task.STUCK_WINDOW is codes.STUCK_WINDOW
 
 
 @pytest.mark.parametrize("name", list_scenes())

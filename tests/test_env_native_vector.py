@@ -229,7 +229,7 @@ def test_field_depth_is_repel_kernels_return() -> None:
     # step_lanes forms the field depth alone (field_depth_kernel); it must be repel_kernel's return
     # to the last bit, inside and outside the fields, at d_ABORT and at the field's edge.
     from armbox_gym.core.kernels import repel_kernel
-    from armbox_gym.sim.compiled_step import field_depth_kernel
+    from armbox_gym.sim.step import field_depth_kernel
 
     rng = np.random.default_rng(3)
     thickness = np.array([2.0, 3.5, 0.7, 5.0, 1.0])
@@ -267,12 +267,12 @@ def test_non_finite_action_steps_nothing(threads: int) -> None:
     good = np.full((3, 5), 0.01)
     assert_same(native.step(good), ref.step(good), "step 1")
     assert not native._autoreset.any()
-    state = {k: v.copy() for k, v in vars(native._lanes).items()}
+    state = {k: v.copy() for k, v in native._lanes._asdict().items()}
     bad = good.copy()
     bad[2, 4] = np.inf
     with pytest.raises(ValueError, match="sub-env 2"):
         native.step(bad)
-    for key, value in vars(native._lanes).items():
+    for key, value in native._lanes._asdict().items():
         np.testing.assert_array_equal(value, state[key], err_msg=key)
     assert_same(native.step(-good), ref.step(-good), "step 2")
 

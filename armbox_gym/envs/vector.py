@@ -37,23 +37,24 @@ from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from armbox_gym.core.metrics import trajectory_measures
-from armbox_gym.core.wall_kernels import wall_boxes
-from armbox_gym.envs.arm_box import ArmBoxEnv
+from armbox_gym.envs.arm_box import CLEARANCE_CLIP, EE_CLIP, ArmBoxEnv
 from armbox_gym.scene.library import load_scene
-from armbox_gym.sim.compiled import OUTCOME_CODES, compile_scene
+from armbox_gym.sim import codes as col
+from armbox_gym.sim.codes import NEUMAIER_SUM, OUTCOME_CODES, STEP_INFO_FLOATS
 from armbox_gym.sim.compiled_step import (
-    NEUMAIER_SUM,
-    REWARD_TERMS,
+    EnvParams,
     LaneState,
+    StepOutputs,
     step_lanes,
     step_lanes_parallel,
 )
 from armbox_gym.sim.evaluation import design_max_manipulability
+from armbox_gym.sim.scene_arrays import compile_scene
 
 __all__ = ["ArmBoxVectorEnv"]
 
 _OUTCOME_NAMES = tuple(o.value for o in OUTCOME_CODES)
-_STEP_KEYS = (*REWARD_TERMS, "coar_step", "manipulability", "field_depth")
+_STEP_KEYS = STEP_INFO_FLOATS
 """The ``info`` keys of a step only (not of a reset), in the single env's order."""
 _RESET_KEYS = (
     "clearances",
@@ -67,8 +68,6 @@ _RESET_KEYS = (
 """The ``info`` keys of a reset (also of every step): :meth:`ArmBoxEnv._reset_info`'s."""
 _STEP_MASK_KEYS = tuple((key, f"_{key}") for key in _STEP_KEYS)
 _RESET_MASK_KEYS = tuple((key, f"_{key}") for key in _RESET_KEYS)
-_TIDX, _PHASE, _T0, _T1, _T2, _STEPS, _MINOR, _CONTACT, _OUTCOME, _DOF = range(10)
-_GAIN, _STILL, _MAXPEN, _INV = range(4)
 
 
 class ArmBoxVectorEnv(VectorEnv):
@@ -153,31 +152,46 @@ class ArmBoxVectorEnv(VectorEnv):
         self.n_slots = first.n_slots
         self.max_joint_speed = first.max_joint_speed
         self._cs = compile_scene(scene)
-        self._boxes = np.empty((self._cs.wall_a.shape[0], 4))
-        wall_boxes(self._cs.wall_a, self._cs.wall_b, self._boxes)
-        self._weights = np.array(
-            [
-                first.progress_weight,
-                first.subgoal_weight,
-                first.complete_weight,
-                first.depth_weight,
-                first.minor_hit_weight,
-                first.crash_weight,
-            ]
+        slices = first.obs_slices
+        self._env_params = EnvParams(
+            max_episode_steps=self.max_episode_steps,
+            n_slots=int(self.n_slots),
+            max_speed=float(self.max_joint_speed),
+            weights=np.array(
+                [
+                    first.progress_weight,
+                    first.subgoal_weight,
+                    first.complete_weight,
+                    first.depth_weight,
+                    first.minor_hit_weight,
+                    first.crash_weight,
+                ]
+            ),
+            neumaier=NEUMAIER_SUM,
+            sin=slices["sin"].start,
+            cos=slices["cos"].start,
+            ee_offset=slices["ee_offset"].start,
+            clearance=slices["clearance"].start,
+            normal=slices["normal"].start,
+            phase=slices["phase"].start,
+            ee_clip=float(EE_CLIP),
+            clearance_clip=float(CLEARANCE_CLIP),
         )
         obs_size = first._obs_size
         n = self.num_envs
         self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
         self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
-        self._obs = np.zeros((n, obs_size), dtype=np.float32)
-        self._reward = np.zeros(n)
-        self._terminated = np.zeros(n, dtype=np.bool_)
-        self._truncated = np.zeros(n, dtype=np.bool_)
-        self._info_f = np.zeros((len(_STEP_KEYS), n))
-        self._info_i = np.zeros((2, n), dtype=np.int64)
-        self._info_b = np.zeros((2, n), dtype=np.bool_)
-        self._clear = np.full((n, self.n_slots), np.inf)
-        self._autoreset = np.zeros(n, dtype=np.bool_)
+        out = StepOutputs.empty(n, self.n_slots, obs_size)
+        self._out = out
+        self._obs = out.obs
+        self._reward = out.reward
+        self._terminated = out.terminated
+        self._truncated = out.truncated
+        self._info_f = out.info_f
+        self._info_i = out.info_i
+        self._info_b = out.info_b
+        self._clear = out.clear
+        self._autoreset = out.ended
         self._autoreset_any = False
         self._has_reset = False
 
@@ -201,20 +215,31 @@ class ArmBoxVectorEnv(VectorEnv):
         lanes.live[i] = 0
         lanes.live[i, :n] = env.live_slots
         lanes.template[i] = env._template
-        none = -1
-        lanes.ints[i] = (
-            task.target_index,
-            task.phase,
-            none if task.t0 is None else task.t0,
-            none if task.t1 is None else task.t1,
-            none if task.t2 is None else task.t2,
-            task.steps,
-            task.minor_hits,
-            task.contact_steps,
-            none,
-            n,
-        )
-        lanes.floats[i] = (env._gain, env._still_reward, task.max_penetration, env._inv_total)
+        state = {
+            "outcome": -1,
+            "steps": task.steps,
+            "t0": task.t0,
+            "t1": task.t1,
+            "t2": task.t2,
+            "minor_hits": task.minor_hits,
+            "contact_steps": task.contact_steps,
+            "message": 0,
+            "message_a": 0,
+            "message_b": 0,
+            "targets_reached": task.target_index,
+            "phase": task.phase,
+            "best_step": task._best_step,
+            "dof": n,
+        }
+        lanes.ints[i] = [-1 if state[k] is None else state[k] for k in col.ARM_INTS]
+        lanes.floats[i, col.MAX_PENETRATION] = task.max_penetration
+        lanes.floats[i, col.FASTEST] = 0.0
+        lanes.floats[i, col.CLOSEST] = task._closest
+        lanes.floats[i, col.BEST_DISTANCE] = task._best_distance
+        lanes.floats[i, col.DISTANCE] = task.target_distance()
+        lanes.rewards[i, col.GAIN] = env._gain
+        lanes.rewards[i, col.STILL] = env._still_reward
+        lanes.rewards[i, col.INV_TOTAL] = env._inv_total
         lanes.angles_log[i, 0, :n] = task.angles
         self._point_mask[i] = env._point_mask
         self._obs[i] = obs
@@ -228,10 +253,10 @@ class ArmBoxVectorEnv(VectorEnv):
         """:meth:`ArmBoxEnv.episode_measures` of lane ``i`` (TestTrajectory.result's path)."""
         lanes = self._lanes
         li = lanes.ints[i]
-        n, steps = int(li[_DOF]), int(li[_STEPS])
-        outcome = int(li[_OUTCOME])
+        n, steps = int(li[col.DOF]), int(li[col.STEPS])
+        outcome = int(li[col.OUTCOME])
         done = outcome >= 0 and OUTCOME_CODES[outcome].completed
-        t0, t1, t2 = (int(li[k]) for k in (_T0, _T1, _T2))
+        t0, t1, t2 = (int(li[k]) for k in (col.T0, col.T1, col.T2))
         if not done or min(t0, t1, t2) < 0:
             return {
                 "s02": float(steps) if done else math.nan,
@@ -321,34 +346,16 @@ class ArmBoxVectorEnv(VectorEnv):
                 reset_infos.append((i, self._reset_lane(i, None, None)))
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
         # so its logs (max_episode_steps long) never overflow.
-        lanes = self._lanes
-        cs = self._cs
+        args = (run, a, self._cs.arrays, self._cs.params, self._env_params, self._lanes, self._out)
         if self.threads > 1:
             before = nb.get_num_threads()
             nb.set_num_threads(self.threads)
             try:
-                ended = step_lanes_parallel(
-                    self.threads, run, a, self.max_episode_steps, self.n_slots, cs.wall_a,
-                    cs.wall_b, cs.wall_n, cs.wall_t, self._boxes, cs.fields, cs.targets,
-                    cs.first_subgoal, cs.gate, cs.base, cs.params, self.max_joint_speed,
-                    self._weights, NEUMAIER_SUM, lanes.lengths, lanes.angles, lanes.points,
-                    lanes.live, lanes.template, lanes.ints, lanes.floats, lanes.angles_log,
-                    lanes.coar_log, lanes.w_log, self._obs, self._reward, self._terminated,
-                    self._truncated, self._autoreset, self._info_f, self._info_i, self._info_b,
-                    self._clear,
-                )  # fmt: skip
+                ended = step_lanes_parallel(self.threads, *args)
             finally:
                 nb.set_num_threads(before)
         else:
-            ended = step_lanes(
-                run, a, self.max_episode_steps, self.n_slots, cs.wall_a, cs.wall_b, cs.wall_n,
-                cs.wall_t, self._boxes, cs.fields, cs.targets, cs.first_subgoal, cs.gate, cs.base,
-                cs.params, self.max_joint_speed, self._weights, NEUMAIER_SUM, lanes.lengths,
-                lanes.angles, lanes.points, lanes.live, lanes.template, lanes.ints, lanes.floats,
-                lanes.angles_log, lanes.coar_log, lanes.w_log, self._obs, self._reward,
-                self._terminated, self._truncated, self._autoreset, self._info_f, self._info_i,
-                self._info_b, self._clear,
-            )  # fmt: skip
+            ended = step_lanes(*args)
         if ended < 0:
             bad = -1 - ended
             raise ValueError(f"actions must be finite, got {a[bad]} for sub-env {bad}")
@@ -396,7 +403,7 @@ class ArmBoxVectorEnv(VectorEnv):
         any_ended = bool(ended.any())
         names = np.empty(n, dtype=object)  # None throughout
         if any_ended:
-            outcome = self._lanes.ints[:, _OUTCOME]
+            outcome = self._lanes.ints[:, col.OUTCOME]
             for i in np.flatnonzero(ended).tolist():
                 names[i] = _OUTCOME_NAMES[outcome[i]]
         counters = self._info_i.copy()
@@ -404,11 +411,11 @@ class ArmBoxVectorEnv(VectorEnv):
         values = {
             "clearances": self._clear.copy(),
             "clearance_mask": self._point_mask.copy(),
-            "phase": counters[0],
+            "phase": counters[col.INFO_PHASE],
             "outcome": names,
-            "target_index": counters[1],
-            "is_success": flags[0],
-            "completed": flags[1],
+            "target_index": counters[col.INFO_TARGET_INDEX],
+            "is_success": flags[col.INFO_IS_SUCCESS],
+            "completed": flags[col.INFO_COMPLETED],
         }
         for k, (key, mask_key) in enumerate(_RESET_MASK_KEYS, start=len(_STEP_KEYS)):
             value = values[key]

@@ -1,24 +1,21 @@
 """One control step of many ``ArmBox-v0`` arms in one numba call (the native vector env's step).
 
-:func:`step_lanes` advances N *lanes*, one arm each, by one env step: the action's joint
-velocity (``clip(action, -1, 1) * max_joint_speed``), then
-:meth:`~armbox_gym.sim.task.TestTrajectory.step` with the task's stuck verdicts off (the env's
-setting), then the env's rewards and observation
-(:meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`). It reproduces them step for step and bit for
-bit through the kernels the compiled evaluator (:mod:`armbox_gym.sim.compiled`) calls: the
-forward kinematics, the closed-form nearest wall (pymunk's clearance to the last bit, up to
-exact ties between walls; its bounding-box culled twin
-:func:`~armbox_gym.core.wall_kernels.nearest_wall_culled_kernel`), eqs. (23)-(24) for the field
-depth, the sweep tests (:func:`~armbox_gym.core.sweep.step_contact_kernel`, the culled twin of
-``step_sweep_kernel`` that answers exactly what the env reads: chord crash, crossing, swept wall
-end, the nearest link's distance below the contact threshold), COAR and w (eq. 22, eq. 28),
-Python's ``math.hypot`` for target distances; sums of reward terms are formed in the order
-CPython's ``sum`` forms them (Neumaier's compensated sum from Python 3.12).
+:func:`step_lanes` advances N *lanes*, one arm each, by one env step, a loop of {the action's
+joint velocity (``clip(action, -1, 1) * max_joint_speed``), the step
+(:func:`armbox_gym.sim.step.advance`, the one the compiled evaluator takes too; the task's
+stuck verdicts off, the env's setting), the env's reward (:func:`reward_kernel`) and its
+observation (:func:`observe_kernel`)}. The reward and the observation are written here once
+for compiled code; :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step` (Python, on the pymunk
+task) is their oracle, and ``tests/test_env_native_vector.py`` pins the two equal, step for
+step and bit for bit: sums of reward terms are formed in the order CPython's ``sum`` forms
+them (Neumaier's compensated sum from Python 3.12), and the observation's offsets and clips
+come from the env's one layout (:data:`~armbox_gym.envs.arm_box.OBSERVATION_LAYOUT`, handed in
+as :class:`EnvParams`).
 
 A lane's state lives in arrays owned by the caller (:class:`LaneState`): the Python side resets a
 lane (through the single env's own reset, so starts and their random draws are the single
 env's) and loads the task's state into the lane; the kernel only steps. All lanes share one
-scene (:class:`~armbox_gym.sim.compiled.CompiledScene`); lanes may run designs of different
+scene (:class:`~armbox_gym.sim.scene_arrays.CompiledScene`); lanes may run designs of different
 degrees of freedom within the ``n_slots`` of the action layout.
 
 Units: cm, rad, control steps.
@@ -27,74 +24,89 @@ Units: cm, rad, control steps.
 from __future__ import annotations
 
 import math
-import sys
-from dataclasses import dataclass
+from typing import NamedTuple
 
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.kernels import coar_kernel, fk_kernel
-from armbox_gym.core.sweep import step_contact_kernel
+from armbox_gym.core.kernels import coar_kernel
 from armbox_gym.core.types import FloatArray
-from armbox_gym.core.wall_kernels import cull_slack, nearest_wall_culled_kernel
-from armbox_gym.sim.task_kernels import (
-    beyond_gate,
-    contact_penetration,
-    skip_reached,
-    target_distance,
+from armbox_gym.sim.codes import (
+    ARM_FLOATS,
+    ARM_INTS,
+    DOF,
+    DONE,
+    GAIN,
+    INFO_COAR_STEP,
+    INFO_COMPLETED,
+    INFO_FIELD_DEPTH,
+    INFO_IS_SUCCESS,
+    INFO_MANIPULABILITY,
+    INFO_PHASE,
+    INFO_TARGET_INDEX,
+    INV_TOTAL,
+    LANE_FLOATS,
+    MINOR_HIT,
+    OUTCOME,
+    PHASE,
+    REWARD_TERMS,
+    STEP_INFO_FLAGS,
+    STEP_INFO_FLOATS,
+    STEP_INFO_INTS,
+    STEPS,
+    STILL,
+    SUCCESS,
+    TARGET,
 )
+from armbox_gym.sim.step import ArmState, Scratch, advance, scratch_slack
 
 __all__ = [
-    "LANE_FLOATS",
-    "LANE_INTS",
-    "NEUMAIER_SUM",
-    "REWARD_TERMS",
+    "EnvParams",
     "LaneState",
-    "field_depth_kernel",
+    "StepOutputs",
+    "observe_kernel",
+    "reward_kernel",
     "step_lanes",
     "step_lanes_parallel",
 ]
 
-LANE_INTS = (
-    "target_index",
-    "phase",
-    "t0",
-    "t1",
-    "t2",
-    "steps",
-    "minor_hits",
-    "contact_steps",
-    "outcome",
-    "dof",
-)
-"""Columns of :attr:`LaneState.ints`: the task's counters (event times -1 for None, outcome an
-index into :data:`armbox_gym.sim.compiled.OUTCOME_CODES` or -1 while running) and the lane's DOF."""
 
-LANE_FLOATS = ("gain", "still_reward", "max_penetration", "inv_total")
-"""Columns of :attr:`LaneState.floats`: the env's crash bookkeeping (G so far and r_still),
-the task's largest penetration (cm) and 1 / total length (1/cm)."""
+class EnvParams(NamedTuple):
+    """The env's settings a lane step reads (the same for every lane).
 
-REWARD_TERMS = (
-    "reward_progress",
-    "reward_subgoal",
-    "reward_complete",
-    "reward_depth",
-    "reward_minor_hit",
-    "reward_crash",
-)
-"""The env's reward terms, in the order its ``info`` (and its sums) take them."""
+    Attributes:
+        max_episode_steps: the TimeLimit, steps.
+        n_slots: link slots of the action and observation layout.
+        max_speed: the env's ``max_joint_speed``, rad/step.
+        weights: (6,) w_progress, w_subgoal, w_complete, w_depth, w_minor_hit, w_crash.
+        neumaier: reproduce Python >= 3.12's compensated ``sum``
+            (:data:`~armbox_gym.sim.codes.NEUMAIER_SUM`).
+        sin: first index of the observation's ``sin`` block.
+        cos: first index of its ``cos`` block.
+        ee_offset: first index of its ``ee_offset`` block.
+        clearance: first index of its ``clearance`` block.
+        normal: first index of its ``normal`` block.
+        phase: first index of its ``phase`` block.
+        ee_clip: the end-effector offset's clip (``EE_CLIP``), total lengths.
+        clearance_clip: the normalised clearance's clip (``CLEARANCE_CLIP``).
+    """
 
-NEUMAIER_SUM = sys.version_info >= (3, 12)
-"""Whether CPython's ``sum`` of floats is Neumaier's compensated sum (from 3.12), which the
-kernel then reproduces (on 3.10-3.11 it is a plain left-to-right sum)."""
-
-# Columns of LaneState.ints and .floats as the kernel reads them.
-_TIDX, _PHASE, _T0, _T1, _T2, _STEPS, _MINOR, _CONTACT, _OUTCOME, _DOF = range(10)
-_GAIN, _STILL, _MAXPEN, _INV = range(4)
+    max_episode_steps: int
+    n_slots: int
+    max_speed: float
+    weights: FloatArray
+    neumaier: bool
+    sin: int
+    cos: int
+    ee_offset: int
+    clearance: int
+    normal: int
+    phase: int
+    ee_clip: float
+    clearance_clip: float
 
 
-@dataclass(eq=False)
-class LaneState:
+class LaneState(NamedTuple):
     """The state of N lanes of ``m`` link slots, as arrays the kernel reads and writes.
 
     Attributes:
@@ -103,8 +115,11 @@ class LaneState:
         points: (N, m+1, 2) base, joints and end effector, cm.
         live: (N, m) int64, the action / observation slot of each joint of the reduced arm.
         template: (N, obs) float32, the observation's constant part (fills, lengths, mask).
-        ints: (N, len(LANE_INTS)) int64.
-        floats: (N, len(LANE_FLOATS)) float64.
+        ints: (N, len(ARM_INTS)) int64, each lane's arm state
+            (:data:`~armbox_gym.sim.codes.ARM_INTS`).
+        floats: (N, len(ARM_FLOATS)) float64 (:data:`~armbox_gym.sim.codes.ARM_FLOATS`).
+        rewards: (N, len(LANE_FLOATS)) float64, the reward's bookkeeping
+            (:data:`~armbox_gym.sim.codes.LANE_FLOATS`).
         angles_log: (N, cap+1, m) angles after each step (row 0 the start), rad.
         coar_log: (N, cap) COAR of each step.
         w_log: (N, cap) w at the pose each step started from, cm^2.
@@ -117,6 +132,7 @@ class LaneState:
     template: np.ndarray
     ints: np.ndarray
     floats: FloatArray
+    rewards: FloatArray
     angles_log: FloatArray
     coar_log: FloatArray
     w_log: FloatArray
@@ -130,8 +146,9 @@ class LaneState:
             points=np.zeros((n_lanes, m + 1, 2)),
             live=np.zeros((n_lanes, m), dtype=np.int64),
             template=np.zeros((n_lanes, obs_size), dtype=np.float32),
-            ints=np.zeros((n_lanes, len(LANE_INTS)), dtype=np.int64),
-            floats=np.zeros((n_lanes, len(LANE_FLOATS))),
+            ints=np.zeros((n_lanes, len(ARM_INTS)), dtype=np.int64),
+            floats=np.zeros((n_lanes, len(ARM_FLOATS))),
+            rewards=np.zeros((n_lanes, len(LANE_FLOATS))),
             angles_log=np.zeros((n_lanes, capacity + 1, m)),
             coar_log=np.zeros((n_lanes, capacity)),
             w_log=np.zeros((n_lanes, capacity)),
@@ -143,7 +160,50 @@ class LaneState:
         return int(self.coar_log.shape[1])
 
 
-# --------------------------------------------------------------------------- the kernel
+class StepOutputs(NamedTuple):
+    """What a lane step writes for the caller (N lanes).
+
+    Attributes:
+        obs: (N, obs) float32, the new observations.
+        reward: (N,) float64.
+        terminated: (N,) bool.
+        truncated: (N,) bool, the TimeLimit's verdict.
+        ended: (N,) bool, terminated or truncated (the lanes to reset next).
+        info_f: (len(STEP_INFO_FLOATS), N): the reward terms, then ``coar_step``,
+            ``manipulability``, ``field_depth`` (one row an ``info`` key,
+            :data:`~armbox_gym.sim.codes.STEP_INFO_FLOATS`).
+        info_i: (len(STEP_INFO_INTS), N) int64: ``info["phase"]``, ``info["target_index"]``.
+        info_b: (len(STEP_INFO_FLAGS), N) bool: ``info["is_success"]``, ``info["completed"]``.
+        clear: (N, n_slots): ``info["clearances"]``, cm.
+    """
+
+    obs: np.ndarray
+    reward: FloatArray
+    terminated: np.ndarray
+    truncated: np.ndarray
+    ended: np.ndarray
+    info_f: FloatArray
+    info_i: np.ndarray
+    info_b: np.ndarray
+    clear: FloatArray
+
+    @classmethod
+    def empty(cls, n_lanes: int, n_slots: int, obs_size: int) -> StepOutputs:
+        """Zeroed outputs of ``n_lanes`` lanes (clearances inf)."""
+        return cls(
+            obs=np.zeros((n_lanes, obs_size), dtype=np.float32),
+            reward=np.zeros(n_lanes),
+            terminated=np.zeros(n_lanes, dtype=np.bool_),
+            truncated=np.zeros(n_lanes, dtype=np.bool_),
+            ended=np.zeros(n_lanes, dtype=np.bool_),
+            info_f=np.zeros((len(STEP_INFO_FLOATS), n_lanes)),
+            info_i=np.zeros((len(STEP_INFO_INTS), n_lanes), dtype=np.int64),
+            info_b=np.zeros((len(STEP_INFO_FLAGS), n_lanes), dtype=np.bool_),
+            clear=np.full((n_lanes, n_slots), np.inf),
+        )
+
+
+# --------------------------------------------------------------------------- the kernels
 
 
 @nb.njit(cache=True, fastmath=False)
@@ -183,250 +243,169 @@ def _py_sum(terms, count, neumaier):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
-def field_depth_kernel(distance, wall, thickness, d_abort, count):  # pragma: no cover - compiled
-    """:func:`~armbox_gym.core.kernels.repel_kernel`'s return of the first ``count`` points.
+def reward_kernel(codes, outcome, steps, ee_speed, env, bookkeeping, terms):  # pragma: no cover
+    """``ArmBox-v0``'s reward of a step (the env docstring's Rewards).
 
-    The field depth alone, by the same operations in the same order (the env reads neither
-    the repelling velocities nor the active flags, so the power of eq. 24 is not formed).
+    The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`.
+
+    Args:
+        codes: the step's :class:`~armbox_gym.sim.step.StepCodes`.
+        outcome: the arm's outcome after the step (-1 running).
+        steps: steps taken, the step included.
+        ee_speed: the scene's end-effector speed, cm per step (the progress term's scale).
+        env: the :class:`EnvParams` (weights, the sum's rule).
+        bookkeeping: (len(LANE_FLOATS),) the lane's G and r_still (G updated).
+        terms: (6,) written: the reward terms (:data:`~armbox_gym.sim.codes.REWARD_TERMS`).
+
+    Returns:
+        The reward, the terms' sum.
     """
-    depth = 0.0
-    for p in range(count):
-        j = wall[p]
-        term = 0.0
-        if j >= 0:
-            t = thickness[j]
-            d = distance[p]
-            if not d > d_abort + t:
-                ratio = (d - d_abort) / t
-                if ratio < 0.0:
-                    ratio = 0.0
-                term = 1.0 - ratio
-        depth += term
-    return depth
+    weights = env.weights
+    completed = outcome == SUCCESS or outcome == MINOR_HIT
+    pace = codes.progress / ee_speed
+    terms[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
+    terms[1] = weights[1] * float(codes.targets_reached)
+    terms[2] = weights[2] * (1.0 if completed else 0.0)
+    terms[3] = -weights[3] * codes.field_depth
+    terms[4] = -weights[4] * (1.0 if codes.minor_hit else 0.0)
+    bookkeeping[GAIN] += _py_sum(terms, 5, env.neumaier)
+    terms[5] = 0.0
+    if codes.crashed:  # take back all the episode gained over standing still, then w_crash
+        terms[5] = -weights[5] - _py_max(0.0, bookkeeping[GAIN] - steps * bookkeeping[STILL])
+    return _py_sum(terms, 6, env.neumaier)
 
 
 @nb.njit(cache=True, fastmath=False)
-def _observe(
-    n_slots, live, n, angles, pts, targets, tidx, phase, qd, qn, qw, thickness, inv, template,
-    obs, clear,
-):  # fmt: skip  # pragma: no cover - compiled
-    """The env's ``_observation`` and ``info["clearances"]`` of one lane, in place."""
+def observe_kernel(
+    arm, live, targets, scratch, thickness, inv, env, template, obs, clear
+):  # pragma: no cover - compiled
+    """``ArmBox-v0``'s observation and ``info["clearances"]`` of one arm, in place.
+
+    The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv._observation`; the blocks' offsets
+    and clips are the env's layout's (:class:`EnvParams`).
+
+    Args:
+        arm: the arm's :class:`~armbox_gym.sim.step.ArmState`.
+        live: (n,) the observation slot of each joint of the reduced arm.
+        targets: (T, 2) poles and subgoals, cm.
+        scratch: the arm's :class:`~armbox_gym.sim.step.Scratch` (the clearances at the pose).
+        thickness: (W+1,) field thickness per wall with the sentinel, cm.
+        inv: 1 / the arm's total length, 1/cm.
+        env: the :class:`EnvParams` (the layout).
+        template: (obs,) the observation's constant part.
+        obs: (obs,) float32, written.
+        clear: (n_slots,) written, cm.
+    """
+    ang = arm.angles
+    pts = arm.points
+    n = ang.shape[0]
     for j in range(obs.shape[0]):
         obs[j] = template[j]
     for j in range(clear.shape[0]):
         clear[j] = math.inf
     for i in range(n):
-        obs[live[i]] = math.sin(angles[i])
-        obs[n_slots + live[i]] = math.cos(angles[i])
-    k = min(tidx, targets.shape[0] - 1)
-    ee = 2 * n_slots
-    obs[ee] = _py_min(_py_max((pts[n, 0] - targets[k, 0]) * inv, -2.0), 2.0)
-    obs[ee + 1] = _py_min(_py_max((pts[n, 1] - targets[k, 1]) * inv, -2.0), 2.0)
-    c0 = 2 * n_slots + 2
-    n0 = 3 * n_slots + 2
+        obs[env.sin + live[i]] = math.sin(ang[i])
+        obs[env.cos + live[i]] = math.cos(ang[i])
+    k = min(arm.ints[TARGET], targets.shape[0] - 1)
+    ee = env.ee_offset
+    clip = env.ee_clip
+    obs[ee] = _py_min(_py_max((pts[n, 0] - targets[k, 0]) * inv, -clip), clip)
+    obs[ee + 1] = _py_min(_py_max((pts[n, 1] - targets[k, 1]) * inv, -clip), clip)
+    qd, qn, qw = scratch.qd, scratch.qn, scratch.qw
     sentinel = thickness.shape[0] - 1
     for p in range(max(n - 2, 0)):
         slot = live[p + 2]
         w = qw[p]
         ratio = qd[p] / thickness[w if w >= 0 else sentinel]
-        obs[c0 + slot] = min(max(ratio, 0.0), 2.0)
-        obs[n0 + 2 * slot] = qn[p, 0]
-        obs[n0 + 2 * slot + 1] = qn[p, 1]
+        obs[env.clearance + slot] = min(max(ratio, 0.0), env.clearance_clip)
+        obs[env.normal + 2 * slot] = qn[p, 0]
+        obs[env.normal + 2 * slot + 1] = qn[p, 1]
         clear[slot] = qd[p]
-    obs[5 * n_slots + 2 + min(max(phase, 0), 2)] = 1.0
+    obs[env.phase + min(max(arm.ints[PHASE], 0), DONE)] = 1.0
 
 
-@nb.njit(cache=True, fastmath=False, inline="always")
-def _scratch_views(
-    size, old_full, qd_full, qn_full, qt_full, qw_full, spts_full, jp_flat, jinv_full, td_full,
-    chord_d_full, chord_w_full,
-):  # fmt: skip  # pragma: no cover - compiled
-    """The scratch of the largest arm seen at a ``size``-link arm's shapes (views, no copies).
+@nb.njit(cache=True, fastmath=False)
+def _scratch(size, slack, full):  # pragma: no cover - compiled
+    """The :class:`~armbox_gym.sim.step.Scratch` of a ``size``-link arm.
 
-    Returns ``(first, k_q, n_obs)`` (the first obstacle-avoidance point, the clearance queries,
-    the repelled points) and the views, in :func:`_step_chunk`'s order.
+    Views of the largest arm's buffers ``full`` (no copies), eqs. (23)-(24) off (the env reads
+    the depth alone).
     """
-    first = min(2, size)
-    k_q = size + 1 - first
-    return (
-        first, k_q, k_q - 1, old_full[: size + 1], qd_full[:k_q], qn_full[:k_q], qt_full[:k_q],
-        qw_full[:k_q], spts_full[: size + 1], jp_flat[: 2 * size].reshape((2, size)),
-        jinv_full[:size], td_full[:size], chord_d_full[:k_q], chord_w_full[:k_q],
+    old, qd, qn, qt, qw, lam, active, chord_d, chord_w = full
+    k_q = size + 1 - min(2, size)
+    return Scratch(
+        slack, old[: size + 1], qd[:k_q], qn[:k_q], qt[:k_q], qw[:k_q], lam[: k_q - 1],
+        active[: k_q - 1], chord_d[:k_q], chord_w[:k_q], False,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, fastmath=False)
-def _step_chunk(
-    lo, hi, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes,
-    fields, targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths,
-    angles, points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, ended, info_f, info_i, info_b, clear,
-):  # fmt: skip  # pragma: no cover - compiled
-    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch; how many ended."""
-    m = lengths.shape[1]
-    d_abort = params[0]
-    ee_speed = params[1]
-    goal_radius = params[2]
-    reach = params[4] + params[5]
-    wall_radius = params[5]
-    max_distance = params[7]
-    crossing_crashes = params[8] > 0.0
-    thickness = fields[0]
-    # the box culls' margin (as the compiled evaluator's): every coordinate is within
-    # |base| + the arm's length, or a wall's largest coordinate
-    wall_scale = 0.0
-    for w in range(wall_a.shape[0]):
-        for c in range(2):
-            wall_scale = max(wall_scale, abs(wall_a[w, c]), abs(wall_b[w, c]))
-    base_scale = abs(base[0]) + abs(base[1])
-    # Scratch of the largest arm, and its views at the size of the lane's arm
-    old_full = np.empty((m + 1, 2))
-    qd_full = np.empty(m + 1)
-    qn_full = np.empty((m + 1, 2))
-    qt_full = np.empty((m + 1, 2))
-    qw_full = np.empty(m + 1, dtype=np.int64)
+def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma: no cover
+    """:func:`step_lanes` for lanes ``lo..hi-1``, with its own scratch; how many ended.
+
+    Each lane: {clip the action, :func:`~armbox_gym.sim.step.advance`, the reward, observe}.
+    """
+    m = lanes.lengths.shape[1]
+    full = (
+        np.empty((m + 1, 2)), np.empty(m + 1), np.empty((m + 1, 2)), np.empty((m + 1, 2)),
+        np.empty(m + 1, dtype=np.int64), np.zeros((m + 1, 2)), np.zeros(m + 1, dtype=np.bool_),
+        np.empty(m + 1), np.empty(m + 1, dtype=np.int64),
+    )  # fmt: skip
     spts_full = np.empty((m + 1, 2))
     jp_flat = np.empty(2 * m)
     jinv_full = np.empty((m, 2))
     td_full = np.empty(m)
-    chord_d_full = np.empty(m + 1)
-    chord_w_full = np.empty(m + 1, dtype=np.int64)
-    t = np.empty(6)
-    size = m
-    (first, k_q, n_obs, old, qd, qn, qt, qw, spts, jp, jinv, theta_dot, chord_d, chord_w) = (
-        _scratch_views(
-            size, old_full, qd_full, qn_full, qt_full, qw_full, spts_full, jp_flat, jinv_full,
-            td_full, chord_d_full, chord_w_full,
-        )
-    )  # fmt: skip  # the views at the largest arm; rebuilt when a lane's DOF differs
+    terms = np.empty(len(REWARD_TERMS))
+    thickness = scene.fields[0]
     count = 0
     for lane in range(lo, hi):
         if not run[lane]:
             continue
-        n = ints[lane, _DOF]
-        if n != size:
-            size = n
-            (first, k_q, n_obs, old, qd, qn, qt, qw, spts, jp, jinv, theta_dot, chord_d,
-             chord_w) = _scratch_views(
-                size, old_full, qd_full, qn_full, qt_full, qw_full, spts_full, jp_flat,
-                jinv_full, td_full, chord_d_full, chord_w_full,
-            )  # fmt: skip
-        li = ints[lane]
-        lf = floats[lane]
-        lens = lengths[lane, :n]
-        ang = angles[lane, :n]
-        pts = points[lane, : n + 1]
-        lv = live[lane]
-        scale = base_scale
-        for i in range(n):
-            scale += abs(lens[i])
-        slack = cull_slack(2.0 * max(scale, wall_scale))
+        li = lanes.ints[lane]
+        n = li[DOF]
+        lens = lanes.lengths[lane, :n]
+        arm = ArmState(lens, lanes.angles[lane, :n], lanes.points[lane, : n + 1], li,
+                       lanes.floats[lane])  # fmt: skip
+        scratch = _scratch(n, scratch_slack(lens, scene, params), full)
+        spts = spts_full[: n + 1]
+        jp = jp_flat[: 2 * n].reshape((2, n))
+        jinv = jinv_full[:n]
+        theta_dot = td_full[:n]
+        lv = lanes.live[lane]
         for i in range(n):  # ArmBoxEnv.joint_velocity
-            a = action[lane, lv[i]]
-            theta_dot[i] = min(max(a, -1.0), 1.0) * max_speed
-        # The clip bounds every joint speed by max_speed, so TestTrajectory.step's singular
-        # test (fastest > max_joint_speed) never fires here; the caller rejects non-finite
-        # actions, as the env does.
-        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts, jp, jinv)
-        steps = li[_STEPS]
-        tidx = li[_TIDX]
-        before = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
-        for i in range(n + 1):
-            old[i, 0] = pts[i, 0]
-            old[i, 1] = pts[i, 1]
+            theta_dot[i] = min(max(action[lane, lv[i]], -1.0), 1.0) * env.max_speed
+        # The clip bounds every joint speed by max_speed, so advance's singular verdict never
+        # fires here; the caller rejects non-finite actions, as the env does.
+        coar, w, _ = coar_kernel(lens, arm.angles, theta_dot, spts, jp, jinv)
+        steps = li[STEPS]
+        codes = advance(arm, theta_dot, scene, params, scratch)
         for i in range(n):
-            ang[i] = ang[i] + theta_dot[i]
-        # TestTrajectory._update_pose
-        fk_kernel(lens, ang, base[0], base[1], pts)
-        nearest_wall_culled_kernel(
-            pts[first:], wall_a, wall_b, wall_n, wall_t, boxes, wall_radius, max_distance, slack,
-            qd, qn, qt, qw,
-        )  # fmt: skip
-        depth = field_depth_kernel(qd, qw, thickness, d_abort, n_obs)
-        # step_sweep_kernel's answers (least: the nearest link's distance where below reach,
-        # else reach; the contact test and the penetration need no more)
-        crashed_chord, crossing, _, sweeping, least = step_contact_kernel(
-            old, pts, first, wall_a, wall_b, boxes, wall_radius, d_abort, reach, slack, chord_d,
-            chord_w,
-        )  # fmt: skip
-        # TestTrajectory._record_contact
-        contact, pen = contact_penetration(least, reach, sweeping, crossing)
-        if contact:
-            li[_CONTACT] += 1
-            if pen > lf[_MAXPEN]:
-                lf[_MAXPEN] = pen
-        for i in range(n):
-            angles_log[lane, steps + 1, i] = ang[i]
-        coar_log[lane, steps] = coar
-        w_log[lane, steps] = w
+            lanes.angles_log[lane, steps + 1, i] = arm.angles[i]
+        lanes.coar_log[lane, steps] = coar
+        lanes.w_log[lane, steps] = w
         steps += 1
-        li[_STEPS] = steps
-        if li[_T0] < 0 and gate[0] != 0.0 and beyond_gate(gate, pts[n, 0], pts[n, 1]):
-            li[_T0] = steps
-        # (each target distance computed once: a hypot of the same differences gives the same)
-        dist = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
-        progress = before - dist
-        tidx, phase, t1, t2, reached, dist = skip_reached(
-            targets, tidx, li[_PHASE], li[_T1], li[_T2], steps, first_subgoal, goal_radius,
-            pts[n, 0], pts[n, 1], dist,
-        )  # fmt: skip
-        li[_TIDX] = tidx
-        li[_PHASE] = phase
-        li[_T1] = t1
-        li[_T2] = t2
-        # the crash tests: at the new pose, along the chords, a crossing link
-        nearest = math.inf
-        for i in range(n_obs):
-            if qd[i] < nearest:
-                nearest = qd[i]
-        crashed = (
-            nearest < d_abort
-            or qd[k_q - 1] < d_abort
-            or crashed_chord >= 0
-            or (crossing >= 0 and crossing_crashes)
+        outcome = li[OUTCOME]
+        bookkeeping = lanes.rewards[lane]
+        out.reward[lane] = reward_kernel(
+            codes, outcome, steps, params.ee_speed, env, bookkeeping, terms
         )
-        hit = False
-        if crashed:
-            li[_OUTCOME] = 2
-            progress = 0.0  # TestTrajectory._finish's defaults on a crash
-            reached = 0
-        else:
-            hit = contact
-            if hit:
-                li[_MINOR] += 1
-            if phase == 2:
-                li[_OUTCOME] = 1 if li[_MINOR] else 0
-        # ArmBoxEnv.step: the reward terms and their sums
-        outcome = li[_OUTCOME]
-        completed = outcome == 0 or outcome == 1
-        pace = progress / ee_speed
-        t[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
-        t[1] = weights[1] * float(reached)
-        t[2] = weights[2] * (1.0 if completed else 0.0)
-        t[3] = -weights[3] * depth
-        t[4] = -weights[4] * (1.0 if hit else 0.0)
-        lf[_GAIN] += _py_sum(t, 5, neumaier)
-        t[5] = 0.0
-        if crashed:
-            t[5] = -weights[5] - _py_max(0.0, lf[_GAIN] - steps * lf[_STILL])
-        for k in range(6):
-            info_f[k, lane] = t[k]
-        reward[lane] = _py_sum(t, 6, neumaier)
-        terminated[lane] = outcome >= 0
-        truncated[lane] = steps >= max_episode_steps
-        ended[lane] = outcome >= 0 or steps >= max_episode_steps
-        if ended[lane]:
+        out.terminated[lane] = outcome >= 0
+        out.truncated[lane] = steps >= env.max_episode_steps
+        out.ended[lane] = outcome >= 0 or steps >= env.max_episode_steps
+        if out.ended[lane]:
             count += 1
-        info_f[6, lane] = coar
-        info_f[7, lane] = w
-        info_f[8, lane] = depth
-        info_i[0, lane] = li[_PHASE]
-        info_i[1, lane] = li[_TIDX]
-        info_b[0, lane] = outcome == 0
-        info_b[1, lane] = completed
-        _observe(
-            n_slots, lv, n, ang, pts, targets, li[_TIDX], li[_PHASE], qd, qn, qw, thickness,
-            lf[_INV], template[lane], obs[lane], clear[lane],
+        for k in range(len(REWARD_TERMS)):
+            out.info_f[k, lane] = terms[k]
+        out.info_f[INFO_COAR_STEP, lane] = coar
+        out.info_f[INFO_MANIPULABILITY, lane] = w
+        out.info_f[INFO_FIELD_DEPTH, lane] = codes.field_depth
+        out.info_i[INFO_PHASE, lane] = li[PHASE]
+        out.info_i[INFO_TARGET_INDEX, lane] = li[TARGET]
+        out.info_b[INFO_IS_SUCCESS, lane] = outcome == SUCCESS
+        out.info_b[INFO_COMPLETED, lane] = outcome == SUCCESS or outcome == MINOR_HIT
+        observe_kernel(
+            arm, lv, scene.targets, scratch, thickness, bookkeeping[INV_TOTAL], env,
+            lanes.template[lane], out.obs[lane], out.clear[lane],
         )  # fmt: skip
     return count
 
@@ -443,78 +422,32 @@ def _first_nonfinite(run, action):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
-def step_lanes(
-    run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields, targets,
-    first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles, points,
-    live, template, ints, floats, angles_log, coar_log, w_log, obs, reward, terminated,
-    truncated, ended, info_f, info_i, info_b, clear,
-):  # fmt: skip  # pragma: no cover - compiled
+def step_lanes(run, action, scene, params, env, lanes, out):  # pragma: no cover - compiled
     """One env step of every lane with ``run[i]``, in place (the others are left untouched).
 
     Args:
         run: (N,) bool, the lanes to step.
         action: (N, n_slots) float64 actions.
-        max_episode_steps: the TimeLimit, steps.
-        n_slots: link slots of the action and observation layout.
-        wall_a: (W, 2) first ends of the walls, cm (``CompiledScene.wall_a``).
-        wall_b: (W, 2) second ends, cm.
-        wall_n: (W, 2) the walls' Chipmunk normals.
-        wall_t: (W, 2) the walls' unit tangents.
-        boxes: (W, 4) the walls' bounding boxes
-            (:func:`~armbox_gym.core.wall_kernels.wall_boxes`), for the culled kernels.
-        fields: (5, W+1) the field tables.
-        targets: (T, 2) poles and subgoals, cm.
-        first_subgoal: index of the first subgoal in ``targets``.
-        gate: (5,) the gate flag and frame.
-        base: (2,) the base, cm.
-        params: (9,) the scene's scalars (:attr:`~armbox_gym.sim.compiled.CompiledScene.params`).
-        max_speed: the env's ``max_joint_speed``, rad/step.
-        weights: (6,) w_progress, w_subgoal, w_complete, w_depth, w_minor_hit, w_crash.
-        neumaier: reproduce Python >= 3.12's compensated ``sum`` (:data:`NEUMAIER_SUM`).
-        lengths: (N, m) :attr:`LaneState.lengths`.
-        angles: (N, m) :attr:`LaneState.angles`, updated.
-        points: (N, m+1, 2) :attr:`LaneState.points`, updated.
-        live: (N, m) :attr:`LaneState.live`.
-        template: (N, obs) :attr:`LaneState.template`.
-        ints: (N, 10) :attr:`LaneState.ints`, updated.
-        floats: (N, 4) :attr:`LaneState.floats`, updated.
-        angles_log: (N, cap+1, m) written at the new step (cap >= ``max_episode_steps``).
-        coar_log: (N, cap) written at the step.
-        w_log: (N, cap) written at the step.
-        obs: (N, obs) float32, written: the new observations.
-        reward: (N,) float64, written.
-        terminated: (N,) bool, written.
-        truncated: (N,) bool, written: the TimeLimit's verdict.
-        ended: (N,) bool, written: terminated or truncated (the lanes to reset next).
-        info_f: (9, N) written: the reward terms (:data:`REWARD_TERMS`), then ``coar_step``,
-            ``manipulability``, ``field_depth`` (the step's float ``info``, one row a key).
-        info_i: (2, N) int64 written: ``info["phase"]``, ``info["target_index"]``.
-        info_b: (2, N) bool written: ``info["is_success"]``, ``info["completed"]``.
-        clear: (N, n_slots) written: ``info["clearances"]``, cm.
+        scene: the scene's arrays (:class:`~armbox_gym.sim.scene_arrays.SceneArrays`).
+        params: its scalars (:class:`~armbox_gym.sim.scene_arrays.SceneParams`).
+        env: the env's settings (:class:`EnvParams`).
+        lanes: the lanes' state (:class:`LaneState`), updated (logs hold
+            ``>= max_episode_steps`` steps).
+        out: the outputs (:class:`StepOutputs`), written for the lanes stepped.
 
     Returns:
-        How many lanes ended (terminated or truncated; ``ended`` written: which), or, when a
-        lane to run has a non-finite action, ``-1 - lane`` for the first such lane, with
+        How many lanes ended (terminated or truncated; ``out.ended`` written: which), or, when
+        a lane to run has a non-finite action, ``-1 - lane`` for the first such lane, with
         nothing written (the env raises).
     """
     bad = _first_nonfinite(run, action)
     if bad >= 0:
         return -1 - bad
-    return _step_chunk(
-        0, run.shape[0], run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n,
-        wall_t, boxes, fields, targets, first_subgoal, gate, base, params, max_speed, weights,
-        neumaier, lengths, angles, points, live, template, ints, floats, angles_log, coar_log,
-        w_log, obs, reward, terminated, truncated, ended, info_f, info_i, info_b, clear,
-    )  # fmt: skip
+    return _step_chunk(0, run.shape[0], run, action, scene, params, env, lanes, out)
 
 
 @nb.njit(cache=True, fastmath=False, parallel=True)
-def step_lanes_parallel(
-    chunks, run, action, max_episode_steps, n_slots, wall_a, wall_b, wall_n, wall_t, boxes, fields,
-    targets, first_subgoal, gate, base, params, max_speed, weights, neumaier, lengths, angles,
-    points, live, template, ints, floats, angles_log, coar_log, w_log, obs, reward,
-    terminated, truncated, ended, info_f, info_i, info_b, clear,
-):  # fmt: skip  # pragma: no cover - compiled
+def step_lanes_parallel(chunks, run, action, scene, params, env, lanes, out):  # pragma: no cover
     """:func:`step_lanes` in ``chunks`` contiguous blocks of lanes, one ``prange`` lane each.
 
     Lanes share nothing, so the results are those of :func:`step_lanes` whatever the number
@@ -527,10 +460,6 @@ def step_lanes_parallel(
     count = 0
     for c in nb.prange(chunks):
         count += _step_chunk(
-            c * n // chunks, (c + 1) * n // chunks, run, action, max_episode_steps, n_slots, wall_a,
-            wall_b, wall_n, wall_t, boxes, fields, targets, first_subgoal, gate, base, params,
-            max_speed, weights, neumaier, lengths, angles, points, live, template, ints, floats,
-            angles_log, coar_log, w_log, obs, reward, terminated, truncated, ended, info_f, info_i,
-            info_b, clear,
-        )  # fmt: skip
+            c * n // chunks, (c + 1) * n // chunks, run, action, scene, params, env, lanes, out
+        )
     return count

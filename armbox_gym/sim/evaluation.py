@@ -24,17 +24,10 @@ from armbox_gym.core.design_space import normalize
 from armbox_gym.core.kinematics import dof, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.compiled import (
-    FLOAT_FIELDS,
-    INT_FIELDS,
-    OUTCOME_CODES,
-    CompiledScene,
-    clear_compiled,
-    compile_scene,
-    format_message,
-    run_trajectories,
-    run_trajectories_serial,
-)
+from armbox_gym.sim import codes as col
+from armbox_gym.sim.codes import FLOAT_FIELDS, INT_FIELDS, OUTCOME_CODES
+from armbox_gym.sim.compiled import format_message, run_trajectories, run_trajectories_serial
+from armbox_gym.sim.scene_arrays import CompiledScene, clear_compiled, compile_scene
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
 
@@ -205,17 +198,13 @@ def evaluate_designs(
         m = max(r[0].size for r in reduced)
         lengths = np.zeros((len(run), m))
         start = np.zeros((len(run), m))
-        n_links = np.empty(len(run), dtype=np.int64)
+        out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
+        out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         for row, (lens, ang) in enumerate(reduced):
             lengths[row, : lens.size] = lens
             start[row, : ang.size] = ang
-            n_links[row] = lens.size
-        out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
-        out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
-        args = (
-            lengths, n_links, start, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields,
-            cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params, out_i, out_f,
-        )  # fmt: skip
+            out_i[row, col.DOF] = lens.size
+        args = (lengths, start, cs.arrays, cs.params, out_i, out_f)
         if len(run) == 1 or threads == 1:
             run_trajectories_serial(*args)
         else:
@@ -232,10 +221,11 @@ def _evaluation(
     cs: CompiledScene, design: Design, lengths: FloatArray, row_i: np.ndarray, row_f: np.ndarray
 ) -> Evaluation:
     """The :class:`Evaluation` of a kernel row, as :meth:`TestTrajectory.result` builds it."""
-    if int(row_i[0]) < 0:
-        raise ValueError(f"need 0 <= t0 <= t1 <= t2, got {tuple(int(v) for v in row_i[2:5])}")
-    outcome = OUTCOME_CODES[int(row_i[0])]
-    t0, t1, t2 = (int(v) if v >= 0 else None for v in row_i[2:5])
+    times = tuple(int(row_i[k]) for k in (col.T0, col.T1, col.T2))
+    if int(row_i[col.OUTCOME]) < 0:
+        raise ValueError(f"need 0 <= t0 <= t1 <= t2, got {times}")
+    outcome = OUTCOME_CODES[int(row_i[col.OUTCOME])]
+    t0, t1, t2 = (v if v >= 0 else None for v in times)
     common = dict(
         lengths=design,
         outcome=outcome,
@@ -243,21 +233,21 @@ def _evaluation(
         t0=t0,
         t1=t1,
         t2=t2,
-        minor_hits=int(row_i[5]),
-        max_penetration=float(row_f[0]),
-        contact_steps=int(row_i[6]),
-        targets_reached=int(row_i[10]),
-        target_distance=float(row_f[5]),
-        message=format_message(cs, int(lengths.size), row_i, float(row_f[4])),
+        minor_hits=int(row_i[col.MINOR]),
+        max_penetration=float(row_f[col.MAX_PENETRATION]),
+        contact_steps=int(row_i[col.CONTACT]),
+        targets_reached=int(row_i[col.TARGET]),
+        target_distance=float(row_f[col.CLOSEST]),
+        message=format_message(cs, int(lengths.size), row_i, float(row_f[col.FASTEST])),
     )
     if not outcome.completed or t0 is None or t1 is None or t2 is None:
-        return Evaluation(steps=int(row_i[1]), **common)  # type: ignore[arg-type]
+        return Evaluation(steps=int(row_i[col.STEPS]), **common)  # type: ignore[arg-type]
     w_max = design_max_manipulability(tuple(float(v) for v in lengths))
-    w12 = float(row_f[3])
+    w12 = float(row_f[col.W12])
     return Evaluation(
         steps=t2 - t0,
-        joint_displacement=float(row_f[1]),
-        coar=float(row_f[2]),
+        joint_displacement=float(row_f[col.R02]),
+        coar=float(row_f[col.COAR02]),
         manipulability=w12 / w_max if w_max > 0 else 0.0,
         **common,  # type: ignore[arg-type]
     )

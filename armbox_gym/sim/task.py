@@ -32,6 +32,7 @@ from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.codes import APPROACH, DONE, STUCK_PROGRESS, STUCK_WINDOW, WORKSPACE
 from armbox_gym.sim.world import World
 
 __all__ = [
@@ -51,15 +52,6 @@ RULES_VERSION = 2
 results scored by other rules are never resumed: 1, a step checked at the pose it ends in;
 2, a step checked as a sweep (chords of the points, swept links) and a link across a wall a
 crash unless the scene's ``link_crossing`` says otherwise."""
-
-STUCK_WINDOW = 40
-"""Steps over which the end effector must get closer to its target (local-minimum test)."""
-
-STUCK_PROGRESS = 1.0
-"""Least approach to the target over :data:`STUCK_WINDOW` steps before "stuck", cm."""
-
-APPROACH, WORKSPACE, DONE = 0, 1, 2
-"""Phases of the test trajectory: before t1, between t1 and t2, after t2."""
 
 
 class PointClearance(NamedTuple):

@@ -24,17 +24,17 @@ cffi pointers do not pickle) when loaded.
 
 from __future__ import annotations
 
-import math
 from dataclasses import dataclass
 
 import numpy as np
 import pymunk
 
-from armbox_gym.core.controller import FieldTables, field_tables
+from armbox_gym.core.controller import FieldTables
 from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import lowest_tied_wall_kernel, wall_normals
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.scene_arrays import clearance_range, scene_field_tables, wall_ends
 
 try:  # The raw Chipmunk binding: avoids per-call allocations in point_query_nearest.
     from pymunk._chipmunk_cffi import ffi as _ffi
@@ -361,39 +361,6 @@ class World:
         )  # fmt: skip
         reach = self.scene.link_radius + self.wall_radius
         return Sweep(chord_d, chord_w, int(first), link_d, link_w, cross, swept, reach)
-
-
-def clearance_range(scene: Scene) -> float:
-    """A world's default clearance query range: the largest field thickness + d_abort + 1, cm."""
-    thick = max((w.field.thickness for w in scene.walls), default=0.0)
-    return float(thick + scene.d_abort + 1.0)
-
-
-def scene_field_tables(scene: Scene) -> FieldTables:
-    """The walls' repelling fields in ``scene.walls`` order, as every world builds them."""
-    walls = scene.walls
-    return field_tables(
-        thickness=[w.field.thickness for w in walls],
-        strength=[w.field.strength for w in walls],
-        angle=[math.radians(w.field.angle_deg) for w in walls],
-        exponent=[w.field.exponent for w in walls],
-    )
-
-
-def wall_ends(scene: Scene) -> tuple[FloatArray, FloatArray]:
-    """(W, 2) first and second ends of the scene's walls, cm, C-contiguous and read-only.
-
-    The world's own arrays; the compiled evaluator takes them from here without building a
-    pymunk space.
-    """
-    ends = []
-    for k in ("a", "b"):
-        arr = np.ascontiguousarray(
-            np.array([getattr(w, k) for w in scene.walls], dtype=np.float64).reshape(-1, 2)
-        )
-        arr.setflags(write=False)
-        ends.append(arr)
-    return ends[0], ends[1]
 
 
 _MISS = (np.inf, np.nan, np.nan, 0.0, 0.0, 0.0, 0.0, -1.0)
