@@ -237,13 +237,13 @@ def test_minor_hit_reward() -> None:
 def test_cached_designs_are_not_simulated_again(monkeypatch: pytest.MonkeyPatch) -> None:
     monkeypatch.setattr(evaluation, "_CACHE", {})  # a fresh, empty cache (restored afterwards)
     calls: list[tuple[float, ...]] = []
-    real = evaluation.evaluate_design
+    real = evaluation._evaluate  # the one path every public evaluation function takes
 
-    def counting(scene, lengths, **kwargs):
-        calls.append(tuple(lengths))
-        return real(scene, lengths, **kwargs)
+    def counting(scene, designs, *args, **kwargs):
+        calls.extend(tuple(float(v) for v in d) for d in designs)
+        return real(scene, designs, *args, **kwargs)
 
-    monkeypatch.setattr(evaluation, "evaluate_design", counting)
+    monkeypatch.setattr(evaluation, "_evaluate", counting)
     env = ArmBoxDesignEnv("example1")
     assert calls == [INITIAL]  # the reference design
     env.reset()

@@ -81,3 +81,27 @@ def test_evaluations_compare_nan_measures_as_equal_and_hash_alike():
         elif f.name == "lengths":
             other = (1.0,)
         assert dataclasses.replace(crash, **{f.name: other}) != crash, f.name
+
+
+def test_public_evaluation_functions_share_one_path() -> None:
+    """The four public functions call the private _evaluate (or its cache) and never each other."""
+    import ast
+    import inspect
+
+    from armbox_gym.sim import evaluation
+
+    public = (
+        "evaluate_design",
+        "evaluate_designs",
+        "evaluate_design_cached",
+        "evaluate_designs_cached",
+    )
+    for name in public:
+        tree = ast.parse(inspect.getsource(getattr(evaluation, name)))
+        called = {
+            node.func.id
+            for node in ast.walk(tree)
+            if isinstance(node, ast.Call) and isinstance(node.func, ast.Name)
+        }
+        assert not called & set(public), name
+        assert called & {"_evaluate", "_evaluate_cached"}, name

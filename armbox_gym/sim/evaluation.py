@@ -176,23 +176,41 @@ def evaluate_designs(
     _checked_backend(backend)
     scene = _loaded(scene)
     arrays = [_checked_design(scene, d) for d in designs]
-    starts = _checked_angles(scene, angles, len(arrays))
-    if backend == "pymunk":
-        return [
-            evaluate_design(scene, a, backend="pymunk", angles=s)
-            for a, s in zip(arrays, starts, strict=True)
-        ]
-    out: list[Evaluation | None] = [None] * len(arrays)
+    return _evaluate(scene, arrays, _checked_angles(scene, angles, len(arrays)), backend, threads)
+
+
+def _evaluate(
+    scene: Scene,
+    designs: Sequence[FloatArray],
+    starts: Sequence[FloatArray],
+    backend: EvalBackend,
+    threads: int | None = None,
+    *,
+    record: bool = False,
+) -> list[Evaluation]:
+    """The one evaluation path behind the four public functions (designs and starts checked).
+
+    A design too short for the task is UNREACHABLE without a simulation; the others run
+    on the pymunk world (``backend="pymunk"``, or ``record``: the compiled kernel keeps no
+    trajectory), one :class:`TestTrajectory` under the baseline controller each, or in one
+    call of the compiled kernel, serial for one design or ``threads=1``.
+    """
+    out: list[Evaluation | None] = [None] * len(designs)
     run: list[int] = []
     reduced: list[tuple[FloatArray, FloatArray]] = []
-    for k, arr in enumerate(arrays):
+    for k, arr in enumerate(designs):
         why = check_reachable(scene, arr)
         if why is not None:
             design = tuple(float(v) for v in arr)
             out[k] = Evaluation(design, Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
-            continue
-        run.append(k)
-        reduced.append(reduce_design(arr, starts[k]))
+        elif backend == "pymunk" or record:
+            task = TestTrajectory(_shared_world(scene, dof(arr)), arr, starts[k], record=record)
+            while not task.done:
+                task.step(task.baseline_velocity())
+            out[k] = task.result(design_max_manipulability)
+        else:
+            run.append(k)
+            reduced.append(reduce_design(arr, starts[k]))
     if run:
         cs = compile_scene(scene)
         m = max(r[0].size for r in reduced)
@@ -212,7 +230,7 @@ def evaluate_designs(
                 run_trajectories(*args)
         for row, k in enumerate(run):
             lens = reduced[row][0]
-            design = tuple(float(v) for v in arrays[k])
+            design = tuple(float(v) for v in designs[k])
             out[k] = _evaluation(cs, design, lens, out_i[row], out_f[row])
     return [e for e in out if e is not None]
 
@@ -268,7 +286,7 @@ def evaluate_design(
         lengths: (n,) link lengths, cm, with the scene's number of links; zeros remove DOF.
         record: keep the whole trajectory in ``Evaluation.trajectory``. A recorded evaluation
             always runs on the pymunk world (the compiled kernel keeps no trajectory).
-        backend: ``"compiled"`` (default; :func:`evaluate_designs` of one design) or
+        backend: ``"compiled"`` (default; the compiled kernel on one design) or
             ``"pymunk"`` (:class:`TestTrajectory` on the pymunk world, the reference).
         angles: (n,) initial joint angles, rad; default the scene's ``initial_angles``.
 
@@ -283,17 +301,7 @@ def evaluate_design(
     scene = _loaded(scene)
     arr = _checked_design(scene, lengths)
     start = _checked_angles(scene, None if angles is None else [angles], 1)[0]
-    if backend == "compiled" and not record:
-        return evaluate_designs(scene, [arr], angles=[start])[0]
-    why = check_reachable(scene, arr)
-    n = dof(arr)
-    if why is not None:
-        design = tuple(float(v) for v in arr)
-        return Evaluation(design, Outcome.UNREACHABLE, 0, dof=n, message=why)
-    task = TestTrajectory(_shared_world(scene, n), arr, start, record=record)
-    while not task.done:
-        task.step(task.baseline_velocity())
-    return task.result(design_max_manipulability)
+    return _evaluate(scene, [arr], [start], backend, record=record)[0]
 
 
 _CACHE: dict[tuple[str, Design, str], Evaluation] = {}
@@ -309,7 +317,8 @@ def evaluate_design_cached(
     that differ in any setting never share an entry. The design env and the heuristic search
     both evaluate through here (or :func:`evaluate_designs_cached`).
     """
-    return evaluate_designs_cached(scene, [lengths], backend=backend)[0]
+    _checked_backend(backend)
+    return _evaluate_cached(scene, [lengths], backend, None)[0]
 
 
 def evaluate_designs_cached(
@@ -321,18 +330,21 @@ def evaluate_designs_cached(
 ) -> list[Evaluation]:
     """:func:`evaluate_designs` through the cache of :func:`evaluate_design_cached`.
 
-    The designs not yet cached are simulated in one :func:`evaluate_designs` call.
+    The designs not yet cached are simulated in one batch, as :func:`evaluate_designs` does.
     """
     _checked_backend(backend)
+    return _evaluate_cached(scene, designs, backend, threads)
+
+
+def _evaluate_cached(
+    scene: Scene, designs: Sequence[Sequence[float]], backend: EvalBackend, threads: int | None
+) -> list[Evaluation]:
+    """:func:`_evaluate` of the designs not yet cached (in one call), then every one cached."""
     keys = [(scene.source_hash, normalize(d), str(backend)) for d in designs]
     missing = list(dict.fromkeys(k for k in keys if k not in _CACHE))
     if missing:
-        if len(missing) == 1:  # one design: through evaluate_design, as it always was
-            fresh = [evaluate_design(scene, missing[0][1], backend=backend)]
-        else:
-            fresh = evaluate_designs(
-                scene, [k[1] for k in missing], backend=backend, threads=threads
-            )
+        arrays = [_checked_design(scene, k[1]) for k in missing]
+        fresh = _evaluate(scene, arrays, [scene.initial_angles] * len(arrays), backend, threads)
         if len(_CACHE) + len(missing) > _CACHE_LIMIT:
             _CACHE.clear()
         _CACHE.update(zip(missing, fresh, strict=True))
