@@ -27,13 +27,27 @@ verdict, the measures' logs}. A scene compiles once into named arrays and scalar
 integer row (:data:`~armbox_gym.sim.codes.INT_FIELDS`: the arm's final state) and a float row
 (:data:`~armbox_gym.sim.codes.FLOAT_FIELDS`): the outcome, step counts, event times, contact
 counts, the code from which :func:`format_message` writes the reference's message, and the
-measures of
-eqs. 26-30 accumulated in the loop by the formulas of
+measures of eqs. 26-30 accumulated in the loop by the formulas of
 :func:`~armbox_gym.core.metrics.trajectory_measures` (S02 = t2 - t0; R02 the summed absolute
 joint changes of steps t0..t2-1; mean COAR over those steps; mean w over steps t1..t2-1, or w
 of step t1 - 1 when t2 = t1) over per-lane step logs, summed as NumPy sums
 (:func:`~armbox_gym.core.kernels.pairwise_sum_kernel`), so the measures are the reference's
 to the last bit.
+
+What the pymunk reference checks independently, and what it shares: the task
+(:class:`~armbox_gym.sim.task.TestTrajectory` on :class:`~armbox_gym.sim.world.World`) writes
+the step's bookkeeping again in Python (targets reached, t0/t1/t2 and the phases, the contact
+rule, the crash, minor-hit, completion and stuck verdicts, the messages), asks Chipmunk for
+the nearest wall of every point (the compiled path: a closed form, culled by bounding boxes),
+runs the unculled sweep (``step_sweep_kernel``), the controller's ``step_kernel`` and
+``coar_kernel`` (the compiled path: their allocation-free twins) and the NumPy measures
+(``trajectory_measures``); so a rule mistyped in
+:func:`~armbox_gym.sim.step.advance`, a culling error or a wrong nearest wall shows as a
+difference in ``python -m experiments.compare_backends`` and the bit-for-bit tests. Both paths
+share the scene's arrays (:mod:`armbox_gym.sim.scene_arrays`: wall ends, field tables,
+clearance range, targets), forward kinematics (``fk_kernel``), eqs. (23)-(24)
+(``repel_kernel``) and the controller's pseudo-inverse, which ``tests/test_kernels.py``
+checks against closed forms and NumPy instead.
 
 Designs run one per lane of a ``numba.prange`` loop (:func:`run_trajectories`); a lane shares
 nothing with another, so results do not depend on the thread count (nor on the order in which

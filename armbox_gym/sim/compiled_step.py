@@ -243,16 +243,16 @@ def _py_sum(terms, count, neumaier):  # pragma: no cover - compiled
 
 
 @nb.njit(cache=True, fastmath=False)
-def reward_kernel(codes, outcome, steps, ee_speed, env, bookkeeping, terms):  # pragma: no cover
+def reward_kernel(codes, arm, params, env, bookkeeping, terms):  # pragma: no cover - compiled
     """``ArmBox-v0``'s reward of a step (the env docstring's Rewards).
 
     The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`.
 
     Args:
         codes: the step's :class:`~armbox_gym.sim.step.StepCodes`.
-        outcome: the arm's outcome after the step (-1 running).
-        steps: steps taken, the step included.
-        ee_speed: the scene's end-effector speed, cm per step (the progress term's scale).
+        arm: the arm after the step (:class:`~armbox_gym.sim.step.ArmState`: its outcome,
+            -1 running, and steps taken).
+        params: the scene's scalars (``ee_speed``, cm per step, the progress term's scale).
         env: the :class:`EnvParams` (weights, the sum's rule).
         bookkeeping: (len(LANE_FLOATS),) the lane's G and r_still (G updated).
         terms: (6,) written: the reward terms (:data:`~armbox_gym.sim.codes.REWARD_TERMS`).
@@ -261,8 +261,10 @@ def reward_kernel(codes, outcome, steps, ee_speed, env, bookkeeping, terms):  # 
         The reward, the terms' sum.
     """
     weights = env.weights
+    outcome = arm.ints[OUTCOME]
+    steps = arm.ints[STEPS]
     completed = outcome == SUCCESS or outcome == MINOR_HIT
-    pace = codes.progress / ee_speed
+    pace = codes.progress / params.ee_speed
     terms[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
     terms[1] = weights[1] * float(codes.targets_reached)
     terms[2] = weights[2] * (1.0 if completed else 0.0)
@@ -276,29 +278,31 @@ def reward_kernel(codes, outcome, steps, ee_speed, env, bookkeeping, terms):  # 
 
 
 @nb.njit(cache=True, fastmath=False)
-def observe_kernel(
-    arm, live, targets, scratch, thickness, inv, env, template, obs, clear
-):  # pragma: no cover - compiled
-    """``ArmBox-v0``'s observation and ``info["clearances"]`` of one arm, in place.
+def observe_kernel(arm, scratch, scene, env, lanes, out, lane):  # pragma: no cover - compiled
+    """``ArmBox-v0``'s observation and ``info["clearances"]`` of lane ``lane``, in place.
 
     The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv._observation`; the blocks' offsets
     and clips are the env's layout's (:class:`EnvParams`).
 
     Args:
-        arm: the arm's :class:`~armbox_gym.sim.step.ArmState`.
-        live: (n,) the observation slot of each joint of the reduced arm.
-        targets: (T, 2) poles and subgoals, cm.
-        scratch: the arm's :class:`~armbox_gym.sim.step.Scratch` (the clearances at the pose).
-        thickness: (W+1,) field thickness per wall with the sentinel, cm.
-        inv: 1 / the arm's total length, 1/cm.
+        arm: the lane's arm (:class:`~armbox_gym.sim.step.ArmState`).
+        scratch: its :class:`~armbox_gym.sim.step.Scratch` (the clearances at the pose).
+        scene: the scene's arrays (the targets, the field thickness per wall).
         env: the :class:`EnvParams` (the layout).
-        template: (obs,) the observation's constant part.
-        obs: (obs,) float32, written.
-        clear: (n_slots,) written, cm.
+        lanes: the :class:`LaneState` (the lane's slots, template and 1 / total length).
+        out: the :class:`StepOutputs`; ``obs[lane]`` and ``clear[lane]`` written.
+        lane: the lane.
     """
     ang = arm.angles
     pts = arm.points
     n = ang.shape[0]
+    live = lanes.live[lane]
+    inv = lanes.rewards[lane, INV_TOTAL]
+    template = lanes.template[lane]
+    obs = out.obs[lane]
+    clear = out.clear[lane]
+    targets = scene.targets
+    thickness = scene.fields[0]
     for j in range(obs.shape[0]):
         obs[j] = template[j]
     for j in range(clear.shape[0]):
@@ -356,7 +360,6 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
     jinv_full = np.empty((m, 2))
     td_full = np.empty(m)
     terms = np.empty(len(REWARD_TERMS))
-    thickness = scene.fields[0]
     count = 0
     for lane in range(lo, hi):
         if not run[lane]:
@@ -386,9 +389,7 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
         steps += 1
         outcome = li[OUTCOME]
         bookkeeping = lanes.rewards[lane]
-        out.reward[lane] = reward_kernel(
-            codes, outcome, steps, params.ee_speed, env, bookkeeping, terms
-        )
+        out.reward[lane] = reward_kernel(codes, arm, params, env, bookkeeping, terms)
         out.terminated[lane] = outcome >= 0
         out.truncated[lane] = steps >= env.max_episode_steps
         out.ended[lane] = outcome >= 0 or steps >= env.max_episode_steps
@@ -403,10 +404,7 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
         out.info_i[INFO_TARGET_INDEX, lane] = li[TARGET]
         out.info_b[INFO_IS_SUCCESS, lane] = outcome == SUCCESS
         out.info_b[INFO_COMPLETED, lane] = outcome == SUCCESS or outcome == MINOR_HIT
-        observe_kernel(
-            arm, lv, scene.targets, scratch, thickness, bookkeeping[INV_TOTAL], env,
-            lanes.template[lane], out.obs[lane], out.clear[lane],
-        )  # fmt: skip
+        observe_kernel(arm, scratch, scene, env, lanes, out, lane)
     return count
 
 

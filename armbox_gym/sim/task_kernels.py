@@ -1,12 +1,11 @@
-"""The test trajectory's bookkeeping in numba, shared by both compiled paths.
+"""The test trajectory's bookkeeping in numba: the pieces the compiled step is built from.
 
-:mod:`armbox_gym.sim.compiled` (whole trajectories of the baseline controller) and
-:mod:`armbox_gym.sim.compiled_step` (one step of N env lanes) both reproduce
-:class:`~armbox_gym.sim.task.TestTrajectory` bit for bit; the pieces of the task they share are
-written here once: the gate test (t0), the distance to the current target, the target
-bookkeeping (``_skip_reached``: t1, t2, the phases) and the contact rule of
-``_record_contact``. The pymunk task keeps its own Python copy on purpose: it is the reference
-the compiled paths are tested against. Units: cm, control steps.
+The compiled step (:func:`armbox_gym.sim.step.advance`, which the evaluator and the native
+vector env both loop over) reproduces :class:`~armbox_gym.sim.task.TestTrajectory` bit for
+bit; these pieces of the task are written here once: the gate test (t0), the distance to the
+current target, the target bookkeeping (``_skip_reached``: t1, t2, the phases) and the contact
+rule of ``_record_contact``. The pymunk task keeps its own Python copy on purpose: it is the
+reference the compiled paths are tested against. Units: cm, control steps.
 """
 
 from __future__ import annotations
