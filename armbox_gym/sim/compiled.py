@@ -104,7 +104,7 @@ from armbox_gym.sim.codes import (
     W12,
 )
 from armbox_gym.sim.scene_arrays import CompiledScene, clear_compiled, compile_scene
-from armbox_gym.sim.step import ArmState, Scratch, advance, begin, scratch_slack, stuck_verdict
+from armbox_gym.sim.step import ArmState, Scratch, _advance, begin, scratch_slack, stuck_verdict
 
 __all__ = [
     "FLOAT_FIELDS",
@@ -144,12 +144,18 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     k_q = n + 1 - first
     n_obs = k_q - 1
     pts = np.empty((n + 1, 2))
-    scratch = Scratch(
-        scratch_slack(lengths, scene, params), np.empty((n + 1, 2)), np.empty(k_q),
-        np.empty((k_q, 2)), np.empty((k_q, 2)), np.empty(k_q, dtype=np.int64),
-        np.zeros((n_obs, 2)), np.zeros(n_obs, dtype=np.bool_), np.empty(k_q),
-        np.empty(k_q, dtype=np.int64), True,
-    )  # fmt: skip
+    # the arm's buffers, named for begin() and unpacked once for the loop (see _advance)
+    slack = scratch_slack(lengths, scene, params)
+    old = np.empty((n + 1, 2))
+    qd = np.empty(k_q)
+    qn = np.empty((k_q, 2))
+    qt = np.empty((k_q, 2))
+    qw = np.empty(k_q, dtype=np.int64)
+    lam = np.zeros((n_obs, 2))
+    active = np.zeros(n_obs, dtype=np.bool_)
+    chord_d = np.empty(k_q)
+    chord_w = np.empty(k_q, dtype=np.int64)
+    scratch = Scratch(slack, old, qd, qn, qt, qw, lam, active, chord_d, chord_w, True)
     arm = ArmState(lengths, angles, pts, out_i, out_f)
     spts = np.empty((n + 1, 2))
     jp = np.empty((2, n))
@@ -181,15 +187,17 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
             xd[0] = dx * f
             xd[1] = dy * f
         step_into_kernel(
-            lengths, angles, xd, scratch.lam, scratch.active, False, spts, jp, jinv, g, ginv, td,
-            null, jo,
-        )  # fmt: skip
+            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo
+        )
         # the step's measures at these angles, from the J_e and J_e^# just computed
         coar, w, _ = coar_of_jacobian_kernel(td, jp, jinv)
         for i in range(n):
             prev[i] = angles[i]
         steps = out_i[STEPS]
-        advance(arm, td, scene, params, scratch)
+        _advance(
+            lengths, angles, pts, out_i, out_f, td, scene, params, slack, old, qd, qn, qt, qw,
+            lam, active, chord_d, chord_w, True,
+        )  # fmt: skip  # advance(arm, td, scene, params, scratch), its tuples unpacked
         if out_i[OUTCOME] == SINGULAR:  # no move, nothing logged
             break
         # the logs of the measures (the task's _angles_log differences, _coar_log, _w_log)

@@ -213,20 +213,30 @@ def pose_update(arm, scene, params, scratch):  # pragma: no cover - compiled
         The field depth of the obstacle-avoidance points at the pose (eq. 24, each point's
         depth a fraction of its field's thickness).
     """
-    n = arm.lengths.shape[0]
+    return _pose_update(
+        arm.lengths, arm.angles, arm.points, scene, params, scratch.slack, scratch.qd,
+        scratch.qn, scratch.qt, scratch.qw, scratch.lam, scratch.active, scratch.repel,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def _pose_update(
+    lengths, angles, points, scene, params, slack, qd, qn, qt, qw, lam, active, repel
+):  # pragma: no cover - compiled
+    """:func:`pose_update` on the arrays of the arm and its scratch, unpacked once by a loop."""
+    n = lengths.shape[0]
     first = min(2, n)
-    fk_kernel(arm.lengths, arm.angles, scene.base[0], scene.base[1], arm.points)
-    qd, qn, qt, qw = scratch.qd, scratch.qn, scratch.qt, scratch.qw
+    fk_kernel(lengths, angles, scene.base[0], scene.base[1], points)
     nearest_wall_culled_kernel(
-        arm.points[first:], scene.wall_a, scene.wall_b, scene.wall_n, scene.wall_t, scene.boxes,
-        params.wall_radius, params.max_distance, scratch.slack, qd, qn, qt, qw,
+        points[first:], scene.wall_a, scene.wall_b, scene.wall_n, scene.wall_t, scene.boxes,
+        params.wall_radius, params.max_distance, slack, qd, qn, qt, qw,
     )  # fmt: skip
     m = qd.shape[0] - 1
     f = scene.fields
-    if scratch.repel:
+    if repel:
         return repel_kernel(
             qd[:m], qw[:m], f[0], f[1], f[2], f[3], f[4], qn[:m], qt[:m], params.d_abort,
-            params.ee_speed, scratch.lam, scratch.active,
+            params.ee_speed, lam, active,
         )  # fmt: skip
     return field_depth_kernel(qd, qw, f[0], params.d_abort, m)
 
@@ -300,10 +310,29 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
     Returns:
         The step's :class:`StepCodes`.
     """
-    li = arm.ints
-    lf = arm.floats
-    ang = arm.angles
-    pts = arm.points
+    return _advance(
+        arm.lengths, arm.angles, arm.points, arm.ints, arm.floats, theta_dot, scene, params,
+        scratch.slack, scratch.old, scratch.qd, scratch.qn, scratch.qt, scratch.qw, scratch.lam,
+        scratch.active, scratch.chord_d, scratch.chord_w, scratch.repel,
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def _advance(
+    lengths, angles, points, ints, floats, theta_dot, scene, params, slack, old, qd, qn, qt, qw,
+    lam, active, chord_d, chord_w, repel,
+):  # fmt: skip  # pragma: no cover - compiled
+    """:func:`advance` on the arrays of :class:`ArmState` and :class:`Scratch`, in that order.
+
+    The body of the step, written once. A loop over many steps of one arm
+    (:func:`armbox_gym.sim.compiled._trajectory`) unpacks the NamedTuples once and calls this
+    (numba counts a reference for every array read out of a tuple; per step that cost 5% of
+    the evaluator's kernel time).
+    """
+    li = ints
+    lf = floats
+    ang = angles
+    pts = points
     n = ang.shape[0]
     # The singular verdict: a joint speed above the limit, or a non-finite one.
     fastest = 0.0
@@ -322,23 +351,22 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
     targets = scene.targets
     tidx = li[TARGET]
     before = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
-    old = scratch.old
     for i in range(n + 1):
         old[i, 0] = pts[i, 0]
         old[i, 1] = pts[i, 1]
     for i in range(n):
         ang[i] = ang[i] + theta_dot[i]
-    depth = pose_update(arm, scene, params, scratch)
+    depth = _pose_update(
+        lengths, ang, pts, scene, params, slack, qd, qn, qt, qw, lam, active, repel
+    )
     # The sweep from the old pose to the new (least: the nearest link's distance where below
     # reach; the contact rule and the penetration need no more).
     d_abort = params.d_abort
     reach = params.link_radius + params.wall_radius
     first = min(2, n)
-    chord_d = scratch.chord_d
-    chord_w = scratch.chord_w
     crashed_chord, crossing, cross_wall, sweeping, least = step_contact_kernel(
         old, pts, first, scene.wall_a, scene.wall_b, scene.boxes, params.wall_radius, d_abort,
-        reach, scratch.slack, chord_d, chord_w,
+        reach, slack, chord_d, chord_w,
     )  # fmt: skip
     contact, pen = contact_penetration(least, reach, sweeping, crossing)
     if contact:
@@ -371,7 +399,6 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
         lf[CLOSEST] = dist
     # --- crash verdicts: at the new pose, then along the chords, then a crossing link. A new
     # crash rule (self-collision, a joint limit) is one more ``elif`` here, with its code.
-    qd = scratch.qd
     k_q = qd.shape[0]
     n_obs = k_q - 1
     nearest = math.inf
