@@ -24,17 +24,10 @@ from armbox_gym.core.design_space import normalize
 from armbox_gym.core.kinematics import dof, max_manipulability, reduce_design, validate_lengths
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.compiled import (
-    FLOAT_FIELDS,
-    INT_FIELDS,
-    OUTCOME_CODES,
-    CompiledScene,
-    clear_compiled,
-    compile_scene,
-    format_message,
-    run_trajectories,
-    run_trajectories_serial,
-)
+from armbox_gym.sim import codes as col
+from armbox_gym.sim.codes import FLOAT_FIELDS, INT_FIELDS, OUTCOME_CODES
+from armbox_gym.sim.compiled import format_message, run_trajectories, run_trajectories_serial
+from armbox_gym.sim.scene_arrays import CompiledScene, clear_compiled, compile_scene
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
 
@@ -191,39 +184,53 @@ def evaluate_designs(
     _checked_threads(threads)
     scene = _loaded(scene)
     arrays = [_checked_design(scene, d) for d in designs]
-    starts = _checked_angles(scene, angles, len(arrays))
-    if backend == "pymunk":
-        return [
-            evaluate_design(scene, a, backend="pymunk", angles=s)
-            for a, s in zip(arrays, starts, strict=True)
-        ]
-    out: list[Evaluation | None] = [None] * len(arrays)
+    return _evaluate(scene, arrays, _checked_angles(scene, angles, len(arrays)), backend, threads)
+
+
+def _evaluate(
+    scene: Scene,
+    designs: Sequence[FloatArray],
+    starts: Sequence[FloatArray],
+    backend: EvalBackend,
+    threads: int | None = None,
+    *,
+    record: bool = False,
+) -> list[Evaluation]:
+    """The one evaluation path behind the four public functions (designs and starts checked).
+
+    A design too short for the task is UNREACHABLE without a simulation; the others run
+    on the pymunk world (``backend="pymunk"``, or ``record``: the compiled kernel keeps no
+    trajectory), one :class:`TestTrajectory` under the baseline controller each, or in one
+    call of the compiled kernel, serial for one design or ``threads=1``.
+    """
+    out: list[Evaluation | None] = [None] * len(designs)
     run: list[int] = []
     reduced: list[tuple[FloatArray, FloatArray]] = []
-    for k, arr in enumerate(arrays):
+    for k, arr in enumerate(designs):
         why = check_reachable(scene, arr)
         if why is not None:
             design = tuple(float(v) for v in arr)
             out[k] = Evaluation(design, Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
-            continue
-        run.append(k)
-        reduced.append(reduce_design(arr, starts[k]))
+        elif backend == "pymunk" or record:
+            task = TestTrajectory(_shared_world(scene, dof(arr)), arr, starts[k], record=record)
+            while not task.done:
+                task.step(task.baseline_velocity())
+            out[k] = task.result(design_max_manipulability)
+        else:
+            run.append(k)
+            reduced.append(reduce_design(arr, starts[k]))
     if run:
         cs = compile_scene(scene)
         m = max(r[0].size for r in reduced)
         lengths = np.zeros((len(run), m))
         start = np.zeros((len(run), m))
-        n_links = np.empty(len(run), dtype=np.int64)
+        out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
+        out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         for row, (lens, ang) in enumerate(reduced):
             lengths[row, : lens.size] = lens
             start[row, : ang.size] = ang
-            n_links[row] = lens.size
-        out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
-        out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
-        args = (
-            lengths, n_links, start, cs.wall_a, cs.wall_b, cs.wall_n, cs.wall_t, cs.fields,
-            cs.targets, cs.first_subgoal, cs.gate, cs.base, cs.params, out_i, out_f,
-        )  # fmt: skip
+            out_i[row, col.DOF] = lens.size
+        args = (lengths, start, cs.arrays, cs.params, out_i, out_f)
         if len(run) == 1 or threads == 1:
             run_trajectories_serial(*args)
         else:
@@ -231,7 +238,7 @@ def evaluate_designs(
                 run_trajectories(*args)
         for row, k in enumerate(run):
             lens = reduced[row][0]
-            design = tuple(float(v) for v in arrays[k])
+            design = tuple(float(v) for v in designs[k])
             out[k] = _evaluation(cs, design, lens, out_i[row], out_f[row])
     return [e for e in out if e is not None]
 
@@ -240,10 +247,11 @@ def _evaluation(
     cs: CompiledScene, design: Design, lengths: FloatArray, row_i: np.ndarray, row_f: np.ndarray
 ) -> Evaluation:
     """The :class:`Evaluation` of a kernel row, as :meth:`TestTrajectory.result` builds it."""
-    if int(row_i[0]) < 0:
-        raise ValueError(f"need 0 <= t0 <= t1 <= t2, got {tuple(int(v) for v in row_i[2:5])}")
-    outcome = OUTCOME_CODES[int(row_i[0])]
-    t0, t1, t2 = (int(v) if v >= 0 else None for v in row_i[2:5])
+    times = tuple(int(row_i[k]) for k in (col.T0, col.T1, col.T2))
+    if int(row_i[col.OUTCOME]) < 0:
+        raise ValueError(f"need 0 <= t0 <= t1 <= t2, got {times}")
+    outcome = OUTCOME_CODES[int(row_i[col.OUTCOME])]
+    t0, t1, t2 = (v if v >= 0 else None for v in times)
     common = dict(
         lengths=design,
         outcome=outcome,
@@ -251,21 +259,21 @@ def _evaluation(
         t0=t0,
         t1=t1,
         t2=t2,
-        minor_hits=int(row_i[5]),
-        max_penetration=float(row_f[0]),
-        contact_steps=int(row_i[6]),
-        targets_reached=int(row_i[10]),
-        target_distance=float(row_f[5]),
-        message=format_message(cs, int(lengths.size), row_i, float(row_f[4])),
+        minor_hits=int(row_i[col.MINOR]),
+        max_penetration=float(row_f[col.MAX_PENETRATION]),
+        contact_steps=int(row_i[col.CONTACT]),
+        targets_reached=int(row_i[col.TARGET]),
+        target_distance=float(row_f[col.CLOSEST]),
+        message=format_message(cs, int(lengths.size), row_i, float(row_f[col.FASTEST])),
     )
     if not outcome.completed or t0 is None or t1 is None or t2 is None:
-        return Evaluation(steps=int(row_i[1]), **common)  # type: ignore[arg-type]
+        return Evaluation(steps=int(row_i[col.STEPS]), **common)  # type: ignore[arg-type]
     w_max = design_max_manipulability(tuple(float(v) for v in lengths))
-    w12 = float(row_f[3])
+    w12 = float(row_f[col.W12])
     return Evaluation(
         steps=t2 - t0,
-        joint_displacement=float(row_f[1]),
-        coar=float(row_f[2]),
+        joint_displacement=float(row_f[col.R02]),
+        coar=float(row_f[col.COAR02]),
         manipulability=w12 / w_max if w_max > 0 else 0.0,
         **common,  # type: ignore[arg-type]
     )
@@ -286,7 +294,7 @@ def evaluate_design(
         lengths: (n,) link lengths, cm, with the scene's number of links; zeros remove DOF.
         record: keep the whole trajectory in ``Evaluation.trajectory``. A recorded evaluation
             always runs on the pymunk world (the compiled kernel keeps no trajectory).
-        backend: ``"compiled"`` (default; :func:`evaluate_designs` of one design) or
+        backend: ``"compiled"`` (default; the compiled kernel on one design) or
             ``"pymunk"`` (:class:`TestTrajectory` on the pymunk world, the reference).
         angles: (n,) initial joint angles, rad; default the scene's ``initial_angles``.
 
@@ -301,17 +309,7 @@ def evaluate_design(
     scene = _loaded(scene)
     arr = _checked_design(scene, lengths)
     start = _checked_angles(scene, None if angles is None else [angles], 1)[0]
-    if backend == "compiled" and not record:
-        return evaluate_designs(scene, [arr], angles=[start])[0]
-    why = check_reachable(scene, arr)
-    n = dof(arr)
-    if why is not None:
-        design = tuple(float(v) for v in arr)
-        return Evaluation(design, Outcome.UNREACHABLE, 0, dof=n, message=why)
-    task = TestTrajectory(_shared_world(scene, n), arr, start, record=record)
-    while not task.done:
-        task.step(task.baseline_velocity())
-    return task.result(design_max_manipulability)
+    return _evaluate(scene, [arr], [start], backend, record=record)[0]
 
 
 _CACHE: dict[tuple[str, Design, str], Evaluation] = {}
@@ -327,7 +325,8 @@ def evaluate_design_cached(
     that differ in any setting never share an entry. The design env and the heuristic search
     both evaluate through here (or :func:`evaluate_designs_cached`).
     """
-    return evaluate_designs_cached(scene, [lengths], backend=backend)[0]
+    _checked_backend(backend)
+    return _evaluate_cached(scene, [lengths], backend, None)[0]
 
 
 def evaluate_designs_cached(
@@ -339,18 +338,21 @@ def evaluate_designs_cached(
 ) -> list[Evaluation]:
     """:func:`evaluate_designs` through the cache of :func:`evaluate_design_cached`.
 
-    The designs not yet cached are simulated in one :func:`evaluate_designs` call.
+    The designs not yet cached are simulated in one batch, as :func:`evaluate_designs` does.
     """
     _checked_backend(backend)
+    return _evaluate_cached(scene, designs, backend, threads)
+
+
+def _evaluate_cached(
+    scene: Scene, designs: Sequence[Sequence[float]], backend: EvalBackend, threads: int | None
+) -> list[Evaluation]:
+    """:func:`_evaluate` of the designs not yet cached (in one call), then every one cached."""
     keys = [(scene.source_hash, normalize(d), str(backend)) for d in designs]
     missing = list(dict.fromkeys(k for k in keys if k not in _CACHE))
     if missing:
-        if len(missing) == 1:  # one design: through evaluate_design, as it always was
-            fresh = [evaluate_design(scene, missing[0][1], backend=backend)]
-        else:
-            fresh = evaluate_designs(
-                scene, [k[1] for k in missing], backend=backend, threads=threads
-            )
+        arrays = [_checked_design(scene, k[1]) for k in missing]
+        fresh = _evaluate(scene, arrays, [scene.initial_angles] * len(arrays), backend, threads)
         if len(_CACHE) + len(missing) > _CACHE_LIMIT:
             _CACHE.clear()
         _CACHE.update(zip(missing, fresh, strict=True))
