@@ -160,6 +160,7 @@ def test_load_accepts_a_pose_iff_no_link_meets_a_wall_and_no_point_is_within_d_a
         "goal_radius": 2.0,
         "max_steps": 10,
         "link_radius": 0.0,
+        "self_collision": "ignore",  # the wall rules only (self-collision: test_self_collision)
         "fields": {"thickness": 10.0, "strength": 0.5, "angle_deg": 90.0, "exponent": 1.0},
         "primitive": [
             {"kind": "ceiling", "name": "roof", "from": [-100.0, 60.0], "to": [100.0, 60.0]},

@@ -181,7 +181,9 @@ def _suggest(
             "base and the first link must let them pass the gate by geometry alone: move the "
             "base in line with the gate, or shorten the first link"
         )
-    failing = {k: n for k, n in counts.items() if k in ("crash", "stuck", "singular")}
+    failing = {
+        k: n for k, n in counts.items() if k in ("crash", "self_collision", "stuck", "singular")
+    }
     top = max(failing, key=lambda k: failing[k]) if failing else None
     gate_prim = next((p.name for p in scene.primitives if p.kind == "opening"), None)
     if gate_prim is not None and walls and walls.most_common(1)[0][0] == gate_prim:

@@ -30,6 +30,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from armbox_gym.core.geometry import links_in_contact
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
@@ -86,7 +87,8 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     A link closer than ``link_radius + POSE_MARGIN`` to a wall (or through it), an
     obstacle-avoidance point or the end effector closer than ``d_abort + POSE_MARGIN``, and an
     end effector already beyond the gate (the pose must start outside the enclosure) each
-    count one.
+    count one; so does each pair of non-neighbour links in contact (centre lines closer than
+    ``2 * link_radius``: a self-collision, unless the scene's ``self_collision = "ignore"``).
 
     Args:
         scene: the scene (its ``initial_design`` is the arm).
@@ -114,6 +116,8 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
         near = segment_clearance(checked, checked, wa, wb).min(axis=1).reshape(len(arr), -1)
         bad += np.sum(near < scene.d_abort + POSE_MARGIN, axis=1)
     bad += np.array([scene.beyond_gate(p[-1]) for p in pts], dtype=np.int64)
+    if scene.self_collision == "crash" and m >= 3:
+        bad += np.sum(links_in_contact(pts, scene.link_radius), axis=1)
     return bad[0] if one else bad
 
 

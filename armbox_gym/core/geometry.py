@@ -19,11 +19,13 @@ from armbox_gym.core.types import FloatArray
 __all__ = [
     "link_pair_distances",
     "link_pairs",
+    "links_in_contact",
     "point_in_polygon",
     "point_segment_distance",
     "segment_distance",
     "segment_distances",
     "segments_conflict",
+    "self_colliding_pair",
     "side_of_line",
 ]
 
@@ -221,3 +223,46 @@ def link_pair_distances(points: FloatArray, radius: float = 0.0) -> FloatArray:
     i, j = pairs[:, 0], pairs[:, 1]
     d = segment_distances(pts[..., i, :], pts[..., i + 1, :], pts[..., j, :], pts[..., j + 1, :])
     return d - 2.0 * radius
+
+
+def links_in_contact(points: FloatArray, radius: float) -> np.ndarray:
+    """Which pairs of non-neighbour links are in contact, for one or many poses (beyond the paper).
+
+    The self-collision rule, written once: links i and j (i + 2 <= j, :func:`link_pairs`
+    order) are in contact when their centre lines are closer than ``2 * radius`` (their
+    capsules touch) or 0 apart (they cross or touch, which also covers ``radius = 0``).
+
+    Args:
+        points: (..., n+1, 2) points of the reduced arm (no zero-length links), cm.
+        radius: the links' radius, cm.
+
+    Returns:
+        (..., P) bool, in :func:`link_pairs` order.
+    """
+    d = link_pair_distances(points)
+    return (d < 2.0 * radius) | (d <= 0.0)
+
+
+def self_colliding_pair(points: FloatArray, radius: float) -> tuple[int, int] | None:
+    """The first pair of non-neighbour links of a pose that collide, or None (beyond the paper).
+
+    The self-collision rule (:func:`links_in_contact`) at one pose.
+
+    Args:
+        points: (n+1, 2) points of the reduced arm (no zero-length links), cm.
+        radius: the links' radius, cm.
+
+    Returns:
+        (i, j) 0-based link indices, or None.
+
+    >>> self_colliding_pair(np.array([[0.0, 0], [10, 0], [10, 3], [0, 3]]), 2.0)
+    (0, 2)
+    """
+    pts = np.asarray(points, dtype=np.float64)
+    if pts.shape[0] < 4:
+        return None
+    hit = links_in_contact(pts, radius)
+    if not hit.any():
+        return None
+    i, j = link_pairs(pts.shape[0] - 1)[int(np.argmax(hit))]
+    return int(i), int(j)

@@ -45,6 +45,8 @@ __all__ = [
     "segments_clear_kernel",
     "point_segment_distance_nb",
     "segment_distance_nb",
+    "self_collision_kernel",
+    "self_collision_substeps",
     "step_contact_kernel",
     "step_sweep_kernel",
     "swept_wall_end_kernel",
@@ -571,3 +573,92 @@ def step_contact_kernel(
         if sweeping >= 0:
             break
     return crash, crossing, cross_wall, sweeping, least
+
+
+SELF_SUBSTEPS_MAX = 4096
+"""The most sub-steps :func:`self_collision_kernel` takes of one step (a step whose points move
+farther than this many link radii is checked at this resolution)."""
+
+
+@nb.njit(cache=True, fastmath=False)
+def self_collision_substeps(old, new, radius):  # pragma: no cover - compiled
+    """How many sub-steps the self-collision sweep takes: ceil(longest chord / radius), >= 1.
+
+    Every point of every link moves along a straight line (its ends along their chords), so a
+    link point moves at most the longest chord ``D`` in a step and at most ``D / s <= radius``
+    between two sub-steps. ``radius <= 0`` (line links) takes :data:`SELF_SUBSTEPS_MAX`.
+    """
+    longest = 0.0
+    for k in range(new.shape[0]):
+        d = math.hypot(new[k, 0] - old[k, 0], new[k, 1] - old[k, 1])
+        if d > longest:
+            longest = d
+    if not radius > 0.0:
+        return SELF_SUBSTEPS_MAX if longest > 0.0 else 1
+    s = math.ceil(longest / radius)
+    if s < 1:
+        return 1
+    return min(s, SELF_SUBSTEPS_MAX)
+
+
+@nb.njit(cache=True, fastmath=False)
+def self_collision_kernel(old, new, radius):  # pragma: no cover - compiled
+    """The first pair of non-neighbour links that touch (capsules) or cross during a step.
+
+    The self-collision test (beyond the paper), swept: the arm's points move along their chords
+    from ``old`` to ``new`` (the wall sweep's model), sampled at ``t = k / s``, k = 1..s
+    (:func:`self_collision_substeps`; ``t = 1`` is ``new`` itself). At each sample every pair
+    (i, j), i + 2 <= j (:func:`~armbox_gym.core.geometry.link_pairs` order) is tested: their
+    centre lines closer than ``2 * radius``, or 0 apart (crossing or touching), collide.
+
+    Why no crossing is missed: between two samples every link point moves at most
+    ``radius``, so two centre lines that cross at some instant are at most ``radius`` apart
+    (each moved at most ``radius / 2``) at the nearest sample, < ``2 * radius``; likewise any
+    touch deeper than ``radius`` (centre lines closer than ``radius``) is caught. Only a graze
+    with the centre lines between ``radius`` and ``2 * radius`` apart for less than a
+    sub-step can go unseen. The pose ``old`` (t = 0) is the previous step's, already checked.
+
+    Args:
+        old: (n+1, 2) the pose the step starts from, cm.
+        new: (n+1, 2) the pose it ends in, cm.
+        radius: the links' radius, cm.
+
+    Returns:
+        (i, j) the first colliding pair at the first sample with one, else (-1, -1).
+    """
+    n = new.shape[0] - 1
+    if n < 3:
+        return -1, -1
+    reach = 2.0 * radius
+    s = self_collision_substeps(old, new, radius)
+    for k in range(1, s + 1):
+        last = k == s
+        t = k / s
+        for i in range(n - 2):
+            if last:
+                ax, ay, bx, by = new[i, 0], new[i, 1], new[i + 1, 0], new[i + 1, 1]
+            else:
+                ax = old[i, 0] + t * (new[i, 0] - old[i, 0])
+                ay = old[i, 1] + t * (new[i, 1] - old[i, 1])
+                bx = old[i + 1, 0] + t * (new[i + 1, 0] - old[i + 1, 0])
+                by = old[i + 1, 1] + t * (new[i + 1, 1] - old[i + 1, 1])
+            for j in range(i + 2, n):
+                if last:
+                    cx, cy, dx, dy = new[j, 0], new[j, 1], new[j + 1, 0], new[j + 1, 1]
+                else:
+                    cx = old[j, 0] + t * (new[j, 0] - old[j, 0])
+                    cy = old[j, 1] + t * (new[j, 1] - old[j, 1])
+                    dx = old[j + 1, 0] + t * (new[j + 1, 0] - old[j + 1, 0])
+                    dy = old[j + 1, 1] + t * (new[j + 1, 1] - old[j + 1, 1])
+                # a cheap reject: the boxes of the two centre lines farther apart than reach
+                if (
+                    min(ax, bx) - max(cx, dx) > reach
+                    or min(cx, dx) - max(ax, bx) > reach
+                    or min(ay, by) - max(cy, dy) > reach
+                    or min(cy, dy) - max(ay, by) > reach
+                ):
+                    continue
+                d = segment_distance_nb(ax, ay, bx, by, cx, cy, dx, dy)
+                if d < reach or d <= 0.0:
+                    return i, j
+    return -1, -1

@@ -37,6 +37,10 @@ class Outcome(str, Enum):
     """A local minimum (no progress toward the target) or the step limit."""
     SINGULAR = "singular"
     """Excessive joint velocity or a numerical failure (a reduced-rank Jacobian)."""
+    SELF_COLLISION = "self_collision"
+    """Two non-neighbour links touched (their capsules of the link radius met) or crossed, at
+    the end of a step or during it (beyond the paper, which did not model it; a crash class;
+    a scene's ``self_collision = "ignore"`` turns it off)."""
     UNREACHABLE = "unreachable"
     """Rejected before simulating: the design cannot reach the task (a position singularity)."""
 
@@ -44,6 +48,11 @@ class Outcome(str, Enum):
     def completed(self) -> bool:
         """Whether the test trajectory was completed (success or minor hit)."""
         return self in (Outcome.SUCCESS, Outcome.MINOR_HIT)
+
+    @property
+    def crashed(self) -> bool:
+        """Whether the trajectory ended in a crash (with the enclosure or with itself)."""
+        return self in (Outcome.CRASH, Outcome.SELF_COLLISION)
 
     def __str__(self) -> str:
         return self.value

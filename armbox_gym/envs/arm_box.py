@@ -22,7 +22,13 @@ import numpy as np
 from gymnasium import spaces
 from gymnasium.wrappers import TimeLimit
 
-from armbox_gym.core.kinematics import MAX_LINKS, reduce_design, validate_lengths
+from armbox_gym.core.geometry import self_colliding_pair
+from armbox_gym.core.kinematics import (
+    MAX_LINKS,
+    forward_kinematics,
+    reduce_design,
+    validate_lengths,
+)
 from armbox_gym.core.types import FloatArray, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -478,6 +484,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         n_scene = len(self.scene.initial_angles)
         if options.get("angles") is not None:
             angles = self._angles_option(options["angles"], len(design))
+            self._check_self_collision(design, angles)
         elif len(design) == n_scene:
             angles = self.scene.initial_angles
         else:
@@ -531,7 +538,8 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
 
         Clear: every obstacle-avoidance point and the end effector at least d_ABORT from the
-        walls, and no link touching one. Raises ValueError after :data:`START_TRIES` draws.
+        walls, no link touching one, and (unless the scene ignores self-collision) no two
+        non-neighbour links touching each other. Raises ValueError after :data:`START_TRIES` draws.
         """
         d_abort = self.scene.d_abort
         for _ in range(START_TRIES):
@@ -541,6 +549,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
                 (clear.size == 0 or float(clear.min()) >= d_abort)
                 and task.ee_clearance >= d_abort
                 and not task.world.link_contacts().any()
+                and task.self_colliding_pose() is None
             ):
                 return
         raise ValueError(
@@ -564,6 +573,22 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
                 f"options['lengths'] has {design.size} links, more than pad_to={self.n_slots}"
             )
         return tuple(float(v) for v in design)
+
+    def _check_self_collision(self, design: Sequence[float], angles: FloatArray) -> None:
+        """Raise ValueError if ``options['angles']`` put two non-neighbour links in contact."""
+        if self.scene.self_collision != "crash":
+            return
+        kept = [j for j, length in enumerate(design) if length > 0.0]
+        lengths, reduced = reduce_design(design, angles)
+        pts = forward_kinematics(lengths, reduced, self.scene.base)
+        pair = self_colliding_pair(pts, self.scene.link_radius)
+        if pair is not None:
+            a, b = (kept[k] + 1 for k in pair)
+            raise ValueError(
+                f"options['angles'] put links {a} and {b} in contact (closer than "
+                f"2 x link_radius = {2.0 * self.scene.link_radius:g} cm): a self-collision "
+                f"at the start; choose other angles"
+            )
 
     @staticmethod
     def _angles_option(angles: Any, n_links: int) -> FloatArray:

@@ -24,6 +24,7 @@ from armbox_gym.core.geometry import (
     point_segment_distance,
     segment_distance,
     segments_conflict,
+    self_colliding_pair,
 )
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import FloatArray
@@ -34,6 +35,7 @@ __all__ = [
     "Obstacles",
     "TargetLike",
     "check_initial_pose",
+    "check_initial_self_collision",
     "check_subgoal_count",
     "check_target_clear",
     "obstacles",
@@ -185,6 +187,7 @@ def check_initial_pose(
     angles: FloatArray,
     obs: Obstacles,
     d_abort: float,
+    radius: float | None = None,
 ) -> None:
     """The initial pose: no link across a wall, no checked point within ``d_abort``.
 
@@ -202,7 +205,11 @@ def check_initial_pose(
         angles: (n,) relative joint angles, rad.
         obs: the enclosure (:func:`obstacles`).
         d_abort: the crash distance, cm.
+        radius: the links' radius (cm) when self-collision is checked
+            (:func:`check_initial_self_collision`), else None.
     """
+    if radius is not None:
+        check_initial_self_collision(c, key, base, design, angles, radius)
     kept = [j for j, length in enumerate(design) if length > 0.0]
     lengths, reduced = reduce_design(design, angles)
     pts = forward_kinematics(lengths, reduced, base)
@@ -224,6 +231,39 @@ def check_initial_pose(
                 f"{obs.wall_label(i)}, closer than d_abort = {d_abort:g} cm (a crash at the "
                 f"first step); {fix}",
             )
+
+
+def check_initial_self_collision(
+    c: Checker,
+    key: str,
+    base: FloatArray,
+    design: Sequence[float],
+    angles: FloatArray,
+    radius: float,
+) -> None:
+    """The initial pose has no two non-neighbour links touching or crossing (beyond the paper).
+
+    The self-collision rule (:func:`~armbox_gym.core.geometry.self_colliding_pair`) of the
+    reduced arm at the start pose; links are named 1-based as in the file.
+
+    Args:
+        c: the checker.
+        key: the angles' key (``initial_angles_deg`` or ``initial_angles``), for the message.
+        base: (2,) the arm base, cm.
+        design: (n,) link lengths, cm.
+        angles: (n,) relative joint angles, rad.
+        radius: the links' radius, cm.
+    """
+    kept = [j for j, length in enumerate(design) if length > 0.0]
+    lengths, reduced = reduce_design(design, angles)
+    pair = self_colliding_pair(forward_kinematics(lengths, reduced, base), radius)
+    if pair is not None:
+        a, b = (kept[k] + 1 for k in pair)
+        raise c.fail(
+            key,
+            f"initial pose: links {a} and {b} collide (closer than 2 x link_radius = "
+            f'{2.0 * radius:g} cm); change {key}, or set self_collision = "ignore"',
+        )
 
 
 def check_subgoal_count(c: Checker, path: FloatArray, spacing: float) -> None:

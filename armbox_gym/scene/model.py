@@ -16,10 +16,9 @@ The parts (fields, walls, the primitives and their file format, the target) are 
 :mod:`armbox_gym.scene.toml_io`; it raises :class:`SceneError` naming the file, the key and the
 problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
 
-Link crossing: the optional top-level key ``link_crossing`` says what a link whose centre line
-crosses a wall's (at the end of a step) counts as: ``"crash"`` (the default: the link went to
-the far side of the wall) or ``"minor_hit"`` (a mid-link touch, as the paper counted it; to
-compare with its counts). See :class:`armbox_gym.sim.task.TestTrajectory` for every outcome.
+The optional top-level keys ``link_crossing`` (a link crossing a wall: ``"crash"`` or, as the
+paper counted it, ``"minor_hit"``) and ``self_collision`` (two non-neighbour links touching:
+``"crash"`` or, as the paper, ``"ignore"``) are :class:`Scene`'s attributes of those names.
 
 The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
 ``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
@@ -66,6 +65,7 @@ from armbox_gym.scene.validation import (
     LINK_CROSSING_MODES,
     REPELLING_ANGLES_DEG,
     SCALAR_KEYS,
+    SELF_COLLISION_MODES,
     Checker,
     SceneError,
     SceneWarning,
@@ -76,6 +76,7 @@ from armbox_gym.scene.validation import (
     check_link_crossing,
     check_reach,
     check_scalar,
+    check_self_collision,
     check_walls,
     gate_inward,
     primitive_segments,
@@ -100,12 +101,9 @@ __all__ = [
 
 
 DEFAULT_MAX_JOINT_SPEED = 0.25
-"""Default ``max_joint_speed`` of a scene, rad per step.
-
-Above it a commanded joint velocity is "excessive" (the singular outcome). It is also the
-``ArmBox-v0`` action scale: a power of two, so that scaling an action by it and back is exact in
-floating point (the baseline policy reproduces ``evaluate_design`` bit for bit).
-"""
+"""Default ``max_joint_speed``, rad per step: above it a joint velocity is "singular"; also the
+``ArmBox-v0`` action scale, a power of two so that scaling an action by it and back is exact (the
+baseline policy reproduces ``evaluate_design`` bit for bit)."""
 
 
 @dataclass(frozen=True, eq=False)
@@ -135,10 +133,11 @@ class Scene(ArrayEq):
         primitives: the enclosure's primitives in file order.
         target: the target workspace.
         fields: the ``[fields]`` defaults.
-        link_crossing: what a link crossing a wall at the end of a step counts as:
-            ``"crash"`` (default) or ``"minor_hit"`` (the paper's count). Optional in a file;
-            left out of :meth:`content_hash` at its default, so scenes without the key keep
-            their identity.
+        link_crossing: what a link crossing a wall at the end of a step counts as: ``"crash"``
+            (default) or ``"minor_hit"`` (the paper's count). Optional in a file; left out of
+            :meth:`content_hash` at its default (``self_collision`` when ``"ignore"``).
+        self_collision: ``"crash"`` (default: non-neighbour links touching end a trajectory,
+            outcome ``self_collision``, beyond the paper) or ``"ignore"`` (the paper's model).
         hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
             cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
             :meth:`content_hash` at its default, like ``link_crossing``.
@@ -162,6 +161,7 @@ class Scene(ArrayEq):
     max_joint_speed: float = DEFAULT_MAX_JOINT_SPEED
     link_crossing: str = LINK_CROSSING_MODES[0]
     hardware: Hardware = Hardware()
+    self_collision: str = SELF_COLLISION_MODES[0]
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -284,6 +284,7 @@ def build_scene(
     angles_key: str = "initial_angles",
     link_crossing: str = LINK_CROSSING_MODES[0],
     hardware: Hardware = Hardware(),  # noqa: B008 (frozen, so safe to share)
+    self_collision: str = SELF_COLLISION_MODES[0],
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -315,6 +316,7 @@ def build_scene(
         link_crossing: what a link crossing a wall counts as (checked by the caller).
         hardware: the arm as built (checked by the caller); the initial design must obey its
             ``min_link_length``.
+        self_collision: ``"crash"`` (a checked start pose has no links touching) or ``"ignore"``.
 
     Raises:
         SceneError: naming the key and the problem.
@@ -338,8 +340,9 @@ def build_scene(
     d_abort = float(scalars["d_abort"])
     if check_start:
         clearance.check_initial_pose(
-            c, angles_key, base, initial_design, initial_angles, obs, d_abort
-        )
+            c, angles_key, base, initial_design, initial_angles, obs, d_abort,
+            float(scalars["link_radius"]) if self_collision == SELF_COLLISION_MODES[0] else None,
+        )  # fmt: skip
     clearance.check_target_clear(c, target, obs, d_abort)
     return Scene(
         name=name,
@@ -360,6 +363,7 @@ def build_scene(
         fields=fields,
         link_crossing=link_crossing,
         hardware=hardware,
+        self_collision=self_collision,
     )
 
 
@@ -392,6 +396,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         check_start=False,
         link_crossing=check_link_crossing(c, s.link_crossing),
         hardware=check_hardware(c, s.hardware),
+        self_collision=check_self_collision(c, s.self_collision),
     )
 
 
@@ -420,6 +425,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_link_crossing(c, s.link_crossing)
         elif key == "hardware":
             new[key] = check_hardware(c, s.hardware)
+        elif key == "self_collision":
+            new[key] = check_self_collision(c, s.self_collision)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

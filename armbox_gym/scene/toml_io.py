@@ -49,6 +49,7 @@ from armbox_gym.scene.validation import (
     LINK_CROSSING_MODES,
     MAX_PRIMITIVES,
     SCALAR_KEYS,
+    SELF_COLLISION_MODES,
     Checker,
     check_angles,
     check_field,
@@ -57,6 +58,7 @@ from armbox_gym.scene.validation import (
     check_lengths,
     check_link_crossing,
     check_scalar,
+    check_self_collision,
     join,
     readonly,
     warn_if_radians,
@@ -96,6 +98,7 @@ _TOP_KEYS = (
     "primitive",
     "target",
     "link_crossing",
+    "self_collision",
     *HARDWARE_KEYS,
 )
 _TARGET_KEYS = ("path", "region", "spacing")
@@ -173,6 +176,7 @@ def _parse(
         check_start=check_start,
         link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
         hardware=read_hardware(c, d),
+        self_collision=check_self_collision(c, d.get("self_collision", SELF_COLLISION_MODES[0])),
     )
 
 
@@ -359,6 +363,8 @@ def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
         out.append(f"{key} = {toml_value(getattr(scene, key))}")
     if scene.link_crossing != LINK_CROSSING_MODES[0]:
         out.append(f"link_crossing = {toml_value(scene.link_crossing)}")
+    if scene.self_collision != SELF_COLLISION_MODES[0]:
+        out.append(f"self_collision = {toml_value(scene.self_collision)}")
     default = Hardware()
     for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
         v = getattr(scene.hardware, key)

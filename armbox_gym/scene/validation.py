@@ -35,6 +35,7 @@ __all__ = [
     "KINDS",
     "REPELLING_ANGLES_DEG",
     "LINK_CROSSING_MODES",
+    "SELF_COLLISION_MODES",
     "SCALAR_KEYS",
     "Checker",
     "SceneError",
@@ -53,6 +54,7 @@ __all__ = [
     "check_kind",
     "check_lengths",
     "check_link_crossing",
+    "check_self_collision",
     "check_reach",
     "check_scalar",
     "check_walls",
@@ -137,6 +139,9 @@ MAX_POINTS = 10_000
 
 LINK_CROSSING_MODES = ("crash", "minor_hit")
 """Values of a scene's optional ``link_crossing`` key; the first is the default."""
+
+SELF_COLLISION_MODES = ("crash", "ignore")
+"""Values of a scene's optional ``self_collision`` key; the first is the default."""
 
 Segment = tuple[FloatArray, FloatArray]
 """A wall segment (first point, second point), cm."""
@@ -303,6 +308,20 @@ def check_link_crossing(c: Checker, value: Any) -> str:
     mode = c.string(value, "link_crossing")
     if mode not in LINK_CROSSING_MODES:
         raise c.fail("link_crossing", f"expected one of {list(LINK_CROSSING_MODES)}, got {mode!r}")
+    return mode
+
+
+def check_self_collision(c: Checker, value: Any) -> str:
+    """The ``self_collision`` key: whether two non-neighbour links touching end a trajectory.
+
+    One of :data:`SELF_COLLISION_MODES`: ``"crash"`` (the default: the outcome
+    ``self_collision``) or ``"ignore"`` (as the paper, which did not model it).
+    """
+    mode = c.string(value, "self_collision")
+    if mode not in SELF_COLLISION_MODES:
+        raise c.fail(
+            "self_collision", f"expected one of {list(SELF_COLLISION_MODES)}, got {mode!r}"
+        )
     return mode
 
 

@@ -43,10 +43,17 @@ STUCK_PROGRESS = 1.0
 APPROACH, WORKSPACE, DONE = 0, 1, 2
 """Phases of the test trajectory: before t1, between t1 and t2, after t2."""
 
-OUTCOME_CODES = (Outcome.SUCCESS, Outcome.MINOR_HIT, Outcome.CRASH, Outcome.STUCK, Outcome.SINGULAR)
+OUTCOME_CODES = (
+    Outcome.SUCCESS,
+    Outcome.MINOR_HIT,
+    Outcome.CRASH,
+    Outcome.STUCK,
+    Outcome.SINGULAR,
+    Outcome.SELF_COLLISION,
+)
 """The kernels' outcome codes: index into this tuple (-1: running)."""
 RUNNING = -1
-SUCCESS, MINOR_HIT, CRASH, STUCK, SINGULAR = range(5)
+SUCCESS, MINOR_HIT, CRASH, STUCK, SINGULAR, SELF_COLLISION = range(6)
 
 # Message codes (column "message"); "message_a" and "message_b" are their integer arguments.
 MSG_NONE = 0
@@ -57,6 +64,7 @@ MSG_CROSS = 7  # a link crosses a wall (a: link index, b: the wall)
 MSG_COMPLETED = 8
 MSG_LOCAL_MIN = 9  # a: the target index
 MSG_STEP_LIMIT = 10
+MSG_SELF = 11  # self-collision (a, b: the two links' indices, a < b)
 
 ARM_INTS = (
     "outcome",

@@ -87,6 +87,7 @@ from armbox_gym.sim.codes import (
     MSG_JOINT,
     MSG_LOCAL_MIN,
     MSG_NONFINITE,
+    MSG_SELF,
     MSG_STEP_LIMIT,
     MSG_THROUGH,
     MSG_WITHIN,
@@ -312,6 +313,8 @@ def format_message(cs: CompiledScene, n: int, row_i: np.ndarray, fastest: float)
         return f"{which} passed within d_ABORT of {wall} during the step"
     if code == MSG_CROSS:
         return f"link {a + 1} crosses {cs.wall_names[b]}"
+    if code == MSG_SELF:
+        return f"links {a + 1} and {b + 1} collide"
     if code == MSG_COMPLETED:
         hits = int(row_i[MINOR])
         return "completed" + (f" with {hits} mid-link hits" if hits else "")

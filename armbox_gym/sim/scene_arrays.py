@@ -113,6 +113,8 @@ class SceneParams(NamedTuple):
         max_joint_speed: joint speed above which a step is singular, rad per step.
         max_distance: the clearance query range (:func:`clearance_range`), cm.
         crossing_crashes: a link crossing a wall is a crash (``link_crossing = "crash"``).
+        self_collision: two non-neighbour links touching or crossing end the trajectory
+            (``self_collision = "crash"``, the default).
         first_subgoal: index of the target path's first point in ``SceneArrays.targets``.
         wall_scale: the walls' largest absolute coordinate, cm (0 without walls), for the box
             culls' margin.
@@ -127,6 +129,7 @@ class SceneParams(NamedTuple):
     max_joint_speed: float
     max_distance: float
     crossing_crashes: bool
+    self_collision: bool
     first_subgoal: int
     wall_scale: float
 
@@ -201,6 +204,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
         max_joint_speed=float(scene.max_joint_speed),
         max_distance=clearance_range(scene),
         crossing_crashes=scene.link_crossing == "crash",
+        self_collision=scene.self_collision == "crash",
         first_subgoal=len(scene.route),
         wall_scale=wall_scale,
     )

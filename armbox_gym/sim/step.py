@@ -37,7 +37,7 @@ import numba as nb
 import numpy as np
 
 from armbox_gym.core.kernels import fk_kernel, repel_kernel
-from armbox_gym.core.sweep import step_contact_kernel
+from armbox_gym.core.sweep import self_collision_kernel, step_contact_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import cull_slack, nearest_wall_culled_kernel
 from armbox_gym.sim.codes import (
@@ -65,12 +65,14 @@ from armbox_gym.sim.codes import (
     MSG_LOCAL_MIN,
     MSG_NONE,
     MSG_NONFINITE,
+    MSG_SELF,
     MSG_STEP_LIMIT,
     MSG_THROUGH,
     MSG_WITHIN,
     OUTCOME,
     PHASE,
     RUNNING,
+    SELF_COLLISION,
     SINGULAR,
     STEPS,
     STUCK,
@@ -425,8 +427,16 @@ def _advance(
         msg = MSG_CROSS
         msg_a = crossing
         msg_b = cross_wall
+    outcome = CRASH
+    if msg == MSG_NONE and params.self_collision:  # two non-neighbour links touch or cross
+        pair_a, pair_b = self_collision_kernel(old, pts, params.link_radius)
+        if pair_a >= 0:
+            outcome = SELF_COLLISION
+            msg = MSG_SELF
+            msg_a = pair_a
+            msg_b = pair_b
     if msg != MSG_NONE:
-        li[OUTCOME] = CRASH
+        li[OUTCOME] = outcome
         li[MESSAGE] = msg
         li[MESSAGE_A] = msg_a
         li[MESSAGE_B] = msg_b

@@ -26,6 +26,7 @@ from typing import Any, NamedTuple
 import numpy as np
 
 from armbox_gym.core.controller import NullSpaceController, end_effector_velocity
+from armbox_gym.core.geometry import self_colliding_pair
 from armbox_gym.core.kernels import fk_kernel
 from armbox_gym.core.kinematics import max_manipulability, reduce_design, validate_lengths
 from armbox_gym.core.metrics import trajectory_measures
@@ -203,6 +204,7 @@ class TestTrajectory:
         self._link_swept = np.empty(self.n, dtype=np.int64)
         self._reach = scene.link_radius + world.wall_radius
         self._crossing_crashes = scene.link_crossing == "crash"
+        self._self_collision = scene.self_collision == "crash"
         self._wall_names = [
             f"wall {i} ({scene.primitives[w.primitive].name})" for i, w in enumerate(scene.walls)
         ]
@@ -428,6 +430,13 @@ class TestTrajectory:
             msg = f"link {crossing + 1} crosses {wall}"
             self.events.append((self.steps, "crash", msg))
             return self._finish(Outcome.CRASH, msg, coar, w, depth, penetration=penetration)
+        pair = self._self_colliding() if self._self_collision else None
+        if pair is not None:
+            msg = f"links {pair[0] + 1} and {pair[1] + 1} collide"
+            self.events.append((self.steps, "self_collision", msg))
+            return self._finish(
+                Outcome.SELF_COLLISION, msg, coar, w, depth, penetration=penetration
+            )
         hit = contact
         if hit:
             self.minor_hits += 1
@@ -459,6 +468,43 @@ class TestTrajectory:
             )
         return StepReport(None, False, hit, reached, progress, depth, coar, w, penetration)
 
+    def self_colliding_pose(self) -> tuple[int, int] | None:
+        """The first pair of non-neighbour links colliding at the current pose, or None.
+
+        The pose rule (:func:`~armbox_gym.core.geometry.self_colliding_pair`, 0-based link
+        indices of the reduced arm); None also when the scene ignores self-collision.
+        """
+        if not self._self_collision:
+            return None
+        return self_colliding_pair(self.points, self.scene.link_radius)
+
+    def _self_colliding(self) -> tuple[int, int] | None:
+        """The first pair of non-neighbour links that touched or crossed during this step.
+
+        The reference's own sweep (plain NumPy, not the compiled kernel): the points move along
+        their chords from the old pose to the new, sampled at t = k/s, k = 1..s, with
+        s = ceil(longest chord / link_radius) (at most 4096), so no link point moves more than
+        the link radius between samples (then two centre lines that cross at some instant are
+        within one radius, < 2 radii, at the nearest sample); each sample is tested by
+        :func:`~armbox_gym.core.geometry.self_colliding_pair` (the last sample is the new pose).
+        """
+        if self.n < 3:
+            return None
+        old, new = self._old_points, self.points
+        chord = new - old
+        longest = float(np.max(np.hypot(chord[:, 0], chord[:, 1])))
+        radius = self.scene.link_radius
+        if radius > 0.0:
+            subs = min(max(math.ceil(longest / radius), 1), 4096)
+        else:
+            subs = 4096 if longest > 0.0 else 1
+        for k in range(1, subs + 1):
+            pose = new if k == subs else old + (k / subs) * chord
+            pair = self_colliding_pair(pose, radius)
+            if pair is not None:
+                return pair
+        return None
+
     def _field_depth(self) -> float:
         """Sum over obstacle-avoidance points of their depth into fields (fraction of t_j)."""
         return float(self._field_depth_now)
@@ -477,7 +523,7 @@ class TestTrajectory:
     ) -> StepReport:
         self.outcome = outcome
         self.message = message
-        crashed = outcome is Outcome.CRASH
+        crashed = outcome.crashed
         return StepReport(outcome, crashed, hit, reached, progress, depth, coar, w, penetration)
 
     def _record_contact(self, crossing: int, sweeping: int, nearest: int) -> tuple[bool, float]:
