@@ -193,6 +193,8 @@ class ArmBoxVectorEnv(VectorEnv):
         self._clear = out.clear
         self._autoreset = out.ended
         self._autoreset_any = False
+        self._entries: dict[Any, Any] = {}
+        """Each kernel's compiled entry point for this env's argument types (see _call)."""
         self._has_reset = False
 
     # ------------------------------------------------------------------ lanes
@@ -232,14 +234,20 @@ class ArmBoxVectorEnv(VectorEnv):
             "dof": n,
         }
         lanes.ints[i] = [-1 if state[k] is None else state[k] for k in col.ARM_INTS]
-        lanes.floats[i, col.MAX_PENETRATION] = task.max_penetration
-        lanes.floats[i, col.FASTEST] = 0.0
-        lanes.floats[i, col.CLOSEST] = task._closest
-        lanes.floats[i, col.BEST_DISTANCE] = task._best_distance
-        lanes.floats[i, col.DISTANCE] = task.target_distance()
-        lanes.rewards[i, col.GAIN] = env._gain
-        lanes.rewards[i, col.STILL] = env._still_reward
-        lanes.rewards[i, col.INV_TOTAL] = env._inv_total
+        floats = {
+            "max_penetration": task.max_penetration,
+            "fastest": 0.0,
+            "target_distance": task._closest,
+            "best_distance": task._best_distance,
+            "distance": task.target_distance(),
+        }
+        lanes.floats[i] = [floats[k] for k in col.ARM_FLOATS]
+        rewards = {
+            "gain": env._gain,
+            "still_reward": env._still_reward,
+            "inv_total": env._inv_total,
+        }
+        lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
         lanes.angles_log[i, 0, :n] = task.angles
         self._point_mask[i] = env._point_mask
         self._obs[i] = obs
@@ -327,7 +335,7 @@ class ArmBoxVectorEnv(VectorEnv):
         """Step every sub-env; those that ended on the last step are reset instead."""
         if not self._has_reset:
             raise RuntimeError("call reset() before step()")
-        a = np.asarray(actions, dtype=np.float64)
+        a = np.ascontiguousarray(actions, dtype=np.float64)
         shape = (self.num_envs, self.n_slots)
         if a.shape != shape:
             raise ValueError(f"actions must have shape {shape}, got {a.shape}")
@@ -351,11 +359,11 @@ class ArmBoxVectorEnv(VectorEnv):
             before = nb.get_num_threads()
             nb.set_num_threads(self.threads)
             try:
-                ended = step_lanes_parallel(self.threads, *args)
+                ended = self._call(step_lanes_parallel, (self.threads, *args))
             finally:
                 nb.set_num_threads(before)
         else:
-            ended = step_lanes(*args)
+            ended = self._call(step_lanes, args)
         if ended < 0:
             bad = -1 - ended
             raise ValueError(f"actions must be finite, got {a[bad]} for sub-env {bad}")
@@ -369,6 +377,23 @@ class ArmBoxVectorEnv(VectorEnv):
             self._truncated.copy(),
             infos,
         )
+
+    def _call(self, kernel: Any, args: tuple[Any, ...]) -> int:
+        """``kernel(*args)``, through its compiled entry point once the types are known.
+
+        numba's dispatcher types every argument on every call, about 10 us for the kernel's
+        NamedTuples (the scene, the lanes, the outputs); this env's arguments keep their types
+        (the same arrays every step, C-contiguous float64 actions and a bool mask), so after
+        the first call the entry point compiled for them is called directly (about 1.7 us).
+        """
+        entry = self._entries.get(kernel)
+        if entry is not None:
+            return int(entry(*args))
+        result = kernel(*args)
+        if isinstance(kernel, nb.core.registry.CPUDispatcher):
+            types = tuple(kernel.typeof_pyval(x) for x in args)
+            self._entries[kernel] = kernel.overloads[types].entry_point
+        return int(result)
 
     def _step_infos(
         self,

@@ -58,7 +58,7 @@ from armbox_gym.sim.codes import (
     SUCCESS,
     TARGET,
 )
-from armbox_gym.sim.step import ArmState, Scratch, advance, scratch_slack
+from armbox_gym.sim.step import ArmState, _advance, scratch_slack
 
 __all__ = [
     "EnvParams",
@@ -242,67 +242,68 @@ def _py_sum(terms, count, neumaier):  # pragma: no cover - compiled
     return total
 
 
-@nb.njit(cache=True, fastmath=False)
-def reward_kernel(codes, arm, params, env, bookkeeping, terms):  # pragma: no cover - compiled
+@nb.njit(cache=True, fastmath=False, inline="always")
+def reward_kernel(
+    codes, outcome, steps, ee_speed, weights, neumaier, bookkeeping, terms
+):  # pragma: no cover
     """``ArmBox-v0``'s reward of a step (the env docstring's Rewards).
 
     The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`.
 
     Args:
         codes: the step's :class:`~armbox_gym.sim.step.StepCodes`.
-        arm: the arm after the step (:class:`~armbox_gym.sim.step.ArmState`: its outcome,
-            -1 running, and steps taken).
-        params: the scene's scalars (``ee_speed``, cm per step, the progress term's scale).
-        env: the :class:`EnvParams` (weights, the sum's rule).
+        outcome: the arm's outcome after the step (-1 running).
+        steps: steps taken, the step included.
+        ee_speed: the scene's end-effector speed, cm per step (the progress term's scale).
+        weights: (6,) :attr:`EnvParams.weights`.
+        neumaier: :attr:`EnvParams.neumaier`.
         bookkeeping: (len(LANE_FLOATS),) the lane's G and r_still (G updated).
         terms: (6,) written: the reward terms (:data:`~armbox_gym.sim.codes.REWARD_TERMS`).
 
     Returns:
         The reward, the terms' sum.
     """
-    weights = env.weights
-    outcome = arm.ints[OUTCOME]
-    steps = arm.ints[STEPS]
     completed = outcome == SUCCESS or outcome == MINOR_HIT
-    pace = codes.progress / params.ee_speed
+    pace = codes.progress / ee_speed
     terms[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
     terms[1] = weights[1] * float(codes.targets_reached)
     terms[2] = weights[2] * (1.0 if completed else 0.0)
     terms[3] = -weights[3] * codes.field_depth
     terms[4] = -weights[4] * (1.0 if codes.minor_hit else 0.0)
-    bookkeeping[GAIN] += _py_sum(terms, 5, env.neumaier)
+    bookkeeping[GAIN] += _py_sum(terms, 5, neumaier)
     terms[5] = 0.0
     if codes.crashed:  # take back all the episode gained over standing still, then w_crash
         terms[5] = -weights[5] - _py_max(0.0, bookkeeping[GAIN] - steps * bookkeeping[STILL])
-    return _py_sum(terms, 6, env.neumaier)
+    return _py_sum(terms, 6, neumaier)
 
 
-@nb.njit(cache=True, fastmath=False)
-def observe_kernel(arm, scratch, scene, env, lanes, out, lane):  # pragma: no cover - compiled
-    """``ArmBox-v0``'s observation and ``info["clearances"]`` of lane ``lane``, in place.
+@nb.njit(cache=True, fastmath=False, inline="always")
+def observe_kernel(
+    arm, live, template, inv, targets, thickness, qd, qn, qw, env, obs, clear
+):  # pragma: no cover - compiled
+    """``ArmBox-v0``'s observation and ``info["clearances"]`` of one arm, in place.
 
     The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv._observation`; the blocks' offsets
-    and clips are the env's layout's (:class:`EnvParams`).
+    and clips are the env's layout's (:class:`EnvParams`). The lane's arrays come unpacked
+    (a loop over lanes reads its NamedTuples once, see :func:`armbox_gym.sim.step._advance`).
 
     Args:
-        arm: the lane's arm (:class:`~armbox_gym.sim.step.ArmState`).
-        scratch: its :class:`~armbox_gym.sim.step.Scratch` (the clearances at the pose).
-        scene: the scene's arrays (the targets, the field thickness per wall).
+        arm: the arm (:class:`~armbox_gym.sim.step.ArmState`).
+        live: (n,) the observation slot of each joint of the reduced arm.
+        template: (obs,) the observation's constant part.
+        inv: 1 / the arm's total length, 1/cm.
+        targets: (T, 2) poles and subgoals, cm.
+        thickness: (W+1,) field thickness per wall with the sentinel, cm.
+        qd: (k,) the clearances at the pose (:class:`~armbox_gym.sim.step.Scratch`), cm.
+        qn: (k, 2) their walls' normals.
+        qw: (k,) their walls.
         env: the :class:`EnvParams` (the layout).
-        lanes: the :class:`LaneState` (the lane's slots, template and 1 / total length).
-        out: the :class:`StepOutputs`; ``obs[lane]`` and ``clear[lane]`` written.
-        lane: the lane.
+        obs: (obs,) float32, written.
+        clear: (n_slots,) written, cm.
     """
     ang = arm.angles
     pts = arm.points
     n = ang.shape[0]
-    live = lanes.live[lane]
-    inv = lanes.rewards[lane, INV_TOTAL]
-    template = lanes.template[lane]
-    obs = out.obs[lane]
-    clear = out.clear[lane]
-    targets = scene.targets
-    thickness = scene.fields[0]
     for j in range(obs.shape[0]):
         obs[j] = template[j]
     for j in range(clear.shape[0]):
@@ -315,7 +316,6 @@ def observe_kernel(arm, scratch, scene, env, lanes, out, lane):  # pragma: no co
     clip = env.ee_clip
     obs[ee] = _py_min(_py_max((pts[n, 0] - targets[k, 0]) * inv, -clip), clip)
     obs[ee + 1] = _py_min(_py_max((pts[n, 1] - targets[k, 1]) * inv, -clip), clip)
-    qd, qn, qw = scratch.qd, scratch.qn, scratch.qw
     sentinel = thickness.shape[0] - 1
     for p in range(max(n - 2, 0)):
         slot = live[p + 2]
@@ -328,18 +328,18 @@ def observe_kernel(arm, scratch, scene, env, lanes, out, lane):  # pragma: no co
     obs[env.phase + min(max(arm.ints[PHASE], 0), DONE)] = 1.0
 
 
-@nb.njit(cache=True, fastmath=False)
-def _scratch(size, slack, full):  # pragma: no cover - compiled
-    """The :class:`~armbox_gym.sim.step.Scratch` of a ``size``-link arm.
+@nb.njit(cache=True, fastmath=False, inline="always")
+def _views(size, full):  # pragma: no cover - compiled
+    """The :class:`~armbox_gym.sim.step.Scratch` buffers of a ``size``-link arm, in its order.
 
-    Views of the largest arm's buffers ``full`` (no copies), eqs. (23)-(24) off (the env reads
-    the depth alone).
+    Views of the largest arm's buffers ``full`` (no copies).
     """
-    old, qd, qn, qt, qw, lam, active, chord_d, chord_w = full
+    old, qd, qn, qt, qw, lam, active, chord_d, chord_w, spts, jp, jinv, td = full
     k_q = size + 1 - min(2, size)
-    return Scratch(
-        slack, old[: size + 1], qd[:k_q], qn[:k_q], qt[:k_q], qw[:k_q], lam[: k_q - 1],
-        active[: k_q - 1], chord_d[:k_q], chord_w[:k_q], False,
+    return (
+        old[: size + 1], qd[:k_q], qn[:k_q], qt[:k_q], qw[:k_q], lam[: k_q - 1],
+        active[: k_q - 1], chord_d[:k_q], chord_w[:k_q], spts[: size + 1],
+        jp[: 2 * size].reshape((2, size)), jinv[:size], td[:size],
     )  # fmt: skip
 
 
@@ -353,58 +353,82 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
     full = (
         np.empty((m + 1, 2)), np.empty(m + 1), np.empty((m + 1, 2)), np.empty((m + 1, 2)),
         np.empty(m + 1, dtype=np.int64), np.zeros((m + 1, 2)), np.zeros(m + 1, dtype=np.bool_),
-        np.empty(m + 1), np.empty(m + 1, dtype=np.int64),
+        np.empty(m + 1), np.empty(m + 1, dtype=np.int64), np.empty((m + 1, 2)), np.empty(2 * m),
+        np.empty((m, 2)), np.empty(m),
     )  # fmt: skip
-    spts_full = np.empty((m + 1, 2))
-    jp_flat = np.empty(2 * m)
-    jinv_full = np.empty((m, 2))
-    td_full = np.empty(m)
     terms = np.empty(len(REWARD_TERMS))
     count = 0
+    # the NamedTuples read once (see armbox_gym.sim.step._advance)
+    lengths, angles, points, live, template, ints, floats, rewards, angles_log, coar_log, w_log = (
+        lanes
+    )
+    obs, reward, terminated, truncated, ended, info_f, info_i, info_b, clear = out
+    targets = scene.targets
+    thickness = scene.fields[0]
+    weights = env.weights
+    max_episode_steps = env.max_episode_steps
+    max_speed = env.max_speed
+    # the views of the lane's arm size, rebuilt when a lane's DOF differs from the last one's
+    size = m
+    old, qd, qn, qt, qw, lam, active, chord_d, chord_w, spts, jp, jinv, theta_dot = _views(
+        size, full
+    )
     for lane in range(lo, hi):
         if not run[lane]:
             continue
-        li = lanes.ints[lane]
+        li = ints[lane]
+        lf = floats[lane]
         n = li[DOF]
-        lens = lanes.lengths[lane, :n]
-        arm = ArmState(lens, lanes.angles[lane, :n], lanes.points[lane, : n + 1], li,
-                       lanes.floats[lane])  # fmt: skip
-        scratch = _scratch(n, scratch_slack(lens, scene, params), full)
-        spts = spts_full[: n + 1]
-        jp = jp_flat[: 2 * n].reshape((2, n))
-        jinv = jinv_full[:n]
-        theta_dot = td_full[:n]
-        lv = lanes.live[lane]
+        if n != size:
+            size = n
+            old, qd, qn, qt, qw, lam, active, chord_d, chord_w, spts, jp, jinv, theta_dot = _views(
+                size, full
+            )
+        lens = lengths[lane, :n]
+        ang = angles[lane, :n]
+        pts = points[lane, : n + 1]
+        lv = live[lane]
         for i in range(n):  # ArmBoxEnv.joint_velocity
-            theta_dot[i] = min(max(action[lane, lv[i]], -1.0), 1.0) * env.max_speed
+            theta_dot[i] = min(max(action[lane, lv[i]], -1.0), 1.0) * max_speed
         # The clip bounds every joint speed by max_speed, so advance's singular verdict never
         # fires here; the caller rejects non-finite actions, as the env does.
-        coar, w, _ = coar_kernel(lens, arm.angles, theta_dot, spts, jp, jinv)
+        coar, w, _ = coar_kernel(lens, ang, theta_dot, spts, jp, jinv)
         steps = li[STEPS]
-        codes = advance(arm, theta_dot, scene, params, scratch)
+        # advance(ArmState(lens, ang, pts, li, lf), theta_dot, scene, params, Scratch(...)),
+        # its tuples unpacked (see _advance); eqs. (23)-(24) as the field depth alone
+        codes = _advance(
+            lens, ang, pts, li, lf, theta_dot, scene, params, scratch_slack(lens, scene, params),
+            old, qd, qn, qt, qw, lam, active, chord_d, chord_w, False,
+        )  # fmt: skip
+        arm = ArmState(lens, ang, pts, li, lf)
         for i in range(n):
-            lanes.angles_log[lane, steps + 1, i] = arm.angles[i]
-        lanes.coar_log[lane, steps] = coar
-        lanes.w_log[lane, steps] = w
+            angles_log[lane, steps + 1, i] = ang[i]
+        coar_log[lane, steps] = coar
+        w_log[lane, steps] = w
         steps += 1
         outcome = li[OUTCOME]
-        bookkeeping = lanes.rewards[lane]
-        out.reward[lane] = reward_kernel(codes, arm, params, env, bookkeeping, terms)
-        out.terminated[lane] = outcome >= 0
-        out.truncated[lane] = steps >= env.max_episode_steps
-        out.ended[lane] = outcome >= 0 or steps >= env.max_episode_steps
-        if out.ended[lane]:
+        bookkeeping = rewards[lane]
+        reward[lane] = reward_kernel(
+            codes, outcome, steps, params.ee_speed, weights, env.neumaier, bookkeeping, terms
+        )
+        terminated[lane] = outcome >= 0
+        truncated[lane] = steps >= max_episode_steps
+        ended[lane] = outcome >= 0 or steps >= max_episode_steps
+        if ended[lane]:
             count += 1
         for k in range(len(REWARD_TERMS)):
-            out.info_f[k, lane] = terms[k]
-        out.info_f[INFO_COAR_STEP, lane] = coar
-        out.info_f[INFO_MANIPULABILITY, lane] = w
-        out.info_f[INFO_FIELD_DEPTH, lane] = codes.field_depth
-        out.info_i[INFO_PHASE, lane] = li[PHASE]
-        out.info_i[INFO_TARGET_INDEX, lane] = li[TARGET]
-        out.info_b[INFO_IS_SUCCESS, lane] = outcome == SUCCESS
-        out.info_b[INFO_COMPLETED, lane] = outcome == SUCCESS or outcome == MINOR_HIT
-        observe_kernel(arm, scratch, scene, env, lanes, out, lane)
+            info_f[k, lane] = terms[k]
+        info_f[INFO_COAR_STEP, lane] = coar
+        info_f[INFO_MANIPULABILITY, lane] = w
+        info_f[INFO_FIELD_DEPTH, lane] = codes.field_depth
+        info_i[INFO_PHASE, lane] = li[PHASE]
+        info_i[INFO_TARGET_INDEX, lane] = li[TARGET]
+        info_b[INFO_IS_SUCCESS, lane] = outcome == SUCCESS
+        info_b[INFO_COMPLETED, lane] = outcome == SUCCESS or outcome == MINOR_HIT
+        observe_kernel(
+            arm, lv, template[lane], bookkeeping[INV_TOTAL], targets, thickness, qd, qn, qw, env,
+            obs[lane], clear[lane],
+        )  # fmt: skip
     return count
 
 

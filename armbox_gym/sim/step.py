@@ -219,7 +219,7 @@ def pose_update(arm, scene, params, scratch):  # pragma: no cover - compiled
     )  # fmt: skip
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=False, inline="always")
 def _pose_update(
     lengths, angles, points, scene, params, slack, qd, qn, qt, qw, lam, active, repel
 ):  # pragma: no cover - compiled
@@ -317,7 +317,7 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
     )  # fmt: skip
 
 
-@nb.njit(cache=True, fastmath=False)
+@nb.njit(cache=True, fastmath=False, inline="always")
 def _advance(
     lengths, angles, points, ints, floats, theta_dot, scene, params, slack, old, qd, qn, qt, qw,
     lam, active, chord_d, chord_w, repel,
