@@ -172,6 +172,7 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     w_log = np.empty(max(max_steps, 1))
 
     begin(arm, scene, params, scratch)
+    wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base = scene
     while True:
         # baseline_velocity: end_effector_velocity toward the target, then eq. (20); the
         # target distance at this pose is the state's (a hypot of the same differences)
@@ -195,7 +196,8 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
             prev[i] = angles[i]
         steps = out_i[STEPS]
         _advance(
-            lengths, angles, pts, out_i, out_f, td, scene, params, slack, old, qd, qn, qt, qw,
+            lengths, angles, pts, out_i, out_f, td, wall_a, wall_b, wall_n, wall_t, boxes, fields,
+            targets, gate, base, params, slack, old, qd, qn, qt, qw,
             lam, active, chord_d, chord_w, True,
         )  # fmt: skip  # advance(arm, td, scene, params, scratch), its tuples unpacked
         if out_i[OUTCOME] == SINGULAR:  # no move, nothing logged

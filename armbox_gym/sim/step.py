@@ -214,25 +214,44 @@ def pose_update(arm, scene, params, scratch):  # pragma: no cover - compiled
         depth a fraction of its field's thickness).
     """
     return _pose_update(
-        arm.lengths, arm.angles, arm.points, scene, params, scratch.slack, scratch.qd,
+        arm.lengths, arm.angles, arm.points, scene.wall_a, scene.wall_b, scene.wall_n,
+        scene.wall_t, scene.boxes, scene.fields, scene.base, params, scratch.slack, scratch.qd,
         scratch.qn, scratch.qt, scratch.qw, scratch.lam, scratch.active, scratch.repel,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _pose_update(
-    lengths, angles, points, scene, params, slack, qd, qn, qt, qw, lam, active, repel
+    lengths,
+    angles,
+    points,
+    wall_a,
+    wall_b,
+    wall_n,
+    wall_t,
+    boxes,
+    fields,
+    base,
+    params,
+    slack,
+    qd,
+    qn,
+    qt,
+    qw,
+    lam,
+    active,
+    repel,
 ):  # pragma: no cover - compiled
     """:func:`pose_update` on the arrays of the arm and its scratch, unpacked once by a loop."""
     n = lengths.shape[0]
     first = min(2, n)
-    fk_kernel(lengths, angles, scene.base[0], scene.base[1], points)
+    fk_kernel(lengths, angles, base[0], base[1], points)
     nearest_wall_culled_kernel(
-        points[first:], scene.wall_a, scene.wall_b, scene.wall_n, scene.wall_t, scene.boxes,
+        points[first:], wall_a, wall_b, wall_n, wall_t, boxes,
         params.wall_radius, params.max_distance, slack, qd, qn, qt, qw,
     )  # fmt: skip
     m = qd.shape[0] - 1
-    f = scene.fields
+    f = fields
     if repel:
         return repel_kernel(
             qd[:m], qw[:m], f[0], f[1], f[2], f[3], f[4], qn[:m], qt[:m], params.d_abort,
@@ -311,7 +330,7 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
         The step's :class:`StepCodes`.
     """
     return _advance(
-        arm.lengths, arm.angles, arm.points, arm.ints, arm.floats, theta_dot, scene, params,
+        arm.lengths, arm.angles, arm.points, arm.ints, arm.floats, theta_dot, *scene, params,
         scratch.slack, scratch.old, scratch.qd, scratch.qn, scratch.qt, scratch.qw, scratch.lam,
         scratch.active, scratch.chord_d, scratch.chord_w, scratch.repel,
     )  # fmt: skip
@@ -319,15 +338,20 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _advance(
-    lengths, angles, points, ints, floats, theta_dot, scene, params, slack, old, qd, qn, qt, qw,
-    lam, active, chord_d, chord_w, repel,
+    lengths, angles, points, ints, floats, theta_dot, wall_a, wall_b, wall_n, wall_t, boxes,
+    fields, targets, gate, base, params, slack, old, qd, qn, qt, qw, lam, active, chord_d,
+    chord_w, repel,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`advance` on the arrays of :class:`ArmState` and :class:`Scratch`, in that order.
 
-    The body of the step, written once. A loop over many steps of one arm
-    (:func:`armbox_gym.sim.compiled._trajectory`) unpacks the NamedTuples once and calls this
-    (numba counts a reference for every array read out of a tuple; per step that cost 5% of
-    the evaluator's kernel time).
+    The body of the step, written once; its arguments are the fields of :class:`ArmState`,
+    the step's velocity, the fields of :class:`~armbox_gym.sim.scene_arrays.SceneArrays`, the
+    scene's scalars and the fields of :class:`Scratch`, in their orders. The loops over many
+    steps (:func:`armbox_gym.sim.compiled._trajectory`,
+    :func:`armbox_gym.sim.compiled_step.step_lanes`) read their NamedTuples once and call this,
+    inlined: numba counts a reference for every array read out of a tuple, and reading them
+    every step cost the evaluator's kernel 1.27x and the vector env's 1.15x its time (best of
+    30 CPU times, interleaved with the positional kernels of f0ee19c).
     """
     li = ints
     lf = floats
@@ -348,7 +372,6 @@ def _advance(
         li[MESSAGE] = MSG_FAST if fastest < math.inf else MSG_NONFINITE
         lf[FASTEST] = fastest
         return StepCodes(False, False, 0, 0.0, 0.0)
-    targets = scene.targets
     tidx = li[TARGET]
     before = target_distance(targets, tidx, pts[n, 0], pts[n, 1])
     for i in range(n + 1):
@@ -357,7 +380,25 @@ def _advance(
     for i in range(n):
         ang[i] = ang[i] + theta_dot[i]
     depth = _pose_update(
-        lengths, ang, pts, scene, params, slack, qd, qn, qt, qw, lam, active, repel
+        lengths,
+        ang,
+        pts,
+        wall_a,
+        wall_b,
+        wall_n,
+        wall_t,
+        boxes,
+        fields,
+        base,
+        params,
+        slack,
+        qd,
+        qn,
+        qt,
+        qw,
+        lam,
+        active,
+        repel,
     )
     # The sweep from the old pose to the new (least: the nearest link's distance where below
     # reach; the contact rule and the penetration need no more).
@@ -365,7 +406,7 @@ def _advance(
     reach = params.link_radius + params.wall_radius
     first = min(2, n)
     crashed_chord, crossing, cross_wall, sweeping, least = step_contact_kernel(
-        old, pts, first, scene.wall_a, scene.wall_b, scene.boxes, params.wall_radius, d_abort,
+        old, pts, first, wall_a, wall_b, boxes, params.wall_radius, d_abort,
         reach, slack, chord_d, chord_w,
     )  # fmt: skip
     contact, pen = contact_penetration(least, reach, sweeping, crossing)
@@ -377,7 +418,7 @@ def _advance(
     li[STEPS] = steps
     ex = pts[n, 0]
     ey = pts[n, 1]
-    if li[T0] < 0 and scene.gate[0] != 0.0 and beyond_gate(scene.gate, ex, ey):
+    if li[T0] < 0 and gate[0] != 0.0 and beyond_gate(gate, ex, ey):
         li[T0] = steps
     # The targets reached and the phase (t1, t2); each target distance computed once.
     dist = target_distance(targets, tidx, ex, ey)
