@@ -365,8 +365,8 @@ class ArmBoxVectorEnv(VectorEnv):
         else:
             ended = self._call(step_lanes, args)
         if ended < 0:
-            bad = -1 - ended
-            raise ValueError(f"actions must be finite, got {a[bad]} for sub-env {bad}")
+            lane = -1 - ended
+            raise ValueError(f"actions must be finite, got {a[lane]} for sub-env {lane}")
         infos = self._step_infos(run, resets, some_reset, reset_infos)
         # the kernel wrote self._autoreset of the stepped sub-envs (the reset ones are False)
         self._autoreset_any = ended > 0
@@ -392,7 +392,7 @@ class ArmBoxVectorEnv(VectorEnv):
         result = kernel(*args)
         if isinstance(kernel, nb.core.registry.CPUDispatcher):
             types = tuple(kernel.typeof_pyval(x) for x in args)
-            self._entries[kernel] = kernel.overloads[types].entry_point
+            self._entries[kernel] = kernel.overloads[types].entry_point  # type: ignore[attr-defined]
         return int(result)
 
     def _step_infos(
