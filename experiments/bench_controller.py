@@ -6,7 +6,7 @@ field. Three ways of taking one step are timed in the same run:
 * ``step``: :meth:`NullSpaceController.step` with an :class:`ObstacleState` (eqs. 23-24 in
   NumPy, then the compiled eq. 20);
 * ``step_with_repel``: the compiled eq. (20) with Lambda_dot already computed;
-* ``reference``: ``tests.references.controller_step_reference``, eq. (20) written with
+* ``reference``: ``experiments.references.controller_step_reference``, eq. (20) written with
   ``numpy.linalg.pinv`` (the test oracle; run from the repository root).
 
 Each is timed with ``timeit`` (several repeats, the best reported) in microseconds per step,
@@ -22,7 +22,7 @@ import timeit
 import numpy as np
 
 from armbox_gym.core.controller import NullSpaceController, ObstacleState
-from tests.references import controller_step_reference
+from experiments.references import controller_step_reference
 
 D_ABORT = 2.0
 """Crash distance, cm."""

@@ -1,9 +1,9 @@
-"""Independent reference implementations, used as test oracles (and by the controller benchmark).
+"""Independent reference implementations, used as test oracles.
 
-Each is the obviously-right, slow version of a fast path of the library:
+Each is the obviously-right, slow version of a fast path of the library (the controller's,
+eq. (20) with ``numpy.linalg.pinv``, is :mod:`experiments.references`, shared with the
+controller benchmark, since nothing shipped or in ``experiments`` imports ``tests``):
 
-* :func:`controller_step_reference`: eq. (20) written with ``numpy.linalg.pinv``, for
-  :class:`armbox_gym.core.controller.NullSpaceController`;
 * :func:`clearance_reference`: closed-form point-to-segment clearance over all walls, for
   :meth:`armbox_gym.sim.world.World.clearance` (pymunk's spatial index);
 * :func:`link_contacts_reference`: closed-form segment-to-segment contacts, for
@@ -20,38 +20,11 @@ import math
 import numpy as np
 
 from armbox_gym.core.geometry import segment_distance
-from armbox_gym.core.kinematics import point_jacobians
 from armbox_gym.core.types import FloatArray
 from armbox_gym.sim.world import Clearance, World
 
 MAGIC_EPSILON = 1e-5
 """Chipmunk uses the segment normal below this distance (cm) of a point to a wall."""
-
-
-def controller_step_reference(
-    lengths: FloatArray,
-    angles: FloatArray,
-    x_dot_e: FloatArray,
-    lam: FloatArray,
-    active: np.ndarray,
-    rcond: float = 1e-3,
-) -> tuple[FloatArray, float]:
-    """Eq. (20) written directly with ``numpy.linalg.pinv``: the reference for tests/benchmarks.
-
-    Returns (theta_dot, coar). Slow (an SVD per pseudo-inverse) but obviously right.
-    """
-    J = point_jacobians(lengths, angles)
-    n = len(lengths)
-    Je = J[n]
-    Je_pinv = np.linalg.pinv(Je)
-    P = np.eye(n) - Je_pinv @ Je
-    base = Je_pinv @ x_dot_e
-    null = np.zeros(n)
-    for p in range(lam.shape[0]):
-        if active[p]:
-            null += np.linalg.pinv(J[p + 2] @ P, rcond=rcond) @ lam[p]
-    b = np.linalg.norm(base)
-    return base + null, float(np.linalg.norm(null) / b) if b > 0 else 0.0
 
 
 def wall_ends(world: World) -> tuple[FloatArray, FloatArray]:

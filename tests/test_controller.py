@@ -16,7 +16,7 @@ from armbox_gym.core.controller import (
     repelling_speed,
 )
 from armbox_gym.core.kinematics import forward_kinematics, point_jacobians
-from tests.references import controller_step_reference
+from experiments.references import controller_step_reference
 
 D_ABORT = 2.0
 V_E = 5.0

@@ -3,7 +3,9 @@ imported from another folder.
 
 The contracts: experiments -> agents -> armbox_gym; inside armbox_gym
 envs -> render -> sim -> scene -> core; core and scene import neither pymunk nor gymnasium;
-the world imports no gymnasium.
+the world imports no gymnasium; no import cycle between siblings in the three packages; nothing
+shipped (nor the experiments) imports ``tests``; each optional extra (ray, optuna, torch/SB3,
+the drawing libraries, ompl) imported directly only by its one home; yourdfpy nowhere.
 """
 
 from __future__ import annotations
