@@ -425,7 +425,7 @@ def test_package_exports() -> None:
 
 
 def test_baseline_script_runs(capsys: pytest.CaptureFixture[str]) -> None:
-    from agents import baseline
+    from experiments import baseline
 
     baseline.main(["--scenes", FAST])
     out = capsys.readouterr().out

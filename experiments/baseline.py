@@ -1,6 +1,6 @@
 """The paper's null-space controller (eq. 20) on every shipped scene's initial design.
 
-Run ``python -m agents.baseline``: one row per scene from
+Run ``python -m experiments.baseline``: one row per scene from
 :func:`armbox_gym.sim.evaluation.evaluate_design`, then the same design of one scene run through
 ``ArmBox-v0`` with :class:`armbox_gym.envs.policies.NullSpacePolicy`, to show that the env scores
 the baseline identically.
