@@ -38,7 +38,12 @@ from armbox_gym.core.types import Design, Evaluation
 from armbox_gym.scene.extend import scene_for_design
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.evaluation import EvalBackend, evaluate_design_cached, evaluate_designs_cached
+from armbox_gym.sim.evaluation import (
+    EvalEngine,
+    evaluate_design_cached,
+    evaluate_designs_cached,
+    resolve_engine,
+)
 
 Evaluator = Callable[[Design], Evaluation]
 """A picklable callable mapping link lengths (cm) to their :class:`Evaluation`."""
@@ -183,8 +188,9 @@ class SceneEvaluator:
             different scene file than the one a run was stored under.
         split_link: the link :func:`agents.permutations.add_link` split for added-link designs
             (0-based); None for the last non-zero link of the scene's initial design.
-        backend: how designs are simulated, ``"compiled"`` (default) or ``"pymunk"`` (the
+        engine: the evaluation engine, ``"compiled"`` (default) or ``"pymunk"`` (the
             reference; see :func:`armbox_gym.sim.evaluation.evaluate_design`).
+        backend: the deprecated name of ``engine`` (a DeprecationWarning; for one version).
 
     Raises:
         SceneError: if a name or path does not load.
@@ -196,7 +202,9 @@ class SceneEvaluator:
         scene: str | Path | Scene,
         expected_hash: str | None = None,
         split_link: int | None = None,
-        backend: EvalBackend = "compiled",
+        engine: EvalEngine = "compiled",
+        *,
+        backend: EvalEngine | None = None,
     ) -> None:
         loaded = load_scene(scene)
         if expected_hash is not None and loaded.source_hash != expected_hash:
@@ -207,7 +215,7 @@ class SceneEvaluator:
         self.scene: Scene = loaded
         self.expected_hash = expected_hash
         self.split_link = split_link
-        self.backend: EvalBackend = backend
+        self.engine: EvalEngine = resolve_engine(engine, backend)
         self._extended: Scene | None = None
 
     def scene_for(self, n_links: int) -> Scene:
@@ -221,7 +229,7 @@ class SceneEvaluator:
     def __call__(self, lengths: Design) -> Evaluation:
         """Evaluate one design (link lengths in cm)."""
         return evaluate_design_cached(
-            self.scene_for(len(lengths)), tuple(lengths), backend=self.backend
+            self.scene_for(len(lengths)), tuple(lengths), engine=self.engine
         )
 
     @property
@@ -251,7 +259,7 @@ class SceneEvaluator:
             by_size.setdefault(len(d), []).append(k)
         for size, index in by_size.items():
             evals = evaluate_designs_cached(
-                self.scene_for(size), [batch[k] for k in index], backend=self.backend,
+                self.scene_for(size), [batch[k] for k in index], engine=self.engine,
                 threads=threads,
             )  # fmt: skip
             for k, ev in zip(index, evals, strict=True):
@@ -272,7 +280,7 @@ class SceneEvaluator:
         return state
 
     def __repr__(self) -> str:
-        return f"SceneEvaluator({self.scene.name!r}, backend={self.backend!r})"
+        return f"SceneEvaluator({self.scene.name!r}, engine={self.engine!r})"
 
 
 _SCENE_EVALUATOR_CALL = SceneEvaluator.__call__

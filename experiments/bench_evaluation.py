@@ -325,7 +325,7 @@ def subkernel_times(scene, designs: list[Design], reps: int = 20) -> tuple[dict[
     total: dict[str, float] = defaultdict(float)
     steps = 0
     for design in designs:
-        ev = evaluate_design(scene, design, record=True, backend="pymunk")
+        ev = evaluate_design(scene, design, record=True, engine="pymunk")
         if ev.trajectory is None or len(ev.trajectory.angles) < 2:
             continue
         lengths = np.array([x for x in design if x > 0.0], dtype=np.float64)
@@ -416,7 +416,7 @@ def main() -> None:
     second_call = time.perf_counter() - t
     # warm-up of the pymunk path: numba compilation, caches of lazily built scene data
     for d in warm[:2]:
-        evaluate_design(scene, d, backend="pymunk")
+        evaluate_design(scene, d, engine="pymunk")
 
     # each measurement args.repeats times, interleaved, the best kept: the machine is shared,
     # and a ratio of two best times is less at the mercy of another job than one of two runs
@@ -426,9 +426,9 @@ def main() -> None:
     for _ in range(args.repeats):
         clear_caches()  # w_max computed afresh on every path
         for d in warm[:2]:
-            evaluate_design(scene, d, backend="pymunk")
+            evaluate_design(scene, d, engine="pymunk")
         t = time.perf_counter()
-        evals = [evaluate_design(scene, d, backend="pymunk") for d in designs]
+        evals = [evaluate_design(scene, d, engine="pymunk") for d in designs]
         serial = min(serial, time.perf_counter() - t)
         clear_caches()
         evaluate_designs(scene, warm[:1], threads=1)
@@ -451,7 +451,7 @@ def main() -> None:
     for ev in evals:
         outcomes[ev.outcome.value] += 1
 
-    evaluator = SceneEvaluator("example1", scene.source_hash, backend="pymunk")
+    evaluator = SceneEvaluator("example1", scene.source_hash, engine="pymunk")
     with ProcessPoolBackend(workers=args.workers) as pool:
         t = time.perf_counter()
         list(pool.map(evaluator, warm))  # start and compile in the workers

@@ -82,7 +82,7 @@ def run(
     # the pymunk reference starts nothing and loads no kernels: one run serves as both
     for warm in (False,) if eval_backend == "pymunk" else (False, True):
         evaluation.clear_caches()  # the serial runs must simulate every design
-        evaluator = SceneEvaluator(scene, split_link=split, backend=eval_backend)  # type: ignore[arg-type]
+        evaluator = SceneEvaluator(scene, split_link=split, engine=eval_backend)  # type: ignore[arg-type]
         db = tmp / f"{name}-{'warm' if warm else 'cold'}.sqlite"
         with make() as backend:
             if warm:

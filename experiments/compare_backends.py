@@ -1,7 +1,7 @@
 """The compiled evaluator against the pymunk reference, design by design.
 
-For each scene, designs are evaluated with ``evaluate_designs(..., backend="compiled")`` and with
-``backend="pymunk"`` (the reference, :class:`armbox_gym.sim.task.TestTrajectory` on the pymunk
+For each scene, designs are evaluated with ``evaluate_designs(..., engine="compiled")`` and with
+``engine="pymunk"`` (the reference, :class:`armbox_gym.sim.task.TestTrajectory` on the pymunk
 world); every design whose two :class:`~armbox_gym.core.types.Evaluation` differ is listed with
 the reason found by :func:`explain`: it re-runs the reference and reports the first pose where
 the closed-form nearest-wall query (:func:`~armbox_gym.core.wall_kernels.nearest_wall_kernel`)
@@ -55,7 +55,7 @@ def search_designs(budget: int | None = None) -> list[Design]:
     scene = load_scene("example1")
     initial = tuple(scene.initial_design)
     split = max((k for k, x in enumerate(initial) if x > 0), default=None)
-    evaluator = SceneEvaluator(scene, split_link=split, backend="pymunk")
+    evaluator = SceneEvaluator(scene, split_link=split, engine="pymunk")
     result = heuristic_search(
         scene, SearchSettings(budget=budget), evaluator=evaluator, progress=False
     )
@@ -65,7 +65,7 @@ def search_designs(budget: int | None = None) -> list[Design]:
 def differences(scene: Scene, designs: Sequence[Design]) -> list[tuple[Design, str]]:
     """The designs whose compiled and pymunk evaluations differ, with the differing fields."""
     got = evaluate_designs(scene, designs)
-    ref = evaluate_designs(scene, designs, backend="pymunk")
+    ref = evaluate_designs(scene, designs, engine="pymunk")
     out = []
     for d, a, b in zip(designs, got, ref, strict=True):
         if a != b:

@@ -1,7 +1,7 @@
 """The compiled evaluator (armbox_gym.sim.compiled) against the pymunk reference.
 
 The reference semantics of a test trajectory is :class:`armbox_gym.sim.task.TestTrajectory` on
-the pymunk world; ``evaluate_designs(..., backend="compiled")`` must give the same
+the pymunk world; ``evaluate_designs(..., engine="compiled")`` must give the same
 :class:`Evaluation` (outcome, steps, event times, contacts, message and measures, compared with
 ``==``: to the last bit) on every shipped scene's first generation, on the designs of an
 ``example1`` search (a budget here; the whole search in the slow test), and on random designs
@@ -112,7 +112,7 @@ def test_random_designs_and_start_poses(name: str, scale: list[float], turn: lis
     angles = np.asarray(scene.initial_angles) + np.asarray(turn[:n])
     moved = scene.replace(initial_angles=angles)
     got = evaluate_designs(moved, [design])
-    ref = evaluate_designs(moved, [design], backend="pymunk")
+    ref = evaluate_designs(moved, [design], engine="pymunk")
     if got != ref:
         reason = explain(moved, design)
         assert reason.startswith("tie"), (design, reason)
@@ -124,7 +124,7 @@ def test_batch_order_mixed_and_unreachable() -> None:
     designs.insert(3, tuple(1.0 for _ in scene.initial_design))  # unreachable
     batch = evaluate_designs(scene, designs)
     assert batch[3].outcome is Outcome.UNREACHABLE
-    assert batch == [evaluate_design(scene, d, backend="pymunk") for d in designs]
+    assert batch == [evaluate_design(scene, d, engine="pymunk") for d in designs]
     assert evaluate_designs(scene, []) == []
 
 
@@ -144,10 +144,26 @@ def test_record_falls_back_to_pymunk() -> None:
     assert ev == evaluate_design(scene, scene.initial_design)
 
 
-def test_bad_backend_and_threads() -> None:
+def test_the_old_backend_keyword_still_names_the_engine_with_a_warning() -> None:
     scene = load_scene("figure7")
-    with pytest.raises(ValueError, match="backend"):
-        evaluate_designs(scene, [scene.initial_design], backend="bullet")  # type: ignore[arg-type]
+    design = scene.initial_design
+    with pytest.warns(DeprecationWarning, match="`backend` is now `engine`"):
+        old = evaluate_design(scene, design, backend="pymunk")
+    assert old == evaluate_design(scene, design, engine="pymunk")
+    with (
+        pytest.warns(DeprecationWarning, match="engine"),
+        pytest.raises(TypeError, match="give `engine` only"),
+    ):
+        evaluate_designs(scene, [design], engine="pymunk", backend="compiled")
+    with pytest.warns(DeprecationWarning, match="engine"):
+        evaluator = SceneEvaluator(scene, backend="pymunk")
+    assert evaluator.engine == "pymunk"
+
+
+def test_bad_engine_and_threads() -> None:
+    scene = load_scene("figure7")
+    with pytest.raises(ValueError, match="unknown engine 'bullet'"):
+        evaluate_designs(scene, [scene.initial_design], engine="bullet")  # type: ignore[arg-type]
     with pytest.raises(ValueError, match="threads"):
         evaluate_designs(scene, first_generation(scene)[:2], threads=0)
 
@@ -156,7 +172,7 @@ def test_cached_batch_and_backends_agree() -> None:
     scene = load_scene("figure7")
     designs = first_generation(scene)[:6]
     cached = evaluate_designs_cached(scene, designs)
-    assert cached == evaluate_designs(scene, designs, backend="pymunk")
+    assert cached == evaluate_designs(scene, designs, engine="pymunk")
     evaluator = SceneEvaluator(scene)
     with SerialBackend(chunk=4) as serial:
         assert list(serial.map(evaluator, designs)) == cached

@@ -246,7 +246,7 @@ def test_progress_signal_is_the_same_on_both_paths() -> None:
     starts = [scene.initial_angles + rng.normal(0.0, 0.15, 10) for _ in range(6)]
     designs = [scene.initial_design] * len(starts)
     fast = evaluate_designs(scene, designs, angles=starts)
-    ref = evaluate_designs(scene, designs, angles=starts, backend="pymunk")
+    ref = evaluate_designs(scene, designs, angles=starts, engine="pymunk")
     assert fast == ref
     assert {e.outcome for e in fast} != {Outcome.SUCCESS}  # some fail part way
     assert all(e.target_distance >= 0.0 for e in fast)

@@ -306,12 +306,12 @@ def test_compiled_equals_pymunk_where_walls_tie() -> None:
 
     scene = load_scene(Path(__file__).parent / "data" / "tied_walls_duct.toml")
     compiled = evaluate_design(scene, scene.initial_design)
-    reference = evaluate_design(scene, scene.initial_design, backend="pymunk")
+    reference = evaluate_design(scene, scene.initial_design, engine="pymunk")
     assert compiled == reference
     assert compiled.outcome.value == "success"
     scene2 = _two_walls_scene()
     for angles in ([0.0] * 5, [0.3, -0.3, 0.2, 0.1, -0.1]):
         s = scene2.replace(initial_angles=np.array(angles))
         assert evaluate_design(s, s.initial_design) == evaluate_design(
-            s, s.initial_design, backend="pymunk"
+            s, s.initial_design, engine="pymunk"
         )

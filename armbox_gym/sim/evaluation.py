@@ -12,6 +12,7 @@ Units: cm, rad, control steps.
 
 from __future__ import annotations
 
+import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from functools import lru_cache
@@ -33,7 +34,9 @@ from armbox_gym.sim.world import World
 
 __all__ = [
     "EVALUATION_BACKENDS",
+    "EVALUATION_ENGINES",
     "EvalBackend",
+    "EvalEngine",
     "TestTrajectory",
     "check_reachable",
     "clear_caches",
@@ -42,14 +45,22 @@ __all__ = [
     "evaluate_design_cached",
     "evaluate_designs",
     "evaluate_designs_cached",
+    "resolve_engine",
 ]
 
-EvalBackend = Literal["compiled", "pymunk"]
-"""How a design is simulated: ``"compiled"`` (:mod:`armbox_gym.sim.compiled`, one numba kernel
-per trajectory) or ``"pymunk"`` (:class:`TestTrajectory` on a pymunk world, the reference)."""
+EvalEngine = Literal["compiled", "pymunk"]
+"""The evaluation engine, how a design is simulated: ``"compiled"`` (:mod:`armbox_gym.sim.compiled`,
+one numba kernel per trajectory) or ``"pymunk"`` (:class:`TestTrajectory` on a pymunk world, the
+reference). ("Backend" is the search's executor: serial, process pool or Ray.)"""
 
-EVALUATION_BACKENDS: tuple[str, ...] = ("compiled", "pymunk")
-"""The names :func:`evaluate_design` and :func:`evaluate_designs` accept as ``backend``."""
+EVALUATION_ENGINES: tuple[str, ...] = ("compiled", "pymunk")
+"""The names the evaluation functions accept as ``engine``."""
+
+EvalBackend = EvalEngine
+"""Deprecated alias of :data:`EvalEngine` (kept for one version)."""
+
+EVALUATION_BACKENDS = EVALUATION_ENGINES
+"""Deprecated alias of :data:`EVALUATION_ENGINES` (kept for one version)."""
 
 
 _WORLDS: dict[tuple[int, str, int], World] = {}
@@ -86,9 +97,26 @@ def check_reachable(scene: Scene, lengths: Sequence[float] | FloatArray) -> str 
     return None
 
 
-def _checked_backend(backend: str) -> None:
-    if backend not in EVALUATION_BACKENDS:
-        raise ValueError(f"unknown backend {backend!r}; choose one of {EVALUATION_BACKENDS}")
+def resolve_engine(engine: str, backend: str | None = None) -> EvalEngine:
+    """The evaluation engine named, from ``engine`` or the deprecated ``backend`` keyword.
+
+    Raises:
+        TypeError: when both keywords name different engines.
+        ValueError: for an unknown engine.
+    """
+    if backend is not None:
+        warnings.warn(
+            "the evaluation keyword `backend` is now `engine` (`backend` is accepted, with this "
+            "warning, for one version)",
+            DeprecationWarning,
+            stacklevel=3,
+        )
+        if engine != "compiled" and engine != backend:
+            raise TypeError(f"engine={engine!r} and backend={backend!r}: give `engine` only")
+        engine = backend
+    if engine not in EVALUATION_ENGINES:
+        raise ValueError(f"unknown engine {engine!r}; choose one of {EVALUATION_ENGINES}")
+    return engine  # type: ignore[return-value]
 
 
 def _loaded(scene: Scene | str) -> Scene:
@@ -151,23 +179,25 @@ def evaluate_designs(
     scene: Scene | str,
     designs: Sequence[Sequence[float] | FloatArray],
     *,
-    backend: EvalBackend = "compiled",
+    engine: EvalEngine = "compiled",
+    backend: EvalEngine | None = None,
     threads: int | None = None,
     angles: Sequence[Sequence[float] | FloatArray] | None = None,
 ) -> list[Evaluation]:
     """Evaluate many designs in one call: :func:`evaluate_design` of each, in order.
 
-    With ``backend="compiled"`` the test trajectories run in one numba kernel
+    With ``engine="compiled"`` the test trajectories run in one numba kernel
     (:func:`armbox_gym.sim.compiled.run_trajectories`), one design per ``prange`` lane on
     numba's threads; the results equal the pymunk reference's (same outcome, steps, event
     times, contacts and message; measures to rounding; see :mod:`armbox_gym.sim.compiled` for
-    the one known source of difference, exact ties between walls). ``backend="pymunk"`` runs
+    the one known source of difference, exact ties between walls). ``engine="pymunk"`` runs
     :func:`evaluate_design` on the pymunk world for each.
 
     Args:
         scene: a :class:`Scene`, a shipped scene's name or a path to a scene file.
         designs: link lengths, cm, each with the scene's number of links; zeros remove DOF.
-        backend: ``"compiled"`` or ``"pymunk"``.
+        engine: ``"compiled"`` or ``"pymunk"``.
+        backend: the deprecated name of ``engine`` (a DeprecationWarning; for one version).
         threads: numba threads for the batch (None: numba's current setting; 1 runs the
             serial kernel, as a worker of a process pool should). Results do not depend on it.
         angles: each design's initial joint angles, rad (one row per design, the scene's
@@ -178,20 +208,20 @@ def evaluate_designs(
         One evaluation per design, in order.
 
     Raises:
-        ValueError: for a malformed design or angles, an unknown scene or backend.
+        ValueError: for a malformed design or angles, an unknown scene or engine.
     """
-    _checked_backend(backend)
+    engine = resolve_engine(engine, backend)
     _checked_threads(threads)
     scene = _loaded(scene)
     arrays = [_checked_design(scene, d) for d in designs]
-    return _evaluate(scene, arrays, _checked_angles(scene, angles, len(arrays)), backend, threads)
+    return _evaluate(scene, arrays, _checked_angles(scene, angles, len(arrays)), engine, threads)
 
 
 def _evaluate(
     scene: Scene,
     designs: Sequence[FloatArray],
     starts: Sequence[FloatArray],
-    backend: EvalBackend,
+    engine: EvalEngine,
     threads: int | None = None,
     *,
     record: bool = False,
@@ -199,7 +229,7 @@ def _evaluate(
     """The one evaluation path behind the four public functions (designs and starts checked).
 
     A design too short for the task is UNREACHABLE without a simulation; the others run
-    on the pymunk world (``backend="pymunk"``, or ``record``: the compiled kernel keeps no
+    on the pymunk world (``engine="pymunk"``, or ``record``: the compiled kernel keeps no
     trajectory), one :class:`TestTrajectory` under the baseline controller each, or in one
     call of the compiled kernel, serial for one design or ``threads=1``.
     """
@@ -211,7 +241,7 @@ def _evaluate(
         if why is not None:
             design = tuple(float(v) for v in arr)
             out[k] = Evaluation(design, Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
-        elif backend == "pymunk" or record:
+        elif engine == "pymunk" or record:
             task = TestTrajectory(_shared_world(scene, dof(arr)), arr, starts[k], record=record)
             while not task.done:
                 task.step(task.baseline_velocity())
@@ -284,7 +314,8 @@ def evaluate_design(
     lengths: Sequence[float] | FloatArray,
     *,
     record: bool = False,
-    backend: EvalBackend = "compiled",
+    engine: EvalEngine = "compiled",
+    backend: EvalEngine | None = None,
     angles: Sequence[float] | FloatArray | None = None,
 ) -> Evaluation:
     """Run a design's test trajectory under the null-space controller and measure it.
@@ -294,8 +325,9 @@ def evaluate_design(
         lengths: (n,) link lengths, cm, with the scene's number of links; zeros remove DOF.
         record: keep the whole trajectory in ``Evaluation.trajectory``. A recorded evaluation
             always runs on the pymunk world (the compiled kernel keeps no trajectory).
-        backend: ``"compiled"`` (default; the compiled kernel on one design) or
+        engine: ``"compiled"`` (default; the compiled kernel on one design) or
             ``"pymunk"`` (:class:`TestTrajectory` on the pymunk world, the reference).
+        backend: the deprecated name of ``engine`` (a DeprecationWarning; for one version).
         angles: (n,) initial joint angles, rad; default the scene's ``initial_angles``.
 
     Returns:
@@ -305,11 +337,11 @@ def evaluate_design(
     Raises:
         ValueError: for malformed lengths (negative, NaN, wrong count), or an unknown scene.
     """
-    _checked_backend(backend)
+    engine = resolve_engine(engine, backend)
     scene = _loaded(scene)
     arr = _checked_design(scene, lengths)
     start = _checked_angles(scene, None if angles is None else [angles], 1)[0]
-    return _evaluate(scene, [arr], [start], backend, record=record)[0]
+    return _evaluate(scene, [arr], [start], engine, record=record)[0]
 
 
 _CACHE: dict[tuple[str, Design, str], Evaluation] = {}
@@ -317,42 +349,47 @@ _CACHE_LIMIT = 200_000
 
 
 def evaluate_design_cached(
-    scene: Scene, lengths: Sequence[float], *, backend: EvalBackend = "compiled"
+    scene: Scene,
+    lengths: Sequence[float],
+    *,
+    engine: EvalEngine = "compiled",
+    backend: EvalEngine | None = None,
 ) -> Evaluation:
     """:func:`evaluate_design`, memoised per process: a design is never simulated twice.
 
-    The key is the scene's content hash, the normalised design and the backend, so two scenes
+    The key is the scene's content hash, the normalised design and the engine, so two scenes
     that differ in any setting never share an entry. The design env and the heuristic search
     both evaluate through here (or :func:`evaluate_designs_cached`).
     """
-    _checked_backend(backend)
-    return _evaluate_cached(scene, [lengths], backend, None)[0]
+    engine = resolve_engine(engine, backend)
+    return _evaluate_cached(scene, [lengths], engine, None)[0]
 
 
 def evaluate_designs_cached(
     scene: Scene,
     designs: Sequence[Sequence[float]],
     *,
-    backend: EvalBackend = "compiled",
+    engine: EvalEngine = "compiled",
+    backend: EvalEngine | None = None,
     threads: int | None = None,
 ) -> list[Evaluation]:
     """:func:`evaluate_designs` through the cache of :func:`evaluate_design_cached`.
 
     The designs not yet cached are simulated in one batch, as :func:`evaluate_designs` does.
     """
-    _checked_backend(backend)
-    return _evaluate_cached(scene, designs, backend, threads)
+    engine = resolve_engine(engine, backend)
+    return _evaluate_cached(scene, designs, engine, threads)
 
 
 def _evaluate_cached(
-    scene: Scene, designs: Sequence[Sequence[float]], backend: EvalBackend, threads: int | None
+    scene: Scene, designs: Sequence[Sequence[float]], engine: EvalEngine, threads: int | None
 ) -> list[Evaluation]:
     """:func:`_evaluate` of the designs not yet cached (in one call), then every one cached."""
-    keys = [(scene.source_hash, normalize(d), str(backend)) for d in designs]
+    keys = [(scene.source_hash, normalize(d), str(engine)) for d in designs]
     missing = list(dict.fromkeys(k for k in keys if k not in _CACHE))
     if missing:
         arrays = [_checked_design(scene, k[1]) for k in missing]
-        fresh = _evaluate(scene, arrays, [scene.initial_angles] * len(arrays), backend, threads)
+        fresh = _evaluate(scene, arrays, [scene.initial_angles] * len(arrays), engine, threads)
         if len(_CACHE) + len(missing) > _CACHE_LIMIT:
             _CACHE.clear()
         _CACHE.update(zip(missing, fresh, strict=True))
