@@ -50,7 +50,9 @@ def repelling_weights(angle: float | FloatArray) -> tuple[FloatArray, FloatArray
     return w_t, w_n
 
 
-def repelling_direction(angle: float | FloatArray, tangent: FloatArray, normal: FloatArray):
+def repelling_direction(
+    angle: float | FloatArray, tangent: FloatArray, normal: FloatArray
+) -> FloatArray:
     """Unit repelling direction u_j for repelling angle ``angle`` (rad); see the module docstring.
 
     Shapes broadcast: angle (...,), tangent and normal (..., 2).
