@@ -29,6 +29,7 @@ from __future__ import annotations
 import itertools
 import multiprocessing
 import os
+import pickle
 import select
 import threading
 import time
@@ -37,7 +38,7 @@ from multiprocessing.connection import wait
 from multiprocessing.pool import ExceptionWithTraceback  # type: ignore[attr-defined]
 from typing import Any
 
-__all__ = ["PARENT_POLL", "WorkerDied", "WorkerPool"]
+__all__ = ["PARENT_POLL", "ResultQueue", "WorkerDied", "WorkerPool"]
 
 PARENT_POLL = 0.5
 """How often a worker checks that its parent is alive, s."""
@@ -48,6 +49,39 @@ _READY = -1
 
 class WorkerDied(RuntimeError):
     """A worker process ended while results were still expected of it."""
+
+
+class ResultQueue:
+    """Many writers (the workers), one reader (the parent): a one-way pipe and a write lock.
+
+    What :class:`multiprocessing.SimpleQueue` does, with its read end public: the parent polls
+    :attr:`reader` (a :class:`multiprocessing.connection.Connection`) beside the workers'
+    sentinels instead of reaching into the queue's private ``_reader``. Each message is
+    pickled before the lock is taken, so workers serialise only the pipe write. Picklable into
+    a worker as a :class:`multiprocessing.Process` argument.
+
+    Args:
+        context: the multiprocessing context the workers start from.
+    """
+
+    def __init__(self, context: Any) -> None:
+        self.reader, self._writer = context.Pipe(duplex=False)
+        self._lock = context.Lock()
+
+    def put(self, item: Any) -> None:
+        """Send ``item`` (any picklable object) to the reader; called in the workers."""
+        data = pickle.dumps(item, protocol=pickle.HIGHEST_PROTOCOL)
+        with self._lock:
+            self._writer.send_bytes(data)
+
+    def get(self) -> Any:
+        """The next item, waiting for it; called in the parent only (one reader)."""
+        return pickle.loads(self.reader.recv_bytes())  # noqa: S301 - our own workers' items
+
+    def close(self) -> None:
+        """Close both ends in this process."""
+        self.reader.close()
+        self._writer.close()
 
 
 def _serve(
@@ -107,7 +141,7 @@ class WorkerPool:
     ) -> None:
         context: Any = multiprocessing.get_context(start_method)
         self._tasks = context.SimpleQueue()
-        self._results = context.SimpleQueue()
+        self._results = ResultQueue(context)
         self._processes = [
             context.Process(
                 target=_serve,
@@ -123,7 +157,7 @@ class WorkerPool:
         self._dropped: set[int] = set()
         self._ready_pids: set[int] = set()
         self._closed = False
-        self._poller = _Poller(self._results._reader, [p.sentinel for p in self._processes])
+        self._poller = _Poller(self._results.reader, [p.sentinel for p in self._processes])
 
     @property
     def size(self) -> int:
