@@ -2,7 +2,8 @@
 
 * :mod:`agents.permutations` — two-link permutations of link lengths.
 * :mod:`agents.store` — the durable SQLite results database.
-* :mod:`agents.backends` — serial, process-pool and Ray evaluation of a scene object.
+* :mod:`agents.executors` — serial, process-pool and Ray evaluation of a scene object, one
+  module each (:mod:`agents.backends` re-exports it, deprecated).
 * :mod:`agents.heuristic_search` — the search's public entry point; the work is split by job in
   :mod:`agents.search` (settings, algorithm, runs and resumption, result and ranking by
   eq. 25, Table 1 export).

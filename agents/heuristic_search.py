@@ -19,7 +19,7 @@ Example (``"example1"`` stands for any scene name or file ``load_scene`` accepts
 ``Scene``)::
 
     from agents.heuristic_search import SearchSettings, heuristic_search
-    from agents.backends import ProcessPoolBackend
+    from agents.executors import ProcessPoolBackend
 
     with ProcessPoolBackend(workers=8) as backend:
         result = heuristic_search("example1", SearchSettings(step=10.0),

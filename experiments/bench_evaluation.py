@@ -4,7 +4,7 @@ Designs: example1's initial design, its 20 two-link permutations, then theirs, u
 ``--designs`` (default 100) distinct designs, each simulated once without the cache. Measured:
 
 * evaluations per second serially on one core (``evaluate_design``), and with
-  ``agents.backends.ProcessPoolBackend`` on all cores (pool started and warmed up on other
+  ``agents.executors.ProcessPoolBackend`` on all cores (pool started and warmed up on other
   designs first, so numba compilation in the workers is not counted);
 * cost per controller step (total time / total steps of the test trajectories) as a ratio to a
   bare ``NullSpaceController.step_with_repel``, replayed on inputs recorded in the same run;
@@ -44,7 +44,7 @@ from collections import defaultdict
 import numba as nb
 import numpy as np
 
-from agents.backends import ProcessPoolBackend, SceneEvaluator
+from agents.executors import ProcessPoolBackend, SceneEvaluator
 from armbox_gym.core.controller import NullSpaceController
 from armbox_gym.core.design_space import apply_move, move_pairs
 from armbox_gym.core.kernels import (

@@ -34,7 +34,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 
-from agents.backends import (
+from agents.executors import (
     Backend,
     ProcessPoolBackend,
     RayBackend,

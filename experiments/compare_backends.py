@@ -49,7 +49,7 @@ def first_generation(scene: Scene, step: float = 10.0) -> list[Design]:
 
 def search_designs(budget: int | None = None) -> list[Design]:
     """Every design an ``example1`` heuristic search tests (pymunk backend), in test order."""
-    from agents.backends import SceneEvaluator
+    from agents.executors import SceneEvaluator
     from agents.heuristic_search import SearchSettings, heuristic_search
 
     scene = load_scene("example1")

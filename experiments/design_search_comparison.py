@@ -243,7 +243,7 @@ def exhaustive(
     """
     from tqdm import tqdm
 
-    from agents.backends import SceneEvaluator
+    from agents.executors import SceneEvaluator
     from agents.store import ResultStore, canonical_json
     from experiments.search_report import make_backend
 

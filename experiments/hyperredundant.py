@@ -84,7 +84,7 @@ class HyperredundantConfig:
     top: int = 10
     """Ranked successes listed in the report."""
     workers: int = 2
-    """Evaluation processes (``agents.backends.ProcessPoolBackend``)."""
+    """Evaluation processes (``agents.executors.ProcessPoolBackend``)."""
 
 
 QUICK = HyperredundantConfig(budget=100, reduce_rounds=1, reduce_budget=40, reduce_links=(9,))
@@ -454,7 +454,7 @@ def run(
     cfg: HyperredundantConfig, out: Output, argv: Sequence[str] | None = None
 ) -> dict[str, Any]:
     """Run the experiment and write its outputs; returns the summary written to summary.json."""
-    from agents.backends import ProcessPoolBackend
+    from agents.executors import ProcessPoolBackend
     from armbox_gym.scene.library import load_scene
 
     scene = load_scene(cfg.scene)

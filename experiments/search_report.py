@@ -88,7 +88,7 @@ COUNT_LABELS = {
 
 def make_backend(workers: int) -> Any:
     """A process pool for ``workers`` > 1, else the serial backend."""
-    from agents.backends import ProcessPoolBackend, SerialBackend
+    from agents.executors import ProcessPoolBackend, SerialBackend
 
     return ProcessPoolBackend(workers) if workers > 1 else SerialBackend()
 
@@ -106,7 +106,7 @@ def run_search(
     Args:
         name: a key of :data:`SEARCHES`.
         out: the experiment's output folder.
-        backend: where designs are evaluated (``agents.backends``).
+        backend: where designs are evaluated (``agents.executors``).
         budget: evaluations at most, or None to run to convergence (as the paper did).
         resume: continue the run stored in the folder's store instead of starting anew.
         progress: show a progress bar.

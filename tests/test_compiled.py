@@ -21,7 +21,7 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 import armbox_gym
-from agents.backends import ProcessPoolBackend, SceneEvaluator, SerialBackend
+from agents.executors import ProcessPoolBackend, SceneEvaluator, SerialBackend
 from armbox_gym.core.kernels import hypot_kernel, pairwise_sum_kernel
 from armbox_gym.core.types import Design, Outcome
 from armbox_gym.scene.library import list_scenes, load_scene

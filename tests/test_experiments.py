@@ -156,7 +156,7 @@ def test_design_search_comparison_quick(tmp_path):
 
 
 def test_exhaustive_resumes_an_interrupted_enumeration(tmp_path, monkeypatch):
-    from agents.backends import SceneEvaluator
+    from agents.executors import SceneEvaluator
     from agents.store import ResultStore
     from experiments.common import Output
     from experiments.design_search_comparison import design_scorer, exhaustive

@@ -12,7 +12,7 @@ import _fake_evaluator as fake
 import numpy as np
 import pytest
 
-from agents.backends import (
+from agents.executors import (
     RAY_MISSING,
     ProcessPoolBackend,
     RayBackend,
@@ -538,3 +538,14 @@ def test_the_collector_is_off_during_a_search_and_restored_after(enabled):
         assert gc.isenabled() is enabled
     finally:
         gc.enable()
+
+
+def test_the_old_backends_module_re_exports_the_executors() -> None:
+    import agents.backends
+    import agents.executors
+    from agents.executors.process import ProcessPoolBackend as InItsModule
+
+    assert agents.backends.__all__ == agents.executors.__all__
+    for name in agents.executors.__all__:
+        assert getattr(agents.backends, name) is getattr(agents.executors, name)
+    assert agents.backends.ProcessPoolBackend is InItsModule

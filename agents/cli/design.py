@@ -19,7 +19,6 @@ from datetime import datetime
 from pathlib import Path
 from typing import Any
 
-from agents.backends import make_backend
 from agents.cli.args import (
     DESIGN_FORMAT,
     CliError,
@@ -33,6 +32,7 @@ from agents.cli.args import (
 )
 from agents.cli.arm_export import ARM_FORMATS, add_arm_arguments, arm_export_text
 from agents.cli.outputs import check_out, ignore_outputs, run_outputs, scene_stem
+from agents.executors import make_backend
 from agents.heuristic_search import (
     ALREADY_FINISHED,
     SearchResult,

@@ -25,7 +25,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import NamedTuple, Protocol
 
-from agents.backends import Backend, Evaluator, Pending, SceneEvaluator, SerialBackend
+from agents.executors import Backend, Evaluator, Pending, SceneEvaluator, SerialBackend
 from agents.permutations import add_link, normalize, obeys_min_link_length, two_link_permutations
 from agents.search.result import SearchResult
 from agents.search.runs import opened_store, start_run
@@ -171,7 +171,7 @@ def heuristic_search(
             ``evaluator``, anything with ``name``, ``source_hash`` and ``initial_design``.
         settings: the search settings.
         evaluator: ``evaluator(lengths) -> Evaluation``; None evaluates in the scene object
-            with :class:`~agents.backends.SceneEvaluator` (the backend hands it to each worker
+            with :class:`~agents.executors.SceneEvaluator` (the backend hands it to each worker
             once). Must be deterministic for resumption.
         backend: where evaluations run; None runs them in this process. A backend passed in
             is not closed.
