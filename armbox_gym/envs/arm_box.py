@@ -24,7 +24,7 @@ from gymnasium.wrappers import TimeLimit
 
 from armbox_gym.core.kinematics import MAX_LINKS, reduce_design, validate_lengths
 from armbox_gym.core.types import FloatArray, Outcome
-from armbox_gym.scene.library import load_scene
+from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
@@ -195,7 +195,7 @@ def observation_table(padded: bool = True) -> str:
     return "\n".join(lines)
 
 
-class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
+class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     """Drive a redundant planar arm into an enclosure and along its target workspace.
 
     ## Description
@@ -323,7 +323,8 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
 
-    ``scene`` may also be a ``pathlib.Path``. ``lengths`` has the scene's number of links (zeros
+    ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
+    break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of links (zeros
     remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
 
     ## Version History
@@ -347,7 +348,7 @@ class ArmBoxEnv(gym.Env[np.ndarray, np.ndarray]):
         crash_weight: float = 10.0,
         angle_noise: float = DEFAULT_ANGLE_NOISE,
     ) -> None:
-        self.scene = load_scene(scene)
+        self.scene = load_env_scene(scene)
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
         if pad_to is not None:

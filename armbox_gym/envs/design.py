@@ -19,7 +19,7 @@ from armbox_gym.core.design_space import (
 from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.metrics import SCORE_COLUMNS, score_measures, score_weights
 from armbox_gym.core.types import Design, Evaluation, Outcome
-from armbox_gym.scene.library import load_scene
+from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.evaluation import TestTrajectory, evaluate_design, evaluate_design_cached
 
@@ -30,7 +30,7 @@ MEASURE_CAP = 5.0
 """Upper bound of a measure relative to the initial design's in the observation."""
 
 
-class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
+class ArmBoxDesignEnv(JsonableSpec, gym.Env[np.ndarray, np.int64]):
     """Search arm designs for an enclosure, one two-link move at a time.
 
     ## Description
@@ -115,7 +115,7 @@ class ArmBoxDesignEnv(gym.Env[np.ndarray, np.int64]):
         render_mode: str | None = None,
         min_link_length: float | None = None,
     ) -> None:
-        self.scene = load_scene(scene)
+        self.scene = load_env_scene(scene)
         if render_mode is not None and render_mode not in self.metadata["render_modes"]:
             raise ValueError(
                 f"render_mode must be None or one of {self.metadata['render_modes']}, "

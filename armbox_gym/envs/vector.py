@@ -38,7 +38,7 @@ from gymnasium.vector.utils import batch_space
 
 from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.envs.arm_box import CLEARANCE_CLIP, EE_CLIP, ArmBoxEnv
-from armbox_gym.scene.library import load_scene
+from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import NEUMAIER_SUM, OUTCOME_CODES, STEP_INFO_FLOATS
 from armbox_gym.sim.compiled_step import (
@@ -70,7 +70,7 @@ _STEP_MASK_KEYS = tuple((key, f"_{key}") for key in _STEP_KEYS)
 _RESET_MASK_KEYS = tuple((key, f"_{key}") for key in _RESET_KEYS)
 
 
-class ArmBoxVectorEnv(VectorEnv):
+class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
     """N ``ArmBox-v0`` sub-envs in one scene, stepped together by one numba call.
 
     Spaces, rewards, observations and ``info`` keys are those of
@@ -128,7 +128,7 @@ class ArmBoxVectorEnv(VectorEnv):
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ValueError(f"threads must be an int >= 1, got {threads!r}")
         self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
-        scene = load_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
+        scene = load_env_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
         self.envs = [ArmBoxEnv(scene=scene, **kwargs) for _ in range(int(num_envs))]
         """The sub-envs that reset the lanes (their tasks are not stepped)."""
         first = self.envs[0]
