@@ -85,6 +85,7 @@ def test_vector_and_design_specs_are_json() -> None:
     spec = EnvSpec.from_json(venv.spec.to_json())
     assert armbox_gym.load_scene("figure7") == scene
     remade = gym.make_vec(spec)
-    assert remade.num_envs == 2 and remade.unwrapped.scene == scene
+    assert remade.num_envs == 2
+    assert remade.unwrapped.scene == scene
     design = gym.make("ArmBoxDesign-v0", scene=scene)
     assert gym.make(EnvSpec.from_json(design.spec.to_json())).unwrapped.scene == scene

@@ -324,8 +324,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
-    break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of links (zeros
-    remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
+    break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
+    links (zeros remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
 
     ## Version History
     * v0: Initial version.
