@@ -1,8 +1,9 @@
-"""Experiment 6: the paper's null-space controller vs PPO on ArmBox-v0, from noisy starts.
+"""Experiment 6: the (saturated) null-space controller vs PPO on ArmBox-v0, from noisy starts.
 
 On each scene (example1, unibody, hyperredundant) three controllers drive the scene's initial
-design through its test trajectory: the paper's null-space controller (eq. 20, as
-:class:`armbox_gym.envs.policies.NullSpacePolicy`), PPO trained from scratch, and a *residual* PPO
+design through its test trajectory: the saturated null-space controller (eq. 20 clipped at
+the action bound, :class:`armbox_gym.envs.policies.NullSpacePolicy` with ``saturate=True``;
+the paper's own stops as singular instead), PPO trained from scratch, and a *residual* PPO
 whose action corrects the controller's (:class:`agents.rl.ResidualWrapper`: applied action =
 controller's + ``residual_scale`` x agent's, clipped), so it starts from the baseline. Every
 episode starts from the scene's initial angles plus Gaussian noise of ``angle_noise`` rad per
@@ -35,9 +36,11 @@ from experiments.common import Output, compact_png, experiment_parser, markdown_
 NAME = "control_comparison"
 
 METHODS = ("null_space", "ppo", "residual_ppo")
-"""The controllers compared; ``null_space`` is the paper's, the others learn."""
+"""The controllers compared; ``null_space`` is the saturated null-space controller
+(``NullSpacePolicy(env)``, clipped at the action bound, not the paper's, which stops as
+singular), the others learn."""
 
-LABELS = {"null_space": "null-space (paper)", "ppo": "PPO", "residual_ppo": "residual PPO"}
+LABELS = {"null_space": "null-space, saturated", "ppo": "PPO", "residual_ppo": "residual PPO"}
 
 PAPER_EXAMPLE1 = {"s02": 102, "r02": 12.71, "coar02": 0.40}
 """The paper's Table 1, row 1: the example1 initial design (100, 110, 75, 60, 50) cm."""

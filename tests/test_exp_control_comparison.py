@@ -88,7 +88,7 @@ def test_report_has_a_row_per_scene_and_controller_and_a_small_png(quick):
     out, _ = quick
     report = (out / "results.md").read_text()
     for scene in SCENES:
-        for label in ("null-space (paper)", "| PPO |", "residual PPO"):
+        for label in ("null-space, saturated", "| PPO |", "residual PPO"):
             assert any(
                 line.startswith(f"| {scene} |") and label in line for line in report.splitlines()
             ), (scene, label)

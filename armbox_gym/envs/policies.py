@@ -3,6 +3,13 @@
 :class:`NullSpacePolicy` is the paper's null-space controller (eq. 20) as a policy, so the
 baseline, the heuristic agent and a trained PPO model can all be scored by the same code
 (``stable_baselines3.common.evaluation.evaluate_policy``). It imports neither SB3 nor torch.
+It comes in two variants, named by :data:`CONTROLLER_LABELS`:
+
+* ``saturate=False``, **the paper's controller**: where it commands a joint speed above
+  ``max_joint_speed`` it stops (zero actions), as :func:`~armbox_gym.sim.evaluation.evaluate_design`
+  ends such a step "singular"; the episode then runs out its time limit uncompleted;
+* ``saturate=True`` (the default, as before), **the saturated controller**: the same command
+  clipped to the action bound [-1, 1], going on where the paper's controller stops.
 """
 
 from __future__ import annotations
@@ -10,10 +17,18 @@ from __future__ import annotations
 from typing import Any
 
 import numpy as np
+from gymnasium.vector import VectorWrapper
 
 from armbox_gym.core.types import FloatArray
+from armbox_gym.envs.vector import ArmBoxVectorEnv
 
-__all__ = ["NullSpacePolicy"]
+__all__ = ["CONTROLLER_LABELS", "NullSpacePolicy"]
+
+CONTROLLER_LABELS = {
+    False: "null-space, paper's (stops as singular)",
+    True: "null-space, saturated (clipped at the action bound)",
+}
+"""The label of each :class:`NullSpacePolicy` variant, by ``saturate``: tables use these."""
 
 
 class NullSpacePolicy:
@@ -26,18 +41,24 @@ class NullSpacePolicy:
     the design; removed links and padding get 0), as float64. Since ``max_joint_speed`` is a
     power of two, the env's ``action * max_joint_speed`` recovers the controller's velocity
     exactly, and an episode reproduces :func:`~armbox_gym.sim.evaluation.evaluate_design` bit for
-    bit. Only where the controller commands more than ``max_joint_speed`` (a step that
-    ``evaluate_design`` ends as "singular") is the action clipped to [-1, 1], and the env goes
-    on where ``evaluate_design`` would have stopped.
+    bit. Where the controller commands more than ``max_joint_speed`` (a step that
+    ``evaluate_design`` ends as "singular") the variants differ: the paper's controller
+    (``saturate=False``) returns zeros, so the arm stops where ``evaluate_design`` stops (the
+    pose, hence the command, stays the same, so it stays stopped until the reset); the
+    saturated one (``saturate=True``) clips the action to [-1, 1] and goes on.
 
     Because it reads env state, it must be given the env(s) it acts in: a single
     ``gymnasium.Env`` (wrappers allowed), a vector env that holds its envs in-process and
     exposes them as ``.envs`` (SB3 ``DummyVecEnv``, Gymnasium ``SyncVectorEnv``; SB3 VecEnv
     wrappers such as ``VecMonitor`` are looked through), but not a subprocess vector env
-    (``SubprocVecEnv``, ``AsyncVectorEnv``), whose envs live in other processes.
+    (``SubprocVecEnv``, ``AsyncVectorEnv``), whose envs live in other processes, nor the native
+    vector env (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`, also behind
+    ``agents.rl.vector.GymnasiumVecEnv``), whose steps do not advance its sub-envs' tasks.
 
     Args:
         env: the env or in-process vector env the policy will act in.
+        saturate: False for the paper's controller (stops as singular), True for the
+            saturated one (clipped at the action bound).
 
     Raises:
         TypeError: if the env's state cannot be read from this process.
@@ -51,8 +72,13 @@ class NullSpacePolicy:
     ((5,), dtype('float64'))
     """
 
-    def __init__(self, env: Any) -> None:
+    def __init__(self, env: Any, saturate: bool = True) -> None:
+        if not isinstance(saturate, bool | np.bool_):
+            raise TypeError(f"saturate must be True or False, got {saturate!r}")
         self.env = env
+        self.saturate = bool(saturate)
+        self.label = CONTROLLER_LABELS[self.saturate]
+        """What this variant is, as tables print it (:data:`CONTROLLER_LABELS`)."""
         self._envs = _in_process_envs(env)
         for e in self._envs:
             if not (hasattr(e, "task") and hasattr(e, "action_for")):
@@ -71,8 +97,10 @@ class NullSpacePolicy:
         if task.done:
             return np.zeros(env.action_space.shape, dtype=np.float64)
         action = env.action_for(task.baseline_velocity())
-        if np.max(np.abs(action), initial=0.0) > 1.0:
-            action = np.clip(action, -1.0, 1.0)  # evaluate_design: "singular"
+        if np.max(np.abs(action), initial=0.0) > 1.0:  # evaluate_design: "singular"
+            if not self.saturate:
+                return np.zeros(env.action_space.shape, dtype=np.float64)
+            action = np.clip(action, -1.0, 1.0)
         return action
 
     def predict(
@@ -105,8 +133,20 @@ class NullSpacePolicy:
 def _in_process_envs(env: Any) -> list[Any]:
     """The unwrapped envs behind a gymnasium env or an in-process vector env."""
     venv = env
-    while not hasattr(venv, "envs") and hasattr(venv, "venv"):  # SB3 VecEnvWrapper chain
-        venv = venv.venv
+    while not hasattr(venv, "envs"):
+        if hasattr(venv, "venv"):  # SB3 VecEnvWrapper chain, agents.rl.vector.GymnasiumVecEnv
+            venv = venv.venv
+        elif isinstance(venv, VectorWrapper):
+            venv = venv.env
+        else:
+            break
+    if isinstance(venv, ArmBoxVectorEnv):
+        raise TypeError(
+            "NullSpacePolicy cannot drive the native ArmBox-v0 vector env (ArmBoxVectorEnv): "
+            "its compiled step does not advance the sub-envs' tasks the controller reads, so "
+            "its actions would be for states never stepped; use "
+            "gym.make_vec(..., vectorization_mode='sync') or a DummyVecEnv"
+        )
     if hasattr(venv, "envs"):
         return [e.unwrapped for e in venv.envs]
     if hasattr(venv, "num_envs") or hasattr(venv, "remotes"):
