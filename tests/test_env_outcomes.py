@@ -7,8 +7,6 @@ the trajectory's S02, R02, COAR02, w12 and DOF, exactly as ``evaluate_design`` g
 
 from __future__ import annotations
 
-import math
-
 import gymnasium as gym
 import numpy as np
 import pytest
@@ -112,7 +110,7 @@ def test_per_step_coar_has_its_own_name() -> None:
     assert "s02" not in info  # measures come when the task ends
 
 
-def test_crash_measures_are_nan_but_dof() -> None:
+def test_crash_measures_are_absent_but_dof() -> None:
     env = gym.make("ArmBox-v0", scene="example1", angle_noise=0.0)
     env.reset(seed=0)
     action = np.zeros(5, dtype=np.float32)
@@ -122,8 +120,8 @@ def test_crash_measures_are_nan_but_dof() -> None:
         if terminated or truncated:
             break
     assert info["outcome"] == "crash"
-    assert math.isnan(info["s02"])
-    assert math.isnan(info["coar02"])
+    for key in ("s02", "r02", "coar02", "w12"):  # they do not exist for a crash
+        assert key not in info
     assert info["dof"] == 5
 
 

@@ -55,7 +55,7 @@ def test_designs_of_different_dof_and_autoresets_stack(mode: str) -> None:
             assert info["clearance_mask"].shape == (2, 10)
             seen |= {int(m.sum()) for m in info["clearance_mask"]}
             live = info["clearance_mask"]
-            assert np.all(np.isinf(info["clearances"][~live]))
+            assert np.all(info["clearances"][~live] == 0.0)  # placeholder where no point
             assert np.all(info["clearances"][live] >= 0.0)
         assert seen == {2, 3}  # 4-DOF episodes (2 points) and env 0's 5-DOF one (3 points)
     finally:

@@ -269,7 +269,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     (the COAR of this step's joint velocity,
     eq. 22), ``manipulability`` (w at the pose the step started from, cm^2), ``field_depth``,
     ``clearances`` ((n,) cm, one per joint slot as in the observation: the clearance of
-    the obstacle-avoidance point at joint i, inf in slots without one, the same shape for every
+    the obstacle-avoidance point at joint i, capped at the world's query range ``max_distance``
+    (a point with no wall in range reads it), 0 in slots without one, the same shape for every
     design so vector envs stack it), ``clearance_mask`` ((n,) bool, True where a slot holds an
     obstacle-avoidance point), ``phase``, ``outcome`` (the outcome's string when the task ended,
     else None), ``target_index``, ``is_success`` (True only for a clean success, outcome
@@ -278,8 +279,10 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     the trajectory's measures, the numbers
     :func:`~armbox_gym.sim.evaluation.evaluate_design` reports (:meth:`episode_measures`):
     ``s02`` (S02, control steps from t0 to t2), ``r02`` (R02, eq. 27, rad), ``coar02``
-    (COAR02, eq. 26), ``w12`` (normalised mean manipulability from t1 to t2, eqs. 29-30), each
-    NaN unless completed, and ``dof``.
+    (COAR02, eq. 26), ``w12`` (normalised mean manipulability from t1 to t2, eqs. 29-30), and
+    ``dof``; a measure that does not exist (any of the four unless completed) is absent, as is
+    ``coar_step`` on a step whose COAR is not finite, so ``info`` holds no NaN or inf (a vector
+    env masks such an entry with ``_key`` False and a placeholder 0).
 
     ## Starting State
     The scene's initial pose (``initial_angles``), or ``options["angles"]``, plus Gaussian noise
@@ -606,9 +609,11 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             "field_depth": report.field_depth,
             **self._reset_info(),
         }
+        if not math.isfinite(report.coar):  # COAR (eq. 22) does not exist for this step
+            del info["coar_step"]
         terminated = report.outcome is not None
-        if terminated:
-            info.update(self.episode_measures())
+        if terminated:  # the measures that exist (finite): none but dof unless completed
+            info.update((k, v) for k, v in self.episode_measures().items() if math.isfinite(v))
         if self.render_mode == "human":
             self.render()
         return self._observation(), reward, terminated, False, info
@@ -616,8 +621,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     def _reset_info(self) -> dict[str, Any]:
         task = self.task
         outcome: Outcome | None = task.outcome
-        clearances = np.full(self.n_slots, np.inf)
-        clearances[self._point_slots] = task.clearance.distance
+        clearances = np.zeros(self.n_slots)  # placeholder 0 where clearance_mask is False
+        # a point with no wall within the query range reads the range (a lower bound)
+        clearances[self._point_slots] = np.minimum(task.clearance.distance, self._clear_range)
         return {
             "clearances": clearances,
             "clearance_mask": self._point_mask.copy(),
@@ -658,6 +664,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self._point_mask[pts] = True
         # Field thickness per wall, with the sentinel row that wall index -1 reads.
         self._thickness = self.task.world.fields.thickness
+        self._clear_range = float(self.task.world.max_distance)
         self._inv_total = 1.0 / float(np.sum(self.task.lengths))
         start = {name: sl.start for name, sl in self.obs_slices.items()}
         self._sin_idx, self._cos_idx = _index(start["sin"] + live), _index(start["cos"] + live)

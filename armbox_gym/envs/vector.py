@@ -78,7 +78,9 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
     rewards (N,) float64, ``terminated`` / ``truncated`` (N,) bool, and ``info`` a dict of
     arrays, each key ``k`` with its mask ``_k`` of the sub-envs that report it (the reward
     terms, ``coar_step``, ``manipulability`` and ``field_depth`` on steps, the episode
-    measures ``s02``, ``r02``, ``coar02``, ``w12``, ``dof`` on terminating steps only).
+    measures ``s02``, ``r02``, ``coar02``, ``w12``, ``dof`` on terminating steps only); an
+    entry a sub-env does not report (a measure that does not exist, e.g. S02 of a crash) is 0
+    with mask False, so ``info`` holds no NaN or inf.
 
     Autoreset (``AutoresetMode.NEXT_STEP``): a sub-env that terminated or truncated is reset by
     the next :meth:`step`, which returns its reset observation with reward 0, ``terminated``
@@ -181,6 +183,8 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         n = self.num_envs
         self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
         self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
+        self._clear_range = np.zeros(n)
+        """Each lane's clearance query range, cm (its world's ``max_distance``)."""
         out = StepOutputs.empty(n, self.n_slots, obs_size)
         self._out = out
         self._obs = out.obs
@@ -242,6 +246,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         lanes.rewards[i, col.INV_TOTAL] = env._inv_total
         lanes.angles_log[i, 0, :n] = task.angles
         self._point_mask[i] = env._point_mask
+        self._clear_range[i] = env._clear_range
         self._obs[i] = obs
         self._reward[i] = 0.0
         self._terminated[i] = False
@@ -395,9 +400,17 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             if some_reset:
                 floats[:, resets] = 0.0
                 masks[: len(_STEP_KEYS), resets] = False
+            # a step's measure that is not finite (COAR where it does not exist) is absent
+            # from the single env's info: here masked, placeholder 0, the key gone if no
+            # sub-env reports it
+            bad = ~np.isfinite(floats)
+            if bad.any():
+                floats[bad] = 0.0
+                masks[: len(_STEP_KEYS)][bad] = False
             for k, (key, mask_key) in enumerate(_STEP_MASK_KEYS):
-                infos[key] = floats[k]
-                infos[mask_key] = masks[k]
+                if masks[k].any():
+                    infos[key] = floats[k]
+                    infos[mask_key] = masks[k]
         # a stepped sub-env ended iff it terminated; a reset one did not (its reset says so)
         ended = self._terminated
         any_ended = bool(ended.any())
@@ -409,7 +422,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         counters = self._info_i.copy()
         flags = self._info_b.copy()
         values = {
-            "clearances": self._clear.copy(),
+            # as ArmBoxEnv's: capped at the query range, placeholder 0 where no point is
+            "clearances": np.where(
+                self._point_mask, np.minimum(self._clear, self._clear_range[:, None]), 0.0
+            ),
             "clearance_mask": self._point_mask.copy(),
             "phase": counters[col.INFO_PHASE],
             "outcome": names,
@@ -426,11 +442,17 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         if any_ended:
             rows = {i: self._episode_measures(i) for i in np.flatnonzero(ended).tolist()}
             for key in ("s02", "r02", "coar02", "w12", "dof"):
+                # a measure that does not exist (not finite) is absent from the single env's
+                # info: masked here, placeholder 0
                 value = np.zeros(n, dtype=int if key == "dof" else float)
+                mask = np.zeros(n, dtype=np.bool_)
                 for i, row in rows.items():
-                    value[i] = row[key]
-                infos[key] = value
-                infos[f"_{key}"] = ended.copy()
+                    if math.isfinite(row[key]):
+                        value[i] = row[key]
+                        mask[i] = True
+                if mask.any():
+                    infos[key] = value
+                    infos[f"_{key}"] = mask
         return infos
 
     def close_extras(self, **kwargs: Any) -> None:
