@@ -16,6 +16,14 @@ native vector env, N arms stepped in one compiled call, equal to ``SyncVectorEnv
 its own because Gymnasium's ``make_vec(..., vectorization_mode="vector_entry_point")`` refuses a
 spec with additional wrappers, and ``ArmBox-v0`` needs its one (the scene's step limit).
 
+A fresh interpreter that never imported armbox (SB3's ``SubprocVecEnv`` with forkserver,
+CleanRL's ``--env-id``, RL Zoo) finds them as ``"armbox_gym:ArmBox-v0"`` (also
+``"armbox_gym:ArmBoxDesign-v0"``, ``"armbox_gym:armbox/ArmBox-v0"``): Gymnasium imports the
+module before the id. Gymnasium 1.x has no plugin entry point (0.26-0.29's
+``load_plugin_envs`` and its ``gymnasium.envs`` group are gone), so there is no import-free
+plain id. ``env.spec.to_json()`` works for every keyword argument
+(:mod:`armbox_gym.envs.specs`).
+
 >>> import gymnasium as gym
 >>> import armbox_gym
 >>> env = gym.make("ArmBox-v0", scene="figure7")
