@@ -38,7 +38,7 @@ from gymnasium.vector.utils import batch_space
 
 from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.envs.arm_box import CLEARANCE_CLIP, EE_CLIP, ArmBoxEnv
-from armbox_gym.scene.library import load_scene
+from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import NEUMAIER_SUM, OUTCOME_CODES, STEP_INFO_FLOATS
 from armbox_gym.sim.compiled_step import (
@@ -70,7 +70,7 @@ _STEP_MASK_KEYS = tuple((key, f"_{key}") for key in _STEP_KEYS)
 _RESET_MASK_KEYS = tuple((key, f"_{key}") for key in _RESET_KEYS)
 
 
-class ArmBoxVectorEnv(VectorEnv):
+class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
     """N ``ArmBox-v0`` sub-envs in one scene, stepped together by one numba call.
 
     Spaces, rewards, observations and ``info`` keys are those of
@@ -78,7 +78,9 @@ class ArmBoxVectorEnv(VectorEnv):
     rewards (N,) float64, ``terminated`` / ``truncated`` (N,) bool, and ``info`` a dict of
     arrays, each key ``k`` with its mask ``_k`` of the sub-envs that report it (the reward
     terms, ``coar_step``, ``manipulability`` and ``field_depth`` on steps, the episode
-    measures ``s02``, ``r02``, ``coar02``, ``w12``, ``dof`` on terminating steps only).
+    measures ``s02``, ``r02``, ``coar02``, ``w12``, ``dof`` on terminating steps only); an
+    entry a sub-env does not report (a measure that does not exist, e.g. S02 of a crash) is 0
+    with mask False, so ``info`` holds no NaN or inf.
 
     Autoreset (``AutoresetMode.NEXT_STEP``): a sub-env that terminated or truncated is reset by
     the next :meth:`step`, which returns its reset observation with reward 0, ``terminated``
@@ -128,7 +130,7 @@ class ArmBoxVectorEnv(VectorEnv):
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ValueError(f"threads must be an int >= 1, got {threads!r}")
         self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
-        scene = load_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
+        scene = load_env_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
         self.envs = [ArmBoxEnv(scene=scene, **kwargs) for _ in range(int(num_envs))]
         """The sub-envs that reset the lanes (their tasks are not stepped)."""
         first = self.envs[0]
@@ -181,6 +183,8 @@ class ArmBoxVectorEnv(VectorEnv):
         n = self.num_envs
         self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
         self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
+        self._clear_range = np.zeros(n)
+        """Each lane's clearance query range, cm (its world's ``max_distance``)."""
         out = StepOutputs.empty(n, self.n_slots, obs_size)
         self._out = out
         self._obs = out.obs
@@ -250,6 +254,7 @@ class ArmBoxVectorEnv(VectorEnv):
         lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
         lanes.angles_log[i, 0, :n] = task.angles
         self._point_mask[i] = env._point_mask
+        self._clear_range[i] = env._clear_range
         self._obs[i] = obs
         self._reward[i] = 0.0
         self._terminated[i] = False
@@ -420,9 +425,17 @@ class ArmBoxVectorEnv(VectorEnv):
             if some_reset:
                 floats[:, resets] = 0.0
                 masks[: len(_STEP_KEYS), resets] = False
+            # a step's measure that is not finite (COAR where it does not exist) is absent
+            # from the single env's info: here masked, placeholder 0, the key gone if no
+            # sub-env reports it
+            bad = ~np.isfinite(floats)
+            if bad.any():
+                floats[bad] = 0.0
+                masks[: len(_STEP_KEYS)][bad] = False
             for k, (key, mask_key) in enumerate(_STEP_MASK_KEYS):
-                infos[key] = floats[k]
-                infos[mask_key] = masks[k]
+                if masks[k].any():
+                    infos[key] = floats[k]
+                    infos[mask_key] = masks[k]
         # a stepped sub-env ended iff it terminated; a reset one did not (its reset says so)
         ended = self._terminated
         any_ended = bool(ended.any())
@@ -434,7 +447,10 @@ class ArmBoxVectorEnv(VectorEnv):
         counters = self._info_i.copy()
         flags = self._info_b.copy()
         values = {
-            "clearances": self._clear.copy(),
+            # as ArmBoxEnv's: capped at the query range, placeholder 0 where no point is
+            "clearances": np.where(
+                self._point_mask, np.minimum(self._clear, self._clear_range[:, None]), 0.0
+            ),
             "clearance_mask": self._point_mask.copy(),
             "phase": counters[col.INFO_PHASE],
             "outcome": names,
@@ -451,11 +467,17 @@ class ArmBoxVectorEnv(VectorEnv):
         if any_ended:
             rows = {i: self._episode_measures(i) for i in np.flatnonzero(ended).tolist()}
             for key in ("s02", "r02", "coar02", "w12", "dof"):
+                # a measure that does not exist (not finite) is absent from the single env's
+                # info: masked here, placeholder 0
                 value = np.zeros(n, dtype=int if key == "dof" else float)
+                mask = np.zeros(n, dtype=np.bool_)
                 for i, row in rows.items():
-                    value[i] = row[key]
-                infos[key] = value
-                infos[f"_{key}"] = ended.copy()
+                    if math.isfinite(row[key]):
+                        value[i] = row[key]
+                        mask[i] = True
+                if mask.any():
+                    infos[key] = value
+                    infos[f"_{key}"] = mask
         return infos
 
     def close_extras(self, **kwargs: Any) -> None:
