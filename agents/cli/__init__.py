@@ -23,7 +23,7 @@ import select
 import sys
 from collections.abc import Sequence
 
-from agents.cli import design, report, rl, setup
+from agents.cli import design, plan, report, rl, setup
 from agents.cli.args import CliError, Parser
 from agents.cli.design import DEFAULT_DB
 
@@ -44,6 +44,7 @@ def build_parser() -> argparse.ArgumentParser:
     report.add_commands(sub)
     rl.add_commands(sub)
     setup.add_commands(sub)
+    plan.add_commands(sub)
     return p
 
 

@@ -51,9 +51,9 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from agents.plan.ik import IK_ITERATIONS, IK_MAX_STEP, IK_TOLERANCE, ik_kernel
 from agents.plan.validity import Checker, warm_up
 from armbox_gym.core.geometry import point_segment_distance
-from armbox_gym.core.kernels import fk_kernel, jacobian_kernel
 from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.world import wall_ends
@@ -62,6 +62,7 @@ __all__ = [
     "CHECK_STEP",
     "OMPL_HINT",
     "PLANNERS",
+    "PLANNER_RANGE",
     "PlanResult",
     "plan",
 ]
@@ -75,17 +76,17 @@ CHECK_STEP = 1.0
 PLANNERS = ("rrtconnect", "rrt", "bkpiece", "prm")
 """OMPL geometric planners :func:`plan` accepts by name."""
 
-GOAL_SAMPLES = 12
-"""Valid IK solutions gathered for a goal region before the planner is called."""
+GOAL_SAMPLE_LIMIT = 5000
+"""Most IK goal samples one query draws (each a seeded random start of the IK)."""
 
-IK_ATTEMPTS = 300
-"""Random IK starts tried, at most, to gather them."""
+NEAR_SIGMA = 0.5
+"""Spread of a repair's IK seeds around the arm's current pose, rad per joint."""
 
-IK_ITERATIONS = 80
-"""Damped-least-squares iterations per IK solve."""
+PLANNER_RANGE = 0.3
+"""Longest motion the tree-growing planners try in one extension, rad (joint-space norm).
 
-IK_TOLERANCE = 0.05
-"""An IK solution's end effector is within this of its subgoal, cm (well inside goal_radius)."""
+OMPL's default (a fifth of the space's extent, several rad here) makes almost every
+extension into a narrow passage fail whole; short ones go in a step at a time."""
 
 START_ATTEMPTS = 4000
 """Random poses tried, at most, for a start pose."""
@@ -126,7 +127,7 @@ class PlanResult:
     seconds: float
     samples: int
     start: np.ndarray = field(default_factory=lambda: np.zeros(0))
-    """(n,) the start pose, rad (empty when none was found)."""
+    """(n,) the start pose of the design, rad (empty when none was found)."""
 
 
 class _Budget:
@@ -199,6 +200,7 @@ def plan(
     if not check_step > 0:
         raise ValueError(f"check_step must be > 0 cm, got {check_step}")
     warm_up()
+    _ik(np.ones(2), np.zeros(2), np.zeros(2), np.ones(2))  # compiled before the clock starts
     keep = np.flatnonzero(lengths_full > 0.0)
     lengths = lengths_full[keep]
     low, high = _bounds(scene, n_full, keep, joint_limits)
@@ -227,6 +229,11 @@ def plan(
             **values,  # type: ignore[arg-type]
         )
 
+    def full(q: np.ndarray) -> np.ndarray:
+        out = np.zeros(n_full)
+        out[keep] = q
+        return out
+
     proof = _impossibility(scene, lengths, subgoals, checker)
     if proof:
         return result(False, f"impossible: {proof}", proven_impossible=True)
@@ -254,17 +261,21 @@ def plan(
         if segment is None:
             if budget.spent():
                 break
-            segment = _query(checker, q, goal, rng, budget, planner, seed + j)
+            segment = _query(
+                checker, q, goal, rng, budget, planner, seed + j, r - IK_TOLERANCE, j > 0
+            )
             if segment is None:
                 what = "the target path's first point" if j == 0 else f"subgoal {j}"
                 return result(
-                    False, _none(budget, checker, f"could not reach {what}"), start=q_start
+                    False, _none(budget, checker, f"could not reach {what}"), start=full(q_start)
                 )
         waypoints.extend(segment)
         q = segment[-1]
         j += 1
     if j < len(subgoals):
-        return result(False, _none(budget, checker, f"stopped before subgoal {j}"), start=q_start)
+        return result(
+            False, _none(budget, checker, f"stopped before subgoal {j}"), start=full(q_start)
+        )
 
     dense = checker.densify(np.array(waypoints))
     phases = _phases(scene, checker, dense, subgoals)
@@ -424,54 +435,47 @@ def _reduced_angles(lengths_full: np.ndarray, angles: np.ndarray) -> np.ndarray:
 def _ik(
     lengths: np.ndarray, base: np.ndarray, q0: np.ndarray, goal: np.ndarray
 ) -> np.ndarray | None:
-    """Damped-least-squares IK from q0 putting the end effector at ``goal`` (cm), or None.
-
-    dq = J^T (J J^T + lambda^2 I)^-1 e with the step limited to 0.2 rad; None if the end
-    effector ends farther than :data:`IK_TOLERANCE` from the goal.
-    """
-    n = lengths.size
+    """Damped-least-squares IK from q0 putting the end effector at ``goal`` (cm), or None."""
     q = np.array(q0, dtype=np.float64)
-    pts = np.empty((n + 1, 2))
-    jac = np.empty((2, n))
-    bx, by = float(base[0]), float(base[1])
-    damping = 1e-4 * float(np.sum(lengths)) ** 2
-    for _ in range(IK_ITERATIONS):
-        fk_kernel(lengths, q, bx, by, pts)
-        e = goal - pts[-1]
-        if math.hypot(e[0], e[1]) <= IK_TOLERANCE:
-            return q
-        jacobian_kernel(pts, n, jac)
-        jj = jac @ jac.T + damping * np.eye(2)
-        dq = jac.T @ np.linalg.solve(jj, e)
-        norm = float(np.max(np.abs(dq)))
-        if norm > 0.2:
-            dq *= 0.2 / norm
-        q = q + dq
-    fk_kernel(lengths, q, bx, by, pts)
-    return q if math.hypot(*(goal - pts[-1])) <= IK_TOLERANCE else None
+    ok = ik_kernel(
+        lengths, base, q, np.asarray(goal, dtype=np.float64), IK_ITERATIONS, IK_TOLERANCE,
+        IK_MAX_STEP,
+    )  # fmt: skip
+    return q if ok else None
 
 
-def _goal_samples(
-    checker: Checker,
-    q: np.ndarray,
-    goal: np.ndarray,
-    rng: np.random.Generator,
-    budget: _Budget,
-) -> list[np.ndarray]:
-    """Valid IK solutions for the end effector at ``goal``: the goal region, sampled."""
-    lengths, base = checker.lengths, checker.base
-    out: list[np.ndarray] = []
-    for k in range(IK_ATTEMPTS):
-        if len(out) >= GOAL_SAMPLES or budget.spent():
-            break
-        seed_q = q if k == 0 else rng.uniform(checker.low, checker.high)
-        sol = _ik(lengths, base, seed_q, goal)
+class _GoalSampler:
+    """Samples of the goal region "end effector at ``goal``": IK from seeded random poses.
+
+    Half the seeds are uniform within the joint bounds, half (when ``near`` is given) the
+    pose ``near`` perturbed by :data:`NEAR_SIGMA` rad per joint (a repair along the target
+    path looks near where the arm is). A failed solve is reported as None.
+    """
+
+    def __init__(
+        self,
+        checker: Checker,
+        goal: np.ndarray,
+        rng: np.random.Generator,
+        near: np.ndarray | None,
+    ) -> None:
+        self.checker = checker
+        self.goal = np.asarray(goal, dtype=np.float64)
+        self.rng = rng
+        self.near = near
+        self.count = 0
+
+    def __call__(self) -> np.ndarray | None:
+        c = self.checker
+        self.count += 1
+        if self.near is not None and self.count % 2 == 1:
+            seed = self.near + self.rng.normal(0.0, NEAR_SIGMA, self.near.size)
+        else:
+            seed = self.rng.uniform(c.low, c.high)
+        sol = _ik(c.lengths, c.base, seed, self.goal)
         if sol is None:
-            continue
-        sol = _wrap(sol, checker.low, checker.high)
-        if checker.pose(sol):
-            out.append(sol)
-    return out
+            return None
+        return _wrap(sol, c.low, c.high)
 
 
 def _query(
@@ -482,23 +486,17 @@ def _query(
     budget: _Budget,
     planner: str,
     seed: int,
+    radius: float,
+    near: bool,
 ) -> list[np.ndarray] | None:
-    """An OMPL query from q to the goal region of ``goal``: the waypoints after q, or None."""
-    goals = _goal_samples(checker, q, goal, rng, budget)
-    if not goals:
-        return None
-    return _ompl_solve(checker, q, goals, budget, planner, seed)
+    """An OMPL query from q to the goal region of ``goal``: the waypoints after q, or None.
 
-
-def _ompl_solve(
-    checker: Checker,
-    q: np.ndarray,
-    goals: list[np.ndarray],
-    budget: _Budget,
-    planner: str,
-    seed: int,
-) -> list[np.ndarray] | None:
-    """RRT-Connect (or ``planner``) from q to any of ``goals``, simplified; None if none."""
+    The region (end effector within ``radius`` cm of ``goal``) is an OMPL
+    ``GoalSampleableRegion`` whose samples are IK solutions (:class:`_GoalSampler`): the
+    planner draws new goal states as it grows its trees (RRT-Connect one per iteration, at
+    most :data:`GOAL_SAMPLE_LIMIT`), so a region whose valid poses are rare in joint space is
+    still found, and each attempt is counted in the samples.
+    """
     try:
         from ompl import base as ob
         from ompl import geometric as og
@@ -532,18 +530,32 @@ def _ompl_solve(
     validator = Swept(si)
     si.setMotionValidator(validator)
     si.setStateValidityCheckingResolution(0.01)
+    sampler = _GoalSampler(checker, goal, rng, q if near else None)
+    outside = checker.low - 1.0  # out of bounds: OMPL rejects it as a goal sample
 
-    def state(v: np.ndarray) -> object:
-        s = space.allocState()
-        for i in range(n):
-            s[i] = float(v[i])
-        return s
+    class Region(ob.GoalSampleableRegion):
+        """End effector within ``radius`` of the goal; samples by IK."""
 
-    ss.setStartState(state(q))
-    goal = ob.GoalStates(si)
-    for g in goals:
-        goal.addState(state(g))
-    ss.setGoal(goal)
+        def sampleGoal(self, s: object) -> None:  # noqa: N802
+            v = sampler()
+            v = outside if v is None else v
+            for i in range(n):
+                s[i] = float(v[i])  # type: ignore[index]
+
+        def maxSampleCount(self) -> int:  # noqa: N802
+            return GOAL_SAMPLE_LIMIT
+
+        def distanceGoal(self, s: object) -> float:  # noqa: N802
+            ee = checker.points(arr(s))[-1]
+            return float(math.hypot(ee[0] - goal[0], ee[1] - goal[1]))
+
+    region = Region(si)
+    region.setThreshold(radius)
+    start = space.allocState()
+    for i in range(n):
+        start[i] = float(q[i])
+    ss.setStartState(start)
+    ss.setGoal(region)
     ss.setPlanner(_planner(planner, si))
     ptc = ob.PlannerTerminationCondition(budget.spent)
     ss.solve(ptc)
@@ -552,6 +564,8 @@ def _ompl_solve(
     ss.simplifySolution(_simplify_condition(budget))
     path = ss.getSolutionPath()
     rows = [arr(path.getState(i)) for i in range(path.getStateCount())]
+    if region.distanceGoal(path.getState(path.getStateCount() - 1)) > radius:
+        return None
     return _checked(checker, q, rows[1:])
 
 
@@ -580,7 +594,10 @@ def _planner(name: str, si: object) -> object:
         "bkpiece": og.BKPIECE1,
         "prm": og.PRM,
     }
-    return table[name](si)
+    planner = table[name](si)
+    if hasattr(planner, "setRange") and PLANNER_RANGE > 0:
+        planner.setRange(PLANNER_RANGE)
+    return planner
 
 
 def _phases(
