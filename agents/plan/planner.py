@@ -52,6 +52,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from agents.plan.ik import IK_ITERATIONS, IK_MAX_STEP, IK_TOLERANCE, ik_kernel
+from agents.plan.seeds import free_route, insertion, laid_seed
 from agents.plan.validity import Checker, warm_up
 from armbox_gym.core.geometry import point_segment_distance
 from armbox_gym.core.kinematics import validate_lengths
@@ -87,6 +88,12 @@ PLANNER_RANGE = 0.3
 
 OMPL's default (a fifth of the space's extent, several rad here) makes almost every
 extension into a narrow passage fail whole; short ones go in a step at a time."""
+
+INSERT_SPACING = 2.0
+"""End-effector advance between follow-the-leader poses of the insertion, cm."""
+
+INSERT_SAMPLES = 20_000
+"""Samples one join of the insertion may use."""
 
 START_ATTEMPTS = 4000
 """Random poses tried, at most, for a start pose."""
@@ -242,6 +249,8 @@ def plan(
     if q_start is None:
         return result(False, _none(budget, checker, "no valid start pose outside the opening"))
 
+    clearance = scene.link_radius + scene.d_abort + margin + 1.0
+    route = free_route(scene, checker.base, clearance)
     waypoints = [q_start]
     q = q_start
     r = scene.goal_radius
@@ -258,12 +267,15 @@ def plan(
             q_next = _ik(lengths, scene.base, q, goal)
             if q_next is not None and checker.pose(q_next) and checker.motion(q, q_next):
                 segment = [q_next]
+        if segment is None and j == 0 and route is not None:
+            segment = _insert(checker, q, route, rng, budget, planner, seed)
         if segment is None:
             if budget.spent():
                 break
             segment = _query(
-                checker, q, goal, rng, budget, planner, seed + j, r - IK_TOLERANCE, j > 0
-            )
+                checker, q, goal, rng, budget, planner, seed + j, r - IK_TOLERANCE, j > 0,
+                route if j == 0 else None,
+            )  # fmt: skip
             if segment is None:
                 what = "the target path's first point" if j == 0 else f"subgoal {j}"
                 return result(
@@ -447,9 +459,11 @@ def _ik(
 class _GoalSampler:
     """Samples of the goal region "end effector at ``goal``": IK from seeded random poses.
 
-    Half the seeds are uniform within the joint bounds, half (when ``near`` is given) the
-    pose ``near`` perturbed by :data:`NEAR_SIGMA` rad per joint (a repair along the target
-    path looks near where the arm is). A failed solve is reported as None.
+    Half the seeds are uniform within the joint bounds; the other half, for the first
+    subgoal, the arm laid along the free route from the base through the gate
+    (:func:`agents.plan.seeds.laid_seed`: the goal poses deep in a duct), or, for a repair
+    along the target path, the pose ``near`` perturbed by :data:`NEAR_SIGMA` rad per joint
+    (it looks near where the arm is). A failed solve is reported as None.
     """
 
     def __init__(
@@ -458,16 +472,21 @@ class _GoalSampler:
         goal: np.ndarray,
         rng: np.random.Generator,
         near: np.ndarray | None,
+        route: np.ndarray | None,
     ) -> None:
         self.checker = checker
         self.goal = np.asarray(goal, dtype=np.float64)
         self.rng = rng
         self.near = near
+        self.route = route
         self.count = 0
 
     def __call__(self) -> np.ndarray | None:
         c = self.checker
         self.count += 1
+        if self.route is not None and self.count % 2 == 1:
+            sol = laid_seed(c.lengths, c.base, self.route, self.goal, self.rng)
+            return None if sol is None else _wrap(sol, c.low, c.high)
         if self.near is not None and self.count % 2 == 1:
             seed = self.near + self.rng.normal(0.0, NEAR_SIGMA, self.near.size)
         else:
@@ -488,6 +507,9 @@ def _query(
     seed: int,
     radius: float,
     near: bool,
+    route: np.ndarray | None,
+    target: np.ndarray | None = None,
+    limit: int | None = None,
 ) -> list[np.ndarray] | None:
     """An OMPL query from q to the goal region of ``goal``: the waypoints after q, or None.
 
@@ -530,7 +552,7 @@ def _query(
     validator = Swept(si)
     si.setMotionValidator(validator)
     si.setStateValidityCheckingResolution(0.01)
-    sampler = _GoalSampler(checker, goal, rng, q if near else None)
+    sampler = _GoalSampler(checker, goal, rng, q if near else None, route)
     outside = checker.low - 1.0  # out of bounds: OMPL rejects it as a goal sample
 
     class Region(ob.GoalSampleableRegion):
@@ -555,18 +577,73 @@ def _query(
     for i in range(n):
         start[i] = float(q[i])
     ss.setStartState(start)
-    ss.setGoal(region)
+    if target is None:
+        ss.setGoal(region)
+    else:  # one goal pose (a step of the insertion)
+        exact = ob.GoalStates(si)
+        s_t = space.allocState()
+        for i in range(n):
+            s_t[i] = float(target[i])
+        exact.addState(s_t)
+        ss.setGoal(exact)
     ss.setPlanner(_planner(planner, si))
-    ptc = ob.PlannerTerminationCondition(budget.spent)
+
+    def stop() -> bool:
+        return budget.spent() or (limit is not None and budget.used() >= limit)
+
+    ptc = ob.PlannerTerminationCondition(stop)
     ss.solve(ptc)
     if not ss.haveExactSolutionPath():
         return None
     ss.simplifySolution(_simplify_condition(budget))
     path = ss.getSolutionPath()
     rows = [arr(path.getState(i)) for i in range(path.getStateCount())]
-    if region.distanceGoal(path.getState(path.getStateCount() - 1)) > radius:
+    if target is None and region.distanceGoal(path.getState(path.getStateCount() - 1)) > radius:
         return None
     return _checked(checker, q, rows[1:])
+
+
+def _insert(
+    checker: Checker,
+    q: np.ndarray,
+    route: np.ndarray,
+    rng: np.random.Generator,
+    budget: _Budget,
+    planner: str,
+    seed: int,
+) -> list[np.ndarray] | None:
+    """The snake's way in: follow-the-leader poses along the route, joined by the planner.
+
+    :func:`agents.plan.seeds.insertion` lays the arm along the free route for end-effector
+    positions from the gate to the target's first point; the planner joins the start to the
+    first valid one, and each valid pose to the next wherever the straight motion between
+    them is invalid (each join a query of at most :data:`INSERT_SAMPLES` samples; invalid
+    poses, usually the shallow ones where most of the arm is still outside, are skipped).
+    None when the deepest pose is invalid or a join fails (the caller then asks the planner
+    for the whole way).
+    """
+    laid = insertion(
+        checker.lengths, checker.base, route, rng, INSERT_SPACING,
+        lambda p: checker.pose(_wrap(p, checker.low, checker.high)),
+    )  # fmt: skip
+    if laid[-1] is None:
+        return None  # the deepest pose (the end effector at t1) must be valid
+    poses = [_wrap(p, checker.low, checker.high) for p in laid if p is not None]
+    out: list[np.ndarray] = []
+    prev = q
+    for k, p in enumerate(poses):
+        if k > 0 and checker.motion(prev, p):
+            out.append(p)
+        else:
+            joined = _query(
+                checker, prev, checker.points(p)[-1], rng, budget, planner, seed + 1000 + k,
+                IK_TOLERANCE, False, None, target=p, limit=budget.used() + INSERT_SAMPLES,
+            )  # fmt: skip
+            if joined is None:
+                return None
+            out.extend(joined)
+        prev = p
+    return out
 
 
 def _simplify_condition(budget: _Budget) -> float:
