@@ -284,3 +284,31 @@ def test_cli_plan_errors_are_one_line(capsys, argv, needle):
     assert len(lines) == 1
     assert lines[0].startswith("armbox: error:")
     assert needle in lines[0]
+
+
+# ----------------------------------------------------------------------------- poles for a set-up
+
+
+def test_planned_poles_lie_along_the_way_in(example1, example1_plan):
+    from agents.plan.route import planned_poles
+
+    r = example1_plan
+    spacing = 20.0
+    poles = planned_poles(example1, example1.initial_design, r, spacing)
+    assert len(poles) >= 3
+    ee = fk(np.asarray(example1.initial_design, float), r.path, np.asarray(example1.base, float))
+    ee = ee[: r.phases[1] + 1, -1]
+    gx, gy, nx, ny = example1.gate_frame
+    for p in poles:
+        assert (p[0] - gx) * nx + (p[1] - gy) * ny > 0.0  # inside, past the gate
+        assert np.min(np.hypot(*(ee - p).T)) < 1e-9  # on the planned end-effector path
+        d = min(
+            point_seg(p, np.asarray(w.a, float), np.asarray(w.b, float)) for w in example1.walls
+        )
+        assert d >= example1.d_abort
+    # the first pole is where the end effector came in through the gap, not far outside
+    a, b = example1.gate
+    assert point_seg(poles[0], a, b) <= spacing
+    gaps = np.hypot(*np.diff(poles, axis=0).T)
+    assert np.all(gaps <= spacing + 1.0 + 1e-9)  # rows are at most 1 cm apart
+    assert not np.allclose(poles[-1], ee[-1])  # t1 itself is not a pole

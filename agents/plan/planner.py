@@ -74,7 +74,7 @@ OMPL_HINT = "the planner needs OMPL: pip install 'armbox[plan]' (ompl 2.x from P
 CHECK_STEP = 1.0
 """Default largest motion of any point of the arm between two checked poses, cm."""
 
-PLANNERS = ("rrtconnect", "rrt", "bkpiece", "prm")
+PLANNERS = ("rrtconnect", "rrt", "bkpiece", "lbkpiece", "prm")
 """OMPL geometric planners :func:`plan` accepts by name."""
 
 GOAL_SAMPLE_LIMIT = 5000
@@ -274,7 +274,7 @@ def plan(
                 break
             segment = _query(
                 checker, q, goal, rng, budget, planner, seed + j, r - IK_TOLERANCE, j > 0,
-                route if j == 0 else None,
+                None if route is None else np.vstack([route, subgoals[1 : j + 1]]),
             )  # fmt: skip
             if segment is None:
                 what = "the target path's first point" if j == 0 else f"subgoal {j}"
@@ -285,9 +285,11 @@ def plan(
         q = segment[-1]
         j += 1
     if j < len(subgoals):
+        what = "the target path's first point" if j == 0 else f"subgoal {j}"
         return result(
-            False, _none(budget, checker, f"stopped before subgoal {j}"), start=full(q_start)
-        )
+            False, _none(budget, checker, f"the budget ran out before {what}"),
+            start=full(q_start),
+        )  # fmt: skip
 
     dense = checker.densify(np.array(waypoints))
     phases = _phases(scene, checker, dense, subgoals)
@@ -459,11 +461,11 @@ def _ik(
 class _GoalSampler:
     """Samples of the goal region "end effector at ``goal``": IK from seeded random poses.
 
-    Half the seeds are uniform within the joint bounds; the other half, for the first
-    subgoal, the arm laid along the free route from the base through the gate
-    (:func:`agents.plan.seeds.laid_seed`: the goal poses deep in a duct), or, for a repair
-    along the target path, the pose ``near`` perturbed by :data:`NEAR_SIGMA` rad per joint
-    (it looks near where the arm is). A failed solve is reported as None.
+    Seeds in turn: the arm laid along ``route`` (the free route from the base through the
+    gate, then the target path up to this subgoal; :func:`agents.plan.seeds.laid_seed`: the
+    goal poses deep in a duct); for a repair along the target path, the pose ``near``
+    perturbed by :data:`NEAR_SIGMA` rad per joint (it looks near where the arm is); uniform
+    within the joint bounds. A failed solve is reported as None.
     """
 
     def __init__(
@@ -484,10 +486,11 @@ class _GoalSampler:
     def __call__(self) -> np.ndarray | None:
         c = self.checker
         self.count += 1
-        if self.route is not None and self.count % 2 == 1:
+        turn = self.count % 3
+        if self.route is not None and turn == 1:
             sol = laid_seed(c.lengths, c.base, self.route, self.goal, self.rng)
             return None if sol is None else _wrap(sol, c.low, c.high)
-        if self.near is not None and self.count % 2 == 1:
+        if self.near is not None and turn != 0:
             seed = self.near + self.rng.normal(0.0, NEAR_SIGMA, self.near.size)
         else:
             seed = self.rng.uniform(c.low, c.high)
@@ -669,6 +672,7 @@ def _planner(name: str, si: object) -> object:
         "rrtconnect": og.RRTConnect,
         "rrt": og.RRT,
         "bkpiece": og.BKPIECE1,
+        "lbkpiece": og.LBKPIECE1,
         "prm": og.PRM,
     }
     planner = table[name](si)
