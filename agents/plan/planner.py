@@ -48,6 +48,7 @@ import math
 import time
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -88,6 +89,12 @@ PLANNER_RANGE = 0.3
 
 OMPL's default (a fifth of the space's extent, several rad here) makes almost every
 extension into a narrow passage fail whole; short ones go in a step at a time."""
+
+SIMPLIFY_SAMPLES = 3000
+"""Samples (motion checks) the path simplifier may use per query under a sample budget."""
+
+SIMPLIFY_SECONDS = 2.0
+"""Seconds the path simplifier may use per query under a time budget, at most."""
 
 INSERT_SPACING = 2.0
 """End-effector advance between follow-the-leader poses of the insertion, cm."""
@@ -282,7 +289,9 @@ def plan(
                     False, _none(budget, checker, f"could not reach {what}"), start=full(q_start)
                 )
         waypoints.extend(segment)
-        q = segment[-1]
+        if j == 0:  # the whole way in, shortened as one path
+            waypoints = _shorten(checker, waypoints, budget, seed)
+        q = waypoints[-1]
         j += 1
     if j < len(subgoals):
         what = "the target path's first point" if j == 0 else f"subgoal {j}"
@@ -500,27 +509,12 @@ class _GoalSampler:
         return _wrap(sol, c.low, c.high)
 
 
-def _query(
-    checker: Checker,
-    q: np.ndarray,
-    goal: np.ndarray,
-    rng: np.random.Generator,
-    budget: _Budget,
-    planner: str,
-    seed: int,
-    radius: float,
-    near: bool,
-    route: np.ndarray | None,
-    target: np.ndarray | None = None,
-    limit: int | None = None,
-) -> list[np.ndarray] | None:
-    """An OMPL query from q to the goal region of ``goal``: the waypoints after q, or None.
+def _setup(checker: Checker, seed: int) -> tuple[Any, Any, Any, dict[str, Any]]:
+    """OMPL's modules and a SimpleSetup of the reduced arm's joint space, seeded.
 
-    The region (end effector within ``radius`` cm of ``goal``) is an OMPL
-    ``GoalSampleableRegion`` whose samples are IK solutions (:class:`_GoalSampler`): the
-    planner draws new goal states as it grows its trees (RRT-Connect one per iteration, at
-    most :data:`GOAL_SAMPLE_LIMIT`), so a region whose valid poses are rare in joint space is
-    still found, and each attempt is counted in the samples.
+    Validity is :meth:`Checker.pose`, motions :meth:`Checker.motion` (a MotionValidator: every
+    motion swept as the evaluator sweeps a control step). Returns (base, geometric, the
+    SimpleSetup, the objects to keep alive while it is used: space, si, validator, arr).
     """
     try:
         from ompl import base as ob
@@ -555,6 +549,71 @@ def _query(
     validator = Swept(si)
     si.setMotionValidator(validator)
     si.setStateValidityCheckingResolution(0.01)
+    return ob, og, ss, {"space": space, "si": si, "validator": validator, "arr": arr}
+
+
+def _shorten(
+    checker: Checker, waypoints: list[np.ndarray], budget: _Budget, seed: int
+) -> list[np.ndarray]:
+    """The waypoints shortened by OMPL's path simplifier as one path (the ends kept).
+
+    Each query's path is simplified on its own; joined (an insertion, repairs) they can still
+    loop, so the whole way to t1 is simplified once more, through the same swept validator,
+    and re-checked; the original is kept if the result does not pass.
+    """
+    if len(waypoints) < 3:
+        return waypoints
+    ob, og, ss, keep = _setup(checker, seed)
+    space, si, arr = keep["space"], keep["si"], keep["arr"]
+    path = og.PathGeometric(si)
+    for q in waypoints:
+        st = space.allocState()
+        for i in range(q.size):
+            st[i] = float(q[i])
+        path.append(st)
+    og.PathSimplifier(si).simplify(path, _as_condition(ob, _simplify_condition(ob, budget)))
+    rows = [arr(path.getState(i)) for i in range(path.getStateCount())]
+    if not (np.array_equal(rows[0], waypoints[0]) and np.array_equal(rows[-1], waypoints[-1])):
+        return waypoints
+    checked = _checked(checker, rows[0], rows[1:])
+    return waypoints if checked is None else [rows[0], *checked]
+
+
+def _as_condition(ob: Any, c: Any) -> Any:
+    """A PlannerTerminationCondition from a number of seconds or a condition."""
+    if isinstance(c, float):
+        deadline = time.perf_counter() + c
+        return ob.PlannerTerminationCondition(lambda: time.perf_counter() >= deadline)
+    return c
+
+
+def _query(
+    checker: Checker,
+    q: np.ndarray,
+    goal: np.ndarray,
+    rng: np.random.Generator,
+    budget: _Budget,
+    planner: str,
+    seed: int,
+    radius: float,
+    near: bool,
+    route: np.ndarray | None,
+    target: np.ndarray | None = None,
+    limit: int | None = None,
+) -> list[np.ndarray] | None:
+    """An OMPL query from q to the goal region of ``goal``: the waypoints after q, or None.
+
+    The region (end effector within ``radius`` cm of ``goal``) is an OMPL
+    ``GoalSampleableRegion`` whose samples are IK solutions (:class:`_GoalSampler`): the
+    planner draws new goal states as it grows its trees (RRT-Connect one per iteration, at
+    most :data:`GOAL_SAMPLE_LIMIT`), so a region whose valid poses are rare in joint space is
+    still found, and each attempt is counted in the samples.
+    """
+    _, _, ss, keep = _setup(checker, seed)
+    from ompl import base as ob  # importable: _setup imported it
+
+    space, si, arr = keep["space"], keep["si"], keep["arr"]
+    n = checker.lengths.size
     sampler = _GoalSampler(checker, goal, rng, q if near else None, route)
     outside = checker.low - 1.0  # out of bounds: OMPL rejects it as a goal sample
 
@@ -598,7 +657,7 @@ def _query(
     ss.solve(ptc)
     if not ss.haveExactSolutionPath():
         return None
-    ss.simplifySolution(_simplify_condition(budget))
+    ss.simplifySolution(_simplify_condition(ob, budget))
     path = ss.getSolutionPath()
     rows = [arr(path.getState(i)) for i in range(path.getStateCount())]
     if target is None and region.distanceGoal(path.getState(path.getStateCount() - 1)) > radius:
@@ -649,10 +708,18 @@ def _insert(
     return out
 
 
-def _simplify_condition(budget: _Budget) -> float:
-    """Seconds the path simplifier may use (a share of what is left, at most 1 s)."""
+def _simplify_condition(ob: Any, budget: _Budget) -> Any:
+    """When OMPL's path simplifier stops (shortcuts checked by the swept validator).
+
+    With a sample budget, after :data:`SIMPLIFY_SAMPLES` more samples (or the budget's end), so
+    that the same seed gives the same path; with time only, after half the time left, at most
+    :data:`SIMPLIFY_SECONDS`.
+    """
+    if budget.samples is not None:
+        stop_at = budget.used() + SIMPLIFY_SAMPLES
+        return ob.PlannerTerminationCondition(lambda: budget.used() >= stop_at or budget.spent())
     left = budget.deadline - time.perf_counter()
-    return float(min(1.0, max(0.01, 0.25 * left)))
+    return float(min(SIMPLIFY_SECONDS, max(0.01, 0.5 * left)))
 
 
 def _checked(checker: Checker, q: np.ndarray, rows: list[np.ndarray]) -> list[np.ndarray] | None:
