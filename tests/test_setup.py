@@ -93,7 +93,7 @@ def walled(folder: Path):
     return load_scene(write(folder, 0.5, "walled"), check_start=False)
 
 
-SMALL = SetupSettings(budget=40, seed=0)
+SMALL = SetupSettings(budget=40, seed=0, plan=False)  # today's search, without the planner
 
 
 @pytest.fixture(scope="module")
@@ -137,7 +137,7 @@ def test_same_seed_same_result(solved, baffle) -> None:
 
 
 def test_a_resumed_setup_ends_as_an_uninterrupted_one(baffle, tmp_path, monkeypatch) -> None:
-    settings = SetupSettings(budget=24, seed=3)
+    settings = SetupSettings(budget=24, seed=3, plan=False)
     whole = setup_scene(baffle, settings=settings, storage=tmp_path / "whole.sqlite")
     db = tmp_path / "cut.sqlite"
     real = run_module._Evaluator.run
@@ -158,11 +158,13 @@ def test_a_resumed_setup_ends_as_an_uninterrupted_one(baffle, tmp_path, monkeypa
     assert [(t.number, t.score, t.params, t.angles, t.message) for t in resumed.trials] == key
     assert resumed.scene == whole.scene
     with pytest.raises(SetupError, match="nothing to resume"):
-        setup_scene(baffle, settings=SetupSettings(budget=24, seed=4), storage=db, resume=True)
+        setup_scene(
+            baffle, settings=SetupSettings(budget=24, seed=4, plan=False), storage=db, resume=True
+        )
 
 
 def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
-    result = setup_scene(walled, settings=SetupSettings(budget=30))
+    result = setup_scene(walled, settings=SetupSettings(budget=30, plan_samples=3000))
     assert not result.solved
     d = diagnose(result)
     assert sum(d.counts.values()) == 30
@@ -172,14 +174,20 @@ def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
     assert d.furthest == result.best_trial
     assert "furthest attempt" in d.text()
     assert "suggestions" in d.text()
+    # the planner's verdict is quoted: no path within its budget, and not called a proof
+    assert result.plan.startswith("no path found")
+    assert not result.plan_found
+    assert "planner: no path found" in d.text()
+    assert "not proven" in d.text()
     # the command line: exit 1, the diagnosis printed, no scene written, report and picture
     out = folder / "walled-setup.toml"
     code = main(["setup", str(folder / "walled.toml"), "--budget", "20", "--quiet",
-                 "--out", str(out)])  # fmt: skip
+                 "--plan-time", "1", "--out", str(out)])  # fmt: skip
     assert code == 1
     text = capsys.readouterr()
     assert "diagnosis" in text.out
     assert "no collision-free path" in text.out
+    assert "planner: no path found in" in text.out
     assert "armbox: error:" in text.err
     assert not out.exists()
     assert "diagnosis" in Path(f"{out}.report.txt").read_text()
@@ -188,7 +196,7 @@ def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
 
 def test_cli_writes_a_scene_that_loads_and_succeeds(folder, capsys) -> None:
     out = folder / "baffle-setup.toml"
-    code = main(["setup", str(folder / "baffle.toml"), "--budget", "40", "--quiet",
+    code = main(["setup", str(folder / "baffle.toml"), "--budget", "40", "--quiet", "--no-plan",
                  "--out", str(out)])  # fmt: skip
     assert code == 0, capsys.readouterr()
     scene = load_scene(out)  # with the start pose checked

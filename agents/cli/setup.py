@@ -69,6 +69,8 @@ def cmd_setup(args: argparse.Namespace) -> int:
         stop_when_solved=args.stop_when_solved,
         patience=args.patience,
         primitives=primitives,
+        plan=not args.no_plan,
+        plan_time=args.plan_time,
     )
     bar = _bar(budget, quiet=args.quiet)
     try:
@@ -210,9 +212,18 @@ def add_commands(sub: Any) -> None:
     )
     s.add_argument(
         "--route",
-        choices=("auto", "scene", "planned"),
+        choices=("auto", "scene", "planned", "plan"),
         default=defaults.route,
-        help="the scene's poles, a planned route, or either (auto)",
+        help="the scene's poles, a planned route, the motion plan's poles, or any (auto)",
+    )
+    s.add_argument(
+        "--plan-time",
+        type=_positive_float,
+        help="seconds for the motion planner before the search (default min(10, a third of "
+        "--time)); its path gives a start pose and poles to search (the plan extra)",
+    )
+    s.add_argument(
+        "--no-plan", action="store_true", help="no motion planner: search as without a plan"
     )
     s.add_argument("--primitives", help="comma-separated names: search only their fields")
     s.add_argument("--keep-pose", action="store_true", help="keep the scene's start pose")

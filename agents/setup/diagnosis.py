@@ -47,6 +47,7 @@ class Diagnosis:
         furthest_end: what the furthest attempt ended near: the primitive nearest the arm at
             its last pose, and the point of the arm nearest it (cm).
         suggestions: what to change, most likely first.
+        planner: the motion planner's verdict and what it says about the failure.
     """
 
     counts: dict[str, int]
@@ -55,6 +56,7 @@ class Diagnosis:
     furthest: TrialRecord
     furthest_end: str
     suggestions: tuple[str, ...]
+    planner: str = ""
 
     def text(self) -> str:
         """The diagnosis as lines a user reads."""
@@ -72,6 +74,8 @@ class Diagnosis:
             f"({f.progress:.0%} of the test trajectory), heading for {f.heading_for}: "
             f"{f.message}; {self.furthest_end}"
         )
+        if self.planner:
+            lines.append(f"planner: {self.planner}")
         lines.append("suggestions:")
         lines += [f"  - {s}" for s in self.suggestions]
         return "\n".join(lines)
@@ -127,7 +131,9 @@ def diagnose(result: SetupResult, space: SearchSpace | None = None) -> Diagnosis
         space = result.space
     if space is None:
         s = result.settings
-        space = SearchSpace(result.scene, fields=s.fields, pose=s.pose, route=s.route)
+        pose = "search" if s.pose == "plan" else s.pose
+        route = "auto" if s.route == "plan" else s.route
+        space = SearchSpace(result.scene, fields=s.fields, pose=pose, route=route)
     suggestions: list[str] = []
     if not result.solved:
         suggestions = _suggest(result, space, counts, walls, furthest)
@@ -138,7 +144,23 @@ def diagnose(result: SetupResult, space: SearchSpace | None = None) -> Diagnosis
         furthest=furthest,
         furthest_end=end,
         suggestions=tuple(suggestions),
+        planner=_planner_says(result),
     )
+
+
+def _planner_says(result: SetupResult) -> str:
+    """The planner's verdict and what it means for this failure: geometry or controller."""
+    if result.plan_found:
+        return (
+            f"{result.plan}; so a collision-free way exists for this design and the "
+            "controller's settings are the blocker (its start pose and poles were searched)"
+        )
+    if result.plan.startswith("no path found"):
+        return (
+            f"{result.plan}; so the geometry may be the blocker (not proven: a longer "
+            "--plan-time may find a path)"
+        )
+    return ""  # not run or not installed: the report's planner line says so once
 
 
 def _suggest(
@@ -224,6 +246,7 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
         f"set-up of scene {result.source!r}, design {list(result.design)} "
         f"(seed {s.seed}, fields {s.fields}, pose {s.pose}, route {s.route})",
         _summary(result),
+        f"planner: {result.plan}",
         "outcomes: " + ", ".join(f"{n} {k}" for k, n in result.outcome_counts().items()),
         "",
         f"best trial {best.number}: score {best.score:.4f}, {best.outcome or best.state}, "

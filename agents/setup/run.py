@@ -36,6 +36,7 @@ from typing import Any
 import numpy as np
 
 from agents.permutations import two_link_permutations
+from agents.setup.from_plan import plan_time, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
     SOLVED_BELOW,
@@ -46,6 +47,7 @@ from agents.setup.objective import (
     trial_score,
 )
 from agents.setup.space import (
+    PLAN_JITTER_DEG,
     FieldMode,
     PoseMode,
     RouteMode,
@@ -94,6 +96,11 @@ class SetupSettings:
         poses_per_trial: start poses each trial runs in one batch (its coil and neighbours);
             the trial is scored by the best of them.
         primitives: names of the primitives whose fields are searched (None: all).
+        plan: ask the motion planner first (:mod:`agents.setup.from_plan`; the ``plan``
+            extra, skipped with a note when it is not installed).
+        plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``)); part
+            of ``time_limit``.
+        plan_samples: the planner's budget of checked poses (deterministic), or None.
     """
 
     budget: int | None = 300
@@ -111,6 +118,9 @@ class SetupSettings:
     startup_trials: int = 16
     poses_per_trial: int = 16
     primitives: tuple[str, ...] | None = None
+    plan: bool = True
+    plan_time: float | None = None
+    plan_samples: int | None = None
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -122,8 +132,8 @@ class SetupSettings:
             raise SetupError(f"the time limit must be > 0 s, got {self.time_limit}")
         for name, allowed in (
             ("fields", ("global", "per_primitive", "scene")),
-            ("pose", ("search", "scene")),
-            ("route", ("auto", "scene", "planned")),
+            ("pose", ("search", "scene", "plan")),
+            ("route", ("auto", "scene", "planned", "plan")),
         ):
             if getattr(self, name) not in allowed:
                 raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -137,11 +147,17 @@ class SetupSettings:
             raise SetupError(f"robust_fraction must be in [0, 1], got {self.robust_fraction}")
         if not self.step >= 0:
             raise SetupError(f"step must be >= 0 cm, got {self.step}")
+        if self.plan_time is not None and not self.plan_time > 0:
+            raise SetupError(f"the planner's time must be > 0 s, got {self.plan_time}")
+        if self.plan_samples is not None and self.plan_samples < 1:
+            raise SetupError(f"the planner's samples must be >= 1, got {self.plan_samples}")
+        if not self.plan and "plan" in (self.pose, self.route):
+            raise SetupError("pose or route 'plan' needs the planner (plan=True)")
 
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
         d = asdict(self)
-        for key in ("budget", "time_limit", "stop_when_solved", "patience"):
+        for key in ("budget", "time_limit", "stop_when_solved", "patience", "plan_time"):
             d.pop(key)
         return d
 
@@ -210,6 +226,9 @@ class SetupResult:
         seconds: this call's wall time, s.
         study_name: the Optuna study's name.
         space: the search space it ran in (for the diagnosis's route planner).
+        plan: the motion planner's verdict before the search (one line: its verdict, or why
+            it did not run).
+        plan_found: whether the planner found a path (its start and poles were searched).
     """
 
     source: str
@@ -224,6 +243,8 @@ class SetupResult:
     seconds: float
     study_name: str
     space: SearchSpace | None = field(default=None, compare=False, repr=False)
+    plan: str = "not run"
+    plan_found: bool = False
 
     @property
     def solved(self) -> bool:
@@ -401,10 +422,14 @@ class _Evaluator:
         the curls by up to 12) and each joint by 4 degrees (Gaussian), from a generator seeded
         by the seed and the trial's number.
         """
-        if setting.coil is None or self.settings.poses_per_trial <= 1:
+        if self.settings.poses_per_trial <= 1 or (setting.coil is None and not setting.from_plan):
             return [setting.angles]
         rng = np.random.default_rng([self.settings.seed, number])
         out = [setting.angles]
+        if setting.coil is None:  # the motion plan's start and neighbours around it
+            sigma = math.radians(PLAN_JITTER_DEG)
+            shape = (self.settings.poses_per_trial - 1, len(self.design))
+            return out + list(setting.angles + rng.normal(0.0, sigma, shape))
         h, bend, a, b = setting.coil
         for _ in range(self.settings.poses_per_trial - 1):
             dh, dbend, da, db = rng.uniform(-1.0, 1.0, 4) * np.radians([20.0, 20.0, 12.0, 12.0])
@@ -588,6 +613,30 @@ def setup_scene(
         )
     base = scene_for(scene, lengths)
     optuna = _optuna()
+    try:  # the space's own checks (primitive names) before the planner's seconds
+        SearchSpace(
+            base,
+            fields=settings.fields,
+            pose="search" if settings.pose == "plan" else settings.pose,
+            route="auto" if settings.route == "plan" else settings.route,
+            primitives=settings.primitives,
+        )
+    except ValueError as exc:
+        raise SetupError(str(exc)) from None
+    t_start = time.perf_counter()  # the plan's time is part of the time limit
+    planned = None
+    plan_line = "not run (--no-plan)"
+    if settings.plan:
+        budget = plan_time(settings.time_limit, settings.plan_time)
+        step = run_plan(
+            base, lengths, seed=settings.seed, time_limit=budget, max_samples=settings.plan_samples
+        )
+        plan_line = step.line
+        planned = step.result
+        if planned is not None and planned.proven_impossible:
+            raise SetupError(
+                f"the planner proves design {list(lengths)} cannot do the task: {planned.verdict}"
+            )
     try:
         space = SearchSpace(
             base,
@@ -595,6 +644,7 @@ def setup_scene(
             pose=settings.pose,
             route=settings.route,
             primitives=settings.primitives,
+            plan=planned,
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
@@ -629,10 +679,14 @@ def setup_scene(
         done = durable.get_trials(deepcopy=True, states=(State.COMPLETE,))
         study.add_trials(sorted(done, key=lambda t: t.number))
     evaluator = _Evaluator(space, lengths, settings)
-    enqueue = space.scene_params()
-    if enqueue and not study.get_trials(deepcopy=False):
-        study.enqueue_trial(enqueue)
-    t_start = time.perf_counter()
+    evaluator.start = t_start  # trials' elapsed times count the plan's
+    if not study.get_trials(deepcopy=False):
+        opening = space.plan_params()  # the plan's start and poles with the scene's fields
+        if opening is not None:
+            study.enqueue_trial(opening)
+        enqueue = space.scene_params()
+        if enqueue:
+            study.enqueue_trial(enqueue)
 
     def best_of(records: list[TrialRecord]) -> TrialRecord:
         return min(records, key=lambda r: (r.score, r.number))
@@ -702,4 +756,6 @@ def setup_scene(
         seconds=time.perf_counter() - t_start,
         study_name=name,
         space=space,
+        plan=plan_line,
+        plan_found=space.plan is not None,
     )

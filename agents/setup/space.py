@@ -19,7 +19,11 @@ the paper's note to Fig. 8).
 
 The route (``route="auto"``): the scene's own poles, or poles along a planned collision-free
 path from the gate to the target (:func:`~armbox_gym.scene.route.plan_route`) at a searched
-clearance, which moves them between the walls.
+clearance, which moves them between the walls, or (given a motion planner's path,
+:mod:`agents.setup.from_plan`) poles along the planned end effector's way in
+(:func:`agents.plan.route.planned_poles`) at a searched spacing of 2-8 goal radii. With such a
+path the start pose may also be the path's first pose (``start = "plan"``, with
+``poses_per_trial - 1`` neighbours jittered by 3 degrees per joint).
 
 Units: cm, degrees in the trial parameters, radians in the scene.
 """
@@ -33,6 +37,8 @@ from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
+from agents.plan.planner import PlanResult
+from agents.plan.route import planned_poles
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Primitive, Scene
 from armbox_gym.scene.route import Route, RouteError, plan_route, route_poles
@@ -53,10 +59,12 @@ __all__ = [
 FieldMode = Literal["global", "per_primitive", "scene"]
 """How fields are searched: one t, V, E for all (angles per primitive), a strength factor per
 primitive as well, or not at all (the scene's)."""
-PoseMode = Literal["search", "scene"]
-"""Whether the start pose is searched or the scene's is kept."""
-RouteMode = Literal["auto", "scene", "planned"]
-"""The route: searched between the scene's and a planned one, the scene's, or planned."""
+PoseMode = Literal["search", "scene", "plan"]
+"""Whether the start pose is searched (a coil, or the motion plan's first pose when there is
+one), the scene's is kept, or the motion plan's is taken."""
+RouteMode = Literal["auto", "scene", "planned", "plan"]
+"""The route: searched among the scene's, a planned one and the motion plan's (when there is
+one), the scene's, planned (:func:`~armbox_gym.scene.route.plan_route`), or the motion plan's."""
 
 STRENGTH_RANGE = (0.02, 2.0)
 """V_j searched on a log scale (fraction of V_e at the wall)."""
@@ -72,6 +80,12 @@ BEND_RANGE = (-175.0, 175.0)
 """Joint 2's bend, degrees (up to a hairpin: link 2 back along link 1)."""
 CURL_RANGE = (-90.0, 90.0)
 """Bend per joint of the rest of the coil, degrees."""
+SPACING_RANGE = (2.0, 8.0)
+"""Spacing of the motion plan's poles, goal radii (searched in steps of 0.5)."""
+PLAN_SPACING = 4.0
+"""The first trial's spacing of the motion plan's poles, goal radii."""
+PLAN_JITTER_DEG = 3.0
+"""Spread of the neighbours of the plan's start pose, degrees per joint (Gaussian)."""
 
 
 def coil_angles(n: int, heading: float, bend: float, curl_a: float, curl_b: float) -> FloatArray:
@@ -105,6 +119,7 @@ class Setting:
         route_clearance: the clearance the route was planned at, cm (None: the scene's).
         coil: (heading, bend, curl_a, curl_b) of the start pose, rad (heading absolute), or
             None when the scene's pose is kept.
+        from_plan: the start pose is the motion plan's first pose.
     """
 
     angles: FloatArray
@@ -113,6 +128,7 @@ class Setting:
     poles: FloatArray | None = None
     route_clearance: float | None = None
     coil: tuple[float, float, float, float] | None = None
+    from_plan: bool = False
 
 
 class SearchSpace:
@@ -125,9 +141,12 @@ class SearchSpace:
         route: :data:`RouteMode`; a scene without an opening always keeps its route.
         primitives: the names of the primitives whose fields are searched (None: all with
             walls that do not hold the target); the others keep the scene's angle.
+        plan: the motion planner's result for the scene's design (its start pose and route
+            become choices when it found a path), or None.
 
     Raises:
-        ValueError: for a primitive name the scene does not have (naming the ones it has).
+        ValueError: for a primitive name the scene does not have (naming the ones it has),
+            or a pose or route mode ``"plan"`` without a found plan.
     """
 
     def __init__(
@@ -138,11 +157,24 @@ class SearchSpace:
         pose: PoseMode,
         route: RouteMode,
         primitives: tuple[str, ...] | None = None,
+        plan: PlanResult | None = None,
     ) -> None:
         self.scene = scene
         self.fields = fields
         self.pose = pose
-        self.route: RouteMode = route if scene.gate is not None else "scene"
+        self.plan = plan if plan is not None and plan.found else None
+        if self.plan is None and "plan" in (pose, route):
+            why = "no plan was given" if plan is None else plan.verdict
+            raise ValueError(f"the motion plan's start pose or route was asked for, but {why}")
+        self.route: RouteMode = route
+        if scene.gate is None and route in ("auto", "planned"):
+            self.route = "auto" if self.plan is not None else "scene"
+        self.route_choices: tuple[str, ...] = ("scene",)
+        if scene.gate is not None:
+            self.route_choices += ("planned",)
+        if self.plan is not None:
+            self.route_choices += ("plan",)
+        self._plan_poles: dict[float, FloatArray] = {}
         self.n = len(scene.initial_design)
         ref = scene.target.path[0] if scene.gate is None else 0.5 * (scene.gate[0] + scene.gate[1])
         if scene.gate is None and len(scene.route):
@@ -172,7 +204,14 @@ class SearchSpace:
     def suggest(self, trial: optuna.trial.BaseTrial) -> Setting | str:
         """A setting drawn from the trial, or why the route it asks for does not exist."""
         scene = self.scene
-        if self.pose == "search":
+        start = "plan" if self.pose == "plan" else "coil"
+        if self.pose == "search" and self.plan is not None:
+            start = str(trial.suggest_categorical("start", ("coil", "plan")))
+        if self.pose != "scene" and start == "plan":
+            assert self.plan is not None
+            coil = None
+            angles = np.array(self.plan.start, dtype=float)
+        elif self.pose == "search":
             heading = trial.suggest_float("heading_deg", *HEADING_RANGE)
             bend = trial.suggest_float("bend_deg", *BEND_RANGE)
             curl_a = trial.suggest_float("curl_a_deg", *CURL_RANGE)
@@ -209,16 +248,29 @@ class SearchSpace:
         poles = None
         clearance = None
         if self.route != "scene":
-            choice = "planned"
+            choice: str = self.route
             if self.route == "auto":
-                choice = str(trial.suggest_categorical("route", ("scene", "planned")))
-            if choice == "planned":
+                choice = str(trial.suggest_categorical("route", self.route_choices))
+            if choice == "plan":
+                spacing = trial.suggest_float("pole_spacing", *SPACING_RANGE, step=0.5)
+                poles = self.plan_poles(spacing)
+            elif choice == "planned":
                 clearance = trial.suggest_float("route_clearance", *self.clearance_range, step=1.0)
                 planned = self.planned(clearance)
                 if planned is None:
                     return f"no collision-free route keeps {clearance:g} cm from the walls"
                 poles = route_poles(planned)
-        return Setting(angles, defaults, per, poles, clearance, coil)
+        return Setting(angles, defaults, per, poles, clearance, coil, start == "plan")
+
+    def plan_poles(self, spacing: float) -> FloatArray:
+        """The motion plan's poles at a spacing in goal radii, (p, 2) cm; cached."""
+        assert self.plan is not None
+        key = round(float(spacing), 6)
+        if key not in self._plan_poles:
+            self._plan_poles[key] = planned_poles(
+                self.scene, self.scene.initial_design, self.plan, key * self.scene.goal_radius
+            )
+        return self._plan_poles[key]
 
     def planned(self, clearance: float) -> Route | None:
         """The planned route at a clearance (cm), None if none exists; cached."""
@@ -250,6 +302,25 @@ class SearchSpace:
                 out[f"angle_{k}"] = self.scene.primitives[k].field.angle_deg
         if self.route == "auto":
             out["route"] = "scene"
+        if self.pose == "search" and self.plan is not None:
+            out["start"] = "coil"
+        return out
+
+    def plan_params(self) -> dict[str, Any] | None:
+        """The first trial's parameters: the plan's start and poles, the scene's fields.
+
+        None without a found plan.
+        """
+        if self.plan is None:
+            return None
+        out = self.scene_params()
+        if self.pose == "search":
+            out["start"] = "plan"
+        if self.route in ("auto", "plan"):
+            out.pop("route", None)
+            if self.route == "auto":
+                out["route"] = "plan"
+            out["pole_spacing"] = PLAN_SPACING
         return out
 
     # ------------------------------------------------------------------ the scene

@@ -1,0 +1,83 @@
+"""The set-up starts from the plan (issue 24): the motion planner's verdict before the search.
+
+Before its Optuna loop, :func:`~agents.setup.run.setup_scene` asks the OMPL planner
+(:func:`agents.plan.plan`, the ``plan`` extra) once for a collision-free path of the design
+from outside the opening through the gate to t1 and along the target path. Three answers:
+
+* **a path**: its first pose becomes a start pose the search may choose (``start = "plan"``)
+  and attractive poles along its end effector's way in (:func:`agents.plan.route.planned_poles`,
+  at a searched spacing) a route it may choose (``route = "plan"``); the first trial is both,
+  with the scene's fields. The poles are task-space points, so the written scene stays usable
+  by the search's other designs.
+* **a proof that no path exists** (a subgoal out of reach, the base on a wall): the set-up
+  stops with the proof, since no setting of the controller can help.
+* **no path in the budget**: the set-up runs as without a plan, and its report and diagnosis
+  quote the planner's "no path found in N s / M samples" (the geometry may be the blocker,
+  not proven).
+
+Without ``ompl`` installed the set-up runs as before and says so once. Units: cm, rad, s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from agents.plan.planner import PlanResult
+from armbox_gym.core.types import Design
+from armbox_gym.scene.model import Scene
+
+__all__ = ["PLAN_HINT", "PLAN_TIME", "PlanStep", "plan_time", "run_plan"]
+
+PLAN_TIME = 10.0
+"""Most seconds the planner gets by default (and at most a third of a set-up's time limit)."""
+
+PLAN_HINT = "pip install 'armbox[plan]'"
+"""How to install the planner."""
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """What the planner said before the search.
+
+    Attributes:
+        result: the planner's :class:`~agents.plan.PlanResult`, or None if it did not run.
+        line: one line for the report: the verdict, or why the planner did not run.
+    """
+
+    result: PlanResult | None
+    line: str
+
+
+def plan_time(time_limit: float | None, given: float | None) -> float:
+    """The planner's wall-clock budget, s: ``given``, else min(10 s, a third of the time limit)."""
+    if given is not None:
+        return float(given)
+    if time_limit is None:
+        return PLAN_TIME
+    return min(PLAN_TIME, time_limit / 3.0)
+
+
+def run_plan(
+    scene: Scene,
+    design: Design,
+    *,
+    seed: int,
+    time_limit: float,
+    max_samples: int | None,
+) -> PlanStep:
+    """Plan ``design`` in ``scene`` once (module docstring); None result without ``ompl``.
+
+    Args:
+        scene: the scene, its design already ``design``.
+        design: link lengths, cm.
+        seed: the planner's seed (the set-up's).
+        time_limit: the planner's budget, s.
+        max_samples: a deterministic budget of checked poses, or None (time only).
+    """
+    try:
+        from agents.plan import plan
+
+        result = plan(scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples)
+    except ImportError:
+        return PlanStep(None, f"not installed, so the set-up runs without a plan ({PLAN_HINT})")
+    return PlanStep(result, result.verdict)
