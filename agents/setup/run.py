@@ -47,7 +47,6 @@ from agents.setup.objective import (
     trial_score,
 )
 from agents.setup.space import (
-    PLAN_JITTER_DEG,
     FieldMode,
     PoseMode,
     RouteMode,
@@ -420,16 +419,15 @@ class _Evaluator:
 
         Each neighbour's coil parameters are jittered (heading and bend by up to 20 degrees,
         the curls by up to 12) and each joint by 4 degrees (Gaussian), from a generator seeded
-        by the seed and the trial's number.
+        by the seed and the trial's number. The motion plan's start pose is tried with the
+        plan's later poses before the gate (:meth:`SearchSpace.plan_starts`).
         """
         if self.settings.poses_per_trial <= 1 or (setting.coil is None and not setting.from_plan):
             return [setting.angles]
+        if setting.coil is None:  # the motion plan's start and its later poles before t0
+            return self.space.plan_starts(self.settings.poses_per_trial)
         rng = np.random.default_rng([self.settings.seed, number])
         out = [setting.angles]
-        if setting.coil is None:  # the motion plan's start and neighbours around it
-            sigma = math.radians(PLAN_JITTER_DEG)
-            shape = (self.settings.poses_per_trial - 1, len(self.design))
-            return out + list(setting.angles + rng.normal(0.0, sigma, shape))
         h, bend, a, b = setting.coil
         for _ in range(self.settings.poses_per_trial - 1):
             dh, dbend, da, db = rng.uniform(-1.0, 1.0, 4) * np.radians([20.0, 20.0, 12.0, 12.0])

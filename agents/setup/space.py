@@ -22,8 +22,10 @@ path from the gate to the target (:func:`~armbox_gym.scene.route.plan_route`) at
 clearance, which moves them between the walls, or (given a motion planner's path,
 :mod:`agents.setup.from_plan`) poles along the planned end effector's way in
 (:func:`agents.plan.route.planned_poles`) at a searched spacing of 2-8 goal radii. With such a
-path the start pose may also be the path's first pose (``start = "plan"``, with
-``poses_per_trial - 1`` neighbours jittered by 3 degrees per joint).
+path the start pose may also be the path's first pose (``start = "plan"``; the trial also
+tries ``poses_per_trial - 1`` later poses of the path before it passes the gate, evenly
+spaced: valid poses outside the opening the planner checked, and often less singular for the
+controller than the first, which is the scene's straight pose when it has one).
 
 Units: cm, degrees in the trial parameters, radians in the scene.
 """
@@ -84,8 +86,6 @@ SPACING_RANGE = (2.0, 8.0)
 """Spacing of the motion plan's poles, goal radii (searched in steps of 0.5)."""
 PLAN_SPACING = 4.0
 """The first trial's spacing of the motion plan's poles, goal radii."""
-PLAN_JITTER_DEG = 3.0
-"""Spread of the neighbours of the plan's start pose, degrees per joint (Gaussian)."""
 
 
 def coil_angles(n: int, heading: float, bend: float, curl_a: float, curl_b: float) -> FloatArray:
@@ -261,6 +261,17 @@ class SearchSpace:
                     return f"no collision-free route keeps {clearance:g} cm from the walls"
                 poles = route_poles(planned)
         return Setting(angles, defaults, per, poles, clearance, coil, start == "plan")
+
+    def plan_starts(self, count: int) -> list[FloatArray]:
+        """``count`` start poses along the plan before the gate (t0), evenly spaced, rad.
+
+        The first is the plan's start; all are poses the planner checked valid, and every
+        one before the end effector passes the gate, so outside the opening.
+        """
+        assert self.plan is not None
+        last = max(int(self.plan.phases[0]) - 1, 0)
+        rows = np.unique(np.linspace(0, last, max(count, 1)).round().astype(int))
+        return [np.array(self.plan.path[k], dtype=float) for k in rows]
 
     def plan_poles(self, spacing: float) -> FloatArray:
         """The motion plan's poles at a spacing in goal radii, (p, 2) cm; cached."""
