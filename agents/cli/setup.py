@@ -220,7 +220,8 @@ def add_commands(sub: Any) -> None:
         "--plan-time",
         type=_positive_float,
         help="seconds for the motion planner before the search (default min(10, a third of "
-        "--time)); its path gives a start pose and poles to search (the plan extra)",
+        "--time); with --budget, 20,000 samples); its path gives a start pose and poles to "
+        "search (the plan extra)",
     )
     s.add_argument(
         "--no-plan", action="store_true", help="no motion planner: search as without a plan"

@@ -26,10 +26,17 @@ from agents.plan.planner import PlanResult
 from armbox_gym.core.types import Design
 from armbox_gym.scene.model import Scene
 
-__all__ = ["PLAN_HINT", "PLAN_TIME", "PlanStep", "plan_time", "run_plan"]
+__all__ = ["PLAN_HINT", "PLAN_SAMPLES", "PLAN_TIME", "PlanStep", "plan_budget", "run_plan"]
 
 PLAN_TIME = 10.0
 """Most seconds the planner gets by default (and at most a third of a set-up's time limit)."""
+
+PLAN_SAMPLES = 20_000
+"""The planner's sample budget for a set-up with a trial budget and no time limit (so that the
+same seed gives the same set-up on any machine); it stops at :data:`PLAN_CAP` s regardless."""
+
+PLAN_CAP = 120.0
+"""Most seconds the planner runs under a sample budget, s."""
 
 PLAN_HINT = "pip install 'armbox[plan]'"
 """How to install the planner."""
@@ -48,13 +55,22 @@ class PlanStep:
     line: str
 
 
-def plan_time(time_limit: float | None, given: float | None) -> float:
-    """The planner's wall-clock budget, s: ``given``, else min(10 s, a third of the time limit)."""
+def plan_budget(
+    time_limit: float | None, given: float | None, samples: int | None
+) -> tuple[float, int | None]:
+    """The planner's (seconds, samples) budget.
+
+    ``given`` seconds if given; else under a set-up time limit min(10 s, a third of it); else
+    (a trial budget) :data:`PLAN_SAMPLES` samples within :data:`PLAN_CAP` s, deterministic.
+    ``samples`` (if given) replaces the sample budget.
+    """
     if given is not None:
-        return float(given)
+        return float(given), samples
+    if samples is not None:
+        return PLAN_CAP, samples
     if time_limit is None:
-        return PLAN_TIME
-    return min(PLAN_TIME, time_limit / 3.0)
+        return PLAN_CAP, PLAN_SAMPLES
+    return min(PLAN_TIME, time_limit / 3.0), None
 
 
 def run_plan(

@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from agents.permutations import two_link_permutations
-from agents.setup.from_plan import plan_time, run_plan
+from agents.setup.from_plan import plan_budget, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
     SOLVED_BELOW,
@@ -97,8 +97,8 @@ class SetupSettings:
         primitives: names of the primitives whose fields are searched (None: all).
         plan: ask the motion planner first (:mod:`agents.setup.from_plan`; the ``plan``
             extra, skipped with a note when it is not installed).
-        plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``)); part
-            of ``time_limit``.
+        plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``), or with
+            no time limit 20,000 samples, deterministic); part of ``time_limit``.
         plan_samples: the planner's budget of checked poses (deterministic), or None.
     """
 
@@ -625,10 +625,10 @@ def setup_scene(
     planned = None
     plan_line = "not run (--no-plan)"
     if settings.plan:
-        budget = plan_time(settings.time_limit, settings.plan_time)
-        step = run_plan(
-            base, lengths, seed=settings.seed, time_limit=budget, max_samples=settings.plan_samples
+        seconds, samples = plan_budget(
+            settings.time_limit, settings.plan_time, settings.plan_samples
         )
+        step = run_plan(base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples)
         plan_line = step.line
         planned = step.result
         if planned is not None and planned.proven_impossible:
