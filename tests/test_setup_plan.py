@@ -25,7 +25,8 @@ from test_setup import write  # noqa: E402  (the baffle scene of the set-up's te
 SAMPLES = 4000
 """The planner's sample budget in these tests (the baffle's plan needs about 2,000)."""
 
-PLANNED = SetupSettings(budget=3, seed=0, plan_samples=SAMPLES, plan_time=120.0)
+PLANNED = SetupSettings(budget=3, seed=0, plan_samples=SAMPLES, plan_time=120.0, route="plan")
+"""The plan's route asked for (in ``auto`` the plan gives its verdict only)."""
 
 
 @pytest.fixture(scope="module")
@@ -54,7 +55,7 @@ def test_the_first_trial_is_the_plans_start_and_poles(started, baffle) -> None:
     assert _no_seconds(started.plan) == _no_seconds(reference.verdict)
     first = started.trials[0]
     assert first.params["start"] == "plan"
-    assert first.params["route"] == "plan"
+    assert first.params["pole_spacing"] == 4.0
     # the scene's own fields (clipped into the searched ranges)
     assert first.params["thickness"] == pytest.approx(max(baffle.fields.thickness, 3.0))
     space = started.space
@@ -121,8 +122,10 @@ def test_a_proven_impossible_design_stops_with_the_proof(baffle, folder, capsys)
 
 def test_without_ompl_the_setup_runs_and_says_so(baffle, folder, capsys, monkeypatch) -> None:
     monkeypatch.setitem(sys.modules, "ompl", None)  # `import ompl` raises ImportError
-    result = setup_scene(baffle, settings=PLANNED)
-    assert len(result.trials) == PLANNED.budget
+    with pytest.raises(SetupError, match="not installed"):  # the plan's route needs a plan
+        setup_scene(baffle, settings=PLANNED)
+    result = setup_scene(baffle, settings=SetupSettings(budget=3, plan_samples=SAMPLES))
+    assert len(result.trials) == 3
     assert not result.plan_found
     assert "not installed" in result.plan
     assert "pip install 'armbox[plan]'" in result.plan
@@ -131,6 +134,13 @@ def test_without_ompl_the_setup_runs_and_says_so(baffle, folder, capsys, monkeyp
     main(["setup", str(folder / "baffle.toml"), "--budget", "2", "--quiet", "--out", str(out)])
     printed = capsys.readouterr().out
     assert printed.count("not installed") == 1
+
+
+def test_in_auto_the_plan_gives_its_verdict_only(baffle) -> None:
+    result = setup_scene(baffle, settings=SetupSettings(budget=2, plan_samples=SAMPLES))
+    assert result.plan_found
+    assert result.plan.startswith("path found")
+    assert all("start" not in t.params and t.params.get("route") != "plan" for t in result.trials)
 
 
 def test_no_plan_searches_as_before(baffle) -> None:

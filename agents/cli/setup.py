@@ -214,7 +214,8 @@ def add_commands(sub: Any) -> None:
         "--route",
         choices=("auto", "scene", "planned", "plan"),
         default=defaults.route,
-        help="the scene's poles, a planned route, the motion plan's poles, or any (auto)",
+        help="the scene's poles, a planned route, either (auto), or the motion plan's poles "
+        "(plan; its start pose then a choice too)",
     )
     s.add_argument(
         "--plan-time",

@@ -4,11 +4,14 @@ Before its Optuna loop, :func:`~agents.setup.run.setup_scene` asks the OMPL plan
 (:func:`agents.plan.plan`, the ``plan`` extra) once for a collision-free path of the design
 from outside the opening through the gate to t1 and along the target path. Three answers:
 
-* **a path**: its first pose becomes a start pose the search may choose (``start = "plan"``)
-  and attractive poles along its end effector's way in (:func:`agents.plan.route.planned_poles`,
-  at a searched spacing) a route it may choose (``route = "plan"``); the first trial is both,
-  with the scene's fields. The poles are task-space points, so the written scene stays usable
-  by the search's other designs.
+* **a path**: the diagnosis says the controller, not the geometry, is the blocker. With
+  ``route="plan"`` (``--route plan``) attractive poles along its end effector's way in
+  (:func:`agents.plan.route.planned_poles`, at a searched spacing) are the route and its start
+  pose a choice of the searched pose (``start = "plan"``); the first trial is both, with the
+  scene's fields. The poles are task-space points, so the written scene stays usable by the
+  search's other designs. They are not choices of ``route="auto"``: measured on eight
+  enclosures (README, "Your own enclosure") they lost to the others everywhere and diluted
+  the search.
 * **a proof that no path exists** (a subgoal out of reach, the base on a wall): the set-up
   stops with the proof, since no setting of the controller can help.
 * **no path in the budget**: the set-up runs as without a plan, and its report and diagnosis

@@ -645,7 +645,7 @@ def setup_scene(
             plan=planned,
         )
     except ValueError as exc:
-        raise SetupError(str(exc)) from None
+        raise SetupError(f"{exc} (planner: {plan_line})") from None
     name = study_name(base, lengths, settings)
     store = _storage(optuna, storage, resume)
     existing = {s.study_name for s in optuna.get_all_study_summaries(store)}
@@ -755,5 +755,5 @@ def setup_scene(
         study_name=name,
         space=space,
         plan=plan_line,
-        plan_found=space.plan is not None,
+        plan_found=planned is not None and planned.found,
     )

@@ -19,8 +19,8 @@ the paper's note to Fig. 8).
 
 The route (``route="auto"``): the scene's own poles, or poles along a planned collision-free
 path from the gate to the target (:func:`~armbox_gym.scene.route.plan_route`) at a searched
-clearance, which moves them between the walls, or (given a motion planner's path,
-:mod:`agents.setup.from_plan`) poles along the planned end effector's way in
+clearance, which moves them between the walls. With ``route="plan"`` (given a motion
+planner's path, :mod:`agents.setup.from_plan`): poles along the planned end effector's way in
 (:func:`agents.plan.route.planned_poles`) at a searched spacing of 2-8 goal radii. With such a
 path the start pose may also be the path's first pose (``start = "plan"``; the trial also
 tries ``poses_per_trial - 1`` later poses of the path before it passes the gate, evenly
@@ -65,8 +65,9 @@ PoseMode = Literal["search", "scene", "plan"]
 """Whether the start pose is searched (a coil, or the motion plan's first pose when there is
 one), the scene's is kept, or the motion plan's is taken."""
 RouteMode = Literal["auto", "scene", "planned", "plan"]
-"""The route: searched among the scene's, a planned one and the motion plan's (when there is
-one), the scene's, planned (:func:`~armbox_gym.scene.route.plan_route`), or the motion plan's."""
+"""The route: searched between the scene's and a planned one, the scene's, planned
+(:func:`~armbox_gym.scene.route.plan_route`), or the motion plan's poles (then its start pose
+is a choice of a searched pose too)."""
 
 STRENGTH_RANGE = (0.02, 2.0)
 """V_j searched on a log scale (fraction of V_e at the wall)."""
@@ -162,10 +163,13 @@ class SearchSpace:
         self.scene = scene
         self.fields = fields
         self.pose = pose
-        self.plan = plan if plan is not None and plan.found else None
-        if self.plan is None and "plan" in (pose, route):
+        found = plan if plan is not None and plan.found else None
+        if found is None and "plan" in (pose, route):
             why = "no plan was given" if plan is None else plan.verdict
             raise ValueError(f"the motion plan's start pose or route was asked for, but {why}")
+        # the plan's start and poles are searched only when asked for (route or pose "plan"):
+        # as choices of "auto" they lost to the others on every scene measured (README)
+        self.plan = found if "plan" in (pose, route) else None
         self.route: RouteMode = route
         if scene.gate is None and route in ("auto", "planned"):
             self.route = "auto" if self.plan is not None else "scene"
