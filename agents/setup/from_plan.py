@@ -1,0 +1,102 @@
+"""The set-up starts from the plan (issue 24): the motion planner's verdict before the search.
+
+Before its Optuna loop, :func:`~agents.setup.run.setup_scene` asks the OMPL planner
+(:func:`agents.plan.plan`, the ``plan`` extra) once for a collision-free path of the design
+from outside the opening through the gate to t1 and along the target path. Three answers:
+
+* **a path**: the diagnosis says the controller, not the geometry, is the blocker. With
+  ``route="plan"`` (``--route plan``) attractive poles along its end effector's way in
+  (:func:`agents.plan.route.planned_poles`, at a searched spacing) are the route and its start
+  pose a choice of the searched pose (``start = "plan"``); the first trial is both, with the
+  scene's fields. The poles are task-space points, so the written scene stays usable by the
+  search's other designs. They are not choices of ``route="auto"``: measured on eight
+  enclosures (README, "Your own enclosure") they lost to the others everywhere and diluted
+  the search.
+* **a proof that no path exists** (a subgoal out of reach, the base on a wall): the set-up
+  stops with the proof, since no setting of the controller can help.
+* **no path in the budget**: the set-up runs as without a plan, and its report and diagnosis
+  quote the planner's "no path found in N s / M samples" (the geometry may be the blocker,
+  not proven).
+
+Without ``ompl`` installed the set-up runs as before and says so once. Units: cm, rad, s.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from agents.plan.planner import PlanResult
+from armbox_gym.core.types import Design
+from armbox_gym.scene.model import Scene
+
+__all__ = ["PLAN_HINT", "PLAN_SAMPLES", "PLAN_TIME", "PlanStep", "plan_budget", "run_plan"]
+
+PLAN_TIME = 10.0
+"""Most seconds the planner gets by default (and at most a third of a set-up's time limit)."""
+
+PLAN_SAMPLES = 20_000
+"""The planner's sample budget for a set-up with a trial budget and no time limit (so that the
+same seed gives the same set-up on any machine); it stops at :data:`PLAN_CAP` s regardless."""
+
+PLAN_CAP = 120.0
+"""Most seconds the planner runs under a sample budget, s."""
+
+PLAN_HINT = "pip install 'armbox[plan]'"
+"""How to install the planner."""
+
+
+@dataclass(frozen=True)
+class PlanStep:
+    """What the planner said before the search.
+
+    Attributes:
+        result: the planner's :class:`~agents.plan.PlanResult`, or None if it did not run.
+        line: one line for the report: the verdict, or why the planner did not run.
+    """
+
+    result: PlanResult | None
+    line: str
+
+
+def plan_budget(
+    time_limit: float | None, given: float | None, samples: int | None
+) -> tuple[float, int | None]:
+    """The planner's (seconds, samples) budget.
+
+    ``given`` seconds if given; else under a set-up time limit min(10 s, a third of it); else
+    (a trial budget) :data:`PLAN_SAMPLES` samples within :data:`PLAN_CAP` s, deterministic.
+    ``samples`` (if given) replaces the sample budget.
+    """
+    if given is not None:
+        return float(given), samples
+    if samples is not None:
+        return PLAN_CAP, samples
+    if time_limit is None:
+        return PLAN_CAP, PLAN_SAMPLES
+    return min(PLAN_TIME, time_limit / 3.0), None
+
+
+def run_plan(
+    scene: Scene,
+    design: Design,
+    *,
+    seed: int,
+    time_limit: float,
+    max_samples: int | None,
+) -> PlanStep:
+    """Plan ``design`` in ``scene`` once (module docstring); None result without ``ompl``.
+
+    Args:
+        scene: the scene, its design already ``design``.
+        design: link lengths, cm.
+        seed: the planner's seed (the set-up's).
+        time_limit: the planner's budget, s.
+        max_samples: a deterministic budget of checked poses, or None (time only).
+    """
+    try:
+        from agents.plan import plan
+
+        result = plan(scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples)
+    except ImportError:
+        return PlanStep(None, f"not installed, so the set-up runs without a plan ({PLAN_HINT})")
+    return PlanStep(result, result.verdict)
