@@ -13,7 +13,8 @@ every step of it, swept, is: the same kernel the compiled evaluator calls for a 
 * a link's centre line is closer than ``link_radius + wall_radius`` (+ ``margin``) to a wall's
   (a touch), or the link swept across a wall's end or corner during the step;
 * optionally (``self_collision``), two links that are not neighbours come closer than twice
-  the link radius (their capsules overlap). The evaluator does not check this yet.
+  the link radius (their capsules overlap) or cross, swept: the evaluator's own rule
+  (:func:`armbox_gym.core.sweep.self_collision_kernel`, the scene key ``self_collision``).
 
 A motion from ``q1`` to ``q2`` is the straight line in joint space, cut into sub-steps in which
 no point of the arm moves more than ``step`` cm (the bound of :func:`substeps`); each sub-step
@@ -28,7 +29,7 @@ import numba as nb
 import numpy as np
 
 from armbox_gym.core.kernels import fk_kernel
-from armbox_gym.core.sweep import link_depth_kernel, segment_distance_nb, step_contact_kernel
+from armbox_gym.core.sweep import link_depth_kernel, self_collision_kernel, step_contact_kernel
 from armbox_gym.core.wall_kernels import cull_slack
 
 __all__ = [
@@ -36,31 +37,9 @@ __all__ = [
     "link_clearance_kernel",
     "motion_valid_kernel",
     "pose_valid_kernel",
-    "self_collision_kernel",
     "substeps",
     "warm_up",
 ]
-
-
-@nb.njit(cache=True, fastmath=False)
-def self_collision_kernel(points, link_radius):  # pragma: no cover - compiled
-    """Whether two non-neighbour links' capsules overlap (centre lines < 2 link radii apart).
-
-    Args:
-        points: (n+1, 2) base, joints and end effector, cm.
-        link_radius: half the links' thickness, cm.
-    """
-    n = points.shape[0] - 1
-    limit = 2.0 * link_radius
-    for i in range(n):
-        ax, ay, bx, by = points[i, 0], points[i, 1], points[i + 1, 0], points[i + 1, 1]
-        for j in range(i + 2, n):
-            d = segment_distance_nb(
-                ax, ay, bx, by, points[j, 0], points[j, 1], points[j + 1, 0], points[j + 1, 1]
-            )
-            if d < limit:
-                return True
-    return False
 
 
 @nb.njit(cache=True, fastmath=False)
@@ -76,7 +55,8 @@ def _step_valid(
     )
     if crash >= 0 or crossing >= 0 or sweeping >= 0 or least < reach:
         return False
-    if self_check != 0.0 and self_collision_kernel(new, link_radius):
+    # Self-collision: the evaluator's own swept rule (core.sweep, one source for both).
+    if self_check != 0.0 and self_collision_kernel(old, new, link_radius)[0] >= 0:
         return False
     return True
 
