@@ -28,7 +28,7 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from armbox_gym.core.kinematics import validate_lengths
+from armbox_gym.core.kinematics import forward_kinematics, validate_lengths
 from armbox_gym.core.types import FloatArray
 
 __all__ = ["CM_PER_M", "peak_static_torques", "static_joint_torques"]
@@ -70,10 +70,11 @@ def static_joint_torques(
             f"masses must be >= 0, got link_mass_per_cm={link_mass_per_cm}, payload_kg={payload_kg}"
         )
     g = np.asarray(gravity, dtype=np.float64) / CM_PER_M  # m/s^2
-    Lm = L / CM_PER_M  # m
-    phi = np.cumsum(q, axis=-1)
-    steps = np.stack([Lm * np.cos(phi), Lm * np.sin(phi)], axis=-1)  # (..., n, 2)
-    joints = np.concatenate([np.zeros((*q.shape[:-1], 1, 2)), np.cumsum(steps, axis=-2)], -2)
+    # the base, joints and end effector of every pose by eq. (1) (one source: forward_kinematics)
+    poses = q.reshape(-1, L.size)
+    joints = np.stack([forward_kinematics(L, pose) for pose in poses]) / CM_PER_M  # m
+    joints = joints.reshape(*q.shape[:-1], L.size + 1, 2)
+    steps = np.diff(joints, axis=-2)  # (..., n, 2) each link's vector, m
     # bodies: link k's mass at its midpoint, the payload at the end effector
     centres = joints[..., :-1, :] + 0.5 * steps
     masses = link_mass_per_cm * L  # kg
