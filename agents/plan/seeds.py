@@ -57,6 +57,33 @@ def _at(route: np.ndarray, cum: np.ndarray, s: float) -> np.ndarray:
     return route[k] + t * (route[k + 1] - route[k])
 
 
+def _lay_back(
+    route: np.ndarray, cum: np.ndarray, s: float, tip: np.ndarray, lengths: np.ndarray
+) -> tuple[int, np.ndarray, np.ndarray]:
+    """Lay the links back along the route from ``tip`` (at arc length ``s``), last link first.
+
+    Returns:
+        ``k`` (links k..n-1 lie on the route; 0 when all do), point k (cm), and the absolute
+        directions (rad) of links k..n-1 (entries below k are unset).
+    """
+    n = lengths.size
+    pts = [tip]
+    k = n  # the joint laid last (points k..n lie on the route)
+    while k > 0:
+        s_next = _back(route, cum, s, pts[-1], float(lengths[k - 1]))
+        if s_next is None:
+            break
+        s = s_next
+        pts.append(_at(route, cum, s))
+        k -= 1
+    pts.reverse()  # points k..n
+    direction = np.empty(n)
+    for i in range(k, n):
+        d = pts[i - k + 1] - pts[i - k]
+        direction[i] = math.atan2(d[1], d[0])
+    return k, pts[0], direction
+
+
 def _back(
     route: np.ndarray, cum: np.ndarray, s: float, p: np.ndarray, length: float
 ) -> float | None:
@@ -108,30 +135,16 @@ def laid_seed(
         (n,) relative joint angles, rad, the end effector within ``IK_TOLERANCE`` of the goal;
         None when the laying or an IK fails.
     """
-    n = lengths.size
     route = np.array(route, dtype=float)
     if len(route) > 2:  # jitter the bends sideways: a different laying per seed
         route[1:-1] += rng.normal(0.0, JITTER, (len(route) - 2, 2))
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
     s = float(cum[-1])
-    pts = [np.asarray(goal, float)]
-    k = n  # the joint laid last (points k..n lie on the route)
-    while k > 0:
-        s_next = _back(route, cum, s, pts[-1], float(lengths[k - 1]))
-        if s_next is None:
-            break
-        s = s_next
-        pts.append(_at(route, cum, s))
-        k -= 1
-    pts.reverse()  # points k..n
-    direction = np.empty(n)
-    for i in range(k, n):
-        d = pts[i - k + 1] - pts[i - k]
-        direction[i] = math.atan2(d[1], d[0])
+    k, first, direction = _lay_back(route, cum, s, np.asarray(goal, float), lengths)
     if k > 0:  # links 0..k-1 join the base to point k
         sub = lengths[:k]
         q_sub = rng.uniform(-math.pi, math.pi, k)
-        if not ik_kernel(sub, base, q_sub, pts[0], IK_ITERATIONS, IK_TOLERANCE, IK_MAX_STEP):
+        if not ik_kernel(sub, base, q_sub, first, IK_ITERATIONS, IK_TOLERANCE, IK_MAX_STEP):
             return None
         direction[:k] = np.cumsum(q_sub)
     q = np.diff(direction, prepend=0.0)
@@ -168,7 +181,6 @@ def insertion(
     if len(route) > 2:
         route[1:-1] += rng.normal(0.0, JITTER, (len(route) - 2, 2))
     cum = np.concatenate([[0.0], np.cumsum(np.hypot(*np.diff(route, axis=0).T))])
-    n = lengths.size
     base = np.asarray(base, float)
     stations = np.arange(float(cum[1]), float(cum[-1]), spacing)
     stations = np.append(stations, float(cum[-1]))
@@ -176,21 +188,7 @@ def insertion(
     prev: np.ndarray | None = None
     for s_e in stations:
         tip = _at(route, cum, float(s_e))
-        pts = [tip]
-        s = float(s_e)
-        k = n
-        while k > 0:
-            s_next = _back(route, cum, s, pts[-1], float(lengths[k - 1]))
-            if s_next is None:
-                break
-            s = s_next
-            pts.append(_at(route, cum, s))
-            k -= 1
-        pts.reverse()
-        direction = np.empty(n)
-        for i in range(k, n):
-            d = pts[i - k + 1] - pts[i - k]
-            direction[i] = math.atan2(d[1], d[0])
+        k, first, direction = _lay_back(route, cum, float(s_e), tip, lengths)
         found: np.ndarray | None = None
         for t in range(tries + 1 if k > 0 else 1):
             if k > 0:
@@ -199,7 +197,7 @@ def insertion(
                 else:
                     q_sub = rng.uniform(-math.pi, math.pi, k)
                 ok = ik_kernel(
-                    lengths[:k], base, q_sub, pts[0], IK_ITERATIONS, IK_TOLERANCE, IK_MAX_STEP
+                    lengths[:k], base, q_sub, first, IK_ITERATIONS, IK_TOLERANCE, IK_MAX_STEP
                 )
                 if not ok:
                     continue
