@@ -9,6 +9,7 @@ status 2 (:class:`CliError`). Argument types check through the library's own che
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import os
 import re
 import sys
@@ -17,8 +18,10 @@ from typing import NoReturn
 
 from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.metrics import SCORE_COLUMNS, score_weights
+from armbox_gym.scene.hardware import check_start_within_limits
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.scene.validation import Checker
 
 __all__ = [
     "DESIGN_FORMAT",
@@ -29,6 +32,7 @@ __all__ = [
     "design_arg",
     "int_at_least",
     "load_scene_arg",
+    "with_joint_limits",
     "nonnegative_int",
     "one_line",
     "positive_int",
@@ -148,6 +152,29 @@ def load_scene_arg(scene_arg: str, *, check_start: bool = True) -> Scene:
         raise CliError(
             f"unknown scene {scene_arg!r} ({exc}); shipped scenes: {', '.join(list_scenes())}"
         ) from None
+
+
+def with_joint_limits(scene: Scene, pair: list[float] | None) -> Scene:
+    """``scene`` with ``--joint-limits-deg LOW HIGH`` (one pair for every joint), if given.
+
+    The scene's ``joint_limits_deg`` replaced (a new content hash: the run's identity), its
+    start pose checked against the limits.
+
+    Raises:
+        CliError: for bad limits or a start pose outside them, in one line.
+    """
+    if pair is None:
+        return scene
+    try:
+        hardware = dataclasses.replace(scene.hardware, joint_limits_deg=(tuple(pair),))
+        out = scene.replace(hardware=hardware)
+        check_start_within_limits(
+            Checker(f"{scene.name} with --joint-limits-deg"), "initial_angles",
+            out.initial_design, out.initial_angles, out.hardware,
+        )  # fmt: skip
+    except SceneError as exc:
+        raise CliError(str(exc).replace("joint_limits_deg", "--joint-limits-deg")) from None
+    return out
 
 
 def check_design(scene: Scene, design: tuple[float, ...] | None) -> tuple[float, ...]:

@@ -22,7 +22,14 @@ from __future__ import annotations
 import argparse
 import math
 
-from agents.cli.args import DESIGN_FORMAT, CliError, check_design, design_arg, load_scene_arg
+from agents.cli.args import (
+    DESIGN_FORMAT,
+    CliError,
+    check_design,
+    design_arg,
+    load_scene_arg,
+    with_joint_limits,
+)
 from agents.heuristic_search import SearchResult
 from agents.store import ResultStore
 from armbox_gym.core.design_space import format_design, normalize
@@ -57,6 +64,7 @@ def _scene(args: argparse.Namespace, result: SearchResult) -> Scene:
             f"run {result.run_id}'s scene {result.scene!r} is not a shipped scene; give its "
             f"file with --scene ({exc})"
         ) from None
+    scene = with_joint_limits(scene, getattr(args, "joint_limits_deg", None))
     with ResultStore(result.store_path or ":memory:") as db:
         stored = db.get_run(result.run_id).scene_hash
     if stored != scene.source_hash:
@@ -173,6 +181,14 @@ def add_arm_arguments(parser: argparse.ArgumentParser) -> None:
         help=f"urdf/trajectory/takeaways of this design: {DESIGN_FORMAT} (default: best P)",
     )
     parser.add_argument("--scene", help="the run's scene file, if not a shipped scene")
+    parser.add_argument(
+        "--joint-limits-deg",
+        type=float,
+        nargs=2,
+        metavar=("LOW", "HIGH"),
+        help="the search's --joint-limits-deg, if it had one (the run's scene); urdf: its "
+        "joint limits",
+    )
     parser.add_argument(
         "--limit-margin",
         type=float,

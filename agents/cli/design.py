@@ -29,6 +29,7 @@ from agents.cli.args import (
     one_line,
     positive_int,
     weights_arg,
+    with_joint_limits,
 )
 from agents.cli.arm_export import ARM_FORMATS, add_arm_arguments, arm_export_text
 from agents.cli.outputs import check_out, ignore_outputs, run_outputs, scene_stem
@@ -162,7 +163,7 @@ def _as_flag(message: str) -> str:
 
 def cmd_search(args: argparse.Namespace) -> int:
     """Run (or resume) the heuristic search and print the ranked table."""
-    scene = load_scene_arg(args.scene)
+    scene = with_joint_limits(load_scene_arg(args.scene), args.joint_limits_deg)
     design = check_design(scene, args.design)
     if args.reduce_link is not None and not 1 <= args.reduce_link <= len(design):
         raise CliError(f"--reduce-link must be 1..{len(design)}, got {args.reduce_link}")
@@ -521,6 +522,14 @@ def add_commands(sub: Subparsers) -> None:
         type=float,
         help="each link either removed (0) or at least this long, cm (default: the scene's "
         "min_link_length, 0 = no rule)",
+    )
+    s.add_argument(
+        "--joint-limits-deg",
+        type=float,
+        nargs=2,
+        metavar=("LOW", "HIGH"),
+        help="every joint's relative angle within [LOW, HIGH] deg, overriding the scene's "
+        "joint_limits_deg (a joint passing it ends the run: joint_limit)",
     )
     s.add_argument("--reduce-link", type=int, help="reduced search: take length from link K")
     s.add_argument("--budget", type=positive_int, help="maximum number of evaluations")

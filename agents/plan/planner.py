@@ -57,6 +57,7 @@ from agents.plan.seeds import free_route, insertion, laid_seed
 from agents.plan.validity import Checker, warm_up
 from armbox_gym.core.geometry import point_segment_distance
 from armbox_gym.core.kinematics import validate_lengths
+from armbox_gym.scene.hardware import joint_limits_rad
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.world import wall_ends
 
@@ -191,8 +192,9 @@ def plan(
         max_samples: a budget of checked poses (deterministic, unlike time); None: time only.
         self_collision: reject poses where non-neighbour links overlap (2 link radii).
         joint_limits: n (low, high) bounds of the relative joint angles, rad; default: the
-            first joint within pi of the direction from the base to the gate, the others
-            within [-pi, pi].
+            scene's ``joint_limits_deg`` (:func:`~armbox_gym.scene.hardware.joint_limits_rad`,
+            the kept joints by index from the base) when it gives them, else the first joint
+            within pi of the direction from the base to the gate, the others within [-pi, pi].
         start: n start angles, rad (default: the scene's pose, else sampled).
         check_step: largest motion of any point between checked poses, cm.
         margin: clearance demanded beyond the evaluator's rules, cm.
@@ -337,6 +339,11 @@ def _bounds(
     phi = math.atan2(float(aim[1] - scene.base[1]), float(aim[0] - scene.base[0]))
     low[0], high[0] = phi - math.pi, phi + math.pi
     if joint_limits is None:
+        scene_limits = joint_limits_rad(scene.hardware, n)  # the reduced arm's, by index
+        if scene_limits is not None:
+            return np.ascontiguousarray(scene_limits[:, 0]), np.ascontiguousarray(
+                scene_limits[:, 1]
+            )
         return low, high
     lim = np.asarray(joint_limits, dtype=np.float64)
     if lim.shape != (n_full, 2) or not np.all(np.isfinite(lim)):

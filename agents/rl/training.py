@@ -329,6 +329,7 @@ def _run_episodes(
         outcomes = [e["outcome"] for e in episodes]
         summary["crash_rate"] = outcomes.count("crash") / n_episodes
         summary["self_collision_rate"] = outcomes.count("self_collision") / n_episodes
+        summary["joint_limit_rate"] = outcomes.count("joint_limit") / n_episodes
         summary["timeout_rate"] = outcomes.count("timeout") / n_episodes
         summary["minor_hit_rate"] = outcomes.count("minor_hit") / n_episodes
         for key in ("s02", "r02", "coar02"):

@@ -204,7 +204,9 @@ def _suggest(
             "base in line with the gate, or shorten the first link"
         )
     failing = {
-        k: n for k, n in counts.items() if k in ("crash", "self_collision", "stuck", "singular")
+        k: n
+        for k, n in counts.items()
+        if k in ("crash", "self_collision", "joint_limit", "stuck", "singular")
     }
     top = max(failing, key=lambda k: failing[k]) if failing else None
     gate_prim = next((p.name for p in scene.primitives if p.kind == "opening"), None)

@@ -33,6 +33,7 @@ import numpy as np
 from armbox_gym.core.geometry import links_in_contact
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
+from armbox_gym.scene.hardware import joint_limits_rad
 from armbox_gym.scene.model import Scene
 from armbox_gym.scene.route import segment_clearance
 
@@ -88,7 +89,9 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     obstacle-avoidance point or the end effector closer than ``d_abort + POSE_MARGIN``, and an
     end effector already beyond the gate (the pose must start outside the enclosure) each
     count one; so does each pair of non-neighbour links in contact (centre lines closer than
-    ``2 * link_radius``: a self-collision, unless the scene's ``self_collision = "ignore"``).
+    ``2 * link_radius``: a self-collision, unless the scene's ``self_collision = "ignore"``),
+    and each joint outside the scene's ``joint_limits_deg`` (the test trajectory would end as
+    ``joint_limit`` at its first step).
 
     Args:
         scene: the scene (its ``initial_design`` is the arm).
@@ -118,6 +121,10 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     bad += np.array([scene.beyond_gate(p[-1]) for p in pts], dtype=np.int64)
     if scene.self_collision == "crash" and m >= 3:
         bad += np.sum(links_in_contact(pts, scene.link_radius), axis=1)
+    limits = joint_limits_rad(scene.hardware, m)
+    if limits is not None:  # each joint outside joint_limits_deg (the reduced arm's, by index)
+        reduced = np.array([reduce_design(scene.initial_design, a)[1] for a in arr])
+        bad += np.sum((reduced < limits[:, 0]) | (reduced > limits[:, 1]), axis=1)
     return bad[0] if one else bad
 
 

@@ -41,6 +41,10 @@ class Outcome(str, Enum):
     """Two non-neighbour links touched (their capsules of the link radius met) or crossed, at
     the end of a step or during it (beyond the paper, which did not model it; a crash class;
     a scene's ``self_collision = "ignore"`` turns it off)."""
+    JOINT_LIMIT = "joint_limit"
+    """A joint passed its limit during a step (its relative angle left the scene's
+    ``joint_limits_deg`` range; beyond the paper, which had no limits; a crash class; no
+    ``joint_limits_deg``, no limits)."""
     UNREACHABLE = "unreachable"
     """Rejected before simulating: the design cannot reach the task (a position singularity)."""
 
@@ -51,8 +55,8 @@ class Outcome(str, Enum):
 
     @property
     def crashed(self) -> bool:
-        """Whether the trajectory ended in a crash (with the enclosure or with itself)."""
-        return self in (Outcome.CRASH, Outcome.SELF_COLLISION)
+        """Whether the trajectory ended in a crash (the enclosure, itself or a joint's stop)."""
+        return self in (Outcome.CRASH, Outcome.SELF_COLLISION, Outcome.JOINT_LIMIT)
 
     def __str__(self) -> str:
         return self.value

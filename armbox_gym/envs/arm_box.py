@@ -31,6 +31,7 @@ from armbox_gym.core.kinematics import (
 )
 from armbox_gym.core.types import FloatArray, Outcome
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
+from armbox_gym.scene.hardware import first_past_limit, joint_limits_rad
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
@@ -303,7 +304,15 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
     Terminated when an obstacle-avoidance point or the end effector comes within d_ABORT of a
-    wall (a crash) or when the last subgoal is reached (completed). The env never truncates, and
+    wall (a crash), when two non-neighbour links touch (``self_collision``, unless the scene
+    ignores it), when a joint passes the scene's ``joint_limits_deg`` (``joint_limit``; both
+    crashes, with the crash reward) or when the last subgoal is reached (completed). Joint limits
+    do not change the spaces: the action is clipped to ``max_joint_speed`` only (a step that
+    would pass a limit ends the episode, as in ``evaluate_design``), and the observation holds
+    the sines and cosines of the relative angles, in [-1, 1] whatever the limits (the limits
+    are at most ±360 deg, so with a range wider than 360 deg two angles may look alike). The
+    start (``initial_angles``, ``options["angles"]``, a noisy draw) is within the limits: an
+    ``options["angles"]`` outside them is a ``ValueError``. The env never truncates, and
     the task's own "stuck" verdicts are off: one ``TimeLimit`` truncates, the scene's
     ``max_steps`` by default (``gymnasium.make("ArmBox-v0", scene=...)``, through
     :func:`scene_time_limit`), or ``max_episode_steps`` if given
@@ -488,6 +497,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         n_scene = len(self.scene.initial_angles)
         if options.get("angles") is not None:
             angles = self._angles_option(options["angles"], len(design))
+            self._check_limits(design, angles)
             self._check_self_collision(design, angles)
         elif len(design) == n_scene:
             angles = self.scene.initial_angles
@@ -542,8 +552,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
 
         Clear: every obstacle-avoidance point and the end effector at least d_ABORT from the
-        walls, no link touching one, and (unless the scene ignores self-collision) no two
-        non-neighbour links touching each other. Raises ValueError after :data:`START_TRIES` draws.
+        walls, no link touching one, (unless the scene ignores self-collision) no two
+        non-neighbour links touching each other, and every joint within the scene's
+        ``joint_limits_deg``. Raises ValueError after :data:`START_TRIES` draws.
         """
         d_abort = self.scene.d_abort
         for _ in range(START_TRIES):
@@ -554,6 +565,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
                 and task.ee_clearance >= d_abort
                 and not task.world.link_contacts().any()
                 and task.self_colliding_pose() is None
+                and task.past_limit_pose() is None
             ):
                 return
         raise ValueError(
@@ -577,6 +589,20 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
                 f"options['lengths'] has {design.size} links, more than pad_to={self.n_slots}"
             )
         return tuple(float(v) for v in design)
+
+    def _check_limits(self, design: Sequence[float], angles: FloatArray) -> None:
+        """Raise ValueError if ``options['angles']`` put a joint outside ``joint_limits_deg``."""
+        _, reduced = reduce_design(design, angles)
+        limits = joint_limits_rad(self.scene.hardware, reduced.size)
+        past = None if limits is None else first_past_limit(limits, reduced)
+        if past is not None:
+            k = past[0]
+            lo, hi = np.degrees(limits[k])  # type: ignore[index]
+            raise ValueError(
+                f"options['angles'] put joint {k + 1} (of the reduced arm) at "
+                f"{math.degrees(reduced[k]):.6g} deg, outside the scene's joint_limits_deg "
+                f"[{lo:g}, {hi:g}]; choose other angles"
+            )
 
     def _check_self_collision(self, design: Sequence[float], angles: FloatArray) -> None:
         """Raise ValueError if ``options['angles']`` put two non-neighbour links in contact."""

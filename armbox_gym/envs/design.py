@@ -49,13 +49,13 @@ class ArmBoxDesignEnv(JsonableSpec, gym.Env[np.ndarray, np.int64]):
     revisit a design already seen this episode, for sb3-contrib's ``MaskablePPO``.
 
     ## Observation Space
-    A float32 ``Box`` of size ``n + 7 + 5``:
+    A float32 ``Box`` of size ``n + 8 + 5``:
 
     | index | observation | unit / range |
     |---|---|---|
     | 0..n-1 | link length / total length | [0, 1] |
-    | n..n+6 | one-hot outcome of the last evaluation, in the order of ``Outcome`` | {0, 1} |
-    | n+7.. | last S02, R02, COAR02, ŵ12, DOF over the initial design's (0: unmeasured) | [0, 5] |
+    | n..n+7 | one-hot outcome of the last evaluation, in the order of ``Outcome`` | {0, 1} |
+    | n+8.. | last S02, R02, COAR02, ŵ12, DOF over the initial design's (0: unmeasured) | [0, 5] |
 
     ## Rewards
     Eq. (25) cannot be normalised by a finished search's maxima inside an episode, so the

@@ -85,6 +85,7 @@ OUTCOME_COLORS: dict[Outcome, str] = {
     Outcome.STUCK: "#6a1b9a",
     Outcome.SINGULAR: "#ad1457",
     Outcome.SELF_COLLISION: "#e64a19",
+    Outcome.JOINT_LIMIT: "#8d6e63",
     Outcome.UNREACHABLE: "#616161",
 }
 """Badge colour of each outcome (a crash's marks are drawn in the CRASH colour)."""

@@ -12,6 +12,7 @@ Units: centimetres, radians.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Sequence
 
 import numpy as np
@@ -46,7 +47,8 @@ def extend_scene(scene: Scene, split_link: int | None = None) -> Scene:
 
     Returns:
         A modified scene (no file) with ``n + 1`` initial joint angles (the new one 0 rad,
-        between the halves) and the initial design with that link halved, cm.
+        between the halves) and the initial design with that link halved, cm; a per-joint
+        ``joint_limits_deg`` gains a copy of its last pair (the added joint's).
 
     Raises:
         SceneError: if the extended scene is invalid (e.g. more links than allowed).
@@ -61,6 +63,10 @@ def extend_scene(scene: Scene, split_link: int | None = None) -> Scene:
         raise ValueError(f"split_link={k} is out of range for the {len(design)}-link scene")
     angles = np.insert(np.asarray(scene.initial_angles, dtype=float), k + 1, 0.0)
     split = (*design[:k], design[k] / 2.0, design[k] / 2.0, *design[k + 1 :])
+    limits = scene.hardware.joint_limits_deg
+    if limits is not None and len(limits) > 1:  # per joint: the new joint copies the last pair
+        hardware = dataclasses.replace(scene.hardware, joint_limits_deg=(*limits, limits[-1]))
+        return scene.replace(initial_angles=angles, initial_design=split, hardware=hardware)
     return scene.replace(initial_angles=angles, initial_design=split)
 
 

@@ -41,7 +41,12 @@ import numpy as np
 
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
-from armbox_gym.scene.hardware import Hardware, check_design_built, check_hardware
+from armbox_gym.scene.hardware import (
+    Hardware,
+    check_design_built,
+    check_hardware,
+    check_start_within_limits,
+)
 from armbox_gym.scene.parts import (
     ArrayEq,
     Field,
@@ -294,7 +299,8 @@ def build_scene(
     of the walls and of a ledge's shelf, no path point or subgoal within ``d_abort`` of a wall
     (:func:`~armbox_gym.scene.clearance.check_target_clear`); and, if ``check_start``, the
     initial pose clear (:func:`~armbox_gym.scene.clearance.check_initial_pose`: no link on a
-    wall, no obstacle-avoidance point or end effector within ``d_abort``). An opening's omitted
+    wall, no obstacle-avoidance point or end effector within ``d_abort``; its joints within
+    ``joint_limits_deg``). An opening's omitted
     pole lies ``pole_depth`` cm (default a quarter of the gap) inside the gap's midpoint.
 
     Args:
@@ -339,6 +345,7 @@ def build_scene(
     obs = clearance.obstacles([p.kind for p in primitives], segs, [p.name for p in primitives])
     d_abort = float(scalars["d_abort"])
     if check_start:
+        check_start_within_limits(c, angles_key, initial_design, initial_angles, hardware)
         clearance.check_initial_pose(
             c, angles_key, base, initial_design, initial_angles, obs, d_abort,
             float(scalars["link_radius"]) if self_collision == SELF_COLLISION_MODES[0] else None,

@@ -368,6 +368,8 @@ def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
     default = Hardware()
     for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
         v = getattr(scene.hardware, key)
+        if key == "joint_limits_deg" and v is not None and len(v) == 1:
+            v = v[0]  # one pair for every joint: [low, high]
         if v != getattr(default, key):
             out.append(f"{key} = {toml_value(v)}  # {HARDWARE_UNITS[key]}")
     out += ["", "[fields]"]

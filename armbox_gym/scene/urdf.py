@@ -29,6 +29,7 @@ import numpy as np
 from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.takeaways import Takeaways
 from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.hardware import joint_limits_rad
 from armbox_gym.scene.model import Scene
 
 __all__ = ["DEFAULT_LIMIT_MARGIN_DEG", "arm_urdf", "limits_from_trajectory", "scene_urdf"]
@@ -214,7 +215,8 @@ def scene_urdf(
 ) -> str:
     """A design of ``scene`` as URDF: base, link radius and masses from the scene.
 
-    Joint limits: ``limits`` if given (a scene's, when scenes carry them), else the recorded
+    Joint limits: ``limits`` if given, else the scene's ``joint_limits_deg`` (the kept joints by
+    index from the base, :func:`~armbox_gym.scene.hardware.joint_limits_rad`), else the recorded
     ``angles``' range widened by ``margin_deg`` on each side, else ``-pi..pi``. Velocity limits
     are the takeaways' peak joint speeds (rad/s with the scene's ``dt_s``; without one, the
     peak per control step, said in the file's comment); efforts their peak static torques.
@@ -228,7 +230,10 @@ def scene_urdf(
         margin_deg: the margin on a trajectory's range, deg.
     """
     notes = [f"armbox design {tuple(float(x) for x in lengths)} cm of scene {scene.name!r}"]
-    if limits is None and angles is not None:
+    if limits is None and scene.hardware.joint_limits_deg is not None:
+        limits = joint_limits_rad(scene.hardware, sum(1 for x in lengths if x > 0.0))
+        notes.append("joint limits: the scene's joint_limits_deg")
+    elif limits is None and angles is not None:
         limits = limits_from_trajectory(angles, margin_deg)
         notes.append(f"joint limits: the test trajectory's range +- {margin_deg:g} deg")
     elif limits is not None:

@@ -36,6 +36,7 @@ __all__ = [
     "REPELLING_ANGLES_DEG",
     "LINK_CROSSING_MODES",
     "SELF_COLLISION_MODES",
+    "JOINT_LIMIT_BOUND_DEG",
     "SCALAR_KEYS",
     "Checker",
     "SceneError",
@@ -142,6 +143,10 @@ LINK_CROSSING_MODES = ("crash", "minor_hit")
 
 SELF_COLLISION_MODES = ("crash", "ignore")
 """Values of a scene's optional ``self_collision`` key; the first is the default."""
+
+JOINT_LIMIT_BOUND_DEG = 360.0
+"""The largest magnitude of a ``joint_limits_deg`` bound, deg: a joint may be limited to at most
+two turns (-360..360); a wider range is no limit (and likely radians or a typo)."""
 
 Segment = tuple[FloatArray, FloatArray]
 """A wall segment (first point, second point), cm."""

@@ -50,10 +50,11 @@ OUTCOME_CODES = (
     Outcome.STUCK,
     Outcome.SINGULAR,
     Outcome.SELF_COLLISION,
+    Outcome.JOINT_LIMIT,
 )
 """The kernels' outcome codes: index into this tuple (-1: running)."""
 RUNNING = -1
-SUCCESS, MINOR_HIT, CRASH, STUCK, SINGULAR, SELF_COLLISION = range(6)
+SUCCESS, MINOR_HIT, CRASH, STUCK, SINGULAR, SELF_COLLISION, JOINT_LIMIT = range(7)
 
 # Message codes (column "message"); "message_a" and "message_b" are their integer arguments.
 MSG_NONE = 0
@@ -65,6 +66,7 @@ MSG_COMPLETED = 8
 MSG_LOCAL_MIN = 9  # a: the target index
 MSG_STEP_LIMIT = 10
 MSG_SELF = 11  # self-collision (a, b: the two links' indices, a < b)
+MSG_LIMIT = 12  # a joint passed its limit (a: the joint's index, b: 0 the lower, 1 the upper)
 
 ARM_INTS = (
     "outcome",

@@ -69,6 +69,7 @@ from armbox_gym.core.kernels import (
     pairwise_sum_kernel,
     step_into_kernel,
 )
+from armbox_gym.scene.hardware import limit_deg
 from armbox_gym.sim.codes import (
     COAR02,
     DISTANCE,
@@ -85,6 +86,7 @@ from armbox_gym.sim.codes import (
     MSG_EE,
     MSG_FAST,
     MSG_JOINT,
+    MSG_LIMIT,
     MSG_LOCAL_MIN,
     MSG_NONFINITE,
     MSG_SELF,
@@ -173,7 +175,7 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     w_log = np.empty(max(max_steps, 1))
 
     begin(arm, scene, params, scratch)
-    wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base = scene
+    wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base, joint_limits = scene
     while True:
         # baseline_velocity: end_effector_velocity toward the target, then eq. (20); the
         # target distance at this pose is the state's (a hypot of the same differences)
@@ -198,7 +200,7 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
         steps = out_i[STEPS]
         _advance(
             lengths, angles, pts, out_i, out_f, td, wall_a, wall_b, wall_n, wall_t, boxes, fields,
-            targets, gate, base, params, slack, old, qd, qn, qt, qw,
+            targets, gate, base, joint_limits, params, slack, old, qd, qn, qt, qw,
             lam, active, chord_d, chord_w, True,
         )  # fmt: skip  # advance(arm, td, scene, params, scratch), its tuples unpacked
         if out_i[OUTCOME] == SINGULAR:  # no move, nothing logged
@@ -317,6 +319,9 @@ def format_message(cs: CompiledScene, n: int, row_i: np.ndarray, fastest: float)
         return f"link {a + 1} crosses {cs.wall_names[b]}"
     if code == MSG_SELF:
         return f"links {a + 1} and {b + 1} collide"
+    if code == MSG_LIMIT:
+        side = "upper" if b else "lower"
+        return f"joint {a + 1} passed its {side} limit ({limit_deg(cs.scene.hardware, a, b):g} deg)"
     if code == MSG_COMPLETED:
         hits = int(row_i[MINOR])
         return "completed" + (f" with {hits} mid-link hits" if hits else "")

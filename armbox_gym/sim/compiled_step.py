@@ -363,7 +363,7 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
         lanes
     )
     obs, reward, terminated, truncated, ended, info_f, info_i, info_b, clear = out
-    wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base = scene
+    wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base, joint_limits = scene
     thickness = fields[0]
     weights = env.weights
     max_episode_steps = env.max_episode_steps
@@ -398,7 +398,7 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
         # its tuples unpacked (see _advance); eqs. (23)-(24) as the field depth alone
         codes = _advance(
             lens, ang, pts, li, lf, theta_dot, wall_a, wall_b, wall_n, wall_t, boxes, fields,
-            targets, gate, base, params, scratch_slack(lens, scene, params),
+            targets, gate, base, joint_limits, params, scratch_slack(lens, scene, params),
             old, qd, qn, qt, qw, lam, active, chord_d, chord_w, False,
         )  # fmt: skip
         arm = ArmState(lens, ang, pts, li, lf)

@@ -21,8 +21,10 @@ from typing import NamedTuple
 import numpy as np
 
 from armbox_gym.core.controller import FieldTables, field_tables
+from armbox_gym.core.kinematics import MAX_LINKS
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import wall_boxes, wall_normals
+from armbox_gym.scene.hardware import joint_limits_rad
 from armbox_gym.scene.model import Scene
 
 __all__ = [
@@ -87,6 +89,9 @@ class SceneArrays(NamedTuple):
         gate: (5,) has-gate flag (1 or 0), then the gate frame ax, ay, nx, ny of
             :meth:`Scene.beyond_gate` (:attr:`Scene.gate_frame`).
         base: (2,) the arm's base, cm.
+        joint_limits: (MAX_LINKS, 2) lower and upper limits of the reduced arm's joints by
+            index from the base, rad (:func:`~armbox_gym.scene.hardware.joint_limits_rad`;
+            -inf and inf past a per-joint list's pairs and without limits).
     """
 
     wall_a: FloatArray
@@ -98,6 +103,7 @@ class SceneArrays(NamedTuple):
     targets: FloatArray
     gate: FloatArray
     base: FloatArray
+    joint_limits: FloatArray
 
 
 class SceneParams(NamedTuple):
@@ -115,6 +121,8 @@ class SceneParams(NamedTuple):
         crossing_crashes: a link crossing a wall is a crash (``link_crossing = "crash"``).
         self_collision: two non-neighbour links touching or crossing end the trajectory
             (``self_collision = "crash"``, the default).
+        joint_limits: a joint outside ``SceneArrays.joint_limits`` ends the trajectory (the
+            scene gives ``joint_limits_deg``; off by default, so the check costs nothing).
         first_subgoal: index of the target path's first point in ``SceneArrays.targets``.
         wall_scale: the walls' largest absolute coordinate, cm (0 without walls), for the box
             culls' margin.
@@ -130,6 +138,7 @@ class SceneParams(NamedTuple):
     max_distance: float
     crossing_crashes: bool
     self_collision: bool
+    joint_limits: bool
     first_subgoal: int
     wall_scale: float
 
@@ -190,6 +199,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
         targets=np.ascontiguousarray(np.vstack([scene.route, scene.target.subgoals()]), float),
         gate=gate,
         base=np.array(scene.base, dtype=np.float64).reshape(2),
+        joint_limits=_joint_limit_table(scene),
     )
     wall_scale = 0.0
     if wall_a.size:
@@ -205,6 +215,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
         max_distance=clearance_range(scene),
         crossing_crashes=scene.link_crossing == "crash",
         self_collision=scene.self_collision == "crash",
+        joint_limits=scene.hardware.joint_limits_deg is not None,
         first_subgoal=len(scene.route),
         wall_scale=wall_scale,
     )
@@ -220,6 +231,20 @@ def compile_scene(scene: Scene) -> CompiledScene:
         _COMPILED.clear()
     _COMPILED[key] = compiled
     return compiled
+
+
+def _joint_limit_table(scene: Scene) -> FloatArray:
+    """(MAX_LINKS, 2) the joints' limits by index from the base, rad (inf where none)."""
+    table = np.empty((MAX_LINKS, 2))
+    table[:, 0] = -math.inf
+    table[:, 1] = math.inf
+    pairs = scene.hardware.joint_limits_deg
+    if pairs is not None:
+        k = MAX_LINKS if len(pairs) == 1 else len(pairs)
+        limits = joint_limits_rad(scene.hardware, k)
+        assert limits is not None
+        table[:k] = limits
+    return table
 
 
 def clear_compiled() -> None:

@@ -51,6 +51,7 @@ from armbox_gym.sim.codes import (
     DOF,
     DONE,
     FASTEST,
+    JOINT_LIMIT,
     MAX_PENETRATION,
     MESSAGE,
     MESSAGE_A,
@@ -62,6 +63,7 @@ from armbox_gym.sim.codes import (
     MSG_EE,
     MSG_FAST,
     MSG_JOINT,
+    MSG_LIMIT,
     MSG_LOCAL_MIN,
     MSG_NONE,
     MSG_NONFINITE,
@@ -341,8 +343,8 @@ def advance(arm, theta_dot, scene, params, scratch):  # pragma: no cover - compi
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _advance(
     lengths, angles, points, ints, floats, theta_dot, wall_a, wall_b, wall_n, wall_t, boxes,
-    fields, targets, gate, base, params, slack, old, qd, qn, qt, qw, lam, active, chord_d,
-    chord_w, repel,
+    fields, targets, gate, base, joint_limits, params, slack, old, qd, qn, qt, qw, lam, active,
+    chord_d, chord_w, repel,
 ):  # fmt: skip  # pragma: no cover - compiled
     """:func:`advance` on the arrays of :class:`ArmState` and :class:`Scratch`, in that order.
 
@@ -440,8 +442,10 @@ def _advance(
         lf[CLOSEST] = dist
     elif dist < lf[CLOSEST]:
         lf[CLOSEST] = dist
-    # --- crash verdicts: at the new pose, then along the chords, then a crossing link. A new
-    # crash rule (self-collision, a joint limit) is one more ``elif`` here, with its code.
+    # --- crash verdicts: at the new pose, then along the chords, then a crossing link, then a
+    # joint past its limit (the angles move linearly, so outside [low, high] after the step is
+    # passing it during the step), then self-collision. A new crash rule is one more test here,
+    # with its code.
     k_q = qd.shape[0]
     n_obs = k_q - 1
     nearest = math.inf
@@ -469,6 +473,15 @@ def _advance(
         msg_a = crossing
         msg_b = cross_wall
     outcome = CRASH
+    if msg == MSG_NONE and params.joint_limits:  # a joint passed its limit during the step
+        for i in range(n):
+            side = 0 if ang[i] < joint_limits[i, 0] else 1 if ang[i] > joint_limits[i, 1] else -1
+            if side >= 0:
+                outcome = JOINT_LIMIT
+                msg = MSG_LIMIT
+                msg_a = i
+                msg_b = side
+                break
     if msg == MSG_NONE and params.self_collision:  # two non-neighbour links touch or cross
         pair_a, pair_b = self_collision_kernel(old, pts, params.link_radius)
         if pair_a >= 0:

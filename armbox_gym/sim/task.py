@@ -32,6 +32,7 @@ from armbox_gym.core.kinematics import max_manipulability, reduce_design, valida
 from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome, Trajectory
+from armbox_gym.scene.hardware import joint_limits_rad, limit_deg
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.codes import APPROACH, DONE, STUCK_PROGRESS, STUCK_WINDOW, WORKSPACE
 from armbox_gym.sim.world import World
@@ -118,6 +119,9 @@ class TestTrajectory:
       the new pose (centre lines closer than ``link_radius + wall_radius``) or swept across a
       wall's end or corner during the step (the end lies in the quadrilateral old_a, old_b,
       new_b, new_a); a crossing counts here instead with ``link_crossing = "minor_hit"``.
+    * **joint limit** (beyond the paper; only with the scene's ``joint_limits_deg``): no wall
+      crash, but a joint's relative angle is outside its limits after the step (it passed
+      them during the step); checked before self-collision.
 
     Every step with a link in contact (a crash step included) counts in ``contact_steps``, and
     the largest penetration (``link_radius + wall_radius`` minus the link-to-wall centre-line
@@ -205,6 +209,8 @@ class TestTrajectory:
         self._reach = scene.link_radius + world.wall_radius
         self._crossing_crashes = scene.link_crossing == "crash"
         self._self_collision = scene.self_collision == "crash"
+        limits = joint_limits_rad(scene.hardware, self.n)
+        self._joint_limits = None if limits is None else limits.tolist()
         self._wall_names = [
             f"wall {i} ({scene.primitives[w.primitive].name})" for i, w in enumerate(scene.walls)
         ]
@@ -430,6 +436,13 @@ class TestTrajectory:
             msg = f"link {crossing + 1} crosses {wall}"
             self.events.append((self.steps, "crash", msg))
             return self._finish(Outcome.CRASH, msg, coar, w, depth, penetration=penetration)
+        past = self._past_limit() if self._joint_limits is not None else None
+        if past is not None:
+            side = "upper" if past[1] else "lower"
+            bound = limit_deg(self.scene.hardware, past[0], past[1])
+            msg = f"joint {past[0] + 1} passed its {side} limit ({bound:g} deg)"
+            self.events.append((self.steps, "joint_limit", msg))
+            return self._finish(Outcome.JOINT_LIMIT, msg, coar, w, depth, penetration=penetration)
         pair = self._self_colliding() if self._self_collision else None
         if pair is not None:
             msg = f"links {pair[0] + 1} and {pair[1] + 1} collide"
@@ -468,6 +481,14 @@ class TestTrajectory:
             )
         return StepReport(None, False, hit, reached, progress, depth, coar, w, penetration)
 
+    def past_limit_pose(self) -> tuple[int, int] | None:
+        """The first joint outside its limits at the current pose, or None.
+
+        (0-based joint of the reduced arm, 0 below its lower / 1 above its upper limit); None
+        also when the scene gives no ``joint_limits_deg``.
+        """
+        return None if self._joint_limits is None else self._past_limit()
+
     def self_colliding_pose(self) -> tuple[int, int] | None:
         """The first pair of non-neighbour links colliding at the current pose, or None.
 
@@ -477,6 +498,23 @@ class TestTrajectory:
         if not self._self_collision:
             return None
         return self_colliding_pair(self.points, self.scene.link_radius)
+
+    def _past_limit(self) -> tuple[int, int] | None:
+        """The first joint past its limit after this step: (0-based joint, 0 lower / 1 upper).
+
+        The reference's own test, in plain Python: a joint's relative angle (of the reduced
+        arm, unwrapped) below its lower or above its upper limit. The angle moves linearly
+        from the old value to the new during a step, so a joint passed its limit during the
+        step exactly when its new angle is outside ``[low, high]``.
+        """
+        limits = self._joint_limits
+        assert limits is not None
+        for k, angle in enumerate(self.angles.tolist()):
+            if angle < limits[k][0]:
+                return k, 0
+            if angle > limits[k][1]:
+                return k, 1
+        return None
 
     def _self_colliding(self) -> tuple[int, int] | None:
         """The first pair of non-neighbour links that touched or crossed during this step.
