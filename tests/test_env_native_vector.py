@@ -23,7 +23,9 @@ FOUR = {"lengths": [50.0, 50.0, 50.0, 50.0], "angles": [1.0, -0.3, -0.3, -0.3]} 
 
 
 def reference(n: int, max_episode_steps: int | None = None, **kwargs: Any) -> Any:
+    """SyncVectorEnv of ArmBox-v0 on the pymunk engine (the reference, stepped in Python)."""
     limit = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
+    kwargs.setdefault("engine", "pymunk")
     return gym.vector.SyncVectorEnv(
         [lambda: gym.make("ArmBox-v0", **limit, **kwargs) for _ in range(n)]
     )
@@ -85,12 +87,17 @@ def run_both(
         ("figure7", {}, 300),
         ("example1", {"angle_noise": 0.1}, 300),
         ("figure7", {"pad_to": 7, "depth_weight": 0.3, "max_joint_speed": 0.0625}, 200),
+        # faster than the scene's max_joint_speed: no singular step (the env's own limit)
+        ("figure7", {"max_joint_speed": 0.4}, 100),
     ],
 )
 def test_random_actions_equal_sync_vector_env(scene: str, kwargs: dict, steps: int) -> None:
     n = 4
     native = ArmBoxVectorEnv(n, scene=scene, **kwargs)
     ref = reference(n, scene=scene, **kwargs)
+    if steps == 100:  # and SyncVectorEnv of the default (compiled) ArmBox-v0 alike
+        run_both(native, reference(n, scene=scene, engine="compiled", **kwargs), 60,
+                 lambda _t: native.action_space.sample())  # fmt: skip
     native.action_space.seed(1)
     counts = run_both(native, ref, steps, lambda _t: native.action_space.sample())
     assert counts["terminated"] > 0 or counts["truncated"] > 0

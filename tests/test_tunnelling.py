@@ -142,6 +142,7 @@ def test_issue_repro_full_range_step_through_the_ceiling_is_a_crash() -> None:
     task = env.unwrapped.task  # type: ignore[attr-defined]
     before = task.end_effector.copy()
     _, _, terminated, _, _ = env.step(np.ones(5))
+    task = env.unwrapped.task  # type: ignore[attr-defined]  # read after the step: in step
     after = task.end_effector.copy()
     assert before[1] < 200.0 < after[1]  # through the ceiling at y = 200
     assert terminated
@@ -185,6 +186,7 @@ def test_soak_no_point_ends_beyond_a_wall_without_a_crash(name: str) -> None:
             action = rng.choice([-1.0, 1.0], size=shape) * rng.uniform(0.3, 1.0, size=shape)
             random_steps += 1
         obs, _, terminated, truncated, _ = env.step(action.astype(env.action_space.dtype))
+        task = env.unwrapped.task  # type: ignore[attr-defined]  # read after the step: in step
         new = task.points.copy()
         if task.outcome is not Outcome.SINGULAR:
             crossed = any(

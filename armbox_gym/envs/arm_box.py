@@ -15,7 +15,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any, NamedTuple
+from typing import Any, Literal, NamedTuple
 
 import gymnasium as gym
 import numpy as np
@@ -30,15 +30,27 @@ from armbox_gym.core.kinematics import (
     validate_lengths,
 )
 from armbox_gym.core.types import FloatArray, Outcome
+from armbox_gym.envs.lane import (
+    NEVER_TRUNCATE,
+    call_compiled,
+    lane_measures,
+    sync_task,
+    with_capacity,
+)
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim import codes as col
+from armbox_gym.sim.codes import NEUMAIER_SUM, OUTCOME_CODES, STEP_INFO_FLOATS
+from armbox_gym.sim.compiled_step import EnvParams, LaneState, StepOutputs, step_lanes
 from armbox_gym.sim.evaluation import design_max_manipulability
+from armbox_gym.sim.scene_arrays import SceneParams, compile_scene
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
 from armbox_gym.sim.world import World
 
 __all__ = [
     "CLEARANCE_CLIP",
     "EE_CLIP",
+    "ENV_ENGINES",
     "OBSERVATION_LAYOUT",
     "ArmBoxEnv",
     "ObservationSlot",
@@ -61,6 +73,12 @@ DEFAULT_ANGLE_NOISE = 0.05
 
 START_TRIES = 100
 """Noisy starts drawn before :meth:`ArmBoxEnv.reset` gives up on finding a clear one."""
+
+EnvEngine = Literal["compiled", "pymunk"]
+"""How :meth:`ArmBoxEnv.step` advances the arm (see its ``engine`` argument)."""
+
+ENV_ENGINES: tuple[str, ...] = ("compiled", "pymunk")
+"""The names ``ArmBoxEnv(engine=...)`` accepts; the first is the default."""
 
 
 class ObservationSlot(NamedTuple):
@@ -331,10 +349,22 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `minor_hit_weight` | **float**       | `1.0`        | w_minor_hit, per step a link touches   |
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
+    | `engine`           | **str**         | `'compiled'` | Step by `"compiled"` or `"pymunk"`     |
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
     break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
     links (zeros remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
+
+    ``engine="compiled"`` (the default) steps through the compiled step, the one the native
+    vector env and the evaluator take (one lane of
+    :func:`~armbox_gym.sim.compiled_step.step_lanes`: the clipped action,
+    :func:`~armbox_gym.sim.step.advance`, :func:`~armbox_gym.sim.compiled_step.reward_kernel`,
+    :func:`~armbox_gym.sim.compiled_step.observe_kernel`); the env's :attr:`task` and its
+    pymunk :attr:`world` are brought in step with the arm when read (the pose, the world's
+    clearances, the counters, the outcome and the measures' logs; not ``task.events``).
+    ``engine="pymunk"`` advances the task itself (:meth:`~armbox_gym.sim.task.TestTrajectory.step`
+    on the pymunk world, the reward and observation written in Python): the reference the
+    compiled step is tested against, value for value. Resets run in Python either way.
 
     ## Version History
     * v0: Initial version.
@@ -356,7 +386,11 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         minor_hit_weight: float = 1.0,
         crash_weight: float = 10.0,
         angle_noise: float = DEFAULT_ANGLE_NOISE,
+        engine: EnvEngine = "compiled",
     ) -> None:
+        if engine not in ENV_ENGINES:
+            raise ValueError(f"unknown engine {engine!r}; choose one of {ENV_ENGINES}")
+        self.engine = engine
         self.scene = load_env_scene(scene)
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
@@ -419,12 +453,15 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self._default_task = self._make_task(design, self.scene.initial_angles)
         self._default_start = reduce_design(design, self.scene.initial_angles)[1]
         """The default design's start angles (its reduced arm's), rad: every plain reset's."""
-        self.task = self._default_task
+        self._task = self._default_task
+        self._stale = False
+        """The compiled lane has stepped since the task was last brought in step with it."""
         self.live_slots: np.ndarray = np.empty(0, dtype=np.intp)
         """(dof,) the action/observation slot of each joint of the reduced arm."""
         self._bind()
         self._start_reward_bookkeeping()
         self._renderer: Any = None
+        self._init_lane()
 
     # ------------------------------------------------------------------ design set-up
 
@@ -438,7 +475,27 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     @property
     def design(self) -> tuple[float, ...]:
         """The current episode's link lengths, cm (zero-length links included)."""
-        return self.task.design
+        return self._task.design
+
+    @property
+    def task(self) -> TestTrajectory:
+        """The episode's test trajectory on its pymunk world, in step with the arm.
+
+        With ``engine="compiled"`` the task is brought in step when read after a step
+        (:meth:`~armbox_gym.sim.task.TestTrajectory.load_state`: the pose and the world's
+        answers at it, the counters, times, outcome, message and measures' logs, but not
+        ``events``); :meth:`~armbox_gym.sim.task.TestTrajectory.baseline_velocity` and
+        :meth:`~armbox_gym.sim.task.TestTrajectory.result` are then those of the same steps
+        taken by the task itself.
+        """
+        if self._stale:
+            self._sync_task()
+        return self._task
+
+    @property
+    def world(self) -> World:
+        """The episode's pymunk world (arm and enclosure), at the arm's pose (see :attr:`task`)."""
+        return self.task.world
 
     # ------------------------------------------------------------------ action mapping
 
@@ -498,8 +555,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             )
         if design == self._default_task.design:
             task = self._default_task
-        elif design == self.task.design:
-            task = self.task
+        elif design == self._task.design:
+            task = self._task
         else:
             task = self._make_task(np.array(design), angles)
         nominal = options.get("nominal", False)
@@ -515,10 +572,12 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             touching = False  # a noisy start is drawn clear of the walls
         else:
             task.reset(start)
-        if task is not self.task:
-            self.task = task
+        self._stale = False
+        if task is not self._task:
+            self._task = task
             self._bind()
         self._start_reward_bookkeeping(touching)
+        self._load_lane()
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
@@ -529,7 +588,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         Args:
             touching: whether a link touches a wall at the start, if known (None asks the world).
         """
-        task = self.task
+        task = self._task
         if touching is None:
             touching = bool(task.world.link_contacts().any())
         # A zero action keeps the pose, so its field depth and contacts: it earns this every step.
@@ -611,7 +670,67 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
         """Apply one action (see the class docstring); never truncates."""
-        report = self.task.step(self.joint_velocity(action))
+        if self._compiled:
+            obs, reward, terminated, info = self._step_compiled(action)
+        else:
+            obs, reward, terminated, info = self._step_pymunk(action)
+        if self.render_mode == "human":
+            self.render()
+        return obs, reward, terminated, False, info
+
+    def _step_compiled(self, action: Any) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
+        """The step on the env's lane: one :func:`step_lanes` call, then its ``info``.
+
+        The kernel clips the action, advances the arm (:func:`~armbox_gym.sim.step.advance`)
+        and writes the reward terms (:func:`~armbox_gym.sim.compiled_step.reward_kernel`), the
+        observation (:func:`~armbox_gym.sim.compiled_step.observe_kernel`) and the step's
+        ``info`` rows; here they become the single env's values, as :meth:`_step_pymunk`
+        forms them.
+        """
+        a = action if type(action) is np.ndarray else np.asarray(action, dtype=np.float64)
+        if a.shape != self._action_shape:
+            raise ValueError(f"action must have shape {self._action_shape}, got {a.shape}")
+        self._action[0] = a  # float64, exactly (a float32 action widens without rounding)
+        if self._lane_ended:
+            if not np.all(np.isfinite(self._action)):  # the action's error first, as the task
+                raise ValueError(f"action must be finite, got {self._action[0]}")
+            raise RuntimeError(f"the test trajectory has ended ({self._outcome()}); reset it")
+        if self._lane_steps >= self._lanes.capacity:
+            self._grow_lane()
+        entry = self._entry
+        if entry is None:
+            ended, self._entry = call_compiled(step_lanes, self._lane_args)
+        else:
+            ended = entry(*self._lane_args)
+        if ended < 0:
+            raise ValueError(f"action must be finite, got {self._action[0]}")
+        self._lane_steps += 1
+        self._stale = True
+        out = self._out
+        values = out.info_f[:, 0].tolist()
+        info: dict[str, Any] = dict(zip(STEP_INFO_FLOATS, values, strict=True))
+        if not math.isfinite(values[col.INFO_COAR_STEP]):  # COAR (eq. 22) does not exist
+            del info["coar_step"]
+        phase, target = out.info_i[:, 0].tolist()
+        is_success, completed = out.info_b[:, 0].tolist()
+        terminated = ended > 0  # the lane never truncates: ended is terminated
+        info["clearances"] = out.clear[0].copy()  # as _reset_info's (observe_kernel)
+        info["clearance_mask"] = self._point_mask.copy()
+        info["phase"] = phase
+        info["outcome"] = self._outcome().value if terminated else None
+        info["target_index"] = target
+        info["is_success"] = is_success
+        info["completed"] = completed
+        if terminated:  # the measures that exist (finite): none but dof unless completed
+            self._lane_ended = True
+            info.update(
+                (k, v) for k, v in lane_measures(self._lanes, 0).items() if math.isfinite(v)
+            )
+        return out.obs[0].copy(), float(out.reward[0]), terminated, info
+
+    def _step_pymunk(self, action: Any) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
+        """The step on the pymunk task (``engine="pymunk"``), the compiled step's reference."""
+        report = self._task.step(self.joint_velocity(action))
         completed = report.outcome is not None and report.outcome.completed
         pace = report.progress / self.scene.ee_speed
         terms = {
@@ -624,7 +743,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self._gain += sum(terms.values())
         crash = 0.0
         if report.crashed:  # take back all the episode gained over standing still, then w_crash
-            crash = -self.crash_weight - max(0.0, self._gain - self.task.steps * self._still_reward)
+            crash = -self.crash_weight - max(
+                0.0, self._gain - self._task.steps * self._still_reward
+            )
         terms["reward_crash"] = crash
         reward = float(sum(terms.values()))
         info: dict[str, Any] = {
@@ -639,9 +760,143 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         terminated = report.outcome is not None
         if terminated:  # the measures that exist (finite): none but dof unless completed
             info.update((k, v) for k, v in self.episode_measures().items() if math.isfinite(v))
-        if self.render_mode == "human":
-            self.render()
-        return self._observation(), reward, terminated, False, info
+        return self._observation(), reward, terminated, info
+
+    # ------------------------------------------------------------------ the compiled lane
+
+    def lane_params(self, max_episode_steps: int) -> tuple[SceneParams, EnvParams]:
+        """The settings of a lane of this env in :func:`~armbox_gym.sim.compiled_step.step_lanes`.
+
+        Args:
+            max_episode_steps: the lane's TimeLimit, steps (the single env's lane never
+                truncates: :data:`~armbox_gym.envs.lane.NEVER_TRUNCATE`).
+
+        Returns:
+            The scene's scalars, with this env's ``max_joint_speed`` as the singular limit (as
+            the env's task has it), and the env's weights and observation layout.
+        """
+        slices = self.obs_slices
+        scene_params = compile_scene(self.scene).params._replace(
+            max_joint_speed=self.max_joint_speed
+        )
+        env_params = EnvParams(
+            max_episode_steps=int(max_episode_steps),
+            n_slots=int(self.n_slots),
+            max_speed=float(self.max_joint_speed),
+            weights=np.array(
+                [
+                    self.progress_weight,
+                    self.subgoal_weight,
+                    self.complete_weight,
+                    self.depth_weight,
+                    self.minor_hit_weight,
+                    self.crash_weight,
+                ]
+            ),
+            neumaier=NEUMAIER_SUM,
+            sin=slices["sin"].start,
+            cos=slices["cos"].start,
+            ee_offset=slices["ee_offset"].start,
+            clearance=slices["clearance"].start,
+            normal=slices["normal"].start,
+            phase=slices["phase"].start,
+            ee_clip=float(EE_CLIP),
+            clearance_clip=float(CLEARANCE_CLIP),
+            clearance_range=float(self._clear_range),
+        )
+        return scene_params, env_params
+
+    def write_lane(self, lanes: LaneState, i: int) -> None:
+        """Write this env's episode, as :meth:`reset` left it, into lane ``i`` of ``lanes``.
+
+        The task's start (pose, counters, event times, phase, targets reached), the design's
+        observation template and slots, and the reward's bookkeeping (G = 0, r_still, 1 / the
+        total length); row 0 of the lane's angle log is the start.
+        """
+        task = self._task
+        n = task.n
+        lanes.lengths[i] = 0.0
+        lanes.lengths[i, :n] = task.lengths
+        lanes.angles[i] = 0.0
+        lanes.angles[i, :n] = task.angles
+        lanes.points[i] = 0.0
+        lanes.points[i, : n + 1] = task.points
+        lanes.live[i] = 0
+        lanes.live[i, :n] = self.live_slots
+        lanes.template[i] = self._template
+        state = {
+            "outcome": -1,
+            "steps": task.steps,
+            "t0": task.t0,
+            "t1": task.t1,
+            "t2": task.t2,
+            "minor_hits": task.minor_hits,
+            "contact_steps": task.contact_steps,
+            "message": 0,
+            "message_a": 0,
+            "message_b": 0,
+            "targets_reached": task.target_index,
+            "phase": task.phase,
+            "best_step": task._best_step,
+            "dof": n,
+        }
+        lanes.ints[i] = [-1 if state[k] is None else state[k] for k in col.ARM_INTS]
+        floats = {
+            "max_penetration": task.max_penetration,
+            "fastest": 0.0,
+            "target_distance": task._closest,
+            "best_distance": task._best_distance,
+            "distance": task.target_distance(),
+        }
+        lanes.floats[i] = [floats[k] for k in col.ARM_FLOATS]
+        rewards = {
+            "gain": self._gain,
+            "still_reward": self._still_reward,
+            "inv_total": self._inv_total,
+        }
+        lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
+        lanes.angles_log[i, 0, :n] = task.angles
+
+    def _init_lane(self) -> None:
+        """The env's own lane (``engine="compiled"``): its state, outputs and kernel arguments."""
+        self._compiled = self.engine == "compiled"
+        if not self._compiled:
+            return
+        cs = compile_scene(self.scene)
+        self._cs = cs
+        n, size = self.n_slots, self._obs_size
+        self._lanes = LaneState.empty(1, n, size, int(self.scene.max_steps))
+        self._out = StepOutputs.empty(1, n, size)
+        self._action = np.zeros((1, n))
+        self._action_shape = (n,)
+        scene_params, env_params = self.lane_params(NEVER_TRUNCATE)
+        run = np.ones(1, dtype=np.bool_)
+        self._lane_args = (run, self._action, cs.arrays, scene_params, env_params, self._lanes,
+                           self._out)  # fmt: skip
+        self._entry: Any = None
+        """:func:`step_lanes`'s compiled entry point for these arguments (see call_compiled)."""
+        self._load_lane()
+
+    def _load_lane(self) -> None:
+        """Load the episode's start into the env's lane (after a reset)."""
+        if self._compiled:
+            self.write_lane(self._lanes, 0)
+            self._lane_steps = 0
+            self._lane_ended = False
+
+    def _grow_lane(self) -> None:
+        """Twice the room in the lane's logs (an episode longer than the scene's step limit)."""
+        self._lanes = with_capacity(self._lanes, 2 * self._lanes.capacity)
+        self._lane_args = (*self._lane_args[:5], self._lanes, self._out)
+
+    def _sync_task(self) -> None:
+        """Bring the task (and its world) in step with the lane."""
+        sync_task(self._task, self._cs, self._lanes, 0)
+        self._stale = False
+
+    def _outcome(self) -> Outcome:
+        """The lane's outcome (it has one)."""
+        return OUTCOME_CODES[int(self._lanes.ints[0, col.OUTCOME])]
 
     def _reset_info(self) -> dict[str, Any]:
         task = self.task
@@ -759,6 +1014,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         # The pygame renderer does not pickle; a copy makes its own on the first render().
         state = self.__dict__.copy()
         state["_renderer"] = None
+        state["_entry"] = None  # a compiled entry point does not pickle; found again on a step
         return state
 
 

@@ -36,19 +36,17 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from armbox_gym.core.metrics import trajectory_measures
-from armbox_gym.envs.arm_box import CLEARANCE_CLIP, EE_CLIP, ArmBoxEnv
+from armbox_gym.envs.arm_box import ArmBoxEnv
+from armbox_gym.envs.lane import call_compiled, lane_measures
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.sim import codes as col
-from armbox_gym.sim.codes import NEUMAIER_SUM, OUTCOME_CODES, STEP_INFO_FLOATS
+from armbox_gym.sim.codes import OUTCOME_CODES, STEP_INFO_FLOATS
 from armbox_gym.sim.compiled_step import (
-    EnvParams,
     LaneState,
     StepOutputs,
     step_lanes,
     step_lanes_parallel,
 )
-from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.scene_arrays import compile_scene
 
 __all__ = ["ArmBoxVectorEnv"]
@@ -130,8 +128,15 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ValueError(f"threads must be an int >= 1, got {threads!r}")
         self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+        engine = kwargs.pop("engine", "compiled")
+        if engine != "compiled":
+            raise ValueError(
+                f"the native ArmBox-v0 vector env steps the compiled engine only (engine must be "
+                f"'compiled', got {engine!r}); use vectorization_mode='sync' for another"
+            )
         scene = load_env_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
-        self.envs = [ArmBoxEnv(scene=scene, **kwargs) for _ in range(int(num_envs))]
+        # The sub-envs reset the lanes and are never stepped: no lane of their own.
+        self.envs = [ArmBoxEnv(scene=scene, **kwargs, engine="pymunk") for _ in range(num_envs)]
         """The sub-envs that reset the lanes (their tasks are not stepped)."""
         first = self.envs[0]
         if max_episode_steps is None:
@@ -154,37 +159,11 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self.n_slots = first.n_slots
         self.max_joint_speed = first.max_joint_speed
         self._cs = compile_scene(scene)
-        slices = first.obs_slices
-        self._env_params = EnvParams(
-            max_episode_steps=self.max_episode_steps,
-            n_slots=int(self.n_slots),
-            max_speed=float(self.max_joint_speed),
-            weights=np.array(
-                [
-                    first.progress_weight,
-                    first.subgoal_weight,
-                    first.complete_weight,
-                    first.depth_weight,
-                    first.minor_hit_weight,
-                    first.crash_weight,
-                ]
-            ),
-            neumaier=NEUMAIER_SUM,
-            sin=slices["sin"].start,
-            cos=slices["cos"].start,
-            ee_offset=slices["ee_offset"].start,
-            clearance=slices["clearance"].start,
-            normal=slices["normal"].start,
-            phase=slices["phase"].start,
-            ee_clip=float(EE_CLIP),
-            clearance_clip=float(CLEARANCE_CLIP),
-        )
+        self._scene_params, self._env_params = first.lane_params(self.max_episode_steps)
         obs_size = first._obs_size
         n = self.num_envs
         self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
         self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
-        self._clear_range = np.zeros(n)
-        """Each lane's clearance query range, cm (its world's ``max_distance``)."""
         out = StepOutputs.empty(n, self.n_slots, obs_size)
         self._out = out
         self._obs = out.obs
@@ -209,91 +188,14 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         """Reset sub-env ``i`` (its own reset) and load its task into lane ``i``; its info."""
         env = self.envs[i]
         obs, info = env.reset(seed=seed, options=options)
-        task = env.task
-        lanes = self._lanes
-        n = task.n
-        lanes.lengths[i] = 0.0
-        lanes.lengths[i, :n] = task.lengths
-        lanes.angles[i] = 0.0
-        lanes.angles[i, :n] = task.angles
-        lanes.points[i] = 0.0
-        lanes.points[i, : n + 1] = task.points
-        lanes.live[i] = 0
-        lanes.live[i, :n] = env.live_slots
-        lanes.template[i] = env._template
-        state = {
-            "outcome": -1,
-            "steps": task.steps,
-            "t0": task.t0,
-            "t1": task.t1,
-            "t2": task.t2,
-            "minor_hits": task.minor_hits,
-            "contact_steps": task.contact_steps,
-            "message": 0,
-            "message_a": 0,
-            "message_b": 0,
-            "targets_reached": task.target_index,
-            "phase": task.phase,
-            "best_step": task._best_step,
-            "dof": n,
-        }
-        lanes.ints[i] = [-1 if state[k] is None else state[k] for k in col.ARM_INTS]
-        floats = {
-            "max_penetration": task.max_penetration,
-            "fastest": 0.0,
-            "target_distance": task._closest,
-            "best_distance": task._best_distance,
-            "distance": task.target_distance(),
-        }
-        lanes.floats[i] = [floats[k] for k in col.ARM_FLOATS]
-        rewards = {
-            "gain": env._gain,
-            "still_reward": env._still_reward,
-            "inv_total": env._inv_total,
-        }
-        lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
-        lanes.angles_log[i, 0, :n] = task.angles
+        env.write_lane(self._lanes, i)
         self._point_mask[i] = env._point_mask
-        self._clear_range[i] = env._clear_range
         self._obs[i] = obs
         self._reward[i] = 0.0
         self._terminated[i] = False
         self._truncated[i] = False
         self._autoreset[i] = False
         return info
-
-    def _episode_measures(self, i: int) -> dict[str, Any]:
-        """:meth:`ArmBoxEnv.episode_measures` of lane ``i`` (TestTrajectory.result's path)."""
-        lanes = self._lanes
-        li = lanes.ints[i]
-        n, steps = int(li[col.DOF]), int(li[col.STEPS])
-        outcome = int(li[col.OUTCOME])
-        done = outcome >= 0 and OUTCOME_CODES[outcome].completed
-        t0, t1, t2 = (int(li[k]) for k in (col.T0, col.T1, col.T2))
-        if not done or min(t0, t1, t2) < 0:
-            return {
-                "s02": float(steps) if done else math.nan,
-                "r02": math.nan,
-                "coar02": math.nan,
-                "w12": math.nan,
-                "dof": n,
-            }
-        m = trajectory_measures(
-            lanes.angles_log[i, : steps + 1, :n],
-            lanes.coar_log[i, :steps],
-            lanes.w_log[i, :steps],
-            t0,
-            t1,
-            t2,
-            design_max_manipulability(tuple(lanes.lengths[i, :n].tolist())),
-        )
-        return {
-            "s02": float(m.steps),
-            "r02": float(m.joint_displacement),
-            "coar02": float(m.coar),
-            "w12": float(m.normalized_manipulability),
-            "dof": n,
-        }
 
     # ------------------------------------------------------------------ gymnasium API
 
@@ -359,7 +261,8 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
                 reset_infos.append((i, self._reset_lane(i, None, None)))
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
         # so its logs (max_episode_steps long) never overflow.
-        args = (run, a, self._cs.arrays, self._cs.params, self._env_params, self._lanes, self._out)
+        args = (run, a, self._cs.arrays, self._scene_params, self._env_params, self._lanes,
+                self._out)  # fmt: skip
         if self.threads > 1:
             before = nb.get_num_threads()
             nb.set_num_threads(self.threads)
@@ -394,11 +297,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         entry = self._entries.get(kernel)
         if entry is not None:
             return int(entry(*args))
-        result = kernel(*args)
-        if isinstance(kernel, nb.core.registry.CPUDispatcher):
-            types = tuple(kernel.typeof_pyval(x) for x in args)
-            self._entries[kernel] = kernel.overloads[types].entry_point  # type: ignore[attr-defined]
-        return int(result)
+        result, entry = call_compiled(kernel, args)
+        if entry is not None:
+            self._entries[kernel] = entry
+        return result
 
     def _step_infos(
         self,
@@ -447,10 +349,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         counters = self._info_i.copy()
         flags = self._info_b.copy()
         values = {
-            # as ArmBoxEnv's: capped at the query range, placeholder 0 where no point is
-            "clearances": np.where(
-                self._point_mask, np.minimum(self._clear, self._clear_range[:, None]), 0.0
-            ),
+            "clearances": self._clear.copy(),  # as ArmBoxEnv's (observe_kernel)
             "clearance_mask": self._point_mask.copy(),
             "phase": counters[col.INFO_PHASE],
             "outcome": names,
@@ -465,7 +364,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             infos[key] = value
             infos[mask_key] = masks[k]
         if any_ended:
-            rows = {i: self._episode_measures(i) for i in np.flatnonzero(ended).tolist()}
+            rows = {i: lane_measures(self._lanes, i) for i in np.flatnonzero(ended).tolist()}
             for key in ("s02", "r02", "coar02", "w12", "dof"):
                 # a measure that does not exist (not finite) is absent from the single env's
                 # info: masked here, placeholder 0

@@ -89,6 +89,8 @@ class EnvParams(NamedTuple):
         phase: first index of its ``phase`` block.
         ee_clip: the end-effector offset's clip (``EE_CLIP``), total lengths.
         clearance_clip: the normalised clearance's clip (``CLEARANCE_CLIP``).
+        clearance_range: the cap of ``info["clearances"]``, cm: the world's query range
+            (``World.max_distance``), which a point with no wall in range reads.
     """
 
     max_episode_steps: int
@@ -104,6 +106,7 @@ class EnvParams(NamedTuple):
     phase: int
     ee_clip: float
     clearance_clip: float
+    clearance_range: float
 
 
 class LaneState(NamedTuple):
@@ -174,7 +177,8 @@ class StepOutputs(NamedTuple):
             :data:`~armbox_gym.sim.codes.STEP_INFO_FLOATS`).
         info_i: (len(STEP_INFO_INTS), N) int64: ``info["phase"]``, ``info["target_index"]``.
         info_b: (len(STEP_INFO_FLAGS), N) bool: ``info["is_success"]``, ``info["completed"]``.
-        clear: (N, n_slots): ``info["clearances"]``, cm.
+        clear: (N, n_slots): ``info["clearances"]``, cm (each obstacle-avoidance point's
+            clearance capped at :attr:`EnvParams.clearance_range`, 0 in the other slots).
     """
 
     obs: np.ndarray
@@ -189,7 +193,7 @@ class StepOutputs(NamedTuple):
 
     @classmethod
     def empty(cls, n_lanes: int, n_slots: int, obs_size: int) -> StepOutputs:
-        """Zeroed outputs of ``n_lanes`` lanes (clearances inf)."""
+        """Zeroed outputs of ``n_lanes`` lanes."""
         return cls(
             obs=np.zeros((n_lanes, obs_size), dtype=np.float32),
             reward=np.zeros(n_lanes),
@@ -199,7 +203,7 @@ class StepOutputs(NamedTuple):
             info_f=np.zeros((len(STEP_INFO_FLOATS), n_lanes)),
             info_i=np.zeros((len(STEP_INFO_INTS), n_lanes), dtype=np.int64),
             info_b=np.zeros((len(STEP_INFO_FLAGS), n_lanes), dtype=np.bool_),
-            clear=np.full((n_lanes, n_slots), np.inf),
+            clear=np.zeros((n_lanes, n_slots)),
         )
 
 
@@ -283,7 +287,8 @@ def observe_kernel(
 ):  # pragma: no cover - compiled
     """``ArmBox-v0``'s observation and ``info["clearances"]`` of one arm, in place.
 
-    The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv._observation`; the blocks' offsets
+    The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv._observation` (and
+    ``_reset_info`` for the clearances) of ``engine="pymunk"``; the blocks' offsets
     and clips are the env's layout's (:class:`EnvParams`). The lane's arrays come unpacked
     (a loop over lanes reads its NamedTuples once, see :func:`armbox_gym.sim.step._advance`).
 
@@ -299,7 +304,7 @@ def observe_kernel(
         qw: (k,) their walls.
         env: the :class:`EnvParams` (the layout).
         obs: (obs,) float32, written.
-        clear: (n_slots,) written, cm.
+        clear: (n_slots,) written: ``info["clearances"]`` (:attr:`StepOutputs.clear`), cm.
     """
     ang = arm.angles
     pts = arm.points
@@ -307,7 +312,7 @@ def observe_kernel(
     for j in range(obs.shape[0]):
         obs[j] = template[j]
     for j in range(clear.shape[0]):
-        clear[j] = math.inf
+        clear[j] = 0.0  # no obstacle-avoidance point in the slot
     for i in range(n):
         obs[env.sin + live[i]] = math.sin(ang[i])
         obs[env.cos + live[i]] = math.cos(ang[i])
@@ -324,7 +329,7 @@ def observe_kernel(
         obs[env.clearance + slot] = min(max(ratio, 0.0), env.clearance_clip)
         obs[env.normal + 2 * slot] = qn[p, 0]
         obs[env.normal + 2 * slot + 1] = qn[p, 1]
-        clear[slot] = qd[p]
+        clear[slot] = _py_min(qd[p], env.clearance_range)  # inf (no wall in range): the range
     obs[env.phase + min(max(arm.ints[PHASE], 0), DONE)] = 1.0
 
 

@@ -33,6 +33,7 @@ from armbox_gym.core.metrics import trajectory_measures
 from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import APPROACH, DONE, STUCK_PROGRESS, STUCK_WINDOW, WORKSPACE
 from armbox_gym.sim.world import World
 
@@ -53,6 +54,9 @@ RULES_VERSION = 2
 results scored by other rules are never resumed: 1, a step checked at the pose it ends in;
 2, a step checked as a sweep (chords of the points, swept links) and a link across a wall a
 crash unless the scene's ``link_crossing`` says otherwise."""
+
+_EVENT_COLUMNS = (col.T0, col.T1, col.T2)
+"""The columns of t0, t1, t2 in an arm's integer row (-1: None)."""
 
 
 class PointClearance(NamedTuple):
@@ -570,6 +574,66 @@ class TestTrajectory:
             return f"link {nearest + 1} touches {wall}"
         wall = self._wall_names[int(self._link_swept[sweeping])]
         return f"link {sweeping + 1} swept across an end of {wall}"
+
+    # ------------------------------------------------------------------ compiled state
+
+    def load_state(
+        self,
+        angles: FloatArray,
+        ints: Sequence[int],
+        floats: Sequence[float],
+        message: str,
+        angles_log: FloatArray,
+        coar_log: FloatArray,
+        w_log: FloatArray,
+    ) -> None:
+        """Take the state of the same trajectory advanced by the compiled step, in place.
+
+        The compiled step (:func:`armbox_gym.sim.step.advance`) keeps an arm's state in a row of
+        named columns; this writes that state into the task, as if :meth:`step` had taken the
+        same steps: the pose (and with it the world's pose, the clearances and eqs. 23-24,
+        asked of the world again), the counters, event times, phase, outcome and message, and
+        the measures' logs. Only the new log entries are passed: the steps from
+        ``len(coar log so far)`` on (the task of a running episode only gains steps).
+        ``events`` are not rebuilt (the compiled step does not write them), nor the record of
+        a ``record=True`` task; use the task's own :meth:`step` for those.
+
+        Args:
+            angles: (n,) the arm's relative joint angles, rad.
+            ints: the arm's integer row, columns :data:`~armbox_gym.sim.codes.ARM_INTS`.
+            floats: its float row, columns :data:`~armbox_gym.sim.codes.ARM_FLOATS`.
+            message: the outcome's message ("" while running).
+            angles_log: (k, n) the angles after each new step, rad.
+            coar_log: (k,) the COAR of each new step.
+            w_log: (k,) w at the pose each new step started from, cm^2.
+        """
+        li = ints
+        lf = floats
+        if li[col.DOF] != self.n:
+            raise ValueError(f"a {li[col.DOF]}-DOF state for a {self.n}-DOF task")
+        self.angles = np.array(angles, dtype=np.float64)
+        self._update_pose()
+        self.steps = int(li[col.STEPS])
+        self.target_index = int(li[col.TARGET])
+        self.phase = int(li[col.PHASE])
+        self.t0, self.t1, self.t2 = (None if li[k] < 0 else int(li[k]) for k in _EVENT_COLUMNS)
+        code = int(li[col.OUTCOME])
+        self.outcome = None if code < 0 else col.OUTCOME_CODES[code]
+        self.message = message
+        self.minor_hits = int(li[col.MINOR])
+        self.contact_steps = int(li[col.CONTACT])
+        self.max_penetration = float(lf[col.MAX_PENETRATION])
+        self._best_distance = float(lf[col.BEST_DISTANCE])
+        self._best_step = int(li[col.BEST_STEP])
+        self._closest = float(lf[col.CLOSEST])
+        self._angles_log.extend(row.copy() for row in angles_log)
+        self._coar_log.extend(coar_log.tolist())
+        self._w_log.extend(w_log.tolist())
+
+    @property
+    def logged_steps(self) -> int:
+        """Steps in the measures' logs (:meth:`load_state` passes the ones after them)."""
+        return len(self._coar_log)
 
     # ------------------------------------------------------------------ results
 
