@@ -5,7 +5,7 @@ a straight start pose, one default field, only the opening's pole; none tuned to
 each shipped scene is set up by :func:`agents.setup.setup_scene` with a fixed budget, on one
 core (the compiled evaluator, one thread). The set-up searches the start pose, so the file's
 pose is never used: the shipped scenes are solved again from scratch, not from their hand-found
-poses. Beside it, today's :func:`armbox_gym.sim.calibrate.calibrate` on the same scene as
+poses. Beside it, today's :func:`agents.setup.calibrate.calibrate` on the same scene as
 written (its default grid of 10 field settings, the file's start pose).
 
 Per scene: solved or not; trials, test trajectories (evaluations) and wall time to the first
@@ -29,13 +29,13 @@ from typing import Any
 
 from agents.heuristic_search import SearchSettings, heuristic_search
 from agents.setup import SetupSettings, setup_scene
+from agents.setup.calibrate import calibrate
 from agents.setup.diagnosis import diagnose, draw_best, recorded_best
 from agents.setup.run import SetupResult
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene
 from armbox_gym.scene.toml_io import write_scene
-from armbox_gym.sim.calibrate import calibrate
 from armbox_gym.sim.evaluation import evaluate_design
 from experiments.benchmark_scenes import BENCHMARK_SCENES, benchmark_scene_path
 from experiments.common import Output, compact_png, experiment_parser, markdown_table

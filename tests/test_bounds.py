@@ -16,11 +16,11 @@ import pytest
 from agents.cli import main
 from agents.cli.args import cap_workers
 from agents.search.settings import SearchSettings, check_for_design
+from agents.setup.calibrate import calibrate
 from armbox_gym.envs import ArmBoxEnv
 from armbox_gym.scene.library import SCENE_DIR
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.toml_io import parse_scene
-from armbox_gym.sim.calibrate import calibrate
 from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
 
 if sys.version_info >= (3, 11):

@@ -262,10 +262,6 @@ def test_corrupt_database_is_refused_and_untouched(
 
 
 def test_calibrate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    try:
-        import armbox_gym.sim.calibrate  # noqa: F401
-    except ImportError:
-        pytest.skip("armbox_gym.sim.calibrate is not written yet (another engineer's module)")
     out_toml = tmp_path / "cal.toml"
     code, out, err = run(capsys, "calibrate", "figure7", "--out", str(out_toml), "--quiet")
     assert code == 0, err
@@ -273,8 +269,26 @@ def test_calibrate(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     assert out.strip()
 
 
+def test_calibrate_is_an_alias_that_prints_the_call_it_runs(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    """The first line is set-up's grid strategy as a call; running that call gives the same."""
+    from agents.setup import calibrate
+    from armbox_gym.scene.library import load_scene
+
+    out_toml = tmp_path / "cal.toml"
+    argv = ["calibrate", "figure7", "--strengths", "0.3", "0.5", "--exponents", "1", "--quiet"]
+    code, out, err = run(capsys, *argv, "--out", str(out_toml))
+    assert code == 0, err
+    first = out.splitlines()[0]
+    assert first.startswith("runs agents.setup.calibrate.calibrate('figure7', design=[")
+    assert "strengths=[0.3, 0.5], thicknesses=None, angles=None, exponents=[1.0]" in first
+    direct = calibrate(load_scene("figure7"), strengths=[0.3, 0.5], exponents=[1.0])
+    assert direct.report() in out
+
+
 def test_calibrate_grid_flags(capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
-    """The grid flags of the former ``python -m armbox_gym.sim.calibrate``, now here."""
+    """The grid flags of set-up by a grid (agents.setup.calibrate)."""
     out_toml = tmp_path / "cal.toml"
     argv = ["calibrate", "figure7", "--strengths", "0.2", "0.5", "--exponents", "1"]
     code, out, err = run(capsys, *argv, "--out", str(out_toml), "--progress")

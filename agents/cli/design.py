@@ -1,4 +1,4 @@
-"""The design commands of ``armbox``: scenes, show, search, select, export, calibrate.
+"""The design commands of ``armbox``: scenes, show, search, select, export.
 
 ``search`` writes its table (Markdown, CSV), its report (HTML, :mod:`agents.report`) and a
 gallery of the best designs beside the results database, named after the database, the scene
@@ -12,7 +12,6 @@ Lengths in cm, R02 in rad, S02 in control steps.
 from __future__ import annotations
 
 import argparse
-import inspect
 import os
 import sys
 from datetime import datetime
@@ -50,13 +49,11 @@ from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.extend import last_link, scene_for_design
 from armbox_gym.scene.library import has_start_pose, list_scenes, load_scene
 from armbox_gym.scene.model import Scene
-from armbox_gym.sim.calibrate import calibrate
 from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
 
 __all__ = [
     "DEFAULT_DB",
     "add_commands",
-    "cmd_calibrate",
     "cmd_export",
     "cmd_scenes",
     "cmd_search",
@@ -437,59 +434,6 @@ def cmd_export(args: argparse.Namespace) -> int:
     return 0
 
 
-def cmd_calibrate(args: argparse.Namespace) -> int:
-    """Search field settings for a design; write a tuned copy of the scene and its report.
-
-    The report (everything tried, the outcome counts and where the failing settings failed) is
-    printed and saved beside the scene as ``OUT.report.txt``. When no setting makes the design
-    succeed, ``OUT`` is not written, one ``armbox: error:`` line on stderr says so and names
-    the report, and the exit status is 1.
-    """
-    scene = load_scene_arg(args.scene)
-    design = check_design(scene, args.design)
-    out = check_out(args.out or f"{scene_stem(scene)}-calibrated.toml", scene.path)
-    report = check_out(f"{out}.report.txt", scene.path)
-    existed = out.exists()
-    try:
-        result = calibrate(
-            scene,
-            design,
-            strengths=args.strengths,
-            thicknesses=args.thicknesses,
-            angles=args.angles,
-            exponents=args.exponents,
-            out=out,
-            progress=args.progress,
-        )
-    except ValueError as exc:
-        raise CliError(str(exc)) from None
-    except OSError as exc:
-        raise CliError(f"cannot write {out} or {report}: {one_line(exc)}") from None
-    print(result.report(), end="")
-    if result.succeeded:
-        print(f"scene: {out}\nreport: {report}")
-        return 0
-    kept = " (the file already there is unchanged)" if existed else ""
-    print(
-        f"armbox: error: no field setting made the design succeed, so {out} was not "
-        f"written{kept}; the report is in {report}",
-        file=sys.stderr,
-    )
-    return 1
-
-
-def _calibrate_default(name: str) -> list[float] | None:
-    """The default of one of :func:`~armbox_gym.sim.calibrate.calibrate`'s grids (one place)."""
-    value = inspect.signature(calibrate).parameters[name].default
-    return None if value is None else [float(v) for v in value]
-
-
-def _grid_help(name: str, what: str) -> str:
-    default = _calibrate_default(name)
-    shown = "the scene's own" if default is None else " ".join(f"{v:g}" for v in default)
-    return f"{what} to try (default: {shown})"
-
-
 def add_commands(sub: Subparsers) -> None:
     """Add the design commands to the ``armbox`` subparsers."""
     sub.add_parser("scenes", help="list the shipped scenes").set_defaults(func=cmd_scenes)
@@ -554,37 +498,3 @@ def add_commands(sub: Subparsers) -> None:
             s.add_argument("--out", help="file to write (default stdout)")
             add_arm_arguments(s)
         s.set_defaults(func=func)
-
-    s = sub.add_parser(
-        "calibrate",
-        help="tune the repelling fields for the initial design (exit 1 if no setting works)",
-    )
-    s.add_argument("scene", help="a shipped scene's name or a scene file")
-    s.add_argument("--design", type=design_arg, help=f"design to calibrate for: {DESIGN_FORMAT}")
-    s.add_argument(
-        "--out",
-        help="scene file to write, never the input file (default SCENE-FILE-STEM-calibrated.toml)",
-    )
-    for flag, what in (
-        ("strengths", "field strengths V_j (>= 0)"),
-        ("thicknesses", "field thicknesses, cm (> 0)"),
-        ("angles", "repelling angles, deg (-90, -45, 0, 45, 90)"),
-        ("exponents", "field exponents E (> 0)"),
-    ):
-        s.add_argument(
-            f"--{flag}",
-            type=float,
-            nargs="+",
-            default=_calibrate_default(flag),
-            help=_grid_help(flag, what),
-        )
-    shown = s.add_mutually_exclusive_group()
-    shown.add_argument(
-        "--progress",
-        dest="progress",
-        action="store_true",
-        default=True,
-        help="print each grid point's result to stderr (the default)",
-    )
-    shown.add_argument("--quiet", dest="progress", action="store_false", help="no progress")
-    s.set_defaults(func=cmd_calibrate)

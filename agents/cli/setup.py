@@ -1,4 +1,9 @@
-"""``armbox setup``: find the start pose, the fields and the route of a new enclosure.
+"""``armbox setup`` and ``armbox calibrate``: set up a new enclosure, by search or by a grid.
+
+``armbox calibrate`` is set-up's grid strategy (:mod:`agents.setup.calibrate`): the fields
+alone, for the scene's start pose and route, and no extra needed; it prints the call it runs.
+The rest of this docstring is ``armbox setup``'s.
+
 
 Writes ``--out`` (default ``<scene file stem>-setup.toml`` in the current folder; never a name
 taken from the file's contents): the set-up scene (only when solved),
@@ -11,6 +16,7 @@ usage error. Lengths in cm.
 from __future__ import annotations
 
 import argparse
+import inspect
 import sqlite3
 import sys
 from pathlib import Path
@@ -19,6 +25,7 @@ from typing import Any
 from agents.cli.args import (
     DESIGN_FORMAT,
     CliError,
+    check_design,
     design_arg,
     load_scene_arg,
     nonnegative_int,
@@ -27,6 +34,7 @@ from agents.cli.args import (
 )
 from agents.cli.outputs import check_out, scene_stem
 from agents.setup import SetupError, SetupSettings, setup_scene
+from agents.setup.calibrate import calibrate
 from agents.setup.diagnosis import diagnose, draw_best, recorded_best, report
 from agents.setup.run import TrialRecord
 from agents.store import sqlite_problem
@@ -34,7 +42,7 @@ from armbox_gym.core.files import atomic_write_text
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.toml_io import write_scene
 
-__all__ = ["add_commands", "cmd_setup"]
+__all__ = ["add_commands", "cmd_calibrate", "cmd_setup"]
 
 
 def _positive_float(text: str) -> float:
@@ -179,12 +187,76 @@ class _Bar:
         self.bar.close()
 
 
+def cmd_calibrate(args: argparse.Namespace) -> int:
+    """Search field settings for a design; write a tuned copy of the scene and its report.
+
+    ``armbox calibrate`` is an alias of set-up's grid strategy
+    (:func:`agents.setup.calibrate.calibrate`): its first line of output is the call it runs.
+
+    The report (everything tried, the outcome counts and where the failing settings failed) is
+    printed and saved beside the scene as ``OUT.report.txt``. When no setting makes the design
+    succeed, ``OUT`` is not written, one ``armbox: error:`` line on stderr says so and names
+    the report, and the exit status is 1.
+    """
+    scene = load_scene_arg(args.scene)
+    design = check_design(scene, args.design)
+    out = check_out(args.out or f"{scene_stem(scene)}-calibrated.toml", scene.path)
+    report = check_out(f"{out}.report.txt", scene.path)
+    existed = out.exists()
+    grids = {k: getattr(args, k) for k in ("strengths", "thicknesses", "angles", "exponents")}
+    # an alias of set-up's grid strategy: say what it runs, as a call one could type
+    shown = ", ".join(f"{k}={v!r}" for k, v in grids.items())
+    print(
+        f"runs agents.setup.calibrate.calibrate({scene.name!r}, design={list(design)!r}, "
+        f"{shown}, out={str(out)!r}): set-up by a grid of field settings (start pose and route "
+        f"kept; `armbox setup` searches those too)"
+    )
+    try:
+        result = calibrate(
+            scene,
+            design,
+            strengths=args.strengths,
+            thicknesses=args.thicknesses,
+            angles=args.angles,
+            exponents=args.exponents,
+            out=out,
+            progress=args.progress,
+        )
+    except ValueError as exc:
+        raise CliError(str(exc)) from None
+    except OSError as exc:
+        raise CliError(f"cannot write {out} or {report}: {one_line(exc)}") from None
+    print(result.report(), end="")
+    if result.succeeded:
+        print(f"scene: {out}\nreport: {report}")
+        return 0
+    kept = " (the file already there is unchanged)" if existed else ""
+    print(
+        f"armbox: error: no field setting made the design succeed, so {out} was not "
+        f"written{kept}; the report is in {report}",
+        file=sys.stderr,
+    )
+    return 1
+
+
+def _calibrate_default(name: str) -> list[float] | None:
+    """The default of one of :func:`~agents.setup.calibrate.calibrate`'s grids (one place)."""
+    value = inspect.signature(calibrate).parameters[name].default
+    return None if value is None else [float(v) for v in value]
+
+
+def _grid_help(name: str, what: str) -> str:
+    default = _calibrate_default(name)
+    shown = "the scene's own" if default is None else " ".join(f"{v:g}" for v in default)
+    return f"{what} to try (default: {shown})"
+
+
 def _bar(total: int | None, *, quiet: bool) -> _Bar | None:
     return None if quiet else _Bar(total)
 
 
 def add_commands(sub: Any) -> None:
-    """Add ``setup`` to the ``armbox`` subparsers."""
+    """Add ``setup`` and ``calibrate`` to the ``armbox`` subparsers."""
     defaults = SetupSettings()
     s = sub.add_parser(
         "setup",
@@ -238,3 +310,37 @@ def add_commands(sub: Any) -> None:
     )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     s.set_defaults(func=cmd_setup)
+
+    s = sub.add_parser(
+        "calibrate",
+        help="tune the repelling fields for the initial design (exit 1 if no setting works)",
+    )
+    s.add_argument("scene", help="a shipped scene's name or a scene file")
+    s.add_argument("--design", type=design_arg, help=f"design to calibrate for: {DESIGN_FORMAT}")
+    s.add_argument(
+        "--out",
+        help="scene file to write, never the input file (default SCENE-FILE-STEM-calibrated.toml)",
+    )
+    for flag, what in (
+        ("strengths", "field strengths V_j (>= 0)"),
+        ("thicknesses", "field thicknesses, cm (> 0)"),
+        ("angles", "repelling angles, deg (-90, -45, 0, 45, 90)"),
+        ("exponents", "field exponents E (> 0)"),
+    ):
+        s.add_argument(
+            f"--{flag}",
+            type=float,
+            nargs="+",
+            default=_calibrate_default(flag),
+            help=_grid_help(flag, what),
+        )
+    shown = s.add_mutually_exclusive_group()
+    shown.add_argument(
+        "--progress",
+        dest="progress",
+        action="store_true",
+        default=True,
+        help="print each grid point's result to stderr (the default)",
+    )
+    shown.add_argument("--quiet", dest="progress", action="store_false", help="no progress")
+    s.set_defaults(func=cmd_calibrate)

@@ -1,10 +1,23 @@
 """Setting up a new enclosure: the start pose, the repelling fields and the route, searched.
 
-:func:`setup_scene` (in :mod:`agents.setup.run`) runs the search with Optuna (the ``setup``
-extra); :mod:`agents.setup.space` is what it searches, :mod:`agents.setup.objective` how it
-scores a trial, :mod:`agents.setup.diagnosis` what it says when nothing works. Units: cm, rad.
+Two strategies. :func:`setup_scene` (in :mod:`agents.setup.run`) runs the search with Optuna
+(the ``setup`` extra); :mod:`agents.setup.space` is what it searches, :mod:`agents.setup.objective`
+how it scores a trial, :mod:`agents.setup.diagnosis` what it says when nothing works.
+:func:`calibrate` (in :mod:`agents.setup.calibrate`, ``armbox calibrate``) tries a grid of field
+settings for the scene's own start pose and route, without Optuna. Units: cm, rad.
 """
 
+from agents.setup.calibrate import CalibrationResult, CalibrationRow, apply_fields, calibrate
 from agents.setup.run import SetupError, SetupResult, SetupSettings, TrialRecord, setup_scene
 
-__all__ = ["SetupError", "SetupResult", "SetupSettings", "TrialRecord", "setup_scene"]
+__all__ = [
+    "CalibrationResult",
+    "CalibrationRow",
+    "SetupError",
+    "SetupResult",
+    "SetupSettings",
+    "TrialRecord",
+    "apply_fields",
+    "calibrate",
+    "setup_scene",
+]

@@ -1,4 +1,4 @@
-"""The arm in its world: the pymunk world, the test trajectory, design evaluation, calibration.
+"""The arm in its world: the pymunk world, the test trajectory, the compiled step, evaluation.
 
 - :mod:`~armbox_gym.sim.world`: the pymunk space holding the arm and the enclosure; it answers
   geometric questions (clearances, contacts, the walls' repelling fields).
@@ -11,7 +11,9 @@
   :mod:`~armbox_gym.sim.scene_arrays` (no pymunk on this path: the world is its oracle).
 - :mod:`~armbox_gym.sim.evaluation`: :func:`~armbox_gym.sim.evaluation.evaluate_design`, the
   task under the null-space controller, with the process's caches.
-- :mod:`~armbox_gym.sim.calibrate`: repelling-field settings found by trial trajectories.
+
+(The repelling fields found by trial trajectories are a strategy of the set-up:
+:mod:`agents.setup.calibrate`.)
 
 Units: centimetres, radians, control steps.
 """

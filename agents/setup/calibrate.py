@@ -1,9 +1,12 @@
-"""Calibrating a scene's repelling fields by repeated trial trajectories (paper section 3).
+"""Set-up by a grid: a scene's repelling fields by repeated trial trajectories (paper section 3).
 
-The paper finds the repelling-velocity magnitudes "by repeated trial trajectories": the scene's
-initial design is run through its test trajectory under a small grid of field settings, and the
-setting under which it completes the trajectory without contact (``success``) with the lowest
-mean COAR is kept.
+One strategy of the set-up (:mod:`agents.setup`), the simplest: where
+:func:`~agents.setup.run.setup_scene` searches the start pose, the fields and the route with
+Optuna, :func:`calibrate` tries a small grid of field settings only, keeping the scene's start
+pose and route. The paper finds the repelling-velocity magnitudes "by repeated trial
+trajectories": the scene's initial design is run through its test trajectory under each field
+setting of the grid, and the setting under which it completes the trajectory without contact
+(``success``) with the lowest mean COAR is kept.
 
 The grid: field strengths (required), and optionally thicknesses, repelling angles and
 exponents. Each grid point sets the fields of *all* primitives together:
@@ -17,7 +20,8 @@ exponents. Each grid point sets the fields of *all* primitives together:
 A grid dimension given as None keeps the scene's own values. Grid order is
 ``itertools.product(strengths, thicknesses, angles, exponents)``; ties in COAR go to the first.
 
-From the command line: ``armbox calibrate SCENE [--out FILE] [--strengths ...]``.
+From the command line: ``armbox calibrate SCENE [--out FILE] [--strengths ...]`` (an alias
+that prints the call it runs). Needs no extra (no Optuna).
 """
 
 from __future__ import annotations

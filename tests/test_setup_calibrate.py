@@ -1,4 +1,4 @@
-"""Calibrating the repelling fields by repeated trial trajectories (armbox_gym.sim.calibrate)."""
+"""Set-up by a grid: repelling fields by repeated trial trajectories (agents.setup.calibrate)."""
 
 from __future__ import annotations
 
@@ -8,9 +8,9 @@ import shutil
 import numpy as np
 import pytest
 
+from agents.setup.calibrate import apply_fields, calibrate
 from armbox_gym.core.types import Outcome
 from armbox_gym.scene.library import SCENE_DIR, load_scene, read_scene
-from armbox_gym.sim.calibrate import apply_fields, calibrate
 from armbox_gym.sim.evaluation import evaluate_design
 
 GRID = dict(strengths=(0.2, 0.3, 0.5), exponents=(1.0, 2.0))
