@@ -369,7 +369,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     if args.scenes:
         settings["scenes"] = tuple(s.strip() for s in args.scenes.split(",") if s.strip())
     cfg = ControlComparisonConfig(**settings)
-    out = Output(NAME, args.out, args.quick)
+    out = Output.from_args(NAME, args)
     out.save_config(cfg, seeds=[*cfg.train_seeds, cfg.eval_seed], argv=argv)
     workers = 1 if args.quick else max(1, args.workers)
     results = run_all(cfg, out.path("models"), workers)

@@ -568,7 +568,7 @@ def main(argv: list[str] | None = None) -> list[Run]:
         exhaustive=not args.no_exhaustive,
         **settings,
     )
-    out = Output(NAME, args.out, args.quick)
+    out = Output.from_args(NAME, args)
     out.save_config(cfg, seeds=cfg.seeds, argv=argv)
     runs, space, optima, converged = run_comparison(cfg, out, args.workers)
     summary = summary_table(runs, optima, cfg)

@@ -37,7 +37,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--resume", action="store_true", help="continue the stored search")
     args = parser.parse_args(argv)
     budget = QUICK_BUDGET if args.quick and args.budget is None else args.budget
-    out = Output(NAME, args.out, args.quick)
+    out = Output.from_args(NAME, args)
     spec = sr.SEARCHES["example1"]
     out.save_config(
         {"scene": spec.scene, "search": spec.settings, "budget": budget, "workers": args.workers},

@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--resume", action="store_true", help="continue the stored searches")
     args = parser.parse_args(argv)
     budget = QUICK_BUDGET if args.quick and args.budget is None else args.budget
-    out = Output(NAME, args.out, args.quick)
+    out = Output.from_args(NAME, args)
     specs = {name: sr.SEARCHES[name] for name in SEARCH_NAMES}
     out.save_config(
         {

@@ -867,7 +867,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         help="also copy the best scenes into armbox_gym/scene/shipped/ (*_fitted.toml)",
     )
     args = parser.parse_args(argv)
-    out = Output(NAME, args.out, args.quick)
+    out = Output.from_args(NAME, args)
     budget = 60 if args.quick else None
     names = ("example1", "unibody") if args.which == "both" else (args.which,)
     trials = {n: 3 if args.quick else (args.trials or TRIALS[n]) for n in names}

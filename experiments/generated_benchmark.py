@@ -291,7 +291,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         cfg, planner=args.planner, **{k: v for k, v in changes.items() if v is not None}
     )
     planner = load_planner() if cfg.planner and not args.figure_only else None
-    out = Output(NAME, args.out, quick=args.quick)
+    out = Output.from_args(NAME, args)
     if args.figure or args.figure_only or args.quick:
         print(f"figure: {draw_grid(out.path('generated_scenes.png'), cfg.seed)}")
     if args.figure_only:

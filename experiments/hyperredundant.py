@@ -527,7 +527,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser = experiment_parser(NAME, __doc__)
     args = parser.parse_args(argv)
     cfg = dataclasses.replace(QUICK if args.quick else HyperredundantConfig(), workers=args.workers)
-    out = Output(NAME, args.out, quick=args.quick)
+    out = Output.from_args(NAME, args)
     summary = run(cfg, out, argv)
     print(f"outputs in {out.dir} ({out.elapsed():.0f} s)")
     return summary

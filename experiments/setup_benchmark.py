@@ -254,7 +254,7 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     cfg = QUICK if args.quick else BenchmarkConfig()
     if args.scenes:
         cfg = dataclasses.replace(cfg, scenes=tuple(args.scenes))
-    out = Output(NAME, args.out, quick=args.quick)
+    out = Output.from_args(NAME, args)
     rows = run(cfg, out, argv)
     print(f"outputs in {out.dir} ({out.elapsed():.0f} s)")
     return rows

@@ -372,6 +372,14 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
 
+    # the compiled lane (engine="compiled"; _init_lane)
+    _entry: Any
+    """:func:`step_lanes`'s compiled entry point for the lane's arguments (see call_compiled)."""
+    _lane_steps: int
+    """Steps the lane has taken this episode."""
+    _lane_ended: bool
+    """The lane's episode has ended (terminated)."""
+
     def __init__(
         self,
         scene: str | Path | Scene = "example1",
@@ -873,8 +881,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         run = np.ones(1, dtype=np.bool_)
         self._lane_args = (run, self._action, cs.arrays, scene_params, env_params, self._lanes,
                            self._out)  # fmt: skip
-        self._entry: Any = None
-        """:func:`step_lanes`'s compiled entry point for these arguments (see call_compiled)."""
+        self._entry = None
         self._load_lane()
 
     def _load_lane(self) -> None:
