@@ -1,4 +1,4 @@
-"""The fit of example1 and unibody to the paper's counts (experiments/fit_paper.py)."""
+"""The fit of example1 and unibody to the paper's counts (experiments/fit_paper/)."""
 
 from __future__ import annotations
 

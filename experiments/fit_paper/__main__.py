@@ -1,0 +1,5 @@
+"""``python -m experiments.fit_paper``: see :mod:`experiments.fit_paper`."""
+
+from experiments.fit_paper.run import main
+
+main()
