@@ -7,6 +7,16 @@ rewards. A policy that commands the null-space controller's
 velocity (:class:`armbox_gym.envs.policies.NullSpacePolicy`) therefore scores exactly as
 :func:`armbox_gym.sim.evaluation.evaluate_design`.
 
+How a step runs (:meth:`ArmBoxEnv.step`): with ``engine="compiled"`` (the default) one call of
+:func:`armbox_gym.sim.compiled_step.step_lanes` on the env's own lane ({clip the action,
+:func:`armbox_gym.sim.step.advance`, ``reward_kernel``, ``observe_kernel``}, the step of the
+native vector env and of the evaluator), then the ``info`` dict from its output rows
+(``_step_compiled``); the task and its world are brought in step with the lane when read
+(:attr:`ArmBoxEnv.task`, :attr:`ArmBoxEnv.world`, ``render``). With ``engine="pymunk"`` the
+task's own :meth:`~armbox_gym.sim.task.TestTrajectory.step` and the reward and observation
+in Python (``_step_pymunk``): the reference. Resets run in Python for both, on the task, and
+then load the lane (:meth:`ArmBoxEnv.write_lane`).
+
 Units: cm, rad, control steps.
 """
 
@@ -494,7 +504,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         answers at it, the counters, times, outcome, message and measures' logs, but not
         ``events``); :meth:`~armbox_gym.sim.task.TestTrajectory.baseline_velocity` and
         :meth:`~armbox_gym.sim.task.TestTrajectory.result` are then those of the same steps
-        taken by the task itself.
+        taken by the task itself. Read it through the env after a step: a reference kept from
+        before the step is the same object, brought in step only by reading ``env.task``.
         """
         if self._stale:
             self._sync_task()

@@ -1,13 +1,15 @@
-"""One control step of many ``ArmBox-v0`` arms in one numba call (the native vector env's step).
+"""One env step of ``ArmBox-v0`` arms in one numba call: the single and the native vector env's.
 
 :func:`step_lanes` advances N *lanes*, one arm each, by one env step, a loop of {the action's
 joint velocity (``clip(action, -1, 1) * max_joint_speed``), the step
 (:func:`armbox_gym.sim.step.advance`, the one the compiled evaluator takes too; the task's
 stuck verdicts off, the env's setting), the env's reward (:func:`reward_kernel`) and its
-observation (:func:`observe_kernel`)}. The reward and the observation are written here once
-for compiled code; :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step` (Python, on the pymunk
-task) is their oracle, and ``tests/test_env_native_vector.py`` pins the two equal, step for
-step and bit for bit: sums of reward terms are formed in the order CPython's ``sum`` forms
+observation (:func:`observe_kernel`)}. ``ArmBox-v0`` steps one lane of it
+(:class:`~armbox_gym.envs.arm_box.ArmBoxEnv`, ``engine="compiled"``, the default), its native
+vector env N. The reward and the observation are written here once;
+``ArmBoxEnv(engine="pymunk")``'s step (Python, on the pymunk task) is their oracle, and
+``tests/test_env_engines.py`` and ``tests/test_env_native_vector.py`` pin the two equal, step
+for step and bit for bit: sums of reward terms are formed in the order CPython's ``sum`` forms
 them (Neumaier's compensated sum from Python 3.12), and the observation's offsets and clips
 come from the env's one layout (:data:`~armbox_gym.envs.arm_box.OBSERVATION_LAYOUT`, handed in
 as :class:`EnvParams`).

@@ -9,8 +9,8 @@ eqs. 23-24 at the new pose), the swept contact and crash tests
 
 * :func:`armbox_gym.sim.compiled._trajectory` (the evaluator): {the controller's velocity
   (eq. 20), :func:`advance`, :func:`stuck_verdict`, the measures' logs};
-* :func:`armbox_gym.sim.compiled_step.step_lanes` (the native vector env): {the clipped
-  action, :func:`advance`, the reward, the observation}.
+* :func:`armbox_gym.sim.compiled_step.step_lanes` (``ArmBox-v0`` on one lane, its native
+  vector env on N): {the clipped action, :func:`advance`, the reward, the observation}.
 
 A new rule of the step (self-collision, joint limits) is one edit here: a crash rule is one
 more test in the block marked *crash verdicts* of :func:`advance` (with a message code in
