@@ -44,14 +44,16 @@ def test_a_full_run_refuses_a_dirty_tree(dirty: None, tmp_path: Path) -> None:
     assert config["git_dirty"] is True
 
 
-def test_the_parser_refuses_before_the_run(dirty: None, capsys: pytest.CaptureFixture[str]) -> None:
+def test_the_parser_refuses_before_the_run(
+    dirty: None, capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
     parser = experiment_parser("x", "An experiment.")
     with pytest.raises(SystemExit) as stop:
         parser.parse_args([])
     assert stop.value.code == 2
     assert "--allow-dirty" in capsys.readouterr().err
     assert parser.parse_args(["--quick"]).quick
-    args = parser.parse_args(["--allow-dirty"])
+    args = parser.parse_args(["--allow-dirty", "--out", str(tmp_path)])
     assert Output.from_args("x", args).quick is False
 
 
