@@ -5,11 +5,11 @@ random actions (``action_space.sample()`` each step, resets included); ArmBox-v0
 :class:`armbox_gym.envs.policies.NullSpacePolicy` (the controller's eq. 20 computed every step).
 
 The second table times vector envs of N sub-envs (sub-env steps per second, autoresets
-included, one ``action_space.sample()`` of the batch per step): the native
-``armbox/ArmBox-v0`` (:class:`armbox_gym.envs.vector.ArmBoxVectorEnv`, one compiled call per
-step, on one numba thread as by default and on two) against ``SyncVectorEnv`` of
-``ArmBox-v0``, each as a multiple of the single-env steps/s of Reacher-v5 (or of CartPole-v1
-when MuJoCo is not installed), the reference being timed before and after the vector envs and
+included, one ``action_space.sample()`` of the batch per step): ``ArmBox-v0``'s native
+vector env (:class:`armbox_gym.envs.vector.ArmBoxVectorEnv`, one compiled call per step,
+on one numba thread as by default and on two) against ``SyncVectorEnv`` of ``ArmBox-v0``,
+each as a multiple of the single-env steps/s of Reacher-v5 (or of CartPole-v1 when MuJoCo is
+not installed), the reference being timed before and after the vector envs and
 averaged.
 
 Run: ``python -m experiments.bench_env`` (``--steps`` to change the budget, ``--vector-only``
@@ -118,7 +118,7 @@ def time_vector_env(venv: gym.vector.VectorEnv, cfg: BenchConfig) -> float:
 def vector_parts(cfg: BenchConfig, n: int = 64) -> dict[str, float]:
     """Where the native vector env's time goes: microseconds per sub-env step of each part.
 
-    Steps ``armbox/ArmBox-v0`` of ``n`` sub-envs under random actions (autoresets included)
+    Steps the native ``ArmBox-v0`` of ``n`` sub-envs under random actions (autoresets included)
     with its parts wrapped in timers: ``kernel`` (the numba call of
     :func:`~armbox_gym.sim.compiled_step.step_lanes`), ``reset`` (the autoresets: the single
     env's reset and the loading of its lane), ``info`` (the batched ``info``), ``sample`` (the
@@ -127,7 +127,7 @@ def vector_parts(cfg: BenchConfig, n: int = 64) -> dict[str, float]:
     """
     import armbox_gym.envs.vector as vector_module
 
-    venv = gym.make_vec("armbox/ArmBox-v0", n, vectorization_mode="vector_entry_point",
+    venv = gym.make_vec("ArmBox-v0", n, vectorization_mode="vector_entry_point",
                         scene=cfg.vector_scene).unwrapped  # fmt: skip
     venv.reset(seed=cfg.seed)
     venv.action_space.seed(cfg.seed)
@@ -148,7 +148,7 @@ def vector_parts(cfg: BenchConfig, n: int = 64) -> dict[str, float]:
         venv.step(venv.action_space.sample())
     kernel = vector_module.step_lanes
     vector_module.step_lanes = timed(kernel, "kernel")  # type: ignore[assignment]
-    venv._reset_lane = timed(venv._reset_lane, "reset")
+    venv.reset_lane = timed(venv.reset_lane, "reset")  # type: ignore[method-assign]
     venv._step_infos = timed(venv._step_infos, "info")
     sample = timed(venv.action_space.sample, "sample")
     try:
@@ -195,7 +195,7 @@ def bench_vector(cfg: BenchConfig) -> tuple[str, float, list[tuple[str, int, flo
     for n in cfg.vector_sizes:
         for threads in cfg.vector_threads:
             venv = gym.make_vec(
-                "armbox/ArmBox-v0",
+                "ArmBox-v0",
                 n,
                 vectorization_mode="vector_entry_point",
                 scene=cfg.vector_scene,

@@ -45,7 +45,7 @@ def _env_seconds(vectorization: str, steps: int, scene: str) -> float:
     n = 8
     if vectorization == "native":
         venv = GymnasiumVecEnv(
-            gym.make_vec("armbox/ArmBox-v0", n, vectorization_mode="vector_entry_point",
+            gym.make_vec("ArmBox-v0", n, vectorization_mode="vector_entry_point",
                          scene=scene)
         )  # fmt: skip
     else:

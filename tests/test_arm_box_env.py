@@ -91,20 +91,19 @@ def test_reward_info_keys_are_documented() -> None:
 
 
 @pytest.mark.parametrize("scene", list_scenes())
-def test_time_limit_is_the_scenes(scene: str) -> None:
+def test_step_limit_is_the_scenes(scene: str) -> None:
     env = gym.make("ArmBox-v0", scene=scene)
-    assert env.spec is not None
-    assert env.spec.max_episode_steps == load_scene(scene).max_steps
+    assert env.unwrapped.max_steps == load_scene(scene).max_steps
 
 
 def test_truncates_at_the_scene_step_limit_and_never_stuck() -> None:
     # Zero actions never make progress: the task's own stuck verdict (40 steps) is off, so
-    # only TimeLimit ends the episode.
+    # only the env's step limit ends the episode.
     limit = load_scene(FAST).max_steps
     first = gym.make("ArmBox-v0", scene=FAST, angle_noise=0.0)
-    remade = gym.make(first.spec)  # one TimeLimit, the same limit
+    remade = gym.make(first.spec)  # the same env, no TimeLimit
     for env in (first, remade):
-        assert env.spec.max_episode_steps == limit
+        assert env.unwrapped.max_steps == limit
         env.reset(seed=0)
         zero = np.zeros(env.action_space.shape, dtype=np.float32)
         for t in range(1, limit + 1):

@@ -22,11 +22,8 @@ from armbox_gym.envs.vector import ArmBoxVectorEnv
 FOUR = {"lengths": [50.0, 50.0, 50.0, 50.0], "angles": [1.0, -0.3, -0.3, -0.3]}  # 4 DOF
 
 
-def reference(n: int, max_episode_steps: int | None = None, **kwargs: Any) -> Any:
-    limit = {} if max_episode_steps is None else {"max_episode_steps": max_episode_steps}
-    return gym.vector.SyncVectorEnv(
-        [lambda: gym.make("ArmBox-v0", **limit, **kwargs) for _ in range(n)]
-    )
+def reference(n: int, **kwargs: Any) -> Any:
+    return gym.vector.SyncVectorEnv([lambda: gym.make("ArmBox-v0", **kwargs) for _ in range(n)])
 
 
 def assert_same(got: Any, want: Any, where: str) -> None:
@@ -103,9 +100,9 @@ def test_random_actions_equal_sync_vector_env(scene: str, kwargs: dict, steps: i
 )
 def test_null_space_actions_equal_sync_vector_env(scene: str, limit: int | None) -> None:
     n = 3
-    kwargs = {"scene": scene, "angle_noise": 0.03}
-    native = ArmBoxVectorEnv(n, max_episode_steps=limit, **kwargs)
-    ref = reference(n, max_episode_steps=limit, **kwargs)
+    kwargs = {"scene": scene, "angle_noise": 0.03, "max_steps": limit}
+    native = ArmBoxVectorEnv(n, **kwargs)
+    ref = reference(n, **kwargs)
     policy = NullSpacePolicy(ref)
     counts = run_both(native, ref, 300, lambda _t: policy.predict(np.zeros((n, 1)))[0], seed=7)
     if scene == "figure7":  # the controller completes figure7 in its 40 steps
@@ -161,14 +158,14 @@ def test_vector_env_attributes() -> None:
     assert native.observation_space.shape == (5, *single.observation_space.shape)
     assert native.action_space.shape == (5, 8)
     assert native.metadata["autoreset_mode"] is AutoresetMode.NEXT_STEP
-    assert native.max_episode_steps == single.spec.max_episode_steps == 40
+    assert native.max_episode_steps == native.max_steps == single.unwrapped.max_steps == 40
     obs, _ = native.reset(seed=0)
     assert native.observation_space.contains(obs)
 
 
 def test_bad_arguments() -> None:
     with pytest.raises(ValueError, match="render"):
-        ArmBoxVectorEnv(2, scene="figure7", render_mode="rgb_array")
+        ArmBoxVectorEnv(2, scene="figure7", render_mode="human")
     with pytest.raises(ValueError, match="num_envs"):
         ArmBoxVectorEnv(0, scene="figure7")
     native = ArmBoxVectorEnv(2, scene="figure7")
@@ -183,30 +180,50 @@ def test_bad_arguments() -> None:
         native.step(bad)
 
 
-def test_make_vec_of_the_registered_id_equals_sync_make_vec() -> None:
+@pytest.mark.parametrize("env_id", ["ArmBox-v0", "armbox/ArmBox-v0"])
+def test_make_vec_of_the_registered_id_equals_sync_make_vec(env_id: str) -> None:
+    # make_vec's default mode takes the registered vector_entry_point: the native env
     kwargs = {"scene": "figure7", "pad_to": 6, "max_episode_steps": 25}
-    native = gym.make_vec("armbox/ArmBox-v0", num_envs=3, **kwargs)
+    native = gym.make_vec(env_id, num_envs=3, **kwargs)
     assert isinstance(native, ArmBoxVectorEnv)
     assert native.spec is not None
-    assert native.spec.id == "armbox/ArmBox-v0"
+    assert native.spec.id == env_id
     assert native.max_episode_steps == 25
-    explicit = gym.make_vec(
-        "armbox/ArmBox-v0", 3, vectorization_mode="vector_entry_point", scene="figure7"
-    )
+    explicit = gym.make_vec(env_id, 3, vectorization_mode="vector_entry_point", scene="figure7")
     assert isinstance(explicit, ArmBoxVectorEnv)
+    assert explicit.max_episode_steps == 40  # the scene's
     ref = gym.make_vec("ArmBox-v0", num_envs=3, vectorization_mode="sync", **kwargs)
+    assert isinstance(ref, gym.vector.SyncVectorEnv)
     native.action_space.seed(4)
     counts = run_both(native, ref, 80, lambda _t: native.action_space.sample(), seed=9)
     assert counts["autoresets"] > 0
 
 
-def test_arm_box_v0_itself_has_no_vector_entry_point() -> None:
-    # Gymnasium's make_vec refuses vector_entry_point for a spec with additional wrappers, and
-    # ArmBox-v0 has one (the scene's TimeLimit): hence the id armbox/ArmBox-v0. If this starts
-    # failing, Gymnasium lifted the restriction and ArmBox-v0 can take the vector entry point.
-    assert gym.spec("ArmBox-v0").additional_wrappers
-    with pytest.raises(gym.error.Error, match="additional_wrappers"):
-        gym.make_vec("ArmBox-v0", 2, vectorization_mode="vector_entry_point", scene="figure7")
+def test_max_steps_and_max_episode_steps_through_make_vec() -> None:
+    # max_steps lengthens or shortens (the env's own limit); max_episode_steps only shortens,
+    # in both forms (TimeLimit around each sync sub-env, min() in the native env)
+    for kwargs, limit in (
+        ({"max_steps": 60}, 60),
+        ({"max_steps": 60, "max_episode_steps": 80}, 60),
+        ({"max_episode_steps": 80}, 40),
+        ({"max_steps": 30, "max_episode_steps": 12}, 12),
+    ):
+        native = gym.make_vec("ArmBox-v0", 2, scene="figure7", angle_noise=0.0, **kwargs)
+        ref = gym.make_vec(
+            "ArmBox-v0", 2, vectorization_mode="sync", scene="figure7", angle_noise=0.0, **kwargs
+        )
+        assert native.max_episode_steps == limit, kwargs
+        counts = run_both(native, ref, limit + 1, lambda _t: np.zeros((2, 5)))
+        assert counts["truncated"] == 2, kwargs  # zero actions: only the limit ends them
+
+
+def test_arm_box_v0_has_no_additional_wrapper() -> None:
+    # why one id can carry the vector entry point: make_vec refuses it with additional wrappers
+    spec = gym.spec("ArmBox-v0")
+    assert spec.additional_wrappers == ()
+    assert spec.max_episode_steps is None
+    assert spec.vector_entry_point == "armbox_gym.envs.vector:ArmBoxVectorEnv"
+    assert gym.spec("armbox/ArmBox-v0").vector_entry_point == spec.vector_entry_point
 
 
 def test_bench_vector_table_runs() -> None:

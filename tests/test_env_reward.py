@@ -18,7 +18,7 @@ HORIZON = 120
 
 def still_return(scene: str, seed: int, steps: int) -> float:
     """The return of ``steps`` zero actions from the start that ``seed`` draws."""
-    env = gym.make("ArmBox-v0", scene=scene, max_episode_steps=-1)
+    env = gym.make("ArmBox-v0", scene=scene, max_steps=10**6)  # no step limit
     env.reset(seed=seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     total = 0.0
@@ -31,7 +31,7 @@ def still_return(scene: str, seed: int, steps: int) -> float:
 
 def run(scene: str, seed: int, actions: np.ndarray, hold: int) -> tuple[float, int, str | None]:
     """Return, steps and outcome of ``actions`` (each held ``hold`` steps) from ``seed``."""
-    env = gym.make("ArmBox-v0", scene=scene, max_episode_steps=-1)
+    env = gym.make("ArmBox-v0", scene=scene, max_steps=10**6)  # no step limit
     env.reset(seed=seed)
     n = env.action_space.shape[0]
     total, t, outcome = 0.0, 0, None

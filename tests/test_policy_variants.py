@@ -1,4 +1,4 @@
-"""NullSpacePolicy's two variants are what they say, and it refuses the native vector env.
+"""NullSpacePolicy's two variants are what they say, through the single and the vector envs.
 
 The paper's controller (``saturate=False``) must score each start as ``evaluate_design`` does
 from the same start angles (the reference: the compiled evaluator, written independently of
@@ -84,14 +84,40 @@ def test_saturated_controller_goes_on_where_the_paper_stops() -> None:
     assert differ > 0
 
 
-def test_refuses_the_native_vector_env() -> None:
-    venv = gym.make_vec("armbox/ArmBox-v0", num_envs=3, scene="figure7")
-    with pytest.raises(TypeError, match="native ArmBox-v0 vector env"):
-        NullSpacePolicy(venv)
-    with pytest.raises(TypeError, match="native ArmBox-v0 vector env"):
-        NullSpacePolicy(GymnasiumVecEnv(venv))
+@pytest.mark.parametrize("saturate", [False, True])
+def test_drives_the_native_vector_env_as_sync(saturate: bool) -> None:
+    # the batched controller (from the lanes) gives the actions the per-env one gives on
+    # SyncVectorEnv, so both run the same episodes; also behind a Gymnasium vector wrapper
+    # and the SB3 adapter (which only look through to the native env)
+    n = 4
+    kwargs = {"scene": "example1", "max_steps": 120}
+    native = gym.make_vec("ArmBox-v0", n, **kwargs)
+    wrapped = gym.wrappers.vector.RecordEpisodeStatistics(native)
+    sync = gym.make_vec("ArmBox-v0", n, vectorization_mode="sync", **kwargs)
+    policy = NullSpacePolicy(wrapped, saturate=saturate)
+    ref = NullSpacePolicy(sync, saturate=saturate)
+    assert NullSpacePolicy(GymnasiumVecEnv(native), saturate=saturate)._native is native
+    obs, _ = wrapped.reset(seed=2)
+    want_obs, _ = sync.reset(seed=2)
+    ended = 0
+    for t in range(150):
+        got, want = policy.predict(obs)[0], ref.predict(want_obs)[0]
+        assert got.shape == (n, 5)
+        np.testing.assert_array_equal(got, want, err_msg=f"step {t}")
+        obs, reward, terminated, truncated, _ = wrapped.step(got)
+        want_obs, want_reward, *_ = sync.step(want)
+        np.testing.assert_array_equal(obs, want_obs)
+        np.testing.assert_array_equal(reward, want_reward)
+        ended += int((terminated | truncated).sum())
+    assert ended > 0  # autoresets were crossed
+
+
+def test_refusals() -> None:
     with pytest.raises(TypeError, match="saturate"):
         NullSpacePolicy(gym.make("ArmBox-v0", scene="figure7"), saturate="yes")  # type: ignore[arg-type]
+    native = gym.make_vec("ArmBox-v0", 2, scene="figure7")
+    with pytest.raises(RuntimeError, match="reset"):
+        NullSpacePolicy(native).predict(np.zeros((2, 35)))
     sync = gym.make_vec("ArmBox-v0", num_envs=3, vectorization_mode="sync", scene="figure7")
     obs, _ = sync.reset(seed=0)
     assert NullSpacePolicy(sync).predict(obs)[0].shape == (3, 5)

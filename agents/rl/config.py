@@ -38,7 +38,8 @@ _SPECIAL_KEYS = (
 VECTORIZATIONS = ("sync", "native")
 """How the ``n_envs`` envs are stepped: ``sync``, SB3's ``DummyVecEnv`` over
 ``gymnasium.make`` envs; ``native``, ``ArmBox-v0``'s compiled vector env
-(``armbox/ArmBox-v0``, :class:`armbox_gym.envs.vector.ArmBoxVectorEnv`) through
+(``gymnasium.make_vec("ArmBox-v0", n)``, :class:`armbox_gym.envs.vector.ArmBoxVectorEnv`)
+through
 :class:`agents.rl.vector.GymnasiumVecEnv`: the same trajectories, one compiled call per step."""
 _RESIDUAL_KEY = "residual_scale"
 _SET_BY_TRAIN = ("env", "seed", "device", "verbose", "tensorboard_log", "_init_setup_model")

@@ -42,7 +42,7 @@ def _make_vec_env(config: AgentConfig, monitor_dir: Path | None) -> Any:
         from agents.rl.vector import GymnasiumVecEnv
 
         native = gym.make_vec(
-            "armbox/ArmBox-v0",
+            "ArmBox-v0",
             config.n_envs,
             vectorization_mode="vector_entry_point",
             **config.env_kwargs,

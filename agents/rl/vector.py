@@ -64,7 +64,7 @@ class GymnasiumVecEnv(_vec_env_base()):  # type: ignore[misc]
     """An SB3 ``VecEnv`` over a Gymnasium ``VectorEnv`` with next-step autoreset.
 
     Args:
-        venv: the vector env, e.g. ``gymnasium.make_vec("armbox/ArmBox-v0", 8, ...)``. Closed
+        venv: the vector env, e.g. ``gymnasium.make_vec("ArmBox-v0", 8, ...)``. Closed
             with this adapter.
 
     Raises:

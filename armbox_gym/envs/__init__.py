@@ -1,73 +1,67 @@
 """Gymnasium envs of armbox, registered on ``import armbox_gym``.
 
-``ArmBox-v0`` (:class:`~armbox_gym.envs.arm_box.ArmBoxEnv`): control a redundant planar arm into
-an enclosure and along its target workspace. Its step limit belongs to the scene, chosen by a
-keyword argument, so the spec registers no ``max_episode_steps``; its one additional wrapper,
-:func:`~armbox_gym.envs.arm_box.scene_time_limit`, adds ``TimeLimit(scene.max_steps)`` when
-``gymnasium.make`` has not added a ``TimeLimit`` of its own (``max_episode_steps=k``). There is
-always exactly one ``TimeLimit``, and ``env.spec.max_episode_steps`` is the limit that truncates.
+``ArmBox-v0``: control a redundant planar arm into an enclosure and along its target workspace.
+One id for both forms: ``gymnasium.make`` builds the single env
+(:class:`~armbox_gym.envs.arm_box.ArmBoxEnv`), and ``gymnasium.make_vec`` the native vector env
+(:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`, N arms stepped in one compiled call, equal
+to ``SyncVectorEnv`` of ``ArmBox-v0`` for the same seeds and actions). ``make_vec``'s default
+mode picks a registered ``vector_entry_point``, so ``make_vec("ArmBox-v0", N)`` is the native
+env; ``vectorization_mode="sync"`` (or ``"async"``) gives Gymnasium's vectorisers over the
+single env. The env truncates itself after ``max_steps`` steps (a keyword argument, default:
+the scene's ``max_steps``), so the spec has no additional wrapper, which ``make_vec`` would
+refuse with the ``vector_entry_point``; ``max_episode_steps=k`` still adds Gymnasium's
+``TimeLimit(k)``, which can only shorten episodes.
 
 ``ArmBoxDesign-v0`` (:class:`~armbox_gym.envs.design.ArmBoxDesignEnv`): the design search,
 50 moves per episode.
 
-``armbox/ArmBox-v0`` (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`): ``ArmBox-v0`` as a
-native vector env, N arms stepped in one compiled call, equal to ``SyncVectorEnv`` of
-``ArmBox-v0`` for the same seeds and actions; vector only (``gymnasium.make_vec``). It is an id of
-its own because Gymnasium's ``make_vec(..., vectorization_mode="vector_entry_point")`` refuses a
-spec with additional wrappers, and ``ArmBox-v0`` needs its one (the scene's step limit).
+``armbox/ArmBox-v0``: an alias of ``ArmBox-v0`` (the same entry points), kept for code written
+when the native vector env had an id of its own.
 
 A fresh interpreter that never imported armbox (SB3's ``SubprocVecEnv`` with forkserver,
-CleanRL's ``--env-id``, RL Zoo) finds them as ``"armbox_gym:ArmBox-v0"`` (also
-``"armbox_gym:ArmBoxDesign-v0"``, ``"armbox_gym:armbox/ArmBox-v0"``): Gymnasium imports the
-module before the id. Gymnasium 1.x has no plugin entry point (0.26-0.29's
-``load_plugin_envs`` and its ``gymnasium.envs`` group are gone), so there is no import-free
-plain id. ``env.spec.to_json()`` works for every keyword argument
+CleanRL's ``--env-id``, RL Zoo) finds the envs as ``"armbox_gym:ArmBox-v0"`` (also
+``"armbox_gym:ArmBoxDesign-v0"``): Gymnasium imports the module named before the colon first.
+Gymnasium 1.x reads no plugin entry point (0.26-0.29's ``load_plugin_envs`` and its
+``gymnasium.envs`` entry-point group were removed for 1.0), so no installed package can register
+a plain id without being imported; ``gymnasium.register_envs(armbox_gym)`` is Gymnasium's idiom
+for the import. ``env.spec.to_json()`` works for every keyword argument
 (:mod:`armbox_gym.envs.specs`).
 
 >>> import gymnasium as gym
 >>> import armbox_gym
 >>> env = gym.make("ArmBox-v0", scene="figure7")
->>> env.spec.max_episode_steps == armbox_gym.load_scene("figure7").max_steps
+>>> env.unwrapped.max_steps == armbox_gym.load_scene("figure7").max_steps
 True
->>> gym.make("ArmBox-v0", scene="figure7", max_episode_steps=100).spec.max_episode_steps
+>>> gym.make("ArmBox-v0", scene="figure7", max_steps=100).unwrapped.max_steps
 100
->>> venv = gym.make_vec("armbox/ArmBox-v0", num_envs=8, scene="figure7")
->>> venv.num_envs, venv.observation_space.shape
-(8, (8, 35))
+>>> venv = gym.make_vec("ArmBox-v0", num_envs=8, scene="figure7")
+>>> type(venv).__name__, venv.num_envs, venv.observation_space.shape
+('ArmBoxVectorEnv', 8, (8, 35))
 """
 
 from __future__ import annotations
 
-from gymnasium.envs.registration import WrapperSpec, register, registry
+from gymnasium.envs.registration import register, registry
 
-from armbox_gym.envs.arm_box import ArmBoxEnv, scene_time_limit
+from armbox_gym.envs.arm_box import ArmBoxEnv
 from armbox_gym.envs.vector import ArmBoxVectorEnv
 
-__all__ = ["ArmBoxEnv", "ArmBoxVectorEnv", "scene_time_limit"]
+__all__ = ["ARM_BOX_ENTRY_POINTS", "ArmBoxEnv", "ArmBoxVectorEnv"]
 
-SCENE_TIME_LIMIT = WrapperSpec(
-    name="SceneTimeLimit",
-    entry_point="armbox_gym.envs.arm_box:scene_time_limit",
-    kwargs={},
-)
-"""The additional wrapper of ``ArmBox-v0``: the scene's step limit unless make added one."""
+ARM_BOX_ENTRY_POINTS = {
+    "entry_point": "armbox_gym.envs.arm_box:ArmBoxEnv",
+    "vector_entry_point": "armbox_gym.envs.vector:ArmBoxVectorEnv",
+}
+"""The entry points of an ``ArmBox-v0``-like id: ``register(id, **ARM_BOX_ENTRY_POINTS,
+kwargs=...)`` gives it both forms (no ``max_episode_steps``, no additional wrappers)."""
 
-if "ArmBox-v0" not in registry:  # re-importing must not warn about overriding
-    register(
-        id="ArmBox-v0",
-        entry_point="armbox_gym.envs.arm_box:ArmBoxEnv",
-        additional_wrappers=(SCENE_TIME_LIMIT,),
-    )
+for _id in ("ArmBox-v0", "armbox/ArmBox-v0"):
+    if _id not in registry:  # re-importing must not warn about overriding
+        register(id=_id, **ARM_BOX_ENTRY_POINTS)  # type: ignore[arg-type]
 
 if "ArmBoxDesign-v0" not in registry:
     register(
         id="ArmBoxDesign-v0",
         entry_point="armbox_gym.envs.design:ArmBoxDesignEnv",
         max_episode_steps=50,
-    )
-
-if "armbox/ArmBox-v0" not in registry:
-    register(
-        id="armbox/ArmBox-v0",
-        vector_entry_point="armbox_gym.envs.vector:ArmBoxVectorEnv",
     )

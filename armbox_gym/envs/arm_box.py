@@ -20,7 +20,6 @@ from typing import Any, NamedTuple
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.wrappers import TimeLimit
 
 from armbox_gym.core.geometry import self_colliding_pair
 from armbox_gym.core.kinematics import (
@@ -41,8 +40,8 @@ __all__ = [
     "EE_CLIP",
     "OBSERVATION_LAYOUT",
     "ArmBoxEnv",
+    "EpisodeConstants",
     "ObservationSlot",
-    "scene_time_limit",
     "observation_slices",
     "observation_table",
 ]
@@ -201,6 +200,26 @@ def observation_table(padded: bool = True) -> str:
     return "\n".join(lines)
 
 
+class EpisodeConstants(NamedTuple):
+    """An ``ArmBox-v0`` episode's constants, as :meth:`ArmBoxEnv.episode_constants` gives them.
+
+    Attributes:
+        template: (obs,) float32, the observation's constant part (fills, lengths, mask).
+        gain: G, the reward terms summed so far this episode (0 after a reset; Rewards).
+        still_reward: r_still, the reward of a zero action at the start (Rewards).
+        inv_total: 1 / the design's total length, 1/cm.
+        point_mask: (n_slots,) bool, the slots holding an obstacle-avoidance point.
+        clear_range: the world's clearance query range, cm (``info["clearances"]``' cap).
+    """
+
+    template: np.ndarray
+    gain: float
+    still_reward: float
+    inv_total: float
+    point_mask: np.ndarray
+    clear_range: float
+
+
 class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     """Drive a redundant planar arm into an enclosure and along its target workspace.
 
@@ -303,12 +322,15 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     ## Episode End
     Terminated when an obstacle-avoidance point or the end effector comes within d_ABORT of a
-    wall (a crash) or when the last subgoal is reached (completed). The env never truncates, and
-    the task's own "stuck" verdicts are off: one ``TimeLimit`` truncates, the scene's
-    ``max_steps`` by default (``gymnasium.make("ArmBox-v0", scene=...)``, through
-    :func:`scene_time_limit`), or ``max_episode_steps`` if given
-    (``gymnasium.make("ArmBox-v0", max_episode_steps=k)``); ``env.spec.max_episode_steps``
-    reports it.
+    wall (a crash) or when the last subgoal is reached (completed); the task's own "stuck"
+    verdicts are off. Truncated by the env itself after ``max_steps`` steps (default: the
+    scene's ``max_steps``), as MiniGrid's envs truncate at their ``max_steps``: the limit
+    depends on the scene, a keyword argument, so the registration cannot carry it, and the
+    spec needs no additional wrapper (``gymnasium.make_vec(..., "vector_entry_point")``
+    accepts it). ``gymnasium.make("ArmBox-v0", max_episode_steps=k)`` still adds Gymnasium's
+    ``TimeLimit(k)``, which can only shorten an episode: for a longer one pass
+    ``max_steps=k``. ``env.spec.max_episode_steps`` is None unless ``max_episode_steps`` was
+    given; the env's own limit is ``env.unwrapped.max_steps``.
 
     ## Arguments
     ```python
@@ -331,6 +353,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `minor_hit_weight` | **float**       | `1.0`        | w_minor_hit, per step a link touches   |
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
+    | `max_steps`        | **int or None** | `None`       | Steps, then truncated (None: scene's)  |
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
     break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
@@ -356,8 +379,13 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         minor_hit_weight: float = 1.0,
         crash_weight: float = 10.0,
         angle_noise: float = DEFAULT_ANGLE_NOISE,
+        max_steps: int | None = None,
     ) -> None:
         self.scene = load_env_scene(scene)
+        self.max_steps = _step_limit(max_steps, self.scene.max_steps)
+        """The env's own step limit: ``step`` truncates after this many steps of an episode."""
+        self._elapsed = 0
+        """Steps taken in this episode (the truncation counter)."""
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
         if pad_to is not None:
@@ -519,6 +547,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             self.task = task
             self._bind()
         self._start_reward_bookkeeping(touching)
+        self._elapsed = 0
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
@@ -610,7 +639,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         return arr
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Apply one action (see the class docstring); never truncates."""
+        """Apply one action (see the class docstring); truncates after ``max_steps`` steps."""
         report = self.task.step(self.joint_velocity(action))
         completed = report.outcome is not None and report.outcome.completed
         pace = report.progress / self.scene.ee_speed
@@ -641,7 +670,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             info.update((k, v) for k, v in self.episode_measures().items() if math.isfinite(v))
         if self.render_mode == "human":
             self.render()
-        return self._observation(), reward, terminated, False, info
+        self._elapsed += 1
+        truncated = self._elapsed >= self.max_steps
+        return self._observation(), reward, terminated, truncated, info
 
     def _reset_info(self) -> dict[str, Any]:
         task = self.task
@@ -727,6 +758,24 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         obs[self._phase_idx + min(max(task.phase, APPROACH), DONE)] = 1.0
         return obs
 
+    # ------------------------------------------------------------------ the compiled step's seam
+
+    def episode_constants(self) -> EpisodeConstants:
+        """What a compiled step of this episode needs besides the task's state.
+
+        The native vector env (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`) reads it after
+        each sub-env reset to load the episode into a lane. Copies: writing them changes
+        nothing here.
+        """
+        return EpisodeConstants(
+            template=self._template.copy(),
+            gain=float(self._gain),
+            still_reward=float(self._still_reward),
+            inv_total=float(self._inv_total),
+            point_mask=self._point_mask.copy(),
+            clear_range=float(self._clear_range),
+        )
+
     # ------------------------------------------------------------------ rendering
 
     def render(self) -> np.ndarray | None:
@@ -771,26 +820,12 @@ def _index(positions: np.ndarray) -> slice | np.ndarray:
     return positions
 
 
-def scene_time_limit(env: gym.Env) -> gym.Env:
-    """``TimeLimit(scene.max_steps)`` around an ``ArmBox-v0`` env, unless it has a TimeLimit.
-
-    ``ArmBox-v0`` registers this as its one additional wrapper: ``gymnasium.make`` applies it
-    after its own ``TimeLimit`` step, so ``gym.make("ArmBox-v0", max_episode_steps=k)`` keeps
-    make's ``TimeLimit(k)`` alone (longer or shorter than the scene's), and without
-    ``max_episode_steps`` the scene's step limit (which the registration cannot know, since the
-    scene is a keyword argument) becomes the one ``TimeLimit``. Either way
-    ``env.spec.max_episode_steps`` is what truncates, and ``gym.make(env.spec)`` (a spec with
-    that ``max_episode_steps`` and no additional wrappers) rebuilds the same chain.
-
-    Args:
-        env: the env as ``gymnasium.make`` built it (an :class:`ArmBoxEnv` inside wrappers).
-
-    Returns:
-        ``env`` itself if a ``TimeLimit`` wraps it already, else ``TimeLimit(env, max_steps)``.
-    """
-    inner: Any = env
-    while isinstance(inner, gym.Wrapper):
-        if isinstance(inner, TimeLimit):
-            return env
-        inner = inner.env
-    return TimeLimit(env, max_episode_steps=int(env.unwrapped.scene.max_steps))  # type: ignore[attr-defined]
+def _step_limit(max_steps: Any, default: int) -> int:
+    """``max_steps`` checked (an int >= 1), or ``default`` for None."""
+    if max_steps is None:
+        return int(default)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer):
+        raise ValueError(f"max_steps must be None or an int >= 1 (steps), got {max_steps!r}")
+    if max_steps < 1:
+        raise ValueError(f"max_steps must be >= 1 (steps), got {max_steps}")
+    return int(max_steps)

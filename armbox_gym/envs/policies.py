@@ -10,6 +10,9 @@ It comes in two variants, named by :data:`CONTROLLER_LABELS`:
   ends such a step "singular"; the episode then runs out its time limit uncompleted;
 * ``saturate=True`` (the default, as before), **the saturated controller**: the same command
   clipped to the action bound [-1, 1], going on where the paper's controller stops.
+
+It drives the single env, in-process vector envs and the native vector env (batched, from its
+lanes, in one compiled call).
 """
 
 from __future__ import annotations
@@ -50,10 +53,17 @@ class NullSpacePolicy:
     Because it reads env state, it must be given the env(s) it acts in: a single
     ``gymnasium.Env`` (wrappers allowed), a vector env that holds its envs in-process and
     exposes them as ``.envs`` (SB3 ``DummyVecEnv``, Gymnasium ``SyncVectorEnv``; SB3 VecEnv
-    wrappers such as ``VecMonitor`` are looked through), but not a subprocess vector env
-    (``SubprocVecEnv``, ``AsyncVectorEnv``), whose envs live in other processes, nor the native
-    vector env (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`, also behind
-    ``agents.rl.vector.GymnasiumVecEnv``), whose steps do not advance its sub-envs' tasks.
+    wrappers such as ``VecMonitor`` are looked through), or the native vector env
+    (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`, also behind Gymnasium vector wrappers and
+    ``agents.rl.vector.GymnasiumVecEnv``), whose lanes it reads in one compiled call
+    (:meth:`~armbox_gym.envs.vector.ArmBoxVectorEnv.baseline_actions`: the same actions from the
+    same states). Not a subprocess vector env (``SubprocVecEnv``, ``AsyncVectorEnv``), whose envs
+    live in other processes.
+
+    In a vector env the paper's controller stops a sub-env as in the single env: zeros from its
+    singular step on, so that sub-env stands still until its time limit truncates the episode
+    (the env clips every action, so no action can end an episode "singular"); the autoreset
+    then starts it again.
 
     Args:
         env: the env or in-process vector env the policy will act in.
@@ -79,7 +89,9 @@ class NullSpacePolicy:
         self.saturate = bool(saturate)
         self.label = CONTROLLER_LABELS[self.saturate]
         """What this variant is, as tables print it (:data:`CONTROLLER_LABELS`)."""
-        self._envs = _in_process_envs(env)
+        self._native = _native_vector_env(env)
+        """The native vector env behind ``env``, if it is one (its lanes are read)."""
+        self._envs = [] if self._native is not None else _in_process_envs(env)
         for e in self._envs:
             if not (hasattr(e, "task") and hasattr(e, "action_for")):
                 raise TypeError(
@@ -92,6 +104,8 @@ class NullSpacePolicy:
 
         Zeros once that env's episode has ended (before its reset).
         """
+        if self._native is not None:
+            return self._native.baseline_actions(self.saturate)[index]
         env = self._envs[index]
         task = env.task
         if task.done:
@@ -122,6 +136,8 @@ class NullSpacePolicy:
             (actions, state): (n_envs, action_dim) float64 for batched observations (a vector
             env, or SB3's ``evaluate_policy`` on a single env), else (action_dim,).
         """
+        if self._native is not None:
+            return self._native.baseline_actions(self.saturate), state
         actions = np.stack([self.action(i) for i in range(len(self._envs))])
         obs = np.asarray(observation)
         single_shape = self._envs[0].observation_space.shape
@@ -130,8 +146,8 @@ class NullSpacePolicy:
         return actions, state
 
 
-def _in_process_envs(env: Any) -> list[Any]:
-    """The unwrapped envs behind a gymnasium env or an in-process vector env."""
+def _unwrap_vector(env: Any) -> Any:
+    """The vector env under SB3 VecEnv wrappers, the SB3 adapter and Gymnasium vector wrappers."""
     venv = env
     while not hasattr(venv, "envs"):
         if hasattr(venv, "venv"):  # SB3 VecEnvWrapper chain, agents.rl.vector.GymnasiumVecEnv
@@ -140,13 +156,18 @@ def _in_process_envs(env: Any) -> list[Any]:
             venv = venv.env
         else:
             break
-    if isinstance(venv, ArmBoxVectorEnv):
-        raise TypeError(
-            "NullSpacePolicy cannot drive the native ArmBox-v0 vector env (ArmBoxVectorEnv): "
-            "its compiled step does not advance the sub-envs' tasks the controller reads, so "
-            "its actions would be for states never stepped; use "
-            "gym.make_vec(..., vectorization_mode='sync') or a DummyVecEnv"
-        )
+    return venv
+
+
+def _native_vector_env(env: Any) -> ArmBoxVectorEnv | None:
+    """The :class:`ArmBoxVectorEnv` behind ``env``, or None if it is not one."""
+    venv = _unwrap_vector(env)
+    return venv if isinstance(venv, ArmBoxVectorEnv) else None
+
+
+def _in_process_envs(env: Any) -> list[Any]:
+    """The unwrapped envs behind a gymnasium env or an in-process vector env."""
+    venv = _unwrap_vector(env)
     if hasattr(venv, "envs"):
         return [e.unwrapped for e in venv.envs]
     if hasattr(venv, "num_envs") or hasattr(venv, "remotes"):

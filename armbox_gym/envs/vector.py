@@ -16,11 +16,14 @@ arrays as the vector env's base class would batch the single envs' ``info`` dict
 
 What differs from ``SyncVectorEnv``:
 
-* the sub-envs' ``task`` objects are not advanced by steps (read lane state through this
-  class instead); :class:`~armbox_gym.envs.policies.NullSpacePolicy` therefore cannot drive it;
-* ``render_mode`` must be None (no rendering);
-* the one ``TimeLimit`` is the vector env's own ``max_episode_steps`` (default: the scene's
-  ``max_steps``), as ``gymnasium.make("ArmBox-v0", max_episode_steps=k)`` for each sub-env;
+* the sub-envs' ``task`` objects are not advanced by steps: read lane state through this class
+  (:attr:`ArmBoxVectorEnv.lanes`, :meth:`ArmBoxVectorEnv.baseline_actions`, the one
+  :class:`~armbox_gym.envs.policies.NullSpacePolicy` takes); :meth:`~ArmBoxVectorEnv.call`
+  and :meth:`~ArmBoxVectorEnv.get_attr` refuse what the steps would leave stale;
+* ``render_mode`` is None or ``"rgb_array"`` (one frame per sub-env, drawn from its lane);
+* the step limit is the sub-envs' ``max_steps`` (default: the scene's), shortened to
+  ``max_episode_steps`` if given, as ``gymnasium.make("ArmBox-v0", max_episode_steps=k)``
+  shortens each sub-env;
 * autoreset is ``AutoresetMode.NEXT_STEP`` only; ``options["reset_mask"]`` resets a subset.
 
 Units: cm, rad, control steps.
@@ -31,6 +34,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import gymnasium as gym
 import numba as nb
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
@@ -49,6 +53,7 @@ from armbox_gym.sim.compiled_step import (
     step_lanes_parallel,
 )
 from armbox_gym.sim.evaluation import design_max_manipulability
+from armbox_gym.sim.lane_controller import baseline_lanes
 from armbox_gym.sim.scene_arrays import compile_scene
 
 __all__ = ["ArmBoxVectorEnv"]
@@ -66,6 +71,24 @@ _RESET_KEYS = (
     "completed",
 )
 """The ``info`` keys of a reset (also of every step): :meth:`ArmBoxEnv._reset_info`'s."""
+_STALE = frozenset({"task", "episode_measures", "render", "reset", "step", "design"})
+"""Sub-env attributes :meth:`ArmBoxVectorEnv.call` refuses: the steps do not advance them."""
+_SHARED = frozenset(
+    {
+        "progress_weight",
+        "subgoal_weight",
+        "complete_weight",
+        "depth_weight",
+        "minor_hit_weight",
+        "crash_weight",
+    }
+)
+"""Sub-env attributes the compiled step shares (:meth:`ArmBoxVectorEnv.set_attr`: one value)."""
+_FIXED = frozenset(
+    {"scene", "pad_to", "n_slots", "max_joint_speed", "max_steps", "render_mode"}
+    | {"observation_space", "action_space", "obs_slices", "live_slots"}
+)
+"""Sub-env attributes fixed at construction (the lanes' layout and capacity)."""
 _STEP_MASK_KEYS = tuple((key, f"_{key}") for key in _STEP_KEYS)
 _RESET_MASK_KEYS = tuple((key, f"_{key}") for key in _RESET_KEYS)
 
@@ -90,10 +113,17 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
     one seed each); ``options`` go to every sub-env reset (with ``"reset_mask"``, to those
     selected only), so a ``pad_to`` vector env can run designs of different DOF side by side.
 
+    Rendering (``render_mode="rgb_array"``): :meth:`render` returns a tuple of N frames, the
+    frame each sub-env of ``SyncVectorEnv`` would draw (``gymnasium.wrappers.vector.RecordVideo``
+    tiles them). ``get_attr``, ``set_attr`` and ``call`` reach the sub-envs as in
+    ``SyncVectorEnv``, within what a compiled step allows (see their docstrings).
+
     Args:
         num_envs: N, the number of sub-envs.
-        max_episode_steps: the TimeLimit, steps (default: the scene's ``max_steps``).
-        render_mode: must be None.
+        max_episode_steps: shortens the step limit to this many steps (as Gymnasium's
+            ``TimeLimit`` would each sub-env); the limit is the sub-envs' ``max_steps``
+            (default: the scene's) otherwise. :attr:`max_episode_steps` is the limit in force.
+        render_mode: None or ``"rgb_array"``.
         threads: numba threads of a step (lanes split in that many blocks); 1 runs the
             serial kernel. Results do not depend on it.
         **kwargs: the keyword arguments of :class:`~armbox_gym.envs.arm_box.ArmBoxEnv`
@@ -122,31 +152,43 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             raise ValueError(f"num_envs must be an int >= 1, got {num_envs!r}")
         if num_envs < 1:
             raise ValueError(f"num_envs must be >= 1, got {num_envs}")
-        if render_mode is not None:
+        if render_mode not in (None, "rgb_array"):
             raise ValueError(
-                f"the native ArmBox-v0 vector env does not render (render_mode must be None, got "
-                f"{render_mode!r}); use vectorization_mode='sync' to render"
+                f"the native ArmBox-v0 vector env renders 'rgb_array' frames only (render_mode "
+                f"None or 'rgb_array', got {render_mode!r}); use vectorization_mode='sync' for "
+                f"'human'"
             )
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ValueError(f"threads must be an int >= 1, got {threads!r}")
         self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
         scene = load_env_scene(kwargs.pop("scene", "example1"))  # one scene for every sub-env
-        self.envs = [ArmBoxEnv(scene=scene, **kwargs) for _ in range(int(num_envs))]
+        self.envs = [
+            ArmBoxEnv(scene=scene, render_mode=render_mode, **kwargs) for _ in range(int(num_envs))
+        ]
         """The sub-envs that reset the lanes (their tasks are not stepped)."""
         first = self.envs[0]
-        if max_episode_steps is None:
-            max_episode_steps = int(scene.max_steps)
-        if isinstance(max_episode_steps, bool) or not isinstance(
-            max_episode_steps, int | np.integer
-        ):
-            raise ValueError(f"max_episode_steps must be an int, got {max_episode_steps!r}")
-        if max_episode_steps < 1:
-            raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
-        self.max_episode_steps = int(max_episode_steps)
+        self.max_steps = first.max_steps
+        """The sub-envs' own step limit (``max_steps``), steps."""
+        limit = self.max_steps
+        if max_episode_steps is not None:
+            if isinstance(max_episode_steps, bool) or not isinstance(
+                max_episode_steps, int | np.integer
+            ):
+                raise ValueError(f"max_episode_steps must be an int, got {max_episode_steps!r}")
+            if max_episode_steps < 1:
+                raise ValueError(f"max_episode_steps must be >= 1, got {max_episode_steps}")
+            limit = min(limit, int(max_episode_steps))
+        self.max_episode_steps = limit
+        """The step limit in force, steps: ``max_steps``, shortened by ``max_episode_steps``."""
         self.num_envs = int(num_envs)
         self.scene = scene
-        self.render_mode = None
-        self.metadata = {"render_modes": [], "autoreset_mode": AutoresetMode.NEXT_STEP}
+        self.render_mode = render_mode
+        self.metadata = {
+            "render_modes": ["rgb_array"],
+            "render_fps": ArmBoxEnv.metadata["render_fps"],
+            "autoreset_mode": AutoresetMode.NEXT_STEP,
+        }
+        self._renderer: Any = None
         self.single_observation_space = first.observation_space
         self.single_action_space = first.action_space
         self.observation_space = batch_space(self.single_observation_space, self.num_envs)
@@ -154,8 +196,34 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self.n_slots = first.n_slots
         self.max_joint_speed = first.max_joint_speed
         self._cs = compile_scene(scene)
+        self._env_params = self._params()
+        obs_size = int(self.single_observation_space.shape[0])  # type: ignore[index]
+        n = self.num_envs
+        self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
+        self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
+        self._clear_range = np.zeros(n)
+        """Each lane's clearance query range, cm (its world's ``max_distance``)."""
+        out = StepOutputs.empty(n, self.n_slots, obs_size)
+        self._out = out
+        self._obs = out.obs
+        self._reward = out.reward
+        self._terminated = out.terminated
+        self._truncated = out.truncated
+        self._info_f = out.info_f
+        self._info_i = out.info_i
+        self._info_b = out.info_b
+        self._clear = out.clear
+        self._autoreset = out.ended
+        self._autoreset_any = False
+        self._entries: dict[Any, Any] = {}
+        """Each kernel's compiled entry point for this env's argument types (see _call)."""
+        self._has_reset = False
+
+    def _params(self) -> EnvParams:
+        """The compiled step's :class:`EnvParams`, from the sub-envs' settings (all equal)."""
+        first = self.envs[0]
         slices = first.obs_slices
-        self._env_params = EnvParams(
+        return EnvParams(
             max_episode_steps=self.max_episode_steps,
             n_slots=int(self.n_slots),
             max_speed=float(self.max_joint_speed),
@@ -179,36 +247,55 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             ee_clip=float(EE_CLIP),
             clearance_clip=float(CLEARANCE_CLIP),
         )
-        obs_size = first._obs_size
-        n = self.num_envs
-        self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
-        self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
-        self._clear_range = np.zeros(n)
-        """Each lane's clearance query range, cm (its world's ``max_distance``)."""
-        out = StepOutputs.empty(n, self.n_slots, obs_size)
-        self._out = out
-        self._obs = out.obs
-        self._reward = out.reward
-        self._terminated = out.terminated
-        self._truncated = out.truncated
-        self._info_f = out.info_f
-        self._info_i = out.info_i
-        self._info_b = out.info_b
-        self._clear = out.clear
-        self._autoreset = out.ended
-        self._autoreset_any = False
-        self._entries: dict[Any, Any] = {}
-        """Each kernel's compiled entry point for this env's argument types (see _call)."""
-        self._has_reset = False
 
     # ------------------------------------------------------------------ lanes
 
-    def _reset_lane(
-        self, i: int, seed: int | None, options: dict[str, Any] | None
+    @property
+    def lanes(self) -> LaneState:
+        """The lanes' state the compiled step advances (one row a sub-env; read, don't write).
+
+        Sub-env i's current arm: ``lanes.angles[i, :dof]`` (rad), ``lanes.points[i, :dof+1]``
+        (cm), ``lanes.ints[i]`` (:data:`~armbox_gym.sim.codes.ARM_INTS`: outcome, steps,
+        target index, phase, ...), ``dof = lanes.ints[i, DOF]``.
+        """
+        return self._lanes
+
+    def baseline_actions(self, saturate: bool = True) -> np.ndarray:
+        """The null-space controller's actions at every sub-env's current state, (N, n_slots).
+
+        What :class:`~armbox_gym.envs.policies.NullSpacePolicy` returns for each sub-env of a
+        ``SyncVectorEnv`` in the same states (eq. 20 as the env's action, float64; zeros for a
+        sub-env whose episode ended), computed from the lanes in one compiled call
+        (:func:`~armbox_gym.sim.lane_controller.baseline_lanes`).
+
+        Args:
+            saturate: True for the saturated controller (clipped at the action bound), False
+                for the paper's (zeros where it commands more than ``max_joint_speed``).
+        """
+        if not self._has_reset:
+            raise RuntimeError("call reset() before baseline_actions()")
+        actions = np.empty((self.num_envs, self.n_slots))
+        baseline_lanes(
+            bool(saturate), self._cs.arrays, self._cs.params, self._env_params, self._lanes, actions
+        )
+        return actions
+
+    def reset_lane(
+        self, i: int, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> dict[str, Any]:
-        """Reset sub-env ``i`` (its own reset) and load its task into lane ``i``; its info."""
+        """Reset sub-env ``i`` alone (its own reset) and load its episode into lane ``i``.
+
+        :meth:`reset` and the autoresets of :meth:`step` go through this, one sub-env at a
+        time; called directly it is ``reset(seed=[..., seed, ...], options={..., "reset_mask":
+        only i})`` without the batched return.
+
+        Returns:
+            Sub-env ``i``'s reset ``info``; its observation is row ``i`` of the next
+            :meth:`step`'s observations until that step steps it.
+        """
         env = self.envs[i]
         obs, info = env.reset(seed=seed, options=options)
+        episode = env.episode_constants()
         task = env.task
         lanes = self._lanes
         n = task.n
@@ -220,7 +307,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         lanes.points[i, : n + 1] = task.points
         lanes.live[i] = 0
         lanes.live[i, :n] = env.live_slots
-        lanes.template[i] = env._template
+        lanes.template[i] = episode.template
         state = {
             "outcome": -1,
             "steps": task.steps,
@@ -247,14 +334,14 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         }
         lanes.floats[i] = [floats[k] for k in col.ARM_FLOATS]
         rewards = {
-            "gain": env._gain,
-            "still_reward": env._still_reward,
-            "inv_total": env._inv_total,
+            "gain": episode.gain,
+            "still_reward": episode.still_reward,
+            "inv_total": episode.inv_total,
         }
         lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
         lanes.angles_log[i, 0, :n] = task.angles
-        self._point_mask[i] = env._point_mask
-        self._clear_range[i] = env._clear_range
+        self._point_mask[i] = episode.point_mask
+        self._clear_range[i] = episode.clear_range
         self._obs[i] = obs
         self._reward[i] = 0.0
         self._terminated[i] = False
@@ -329,7 +416,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
                 raise ValueError("options['reset_mask'] selects no sub-env")
         infos: dict[str, Any] = {}
         for i in np.flatnonzero(mask).tolist():
-            infos = self._add_info(infos, self._reset_lane(i, seeds[i], options), i)
+            infos = self._add_info(infos, self.reset_lane(i, seeds[i], options), i)
         self._has_reset = True
         self._autoreset_any = bool(self._autoreset.any())
         return self._obs.copy(), infos
@@ -356,7 +443,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         reset_infos: list[tuple[int, dict[str, Any]]] = []
         if some_reset:
             for i in np.flatnonzero(resets).tolist():
-                reset_infos.append((i, self._reset_lane(i, None, None)))
+                reset_infos.append((i, self.reset_lane(i, None, None)))
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
         # so its logs (max_episode_steps long) never overflow.
         args = (run, a, self._cs.arrays, self._cs.params, self._env_params, self._lanes, self._out)
@@ -480,7 +567,122 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
                     infos[f"_{key}"] = mask
         return infos
 
+    # ------------------------------------------------------------------ rendering, attributes
+
+    def render(self) -> tuple[Any, ...] | None:
+        """One (H, W, 3) uint8 frame per sub-env for ``"rgb_array"``, as ``SyncVectorEnv``'s.
+
+        Each frame is the one :meth:`ArmBoxEnv.render` draws for that sub-env in the same
+        state, drawn from its lane (the arm, the current target and the status line).
+        """
+        if self.render_mode is None:
+            gym.logger.warn(
+                "render() called without a render_mode; pass render_mode='rgb_array' to "
+                "gymnasium.make_vec"
+            )
+            return None
+        if not self._has_reset:  # the sub-envs' tasks are at their start: theirs are the frames
+            return tuple(env.render() for env in self.envs)
+        if self._renderer is None:
+            from armbox_gym.render.arena import ArenaRenderer
+
+            self._renderer = ArenaRenderer(self.scene)
+        lanes = self._lanes
+        frames = []
+        for i, env in enumerate(self.envs):
+            li = lanes.ints[i]
+            n, outcome = int(li[col.DOF]), int(li[col.OUTCOME])
+            target_index = int(li[col.TARGET])
+            targets = env.task.targets
+            text = f"step {int(li[col.STEPS])}  phase {int(li[col.PHASE])}  target {target_index}"
+            if outcome >= 0:
+                text += f"  {_OUTCOME_NAMES[outcome]}"
+            frames.append(
+                self._renderer.render(
+                    lanes.points[i, : n + 1],
+                    targets[min(target_index, len(targets) - 1)],
+                    mode="rgb_array",
+                    info_text=text,
+                )
+            )
+        return tuple(frames)
+
+    def call(self, name: str, *args: Any, **kwargs: Any) -> tuple[Any, ...]:
+        """Call (or read) ``name`` on every sub-env, as ``SyncVectorEnv.call``: a tuple of N.
+
+        The sub-envs hold what resets set (designs, spaces, settings, ``np_random``), not the
+        steps' state, so the names whose value the steps would leave stale (``task``,
+        ``episode_measures``, ``design``, ``render``, ``reset``, ``step``) raise: read the lanes
+        (:attr:`lanes`, :meth:`baseline_actions`, :meth:`render`) instead.
+
+        Raises:
+            AttributeError: for one of those names.
+        """
+        if name in _STALE:
+            raise AttributeError(
+                f"the native ArmBox-v0 vector env does not advance its sub-envs' {name!r} (its "
+                f"compiled step advances lanes): read ArmBoxVectorEnv.lanes, baseline_actions() "
+                f"or render(), or use vectorization_mode='sync'"
+            )
+        results = []
+        for env in self.envs:
+            value = env.get_wrapper_attr(name)
+            results.append(value(*args, **kwargs) if callable(value) else value)
+        return tuple(results)
+
+    def get_attr(self, name: str) -> tuple[Any, ...]:
+        """``name`` of every sub-env, as ``SyncVectorEnv.get_attr`` (:meth:`call`'s limits)."""
+        return self.call(name)
+
+    def set_attr(self, name: str, values: list[Any] | tuple[Any, ...] | Any) -> None:
+        """Set ``name`` on the sub-envs, as ``SyncVectorEnv.set_attr`` (a list: one value each).
+
+        A reward weight (``progress_weight`` .. ``crash_weight``) takes effect at the next step,
+        as in the single env; the compiled step shares one value, so the sub-envs must get the
+        same one. The settings that fix the lanes' layout (``scene``, ``pad_to``,
+        ``max_joint_speed``, ``max_steps``, ``render_mode``, the spaces) cannot change, nor can
+        the step-time state :meth:`call` refuses. Other attributes (``angle_noise``, ...) act
+        at each sub-env's next reset, as in ``SyncVectorEnv``.
+
+        Raises:
+            ValueError: for a list of the wrong length, differing values of a shared weight or a
+                fixed setting.
+            AttributeError: for step-time state.
+        """
+        n = self.num_envs
+        if not isinstance(values, list | tuple):
+            values = [values] * n
+        if len(values) != n:
+            raise ValueError(
+                "Values must be a list or tuple with length equal to the number of environments. "
+                f"Got `{len(values)}` values for {n} environments."
+            )
+        if name in _STALE:
+            raise AttributeError(f"cannot set the sub-envs' {name!r}: steps do not read it")
+        if name in _FIXED:
+            raise ValueError(
+                f"{name!r} is fixed when the native ArmBox-v0 vector env is made (its lanes' "
+                f"layout); make a new one with {name}=..."
+            )
+        if name in _SHARED:
+            first = float(values[0])
+            if not all(float(v) == first for v in values) or not math.isfinite(first):
+                raise ValueError(
+                    f"{name} is shared by the lanes of one compiled step: give every sub-env the "
+                    f"same finite value, got {list(values)}"
+                )
+            if name == "crash_weight" and first < 0:
+                raise ValueError(f"crash_weight must be >= 0 (a crash is never paid), got {first}")
+            values = [first] * n
+        for env, value in zip(self.envs, values, strict=True):
+            env.set_wrapper_attr(name, value)
+        if name in _SHARED:
+            self._env_params = self._params()
+
     def close_extras(self, **kwargs: Any) -> None:
-        """Close the sub-envs."""
+        """Close the sub-envs and the renderer."""
         for env in self.envs:
             env.close()
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None
