@@ -41,15 +41,42 @@ def test_module_id_works_in_a_fresh_interpreter() -> None:
         "e = gym.make('armbox_gym:ArmBox-v0', scene='figure7')\n"
         "o, _ = e.reset(seed=0); e.step(e.action_space.sample())\n"
         "d = gym.make('armbox_gym:ArmBoxDesign-v0', scene='figure7'); d.reset(seed=0)\n"
-        "v = gym.make_vec('armbox_gym:armbox/ArmBox-v0', num_envs=2, scene='figure7')\n"
-        "print(o.shape, v.num_envs)\n"
+        "v = gym.make_vec('armbox_gym:ArmBox-v0', num_envs=2, scene='figure7')\n"
+        "print(o.shape, v.num_envs, type(v).__name__)\n"
     )
     env = {**os.environ, "PYTHONPATH": str(ROOT)}
     out = subprocess.run(
         [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
     )
     assert out.returncode == 0, out.stderr
-    assert out.stdout.split() == ["(35,)", "2"]
+    assert out.stdout.split() == ["(35,)", "2", "ArmBoxVectorEnv"]
+
+
+@pytest.mark.slow  # three fresh interpreters import SB3, torch and numba: ~15-50 s
+def test_clients_that_never_import_armbox_find_the_id() -> None:
+    # SB3's SubprocVecEnv with forkserver (workers are fresh interpreters that unpickle the
+    # factory) and CleanRL's make_env pattern (gym.make(env_id) inside SyncVectorEnv), given
+    # the id as a string only
+    code = (
+        "import sys, gymnasium as gym\n"
+        "from stable_baselines3.common.vec_env import SubprocVecEnv\n"
+        "from stable_baselines3.common.env_util import make_vec_env\n"
+        "env_id = 'armbox_gym:ArmBox-v0'\n"
+        "if __name__ == '__main__':\n"
+        "    v = make_vec_env(env_id, n_envs=2, vec_env_cls=SubprocVecEnv,\n"
+        "                     vec_env_kwargs={'start_method': 'forkserver'},\n"
+        "                     env_kwargs={'scene': 'figure7'})\n"
+        "    v.reset(); v.step(v.action_space.sample()[None].repeat(2, 0)); v.close()\n"
+        "    envs = gym.vector.SyncVectorEnv([lambda: gym.make(env_id, scene='figure7')])\n"
+        "    envs.reset(seed=1); envs.step(envs.action_space.sample())\n"
+        "    print('ok', v.num_envs, envs.num_envs)\n"
+    )
+    env = {**os.environ, "PYTHONPATH": str(ROOT)}
+    out = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, env=env, timeout=300
+    )
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.split() == ["ok", "2", "1"]
 
 
 def _scene_kwargs() -> list[dict]:
@@ -61,6 +88,7 @@ def _scene_kwargs() -> list[dict]:
         {"scene": scene},
         {"scene": "figure7", "lengths": np.asarray(scene.initial_design)},
         {"scene": "figure7", "pad_to": np.int64(8), "angle_noise": np.float64(0.01)},
+        {"scene": "figure7", "max_steps": np.int64(25)},
     ]
 
 
@@ -81,10 +109,13 @@ def test_arm_box_spec_round_trips_through_json(kwargs: dict) -> None:
 
 def test_vector_and_design_specs_are_json() -> None:
     scene = armbox_gym.load_scene("figure7")
-    venv = gym.make_vec("armbox/ArmBox-v0", num_envs=2, scene=scene)
+    venv = gym.make_vec("ArmBox-v0", num_envs=2, scene=scene, max_steps=30)
+    assert isinstance(venv, armbox_gym.envs.ArmBoxVectorEnv)
     spec = EnvSpec.from_json(venv.spec.to_json())
     assert armbox_gym.load_scene("figure7") == scene
     remade = gym.make_vec(spec)
+    assert isinstance(remade, armbox_gym.envs.ArmBoxVectorEnv)
+    assert remade.max_episode_steps == 30
     assert remade.num_envs == 2
     assert remade.unwrapped.scene == scene
     design = gym.make("ArmBoxDesign-v0", scene=scene)
