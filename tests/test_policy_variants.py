@@ -121,3 +121,21 @@ def test_refusals() -> None:
     sync = gym.make_vec("ArmBox-v0", num_envs=3, vectorization_mode="sync", scene="figure7")
     obs, _ = sync.reset(seed=0)
     assert NullSpacePolicy(sync).predict(obs)[0].shape == (3, 5)
+
+
+def test_evaluate_policy_through_the_sb3_adapter_equals_dummy_vec_env() -> None:
+    # the symptom: evaluate_policy on the native env through the adapter scored 0.00
+    from stable_baselines3.common.evaluation import evaluate_policy
+    from stable_baselines3.common.vec_env import DummyVecEnv
+
+    kwargs = {"scene": "figure7", "angle_noise": 0.0}
+    native = GymnasiumVecEnv(gym.make_vec("ArmBox-v0", 2, **kwargs))
+    dummy = DummyVecEnv([lambda: gym.make("ArmBox-v0", **kwargs) for _ in range(2)])
+    # neither is Monitor-wrapped (SB3 warns): both sum the step rewards
+    with pytest.warns(UserWarning, match="Monitor"):
+        got = evaluate_policy(NullSpacePolicy(native), native, 4, return_episode_rewards=True)
+    with pytest.warns(UserWarning, match="Monitor"):
+        want = evaluate_policy(NullSpacePolicy(dummy), dummy, 4, return_episode_rewards=True)
+    np.testing.assert_array_equal(got[0], want[0])
+    assert got[1] == want[1]
+    assert min(got[0]) > 10.0  # completed: w_complete alone pays 10
