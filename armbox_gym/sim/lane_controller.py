@@ -29,6 +29,18 @@ __all__ = ["baseline_lanes"]
 
 
 @nb.njit(cache=True, fastmath=False)
+def _buffers(n):  # pragma: no cover - compiled
+    """The work arrays of an ``n``-link arm: its pose's, eqs. (23)-(24)'s and eq. (20)'s."""
+    k_q = n + 1 - min(2, n)
+    return (
+        np.empty((n + 1, 2)), np.empty(k_q), np.empty((k_q, 2)), np.empty((k_q, 2)),
+        np.empty(k_q, dtype=np.int64), np.zeros((k_q - 1, 2)), np.zeros(k_q - 1, dtype=np.bool_),
+        np.empty((n + 1, 2)), np.empty((2, n)), np.empty((n, 2)), np.empty((2, n)),
+        np.empty((n, 2)), np.empty(n), np.empty(n), np.empty((2, n)),
+    )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
 def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no cover - compiled
     """The null-space controller's action of every lane, written into ``actions``.
 
@@ -53,6 +65,10 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
     goal_radius = params.goal_radius
     ee_speed = params.ee_speed
     xd = np.empty(2)
+    # the buffers of an arm of `size` links, made again only when a lane's DOF differs from
+    # the last one's (lanes mostly share one design)
+    size = lanes.lengths.shape[1]
+    pts, qd, qn, qt, qw, lam, active, spts, jp, jinv, g, ginv, td, null, jo = _buffers(size)
     for lane in range(actions.shape[0]):
         for j in range(actions.shape[1]):
             actions[lane, j] = 0.0
@@ -63,15 +79,13 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
         lengths = lanes.lengths[lane, :n]
         angles = lanes.angles[lane, :n]
         live = lanes.live[lane]
-        k_q = n + 1 - min(2, n)
-        n_obs = k_q - 1
-        pts = np.empty((n + 1, 2))
-        qd = np.empty(k_q)
-        qn = np.empty((k_q, 2))
-        qt = np.empty((k_q, 2))
-        qw = np.empty(k_q, dtype=np.int64)
-        lam = np.zeros((n_obs, 2))
-        active = np.zeros(n_obs, dtype=np.bool_)
+        if n != size:
+            size = n
+            pts, qd, qn, qt, qw, lam, active, spts, jp, jinv, g, ginv, td, null, jo = _buffers(n)
+        for p in range(lam.shape[0]):
+            lam[p, 0] = 0.0
+            lam[p, 1] = 0.0
+            active[p] = False
         # eqs. (23)-(24) at the lane's pose, as the task's _update_pose formed them
         _pose_update(
             lengths, angles, pts, wall_a, wall_b, wall_n, wall_t, boxes, fields, base, params,
@@ -87,12 +101,9 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
             f = min(ee_speed, dist) / dist
             xd[0] = (targets[k, 0] - pts[n, 0]) * f
             xd[1] = (targets[k, 1] - pts[n, 1]) * f
-        td = np.empty(n)
         step_into_kernel(
-            lengths, angles, xd, lam, active, False, np.empty((n + 1, 2)), np.empty((2, n)),
-            np.empty((n, 2)), np.empty((2, n)), np.empty((n, 2)), td, np.empty(n),
-            np.empty((2, n)),
-        )  # fmt: skip
+            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo
+        )
         # ArmBoxEnv.action_for, then NullSpacePolicy.action's test: np.max(|a|) > 1, where a
         # NaN makes the max NaN and the test False
         row = actions[lane]
