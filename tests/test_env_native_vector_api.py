@@ -147,3 +147,14 @@ def test_set_attr_refusals() -> None:
         native.set_attr("task", None)
     with pytest.raises(ValueError, match="crash_weight"):
         native.set_attr("crash_weight", -1.0)
+
+
+def test_get_attr_of_the_episodes_design_after_a_reset_option() -> None:
+    # set by the resets, not by steps: the sub-envs' own value is right
+    native, sync = pair(2, pad_to=6)
+    options = {"lengths": [50.0, 50.0, 50.0, 50.0], "angles": [1.0, -0.3, -0.3, -0.3]}
+    native.reset(seed=0, options=options)
+    sync.reset(seed=0, options=options)
+    native.step(np.zeros((2, 6)))
+    sync.step(np.zeros((2, 6)))
+    assert native.get_attr("design") == sync.get_attr("design") == ((50.0,) * 4,) * 2

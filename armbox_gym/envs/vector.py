@@ -71,7 +71,7 @@ _RESET_KEYS = (
     "completed",
 )
 """The ``info`` keys of a reset (also of every step): :meth:`ArmBoxEnv._reset_info`'s."""
-_STALE = frozenset({"task", "episode_measures", "render", "reset", "step", "design"})
+_STALE = frozenset({"task", "episode_measures", "render", "reset", "step"})
 """Sub-env attributes :meth:`ArmBoxVectorEnv.call` refuses: the steps do not advance them."""
 _SHARED = frozenset(
     {
@@ -612,8 +612,8 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
 
         The sub-envs hold what resets set (designs, spaces, settings, ``np_random``), not the
         steps' state, so the names whose value the steps would leave stale (``task``,
-        ``episode_measures``, ``design``, ``render``, ``reset``, ``step``) raise: read the lanes
-        (:attr:`lanes`, :meth:`baseline_actions`, :meth:`render`) instead.
+        ``episode_measures``, ``render``) or that would bypass the lanes (``reset``, ``step``)
+        raise: read the lanes (:attr:`lanes`, :meth:`baseline_actions`, :meth:`render`) instead.
 
         Raises:
             AttributeError: for one of those names.
