@@ -22,7 +22,7 @@ def _dummy() -> DummyVecEnv:
 
 
 def _native() -> GymnasiumVecEnv:
-    venv = gym.make_vec("armbox/ArmBox-v0", N, vectorization_mode="vector_entry_point", **KWARGS)
+    venv = gym.make_vec("ArmBox-v0", N, vectorization_mode="vector_entry_point", **KWARGS)
     return GymnasiumVecEnv(venv)
 
 
@@ -87,3 +87,41 @@ def test_native_vectorization_is_checked():
         )
     with pytest.raises(ConfigError, match="ArmBox-v0's compiled vector env"):
         resolve_config("ArmBoxDesign-v0", "ppo", timesteps=8, overrides={"vectorization": "native"})
+
+
+def test_adapter_attributes_and_images_go_through_the_vector_env():
+    """get_attr/set_attr/env_method reach the sub-envs through the Gymnasium API (so the
+    native env checks and applies them), and get_images returns its frames."""
+    a, b = _dummy(), _native()
+    assert b.get_attr("angle_noise") == a.get_attr("angle_noise")
+    assert b.get_attr("max_steps", indices=[1]) == [40]
+    b.set_attr("crash_weight", 2.5)  # all sub-envs: the compiled step's shared weight
+    for e in a.envs:  # (DummyVecEnv's set_attr sets it on the outer wrapper, not the env)
+        e.unwrapped.crash_weight = 2.5
+    assert b.get_attr("crash_weight") == [2.5] * N
+    a.seed(1)
+    b.seed(1)
+    a.reset()
+    b.reset()
+    rng = np.random.default_rng(1)
+    crashes = 0
+    for _ in range(40):
+        actions = rng.uniform(-1, 1, size=(N, 5)).astype(np.float32)
+        _, ra, da, ia = a.step(actions)
+        _, rb, _, _ = b.step(actions)
+        np.testing.assert_array_equal(ra, rb)
+        crashes += sum(i.get("outcome") == "crash" for i in ia)
+    assert crashes > 0  # the changed weight was paid
+    with pytest.raises(ValueError, match="shared"):
+        b.set_attr("crash_weight", 1.0, indices=[0])  # one lane alone cannot differ
+    b.set_attr("angle_noise", 0.0, indices=[2])
+    assert b.get_attr("angle_noise") == [0.05, 0.05, 0.0]
+    a_out = a.env_method("action_for", np.ones(5))
+    np.testing.assert_array_equal(np.stack(b.env_method("action_for", np.ones(5))), a_out)
+    assert b.get_images() == [None] * N
+    rendering = GymnasiumVecEnv(gym.make_vec("ArmBox-v0", 2, render_mode="rgb_array", **KWARGS))
+    assert rendering.render_mode == "rgb_array"
+    rendering.reset()
+    frames = rendering.get_images()
+    assert len(frames) == 2
+    assert frames[0].dtype == np.uint8

@@ -118,18 +118,37 @@ class GymnasiumVecEnv(_vec_env_base()):  # type: ignore[misc]
         self.venv.close()
 
     def get_attr(self, attr_name: str, indices: Any = None) -> list[Any]:
-        """An attribute of each sub-env (the vector env's own if it has no ``envs``)."""
+        """An attribute of each sub-env, through the vector env's ``get_attr``."""
+        if hasattr(self.venv, "get_attr"):
+            values = self.venv.get_attr(attr_name)
+            return [values[i] for i in self._indices(indices)]
         return [getattr(target, attr_name) for target in self._targets(indices)]
 
     def set_attr(self, attr_name: str, value: Any, indices: Any = None) -> None:
-        """Set an attribute of each sub-env."""
-        for target in self._targets(indices):
-            setattr(target, attr_name, value)
+        """Set an attribute of the sub-envs ``indices``, through the vector env's ``set_attr``.
+
+        The others keep their values (read with ``get_attr`` and given back), so a native
+        vector env can check what it may change (its shared reward weights: one value).
+        """
+        if not hasattr(self.venv, "set_attr"):
+            for target in self._targets(indices):
+                setattr(target, attr_name, value)
+            return
+        chosen = self._indices(indices)
+        if len(chosen) == self.num_envs:
+            self.venv.set_attr(attr_name, value)
+            return
+        values = list(self.venv.get_attr(attr_name))
+        for i in chosen:
+            values[i] = value
+        self.venv.set_attr(attr_name, values)
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
     ) -> list[Any]:
-        """Call a method of each sub-env."""
+        """Call a method of each sub-env (of all through the vector env's ``call``)."""
+        if indices is None and hasattr(self.venv, "call"):
+            return list(self.venv.call(method_name, *method_args, **method_kwargs))
         return [
             getattr(target, method_name)(*method_args, **method_kwargs)
             for target in self._targets(indices)
@@ -140,7 +159,9 @@ class GymnasiumVecEnv(_vec_env_base()):  # type: ignore[misc]
         return [False for _ in self._indices(indices)]
 
     def get_images(self) -> Sequence[np.ndarray | None]:
-        """No images: the native vector env does not render."""
+        """One frame per sub-env if the vector env renders ``"rgb_array"``, else Nones."""
+        if getattr(self.venv, "render_mode", None) == "rgb_array":
+            return list(self.venv.render())  # type: ignore[arg-type]
         return [None for _ in range(self.num_envs)]
 
     # ------------------------------------------------------------------ helpers
