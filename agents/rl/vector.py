@@ -134,14 +134,15 @@ class GymnasiumVecEnv(_vec_env_base()):  # type: ignore[misc]
             for target in self._targets(indices):
                 setattr(target, attr_name, value)
             return
+        venv: Any = self.venv  # SyncVectorEnv's API: set_attr, get_attr
         chosen = self._indices(indices)
         if len(chosen) == self.num_envs:
-            self.venv.set_attr(attr_name, value)
+            venv.set_attr(attr_name, value)
             return
-        values = list(self.venv.get_attr(attr_name))
+        values = list(venv.get_attr(attr_name))
         for i in chosen:
             values[i] = value
-        self.venv.set_attr(attr_name, values)
+        venv.set_attr(attr_name, values)
 
     def env_method(
         self, method_name: str, *method_args: Any, indices: Any = None, **method_kwargs: Any
