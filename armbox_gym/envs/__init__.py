@@ -22,9 +22,11 @@ A fresh interpreter that never imported armbox (SB3's ``SubprocVecEnv`` with for
 CleanRL's ``--env-id``, RL Zoo) finds the envs as ``"armbox_gym:ArmBox-v0"`` (also
 ``"armbox_gym:ArmBoxDesign-v0"``): Gymnasium imports the module named before the colon first.
 Gymnasium 1.x reads no plugin entry point (0.26-0.29's ``load_plugin_envs`` and its
-``gymnasium.envs`` entry-point group were removed for 1.0), so no installed package can register
-a plain id without being imported; ``gymnasium.register_envs(armbox_gym)`` is Gymnasium's idiom
-for the import. ``env.spec.to_json()`` works for every keyword argument
+``gymnasium.envs`` entry-point group were removed for 1.0; Gymnasium-Robotics and ale-py moved
+to the ``module:id`` form and ``gymnasium.register_envs``), so no installed package can register
+a plain id without being imported. (Only a start-up hook could, a ``.pth`` file run by every
+interpreter of the environment; armbox ships none.) ``gymnasium.register_envs(armbox_gym)`` is
+Gymnasium's idiom for the import. ``env.spec.to_json()`` works for every keyword argument
 (:mod:`armbox_gym.envs.specs`).
 
 >>> import gymnasium as gym
