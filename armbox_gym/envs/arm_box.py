@@ -30,7 +30,6 @@ from typing import Any, Literal, NamedTuple
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
-from gymnasium.wrappers import TimeLimit
 
 from armbox_gym.core.geometry import self_colliding_pair
 from armbox_gym.core.kinematics import (
@@ -65,7 +64,6 @@ __all__ = [
     "OBSERVATION_LAYOUT",
     "ArmBoxEnv",
     "ObservationSlot",
-    "scene_time_limit",
     "observation_slices",
     "observation_table",
 ]
@@ -340,12 +338,15 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     the sines and cosines of the relative angles, in [-1, 1] whatever the limits (the limits
     are at most ±360 deg, so with a range wider than 360 deg two angles may look alike). The
     start (``initial_angles``, ``options["angles"]``, a noisy draw) is within the limits: an
-    ``options["angles"]`` outside them is a ``ValueError``. The env never truncates, and
-    the task's own "stuck" verdicts are off: one ``TimeLimit`` truncates, the scene's
-    ``max_steps`` by default (``gymnasium.make("ArmBox-v0", scene=...)``, through
-    :func:`scene_time_limit`), or ``max_episode_steps`` if given
-    (``gymnasium.make("ArmBox-v0", max_episode_steps=k)``); ``env.spec.max_episode_steps``
-    reports it.
+    ``options["angles"]`` outside them is a ``ValueError``. The task's own "stuck" verdicts
+    are off. Truncated by the env itself after ``max_steps`` steps (default: the scene's
+    ``max_steps``), as MiniGrid's envs truncate at their ``max_steps``: the limit depends on
+    the scene, a keyword argument, so the registration cannot carry it, and the spec needs no
+    additional wrapper (``gymnasium.make_vec(..., "vector_entry_point")`` accepts it).
+    ``gymnasium.make("ArmBox-v0", max_episode_steps=k)`` still adds Gymnasium's
+    ``TimeLimit(k)``, which can only shorten an episode: for a longer one pass
+    ``max_steps=k``. ``env.spec.max_episode_steps`` is None unless ``max_episode_steps`` was
+    given; the env's own limit is ``env.unwrapped.max_steps``.
 
     ## Arguments
     ```python
@@ -369,6 +370,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
     | `engine`           | **str**         | `'compiled'` | Step by `"compiled"` or `"pymunk"`     |
+    | `max_steps`        | **int or None** | `None`       | Steps, then truncated (None: scene's)  |
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
     break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
@@ -414,11 +416,16 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         crash_weight: float = 10.0,
         angle_noise: float = DEFAULT_ANGLE_NOISE,
         engine: EnvEngine = "compiled",
+        max_steps: int | None = None,
     ) -> None:
         if engine not in ENV_ENGINES:
             raise ValueError(f"unknown engine {engine!r}; choose one of {ENV_ENGINES}")
         self.engine = engine
         self.scene = load_env_scene(scene)
+        self.max_steps = _step_limit(max_steps, self.scene.max_steps)
+        """The env's own step limit: ``step`` truncates after this many steps of an episode."""
+        self._elapsed = 0
+        """Steps taken in this episode (the truncation counter)."""
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
         if pad_to is not None:
@@ -607,6 +614,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             self._bind()
         self._start_reward_bookkeeping(touching)
         self._load_lane()
+        self._elapsed = 0
         if self.render_mode == "human":
             self.render()
         return self._observation(), self._reset_info()
@@ -714,14 +722,15 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         return arr
 
     def step(self, action: Any) -> tuple[np.ndarray, float, bool, bool, dict[str, Any]]:
-        """Apply one action (see the class docstring); never truncates."""
+        """Apply one action (see the class docstring); truncates after ``max_steps`` steps."""
         if self._compiled:
             obs, reward, terminated, info = self._step_compiled(action)
         else:
             obs, reward, terminated, info = self._step_pymunk(action)
         if self.render_mode == "human":
             self.render()
-        return obs, reward, terminated, False, info
+        self._elapsed += 1
+        return obs, reward, terminated, self._elapsed >= self.max_steps, info
 
     def _step_compiled(self, action: Any) -> tuple[np.ndarray, float, bool, dict[str, Any]]:
         """The step on the env's lane: one :func:`step_lanes` call, then its ``info``.
@@ -1071,26 +1080,12 @@ def _index(positions: np.ndarray) -> slice | np.ndarray:
     return positions
 
 
-def scene_time_limit(env: gym.Env) -> gym.Env:
-    """``TimeLimit(scene.max_steps)`` around an ``ArmBox-v0`` env, unless it has a TimeLimit.
-
-    ``ArmBox-v0`` registers this as its one additional wrapper: ``gymnasium.make`` applies it
-    after its own ``TimeLimit`` step, so ``gym.make("ArmBox-v0", max_episode_steps=k)`` keeps
-    make's ``TimeLimit(k)`` alone (longer or shorter than the scene's), and without
-    ``max_episode_steps`` the scene's step limit (which the registration cannot know, since the
-    scene is a keyword argument) becomes the one ``TimeLimit``. Either way
-    ``env.spec.max_episode_steps`` is what truncates, and ``gym.make(env.spec)`` (a spec with
-    that ``max_episode_steps`` and no additional wrappers) rebuilds the same chain.
-
-    Args:
-        env: the env as ``gymnasium.make`` built it (an :class:`ArmBoxEnv` inside wrappers).
-
-    Returns:
-        ``env`` itself if a ``TimeLimit`` wraps it already, else ``TimeLimit(env, max_steps)``.
-    """
-    inner: Any = env
-    while isinstance(inner, gym.Wrapper):
-        if isinstance(inner, TimeLimit):
-            return env
-        inner = inner.env
-    return TimeLimit(env, max_episode_steps=int(env.unwrapped.scene.max_steps))  # type: ignore[attr-defined]
+def _step_limit(max_steps: Any, default: int) -> int:
+    """``max_steps`` checked (an int >= 1), or ``default`` for None."""
+    if max_steps is None:
+        return int(default)
+    if isinstance(max_steps, bool) or not isinstance(max_steps, int | np.integer):
+        raise ValueError(f"max_steps must be None or an int >= 1 (steps), got {max_steps!r}")
+    if max_steps < 1:
+        raise ValueError(f"max_steps must be >= 1 (steps), got {max_steps}")
+    return int(max_steps)
