@@ -62,6 +62,7 @@ __all__ = [
     "EE_CLIP",
     "ENV_ENGINES",
     "OBSERVATION_LAYOUT",
+    "REWARD_WEIGHTS",
     "ArmBoxEnv",
     "ObservationSlot",
     "observation_slices",
@@ -226,6 +227,41 @@ def observation_table(padded: bool = True) -> str:
     ]
     lines.insert(1, "|" + "|".join("-" * (w + 2) for w in widths) + "|")
     return "\n".join(lines)
+
+
+REWARD_WEIGHTS: tuple[str, ...] = (
+    "progress_weight",
+    "subgoal_weight",
+    "complete_weight",
+    "depth_weight",
+    "minor_hit_weight",
+    "crash_weight",
+)
+"""The reward weights of :class:`ArmBoxEnv`, in the order of ``EnvParams.weights``."""
+
+
+class _RewardWeight:
+    """A reward weight of :class:`ArmBoxEnv`: a float attribute kept in the env's weight array.
+
+    Reading gives ``env._weights[i]``; setting checks the value (finite; ``crash_weight`` >= 0)
+    and writes it there, where the compiled step reads it, so it acts at the next step on
+    either engine.
+    """
+
+    def __set_name__(self, owner: type, name: str) -> None:
+        self.name = name
+        self.index = REWARD_WEIGHTS.index(name)
+
+    def __get__(self, env: Any, owner: type | None = None) -> float:
+        return float(env._weights[self.index])
+
+    def __set__(self, env: Any, value: float) -> None:
+        value = float(value)
+        if not math.isfinite(value):
+            raise ValueError(f"{self.name} must be finite, got {value}")
+        if self.name == "crash_weight" and value < 0:
+            raise ValueError(f"crash_weight must be >= 0 (a crash is never paid), got {value}")
+        env._weights[self.index] = value
 
 
 class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
@@ -393,6 +429,13 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
 
+    progress_weight = _RewardWeight()
+    subgoal_weight = _RewardWeight()
+    complete_weight = _RewardWeight()
+    depth_weight = _RewardWeight()
+    minor_hit_weight = _RewardWeight()
+    crash_weight = _RewardWeight()
+
     # the compiled lane (engine="compiled"; _init_lane)
     _entry: Any
     """:func:`step_lanes`'s compiled entry point for the lane's arguments (see call_compiled)."""
@@ -463,12 +506,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self.pad_to = None if pad_to is None else int(pad_to)
         self.n_slots = n_links if pad_to is None else int(pad_to)
         self.max_joint_speed = float(max_joint_speed)
-        self.progress_weight = float(progress_weight)
-        self.subgoal_weight = float(subgoal_weight)
-        self.complete_weight = float(complete_weight)
-        self.depth_weight = float(depth_weight)
-        self.minor_hit_weight = float(minor_hit_weight)
-        self.crash_weight = float(crash_weight)
+        self._weights = np.array([float(weights[k]) for k in REWARD_WEIGHTS])
+        """The reward weights in :data:`REWARD_WEIGHTS`' order; the compiled lane reads this
+        array itself (:meth:`lane_params`), so a weight set later acts at the next step."""
         self.angle_noise = float(angle_noise)
 
         n = self.n_slots
@@ -837,16 +877,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             max_episode_steps=int(max_episode_steps),
             n_slots=int(self.n_slots),
             max_speed=float(self.max_joint_speed),
-            weights=np.array(
-                [
-                    self.progress_weight,
-                    self.subgoal_weight,
-                    self.complete_weight,
-                    self.depth_weight,
-                    self.minor_hit_weight,
-                    self.crash_weight,
-                ]
-            ),
+            weights=self._weights,  # the env's own array: a weight set later acts at once
             neumaier=NEUMAIER_SUM,
             sin=slices["sin"].start,
             cos=slices["cos"].start,

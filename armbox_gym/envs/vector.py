@@ -251,7 +251,12 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             raise RuntimeError("call reset() before baseline_actions()")
         actions = np.empty((self.num_envs, self.n_slots))
         baseline_lanes(
-            bool(saturate), self._cs.arrays, self._scene_params, self._env_params, self._lanes, actions
+            bool(saturate),
+            self._cs.arrays,
+            self._scene_params,
+            self._env_params,
+            self._lanes,
+            actions,
         )
         return actions
 
