@@ -59,7 +59,9 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
         lanes: the lanes' state (:class:`~armbox_gym.sim.compiled_step.LaneState`), read only.
         actions: (N, n_slots) float64, written.
     """
-    wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base = scene
+    # by name: the controller reads these fields only (a new field of SceneArrays is no edit)
+    wall_a, wall_b, wall_n, wall_t = scene.wall_a, scene.wall_b, scene.wall_n, scene.wall_t
+    boxes, fields, targets, base = scene.boxes, scene.fields, scene.targets, scene.base
     n_targets = targets.shape[0]
     max_speed = env.max_speed
     goal_radius = params.goal_radius
