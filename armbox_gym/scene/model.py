@@ -60,6 +60,7 @@ from armbox_gym.scene.recheck import (
     respec,
     same_geometry,
 )
+from armbox_gym.scene.setup_keys import check_base_region, check_setup_status
 from armbox_gym.scene.validation import (
     KINDS,
     LINK_CROSSING_MODES,
@@ -141,6 +142,10 @@ class Scene(ArrayEq):
         hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
             cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
             :meth:`content_hash` at its default, like ``link_crossing``.
+        base_region: (2, 2) ``[[x_min, y_min], [x_max, y_max]]`` the base may be moved within
+            by ``armbox setup``, cm, or None (:mod:`~armbox_gym.scene.setup_keys`).
+        setup_status: ``""``, ``"solved"`` or ``"unsolved: <reason>"``, written by ``armbox
+            setup`` (:mod:`~armbox_gym.scene.setup_keys`). Both left out of the hash when absent.
     """
 
     name: str
@@ -162,6 +167,8 @@ class Scene(ArrayEq):
     link_crossing: str = LINK_CROSSING_MODES[0]
     hardware: Hardware = Hardware()
     self_collision: str = SELF_COLLISION_MODES[0]
+    base_region: FloatArray | None = None
+    setup_status: str = ""
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -382,7 +389,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         raise c.fail("primitive", "expected a non-empty array of [[primitive]] tables")
     prims = [respec(c, p, i, defaults) for i, p in enumerate(s.primitives)]
     target = checked_target(c, s.target)
-    return build_scene(
+    built = build_scene(
         c,
         name=name,
         description=description,
@@ -398,6 +405,16 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         hardware=check_hardware(c, s.hardware),
         self_collision=check_self_collision(c, s.self_collision),
     )
+    return dataclasses.replace(
+        built,
+        base_region=check_base_region(c, plain_region(s.base_region), built.base),
+        setup_status=check_setup_status(c, s.setup_status),
+    )
+
+
+def plain_region(region: Any) -> Any:
+    """A ``base_region`` as plain lists (None stays None), for the file's checks."""
+    return None if region is None else plain(region)
 
 
 def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
@@ -427,6 +444,10 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_hardware(c, s.hardware)
         elif key == "self_collision":
             new[key] = check_self_collision(c, s.self_collision)
+        elif key == "base_region":
+            new[key] = check_base_region(c, plain_region(s.base_region), s.base)
+        elif key == "setup_status":
+            new[key] = check_setup_status(c, s.setup_status)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

@@ -297,11 +297,15 @@ def build_primitive(
 def _default_crossing(value: Any, name: str) -> bool:
     """Whether ``name`` is a scene's optional field at its default (left out of the hash).
 
-    The optional fields: ``link_crossing``, ``self_collision`` and ``hardware`` (the arm as
-    built).
+    The optional fields: ``link_crossing``, ``self_collision``, ``hardware`` (the arm as
+    built), ``base_region`` and ``setup_status`` (:mod:`.setup_keys`).
     """
     if name == "hardware":
         return value.hardware == type(value.hardware)()
+    if name == "base_region":
+        return value.base_region is None
+    if name == "setup_status":
+        return not value.setup_status
     if name == "self_collision":  # left out when "ignore": the model before the key existed
         return bool(value.self_collision == SELF_COLLISION_MODES[1])
     return name == "link_crossing" and value.link_crossing == LINK_CROSSING_MODES[0]

@@ -43,6 +43,7 @@ from armbox_gym.scene.model import (
     build_scene,
 )
 from armbox_gym.scene.names import check_name
+from armbox_gym.scene.setup_keys import check_base_region, check_setup_status
 from armbox_gym.scene.validation import (
     FIELD_KEYS,
     GEOMETRY_KEYS,
@@ -100,6 +101,8 @@ _TOP_KEYS = (
     "link_crossing",
     "self_collision",
     *HARDWARE_KEYS,
+    "base_region",
+    "setup_status",
 )
 _TARGET_KEYS = ("path", "region", "spacing")
 
@@ -159,7 +162,7 @@ def _parse(
     defaults = _read_defaults(c, d)
     primitives = _read_primitives(c, d, defaults)
     target = _read_target(c, d, float(scalars["ee_speed"]))
-    return build_scene(
+    scene = build_scene(
         c,
         name=name,
         description=description,
@@ -177,6 +180,14 @@ def _parse(
         link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
         hardware=read_hardware(c, d),
         self_collision=check_self_collision(c, d.get("self_collision", SELF_COLLISION_MODES[0])),
+    )
+    region = check_base_region(c, d.get("base_region"), base)
+    status = check_setup_status(c, d.get("setup_status", ""))
+    if region is None and not status:
+        return scene
+    # the hash covers the new keys: recompute it unless the caller gave one
+    return dataclasses.replace(
+        scene, base_region=region, setup_status=status, source_hash=source_hash
     )
 
 
@@ -365,6 +376,10 @@ def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
         out.append(f"link_crossing = {toml_value(scene.link_crossing)}")
     if scene.self_collision != SELF_COLLISION_MODES[0]:
         out.append(f"self_collision = {toml_value(scene.self_collision)}")
+    if scene.base_region is not None:
+        out.append(f"base_region = {toml_value(scene.base_region)}  # cm")
+    if scene.setup_status:
+        out.append(f"setup_status = {toml_value(scene.setup_status)}")
     default = Hardware()
     for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
         v = getattr(scene.hardware, key)
