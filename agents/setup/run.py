@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from agents.permutations import two_link_permutations
-from agents.setup.from_plan import plan_budget, run_plan
+from agents.setup.from_plan import PlanStep, plan_budget, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
     SOLVED_BELOW,
@@ -228,6 +228,8 @@ class SetupResult:
         plan: the motion planner's verdict before the search (one line: its verdict, or why
             it did not run).
         plan_found: whether the planner found a path (its start and poles were searched).
+        resumed: trials read back from the stored study (a resume), before this call's;
+            ``seconds`` counts this call only, so over ``trials[resumed:]``.
     """
 
     source: str
@@ -244,6 +246,7 @@ class SetupResult:
     space: SearchSpace | None = field(default=None, compare=False, repr=False)
     plan: str = "not run"
     plan_found: bool = False
+    resumed: int = 0
 
     @property
     def solved(self) -> bool:
@@ -573,6 +576,7 @@ def setup_scene(
     storage: str | Path | None = None,
     resume: bool = False,
     callback: ProgressCallback | None = None,
+    plan_step: PlanStep | None = None,
 ) -> SetupResult:
     """Find a start pose, fields and route for which ``design`` completes its test trajectory.
 
@@ -583,6 +587,8 @@ def setup_scene(
         storage: an SQLite file for the Optuna study (resumable), or None (in memory).
         resume: continue the study of the same scene, design and settings in ``storage``.
         callback: called after every trial (a progress bar).
+        plan_step: the planner's answer for this scene and design, already asked (by
+            :mod:`agents.setup.fallback`), used instead of planning again; None to plan.
 
     Returns:
         The result; ``solved`` says whether a setting succeeded, robustly, with the first
@@ -625,10 +631,14 @@ def setup_scene(
     planned = None
     plan_line = "not run (--no-plan)"
     if settings.plan:
-        seconds, samples = plan_budget(
-            settings.time_limit, settings.plan_time, settings.plan_samples
-        )
-        step = run_plan(base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples)
+        step = plan_step
+        if step is None:
+            seconds, samples = plan_budget(
+                settings.time_limit, settings.plan_time, settings.plan_samples
+            )
+            step = run_plan(
+                base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples
+            )
         plan_line = step.line
         planned = step.result
         if planned is not None and planned.proven_impossible:
@@ -694,6 +704,8 @@ def setup_scene(
         for t in study.get_trials(deepcopy=False, states=(State.COMPLETE,))
     ]
 
+    resumed = len(records)  # a resume's earlier trials: this call's seconds do not cover them
+
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
             return False
@@ -756,4 +768,5 @@ def setup_scene(
         space=space,
         plan=plan_line,
         plan_found=planned is not None and planned.found,
+        resumed=resumed,
     )

@@ -1,0 +1,375 @@
+"""Never a dead end (issue 24): when the design cannot be set up, try what would help, checked.
+
+:func:`setup_with_fallback` runs :func:`~agents.setup.run.setup_scene` on the scene's design
+and base. When that finds no solved setting (or the design cannot reach the task, or the
+planner proves it cannot pass), it tries, in this order, the changes a diagnosis would
+suggest, each *checked* rather than printed as advice:
+
+1. **longer links**: every link scaled by :data:`SCALE` (or by enough to reach the farthest
+   pole or target point with 5% to spare, if more);
+2. **one link more**: the last link split in two (:func:`agents.permutations.add_link`; the
+   same reach, one joint more near the end effector), or, for a design too short to reach
+   the task, a link as long as the missing reach (with 5% to spare) appended;
+3. **the base moved** within the scene's ``base_region`` (a rectangle, cm; see
+   :mod:`armbox_gym.scene.setup_keys`), at most :data:`MAX_BASES` positions of a 5 x 5 grid
+   over it, those nearest the opening's axis first (then nearest the gate's midpoint).
+
+Each change is first proven by the motion planner (:mod:`agents.setup.from_plan`): a proof
+that it cannot pass, or no path in its budget, rules it out without spending the controller's
+time (without the ``plan`` extra, or with ``plan=False``, every change goes to the
+controller). A change with a path then gets the controller's set-up. The first that is solved
+is the answer; when none is, the best attempt (lowest score of its best trial, the set-up's one
+scale) is, and the caller writes it marked unsolved.
+
+The budget: with a time limit ``T`` the initial design gets :data:`INITIAL_SHARE` of ``T`` and
+each change an equal share of what is left when it starts (its planner's seconds included);
+with a trial budget ``B`` (no time limit) the initial design gets ``B`` trials and each change
+``max(MIN_TRIALS, B // 2)``. Same seed, same inputs, same attempts.
+
+Units: cm, s.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from agents.permutations import add_link
+from agents.setup.from_plan import PlanStep, plan_budget, run_plan
+from agents.setup.run import (
+    ProgressCallback,
+    SetupError,
+    SetupResult,
+    SetupSettings,
+    setup_scene,
+)
+from agents.setup.space import scene_for
+from armbox_gym.core.types import Design, FloatArray
+from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.scene.setup_keys import region_contains
+
+__all__ = [
+    "INITIAL_SHARE",
+    "MAX_BASES",
+    "SCALE",
+    "Attempt",
+    "Change",
+    "FallbackResult",
+    "changes_to_try",
+    "setup_with_fallback",
+]
+
+SCALE = 1.25
+"""How much longer every link gets in the "longer links" change (at least)."""
+MAX_BASES = 3
+"""Most base positions tried within ``base_region``."""
+INITIAL_SHARE = 0.5
+"""The initial design's share of a set-up's time limit when changes may follow."""
+MIN_TRIALS = 20
+"""Fewest trials a change gets under a trial budget."""
+MIN_SECONDS = 1.0
+"""A change left fewer seconds than this for its controller's set-up is not started, s."""
+
+
+@dataclass(frozen=True)
+class Change:
+    """A design and base to try.
+
+    Attributes:
+        kind: ``"initial"``, ``"longer links"``, ``"one link more"`` or ``"base moved"``.
+        design: link lengths, cm.
+        base: (2,) the base, cm.
+        label: how the report names it (the design and base, in words).
+    """
+
+    kind: str
+    design: Design
+    base: FloatArray
+    label: str
+
+    @property
+    def changed(self) -> bool:
+        """Whether this is a change of the scene's design or base."""
+        return self.kind != "initial"
+
+
+@dataclass(frozen=True)
+class Attempt:
+    """One change, as tried.
+
+    Attributes:
+        change: what was tried.
+        plan: the planner's verdict (one line), or why it did not run.
+        result: the controller's set-up, or None when it did not run.
+        why: one line: "solved", or why not (the planner's verdict, the set-up's best trial).
+    """
+
+    change: Change
+    plan: str
+    result: SetupResult | None
+    why: str
+
+    @property
+    def solved(self) -> bool:
+        """Whether the controller's set-up of this change was solved."""
+        return self.result is not None and self.result.solved
+
+    def line(self) -> str:
+        """One line for the report: what was tried and how it ended."""
+        return f"{self.change.label}: {self.why}"
+
+
+@dataclass(frozen=True)
+class FallbackResult:
+    """What :func:`setup_with_fallback` tried and what it chose.
+
+    Attributes:
+        attempts: every change tried, the initial design first.
+        chosen: index in ``attempts`` of the result to write: the first solved, else the best
+            attempt that ran the controller; None if none did (nothing to write).
+        seconds: wall time of the whole call, s.
+    """
+
+    attempts: tuple[Attempt, ...]
+    chosen: int | None
+    seconds: float
+
+    @property
+    def solved(self) -> bool:
+        """Whether a solved setting was found (for the initial design or a change)."""
+        return self.chosen is not None and self.attempts[self.chosen].solved
+
+    @property
+    def result(self) -> SetupResult | None:
+        """The chosen attempt's set-up, or None."""
+        return None if self.chosen is None else self.attempts[self.chosen].result
+
+    @property
+    def change(self) -> Change | None:
+        """The chosen attempt's change (its ``changed`` says whether it is the initial one)."""
+        return None if self.chosen is None else self.attempts[self.chosen].change
+
+    def tried(self) -> list[str]:
+        """One line per attempt (what the diagnosis lists as "what was tried")."""
+        return [a.line() for a in self.attempts]
+
+
+def _design_text(design: Sequence[float]) -> str:
+    return "[" + ", ".join(f"{v:g}" for v in design) + "]"
+
+
+def _base_text(base: FloatArray) -> str:
+    return f"({base[0]:g}, {base[1]:g}) cm"
+
+
+def _longer(scene: Scene, design: Design) -> Design:
+    """Every link scaled by SCALE, or by enough to reach the task with 5% to spare."""
+    need = 1.05 * scene.reach_required() / max(sum(design), 1e-9)
+    k = max(SCALE, need)
+    return tuple(round(v * k, 3) for v in design)
+
+
+def _base_candidates(scene: Scene) -> list[FloatArray]:
+    """Up to MAX_BASES bases of a 5 x 5 grid over ``base_region`` (not the scene's), cm.
+
+    Ordered by distance from the opening's axis (the line through the gate's midpoint along
+    its normal), then by distance to the gate's midpoint; without an opening, by distance to
+    the target path's first point.
+    """
+    region = scene.base_region
+    if region is None:
+        return []
+    xs = np.linspace(region[0][0], region[1][0], 5)
+    ys = np.linspace(region[0][1], region[1][1], 5)
+    grid = np.array([(x, y) for x in xs for y in ys], float)
+    grid = np.unique(grid.round(6), axis=0)
+    grid = grid[np.hypot(*(grid - scene.base).T) > 1e-6]
+    if scene.gate is not None:
+        mid = 0.5 * (scene.gate[0] + scene.gate[1])
+        t = scene.gate[1] - scene.gate[0]
+        t = t / float(np.hypot(*t))
+        off = np.abs((grid - mid) @ t)
+        dist = np.hypot(*(grid - mid).T)
+    else:
+        off = np.zeros(len(grid))
+        dist = np.hypot(*(grid - scene.target.path[0]).T)
+    order = np.lexsort((dist.round(6), off.round(6)))
+    return [grid[k] for k in order if region_contains(region, grid[k])]
+
+
+def changes_to_try(scene: Scene, design: Design) -> list[Change]:
+    """The changes :func:`setup_with_fallback` tries after the initial design, in order."""
+    out = [
+        Change(
+            "longer links",
+            (longer := _longer(scene, design)),
+            scene.base,
+            f"longer links {_design_text(longer)}",
+        )
+    ]
+    deficit = 1.05 * scene.reach_required() - sum(design)
+    try:  # split the last link; append one as long as the missing reach if too short
+        more = add_link(design) if deficit <= 0 else add_link(design, math.ceil(deficit))
+        out.append(Change("one link more", more, scene.base, f"one link more {_design_text(more)}"))
+    except ValueError:  # pragma: no cover - a design has a non-zero link
+        pass
+    for base in _base_candidates(scene):
+        out.append(
+            Change(
+                "base moved",
+                design,
+                np.asarray(base, float),
+                f"the base moved to {_base_text(base)} (base_region)",
+            )
+        )
+        if sum(1 for c in out if c.kind == "base moved") >= MAX_BASES:
+            break
+    return out
+
+
+def _summary(result: SetupResult) -> str:
+    """One line for a set-up that ran: solved, or its best trial's end."""
+    best = result.best_trial
+    if result.solved:
+        return f"solved ({len(result.trials)} trials, {result.seconds:.1f} s)"
+    return (
+        f"not solved in {len(result.trials)} trials ({result.seconds:.1f} s): best trial "
+        f"{best.number} {best.outcome or best.state} at {best.progress:.0%} of the test "
+        f"trajectory"
+    )
+
+
+def _refusal(exc: Exception) -> bool:
+    """Whether an error means "this design or base cannot be set up" (not a usage error)."""
+    if isinstance(exc, SceneError):
+        return True
+    return isinstance(exc, SetupError) and str(exc).startswith("the planner proves")
+
+
+def setup_with_fallback(
+    scene: Scene | str,
+    design: Sequence[float] | None = None,
+    settings: SetupSettings | None = None,
+    *,
+    storage: str | Path | None = None,
+    resume: bool = False,
+    callback: ProgressCallback | None = None,
+    fallback: bool = True,
+) -> FallbackResult:
+    """Set up ``design`` in ``scene``; if that fails, the checked changes (module docstring).
+
+    Args:
+        scene: the scene (a :class:`Scene`, a shipped scene's name or a path).
+        design: link lengths, cm (default the scene's initial design).
+        settings: the set-up's settings; its budget is shared as the module docstring says.
+        storage: the initial design's Optuna study file (the changes run in memory).
+        resume: continue the initial design's stored study.
+        callback: the progress callback, for every set-up run.
+        fallback: try the changes (False: the initial design only, with the whole budget).
+
+    Raises:
+        SetupError, SceneError: for bad settings or inputs, as :func:`setup_scene`; a design
+            that cannot reach the task or that the planner proves cannot pass is an attempt,
+            not an error, when ``fallback``.
+    """
+    settings = settings or SetupSettings()
+    settings.check()
+    if not isinstance(scene, Scene):
+        from armbox_gym.scene.library import load_scene
+
+        scene = load_scene(scene, check_start=settings.pose == "scene")
+    lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
+    t_start = time.perf_counter()
+    first = settings
+    if fallback and settings.time_limit is not None:
+        first = dataclasses.replace(settings, time_limit=settings.time_limit * INITIAL_SHARE)
+    initial = Change(
+        "initial",
+        lengths,
+        scene.base,
+        f"the initial design {_design_text(lengths)} at the base {_base_text(scene.base)}",
+    )
+    attempts: list[Attempt] = []
+    try:
+        result = setup_scene(
+            scene, lengths, first, storage=storage, resume=resume, callback=callback
+        )
+        attempts.append(Attempt(initial, result.plan, result, _summary(result)))
+    except (SceneError, SetupError) as exc:
+        if not fallback or not _refusal(exc):
+            raise
+        attempts.append(Attempt(initial, "", None, f"cannot be set up: {exc}"))
+    if fallback and not attempts[0].solved:
+        todo = changes_to_try(scene, lengths)
+        for k, change in enumerate(todo):
+            attempt = _try(scene, change, settings, t_start, len(todo) - k, callback)
+            attempts.append(attempt)
+            if attempt.solved:
+                break
+    return FallbackResult(tuple(attempts), _choose(attempts), time.perf_counter() - t_start)
+
+
+def _choose(attempts: list[Attempt]) -> int | None:
+    """The first solved attempt, else the one whose best trial scores lowest (first wins)."""
+    ran = [k for k, a in enumerate(attempts) if a.result is not None]
+    solved = [k for k in ran if attempts[k].solved]
+    if solved:
+        return solved[0]
+    if not ran:
+        return None
+    return min(ran, key=lambda k: (attempts[k].result.best_trial.score, k))  # type: ignore[union-attr]
+
+
+def _try(
+    scene: Scene,
+    change: Change,
+    settings: SetupSettings,
+    t_start: float,
+    left: int,
+    callback: ProgressCallback | None,
+) -> Attempt:
+    """Prove one change with the planner, then set it up with its share of the budget."""
+    share: float | None = None
+    if settings.time_limit is not None:
+        share = (settings.time_limit - (time.perf_counter() - t_start)) / max(left, 1)
+        if share < MIN_SECONDS:
+            return Attempt(change, "", None, "not tried: the time limit was spent")
+    try:
+        moved = scene if change.kind != "base moved" else scene.replace(base=change.base)
+        moved = scene_for(moved, change.design)
+    except SceneError as exc:
+        return Attempt(change, "", None, f"not a valid scene: {exc}")
+    step: PlanStep | None = None
+    t_plan = time.perf_counter()
+    if settings.plan:
+        seconds, samples = plan_budget(share, settings.plan_time, settings.plan_samples)
+        step = run_plan(
+            moved, change.design, seed=settings.seed, time_limit=seconds, max_samples=samples
+        )
+        if step.result is not None and not step.result.found:
+            return Attempt(change, step.line, None, f"ruled out by the planner: {step.line}")
+    budget = settings.budget
+    if settings.time_limit is None and budget is not None:
+        budget = max(MIN_TRIALS, budget // 2)
+    limit = None
+    if share is not None:
+        limit = share - (time.perf_counter() - t_plan)
+        if limit < MIN_SECONDS:
+            return Attempt(change, step.line if step else "", None, "not tried: no time left")
+    own = dataclasses.replace(settings, budget=budget, time_limit=limit)
+    try:
+        result = setup_scene(moved, change.design, own, callback=callback, plan_step=step)
+    except (SceneError, SetupError) as exc:
+        if not _refusal(exc):
+            raise
+        return Attempt(change, step.line if step else "", None, f"cannot be set up: {exc}")
+    why = f"set-up: {_summary(result)}"
+    if step is not None and step.result is not None:
+        why = f"planner: {step.line}; {why}"
+    return Attempt(change, result.plan, result, why)
