@@ -21,63 +21,78 @@ from pathlib import Path
 
 import numpy as np
 
-from agents.permutations import add_link
+from agents.setup.naming import readable_params
 from agents.setup.run import SetupResult, TrialRecord
 from agents.setup.space import SearchSpace
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation
+from armbox_gym.scene.model import Scene
 from armbox_gym.scene.route import segment_clearance
 from armbox_gym.sim.evaluation import evaluate_design
 
-__all__ = ["Diagnosis", "diagnose", "draw_best", "recorded_best", "report"]
+__all__ = ["Diagnosis", "diagnose", "draw_best", "outcome_title", "recorded_best", "report"]
 
 _WALL = re.compile(r"wall \d+ \((.+?)\)")
 
 
 @dataclass(frozen=True)
 class Diagnosis:
-    """Why a set-up found no working setting, and what to try.
+    """Why a set-up found no working setting: facts it checked, and what it tried.
+
+    Nothing here is a guess: every line is a count, a measured position, the planner's verdict
+    or the outcome of a change that was tried (:mod:`agents.setup.fallback`).
 
     Attributes:
         counts: how the trials ended (``crash``, ``stuck``, ``singular``, ``minor_hit``,
-            ``success`` (not robust), ``pose not clear``, ``no route``), most first.
+            ``success, not robust``, ``pose not clear``, ``no route``, ``solved``), most first.
         where: (how it ended, the target it was heading for, trials), most first.
-        walls: (primitive named by the crash messages, trials), most first.
+        walls: (primitive as ``'name' (kind)``, crashes naming it), most first, over every
+            trial that ended in a crash (or self-collision) whose message names a wall.
+        crashes: how many trials ended in a crash or self-collision.
         furthest: the furthest attempt's trial.
-        furthest_end: what the furthest attempt ended near: the primitive nearest the arm at
-            its last pose, and the point of the arm nearest it (cm).
-        suggestions: what to change, most likely first.
+        furthest_end: the furthest attempt's real stop, simulated again: its outcome, and
+            where (the point of the arm nearest a wall at its last pose, and that primitive).
+        findings: facts about the failure, each one checked (a route planned, a count).
         planner: the motion planner's verdict and what it says about the failure.
+        tried: one line per design and base tried, and how each ended (empty if none).
     """
 
     counts: dict[str, int]
     where: tuple[tuple[str, str, int], ...]
     walls: tuple[tuple[str, int], ...]
+    crashes: int
     furthest: TrialRecord
     furthest_end: str
-    suggestions: tuple[str, ...]
+    findings: tuple[str, ...]
     planner: str = ""
+    tried: tuple[str, ...] = ()
 
     def text(self) -> str:
         """The diagnosis as lines a user reads."""
         lines = ["how the attempts ended: " + ", ".join(f"{n} {k}" for k, n in self.counts.items())]
         if self.where:
-            lines.append("where they ended (outcome, heading for):")
-            lines += [f"  {n:6d}  {o:<10} {h}" for o, h, n in self.where]
+            lines.append("where they ended (trials, outcome, heading for):")
+            lines += [f"  {n:6d}  {o:<15} {h}" for o, h, n in self.where]
         if self.walls:
+            named = sum(n for _, n in self.walls)
             lines.append(
-                "walls the crashes name: " + ", ".join(f"{w!r} ({n})" for w, n in self.walls)
+                f"the {self.crashes:,} crashes by the primitive they name: "
+                + ", ".join(f"{w} {n:,}" for w, n in self.walls)
+                + (f", no wall named {self.crashes - named:,}" if named < self.crashes else "")
             )
         f = self.furthest
         lines.append(
-            f"furthest attempt: trial {f.number}, {f.outcome or f.state} after {f.steps} steps "
-            f"({f.progress:.0%} of the test trajectory), heading for {f.heading_for}: "
-            f"{f.message}; {self.furthest_end}"
+            f"furthest attempt: trial {f.number} ({f.progress:.0%} of the test trajectory): "
+            f"{self.furthest_end}"
         )
         if self.planner:
             lines.append(f"planner: {self.planner}")
-        lines.append("suggestions:")
-        lines += [f"  - {s}" for s in self.suggestions]
+        if self.findings:
+            lines.append("found:")
+            lines += [f"  - {s}" for s in self.findings]
+        if self.tried:
+            lines.append("tried:")
+            lines += [f"  - {s}" for s in self.tried]
         return "\n".join(lines)
 
 
@@ -87,28 +102,55 @@ def recorded_best(result: SetupResult) -> Evaluation:
 
 
 def _end_near(result: SetupResult, ev: Evaluation) -> str:
-    """The primitive nearest the arm at the recorded trajectory's last pose."""
+    """Where the recorded trajectory stopped: its outcome, and the arm's point nearest a wall."""
+    how = f"{ev.outcome.value} after {ev.steps} steps"
+    if ev.outcome.completed:
+        how = f"{ev.outcome.value}: completed the test trajectory in {ev.steps} steps"
+        return how + _robust_text(result)
+    if ev.message:
+        how += f" ({ev.message})"
     if ev.trajectory is None or not len(ev.trajectory.points) or not result.scene.walls:
-        return "not simulated"
+        return how
     pts = ev.trajectory.points[-1]
     walls = result.scene.walls
     wa = np.array([w.a for w in walls], float)
     wb = np.array([w.b for w in walls], float)
     d = segment_clearance(pts, pts, wa, wb)
     k, w = np.unravel_index(int(np.argmin(d)), d.shape)
-    prim = result.scene.primitives[walls[int(w)].primitive].name
+    prim = result.scene.primitives[walls[int(w)].primitive]
     what = "the end effector" if k == len(pts) - 1 else ("the base" if k == 0 else f"joint {k}")
     at = f"[{pts[k][0]:.0f}, {pts[k][1]:.0f}]"
-    return f"it stopped with {what} at {at} cm, {d[k, w]:.1f} cm from primitive {prim!r}"
+    return f"{how}, {what} at {at} cm, {d[k, w]:.1f} cm from {prim.name!r} ({prim.kind})"
 
 
-def diagnose(result: SetupResult, space: SearchSpace | None = None) -> Diagnosis:
-    """Where the set-up's attempts end and what to change (see the module docstring).
+def _robust_text(result: SetupResult) -> str:
+    """How the completed best attempt held up (why it is not solved)."""
+    r = result.robustness
+    if r is None:
+        return ""
+    need = math.ceil(result.settings.robust_fraction * r.perturbations - 1e-9)
+    gen = "discriminated" if r.discriminated else "not discriminated: all or none succeed"
+    return (
+        f"; but {r.perturbed} of {r.perturbations} perturbed starts succeed ({need} needed) "
+        f"and {r.generation} of {r.generation_size} of the first generation ({gen})"
+    )
+
+
+CRASHES = ("crash", "self_collision")
+"""The outcomes counted as crashes by the primitive they name."""
+
+
+def diagnose(
+    result: SetupResult, space: SearchSpace | None = None, tried: tuple[str, ...] = ()
+) -> Diagnosis:
+    """Where the set-up's attempts end, what it checked, what it tried (module docstring).
 
     Args:
-        result: a set-up's result (solved or not; for a solved one the suggestions are empty
+        result: a set-up's result (solved or not; for a solved one the findings are empty
             but the counts still say what was tried).
         space: the search space it ran in (to ask the route planner); built if None.
+        tried: one line per design and base tried
+            (:meth:`agents.setup.fallback.FallbackResult.tried`).
     """
     trials = result.trials
     counts: Counter[str] = Counter()
@@ -118,15 +160,20 @@ def diagnose(result: SetupResult, space: SearchSpace | None = None) -> Diagnosis
             key = "success, not robust"
         counts[key] += 1
     failed = [t for t in trials if t.outcome is not None and not t.outcome.startswith("success")]
-    where = Counter((t.outcome or "", t.heading_for) for t in failed)
+    where = Counter((t.outcome or "", t.heading_for) for t in failed if not t.solved)
+    kinds = {p.name: p.kind for p in result.scene.primitives}
+    crashed = [t for t in trials if t.outcome in CRASHES]
     walls: Counter[str] = Counter()
-    for t in failed:
+    for t in crashed:
         m = _WALL.search(t.message)
         if m:
-            walls[m.group(1)] += 1
+            name = m.group(1)
+            walls[f"{name!r} ({kinds.get(name, 'wall')})"] += 1
     furthest = result.best_trial
     ev = recorded_best(result)
     end = _end_near(result, ev) if furthest.state == "evaluated" else "no trajectory was run"
+    if furthest.state != "evaluated":
+        end = f"{furthest.state}: {furthest.message}"
     if space is None:
         space = result.space
     if space is None:
@@ -134,17 +181,19 @@ def diagnose(result: SetupResult, space: SearchSpace | None = None) -> Diagnosis
         pose = "search" if s.pose == "plan" else s.pose
         route = "auto" if s.route == "plan" else s.route
         space = SearchSpace(result.scene, fields=s.fields, pose=pose, route=route)
-    suggestions: list[str] = []
+    findings: list[str] = []
     if not result.solved:
-        suggestions = _suggest(result, space, counts, walls, furthest)
+        findings = _findings(result, space, counts)
     return Diagnosis(
         counts=dict(counts.most_common()),
         where=tuple((o, h, n) for (o, h), n in where.most_common(5)),
         walls=tuple(walls.most_common(5)),
+        crashes=len(crashed),
         furthest=furthest,
         furthest_end=end,
-        suggestions=tuple(suggestions),
+        findings=tuple(findings),
         planner=_planner_says(result),
+        tried=tuple(tried),
     )
 
 
@@ -153,7 +202,7 @@ def _planner_says(result: SetupResult) -> str:
     if result.plan_found:
         return (
             f"{result.plan}; so a collision-free way exists for this design and the "
-            "controller's settings are the blocker (its start pose and poles were searched)"
+            "controller's settings are the blocker"
         )
     if result.plan.startswith("no path found"):
         return (
@@ -163,80 +212,50 @@ def _planner_says(result: SetupResult) -> str:
     return ""  # not run or not installed: the report's planner line says so once
 
 
-def _suggest(
-    result: SetupResult,
-    space: SearchSpace,
-    counts: Counter[str],
-    walls: Counter[str],
-    furthest: TrialRecord,
-) -> list[str]:
+def gate_offset(scene: Scene) -> float | None:
+    """The base's distance from the opening's axis, cm; None without an opening.
+
+    The axis is the line through the gate's midpoint along the gate's normal.
+    """
+    if scene.gate is None:
+        return None
+    mid = 0.5 * (scene.gate[0] + scene.gate[1])
+    t = scene.gate[1] - scene.gate[0]
+    return abs(float(np.dot(scene.base - mid, t / float(np.hypot(*t)))))
+
+
+def _findings(result: SetupResult, space: SearchSpace, counts: Counter[str]) -> list[str]:
+    """Facts about the failure, each checked here (module docstring of :class:`Diagnosis`)."""
     scene = space.scene
-    design = ",".join(f"{v:g}" for v in add_link(result.design))
-    longer = ",".join(f"{v * 1.2:g}" for v in result.design)
     out: list[str] = []
     evaluated = [t for t in result.trials if t.state == "evaluated"]
     if not evaluated:
         out.append(
-            "no start pose with every link clear of the walls was found: move the base "
-            f"(now {list(np.round(scene.base, 1))} cm) further from the walls, or shorten the "
-            "first links"
+            f"none of the {len(result.trials)} trials' start poses had every link clear of the "
+            f"walls (the base at ({scene.base[0]:g}, {scene.base[1]:g}) cm)"
         )
     if scene.gate is not None:
         lo = space.clearance_range[0]
         if space.planned(lo) is None:
             out.append(
-                f"no collision-free path from the gate to the target keeps {lo:g} cm from the "
-                "walls: the target is walled off, or the way in is too narrow for the arm; "
-                "widen the gap or open a way to the target"
+                f"no collision-free route from the gate to the target keeps {lo:g} cm from the "
+                "walls (the route planner's visibility graph): the target is walled off, or "
+                "the way in is narrower than that"
             )
-    if counts.get("success, not robust"):
+    wins = counts.get("success, not robust", 0)
+    if wins:
         out.append(
-            f"{counts['success, not robust']} trials succeeded from their nominal start but "
-            "not robustly (perturbed starts, or the first generation all or none): a bigger "
-            "budget, or a lower robust_fraction"
+            f"{wins} trials completed from their nominal start but not robustly (their "
+            "perturbed starts, or the first generation all or none)"
         )
     base_links = sum(1 for t in result.trials if re.match(r"link [12] crosses", t.message or ""))
-    if base_links >= max(1, len(evaluated) // 4):
+    if base_links:
+        off = gate_offset(scene)
+        where = "" if off is None else f"; the base is {off:.1f} cm off the opening's axis"
         out.append(
-            f"{base_links} attempts end with link 1 or 2 across a wall: those links carry no "
-            "obstacle-avoidance point (eq. 20 repels the joints from the third on), so the "
-            "base and the first link must let them pass the gate by geometry alone: move the "
-            "base in line with the gate, or shorten the first link"
+            f"{base_links} trials end with link 1 or 2 across a wall (eq. 20 repels the joints "
+            f"from the third on, so those links pass by geometry alone){where}"
         )
-    failing = {
-        k: n for k, n in counts.items() if k in ("crash", "self_collision", "stuck", "singular")
-    }
-    top = max(failing, key=lambda k: failing[k]) if failing else None
-    gate_prim = next((p.name for p in scene.primitives if p.kind == "opening"), None)
-    if gate_prim is not None and walls and walls.most_common(1)[0][0] == gate_prim:
-        out.append(
-            f"most crashes are on the opening {gate_prim!r} ({walls[gate_prim]} of them): a "
-            "wider gap, or the base in line with it"
-        )
-    if "subgoal" in furthest.heading_for:
-        out.append(
-            "the furthest attempts reach the target workspace but fail along its path: a longer "
-            f"design (--design {longer}), one link more (--design {design}), or a base nearer "
-            "the target"
-        )
-    else:
-        if top in ("stuck", "singular"):
-            out.append(
-                f"most attempts end {top} before the target workspace: a longer design "
-                f"(--design {longer}) or one link more (--design {design})"
-            )
-        if furthest.progress >= 0.5:
-            out.append(
-                "the furthest attempts pass every pole but do not reach the target workspace: a "
-                f"longer design (--design {longer}), one link more (--design {design}), or a "
-                "base nearer the target"
-            )
-        out.append(
-            "another base position, nearer the gate and in line with the way in "
-            f"(now ({scene.base[0]:g}, {scene.base[1]:g}) cm)"
-        )
-    if len(result.trials) < 1000:
-        out.append(f"a bigger budget (--budget {max(1000, 4 * len(result.trials))})")
     return out
 
 
@@ -261,7 +280,7 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
             f"(sigma {s.perturbation:g} rad) succeed; first generation {r.generation} of "
             f"{r.generation_size} succeed ({'discriminated' if r.discriminated else 'NOT'})"
         )
-    for k, v in sorted(best.params.items()):
+    for k, v in readable_params(_named_scene(result), best.params):
         lines.append(f"  {k} = {v:.4g}" if isinstance(v, float) else f"  {k} = {v}")
     if best.angles is not None:
         degrees = ", ".join(f"{math.degrees(a):.1f}" for a in best.angles)
@@ -279,27 +298,65 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
         rob = str(t.robust) if t.robust >= 0 else ""
         lines.append(
             f"{t.number:>5} {t.score:>7.3f} {(t.outcome or t.state):<15} {t.progress:>8.0%} "
-            f"{format_measure(t.coar, 3):>6} {rob:>6} {gen:>7}  {t.heading_for}: {t.message}"
+            f"{format_measure(t.coar, 3):>6} {rob:>6} {gen:>7}  {_where(t)}"
         )
     return "\n".join(lines) + "\n"
 
 
-def _summary(result: SetupResult) -> str:
+def _where(t: TrialRecord) -> str:
+    """The trial table's last column: where it ended (a completed trial: its message)."""
+    if t.heading_for == "done" or not t.heading_for:
+        return t.message
+    return f"heading for {t.heading_for}: {t.message}"
+
+
+def _named_scene(result: SetupResult) -> Scene:
+    """The scene whose primitive order the trial parameters' indices follow."""
+    return result.space.scene if result.space is not None else result.scene
+
+
+def _span(result: SetupResult) -> str:
+    """The trials and seconds, counted over the same span (a resume's own trials)."""
     n = len(result.trials)
+    if not result.resumed:
+        return f"{n} trials in {result.seconds:.1f} s"
+    return (
+        f"{n} trials ({result.resumed} stored before this run, {n - result.resumed} in this "
+        f"run's {result.seconds:.1f} s)"
+    )
+
+
+def _summary(result: SetupResult) -> str:
     if result.solved:
         k = result.first_solved
         assert k is not None
         first = result.trials[k]
+        when = f"{first.elapsed:.1f} s into its run" if k >= result.resumed else "before"
         return (
-            f"solved: {n} trials in {result.seconds:.1f} s; first solved at trial "
-            f"{first.number} ({first.elapsed:.1f} s); best COAR02 "
-            f"{format_measure(result.best_trial.coar, 3)}"
+            f"solved: {_span(result)}; first solved at trial {first.number} ({when}); best "
+            f"COAR02 {format_measure(result.best_trial.coar, 3)}"
         )
-    return f"NOT solved: no setting of {n} trials ({result.seconds:.1f} s) succeeded robustly"
+    return f"NOT solved: no setting of {_span(result)} succeeded robustly"
+
+
+def outcome_title(result: SetupResult) -> str:
+    """The first line of the best attempt's picture: the set-up's real outcome."""
+    best = result.best_trial
+    if result.solved:
+        return f"set-up solved: trial {best.number}"
+    ended = best.outcome or best.state
+    if ended == "success":
+        ended = "success from its nominal start, not robust"
+    return f"set-up NOT solved: best attempt, trial {best.number} ({ended})"
 
 
 def draw_best(result: SetupResult, path: str | Path, ev: Evaluation | None = None) -> Path:
     """The picture of the best (or furthest) attempt: its test trajectory (``render`` extra)."""
     from armbox_gym.render import draw_evaluation
 
-    return draw_evaluation(result.scene, ev if ev is not None else recorded_best(result), path)
+    return draw_evaluation(
+        result.scene,
+        ev if ev is not None else recorded_best(result),
+        path,
+        heading=outcome_title(result),
+    )

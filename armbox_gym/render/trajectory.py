@@ -17,7 +17,7 @@ import numpy as np
 
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.render.canvas import new_figure, save_figure, set_frame
-from armbox_gym.render.captions import milestones, outcome_label, trajectory_title
+from armbox_gym.render.captions import math_safe, milestones, outcome_label, trajectory_title
 from armbox_gym.render.coar import plot_coar
 from armbox_gym.render.scene_figure import draw_scene
 from armbox_gym.render.style import ARM, ARM_CMAP, OA_POINT, OUTCOME_COLORS, PATH, WHITE
@@ -238,7 +238,9 @@ def draw_trajectory(
     return save_figure(fig, path)  # type: ignore[arg-type]
 
 
-def draw_evaluation(scene: Scene, evaluation: Evaluation, path: str | Path) -> Path:
+def draw_evaluation(
+    scene: Scene, evaluation: Evaluation, path: str | Path, *, heading: str | None = None
+) -> Path:
     """Save a two-panel PNG: (a) the stroboscope, (b) COAR per step (paper Fig. 10).
 
     This is what ``armbox show`` writes. Works for every outcome, with or without a recorded
@@ -248,6 +250,8 @@ def draw_evaluation(scene: Scene, evaluation: Evaluation, path: str | Path) -> P
         scene: the scene the evaluation ran in.
         evaluation: the evaluation.
         path: where to write the PNG.
+        heading: a first title line above the trajectory's own (``armbox setup``: the
+            set-up's outcome, which a nominal success may not be), or None.
 
     Returns:
         The PNG's path.
@@ -261,5 +265,8 @@ def draw_evaluation(scene: Scene, evaluation: Evaluation, path: str | Path) -> P
     ax_a.set_title("(a) test trajectory", fontsize=9, loc="left")
     plot_coar(evaluation, ax=ax_b)
     ax_b.set_title("(b) consumption of available redundancy", fontsize=9, loc="left")
-    fig.suptitle(trajectory_title(scene, evaluation), fontsize=10, x=0.01, ha="left")
+    title = trajectory_title(scene, evaluation)
+    if heading:
+        title = f"{math_safe(heading)}\n{title}"
+    fig.suptitle(title, fontsize=10, x=0.01, ha="left")
     return save_figure(fig, path)
