@@ -8,13 +8,21 @@ search that sees only "success or not" has nothing to climb while every attempt 
 score                 the trial
 ====================  ===========================================================
 [0, 1)                solved: success, robust, the first generation discriminated;
-                      COAR02 / (1 + COAR02)
+                      ranked by :func:`solved_score`: more of the first generation
+                      succeeding first, then COAR02, then robustness
 [1, 2.5]              success, but not robust (1 - fraction of the perturbed starts
                       that succeed) or not discriminating (+0.5)
 [3, 4]                completed with mid-link hits (more contact steps, worse)
 [4, 9]                crash, stuck or singular: 4 + 5 (1 - progress)
 [10, 11)              the start pose or the route does not exist (how badly)
 ====================  ===========================================================
+
+Among solved settings the search prefers the fields that serve the design search that follows
+(issue 24): a setting under which more of the first generation of two-link permutations
+succeeds gives the search more designs to compare, and only then the paper's criterion, the
+lowest COAR02 (eq. 26), with ties broken by robustness. Ranking solved settings by COAR02
+alone turned the fields down until the nominal trajectory needed no repelling (COAR02 about 0),
+and with them most of the search's designs (eq. 25's COAR term then tells them apart no more).
 
 *Progress* (:func:`progress`) is how far along the test trajectory the end effector got: the
 route's poles are the first half, the target path's subgoals the second, and the distance
@@ -42,6 +50,7 @@ __all__ = [
     "Robustness",
     "pose_violations",
     "progress",
+    "solved_score",
     "target_names",
     "trial_score",
 ]
@@ -174,9 +183,32 @@ def trial_score(
             return 2.5
         r = robustness
         if r.fraction >= robust_fraction and r.discriminated:
-            coar = ev.coar if math.isfinite(ev.coar) else 1e9
-            return coar / (1.0 + coar)
+            return solved_score(ev.coar, r)
         return 1.0 + (1.0 - r.fraction) + 0.5 * (not r.discriminated)
     if ev.outcome is Outcome.MINOR_HIT:
         return 3.0 + min(ev.contact_steps, 50) / 50.0
     return 4.0 + 5.0 * (1.0 - prog)
+
+
+def solved_score(coar: float, robustness: Robustness) -> float:
+    """A solved setting's score in [0, 1): lexicographic, lower is better.
+
+    First the first generation's successes (more is better: ``G - g`` slots of width
+    ``1 / (G + 1)``), then COAR02 (eq. 26; lower is better, as ``c / (1 + c)`` rounded to 3
+    decimals, the report's precision, so that a difference too small to print does not
+    decide), then the perturbed starts' success fraction (higher is better).
+
+    Args:
+        coar: the nominal trajectory's COAR02 (non-finite counts as the worst).
+        robustness: its robustness (``generation`` of ``generation_size`` succeed).
+
+    >>> a = solved_score(0.5, Robustness(6, 8, 10, 20))
+    >>> b = solved_score(0.0, Robustness(8, 8, 9, 20))
+    >>> a < b  # one more design of the first generation succeeds: better, whatever COAR02
+    True
+    """
+    g, size = robustness.generation, robustness.generation_size
+    c = coar / (1.0 + coar) if math.isfinite(coar) and coar >= 0 else 1.0
+    c = min(round(c, 3), 0.999)
+    tie = 0.0009 * (1.0 - robustness.fraction)
+    return (max(size - g, 0) + 0.99 * (c + tie)) / (size + 1)
