@@ -172,26 +172,32 @@ def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
     assert sum(d.counts.values()) == 30
     assert set(d.counts) <= {"crash", "stuck", "singular", "minor_hit", "pose not clear",
                              "no route", "success, not robust"}  # fmt: skip
-    assert any("no collision-free path" in s for s in d.suggestions)
+    assert any("no collision-free route" in s for s in d.findings)
     assert d.furthest == result.best_trial
     assert "furthest attempt" in d.text()
-    assert "suggestions" in d.text()
     # the planner's verdict is quoted: no path within its budget, and not called a proof
     assert result.plan.startswith("no path found")
     assert not result.plan_found
     assert "planner: no path found" in d.text()
     assert "not proven" in d.text()
-    # the command line: exit 1, the diagnosis printed, no scene written, report and picture
+    # the command line: the changes are tried (each ruled out by the planner), the best
+    # attempt is written marked unsolved, exit 1 with one warning line, report and picture
     out = folder / "walled-setup.toml"
     code = main(["setup", str(folder / "walled.toml"), "--budget", "20", "--quiet",
                  "--plan-time", "1", "--out", str(out)])  # fmt: skip
     assert code == 1
     text = capsys.readouterr()
     assert "diagnosis" in text.out
-    assert "no collision-free path" in text.out
+    assert "no collision-free route" in text.out
     assert "planner: no path found in" in text.out
-    assert "armbox: error:" in text.err
-    assert not out.exists()
+    assert "tried:" in text.out
+    assert "longer links" in text.out
+    assert "ruled out by the planner" in text.out
+    warnings = [line for line in text.err.splitlines() if line.startswith("armbox:")]
+    assert len(warnings) == 1
+    assert warnings[0].startswith("armbox: warning:")
+    unsolved = load_scene(out)
+    assert unsolved.setup_status.startswith("unsolved: ")
     assert "diagnosis" in Path(f"{out}.report.txt").read_text()
     assert Path(f"{out}.png").stat().st_size > 0
 
@@ -214,7 +220,7 @@ def test_bad_inputs_get_clear_errors(baffle, folder, capsys) -> None:
     with pytest.raises(SetupError, match="no primitive named 'celing'.*'floor'"):
         setup_scene(baffle, settings=SetupSettings(budget=5, primitives=("celing",)))
     path = str(folder / "baffle.toml")
-    assert main(["setup", path, "--design", "10,10,10", "--quiet"]) == 2
+    assert main(["setup", path, "--design", "10,10,10", "--quiet", "--no-fallback"]) == 2
     assert "reach" in capsys.readouterr().err
     assert main(["setup", path, "--budget", "0"]) == 2
     assert "--budget: expected a number >= 1, got 0" in capsys.readouterr().err

@@ -19,6 +19,7 @@ from armbox_gym.core.kinematics import validate_lengths
 from armbox_gym.core.metrics import SCORE_COLUMNS, score_weights
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.scene.setup_keys import is_unsolved
 
 __all__ = [
     "DESIGN_FORMAT",
@@ -135,13 +136,25 @@ nonnegative_int = int_at_least(0)
 """An argparse type: a whole number >= 0."""
 
 
-def load_scene_arg(scene_arg: str, *, check_start: bool = True) -> Scene:
+def load_scene_arg(
+    scene_arg: str, *, check_start: bool = True, warn_unsolved: bool = True
+) -> Scene:
     """The scene a command names (a shipped name or a file), or a one-line :class:`CliError`.
 
-    ``check_start=False``: the initial pose is not checked (``armbox setup`` searches it).
+    ``check_start=False``: the initial pose is not checked (``armbox setup`` searches it). A
+    scene ``armbox setup`` wrote as unsolved (its ``setup_status``) gets a one-line warning on
+    stderr unless ``warn_unsolved=False``.
     """
     try:
-        return load_scene(scene_arg, check_start=check_start)
+        scene = load_scene(scene_arg, check_start=check_start)
+        if warn_unsolved and is_unsolved(scene.setup_status):
+            print(
+                f"armbox: warning: {scene_arg} is a set-up that found no working setting "
+                f"({scene.setup_status}); its start pose, fields and route are the best "
+                "attempt's, so few designs may succeed in it",
+                file=sys.stderr,
+            )
+        return scene
     except SceneError as exc:
         raise CliError(str(exc)) from None
     except (FileNotFoundError, KeyError, ValueError) as exc:

@@ -1,10 +1,22 @@
 """``armbox setup``: find the start pose, the fields and the route of a new enclosure.
 
 Writes ``--out`` (default ``<scene file stem>-setup.toml`` in the current folder; never a name
-taken from the file's contents): the set-up scene (only when solved),
-``OUT.report.txt`` (everything tried, and the diagnosis when nothing worked) and ``OUT.png``
-(the best attempt's test trajectory; the ``render`` extra). Exit status 0 when solved, 1 with
-one ``armbox: error:`` line when no setting worked (the diagnosis printed above it), 2 for a
+taken from the file's contents; on a rerun ``-setup-2.toml`` and so on, so the previous
+outputs are kept), ``OUT.report.txt`` (everything tried, and the diagnosis when nothing worked)
+and ``OUT.png`` (the best attempt's test trajectory, titled with the set-up's real outcome;
+the ``render`` extra).
+
+When the scene's design and base cannot be set up, the changes of
+:mod:`agents.setup.fallback` are tried (``--no-fallback``: not), and the first that works is
+written, the changed design or base named in the file's header and the output. When nothing
+works, the best attempt is written anyway, by default, marked ``setup_status = "unsolved:
+<reason>"`` (:mod:`armbox_gym.scene.setup_keys`): a failed set-up is not a dead end, ``armbox
+search`` runs on it and warns in one line. It is the default rather than behind a flag
+because the file says what it is (no command mistakes it for a solved set-up) and the
+exit status still says "not solved".
+
+Exit status 0 when solved, 1 when not (the best attempt written, with a one-line warning; or,
+when no trial had a clear start pose, nothing written and one ``armbox: error:`` line), 2 for a
 usage error. Lengths in cm.
 """
 
@@ -26,9 +38,10 @@ from agents.cli.args import (
     positive_int,
 )
 from agents.cli.outputs import check_out, scene_stem
-from agents.setup import SetupError, SetupSettings, setup_scene
+from agents.setup import SetupError, SetupSettings
 from agents.setup.diagnosis import diagnose, draw_best, recorded_best, report
-from agents.setup.run import TrialRecord
+from agents.setup.fallback import FallbackResult, setup_with_fallback
+from agents.setup.run import SetupResult, TrialRecord
 from agents.store import sqlite_problem
 from armbox_gym.core.files import atomic_write_text
 from armbox_gym.scene.model import SceneError
@@ -47,10 +60,31 @@ def _positive_float(text: str) -> float:
     return v
 
 
+def _outputs(out: Path, explicit: bool) -> Path:
+    """The scene file to write: ``out``, or on a rerun the first free ``STEM-N.toml``.
+
+    A rerun keeps the previous outputs (scene, report, picture): the default name gets the
+    first number (2, 3, ...) for which none of the three exists. An explicit ``--out`` is
+    the user's choice and is overwritten.
+    """
+    if explicit:
+        return out
+
+    def taken(p: Path) -> bool:
+        return any(Path(f"{p}{ext}").exists() for ext in ("", ".report.txt", ".png"))
+
+    k, path = 2, out
+    while taken(path):
+        path = out.with_name(f"{out.stem}-{k}{out.suffix}")
+        k += 1
+    return path
+
+
 def cmd_setup(args: argparse.Namespace) -> int:
     """Run the set-up search on a scene; write the scene, its report and its picture."""
-    scene = load_scene_arg(args.scene, check_start=args.keep_pose)
-    out = check_out(args.out or f"{scene_stem(scene)}-setup.toml", scene.path, args.db)
+    scene = load_scene_arg(args.scene, check_start=args.keep_pose, warn_unsolved=False)
+    given = check_out(args.out or f"{scene_stem(scene)}-setup.toml", scene.path, args.db)
+    out = _outputs(given, explicit=args.out is not None)
     for extra in (f"{out}.report.txt", f"{out}.png"):
         check_out(extra, scene.path, args.db)
     if args.resume and args.db is None:
@@ -74,13 +108,14 @@ def cmd_setup(args: argparse.Namespace) -> int:
     )
     bar = _bar(budget, quiet=args.quiet)
     try:
-        result = setup_scene(
+        found = setup_with_fallback(
             scene,
             args.design,
             settings,
             storage=args.db,
             resume=args.resume,
             callback=bar.update if bar is not None else None,
+            fallback=not args.no_fallback,
         )
     except (SetupError, SceneError) as exc:
         raise CliError(one_line(exc)) from None
@@ -92,20 +127,41 @@ def cmd_setup(args: argparse.Namespace) -> int:
     finally:
         if bar is not None:
             bar.close()
+    result = found.result
+    tried = tuple(found.tried())
+    if result is None:  # not one attempt ran the controller: nothing to write
+        raise CliError(
+            "no design or base could be set up: " + "; ".join(tried)
+            if len(tried) > 1
+            else one_line(found.attempts[0].why)
+        )
+    return _write(result, found, tried, out)
+
+
+def _write(result: SetupResult, found: FallbackResult, tried: tuple[str, ...], out: Path) -> int:
+    """Write the report, the scene (solved, or the best attempt marked unsolved), the picture."""
+    change = found.change
+    assert change is not None
     text = report(result)
-    diagnosis = None if result.solved else diagnose(result)
+    diagnosis = None if result.solved else diagnose(result, tried=tried)
     if diagnosis is not None:
         text += "\ndiagnosis\n" + diagnosis.text() + "\n"
+    elif len(tried) > 1:
+        text += "\ntried:\n" + "".join(f"  - {t}\n" for t in tried)
     report_path = Path(f"{out}.report.txt")
     picture = Path(f"{out}.png")
+    status = "" if result.solved else unsolved_status(result)
+    writable = result.solved or result.best_trial.state == "evaluated"
     try:
         atomic_write_text(report_path, text)
-        if result.solved:
-            header = "".join(
-                f"# {line}\n"
-                for line in (f"set up from {result.source!r} by armbox setup", _first(text))
-            )
-            write_scene(result.scene, out, header=header)
+        if writable:
+            lines = [f"set up from {result.source!r} by armbox setup", _first(text)]
+            if change.changed:
+                lines.append(f"CHANGED: {change.label} (the scene's own could not be set up)")
+            if status:
+                lines.append(f"{status}: the best attempt, for armbox search to run on")
+            scene = result.scene.replace(setup_status=status) if status else result.scene
+            write_scene(scene, out, header="".join(f"# {line}\n" for line in lines))
     except OSError as exc:
         raise CliError(f"cannot write {out} or {report_path}: {one_line(exc)}") from None
     try:
@@ -115,16 +171,40 @@ def cmd_setup(args: argparse.Namespace) -> int:
     print(report(result, top=10), end="")
     if diagnosis is not None:
         print("\ndiagnosis\n" + diagnosis.text())
+    elif len(tried) > 1:
+        print("\ntried:\n" + "\n".join(f"  - {t}" for t in tried))
     print(f"report: {report_path}" + (f"\npicture: {picture}" if drawn else ""))
     if result.solved:
+        if change.changed:
+            print(f"CHANGED: {change.label}; the scene's own design and base could not be set up")
         print(f"scene: {out}  (next: armbox search {out})")
         return 0
+    if not writable:
+        print(
+            f"armbox: error: no start pose of any trial was clear of the walls, so {out} was "
+            f"not written; the diagnosis is above and in {report_path}",
+            file=sys.stderr,
+        )
+        return 1
+    print(f"scene: {out}  (unsolved; armbox search {out} runs on it)")
     print(
-        f"armbox: error: no setting made the design succeed robustly, so {out} was not "
-        f"written; the diagnosis is above and in {report_path}",
+        f"armbox: warning: no setting made the design succeed robustly; wrote the best attempt "
+        f'to {out} marked setup_status = "unsolved" (the diagnosis is in {report_path})',
         file=sys.stderr,
     )
     return 1
+
+
+def unsolved_status(result: SetupResult) -> str:
+    """The ``setup_status`` of an unsolved set-up: ``unsolved: <the best attempt's end>``."""
+    best = result.best_trial
+    ended = best.outcome or best.state
+    if ended == "success":
+        ended = "success from its nominal start, not robust"
+    return (
+        f"unsolved: no setting of {len(result.trials)} trials succeeded robustly; best trial "
+        f"{best.number}: {ended} at {best.progress:.0%} of the test trajectory"
+    )
 
 
 def _storage_problem(db: str | None, exc: BaseException) -> str | None:
@@ -197,7 +277,11 @@ def add_commands(sub: Any) -> None:
         "--budget", type=positive_int, help=f"trials (default {defaults.budget}; >= 1)"
     )
     size.add_argument("--time", type=_positive_float, help="seconds to search instead")
-    s.add_argument("--out", help="scene file to write (default SCENE-FILE-STEM-setup.toml, here)")
+    s.add_argument(
+        "--out",
+        help="scene file to write (default SCENE-FILE-STEM-setup.toml here, or -setup-2.toml "
+        "and so on when a previous run's outputs exist; an explicit --out is overwritten)",
+    )
     s.add_argument("--db", help="SQLite file of the Optuna study (resumable)")
     s.add_argument("--resume", action="store_true", help="continue the set-up stored in --db")
     s.add_argument(
@@ -226,6 +310,13 @@ def add_commands(sub: Any) -> None:
     )
     s.add_argument(
         "--no-plan", action="store_true", help="no motion planner: search as without a plan"
+    )
+    s.add_argument(
+        "--no-fallback",
+        action="store_true",
+        help="set up only the given design and base (by default, when they cannot be set up, "
+        "longer links, one link more and bases within the scene's base_region are tried, "
+        "each proven by the planner, with a share of the budget)",
     )
     s.add_argument("--primitives", help="comma-separated names: search only their fields")
     s.add_argument("--keep-pose", action="store_true", help="keep the scene's start pose")

@@ -1,0 +1,384 @@
+"""Never a dead end, a true diagnosis, readable output (issue 24): the set-up's fallback and report.
+
+The fallback's logic runs against a fake set-up and planner (their answers a function of the
+design and base), so the order of the changes, the planner's veto and the budget shares are
+checked in milliseconds; the diagnosis runs on constructed trial records in a real scene.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import math
+import re
+import sys
+from pathlib import Path
+from types import SimpleNamespace
+from typing import Any
+
+import numpy as np
+import pytest
+
+import agents.cli.setup as cli_setup
+import agents.setup.fallback as fallback
+from agents.cli import _resume_hint, build_parser, main
+from agents.cli.args import load_scene_arg
+from agents.setup import SetupSettings
+from agents.setup.diagnosis import diagnose, outcome_title, report
+from agents.setup.from_plan import PlanStep
+from agents.setup.naming import param_label, primitive_labels, readable_params
+from agents.setup.objective import Robustness, solved_score, trial_score
+from agents.setup.run import SetupResult, TrialRecord
+from armbox_gym.core.types import Evaluation, Outcome
+from armbox_gym.scene.library import load_scene
+from armbox_gym.scene.model import SceneError
+from armbox_gym.scene.toml_io import parse_scene, scene_to_toml, write_scene
+from tests.test_setup import BAFFLE
+
+if sys.version_info >= (3, 11):
+    import tomllib
+else:  # pragma: no cover
+    import tomli as tomllib
+
+REPO = Path(__file__).resolve().parents[1]
+
+
+@pytest.fixture(scope="module")
+def baffle(tmp_path_factory: pytest.TempPathFactory):
+    path = Path(tmp_path_factory.mktemp("fallback")) / "baffle.toml"
+    text = BAFFLE.replace("BAFFLE_BOTTOM", "60.0")
+    text = text.replace('self_collision = "ignore"', 'self_collision = "ignore"\n'
+                        "base_region = [[-80.0, 20.0], [-40.0, 80.0]]")  # fmt: skip
+    path.write_text(text)
+    return load_scene(path, check_start=False)
+
+
+# ------------------------------------------------------------------ scene keys
+
+
+def read_back(text: str):
+    return parse_scene(tomllib.loads(text), check_start=False)
+
+
+def test_scene_keys_are_checked_and_read_back(baffle, tmp_path) -> None:
+    assert baffle.base_region.tolist() == [[-80.0, 20.0], [-40.0, 80.0]]
+    text = scene_to_toml(baffle.replace(setup_status="unsolved: best trial 3 crash at 40%"))
+    assert "base_region = [[-80.0, 20.0], [-40.0, 80.0]]" in text
+    assert 'setup_status = "unsolved: best trial 3 crash at 40%"' in text
+    plain = baffle.replace(base_region=None)
+    assert plain.source_hash != baffle.source_hash
+    # absent keys leave the hash as it was before they existed: the same as the file
+    # without the key read back (the text has neither key)
+    bare = tmp_path / "bare.toml"
+    bare.write_text(BAFFLE.replace("BAFFLE_BOTTOM", "60.0"))
+    assert load_scene(bare, check_start=False).source_hash == plain.source_hash
+    assert "base_region" not in scene_to_toml(plain)
+    assert read_back(text).source_hash == baffle.replace(setup_status="unsolved: best trial 3 "
+                                                         "crash at 40%").source_hash  # fmt: skip
+    with pytest.raises(SceneError, match="base_region: the rectangle .* does not contain"):
+        baffle.replace(base=np.array([-100.0, 50.0]))
+    with pytest.raises(SceneError, match="base_region: expected .*min <= max"):
+        baffle.replace(base_region=np.array([[-40.0, 20.0], [-80.0, 80.0]]))
+    with pytest.raises(SceneError, match='setup_status: expected "solved" or "unsolved'):
+        baffle.replace(setup_status="great")
+    with pytest.raises(SceneError, match="setup_status: expected one line"):
+        baffle.replace(setup_status="unsolved:\nno")
+
+
+# ------------------------------------------------------------------ naming
+
+
+def test_parameters_are_named_by_primitive(baffle) -> None:
+    assert primitive_labels(baffle) == ["door", "baffle", "floor", "back"]
+    # angle_k is the k-th primitive in file order: the holds_target one (back) is not skipped
+    assert param_label(baffle, "angle_2") == "floor.angle"
+    assert param_label(baffle, "factor_1") == "baffle.factor"
+    assert param_label(baffle, "thickness") == "thickness"
+    twins = baffle.replace(
+        primitives=tuple(dataclasses.replace(p, name="wall") for p in baffle.primitives)
+    )
+    assert primitive_labels(twins) == ["opening_1", "corner_1", "wall_1", "corner_2"]
+    rows = readable_params(baffle, {"factor_2": 1.0, "angle_0": 90, "strength": 0.3})
+    assert [k for k, _ in rows] == ["strength", "door.angle", "floor.factor"]
+
+
+# ------------------------------------------------------------------ objective
+
+
+def test_solved_settings_rank_generation_then_coar_then_robustness() -> None:
+    rng = np.random.default_rng(0)
+    cases = []
+    size = 20  # one set-up, one design: one first generation
+    for _ in range(300):
+        gen = int(rng.integers(1, size))
+        coar = float(rng.choice([0.0, 0.0005, 0.02, 0.3, 2.0, rng.uniform(0, 3)]))
+        perturbed = int(rng.integers(6, 9))
+        cases.append((coar, Robustness(perturbed, 8, gen, size)))
+    # a plain reference: more of the generation succeeding first, then COAR02 as printed
+    # (3 decimals of c / (1 + c)), then more perturbed starts succeeding
+
+    def key(case: tuple[float, Robustness]) -> tuple[float, float, float]:
+        coar, r = case
+        return (-r.generation, round(coar / (1 + coar), 3), -r.fraction)
+
+    scores = [solved_score(*c) for c in cases]
+    assert all(0.0 <= s < 1.0 for s in scores)
+    by_score = sorted(range(len(cases)), key=lambda k: (scores[k], k))
+    by_key = sorted(range(len(cases)), key=lambda k: (key(cases[k]), k))
+    assert [key(cases[k]) for k in by_score] == [key(cases[k]) for k in by_key]
+    # through trial_score: still the solved tier, below every unsolved one
+    ev = Evaluation(lengths=(10.0, 10.0), outcome=Outcome.SUCCESS, steps=100, coar=0.5)
+    assert trial_score(ev, 1.0, Robustness(8, 8, 5, 10), 0.75) < 1.0
+    assert trial_score(ev, 1.0, Robustness(5, 8, 5, 10), 0.75) >= 1.0
+
+
+# ------------------------------------------------------------------ the fallback
+
+
+class FakeSetup:
+    """Stands in for setup_scene: solved only for the listed (design, base) pairs."""
+
+    def __init__(self, solves: set[tuple[tuple[float, ...], tuple[float, float]]]) -> None:
+        self.solves = solves
+        self.calls: list[tuple[tuple[float, ...], tuple[float, float], Any]] = []
+
+    def __call__(self, scene, design, settings, **kw: Any) -> Any:
+        design = tuple(float(v) for v in design)
+        base = (float(scene.base[0]), float(scene.base[1]))
+        self.calls.append((design, base, settings))
+        solved = (design, base) in self.solves
+        best = SimpleNamespace(
+            number=3, outcome="crash", state="evaluated", progress=0.4,
+            score=0.5 if solved else 5.0 - 0.01 * len(self.calls),
+        )  # fmt: skip
+        return SimpleNamespace(
+            solved=solved, plan="path found", best_trial=best, trials=[best] * 4, seconds=0.1
+        )
+
+
+def fake_plan(blocked: set[tuple[float, ...]]):
+    def plan(scene, design, **kw: Any) -> PlanStep:
+        found = tuple(design) not in blocked
+        verdict = "path found: 9 poses" if found else "no path found in 1 s / 50 samples"
+        return PlanStep(SimpleNamespace(found=found, proven_impossible=False), verdict)
+
+    return plan
+
+
+def test_the_fallback_tries_checked_changes_in_order(baffle, monkeypatch) -> None:
+    design = tuple(baffle.initial_design)
+    changes = fallback.changes_to_try(baffle, design)
+    kinds = [c.kind for c in changes]
+    assert kinds == ["longer links", "one link more"] + ["base moved"] * fallback.MAX_BASES
+    assert changes[0].design == tuple(round(v * fallback.SCALE, 3) for v in design)
+    assert changes[1].design == (*design[:-1], 13.0, 13.0)  # the last link split
+    bases = [c.base for c in changes if c.kind == "base moved"]
+    mid_y = 50.0  # the gate's midpoint is (0, 50): nearest the opening's axis first
+    assert [abs(b[1] - mid_y) for b in bases] == sorted(abs(b[1] - mid_y) for b in bases)
+    assert all(-80 <= b[0] <= -40 and 20 <= b[1] <= 80 for b in bases)
+    assert not any(np.allclose(b, baffle.base) for b in bases)
+    # the longer design has no path: the planner rules it out before the controller
+    # spends anything; one link more runs but fails; the first moved base solves
+    target = (design, (float(bases[0][0]), float(bases[0][1])))
+    fake = FakeSetup({target})
+    monkeypatch.setattr(fallback, "setup_scene", fake)
+    monkeypatch.setattr(fallback, "run_plan", fake_plan({changes[0].design}))
+    found = fallback.setup_with_fallback(baffle, settings=SetupSettings(budget=40))
+    assert [a.change.kind for a in found.attempts] == [
+        "initial", "longer links", "one link more", "base moved",
+    ]  # fmt: skip
+    assert found.solved
+    assert found.change.kind == "base moved"
+    assert np.allclose(found.change.base, bases[0])
+    assert found.attempts[1].result is None
+    assert "ruled out by the planner: no path found in 1 s / 50 samples" in found.tried()[1]
+    assert [c[0] for c in fake.calls] == [design, changes[1].design, design]
+    # the initial design gets the whole trial budget, each change half of it
+    assert [c[2].budget for c in fake.calls] == [40, 20, 20]
+
+
+def test_the_time_limit_is_shared(baffle, monkeypatch) -> None:
+    clock = [0.0]
+    fake = FakeSetup(set())
+
+    def spends(scene, design, settings, **kw: Any) -> Any:  # each set-up spends its limit
+        clock[0] += settings.time_limit
+        return fake(scene, design, settings, **kw)
+
+    monkeypatch.setattr(fallback, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(fallback, "setup_scene", spends)
+    monkeypatch.setattr(fallback, "run_plan", fake_plan(set()))
+    found = fallback.setup_with_fallback(baffle, settings=SetupSettings(budget=None, time_limit=60))
+    limits = [c[2].time_limit for c in fake.calls]
+    assert limits[0] == pytest.approx(30.0)
+    n = len(fallback.changes_to_try(baffle, tuple(baffle.initial_design)))
+    assert len(limits) == 1 + n
+    # each change gets an equal share of what is left
+    assert limits[1:] == pytest.approx([30.0 / n] * n)
+    assert sum(limits) == pytest.approx(60.0)
+    assert not found.solved
+    # nothing solved: the attempt whose best trial scores lowest is chosen (the last here)
+    assert found.chosen == len(found.attempts) - 1
+
+
+def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle, monkeypatch) -> None:
+    fake = FakeSetup(set())
+    monkeypatch.setattr(fallback, "run_plan", fake_plan(set()))
+
+    def setup(scene, design, settings, **kw: Any) -> Any:
+        if sum(design) < scene.reach_required():
+            raise SceneError(f"design {list(design)} cannot reach the task")
+        return fake(scene, design, settings, **kw)
+
+    monkeypatch.setattr(fallback, "setup_scene", setup)
+    short = (20.0, 20.0, 20.0)
+    found = fallback.setup_with_fallback(baffle, short, SetupSettings(budget=10))
+    assert found.attempts[0].result is None
+    assert "cannot reach the task" in found.attempts[0].why
+    longer = found.attempts[1].change.design
+    assert sum(longer) >= 1.05 * baffle.reach_required() - 1e-6
+    more = found.attempts[2].change.design  # a link as long as the missing reach appended
+    assert len(more) == 4
+    assert sum(more) >= 1.05 * baffle.reach_required() - 1e-6
+    assert found.chosen is not None
+    assert found.attempts[found.chosen].result is not None
+
+
+# ------------------------------------------------------------------ the diagnosis
+
+
+def record(number: int, outcome: str | None, message: str, **kw: Any) -> TrialRecord:
+    values: dict[str, Any] = dict(
+        number=number, score=6.0, state="evaluated", outcome=outcome, message=message,
+        steps=50, progress=0.3, heading_for="pole of 'door'", coar=math.nan, robust=-1,
+        generation=-1, generation_size=0, elapsed=0.1,
+    )  # fmt: skip
+    values.update(kw)
+    return TrialRecord(**values)
+
+
+def constructed(baffle, trials: list[TrialRecord], **kw: Any) -> SetupResult:
+    best = min(range(len(trials)), key=lambda k: (trials[k].score, k))
+    values: dict[str, Any] = dict(
+        source="baffle", design=tuple(baffle.initial_design),
+        settings=SetupSettings(budget=len(trials), plan=False), trials=tuple(trials), best=best,
+        scene=baffle, evaluation=Evaluation(lengths=(1.0,), outcome=Outcome.CRASH, steps=1),
+        robustness=None,
+        first_solved=None, seconds=1.5, study_name="x", plan="not run (--no-plan)",
+    )  # fmt: skip
+    values.update(kw)
+    return SetupResult(**values)
+
+
+def test_crashes_are_counted_over_all_crashes_by_primitive(baffle) -> None:
+    trials = (
+        [record(k, "crash", "joint 3 within d_abort of wall 1 (baffle)") for k in range(5)]
+        + [record(5 + k, "crash", "link 4 crosses wall 0 (door)") for k in range(3)]
+        + [record(8, "crash", "the end effector left the scene")]
+        + [record(9 + k, "stuck", "no progress for 50 steps") for k in range(2)]
+        + [record(11, "stuck", "joint 3 within d_abort of wall 2 (floor)", score=5.0,
+                  progress=0.55, heading_for="the target path's first point (t1)")]
+    )  # fmt: skip
+    d = diagnose(constructed(baffle, trials))
+    assert d.crashes == 9
+    assert d.walls == (("'baffle' (corner)", 5), ("'door' (opening)", 3))
+    text = d.text()
+    assert (
+        "the 9 crashes by the primitive they name: 'baffle' (corner) 5, 'door' (opening) 3, "
+        "no wall named 1" in text
+    )
+    assert d.counts == {"crash": 9, "stuck": 3}
+    assert d.furthest.number == 11
+    # the furthest attempt's stop is simulated again: its outcome is the real one
+    assert "furthest attempt: trial 11 (55% of the test trajectory): " in text
+    for guess in ("longer design", "robust_fraction", "most crashes", "in line with"):
+        assert guess not in text
+
+
+def test_a_completed_best_attempt_says_why_it_is_not_solved() -> None:
+    scene = load_scene("figure7")  # its hand-found start pose completes the test trajectory
+    best = record(4, "success", "completed", score=1.6, robust=3, progress=1.0,
+                  heading_for="done", generation=0, generation_size=4)  # fmt: skip
+    result = constructed(
+        scene, [record(0, "crash", "link 4 crosses wall 0 (x)"), best],
+        design=tuple(scene.initial_design), robustness=Robustness(3, 8, 0, 4),
+    )  # fmt: skip
+    text = diagnose(result).text()
+    assert (
+        "furthest attempt: trial 4 (100% of the test trajectory): success: completed the "
+        "test trajectory" in text
+    )
+    assert (
+        "but 3 of 8 perturbed starts succeed (6 needed) and 0 of 4 of the first "
+        "generation (not discriminated: all or none succeed)" in text
+    )
+    assert "1 trials completed from their nominal start but not robustly" in text
+    title = outcome_title(result)
+    assert (
+        title == "set-up NOT solved: best attempt, trial 4 (success from its nominal start, "
+        "not robust)"
+    )
+    body = report(result)
+    assert "done: completed" not in body
+    assert "heading for done" not in body
+    assert "heading for pole of 'door': link 4 crosses" in body
+
+
+def test_after_a_resume_trials_and_seconds_cover_the_same_span(baffle) -> None:
+    trials = [record(k, "crash", "link 4 crosses wall 0 (door)") for k in range(10)]
+    text = report(constructed(baffle, trials, resumed=6, seconds=2.0))
+    assert "10 trials (6 stored before this run, 4 in this run's 2.0 s)" in text.splitlines()[1]
+
+
+# ------------------------------------------------------------------ the command line
+
+
+def test_every_flag_the_setup_names_exists() -> None:
+    parser = build_parser()
+    subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    flags = {o for a in subs.choices["setup"]._actions for o in a.option_strings}
+    sources = ["agents/setup/diagnosis.py", "agents/setup/fallback.py",
+               "agents/setup/from_plan.py", "agents/cli/setup.py"]  # fmt: skip
+    named = set()
+    for src in sources:
+        named |= set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", (REPO / src).read_text()))
+    assert named, "no flag found: the pattern is wrong"
+    assert named - flags == set()
+
+
+def test_a_rerun_keeps_the_previous_outputs(tmp_path: Path) -> None:
+    out = tmp_path / "box-setup.toml"
+    assert cli_setup._outputs(out, explicit=False) == out
+    Path(f"{out}.report.txt").write_text("old")
+    second = cli_setup._outputs(out, explicit=False)
+    assert second == tmp_path / "box-setup-2.toml"
+    Path(f"{second}.png").write_bytes(b"x")
+    assert cli_setup._outputs(out, explicit=False) == tmp_path / "box-setup-3.toml"
+    assert cli_setup._outputs(out, explicit=True) == out
+
+
+def test_ctrl_c_without_db_promises_no_resume(baffle, monkeypatch, capsys) -> None:
+    def interrupted(*a: Any, **kw: Any) -> Any:
+        raise KeyboardInterrupt
+
+    monkeypatch.setattr(cli_setup, "setup_with_fallback", interrupted)
+    assert main(["setup", str(baffle.path), "--budget", "5", "--quiet"]) == 130
+    err = capsys.readouterr().err
+    assert "interrupted" in err
+    assert "--resume" not in err
+    hint = _resume_hint(argparse.Namespace(command="setup", db="s.sqlite"))
+    assert "--resume --db s.sqlite" in hint
+
+
+def test_search_runs_on_an_unsolved_scene_with_one_warning(tmp_path, capsys) -> None:
+    scene = load_scene("figure7").replace(setup_status="unsolved: best trial 2 crash at 30%")
+    path = write_scene(scene, tmp_path / "figure7-setup.toml")
+    assert load_scene_arg(str(path)).setup_status.startswith("unsolved")
+    assert capsys.readouterr().err.count("armbox: warning:") == 1
+    db = tmp_path / "r.sqlite"
+    code = main(["search", str(path), "--budget", "3", "--workers", "1", "--quiet",
+                 "--db", str(db)])  # fmt: skip
+    err = capsys.readouterr().err
+    assert code == 0, err
+    assert err.count("armbox: warning:") == 1
+    assert "found no working setting" in err
