@@ -148,7 +148,7 @@ class FakeSetup:
         self.calls.append((design, base, settings))
         solved = (design, base) in self.solves
         best = SimpleNamespace(
-            number=3, outcome="crash", state="evaluated", progress=0.4,
+            number=3, outcome="crash", state="evaluated", progress=0.4, message="stuck",
             score=0.5 if solved else 5.0 - 0.01 * len(self.calls),
         )  # fmt: skip
         return SimpleNamespace(
@@ -235,11 +235,15 @@ def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle, monkeypatch) ->
     found = fallback.setup_with_fallback(baffle, short, SetupSettings(budget=10))
     assert found.attempts[0].result is None
     assert "cannot reach the task" in found.attempts[0].why
+    # the way in: base (-60, 50) to the door's midpoint (0, 50), then to (85, 80)
+    need = 60.0 + math.hypot(85.0, 30.0)
+    assert fallback.length_needed(baffle) == pytest.approx(max(need, baffle.reach_required()))
     longer = found.attempts[1].change.design
-    assert sum(longer) >= 1.05 * baffle.reach_required() - 1e-6
+    assert sum(longer) == pytest.approx(1.05 * fallback.length_needed(baffle), abs=0.01)
     more = found.attempts[2].change.design  # a link as long as the missing reach appended
     assert len(more) == 4
-    assert sum(more) >= 1.05 * baffle.reach_required() - 1e-6
+    assert more[:3] == short
+    assert more[3] == math.ceil(1.05 * fallback.length_needed(baffle) - sum(short))
     assert found.chosen is not None
     assert found.attempts[found.chosen].result is not None
 
@@ -382,3 +386,14 @@ def test_search_runs_on_an_unsolved_scene_with_one_warning(tmp_path, capsys) -> 
     assert code == 0, err
     assert err.count("armbox: warning:") == 1
     assert "found no working setting" in err
+
+
+def test_the_bases_go_first_when_links_1_and_2_cross_the_walls(baffle) -> None:
+    crossing = [record(k, "crash", "link 2 crosses wall 0 (door)") for k in range(3)]
+    others = [record(3 + k, "stuck", "no progress") for k in range(9)]
+    assert fallback.base_first(constructed(baffle, crossing + others))  # 3 of 12: a quarter
+    assert not fallback.base_first(constructed(baffle, crossing[:2] + others))
+    assert not fallback.base_first(None)
+    kinds = [c.kind for c in fallback.changes_to_try(baffle, baffle.initial_design,
+                                                     bases_first=True)]  # fmt: skip
+    assert kinds == ["base moved"] * fallback.MAX_BASES + ["longer links", "one link more"]

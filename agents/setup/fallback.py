@@ -5,14 +5,18 @@ and base. When that finds no solved setting (or the design cannot reach the task
 planner proves it cannot pass), it tries, in this order, the changes a diagnosis would
 suggest, each *checked* rather than printed as advice:
 
-1. **longer links**: every link scaled by :data:`SCALE` (or by enough to reach the farthest
-   pole or target point with 5% to spare, if more);
+1. **longer links**: every link scaled by :data:`SCALE` (or, if more, by enough for
+   :func:`length_needed` with 5% to spare: the farthest pole or target point, or the way from
+   the base through the gate's midpoint to the farthest target point);
 2. **one link more**: the last link split in two (:func:`agents.permutations.add_link`; the
-   same reach, one joint more near the end effector), or, for a design too short to reach
-   the task, a link as long as the missing reach (with 5% to spare) appended;
+   same reach, one joint more near the end effector), or, for a design shorter than
+   :func:`length_needed`, a link as long as the missing length (with 5% to spare) appended;
 3. **the base moved** within the scene's ``base_region`` (a rectangle, cm; see
    :mod:`armbox_gym.scene.setup_keys`), at most :data:`MAX_BASES` positions of a 5 x 5 grid
    over it, those nearest the opening's axis first (then nearest the gate's midpoint).
+
+The bases go first when the initial set-up's trials point at the base (:func:`base_first`: a
+quarter of them end with link 1 or 2 across a wall, links the fields cannot steer).
 
 Each change is first proven by the motion planner (:mod:`agents.setup.from_plan`): a proof
 that it cannot pass, or no path in its budget, rules it out without spending the controller's
@@ -33,6 +37,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
 import time
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -61,7 +66,9 @@ __all__ = [
     "Attempt",
     "Change",
     "FallbackResult",
+    "base_first",
     "changes_to_try",
+    "length_needed",
     "setup_with_fallback",
 ]
 
@@ -168,10 +175,24 @@ def _base_text(base: FloatArray) -> str:
     return f"({base[0]:g}, {base[1]:g}) cm"
 
 
+def length_needed(scene: Scene) -> float:
+    """A lower bound on the design's total length for the task, cm.
+
+    The farthest pole or target point from the base (:meth:`Scene.reach_required`); with an
+    opening, also the way through it: from the base to the gate's midpoint, then on to the
+    farthest target-path point (the arm's end must pass the gate, then reach the point).
+    """
+    need = scene.reach_required()
+    if scene.gate is not None:
+        mid = 0.5 * (scene.gate[0] + scene.gate[1])
+        far = float(np.max(np.hypot(*(scene.target.path - mid).T)))
+        need = max(need, float(np.hypot(*(mid - scene.base))) + far)
+    return need
+
+
 def _longer(scene: Scene, design: Design) -> Design:
-    """Every link scaled by SCALE, or by enough to reach the task with 5% to spare."""
-    need = 1.05 * scene.reach_required() / max(sum(design), 1e-9)
-    k = max(SCALE, need)
+    """Every link scaled by SCALE, or by enough for :func:`length_needed` with 5% to spare."""
+    k = max(SCALE, 1.05 * length_needed(scene) / max(sum(design), 1e-9))
     return tuple(round(v * k, 3) for v in design)
 
 
@@ -203,8 +224,26 @@ def _base_candidates(scene: Scene) -> list[FloatArray]:
     return [grid[k] for k in order if region_contains(region, grid[k])]
 
 
-def changes_to_try(scene: Scene, design: Design) -> list[Change]:
-    """The changes :func:`setup_with_fallback` tries after the initial design, in order."""
+def base_first(result: SetupResult | None) -> bool:
+    """Whether the initial set-up points at the base.
+
+    It does when a quarter or more of its evaluated trials end with link 1 or 2 across a wall
+    (eq. 20 repels only the joints from the third on, so those links pass the opening by the
+    base's placement alone).
+    """
+    if result is None:
+        return False
+    evaluated = [t for t in result.trials if t.state == "evaluated"]
+    crossing = sum(1 for t in evaluated if re.match(r"link [12] crosses", t.message or ""))
+    return bool(evaluated) and crossing >= len(evaluated) / 4
+
+
+def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -> list[Change]:
+    """The changes :func:`setup_with_fallback` tries after the initial design, in order.
+
+    The design changes, then the bases; the bases first with ``bases_first``
+    (:func:`base_first`).
+    """
     out = [
         Change(
             "longer links",
@@ -213,7 +252,7 @@ def changes_to_try(scene: Scene, design: Design) -> list[Change]:
             f"longer links {_design_text(longer)}",
         )
     ]
-    deficit = 1.05 * scene.reach_required() - sum(design)
+    deficit = 1.05 * length_needed(scene) - sum(design)
     try:  # split the last link; append one as long as the missing reach if too short
         more = add_link(design) if deficit <= 0 else add_link(design, math.ceil(deficit))
         out.append(Change("one link more", more, scene.base, f"one link more {_design_text(more)}"))
@@ -230,6 +269,8 @@ def changes_to_try(scene: Scene, design: Design) -> list[Change]:
         )
         if sum(1 for c in out if c.kind == "base moved") >= MAX_BASES:
             break
+    if bases_first:
+        out.sort(key=lambda c: c.kind != "base moved")  # stable: the bases' order is kept
     return out
 
 
@@ -306,7 +347,7 @@ def setup_with_fallback(
             raise
         attempts.append(Attempt(initial, "", None, f"cannot be set up: {exc}"))
     if fallback and not attempts[0].solved:
-        todo = changes_to_try(scene, lengths)
+        todo = changes_to_try(scene, lengths, bases_first=base_first(attempts[0].result))
         for k, change in enumerate(todo):
             attempt = _try(scene, change, settings, t_start, len(todo) - k, callback)
             attempts.append(attempt)
