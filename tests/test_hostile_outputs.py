@@ -725,7 +725,7 @@ def test_ctrl_c_of_setup_says_what_can_be_resumed(
     def interrupted(*args: object, **kwargs: object) -> None:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli_setup, "setup_scene", interrupted)
+    monkeypatch.setattr(cli_setup, "setup_with_fallback", interrupted)
     monkeypatch.chdir(tmp_path)
     extra = ["--db", db] if db else []
     code, _, err = run(capsys, "setup", "figure7", "--quiet", *extra)

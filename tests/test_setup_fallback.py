@@ -21,7 +21,7 @@ import pytest
 
 import agents.cli.setup as cli_setup
 import agents.setup.fallback as fallback
-from agents.cli import _resume_hint, build_parser, main
+from agents.cli import build_parser, main
 from agents.cli.args import load_scene_arg
 from agents.setup import SetupSettings
 from agents.setup.diagnosis import diagnose, outcome_title, report
@@ -235,15 +235,20 @@ def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle, monkeypatch) ->
     found = fallback.setup_with_fallback(baffle, short, SetupSettings(budget=10))
     assert found.attempts[0].result is None
     assert "cannot reach the task" in found.attempts[0].why
-    # the way in: base (-60, 50) to the door's midpoint (0, 50), then to (85, 80)
-    need = 60.0 + math.hypot(85.0, 30.0)
-    assert fallback.length_needed(baffle) == pytest.approx(max(need, baffle.reach_required()))
+    # the way in: base (-60, 50) through the door (x = 0, y in [20, 80]) to (85, 80): the
+    # shortest such way is the straight line (it crosses x = 0 at y = 50 + 30 * 60 / 145)
+    need = math.hypot(145.0, 30.0)
+    assert fallback.length_needed(baffle) == pytest.approx(need, abs=0.31)  # 60 cm / 200
+    assert fallback.length_needed(baffle) <= need
+    # a gate off the straight line: the way bends at the gate's near end (closed form)
+    high = baffle.replace(base=np.array([-60.0, -40.0]), base_region=None)
+    bent = math.hypot(60.0, 60.0) + math.hypot(85.0, 60.0)  # via the door's end (0, 20)
+    assert fallback.length_needed(high) == pytest.approx(bent, abs=0.31)
     longer = found.attempts[1].change.design
     assert sum(longer) == pytest.approx(1.05 * fallback.length_needed(baffle), abs=0.01)
-    more = found.attempts[2].change.design  # a link as long as the missing reach appended
-    assert len(more) == 4
-    assert more[:3] == short
-    assert more[3] == math.ceil(1.05 * fallback.length_needed(baffle) - sum(short))
+    more = found.attempts[2].change.design  # a fourth link, all scaled to the length needed
+    k = 1.05 * fallback.length_needed(baffle) / 80.0
+    assert more == pytest.approx((20.0 * k,) * 4, abs=1e-3)
     assert found.chosen is not None
     assert found.attempts[found.chosen].result is not None
 
@@ -288,8 +293,8 @@ def test_crashes_are_counted_over_all_crashes_by_primitive(baffle) -> None:
     assert d.walls == (("'baffle' (corner)", 5), ("'door' (opening)", 3))
     text = d.text()
     assert (
-        "the 9 crashes by the primitive they name: 'baffle' (corner) 5, 'door' (opening) 3, "
-        "no wall named 1" in text
+        "the 9 crashes by the primitive they name: 'baffle' (corner) 5, 'door' (opening) 3; "
+        "1 name no wall" in text
     )
     assert d.counts == {"crash": 9, "stuck": 3}
     assert d.furthest.number == 11
@@ -359,19 +364,6 @@ def test_a_rerun_keeps_the_previous_outputs(tmp_path: Path) -> None:
     Path(f"{second}.png").write_bytes(b"x")
     assert cli_setup._outputs(out, explicit=False) == tmp_path / "box-setup-3.toml"
     assert cli_setup._outputs(out, explicit=True) == out
-
-
-def test_ctrl_c_without_db_promises_no_resume(baffle, monkeypatch, capsys) -> None:
-    def interrupted(*a: Any, **kw: Any) -> Any:
-        raise KeyboardInterrupt
-
-    monkeypatch.setattr(cli_setup, "setup_with_fallback", interrupted)
-    assert main(["setup", str(baffle.path), "--budget", "5", "--quiet"]) == 130
-    err = capsys.readouterr().err
-    assert "interrupted" in err
-    assert "--resume" not in err
-    hint = _resume_hint(argparse.Namespace(command="setup", db="s.sqlite"))
-    assert "--resume --db s.sqlite" in hint
 
 
 def test_search_runs_on_an_unsolved_scene_with_one_warning(tmp_path, capsys) -> None:

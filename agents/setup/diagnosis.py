@@ -78,7 +78,12 @@ class Diagnosis:
             lines.append(
                 f"the {self.crashes:,} crashes by the primitive they name: "
                 + ", ".join(f"{w} {n:,}" for w, n in self.walls)
-                + (f", no wall named {self.crashes - named:,}" if named < self.crashes else "")
+                + (
+                    f"; {self.crashes - named:,} name no wall (a joint or the end effector "
+                    "within d_abort at the new pose: the step does not record which wall)"
+                    if named < self.crashes
+                    else ""
+                )
             )
         f = self.furthest
         lines.append(

@@ -6,11 +6,12 @@ planner proves it cannot pass), it tries, in this order, the changes a diagnosis
 suggest, each *checked* rather than printed as advice:
 
 1. **longer links**: every link scaled by :data:`SCALE` (or, if more, by enough for
-   :func:`length_needed` with 5% to spare: the farthest pole or target point, or the way from
-   the base through the gate's midpoint to the farthest target point);
+   :func:`length_needed` with 5% to spare: the farthest pole or target point, or the
+   shortest way from the base through the gate to the farthest target point);
 2. **one link more**: the last link split in two (:func:`agents.permutations.add_link`; the
    same reach, one joint more near the end effector), or, for a design shorter than
-   :func:`length_needed`, a link as long as the missing length (with 5% to spare) appended;
+   :func:`length_needed`, a link of the mean length appended and every link scaled to that
+   length with 5% to spare;
 3. **the base moved** within the scene's ``base_region`` (a rectangle, cm; see
    :mod:`armbox_gym.scene.setup_keys`), at most :data:`MAX_BASES` positions of a 5 x 5 grid
    over it, those nearest the opening's axis first (then nearest the gate's midpoint).
@@ -36,7 +37,6 @@ Units: cm, s.
 from __future__ import annotations
 
 import dataclasses
-import math
 import re
 import time
 from collections.abc import Sequence
@@ -176,17 +176,23 @@ def _base_text(base: FloatArray) -> str:
 
 
 def length_needed(scene: Scene) -> float:
-    """A lower bound on the design's total length for the task, cm.
+    """The design length the task needs at least, cm, as far as the geometry alone says.
 
     The farthest pole or target point from the base (:meth:`Scene.reach_required`); with an
-    opening, also the way through it: from the base to the gate's midpoint, then on to the
-    farthest target-path point (the arm's end must pass the gate, then reach the point).
+    opening, also the way through it: for the farthest target-path point ``p``, the shortest
+    ``|base - g| + |g - p|`` over points ``g`` of the gate (sampled every 1/200 of its width,
+    less that spacing, so never above the true minimum). When the opening is the only way in,
+    the arm's chain passes through the gate, so this is a lower bound on its length.
     """
     need = scene.reach_required()
     if scene.gate is not None:
-        mid = 0.5 * (scene.gate[0] + scene.gate[1])
-        far = float(np.max(np.hypot(*(scene.target.path - mid).T)))
-        need = max(need, float(np.hypot(*(mid - scene.base))) + far)
+        a, b = scene.gate[0], scene.gate[1]
+        u = np.linspace(0.0, 1.0, 201)[:, None]
+        g = a + u * (b - a)
+        spacing = float(np.hypot(*(b - a))) / 200.0
+        to_gate = np.hypot(*(g - scene.base).T)
+        way = [float(np.min(to_gate + np.hypot(*(g - p).T))) for p in scene.target.path]
+        need = max(need, max(way) - spacing)
     return need
 
 
@@ -252,9 +258,12 @@ def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -
             f"longer links {_design_text(longer)}",
         )
     ]
-    deficit = 1.05 * length_needed(scene) - sum(design)
-    try:  # split the last link; append one as long as the missing reach if too short
-        more = add_link(design) if deficit <= 0 else add_link(design, math.ceil(deficit))
+    need = 1.05 * length_needed(scene)
+    try:  # split the last link; if too short, append one and scale all to the length needed
+        more = add_link(design)
+        if sum(design) < need:
+            grown = add_link(design, sum(design) / len(design))
+            more = tuple(round(v * need / sum(grown), 3) for v in grown)
         out.append(Change("one link more", more, scene.base, f"one link more {_design_text(more)}"))
     except ValueError:  # pragma: no cover - a design has a non-zero link
         pass
