@@ -176,6 +176,8 @@ def test_the_fallback_tries_checked_changes_in_order(baffle, monkeypatch) -> Non
     mid_y = 50.0  # the gate's midpoint is (0, 50): nearest the opening's axis first
     assert [abs(b[1] - mid_y) for b in bases] == sorted(abs(b[1] - mid_y) for b in bases)
     assert all(-80 <= b[0] <= -40 and 20 <= b[1] <= 80 for b in bases)
+    # on the axis (y = 50), nearest the door first; the scene's own base (-60, 50) left out
+    assert [b.tolist() for b in bases] == [[-40.0, 50.0], [-50.0, 50.0], [-70.0, 50.0]]
     assert not any(np.allclose(b, baffle.base) for b in bases)
     # the longer design has no path: the planner rules it out before the controller
     # spends anything; one link more runs but fails; the first moved base solves
@@ -219,6 +221,27 @@ def test_the_time_limit_is_shared(baffle, monkeypatch) -> None:
     assert not found.solved
     # nothing solved: the attempt whose best trial scores lowest is chosen (the last here)
     assert found.chosen == len(found.attempts) - 1
+
+
+def test_no_path_for_the_initial_design_leaves_more_time_for_the_changes(
+    baffle, monkeypatch
+) -> None:
+    clock = [0.0]
+    fake = FakeSetup(set())
+
+    def spends(scene, design, settings, **kw: Any) -> Any:
+        clock[0] += settings.time_limit
+        return fake(scene, design, settings, **kw)
+
+    monkeypatch.setattr(fallback, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(fallback, "setup_scene", spends)
+    monkeypatch.setattr(fallback, "run_plan", fake_plan({tuple(baffle.initial_design)}))
+    fallback.setup_with_fallback(baffle, settings=SetupSettings(budget=None, time_limit=60))
+    limits = [c[2].time_limit for c in fake.calls]
+    assert limits[0] == pytest.approx(60.0 * fallback.NO_PATH_SHARE)
+    # the five changes share the 45 s left; the moved bases (the same design: no path in the
+    # fake) are ruled out by the planner and spend nothing
+    assert limits[1:] == pytest.approx([9.0, 9.0])
 
 
 def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle, monkeypatch) -> None:

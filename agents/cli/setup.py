@@ -130,11 +130,8 @@ def cmd_setup(args: argparse.Namespace) -> int:
     result = found.result
     tried = tuple(found.tried())
     if result is None:  # not one attempt ran the controller: nothing to write
-        raise CliError(
-            "no design or base could be set up: " + "; ".join(tried)
-            if len(tried) > 1
-            else one_line(found.attempts[0].why)
-        )
+        text = "; ".join(" ".join(t.split()) for t in tried)
+        raise CliError(f"no design or base could be set up: {text}")
     return _write(result, found, tried, out)
 
 

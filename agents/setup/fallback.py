@@ -14,7 +14,8 @@ suggest, each *checked* rather than printed as advice:
    length with 5% to spare;
 3. **the base moved** within the scene's ``base_region`` (a rectangle, cm; see
    :mod:`armbox_gym.scene.setup_keys`), at most :data:`MAX_BASES` positions of a 5 x 5 grid
-   over it, those nearest the opening's axis first (then nearest the gate's midpoint).
+   over it and of the grid's points moved onto the opening's axis (the line through the gate's
+   midpoint along its normal), those nearest the axis first (then nearest the gate's midpoint).
 
 The bases go first when the initial set-up's trials point at the base (:func:`base_first`: a
 quarter of them end with link 1 or 2 across a wall, links the fields cannot steer).
@@ -26,8 +27,9 @@ controller). A change with a path then gets the controller's set-up. The first t
 is the answer; when none is, the best attempt (lowest score of its best trial, the set-up's one
 scale) is, and the caller writes it marked unsolved.
 
-The budget: with a time limit ``T`` the initial design gets :data:`INITIAL_SHARE` of ``T`` and
-each change an equal share of what is left when it starts (its planner's seconds included);
+The budget: with a time limit ``T`` the initial design gets :data:`INITIAL_SHARE` of ``T``
+(:data:`NO_PATH_SHARE` when the planner, asked first, found no path for it) and each change an
+equal share of what is left when it starts (its planner's seconds included);
 with a trial budget ``B`` (no time limit) the initial design gets ``B`` trials and each change
 ``max(MIN_TRIALS, B // 2)``. Same seed, same inputs, same attempts.
 
@@ -78,6 +80,8 @@ MAX_BASES = 3
 """Most base positions tried within ``base_region``."""
 INITIAL_SHARE = 0.5
 """The initial design's share of a set-up's time limit when changes may follow."""
+NO_PATH_SHARE = 0.25
+"""Its share when the planner found no path for it (the geometry is the likelier blocker)."""
 MIN_TRIALS = 20
 """Fewest trials a change gets under a trial budget."""
 MIN_SECONDS = 1.0
@@ -215,6 +219,12 @@ def _base_candidates(scene: Scene) -> list[FloatArray]:
     xs = np.linspace(region[0][0], region[1][0], 5)
     ys = np.linspace(region[0][1], region[1][1], 5)
     grid = np.array([(x, y) for x in xs for y in ys], float)
+    if scene.gate is not None:  # and the grid's points moved onto the opening's axis
+        mid = 0.5 * (scene.gate[0] + scene.gate[1])
+        t = (scene.gate[1] - scene.gate[0]) / float(np.hypot(*(scene.gate[1] - scene.gate[0])))
+        on_axis = grid - np.outer((grid - mid) @ t, t)
+        inside = [p for p in on_axis if region_contains(region, p)]
+        grid = np.vstack([grid, *inside]) if inside else grid
     grid = np.unique(grid.round(6), axis=0)
     grid = grid[np.hypot(*(grid - scene.base).T) > 1e-6]
     if scene.gate is not None:
@@ -336,9 +346,14 @@ def setup_with_fallback(
         scene = load_scene(scene, check_start=settings.pose == "scene")
     lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
     t_start = time.perf_counter()
-    first = settings
+    first, step = settings, None
     if fallback and settings.time_limit is not None:
-        first = dataclasses.replace(settings, time_limit=settings.time_limit * INITIAL_SHARE)
+        step = _initial_plan(scene, lengths, settings)
+        share = INITIAL_SHARE
+        if step is not None and step.result is not None and not step.result.found:
+            share = NO_PATH_SHARE
+        limit = max(settings.time_limit * share - (time.perf_counter() - t_start), MIN_SECONDS)
+        first = dataclasses.replace(settings, time_limit=limit)
     initial = Change(
         "initial",
         lengths,
@@ -348,8 +363,9 @@ def setup_with_fallback(
     attempts: list[Attempt] = []
     try:
         result = setup_scene(
-            scene, lengths, first, storage=storage, resume=resume, callback=callback
-        )
+            scene, lengths, first, storage=storage, resume=resume, callback=callback,
+            plan_step=step,
+        )  # fmt: skip
         attempts.append(Attempt(initial, result.plan, result, _summary(result)))
     except (SceneError, SetupError) as exc:
         if not fallback or not _refusal(exc):
@@ -363,6 +379,23 @@ def setup_with_fallback(
             if attempt.solved:
                 break
     return FallbackResult(tuple(attempts), _choose(attempts), time.perf_counter() - t_start)
+
+
+def _initial_plan(scene: Scene, design: Design, settings: SetupSettings) -> PlanStep | None:
+    """The planner's answer for the initial design (before its share is set), or None.
+
+    None when the planner is off or the design cannot reach the task (the set-up says so).
+    """
+    if not settings.plan or settings.time_limit is None:
+        return None
+    try:
+        planned = scene_for(scene, design)
+    except SceneError:
+        return None
+    seconds, samples = plan_budget(
+        settings.time_limit * INITIAL_SHARE, settings.plan_time, settings.plan_samples
+    )
+    return run_plan(planned, design, seed=settings.seed, time_limit=seconds, max_samples=samples)
 
 
 def _choose(attempts: list[Attempt]) -> int | None:
