@@ -368,7 +368,9 @@ def test_after_a_resume_trials_and_seconds_cover_the_same_span(baffle) -> None:
 def test_every_flag_the_setup_names_exists() -> None:
     parser = build_parser()
     subs = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
-    flags = {o for a in subs.choices["setup"]._actions for o in a.option_strings}
+    # the flags `armbox setup --help` lists (its usage line and options)
+    flags = set(re.findall(r"--[a-z][a-z-]*", subs.choices["setup"].format_help()))
+    assert {"--time", "--no-fallback", "--plan-time", "--budget"} <= flags
     sources = ["agents/setup/diagnosis.py", "agents/setup/fallback.py",
                "agents/setup/from_plan.py", "agents/cli/setup.py"]  # fmt: skip
     named = set()
