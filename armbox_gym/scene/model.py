@@ -16,14 +16,11 @@ The parts (fields, walls, the primitives and their file format, the target) are 
 :mod:`armbox_gym.scene.toml_io`; it raises :class:`SceneError` naming the file, the key and the
 problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
 
-The optional top-level keys ``link_crossing`` (a link crossing a wall: ``"crash"`` or, as the
-paper counted it, ``"minor_hit"``) and ``self_collision`` (two non-neighbour links touching:
-``"crash"`` or, as the paper, ``"ignore"``) are :class:`Scene`'s attributes of those names.
-
-The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
-``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
-as :attr:`Scene.hardware` (:class:`~armbox_gym.scene.hardware.Hardware`, whose module
-documents them); left out of :meth:`Scene.content_hash` at their defaults.
+Optional top-level keys, left out of :meth:`Scene.content_hash` at their defaults:
+``link_crossing``, ``self_collision``, ``base_region`` and ``setup_status`` (the
+:class:`Scene` attributes of those names; the last two :mod:`~armbox_gym.scene.setup_keys`'s),
+and the arm as built (beyond the paper): ``min_link_length`` (cm), ``gravity`` (cm/s²),
+``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg), ``dt_s`` (s) in :attr:`Scene.hardware`.
 """
 
 from __future__ import annotations
@@ -60,7 +57,7 @@ from armbox_gym.scene.recheck import (
     respec,
     same_geometry,
 )
-from armbox_gym.scene.setup_keys import check_base_region, check_setup_status
+from armbox_gym.scene.setup_keys import with_setup_keys
 from armbox_gym.scene.validation import (
     KINDS,
     LINK_CROSSING_MODES,
@@ -134,18 +131,14 @@ class Scene(ArrayEq):
         primitives: the enclosure's primitives in file order.
         target: the target workspace.
         fields: the ``[fields]`` defaults.
-        link_crossing: what a link crossing a wall at the end of a step counts as: ``"crash"``
-            (default) or ``"minor_hit"`` (the paper's count). Optional in a file; left out of
-            :meth:`content_hash` at its default (``self_collision`` when ``"ignore"``).
+        link_crossing: what a link crossing a wall at the end of a step counts as:
+            ``"crash"`` (default) or ``"minor_hit"`` (the paper's count).
         self_collision: ``"crash"`` (default: non-neighbour links touching end a trajectory,
             outcome ``self_collision``, beyond the paper) or ``"ignore"`` (the paper's model).
-        hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
-            cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
-            :meth:`content_hash` at its default, like ``link_crossing``.
-        base_region: (2, 2) ``[[x_min, y_min], [x_max, y_max]]`` the base may be moved within
-            by ``armbox setup``, cm, or None (:mod:`~armbox_gym.scene.setup_keys`).
-        setup_status: ``""``, ``"solved"`` or ``"unsolved: <reason>"``, written by ``armbox
-            setup`` (:mod:`~armbox_gym.scene.setup_keys`). Both left out of the hash when absent.
+        hardware: the arm as built (:class:`~armbox_gym.scene.hardware.Hardware`).
+        base_region, setup_status: ``armbox setup``'s keys (:mod:`.setup_keys`), cm; or None, "".
+            These five are optional in a file and left out of :meth:`content_hash` at their
+            defaults (``self_collision`` when ``"ignore"``: the model before the key existed).
     """
 
     name: str
@@ -261,8 +254,8 @@ class Scene(ArrayEq):
         changed = dataclasses.replace(self, **changes)
         c = Checker(f"{self.name} (modified)")
         if "base" in changes or not same_geometry(self.primitives, changed.primitives):
-            return rechecked(changed, c)
-        return _rechecked_values(changed, c, changes.keys())
+            return with_setup_keys(c, rechecked(changed, c), changed)
+        return with_setup_keys(c, _rechecked_values(changed, c, changes.keys()), changed)
 
     def with_field(self, primitive: int, **changes: float) -> Scene:
         """A copy with one primitive's field changed (e.g. a tuned ``strength``)."""
@@ -389,7 +382,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         raise c.fail("primitive", "expected a non-empty array of [[primitive]] tables")
     prims = [respec(c, p, i, defaults) for i, p in enumerate(s.primitives)]
     target = checked_target(c, s.target)
-    built = build_scene(
+    return build_scene(
         c,
         name=name,
         description=description,
@@ -405,16 +398,6 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         hardware=check_hardware(c, s.hardware),
         self_collision=check_self_collision(c, s.self_collision),
     )
-    return dataclasses.replace(
-        built,
-        base_region=check_base_region(c, plain_region(s.base_region), built.base),
-        setup_status=check_setup_status(c, s.setup_status),
-    )
-
-
-def plain_region(region: Any) -> Any:
-    """A ``base_region`` as plain lists (None stays None), for the file's checks."""
-    return None if region is None else plain(region)
 
 
 def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
@@ -444,10 +427,6 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_hardware(c, s.hardware)
         elif key == "self_collision":
             new[key] = check_self_collision(c, s.self_collision)
-        elif key == "base_region":
-            new[key] = check_base_region(c, plain_region(s.base_region), s.base)
-        elif key == "setup_status":
-            new[key] = check_setup_status(c, s.setup_status)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

@@ -17,12 +17,16 @@ its identity. Units: cm.
 
 from __future__ import annotations
 
-from typing import Any
+import dataclasses
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.validation import Checker, readonly
+
+if TYPE_CHECKING:  # pragma: no cover
+    from armbox_gym.scene.model import Scene
 
 __all__ = [
     "MAX_STATUS_CHARS",
@@ -30,6 +34,7 @@ __all__ = [
     "check_setup_status",
     "is_unsolved",
     "region_contains",
+    "with_setup_keys",
 ]
 
 MAX_STATUS_CHARS = 500
@@ -45,6 +50,8 @@ def check_base_region(c: Checker, value: Any, base: FloatArray) -> FloatArray | 
     """
     if value is None:
         return None
+    if isinstance(value, np.ndarray):  # a scene's (from Scene.replace): checked as the file's
+        value = value.tolist()
     pts = c.points(value, "base_region", min_count=2)
     if len(pts) != 2:
         raise c.fail("base_region", f"expected [[x_min, y_min], [x_max, y_max]], got {len(pts)}")
@@ -91,3 +98,17 @@ def check_setup_status(c: Checker, value: Any) -> str:
 def is_unsolved(status: str) -> bool:
     """Whether a scene's ``setup_status`` marks it as a set-up that found no working setting."""
     return status.startswith("unsolved")
+
+
+def with_setup_keys(c: Checker, built: Scene, given: Scene) -> Scene:
+    """``built`` (a re-checked scene) with ``given``'s two keys, checked (:meth:`Scene.replace`).
+
+    A rebuilt scene starts without them; ``base_region`` is checked against the built base.
+    """
+    region = check_base_region(c, given.base_region, built.base)
+    status = check_setup_status(c, given.setup_status)
+    if region is None and not status and built.base_region is None and not built.setup_status:
+        return built
+    return dataclasses.replace(
+        built, base_region=region, setup_status=status, path=None, source_hash=""
+    )
