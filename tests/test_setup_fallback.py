@@ -377,7 +377,9 @@ def test_every_flag_the_setup_names_exists() -> None:
     for src in sources:
         named |= set(re.findall(r"(?<![\w-])--[a-z][a-z-]*", (REPO / src).read_text()))
     assert named, "no flag found: the pattern is wrong"
-    assert named - flags == set()
+    # agents/cli/setup.py also defines `armbox calibrate` (set-up's grid strategy): its flags
+    calibrate = set(re.findall(r"--[a-z][a-z-]*", subs.choices["calibrate"].format_help()))
+    assert named - flags - calibrate == set()
 
 
 def test_a_rerun_keeps_the_previous_outputs(tmp_path: Path) -> None:

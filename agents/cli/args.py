@@ -21,8 +21,8 @@ from armbox_gym.core.metrics import SCORE_COLUMNS, score_weights
 from armbox_gym.scene.hardware import check_start_within_limits
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.scene.model import Scene, SceneError
-from armbox_gym.scene.validation import Checker
 from armbox_gym.scene.setup_keys import is_unsolved
+from armbox_gym.scene.validation import Checker
 
 __all__ = [
     "DESIGN_FORMAT",

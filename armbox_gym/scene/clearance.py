@@ -28,6 +28,7 @@ from armbox_gym.core.geometry import (
 )
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.hardware import Hardware, check_start_within_limits
 from armbox_gym.scene.validation import EPS, Checker, Segment
 
 __all__ = [
@@ -188,8 +189,9 @@ def check_initial_pose(
     obs: Obstacles,
     d_abort: float,
     radius: float | None = None,
+    hardware: Hardware | None = None,
 ) -> None:
-    """The initial pose: no link across a wall, no checked point within ``d_abort``.
+    """The initial pose: within the joint limits, no link across a wall, no point within d_abort.
 
     A link through a wall crashes after a few steps; an obstacle-avoidance point (the joints
     from the third on) or the end effector closer than ``d_abort`` to a wall crashes at the
@@ -207,7 +209,11 @@ def check_initial_pose(
         d_abort: the crash distance, cm.
         radius: the links' radius (cm) when self-collision is checked
             (:func:`check_initial_self_collision`), else None.
+        hardware: the arm as built, whose ``joint_limits_deg`` the joints must be within
+            (:func:`~armbox_gym.scene.hardware.check_start_within_limits`); None: no limits.
     """
+    if hardware is not None:
+        check_start_within_limits(c, key, design, angles, hardware)
     if radius is not None:
         check_initial_self_collision(c, key, base, design, angles, radius)
     kept = [j for j, length in enumerate(design) if length > 0.0]

@@ -38,12 +38,7 @@ import numpy as np
 
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
-from armbox_gym.scene.hardware import (
-    Hardware,
-    check_design_built,
-    check_hardware,
-    check_start_within_limits,
-)
+from armbox_gym.scene.hardware import Hardware, check_design_built, check_hardware
 from armbox_gym.scene.parts import (
     ArrayEq,
     Field,
@@ -130,14 +125,12 @@ class Scene(ArrayEq):
         goal_radius: a goal or subgoal is reached within this distance, cm.
         max_steps: step limit of a test trajectory.
         link_radius: half thickness of the links, cm.
-        max_joint_speed: joint speed above which a commanded velocity is excessive (the
-            "singular" outcome) and the ``ArmBox-v0`` action scale, rad per step. Optional in a
-            file (default 0.25); a power of two keeps action scaling exact.
+        max_joint_speed: above it a commanded joint speed is "singular"; the ``ArmBox-v0``
+            action scale, rad per step (:data:`DEFAULT_MAX_JOINT_SPEED`; optional in a file).
         primitives: the enclosure's primitives in file order.
         target: the target workspace.
         fields: the ``[fields]`` defaults.
-        link_crossing: what a link crossing a wall at the end of a step counts as:
-            ``"crash"`` (default) or ``"minor_hit"`` (the paper's count).
+        link_crossing: a link across a wall counts as ``"crash"`` (default) or ``"minor_hit"``.
         self_collision: ``"crash"`` (default: non-neighbour links touching end a trajectory,
             outcome ``self_collision``, beyond the paper) or ``"ignore"`` (the paper's model).
         hardware: the arm as built (:class:`~armbox_gym.scene.hardware.Hardware`).
@@ -300,8 +293,8 @@ def build_scene(
     (:func:`~armbox_gym.scene.clearance.check_target_clear`); and, if ``check_start``, the
     initial pose clear (:func:`~armbox_gym.scene.clearance.check_initial_pose`: no link on a
     wall, no obstacle-avoidance point or end effector within ``d_abort``; its joints within
-    ``joint_limits_deg``). An opening's omitted
-    pole lies ``pole_depth`` cm (default a quarter of the gap) inside the gap's midpoint.
+    ``joint_limits_deg``). An opening's omitted pole lies ``pole_depth`` cm (default a quarter
+    of the gap) inside the gap's midpoint.
 
     Args:
         c: the checker naming the source in errors.
@@ -345,10 +338,10 @@ def build_scene(
     obs = clearance.obstacles([p.kind for p in primitives], segs, [p.name for p in primitives])
     d_abort = float(scalars["d_abort"])
     if check_start:
-        check_start_within_limits(c, angles_key, initial_design, initial_angles, hardware)
         clearance.check_initial_pose(
             c, angles_key, base, initial_design, initial_angles, obs, d_abort,
             float(scalars["link_radius"]) if self_collision == SELF_COLLISION_MODES[0] else None,
+            hardware,
         )  # fmt: skip
     clearance.check_target_clear(c, target, obs, d_abort)
     return Scene(

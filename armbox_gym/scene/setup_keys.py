@@ -18,15 +18,31 @@ its identity. Units: cm.
 from __future__ import annotations
 
 import dataclasses
-from typing import TYPE_CHECKING, Any
+from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.validation import Checker, readonly
 
-if TYPE_CHECKING:  # pragma: no cover
-    from armbox_gym.scene.model import Scene
+
+class _WithSetupKeys(Protocol):
+    """What :func:`with_setup_keys` reads of a :class:`~armbox_gym.scene.model.Scene`.
+
+    A protocol, so that this module, which ``model`` imports, does not import it back.
+    """
+
+    @property
+    def base(self) -> FloatArray: ...  # noqa: D102
+
+    @property
+    def base_region(self) -> FloatArray | None: ...  # noqa: D102
+
+    @property
+    def setup_status(self) -> str: ...  # noqa: D102
+
+
+_S = TypeVar("_S", bound=_WithSetupKeys)
 
 __all__ = [
     "MAX_STATUS_CHARS",
@@ -100,7 +116,7 @@ def is_unsolved(status: str) -> bool:
     return status.startswith("unsolved")
 
 
-def with_setup_keys(c: Checker, built: Scene, given: Scene) -> Scene:
+def with_setup_keys(c: Checker, built: _S, given: _WithSetupKeys) -> _S:
     """``built`` (a re-checked scene) with ``given``'s two keys, checked (:meth:`Scene.replace`).
 
     A rebuilt scene starts without them; ``base_region`` is checked against the built base.
@@ -109,6 +125,6 @@ def with_setup_keys(c: Checker, built: Scene, given: Scene) -> Scene:
     status = check_setup_status(c, given.setup_status)
     if region is None and not status and built.base_region is None and not built.setup_status:
         return built
-    return dataclasses.replace(
+    return dataclasses.replace(  # type: ignore[type-var]  # _S is a Scene (a dataclass)
         built, base_region=region, setup_status=status, path=None, source_hash=""
     )
