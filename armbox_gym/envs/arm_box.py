@@ -1035,6 +1035,14 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         state["_entry"] = None  # a compiled entry point does not pickle; found again on a step
         return state
 
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        if self._compiled:  # the scene's arrays as compile_scene makes them (read-only walls),
+            # so the kernel's compiled specialisation serves the copy too
+            self._cs = compile_scene(self.scene)
+            args = self._lane_args
+            self._lane_args = (*args[:2], self._cs.arrays, *args[3:])
+
 
 def _index(positions: np.ndarray) -> slice | np.ndarray:
     """An arithmetic progression of indices as a slice (cheaper to assign through), else as is."""
