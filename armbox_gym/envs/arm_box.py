@@ -552,6 +552,11 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         return self._task.design
 
     @property
+    def point_mask(self) -> np.ndarray:
+        """(n_slots,) bool: the slots holding an obstacle-avoidance point (``clearance_mask``)."""
+        return self._point_mask.copy()
+
+    @property
     def task(self) -> TestTrajectory:
         """The episode's test trajectory on its pymunk world, in step with the arm.
 

@@ -203,7 +203,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self.max_joint_speed = first.max_joint_speed
         self._cs = compile_scene(scene)
         self._scene_params, self._env_params = first.lane_params(self.max_episode_steps)
-        obs_size = first._obs_size
+        obs_size = int(first.observation_space.shape[0])  # type: ignore[index]
         n = self.num_envs
         self._lanes = LaneState.empty(n, self.n_slots, obs_size, self.max_episode_steps)
         self._point_mask = np.zeros((n, self.n_slots), dtype=np.bool_)
@@ -276,7 +276,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         env = self.envs[i]
         obs, info = env.reset(seed=seed, options=options)
         env.write_lane(self._lanes, i)
-        self._point_mask[i] = env._point_mask
+        self._point_mask[i] = env.point_mask
         self._obs[i] = obs
         self._reward[i] = 0.0
         self._terminated[i] = False
