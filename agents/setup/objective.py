@@ -31,7 +31,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from armbox_gym.core.geometry import links_in_contact
-from armbox_gym.core.kinematics import forward_kinematics, reduce_design
+from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
 from armbox_gym.scene.route import segment_clearance
@@ -42,6 +42,7 @@ __all__ = [
     "Robustness",
     "pose_violations",
     "progress",
+    "progress_along",
     "target_names",
     "trial_score",
 ]
@@ -101,9 +102,9 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     one = arr.ndim == 1
     arr = np.atleast_2d(arr)
     # eq. (1) of the reduced arm (zero-length links removed, as the test trajectory does)
-    pts = np.array(
-        [forward_kinematics(*reduce_design(scene.initial_design, a), scene.base) for a in arr]
-    )
+    design = scene.initial_design
+    lengths, _ = reduce_design(design, np.zeros(len(design)))
+    pts = forward_kinematics_many(lengths, reduce_angles(design, arr), scene.base)
     m = pts.shape[1] - 1
     bad = np.zeros(len(arr), dtype=np.int64)
     wa = np.array([w.a for w in scene.walls], float).reshape(-1, 2)
@@ -115,7 +116,11 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
         checked = pts[:, min(2, m) :].reshape(-1, 2)
         near = segment_clearance(checked, checked, wa, wb).min(axis=1).reshape(len(arr), -1)
         bad += np.sum(near < scene.d_abort + POSE_MARGIN, axis=1)
-    bad += np.array([scene.beyond_gate(p[-1]) for p in pts], dtype=np.int64)
+    frame = scene.gate_frame
+    if frame is not None:  # Scene.beyond_gate of every end effector
+        ax, ay, nx, ny = frame
+        ee = pts[:, -1]
+        bad += ((ee[:, 0] - ax) * nx + (ee[:, 1] - ay) * ny > 0.0).astype(np.int64)
     if scene.self_collision == "crash" and m >= 3:
         bad += np.sum(links_in_contact(pts, scene.link_radius), axis=1)
     return bad[0] if one else bad
@@ -139,18 +144,32 @@ def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
         ev: its evaluation (``targets_reached``, ``target_distance``).
         start: (2,) the end effector's start position, cm.
     """
+    targets = np.vstack([scene.route, scene.target.subgoals()])
+    return progress_along(targets, len(scene.route), scene.goal_radius, ev, start)
+
+
+def progress_along(
+    targets: FloatArray, poles: int, goal_radius: float, ev: Evaluation, start: FloatArray
+) -> float:
+    """:func:`progress` given the trajectory's targets (poles, then subgoals).
+
+    Args:
+        targets: (T, 2) the route's poles, then the target's subgoals, cm.
+        poles: how many of ``targets`` are poles.
+        goal_radius: the scene's goal radius, cm.
+        ev: the evaluation.
+        start: (2,) the end effector's start position, cm.
+    """
     if ev.outcome is Outcome.UNREACHABLE:
         return 0.0
-    targets = np.vstack([scene.route, scene.target.subgoals()])
     n_total = len(targets)
     k = int(ev.targets_reached)
     if k >= n_total or ev.outcome.completed:
         return 1.0
     prev = np.asarray(start, float) if k == 0 else targets[k - 1]
-    leg = max(float(np.hypot(*(targets[k] - prev))), scene.goal_radius)
+    leg = max(float(np.hypot(*(targets[k] - prev))), goal_radius)
     dist = ev.target_distance
-    frac = min(max(1.0 - (dist - scene.goal_radius) / leg, 0.0), 1.0)
-    poles = len(scene.route)
+    frac = min(max(1.0 - (dist - goal_radius) / leg, 0.0), 1.0)
     subgoals = n_total - poles
     if k < poles:
         return 0.5 * (k + frac) / poles

@@ -49,12 +49,14 @@ __all__ = [
     "dof",
     "end_effector_jacobian",
     "forward_kinematics",
+    "forward_kinematics_many",
     "manipulability",
     "manipulability_gradient",
     "max_manipulability",
     "null_space_projector",
     "point_jacobians",
     "pseudo_inverse",
+    "reduce_angles",
     "reduce_design",
     "truncated_pseudo_inverse",
     "validate_lengths",
@@ -144,6 +146,34 @@ def reduce_design(
     return np.array(keep_l), np.array(keep_a)
 
 
+def reduce_angles(lengths: Sequence[float] | FloatArray, angles: FloatArray) -> FloatArray:
+    """(k, dof) the reduced angles of :func:`reduce_design` for k start poses of one design.
+
+    The same sums in the same order as :func:`reduce_design` (a zero link's angle carried to
+    the next kept joint), so row i equals ``reduce_design(lengths, angles[i])[1]`` to the bit.
+
+    Args:
+        lengths: (n,) link lengths, cm (validated).
+        angles: (k, n) relative joint angles, rad.
+
+    >>> reduce_angles([100.0, 0.0, 50.0], np.array([[0.1, 0.2, 0.3]]))
+    array([[0.1, 0.5]])
+    """
+    arr = validate_lengths(lengths)
+    rows = np.asarray(angles, dtype=np.float64)
+    if rows.ndim != 2 or rows.shape[1] != arr.size:
+        raise ValueError(f"angles must have shape (k, {arr.size}) to match the links")
+    carry = np.zeros(rows.shape[0])
+    cols = []
+    for i, length in enumerate(arr):
+        if length == 0.0:
+            carry = carry + rows[:, i]
+            continue
+        cols.append(rows[:, i] + carry)
+        carry = np.zeros(rows.shape[0])
+    return np.stack(cols, axis=1)
+
+
 # --------------------------------------------------------------------------- public functions
 
 
@@ -171,6 +201,31 @@ def forward_kinematics(
     angles_a = _as_angles(angles, lengths_a.size)
     out = np.empty((lengths_a.size + 1, 2))
     fk_kernel(lengths_a, angles_a, float(base[0]), float(base[1]), out)
+    return out
+
+
+def forward_kinematics_many(
+    lengths: Sequence[float] | FloatArray,
+    angles: FloatArray,
+    base: Sequence[float] | FloatArray = (0.0, 0.0),
+) -> FloatArray:
+    """:func:`forward_kinematics` of one arm at k poses: (k, n+1, 2), cm.
+
+    Row i equals ``forward_kinematics(lengths, angles[i], base)`` to the bit (the same kernel).
+
+    Args:
+        lengths: (n,) link lengths, cm.
+        angles: (k, n) relative joint angles, rad.
+        base: (2,) base position, cm.
+    """
+    lengths_a = validate_lengths(lengths)
+    rows = np.asarray(angles, dtype=np.float64)
+    if rows.ndim != 2 or rows.shape[1] != lengths_a.size or not np.all(np.isfinite(rows)):
+        raise ValueError(f"angles must be (k, {lengths_a.size}) finite angles (rad)")
+    out = np.empty((rows.shape[0], lengths_a.size + 1, 2))
+    bx, by = float(base[0]), float(base[1])
+    for i in range(rows.shape[0]):
+        fk_kernel(lengths_a, np.ascontiguousarray(rows[i]), bx, by, out[i])
     return out
 
 

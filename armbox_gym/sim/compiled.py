@@ -104,7 +104,13 @@ from armbox_gym.sim.codes import (
     TARGET,
     W12,
 )
-from armbox_gym.sim.scene_arrays import CompiledScene, clear_compiled, compile_scene
+from armbox_gym.sim.scene_arrays import (
+    CompiledScene,
+    SceneArrays,
+    SceneParams,
+    clear_compiled,
+    compile_scene,
+)
 from armbox_gym.sim.step import ArmState, Scratch, _advance, begin, scratch_slack, stuck_verdict
 
 __all__ = [
@@ -117,6 +123,8 @@ __all__ = [
     "format_message",
     "run_trajectories",
     "run_trajectories_serial",
+    "run_trajectories_variants",
+    "run_trajectories_variants_serial",
 ]
 
 
@@ -294,6 +302,73 @@ def run_trajectories_serial(
     """:func:`run_trajectories` in one thread (no thread pool: for one design, or workers)."""
     for d in range(lengths.shape[0]):
         _run_design(d, lengths, angles, scene, params, out_i, out_f)
+
+
+@nb.njit(cache=True, fastmath=False)
+def _variant(v, scene, params, variants):  # pragma: no cover - compiled
+    """Variant ``v``'s arrays and scalars: the scene's, with the variant's fields and targets.
+
+    Every other array is the scene's own (the same objects); the targets are copied out of the
+    padded block (C-contiguous, as :func:`~armbox_gym.sim.scene_arrays.compile_scene` builds
+    them), so :func:`_trajectory` reads exactly the compiled scene of the variant.
+    """
+    count = variants.n_targets[v]
+    targets = variants.targets[v, :count].copy()
+    arrays = SceneArrays(
+        scene.wall_a, scene.wall_b, scene.wall_n, scene.wall_t, scene.boxes,
+        variants.fields[v], targets, scene.gate, scene.base,
+    )  # fmt: skip
+    scalars = SceneParams(
+        params.d_abort, params.ee_speed, params.goal_radius, params.max_steps,
+        params.link_radius, params.wall_radius, params.max_joint_speed,
+        variants.max_distance[v], params.crossing_crashes, params.self_collision,
+        variants.first_subgoal[v], params.wall_scale,
+    )  # fmt: skip
+    return arrays, scalars
+
+
+@nb.njit(cache=True, fastmath=False)
+def _run_variant_design(
+    d, lengths, angles, variant, scene, params, variants, out_i, out_f
+):  # pragma: no cover - compiled
+    """Design ``d`` of a batch in its variant of the scene (:func:`_run_design`)."""
+    arrays, scalars = _variant(variant[d], scene, params, variants)
+    _run_design(d, lengths, angles, arrays, scalars, out_i, out_f)
+
+
+@nb.njit(cache=True, fastmath=False, parallel=True)
+def run_trajectories_variants(
+    lengths, angles, variant, scene, params, variants, out_i, out_f
+):  # pragma: no cover - compiled
+    """:func:`run_trajectories` with each design in its own variant of the scene.
+
+    Args:
+        lengths: (D, m) reduced link lengths, cm (as :func:`run_trajectories`).
+        angles: (D, m) initial angles, rad.
+        variant: (D,) int64, the variant of ``variants`` each design runs in.
+        scene: the scene's arrays (the walls, gate and base every variant shares).
+        params: its scalars.
+        variants: the variants' fields and targets
+            (:class:`~armbox_gym.sim.scene_arrays.SceneVariants`).
+        out_i: (D, len(INT_FIELDS)) int64, column ``dof`` given, the rest written.
+        out_f: (D, len(FLOAT_FIELDS)) float64, written.
+    """
+    n_designs = lengths.shape[0]
+    stride = _coprime_stride(n_designs)
+    for j in nb.prange(n_designs):
+        _run_variant_design(
+            (j * stride) % n_designs, lengths, angles, variant, scene, params, variants, out_i,
+            out_f,
+        )  # fmt: skip
+
+
+@nb.njit(cache=True, fastmath=False)
+def run_trajectories_variants_serial(
+    lengths, angles, variant, scene, params, variants, out_i, out_f
+):  # pragma: no cover - compiled
+    """:func:`run_trajectories_variants` in one thread."""
+    for d in range(lengths.shape[0]):
+        _run_variant_design(d, lengths, angles, variant, scene, params, variants, out_i, out_f)
 
 
 def format_message(cs: CompiledScene, n: int, row_i: np.ndarray, fastest: float) -> str:

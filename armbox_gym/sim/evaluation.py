@@ -22,13 +22,31 @@ import numba as nb
 import numpy as np
 
 from armbox_gym.core.design_space import normalize
-from armbox_gym.core.kinematics import dof, max_manipulability, reduce_design, validate_lengths
+from armbox_gym.core.kinematics import (
+    dof,
+    max_manipulability,
+    reduce_angles,
+    reduce_design,
+    validate_lengths,
+)
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import FLOAT_FIELDS, INT_FIELDS, OUTCOME_CODES
-from armbox_gym.sim.compiled import format_message, run_trajectories, run_trajectories_serial
-from armbox_gym.sim.scene_arrays import CompiledScene, clear_compiled, compile_scene
+from armbox_gym.sim.compiled import (
+    format_message,
+    run_trajectories,
+    run_trajectories_serial,
+    run_trajectories_variants,
+    run_trajectories_variants_serial,
+)
+from armbox_gym.sim.scene_arrays import (
+    CompiledScene,
+    SceneVariants,
+    clear_compiled,
+    compile_scene,
+    variant_rows,
+)
 from armbox_gym.sim.task import TestTrajectory
 from armbox_gym.sim.world import World
 
@@ -45,7 +63,9 @@ __all__ = [
     "evaluate_design_cached",
     "evaluate_designs",
     "evaluate_designs_cached",
+    "evaluate_variants",
     "resolve_engine",
+    "scene_variants",
 ]
 
 EvalEngine = Literal["compiled", "pymunk"]
@@ -90,8 +110,12 @@ def design_max_manipulability(lengths: tuple[float, ...]) -> float:
 
 def check_reachable(scene: Scene, lengths: Sequence[float] | FloatArray) -> str | None:
     """Why a design cannot reach the scene's task (a position singularity), or None."""
+    return _unreachable(lengths, scene.reach_required())
+
+
+def _unreachable(lengths: Sequence[float] | FloatArray, need: float) -> str | None:
+    """:func:`check_reachable` against a required reach ``need``, cm."""
     total = float(np.sum(lengths))
-    need = scene.reach_required()
     if total < need:
         return f"total length {total:g} cm is shorter than the {need:.1f} cm the task needs"
     return None
@@ -269,6 +293,127 @@ def _evaluate(
         for row, k in enumerate(run):
             lens = reduced[row][0]
             design = tuple(float(v) for v in designs[k])
+            out[k] = _evaluation(cs, design, lens, out_i[row], out_f[row])
+    return [e for e in out if e is not None]
+
+
+def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVariants, FloatArray]:
+    """The variants of scenes that share ``scene``'s geometry, and their reach (cm).
+
+    For :func:`evaluate_variants`: the scenes' :class:`~armbox_gym.sim.scene_arrays.SceneVariants`
+    and each one's :meth:`~armbox_gym.scene.model.Scene.reach_required`.
+
+    Raises:
+        ValueError: if a variant differs from ``scene`` in more than its fields and poles.
+    """
+    cs = compile_scene(scene)
+    rows = []
+    for v in variants:
+        cv = compile_scene(v)
+        same = all(
+            np.array_equal(getattr(cs.arrays, k), getattr(cv.arrays, k))
+            for k in ("wall_a", "wall_b", "wall_n", "wall_t", "boxes", "gate", "base")
+        )
+        keep = ("max_distance", "first_subgoal")
+        if not same or any(
+            getattr(cs.params, k) != getattr(cv.params, k)
+            for k in cs.params._fields
+            if k not in keep
+        ):
+            raise ValueError(
+                f"scene {v.name!r} is not a variant of {scene.name!r}: a variant may differ "
+                "only in its fields and poles"
+            )
+        rows.append(variant_rows(cv))
+    reach = np.array([v.reach_required() for v in variants], dtype=np.float64)
+    return SceneVariants.stack(rows), reach
+
+
+def evaluate_variants(
+    scene: Scene,
+    variants: SceneVariants,
+    reach: Sequence[float] | FloatArray,
+    designs: Sequence[Sequence[float] | FloatArray],
+    angles: Sequence[Sequence[float] | FloatArray] | FloatArray,
+    variant: Sequence[int] | np.ndarray,
+    *,
+    threads: int | None = None,
+) -> list[Evaluation]:
+    """Evaluate each design from its start angles in its variant of the scene, in one call.
+
+    Design ``d`` runs in the scene with variant ``variant[d]``'s fields and poles
+    (:class:`~armbox_gym.sim.scene_arrays.SceneVariants`; :func:`scene_variants` builds them
+    from scenes), in one compiled call
+    (:func:`~armbox_gym.sim.compiled.run_trajectories_variants`): the evaluation equals
+    :func:`evaluate_designs` of the design in the variant's scene, bit for bit (the same
+    kernel on the same arrays). A design repeated in ``designs`` is checked once, so many
+    start poses of one design cost little besides their trajectories.
+
+    Args:
+        scene: the scene whose walls, gate, base and scalars every variant shares.
+        variants: the variants' fields and targets.
+        reach: (S,) each variant's required reach (:meth:`Scene.reach_required`), cm.
+        designs: link lengths, cm, each with the scene's number of links.
+        angles: (D, n) each design's start angles, rad.
+        variant: (D,) the variant of each design.
+        threads: numba threads (None: numba's setting; 1: the serial kernel).
+
+    Returns:
+        One evaluation per design, in order.
+
+    Raises:
+        ValueError: for a malformed design, angles or variant index.
+    """
+    _checked_threads(threads)
+    count = len(designs)
+    starts = np.asarray(angles, dtype=np.float64).reshape(count, -1)
+    index = np.asarray(variant, dtype=np.int64).reshape(-1)
+    n_var = variants.fields.shape[0]
+    if index.size != count or (count and not (0 <= index.min() and index.max() < n_var)):
+        raise ValueError(f"variant: need {count} indices in [0, {n_var}), got {index.tolist()}")
+    if starts.shape[1] != len(scene.initial_angles) or not np.all(np.isfinite(starts)):
+        raise ValueError(f"angles: each row must be {len(scene.initial_angles)} finite angles")
+    need = np.asarray(reach, dtype=np.float64)
+    checked: dict[tuple[float, ...], tuple[FloatArray, Design, FloatArray]] = {}
+    out: list[Evaluation | None] = [None] * count
+    run: list[int] = []
+    for k, d in enumerate(designs):
+        key = tuple(float(v) for v in d)
+        hit = checked.get(key)
+        if hit is None:
+            arr = _checked_design(scene, key)
+            lens, _ = reduce_design(arr, np.zeros(arr.size))
+            hit = checked[key] = (arr, key, lens)
+        arr = hit[0]
+        why = _unreachable(arr, float(need[index[k]]))
+        if why is not None:
+            out[k] = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
+        else:
+            run.append(k)
+    if run:
+        cs = compile_scene(scene)
+        m = max(checked[tuple(float(v) for v in designs[k])][2].size for k in run)
+        lengths = np.zeros((len(run), m))
+        start = np.zeros((len(run), m))
+        out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
+        out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
+        rows = np.array(run, dtype=np.int64)
+        # reduce_design of every start at once, design by design (the same sums, in order)
+        keys = [tuple(float(v) for v in designs[k]) for k in run]
+        for key in dict.fromkeys(keys):
+            arr, _, lens = checked[key]
+            sel = np.array([r for r, kk in enumerate(keys) if kk == key], dtype=np.int64)
+            lengths[sel, : lens.size] = lens
+            start[sel, : lens.size] = reduce_angles(arr, starts[rows[sel]])
+            out_i[sel, col.DOF] = lens.size
+        args = (lengths, start, index[rows], cs.arrays, cs.params, variants, out_i, out_f)
+        if len(run) == 1 or threads == 1:
+            run_trajectories_variants_serial(*args)
+        else:
+            with _numba_threads(threads):
+                run_trajectories_variants(*args)
+        for row, k in enumerate(run):
+            _, design, lens = checked[keys[row]]
             out[k] = _evaluation(cs, design, lens, out_i[row], out_f[row])
     return [e for e in out if e is not None]
 

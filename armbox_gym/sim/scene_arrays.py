@@ -15,6 +15,7 @@ Units: cm, rad, control steps.
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import NamedTuple
 
@@ -23,34 +24,56 @@ import numpy as np
 from armbox_gym.core.controller import FieldTables, field_tables
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import wall_boxes, wall_normals
-from armbox_gym.scene.model import Scene
+from armbox_gym.scene.model import Field, Scene
 
 __all__ = [
     "CompiledScene",
     "SceneArrays",
     "SceneParams",
+    "SceneVariants",
     "clear_compiled",
     "clearance_range",
     "compile_scene",
+    "field_block",
+    "fields_clearance_range",
     "scene_field_tables",
+    "variant_rows",
     "wall_ends",
+    "wall_field_tables",
 ]
 
 
 def clearance_range(scene: Scene) -> float:
     """A world's default clearance query range: the largest field thickness + d_abort + 1, cm."""
-    thick = max((w.field.thickness for w in scene.walls), default=0.0)
-    return float(thick + scene.d_abort + 1.0)
+    return fields_clearance_range([w.field for w in scene.walls], scene.d_abort)
+
+
+def fields_clearance_range(fields: Sequence[Field], d_abort: float) -> float:
+    """:func:`clearance_range` of walls with these fields (cm) in a scene with ``d_abort`` (cm)."""
+    thick = max((f.thickness for f in fields), default=0.0)
+    return float(thick + d_abort + 1.0)
 
 
 def scene_field_tables(scene: Scene) -> FieldTables:
     """The walls' repelling fields in ``scene.walls`` order, as every world builds them."""
-    walls = scene.walls
+    return wall_field_tables([w.field for w in scene.walls])
+
+
+def wall_field_tables(fields: Sequence[Field]) -> FieldTables:
+    """:func:`scene_field_tables` of walls with these fields, in wall order."""
     return field_tables(
-        thickness=[w.field.thickness for w in walls],
-        strength=[w.field.strength for w in walls],
-        angle=[math.radians(w.field.angle_deg) for w in walls],
-        exponent=[w.field.exponent for w in walls],
+        thickness=[f.thickness for f in fields],
+        strength=[f.strength for f in fields],
+        angle=[math.radians(f.angle_deg) for f in fields],
+        exponent=[f.exponent for f in fields],
+    )
+
+
+def field_block(tables: FieldTables) -> FloatArray:
+    """(5, W+1) the tables as :attr:`SceneArrays.fields` stacks them."""
+    f = tables
+    return np.ascontiguousarray(
+        np.vstack([f.thickness, f.strength, f.exponent, f.w_tangent, f.w_normal])
     )
 
 
@@ -134,6 +157,54 @@ class SceneParams(NamedTuple):
     wall_scale: float
 
 
+class SceneVariants(NamedTuple):
+    """S variants of one scene that differ only in their fields and route (poles).
+
+    The walls, gate, base and every other scalar are the scene's (its :class:`SceneArrays`
+    and :class:`SceneParams`); a variant replaces the field tables, the targets (its route's
+    poles, then the target's subgoals) and the two scalars that follow from them, so that a
+    batch of set-up trials runs in one compiled call
+    (:func:`armbox_gym.sim.compiled.run_trajectories_variants`). Variant ``v`` of a scene is
+    exactly the compiled scene of the scene with those fields and poles
+    (:func:`variant_rows` gives its rows).
+
+    Attributes:
+        fields: (S, 5, W+1) each variant's field tables (as :attr:`SceneArrays.fields`).
+        targets: (S, T, 2) each variant's poles then subgoals, cm, zero-padded to the longest.
+        n_targets: (S,) int64, the targets of each variant (rows of ``targets`` used).
+        first_subgoal: (S,) int64, each variant's :attr:`SceneParams.first_subgoal`.
+        max_distance: (S,) each variant's clearance query range (:func:`clearance_range`), cm.
+    """
+
+    fields: FloatArray
+    targets: FloatArray
+    n_targets: np.ndarray
+    first_subgoal: np.ndarray
+    max_distance: FloatArray
+
+    @classmethod
+    def stack(cls, rows: list[tuple[FloatArray, FloatArray, int, float]]) -> SceneVariants:
+        """Variants from rows of (fields (5, W+1), targets (T, 2), first_subgoal, max_distance)."""
+        if not rows:
+            raise ValueError("scene variants need at least one variant")
+        t_max = max(max(r[1].shape[0] for r in rows), 1)
+        targets = np.zeros((len(rows), t_max, 2))
+        for k, r in enumerate(rows):
+            targets[k, : r[1].shape[0]] = r[1]
+        return cls(
+            fields=np.ascontiguousarray(np.stack([r[0] for r in rows]), dtype=np.float64),
+            targets=targets,
+            n_targets=np.array([r[1].shape[0] for r in rows], dtype=np.int64),
+            first_subgoal=np.array([r[2] for r in rows], dtype=np.int64),
+            max_distance=np.array([r[3] for r in rows], dtype=np.float64),
+        )
+
+
+def variant_rows(cs: CompiledScene) -> tuple[FloatArray, FloatArray, int, float]:
+    """A compiled scene's row of :meth:`SceneVariants.stack`: fields, targets and scalars."""
+    return cs.arrays.fields, cs.arrays.targets, cs.params.first_subgoal, cs.params.max_distance
+
+
 @dataclass(frozen=True, eq=False)
 class CompiledScene:
     """A scene as the kernels read it.
@@ -169,10 +240,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
     # query aborts Chipmunk).
     walls = scene.walls
     wall_a, wall_b = wall_ends(scene)
-    f = scene_field_tables(scene)
-    fields = np.ascontiguousarray(
-        np.vstack([f.thickness, f.strength, f.exponent, f.w_tangent, f.w_normal])
-    )
+    fields = field_block(scene_field_tables(scene))
     gate = np.zeros(5)
     frame = scene.gate_frame
     if frame is not None:

@@ -1,0 +1,126 @@
+"""The compiled variant of a setting's scene, without building the scene.
+
+A set-up trial's scene (:meth:`agents.setup.space.SearchSpace.apply`) differs from the scene
+set up only in its fields and its route's poles; the batched set-up
+(:mod:`agents.setup.batch`) runs a whole batch of trials in one compiled call, each in its
+variant of the scene (:class:`~armbox_gym.sim.scene_arrays.SceneVariants`). :class:`VariantRows`
+gives a setting's variant directly: the route's part (targets, the reach it needs, how a report
+names its targets) is built once per route through ``apply`` itself and cached, the fields'
+part per setting by the functions the scene and the compiled scene build theirs with
+(:func:`~armbox_gym.scene.recheck.checked_field`,
+:func:`~armbox_gym.sim.scene_arrays.wall_field_tables`). A test pins a row to
+:func:`~armbox_gym.sim.scene_arrays.compile_scene` of ``apply(setting)``, array for array.
+
+Units: cm, rad.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from dataclasses import dataclass
+
+import numpy as np
+
+from agents.setup.objective import target_names
+from agents.setup.space import SearchSpace, Setting
+from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.model import Field, SceneError
+from armbox_gym.scene.recheck import checked_field, field_values
+from armbox_gym.scene.validation import Checker, check_field
+from armbox_gym.sim.scene_arrays import (
+    compile_scene,
+    field_block,
+    fields_clearance_range,
+    wall_field_tables,
+)
+
+__all__ = ["Route", "VariantRows"]
+
+
+@dataclass(frozen=True)
+class Route:
+    """The route's part of a trial's scene, shared by every setting with the same poles.
+
+    Attributes:
+        targets: (T, 2) the poles, then the target's subgoals, cm.
+        poles: how many of the targets are poles.
+        reach: the reach the task needs (:meth:`~armbox_gym.scene.model.Scene.reach_required`),
+            cm.
+        names: how a report names each target (:func:`~agents.setup.objective.target_names`).
+    """
+
+    targets: FloatArray
+    poles: int
+    reach: float
+    names: tuple[str, ...]
+
+
+class VariantRows:
+    """Settings' rows of :meth:`~armbox_gym.sim.scene_arrays.SceneVariants.stack`.
+
+    Args:
+        space: the search space whose settings are turned into rows.
+    """
+
+    def __init__(self, space: SearchSpace) -> None:
+        self.space = space
+        self.scene = space.scene
+        self.compiled = compile_scene(self.scene)
+        self._routes: dict[bytes | None, Route | SceneError] = {}
+        # each wall's primitive, in wall order (an attractor has no walls, so dropping the
+        # scene's attractors for a planned route keeps the wall order)
+        self.wall_primitive = [k for k, p in enumerate(self.scene.primitives) for _ in p.walls]
+
+    def route(self, setting: Setting) -> Route:
+        """The route part of ``setting``'s scene (built once per route through ``apply``).
+
+        Raises:
+            SceneError: as :meth:`SearchSpace.apply` raises it for these poles.
+        """
+        key = None if setting.poles is None else np.asarray(setting.poles, float).tobytes()
+        hit = self._routes.get(key)
+        if hit is None:
+            try:
+                scene = self.space.apply(setting)
+            except SceneError as exc:
+                hit = exc
+            else:
+                cs = compile_scene(scene)
+                if cs.arrays.wall_a.shape != self.compiled.arrays.wall_a.shape:
+                    raise AssertionError("a setting's scene changed the walls")  # pragma: no cover
+                hit = Route(
+                    targets=cs.arrays.targets,
+                    poles=int(cs.params.first_subgoal),
+                    reach=float(scene.reach_required()),
+                    names=tuple(target_names(scene)),
+                )
+            self._routes[key] = hit
+        if isinstance(hit, SceneError):
+            raise hit
+        return hit
+
+    def fields(self, setting: Setting) -> tuple[FloatArray, float]:
+        """(5, W+1) the field tables of ``setting``'s scene and its clearance range, cm.
+
+        Each wall gets its primitive's field as the scene's re-check gives it (an attractor
+        the defaults, a primitive holding the target 90 degrees).
+        """
+        c = Checker(f"{self.scene.name} (modified)")
+        defaults = Field(**check_field(c, field_values(setting.fields), "fields", None))
+        per: dict[int, Field] = {}
+        for k in dict.fromkeys(self.wall_primitive):
+            p = dataclasses.replace(self.scene.primitives[k], field=setting.primitive_fields[k])
+            per[k] = checked_field(c, p, f"primitive[{k}]", defaults)
+        fields = [per[k] for k in self.wall_primitive]
+        block = field_block(wall_field_tables(fields))
+        return block, fields_clearance_range(fields, self.scene.d_abort)
+
+    def row(self, setting: Setting) -> tuple[tuple[FloatArray, FloatArray, int, float], Route]:
+        """``setting``'s row of :meth:`SceneVariants.stack` and its route.
+
+        Raises:
+            SceneError: as :meth:`SearchSpace.apply` raises it.
+        """
+        route = self.route(setting)
+        block, distance = self.fields(setting)
+        return (block, route.targets, route.poles, distance), route
