@@ -6,9 +6,9 @@ set up only in its fields and its route's poles; the batched set-up
 variant of the scene (:class:`~armbox_gym.sim.scene_arrays.SceneVariants`). :class:`VariantRows`
 gives a setting's variant directly: the route's part (targets, the reach it needs, how a report
 names its targets) is built once per route through ``apply`` itself and cached, the fields'
-part per setting by the functions the scene and the compiled scene build theirs with
-(:func:`~armbox_gym.scene.recheck.checked_field`,
-:func:`~armbox_gym.sim.scene_arrays.wall_field_tables`). A test pins a row to
+part per setting as :func:`~armbox_gym.sim.scene_arrays.wall_field_tables` builds the
+compiled scene's, after the re-check's one rule that changes a searched field (a primitive
+holding the target repels at 90 degrees). A test pins a row to
 :func:`~armbox_gym.sim.scene_arrays.compile_scene` of ``apply(setting)``, array for array.
 
 Units: cm, rad.
@@ -16,23 +16,17 @@ Units: cm, rad.
 
 from __future__ import annotations
 
-import dataclasses
+import math
 from dataclasses import dataclass
 
 import numpy as np
 
 from agents.setup.objective import target_names
 from agents.setup.space import SearchSpace, Setting
+from armbox_gym.core.controller import field_tables
 from armbox_gym.core.types import FloatArray
-from armbox_gym.scene.model import Field, SceneError
-from armbox_gym.scene.recheck import checked_field, field_values
-from armbox_gym.scene.validation import Checker, check_field
-from armbox_gym.sim.scene_arrays import (
-    compile_scene,
-    field_block,
-    fields_clearance_range,
-    wall_field_tables,
-)
+from armbox_gym.scene.model import SceneError
+from armbox_gym.sim.scene_arrays import compile_scene, field_block
 
 __all__ = ["Route", "VariantRows"]
 
@@ -70,6 +64,14 @@ class VariantRows:
         # each wall's primitive, in wall order (an attractor has no walls, so dropping the
         # scene's attractors for a planned route keeps the wall order)
         self.wall_primitive = [k for k, p in enumerate(self.scene.primitives) for _ in p.walls]
+        walls = np.array(self.wall_primitive, dtype=np.int64)
+        self._columns = [
+            (k, np.flatnonzero(walls == k)) for k in dict.fromkeys(self.wall_primitive)
+        ]
+        # the sentinel column of field_tables (no wall near), the rest filled per setting
+        self._template = field_block(field_tables([], [], [], []))
+        self._template = np.repeat(self._template, len(walls) + 1, axis=1)
+        self._weights: dict[float, tuple[float, float]] = {}
 
     def route(self, setting: Setting) -> Route:
         """The route part of ``setting``'s scene (built once per route through ``apply``).
@@ -102,18 +104,31 @@ class VariantRows:
     def fields(self, setting: Setting) -> tuple[FloatArray, float]:
         """(5, W+1) the field tables of ``setting``'s scene and its clearance range, cm.
 
-        Each wall gets its primitive's field as the scene's re-check gives it (an attractor
-        the defaults, a primitive holding the target 90 degrees).
+        Each wall gets its primitive's field as the scene's re-check
+        (:func:`~armbox_gym.scene.recheck.checked_field`) gives it: the setting's, at 90
+        degrees for a primitive holding the target (an attractor, which gets the defaults,
+        has no walls); the search's values are in range, so the check changes nothing else.
+        The tables are :func:`~armbox_gym.core.controller.field_tables`' (its sentinel
+        column, its repelling weights, computed once per angle), filled primitive by
+        primitive.
         """
-        c = Checker(f"{self.scene.name} (modified)")
-        defaults = Field(**check_field(c, field_values(setting.fields), "fields", None))
-        per: dict[int, Field] = {}
-        for k in dict.fromkeys(self.wall_primitive):
-            p = dataclasses.replace(self.scene.primitives[k], field=setting.primitive_fields[k])
-            per[k] = checked_field(c, p, f"primitive[{k}]", defaults)
-        fields = [per[k] for k in self.wall_primitive]
-        block = field_block(wall_field_tables(fields))
-        return block, fields_clearance_range(fields, self.scene.d_abort)
+        prims = self.scene.primitives
+        block = self._template.copy()
+        thick = 0.0
+        for k, cols in self._columns:
+            f = setting.primitive_fields[k]
+            angle = 90.0 if prims[k].holds_target else float(f.angle_deg)
+            w = self._weights.get(angle)
+            if w is None:
+                t = field_tables([1.0], [0.0], [math.radians(angle)], [1.0])
+                w = self._weights[angle] = (float(t.w_tangent[0]), float(t.w_normal[0]))
+            block[0, cols] = f.thickness
+            block[1, cols] = f.strength
+            block[2, cols] = f.exponent
+            block[3, cols] = w[0]
+            block[4, cols] = w[1]
+            thick = max(thick, f.thickness)
+        return block, float(thick + self.scene.d_abort + 1.0)
 
     def row(self, setting: Setting) -> tuple[tuple[FloatArray, FloatArray, int, float], Route]:
         """``setting``'s row of :meth:`SceneVariants.stack` and its route.

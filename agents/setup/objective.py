@@ -27,6 +27,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
@@ -53,6 +54,24 @@ INFEASIBLE = 10.0
 """The score of a setting whose start pose or route does not exist (plus how badly)."""
 POSE_MARGIN = 1.0
 """A start pose keeps this much more than d_abort (points) and the link radius (links), cm."""
+
+
+class Scored(Protocol):
+    """What the objective reads of an evaluation.
+
+    An :class:`Evaluation`, or a kernel row's :class:`~armbox_gym.sim.evaluation.LaneResult`.
+    """
+
+    @property
+    def outcome(self) -> Outcome: ...  # noqa: D102
+    @property
+    def targets_reached(self) -> int: ...  # noqa: D102
+    @property
+    def target_distance(self) -> float: ...  # noqa: D102
+    @property
+    def contact_steps(self) -> int: ...  # noqa: D102
+    @property
+    def coar(self) -> float: ...  # noqa: D102
 
 
 @dataclass(frozen=True)
@@ -149,7 +168,7 @@ def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
 
 
 def progress_along(
-    targets: FloatArray, poles: int, goal_radius: float, ev: Evaluation, start: FloatArray
+    targets: FloatArray, poles: int, goal_radius: float, ev: Scored, start: FloatArray
 ) -> float:
     """:func:`progress` given the trajectory's targets (poles, then subgoals).
 
@@ -177,7 +196,7 @@ def progress_along(
 
 
 def trial_score(
-    ev: Evaluation, prog: float, robustness: Robustness | None, robust_fraction: float
+    ev: Scored, prog: float, robustness: Robustness | None, robust_fraction: float
 ) -> float:
     """The shaped objective of a trial (lower is better; see the module docstring).
 

@@ -22,6 +22,7 @@ Units: cm, rad (degrees in the trial parameters).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -31,11 +32,12 @@ import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from agents.permutations import two_link_permutations
+from agents.setup.batch import ROBUSTNESS_CHECKS, BatchEvaluator, trial_attrs
 from agents.setup.from_plan import plan_budget, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
@@ -46,6 +48,7 @@ from agents.setup.objective import (
     target_names,
     trial_score,
 )
+from agents.setup.propose import AnswerTrial, BatchProposer, Dim, trial_rng
 from agents.setup.space import (
     FieldMode,
     PoseMode,
@@ -64,8 +67,8 @@ from armbox_gym.sim.evaluation import evaluate_designs
 __all__ = ["SetupError", "SetupResult", "SetupSettings", "TrialRecord", "setup_scene"]
 
 
-ROBUSTNESS_CHECKS = 3
-"""At most this many of a trial's nominal successes (lowest COAR02 first) get robustness runs."""
+Strategy = Literal["batch", "tpe"]
+"""How a set-up proposes settings (:attr:`SetupSettings.strategy`)."""
 
 
 class SetupError(ValueError):
@@ -100,6 +103,14 @@ class SetupSettings:
         plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``), or with
             no time limit 20,000 samples, deterministic); part of ``time_limit``.
         plan_samples: the planner's budget of checked poses (deterministic), or None.
+        strategy: how settings are proposed: ``"batch"`` (batches of ``batch_size`` trials,
+            CMA-ES with uniform draws, :mod:`agents.setup.propose`, each batch evaluated in
+            one compiled call, :mod:`agents.setup.batch`) or ``"tpe"`` (the one-at-a-time
+            set-up: Optuna's TPE, every other trial uniform, one trial per call).
+        batch_size: trials per batch (``"batch"``).
+        explore: share of each batch drawn uniformly (``"batch"``).
+        threads: numba threads of the compiled calls (1: one core, as the benchmarks run;
+            None: numba's setting); results do not depend on it.
     """
 
     budget: int | None = 300
@@ -120,6 +131,10 @@ class SetupSettings:
     plan: bool = True
     plan_time: float | None = None
     plan_samples: int | None = None
+    strategy: Strategy = "batch"
+    batch_size: int = 32
+    explore: float = 0.5
+    threads: int | None = 1
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -152,12 +167,23 @@ class SetupSettings:
             raise SetupError(f"the planner's samples must be >= 1, got {self.plan_samples}")
         if not self.plan and "plan" in (self.pose, self.route):
             raise SetupError("pose or route 'plan' needs the planner (plan=True)")
+        if self.strategy not in ("batch", "tpe"):
+            raise SetupError(f"strategy must be 'batch' or 'tpe', got {self.strategy!r}")
+        if isinstance(self.batch_size, bool) or self.batch_size < 2:
+            raise SetupError(f"batch_size must be >= 2 trials, got {self.batch_size}")
+        if not 0.0 <= self.explore < 1.0:
+            raise SetupError(f"explore must be in [0, 1), got {self.explore}")
+        if self.threads is not None and (isinstance(self.threads, bool) or self.threads < 1):
+            raise SetupError(f"threads must be None or >= 1, got {self.threads}")
 
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
         d = asdict(self)
-        for key in ("budget", "time_limit", "stop_when_solved", "patience", "plan_time"):
+        for key in ("budget", "time_limit", "stop_when_solved", "patience", "plan_time", "threads"):
             d.pop(key)
+        if self.strategy == "tpe":  # the one-at-a-time set-up's studies keep their names
+            for key in ("strategy", "batch_size", "explore"):
+                d.pop(key)
         return d
 
 
@@ -516,21 +542,11 @@ class _Evaluator:
         angles: FloatArray | None = None,
         simulated: int = 0,
     ) -> tuple[TrialRecord, dict[str, Any]]:
-        attrs: dict[str, Any] = {
-            "evaluations": simulated,
-            "angles": None if angles is None else [float(v) for v in angles],
-            "state": state,
-            "outcome": None if ev is None else ev.outcome.value,
-            "message": message,
-            "steps": 0 if ev is None else int(ev.steps),
-            "progress": float(prog),
-            "heading_for": heading,
-            "coar": None if ev is None or not math.isfinite(ev.coar) else float(ev.coar),
-            "robust": -1 if robust is None else robust.perturbed,
-            "generation": -1 if robust is None else robust.generation,
-            "generation_size": len(self.generation) if robust is not None else 0,
-            "elapsed": time.perf_counter() - self.start,
-        }
+        attrs = trial_attrs(
+            state=state, message=message, start=self.start,
+            generation_size=len(self.generation), ev=ev, prog=prog, heading=heading,
+            robust=robust, angles=angles, simulated=simulated,
+        )  # fmt: skip
         return _record_from(number, score, attrs, dict(params)), attrs
 
 
@@ -559,6 +575,135 @@ def _record_from(
 
 
 # --------------------------------------------------------------------------- the search
+
+
+def _search_one_at_a_time(
+    optuna: Any,
+    space: SearchSpace,
+    evaluator: _Evaluator,
+    durable: Any,
+    more: Callable[[], bool],
+    told: Callable[[TrialRecord], None],
+) -> None:
+    """The ``"tpe"`` strategy: one trial per ask, tell and evaluation (see the module doc)."""
+    settings = evaluator.settings
+    study = optuna.create_study(storage=optuna.storages.InMemoryStorage(), direction="minimize")
+    State = optuna.trial.TrialState
+    if durable is not None:
+        done = durable.get_trials(deepcopy=True, states=(State.COMPLETE,))
+        study.add_trials(sorted(done, key=lambda t: t.number))
+    if not study.get_trials(deepcopy=False):
+        opening = space.plan_params()  # the plan's start and poles with the scene's fields
+        if opening is not None:
+            study.enqueue_trial(opening)
+        enqueue = space.scene_params()
+        if enqueue:
+            study.enqueue_trial(enqueue)
+    for t in study.get_trials(deepcopy=False, states=(State.COMPLETE,)):
+        told(_record_from(t.number, float(t.value), t.user_attrs["setup"], t.params))
+    count = len(study.get_trials(deepcopy=False, states=(State.COMPLETE,)))
+    while more():
+        study.sampler = _sampler(optuna, settings, count)
+        trial = study.ask()
+        rec, attrs = evaluator.run(trial)
+        trial.set_user_attr("setup", attrs)  # one attribute: one row per trial in the file
+        study.tell(trial, rec.score)
+        if durable is not None:
+            durable.add_trial(study.get_trials(deepcopy=False)[-1])
+        count += 1
+        told(rec)
+
+
+def _distribution(optuna: Any, dim: Dim) -> Any:
+    """The Optuna distribution of a parameter the batched set-up asked for (for storage)."""
+    d = optuna.distributions
+    if dim.kind == "categorical":
+        return d.CategoricalDistribution(dim.values)
+    if dim.kind == "grid" and dim.integer:
+        return d.IntDistribution(int(dim.low), int(dim.high), step=int(dim.step))
+    if dim.kind == "grid":
+        return d.FloatDistribution(dim.low, dim.high, step=dim.step)
+    return d.FloatDistribution(dim.low, dim.high, log=dim.log)
+
+
+def _search_batches(
+    optuna: Any,
+    space: SearchSpace,
+    evaluator: _Evaluator,
+    stored: dict[int, TrialRecord],
+    durable: Any,
+    more: Callable[[], bool],
+    told: Callable[[TrialRecord], None],
+) -> None:
+    """The ``"batch"`` strategy: batches proposed by CMA-ES, each evaluated in one call.
+
+    Resumption replays the batches: each is proposed again from the seed and the scores told
+    before it; its trials already in ``stored`` (the durable study) are taken from there,
+    checked to have the same parameters, and only the others are evaluated. A batch is stored
+    once it is evaluated (its trials added in order), so an interruption loses at most the
+    batch under way, which a resumed set-up evaluates again, with the same result.
+
+    Raises:
+        SetupError: if a stored trial's parameters are not those the replay proposes (the
+            study was written by another version of the set-up).
+    """
+    settings = evaluator.settings
+    batches = BatchEvaluator(
+        space, evaluator.design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
+        noise=evaluator.noise, generation=evaluator.generation,
+        robust_fraction=settings.robust_fraction, threads=settings.threads,
+        start=evaluator.start,
+    )  # fmt: skip
+    enqueued = [p for p in (space.plan_params(), space.scene_params()) if p]
+    proposer = BatchProposer(
+        settings.seed, settings.batch_size, explore=settings.explore, enqueued=enqueued
+    )
+    done = 0
+    while more():
+        batch = proposer.propose(done)
+        room = len(batch)
+        if settings.budget is not None:
+            room = min(room, settings.budget - done)
+        asked = []
+        for p in batch[:room]:
+            rng = functools.partial(trial_rng, settings.seed, p.number)
+            trial = AnswerTrial(p.number, p.values, rng)
+            asked.append((p, trial, space.suggest(trial)))
+        fresh = [a for a in asked if a[0].number not in stored]
+        results = batches.run([(p.number, setting) for p, _, setting in fresh])
+        new: dict[int, TrialRecord] = {}
+        frozen = []
+        for (p, trial, _), (score, attrs) in zip(fresh, results, strict=True):
+            new[p.number] = _record_from(p.number, score, attrs, dict(trial.params))
+            if durable is not None:
+                frozen.append(
+                    optuna.trial.create_trial(
+                        params=dict(trial.params),
+                        distributions={k: _distribution(optuna, v) for k, v in trial.dims.items()},
+                        value=score,
+                        user_attrs={"setup": attrs},
+                    )
+                )
+        recs = []
+        for p, trial, _ in asked:
+            rec = stored.get(p.number)
+            if rec is None:
+                rec = new[p.number]
+            elif rec.params != trial.params:
+                raise SetupError(
+                    f"the stored trial {p.number} has parameters {rec.params}, not the "
+                    f"{trial.params} this set-up proposes: not a study this version can resume"
+                )
+            recs.append(rec)
+        if frozen:
+            durable.add_trials(frozen)
+        for rec in recs:
+            told(rec)
+        done += len(recs)
+        if room < len(batch):
+            break
+        scores = [r.score for r in recs]
+        proposer.tell(batch, scores, [t.params for _, t, _ in asked], [t.dims for _, t, _ in asked])
 
 
 ProgressCallback = Callable[[TrialRecord, TrialRecord, int], None]
@@ -671,28 +816,11 @@ def setup_scene(
         if not resume:
             durable.set_user_attr("scene", source)
             durable.set_user_attr("design", list(lengths))
-    study = optuna.create_study(storage=optuna.storages.InMemoryStorage(), direction="minimize")
     State = optuna.trial.TrialState
-    if durable is not None:
-        done = durable.get_trials(deepcopy=True, states=(State.COMPLETE,))
-        study.add_trials(sorted(done, key=lambda t: t.number))
-    evaluator = _Evaluator(space, lengths, settings)
-    evaluator.start = t_start  # trials' elapsed times count the plan's
-    if not study.get_trials(deepcopy=False):
-        opening = space.plan_params()  # the plan's start and poles with the scene's fields
-        if opening is not None:
-            study.enqueue_trial(opening)
-        enqueue = space.scene_params()
-        if enqueue:
-            study.enqueue_trial(enqueue)
+    records: list[TrialRecord] = []
 
     def best_of(records: list[TrialRecord]) -> TrialRecord:
         return min(records, key=lambda r: (r.score, r.number))
-
-    records = [
-        _record_from(t.number, float(t.value), t.user_attrs["setup"], t.params)
-        for t in study.get_trials(deepcopy=False, states=(State.COMPLETE,))
-    ]
 
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
@@ -706,17 +834,23 @@ def setup_scene(
             return False
         return settings.patience is None or records[-1].number - best.number < settings.patience
 
-    while more():
-        study.sampler = _sampler(optuna, settings, len(records))
-        trial = study.ask()
-        rec, attrs = evaluator.run(trial)
-        trial.set_user_attr("setup", attrs)  # one attribute: one row per trial in the file
-        study.tell(trial, rec.score)
-        if durable is not None:
-            durable.add_trial(study.get_trials(deepcopy=False)[-1])
+    def told(rec: TrialRecord) -> None:
         records.append(rec)
         if callback is not None:
             callback(rec, best_of(records), len(records))
+
+    evaluator = _Evaluator(space, lengths, settings)
+    evaluator.start = t_start  # trials' elapsed times count the plan's
+    if settings.strategy == "batch":
+        stored = {}
+        if durable is not None:
+            for t in durable.get_trials(deepcopy=False, states=(State.COMPLETE,)):
+                stored[t.number] = _record_from(
+                    t.number, float(t.value), t.user_attrs["setup"], t.params
+                )
+        _search_batches(optuna, space, evaluator, stored, durable, more, told)
+    else:
+        _search_one_at_a_time(optuna, space, evaluator, durable, more, told)
     if not records:
         raise SetupError("no trial was run (a time limit too short?)")
     best = best_of(records)

@@ -156,7 +156,9 @@ def field_tables(
         )
     t, v, a, e = columns
     # One wall at a time, as a scene's Field.weights computes them (the same scalar cos and sin).
-    weights = [repelling_weights(float(x)) for x in a]
+    # (once per distinct angle: a scene has a few repelling angles over many walls)
+    once = {x: repelling_weights(x) for x in dict.fromkeys(float(x) for x in a)}
+    weights = [once[float(x)] for x in a]
     w_t = np.array([float(w[0]) for w in weights] + [0.0])
     w_n = np.array([float(w[1]) for w in weights] + [0.0])
     return FieldTables(

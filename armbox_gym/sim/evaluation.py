@@ -12,11 +12,12 @@ Units: cm, rad, control steps.
 
 from __future__ import annotations
 
+import math
 import warnings
 from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from functools import lru_cache
-from typing import Literal
+from typing import Any, Literal
 
 import numba as nb
 import numpy as np
@@ -55,6 +56,7 @@ __all__ = [
     "EVALUATION_ENGINES",
     "EvalBackend",
     "EvalEngine",
+    "LaneResult",
     "TestTrajectory",
     "check_reachable",
     "clear_caches",
@@ -64,6 +66,7 @@ __all__ = [
     "evaluate_designs",
     "evaluate_designs_cached",
     "evaluate_variants",
+    "evaluate_variants_lazily",
     "resolve_engine",
     "scene_variants",
 ]
@@ -339,6 +342,64 @@ def evaluate_variants(
     *,
     threads: int | None = None,
 ) -> list[Evaluation]:
+    """The evaluations of :func:`evaluate_variants_lazily` (see there), in order."""
+    lanes = evaluate_variants_lazily(
+        scene, variants, reach, designs, angles, variant, threads=threads
+    )
+    return [r.evaluation() for r in lanes]
+
+
+class LaneResult:
+    """A design's kernel row, read as far as asked: what a score needs, the evaluation later.
+
+    Attributes (those of its :class:`Evaluation`): ``outcome``, ``targets_reached``,
+    ``target_distance`` (cm), ``contact_steps`` and ``coar`` (NaN unless completed); the whole
+    evaluation is built by :meth:`evaluation` (as :func:`evaluate_designs` builds it).
+    """
+
+    __slots__ = ("_args", "_ev", "contact_steps", "coar", "outcome", "target_distance",
+                 "targets_reached")  # fmt: skip
+
+    def __init__(
+        self,
+        outcome: Outcome,
+        targets_reached: int,
+        target_distance: float,
+        contact_steps: int,
+        coar: float,
+    ) -> None:
+        self.outcome = outcome
+        self.targets_reached = targets_reached
+        self.target_distance = target_distance
+        self.contact_steps = contact_steps
+        self.coar = coar
+        self._ev: Evaluation | None = None
+        self._args: tuple[Any, ...] = ()
+
+    @classmethod
+    def of(cls, ev: Evaluation) -> LaneResult:
+        """The result of a ready evaluation."""
+        out = cls(ev.outcome, ev.targets_reached, ev.target_distance, ev.contact_steps, ev.coar)
+        out._ev = ev
+        return out
+
+    def evaluation(self) -> Evaluation:
+        """The design's :class:`Evaluation`."""
+        if self._ev is None:
+            self._ev = _evaluation(*self._args)
+        return self._ev
+
+
+def evaluate_variants_lazily(
+    scene: Scene,
+    variants: SceneVariants,
+    reach: Sequence[float] | FloatArray,
+    designs: Sequence[Sequence[float] | FloatArray],
+    angles: Sequence[Sequence[float] | FloatArray] | FloatArray,
+    variant: Sequence[int] | np.ndarray,
+    *,
+    threads: int | None = None,
+) -> list[LaneResult]:
     """Evaluate each design from its start angles in its variant of the scene, in one call.
 
     Design ``d`` runs in the scene with variant ``variant[d]``'s fields and poles
@@ -359,7 +420,8 @@ def evaluate_variants(
         threads: numba threads (None: numba's setting; 1: the serial kernel).
 
     Returns:
-        One evaluation per design, in order.
+        One :class:`LaneResult` per design, in order (its :meth:`LaneResult.evaluation` is the
+        design's evaluation; :func:`evaluate_variants` returns those).
 
     Raises:
         ValueError: for a malformed design, angles or variant index.
@@ -375,31 +437,41 @@ def evaluate_variants(
         raise ValueError(f"angles: each row must be {len(scene.initial_angles)} finite angles")
     need = np.asarray(reach, dtype=np.float64)
     checked: dict[tuple[float, ...], tuple[FloatArray, Design, FloatArray]] = {}
-    out: list[Evaluation | None] = [None] * count
+    reasons: dict[tuple[tuple[float, ...], int], str | None] = {}
+    out: list[LaneResult | None] = [None] * count
     run: list[int] = []
+    seen: dict[int, tuple[float, ...]] = {}  # a design object given many times: keyed once
+    lane_keys: list[tuple[float, ...]] = []
     for k, d in enumerate(designs):
-        key = tuple(float(v) for v in d)
+        key = seen.get(id(d))
+        if key is None:
+            key = seen[id(d)] = tuple(float(v) for v in d)
+        lane_keys.append(key)
         hit = checked.get(key)
         if hit is None:
             arr = _checked_design(scene, key)
             lens, _ = reduce_design(arr, np.zeros(arr.size))
             hit = checked[key] = (arr, key, lens)
         arr = hit[0]
-        why = _unreachable(arr, float(need[index[k]]))
+        v = int(index[k])
+        if (key, v) not in reasons:
+            reasons[key, v] = _unreachable(arr, float(need[v]))
+        why = reasons[key, v]
         if why is not None:
-            out[k] = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
+            ev = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
+            out[k] = LaneResult.of(ev)
         else:
             run.append(k)
     if run:
         cs = compile_scene(scene)
-        m = max(checked[tuple(float(v) for v in designs[k])][2].size for k in run)
+        keys = [lane_keys[k] for k in run]
+        m = max(checked[key][2].size for key in dict.fromkeys(keys))
         lengths = np.zeros((len(run), m))
         start = np.zeros((len(run), m))
         out_i = np.zeros((len(run), len(INT_FIELDS)), dtype=np.int64)
         out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         rows = np.array(run, dtype=np.int64)
         # reduce_design of every start at once, design by design (the same sums, in order)
-        keys = [tuple(float(v) for v in designs[k]) for k in run]
         for key in dict.fromkeys(keys):
             arr, _, lens = checked[key]
             sel = np.array([r for r, kk in enumerate(keys) if kk == key], dtype=np.int64)
@@ -412,9 +484,25 @@ def evaluate_variants(
         else:
             with _numba_threads(threads):
                 run_trajectories_variants(*args)
+        # the columns a score reads, as Python numbers (see LaneResult.from_row)
+        cols = [out_i[:, c].tolist() for c in (col.OUTCOME, col.T0, col.T1, col.T2)]
+        reached, contact = out_i[:, col.TARGET].tolist(), out_i[:, col.CONTACT].tolist()
+        closest, coar02 = out_f[:, col.CLOSEST].tolist(), out_f[:, col.COAR02].tolist()
         for row, k in enumerate(run):
             _, design, lens = checked[keys[row]]
-            out[k] = _evaluation(cs, design, lens, out_i[row], out_f[row])
+            args = (cs, design, lens, out_i[row], out_f[row])
+            code = cols[0][row]
+            if code < 0:  # the reference raises: the evaluation built now, for its error
+                out[k] = LaneResult.of(_evaluation(*args))
+                continue
+            outcome = OUTCOME_CODES[code]
+            timed = min(cols[1][row], cols[2][row], cols[3][row]) >= 0
+            lane = LaneResult(
+                outcome, reached[row], closest[row], contact[row],
+                coar02[row] if outcome.completed and timed else math.nan,
+            )  # fmt: skip
+            lane._args = args
+            out[k] = lane
     return [e for e in out if e is not None]
 
 

@@ -1,0 +1,317 @@
+"""A batch of set-up trials evaluated together: one compiled call for all their start poses.
+
+The one-at-a-time set-up rebuilt each trial's scene (:meth:`SearchSpace.apply`) and ran its
+start poses in a call of their own. :class:`BatchEvaluator` takes a whole batch of settings:
+their start poses are checked in one pass (:func:`~agents.setup.objective.pose_violations`),
+every clear pose of every trial runs in one compiled call, each in its trial's variant of the
+scene (fields and poles per lane, :func:`~armbox_gym.sim.evaluation.evaluate_variants`, rows
+from :class:`~agents.setup.lanes.VariantRows`), and the nominal successes' robustness runs
+(perturbed starts, the first generation of two-link permutations) in a second call. A trial's
+result is the one-at-a-time trial's on the same setting and poses: the same kernel on the same
+arrays, the same scoring (:func:`~agents.setup.objective.trial_score`), tested bit for bit.
+
+A trial's start poses (:meth:`BatchEvaluator.candidates`) are its coil and
+``poses_per_trial - 1`` jittered neighbours, as the one-at-a-time set-up draws them, from a
+generator seeded by the seed and the trial's number, drawn in one block (not pose by pose), so
+they differ from that set-up's draws while following the same law.
+
+Units: cm, rad.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+
+from agents.setup.lanes import Route, VariantRows
+from agents.setup.objective import (
+    INFEASIBLE,
+    Robustness,
+    pose_violations,
+    progress_along,
+    trial_score,
+)
+from agents.setup.space import SearchSpace, Setting
+from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
+from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
+from armbox_gym.scene.model import SceneError
+from armbox_gym.sim.evaluation import evaluate_variants_lazily
+from armbox_gym.sim.scene_arrays import SceneVariants
+
+__all__ = ["ROBUSTNESS_CHECKS", "BatchEvaluator", "coil_rows", "trial_attrs"]
+
+ROBUSTNESS_CHECKS = 3
+"""At most this many of a trial's nominal successes (lowest COAR02 first) get robustness runs."""
+
+JITTER_DEG = (20.0, 20.0, 12.0, 12.0)
+"""A neighbour pose's jitter of the coil's heading, bend and two curls, degrees (uniform)."""
+JOINT_JITTER_DEG = 4.0
+"""A neighbour pose's jitter of every joint, degrees (Gaussian)."""
+
+
+def coil_rows(
+    n: int, heading: FloatArray, bend: FloatArray, curl_a: FloatArray, curl_b: FloatArray
+) -> FloatArray:
+    """(k, n) :func:`~agents.setup.space.coil_angles` of k coils at once, rad.
+
+    Row i equals ``coil_angles(n, heading[i], bend[i], curl_a[i], curl_b[i])``.
+    """
+    k = max(3, n // 2 + 1)
+    out = np.empty((len(heading), n))
+    out[:, 0] = heading
+    if n > 1:
+        out[:, 1] = bend
+    out[:, 2:k] = np.asarray(curl_a)[:, None]
+    out[:, k:] = np.asarray(curl_b)[:, None]
+    return out
+
+
+def trial_attrs(
+    *,
+    state: str,
+    message: str,
+    start: float,
+    generation_size: int,
+    ev: Evaluation | None = None,
+    prog: float = 0.0,
+    heading: str = "",
+    robust: Robustness | None = None,
+    angles: FloatArray | None = None,
+    simulated: int = 0,
+) -> dict[str, Any]:
+    """The user attributes a trial stores (what a :class:`~agents.setup.run.TrialRecord` reads)."""
+    return {
+        "evaluations": simulated,
+        "angles": None if angles is None else [float(v) for v in angles],
+        "state": state,
+        "outcome": None if ev is None else ev.outcome.value,
+        "message": message,
+        "steps": 0 if ev is None else int(ev.steps),
+        "progress": float(prog),
+        "heading_for": heading,
+        "coar": None if ev is None or not math.isfinite(ev.coar) else float(ev.coar),
+        "robust": -1 if robust is None else robust.perturbed,
+        "generation": -1 if robust is None else robust.generation,
+        "generation_size": generation_size if robust is not None else 0,
+        "elapsed": time.perf_counter() - start,
+    }
+
+
+@dataclass
+class _Lane:
+    """One start pose of a trial: its trial, its pose's row, its score and progress."""
+
+    trial: int
+    pose: int
+    score: float = math.inf
+    progress: float = 0.0
+    robust: Robustness | None = None
+
+
+class BatchEvaluator:
+    """Evaluates batches of settings: their start poses, then the successes' robustness.
+
+    Args:
+        space: the search space.
+        design: the design set up, cm.
+        seed: the set-up's seed (the neighbour poses' generators).
+        poses_per_trial: start poses per trial (its coil and neighbours).
+        noise: (p, n) the perturbed starts' offsets, rad.
+        generation: the first generation of two-link permutations, cm.
+        robust_fraction: the share of perturbed starts that must succeed.
+        threads: numba threads per compiled call (1: one core; None: numba's setting).
+        start: the set-up's start (``time.perf_counter``), for the trials' elapsed times.
+    """
+
+    def __init__(
+        self,
+        space: SearchSpace,
+        design: Design,
+        *,
+        seed: int,
+        poses_per_trial: int,
+        noise: FloatArray,
+        generation: Sequence[Design],
+        robust_fraction: float,
+        threads: int | None,
+        start: float,
+    ) -> None:
+        self.space = space
+        self.design = tuple(float(v) for v in design)
+        self.seed = seed
+        self.poses_per_trial = poses_per_trial
+        self.noise = np.asarray(noise, dtype=np.float64)
+        self.generation = [tuple(float(v) for v in g) for g in generation]
+        self.robust_fraction = robust_fraction
+        self.threads = threads
+        self.start = start
+        self.rows = VariantRows(space)
+        self.lengths, _ = reduce_design(self.design, np.zeros(len(self.design)))
+
+    def candidates(self, setting: Setting, number: int) -> FloatArray:
+        """(k, n) the start poses trial ``number`` tries, rad: its own first.
+
+        A coil's neighbours jitter its heading, bend and curls uniformly by up to
+        :data:`JITTER_DEG` and every joint by :data:`JOINT_JITTER_DEG` (Gaussian); the
+        motion plan's start is tried with the plan's later poses before the gate.
+        """
+        first = np.asarray(setting.angles, dtype=np.float64)[None, :]
+        if self.poses_per_trial <= 1 or (setting.coil is None and not setting.from_plan):
+            return first
+        if setting.coil is None:
+            return np.array(self.space.plan_starts(self.poses_per_trial), dtype=np.float64)
+        rng = np.random.default_rng([self.seed, number])
+        k = self.poses_per_trial - 1
+        n = len(self.design)
+        d = rng.uniform(-1.0, 1.0, (k, 4)) * np.radians(JITTER_DEG)
+        joint = rng.normal(0.0, math.radians(JOINT_JITTER_DEG), (k, n))
+        h, bend, a, b = setting.coil
+        coils = coil_rows(n, h + d[:, 0], bend + d[:, 1], a + d[:, 2], b + d[:, 3])
+        return np.vstack([first, coils + joint])
+
+    def run(
+        self, trials: Sequence[tuple[int, Setting | str]]
+    ) -> list[tuple[float, dict[str, Any]]]:
+        """Evaluate a batch: each trial's score and stored attributes, in order.
+
+        Args:
+            trials: (number, setting) of each trial; a setting that is a string is a route
+                that does not exist (why).
+        """
+        scene = self.space.scene
+        out: list[tuple[float, dict[str, Any]] | None] = [None] * len(trials)
+        gsize = len(self.generation)
+
+        def record(i: int, score: float, state: str, message: str, **kw: Any) -> None:
+            out[i] = (score, trial_attrs(state=state, message=message, start=self.start,
+                                         generation_size=gsize, **kw))  # fmt: skip
+
+        # every trial's start poses, checked in one pass
+        poses: list[FloatArray] = []
+        for number, setting in trials:
+            poses.append(
+                np.empty((0, len(self.design)))
+                if isinstance(setting, str)
+                else self.candidates(setting, number)
+            )
+        stacked = np.vstack(poses) if poses else np.empty((0, len(self.design)))
+        bad = pose_violations(scene, stacked) if len(stacked) else np.zeros(0, np.int64)
+        clear: list[FloatArray] = []
+        variant_rows: list[tuple[FloatArray, FloatArray, int, float]] = []
+        routes: list[Route] = []
+        variant_of: dict[int, int] = {}
+        offset = 0
+        for i, (_, setting) in enumerate(trials):
+            count = len(poses[i])
+            b = bad[offset : offset + count]
+            offset += count
+            clear.append(poses[i][b == 0])
+            if isinstance(setting, str):
+                record(i, INFEASIBLE + 0.5, "no route", setting)
+                continue
+            if not len(clear[i]):
+                worst = int(b.min())
+                score = INFEASIBLE + min(worst / (len(self.design) + 3), 0.99)
+                why = f"{worst} part(s) of the start pose not clear of the walls"
+                record(i, score, "pose not clear", why)
+                continue
+            try:
+                row, route = self.rows.row(setting)
+            except SceneError as exc:
+                record(i, INFEASIBLE + 0.99, "invalid scene", str(exc))
+                continue
+            variant_of[i] = len(variant_rows)
+            variant_rows.append(row)
+            routes.append(route)
+        if not variant_of:
+            return [o for o in out if o is not None]
+        variants = SceneVariants.stack(variant_rows)
+        reach = np.array([r.reach for r in routes])
+        lanes = [_Lane(i, k) for i in variant_of for k in range(len(clear[i]))]
+        angles = np.vstack([clear[i] for i in variant_of])
+        evs = evaluate_variants_lazily(
+            scene, variants, reach, [self.design] * len(lanes), angles,
+            [variant_of[ln.trial] for ln in lanes], threads=self.threads,
+        )  # fmt: skip
+        ee = forward_kinematics_many(self.lengths, reduce_angles(self.design, angles), scene.base)
+        by_trial: dict[int, list[int]] = {}
+        for j, (ln, ev) in enumerate(zip(lanes, evs, strict=True)):
+            route = routes[variant_of[ln.trial]]
+            ln.progress = progress_along(
+                route.targets, route.poles, scene.goal_radius, ev, ee[j, -1]
+            )
+            ln.score = trial_score(ev, ln.progress, None, 0.0)
+            by_trial.setdefault(ln.trial, []).append(j)
+        # the nominal successes' robustness, all in one more call
+        checks: list[int] = []
+        for _i, js in by_trial.items():
+            wins = sorted(
+                (j for j in js if evs[j].outcome is Outcome.SUCCESS),
+                key=lambda j: (evs[j].coar, lanes[j].pose),
+            )
+            checks += wins[:ROBUSTNESS_CHECKS]
+        if checks:
+            self._robustness(checks, lanes, angles, variants, reach, variant_of)
+            for j in checks:
+                ln = lanes[j]
+                ln.score = trial_score(evs[j], ln.progress, ln.robust, self.robust_fraction)
+        for i, js in by_trial.items():
+            best = min(js, key=lambda j: (lanes[j].score, lanes[j].pose))
+            ln = lanes[best]
+            nominal = evs[best].evaluation()
+            names = routes[variant_of[i]].names
+            heading = names[min(nominal.targets_reached, len(names) - 1)]
+            if nominal.outcome.completed:
+                heading = "done"
+            simulated = len(js) + sum(
+                lanes[j].robust.perturbations + lanes[j].robust.generation_size  # type: ignore[union-attr]
+                for j in js
+                if lanes[j].robust is not None
+            )
+            record(
+                i, ln.score, "evaluated", nominal.message, ev=nominal, prog=ln.progress,
+                heading=heading, robust=ln.robust, angles=angles[best], simulated=simulated,
+            )  # fmt: skip
+        return [o for o in out if o is not None]
+
+    def _robustness(
+        self,
+        checks: list[int],
+        lanes: list[_Lane],
+        angles: FloatArray,
+        variants: SceneVariants,
+        reach: FloatArray,
+        variant_of: dict[int, int],
+    ) -> None:
+        """The perturbed starts and the first generation of the lanes ``checks``, one call."""
+        if not len(self.noise) and not self.generation:
+            for j in checks:
+                lanes[j].robust = Robustness(0, 0, 0, 0)
+            return
+        designs: list[Design] = []
+        starts: list[FloatArray] = []
+        index: list[int] = []
+        p, g = len(self.noise), len(self.generation)
+        for j in checks:
+            v = variant_of[lanes[j].trial]
+            a = angles[j]
+            designs += [self.design] * p + self.generation
+            starts += [a + d for d in self.noise] + [a] * g
+            index += [v] * (p + g)
+        evs = evaluate_variants_lazily(
+            self.space.scene, variants, reach, designs, np.array(starts).reshape(len(designs), -1),
+            index, threads=self.threads,
+        )  # fmt: skip
+        for c, j in enumerate(checks):
+            block = evs[c * (p + g) : (c + 1) * (p + g)]
+            lanes[j].robust = Robustness(
+                sum(e.outcome is Outcome.SUCCESS for e in block[:p]),
+                p,
+                sum(e.outcome is Outcome.SUCCESS for e in block[p:]),
+                g,
+            )

@@ -1,0 +1,379 @@
+"""Batched proposals for the set-up: CMA-ES over the mixed search space, with restarts.
+
+The set-up's parameters (:meth:`agents.setup.space.SearchSpace.suggest`) are mixed: floats
+(angles in degrees, log-scaled field strengths), floats on a grid (a route clearance in 1 cm
+steps) and categorical choices (a repelling angle per primitive, the route, the start). The
+proposer runs CatCMA with margin (``cmaes.CatCMAwM``, Hamano et al. 2025: CMA-ES over the
+continuous and grid coordinates, a categorical distribution per choice, learnt together) and
+keeps part of every batch uniform random, as the one-at-a-time set-up kept every other trial
+random, so that the search still explores while CMA-ES climbs.
+
+* **The space is learnt from the trials.** The first batch (the enqueued trials, then uniform
+  draws) records every parameter the space asks for and its range (:class:`Dim`); CMA-ES
+  searches those. A parameter asked for only under a choice not yet seen (a conditional
+  parameter) is drawn uniformly until the next restart takes it in; one not asked by a trial
+  (its branch not taken) is simply unused.
+* **Restarts.** A CMA-ES run ends when it stalls (no better score in ``stall`` generations) or
+  when ``cmaes`` says it should stop; even restarts start at the best trial so far (a small
+  step), odd ones at a uniform random point (a large step).
+* **Determinism.** Each trial's uniform draws come from a generator seeded by the seed and
+  the trial's number, each CMA-ES run's from the seed and the run's index; so the batches
+  depend only on the seed and the scores of the batches before, and a set-up replays them
+  exactly (resumption, :func:`agents.setup.run.setup_scene`).
+
+Units: those of the parameters (degrees, cm, factors).
+"""
+
+from __future__ import annotations
+
+import functools
+import math
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+
+__all__ = ["AnswerTrial", "BatchProposer", "Dim", "Proposal", "trial_rng"]
+
+CMA_SIGMA_BEST = 0.15
+"""Initial CMA-ES step of a restart at the best trial, in units of each parameter's range."""
+CMA_SIGMA_WIDE = 0.3
+"""Initial step of a restart at a random point."""
+BEST_CHOICE = 0.5
+"""Probability a restart at the best trial gives that trial's choice of each categorical."""
+
+
+@dataclass(frozen=True)
+class Dim:
+    """One parameter the space asks for, as the trial's ``suggest_*`` call gave it.
+
+    Attributes:
+        name: the parameter's name.
+        kind: ``"float"``, ``"grid"`` (a float or int with a step) or ``"categorical"``.
+        low: its lower bound (float and grid).
+        high: its upper bound.
+        log: searched on a log scale (float).
+        values: the grid's values, or the categorical's choices.
+        integer: an int parameter (``suggest_int``).
+        step: the grid's step (grid).
+    """
+
+    name: str
+    kind: str
+    low: float = 0.0
+    high: float = 1.0
+    log: bool = False
+    values: tuple[Any, ...] = ()
+    integer: bool = False
+    step: float = 0.0
+
+    def contains(self, value: Any) -> bool:
+        """Whether ``value`` is one this parameter can take."""
+        if self.kind == "categorical":
+            return any(value == c for c in self.values)
+        try:
+            v = float(value)
+        except (TypeError, ValueError):
+            return False
+        if self.kind == "grid":
+            return abs(self.values[self.index(v)] - v) <= 1e-9
+        return self.low <= v <= self.high
+
+    def uniform(self, rng: np.random.Generator) -> Any:
+        """A uniform draw (log-uniform on a log scale)."""
+        if self.kind in ("categorical", "grid"):
+            return self.values[int(rng.integers(len(self.values)))]
+        if self.log:
+            return float(min(max(math.exp(rng.uniform(math.log(self.low), math.log(self.high))),
+                                 self.low), self.high))  # fmt: skip
+        return float(rng.uniform(self.low, self.high))
+
+    def decode(self, u: float) -> Any:
+        """The value at ``u`` in [0, 1] along the range (a grid's or categorical's index)."""
+        u = min(max(float(u), 0.0), 1.0)
+        if self.kind in ("categorical", "grid"):
+            return self.values[round(u * (len(self.values) - 1))]
+        if self.log:
+            lo, hi = math.log(self.low), math.log(self.high)
+            return float(min(max(math.exp(lo + u * (hi - lo)), self.low), self.high))
+        return float(min(max(self.low + u * (self.high - self.low), self.low), self.high))
+
+    def encode(self, value: Any) -> float:
+        """Where ``value`` lies in [0, 1] along the range (inverse of :meth:`decode`)."""
+        if self.kind in ("categorical", "grid"):
+            k = self.index(value)
+            return k / max(len(self.values) - 1, 1)
+        v = float(value)
+        if self.log:
+            lo, hi = math.log(self.low), math.log(self.high)
+            return (math.log(v) - lo) / (hi - lo) if hi > lo else 0.5
+        return (v - self.low) / (self.high - self.low) if self.high > self.low else 0.5
+
+    def index(self, value: Any) -> int:
+        """The index of a grid value or choice (the nearest grid value)."""
+        if self.kind == "categorical":
+            return next(k for k, c in enumerate(self.values) if c == value)
+        k = round((float(value) - self.values[0]) / (self.step or 1.0))
+        return min(max(k, 0), len(self.values) - 1)
+
+
+def _grid(low: float, high: float, step: float) -> tuple[float, ...]:
+    count = int(math.floor((high - low) / step + 1e-9)) + 1
+    return tuple(float(low + k * step) for k in range(count))
+
+
+class AnswerTrial:
+    """A trial for :meth:`SearchSpace.suggest` that answers from given values.
+
+    Optuna's trial interface (``suggest_float``, ``suggest_int``, ``suggest_categorical``,
+    ``params``, ``number``): a parameter in ``values`` (and within its range) gets that value,
+    any other a uniform draw from ``rng``, in the order asked; every answer is kept in
+    ``params`` and its range in ``dims``.
+
+    Args:
+        number: the trial's number.
+        values: the proposed values by name.
+        rng: the trial's own generator (for the parameters not proposed), or a function that
+            makes it.
+    """
+
+    def __init__(
+        self,
+        number: int,
+        values: dict[str, Any],
+        rng: np.random.Generator | Callable[[], np.random.Generator],
+    ) -> None:
+        self.number = number
+        self.values = values
+        self._rng = rng
+        self.params: dict[str, Any] = {}
+        self.dims: dict[str, Dim] = {}
+
+    def rng(self) -> np.random.Generator:
+        """The trial's generator (made when first needed)."""
+        if not isinstance(self._rng, np.random.Generator):
+            self._rng = self._rng()
+        return self._rng
+
+    def _answer(self, dim: Dim) -> Any:
+        if dim.name in self.params:
+            return self.params[dim.name]
+        value = self.values.get(dim.name)
+        if value is None or not dim.contains(value):
+            value = dim.uniform(self.rng())
+        if dim.kind == "grid":
+            value = dim.values[dim.index(value)]
+        if dim.integer:
+            value = int(round(value))
+        self.params[dim.name] = value
+        self.dims[dim.name] = dim
+        return value
+
+    def suggest_float(
+        self, name: str, low: float, high: float, *, step: float | None = None, log: bool = False
+    ) -> float:
+        """A float in [low, high] (on a grid of ``step``, or log-scaled)."""
+        return float(self._answer(_float_dim(name, low, high, step, log)))
+
+    def suggest_int(
+        self, name: str, low: int, high: int, *, step: int = 1, log: bool = False
+    ) -> int:
+        """An int in [low, high] (on a grid of ``step``)."""
+        return int(self._answer(_int_dim(name, low, high, step)))
+
+    def suggest_categorical(self, name: str, choices: Sequence[Any]) -> Any:
+        """One of ``choices``."""
+        return self._answer(_categorical_dim(name, tuple(choices)))
+
+
+@functools.lru_cache(maxsize=4096)
+def _float_dim(name: str, low: float, high: float, step: float | None, log: bool) -> Dim:
+    if step is not None:
+        return Dim(name, "grid", low, high, values=_grid(low, high, step), step=step)
+    return Dim(name, "float", float(low), float(high), log=log)
+
+
+@functools.lru_cache(maxsize=4096)
+def _int_dim(name: str, low: int, high: int, step: int) -> Dim:
+    grid = tuple(float(v) for v in range(int(low), int(high) + 1, int(step)))
+    return Dim(name, "grid", low, high, values=grid, integer=True, step=step)
+
+
+@functools.lru_cache(maxsize=4096)
+def _categorical_dim(name: str, choices: tuple[Any, ...]) -> Dim:
+    return Dim(name, "categorical", values=choices)
+
+
+@dataclass
+class Proposal:
+    """One trial of a batch: its number, proposed values and where they came from.
+
+    Attributes:
+        number: the trial's number.
+        values: the proposed values by name (the rest drawn uniformly by the trial).
+        source: ``"enqueued"``, ``"random"`` or ``"cma"``.
+        solution: the CMA-ES solution (for its ``tell``), or None.
+    """
+
+    number: int
+    values: dict[str, Any]
+    source: str
+    solution: Any = field(default=None, repr=False)
+
+
+def trial_rng(seed: int, number: int) -> np.random.Generator:
+    """Trial ``number``'s generator of uniform draws (seeded by the seed and the number)."""
+    return np.random.default_rng([seed, number, 0xA11])
+
+
+class BatchProposer:
+    """Proposes batches of trials: CatCMA with margin plus uniform draws, with restarts.
+
+    Args:
+        seed: the set-up's seed.
+        batch_size: trials per batch (the first batch: the enqueued ones, then uniform).
+        explore: fraction of every later batch drawn uniformly (at least one trial).
+        enqueued: parameter values of the first trials (the scene's own fields, the plan's).
+        stall: CMA-ES generations without a better score before a restart.
+    """
+
+    def __init__(
+        self,
+        seed: int,
+        batch_size: int,
+        *,
+        explore: float = 0.5,
+        enqueued: Sequence[dict[str, Any]] = (),
+        stall: int = 12,
+    ) -> None:
+        if batch_size < 2:
+            raise ValueError(f"a batch needs at least 2 trials, got {batch_size}")
+        self.seed = seed
+        self.batch_size = batch_size
+        self.random_count = max(1, min(batch_size - 1, round(explore * batch_size)))
+        self.enqueued = [dict(v) for v in enqueued]
+        self.stall = stall
+        self.dims: dict[str, Dim] = {}
+        self.best: tuple[float, int, dict[str, Any]] | None = None
+        self.run = -1
+        self.cma: Any = None
+        self.cma_dims: list[Dim] = []
+        self.cma_best = math.inf
+        self.since_better = 0
+        self.batches = 0
+        self.cma_kinds: tuple[list[Dim], list[Dim], list[Dim]] = ([], [], [])
+
+    # ------------------------------------------------------------------ the batches
+
+    def propose(self, first: int) -> list[Proposal]:
+        """The next batch, its trials numbered from ``first``."""
+        out: list[Proposal] = []
+        if self.batches == 0:
+            for values in self.enqueued[: self.batch_size]:
+                out.append(Proposal(first + len(out), values, "enqueued"))
+            while len(out) < self.batch_size:
+                out.append(Proposal(first + len(out), {}, "random"))
+            return out
+        if self.cma is None or self._should_restart():
+            self._restart()
+        for _ in range(self.cma.population_size):
+            sol = self.cma.ask()
+            out.append(Proposal(first + len(out), self._decode(sol), "cma", sol))
+        while len(out) < self.batch_size:
+            out.append(Proposal(first + len(out), {}, "random"))
+        return out
+
+    def tell(
+        self,
+        batch: Sequence[Proposal],
+        scores: Sequence[float],
+        params: Sequence[dict[str, Any]],
+        dims: Sequence[dict[str, Dim]],
+    ) -> None:
+        """The scores of a whole batch, with each trial's parameters and their ranges."""
+        for p, s, values, asked in zip(batch, scores, params, dims, strict=True):
+            for name, dim in asked.items():
+                self.dims.setdefault(name, dim)
+            if self.best is None or (s, p.number) < self.best[:2]:
+                self.best = (float(s), p.number, dict(values))
+        cma = [
+            (p.solution, float(s))
+            for p, s in zip(batch, scores, strict=True)
+            if p.solution is not None
+        ]
+        if cma:
+            best = min(s for _, s in cma)
+            if best < self.cma_best:
+                self.cma_best = best
+                self.since_better = 0
+            else:
+                self.since_better += 1
+            self.cma.tell(cma)
+        self.batches += 1
+
+    # ------------------------------------------------------------------ CMA-ES
+
+    def _should_restart(self) -> bool:
+        if self.since_better >= self.stall:
+            return True
+        return bool(self.cma.n_continuous + self.cma.n_integer and self.cma.should_stop())
+
+    def _restart(self) -> None:
+        from cmaes import CatCMAwM
+
+        self.run += 1
+        self.cma_best = math.inf
+        self.since_better = 0
+        dims = [d for d in self.dims.values() if len(d.values) != 1]
+        self.cma_dims = dims
+        rng = np.random.default_rng([self.seed, self.run, 0xC3A])
+        at_best = self.run % 2 == 0 and self.best is not None
+        best = self.best[2] if self.best is not None else {}
+        cont = [d for d in dims if d.kind == "float"]
+        grid = [d for d in dims if d.kind == "grid"]
+        cat = [d for d in dims if d.kind == "categorical"]
+        if not dims:  # nothing to search: a dummy coordinate keeps the machinery uniform
+            cont = [Dim("__none__", "float")]
+            self.cma_dims = cont
+        mean = []
+        for d in cont + grid:
+            if at_best and d.name in best:
+                mean.append(d.encode(best[d.name]))
+            else:
+                mean.append(float(rng.uniform(0.0, 1.0)))
+        cat_param = None
+        if cat:
+            kmax = max(len(d.values) for d in cat)
+            cat_param = np.zeros((len(cat), kmax))
+            for i, d in enumerate(cat):
+                k = len(d.values)
+                cat_param[i, :k] = 1.0 / k
+                if at_best and d.name in best:
+                    cat_param[i, :k] = (1.0 - BEST_CHOICE) / (k - 1)
+                    cat_param[i, d.index(best[d.name])] = BEST_CHOICE
+        size = max(self.batch_size - self.random_count, 2)
+        z_space = [[k / (len(d.values) - 1) for k in range(len(d.values))] for d in grid]
+        self.cma = CatCMAwM(
+            x_space=[[0.0, 1.0]] * len(cont) if cont else None,
+            z_space=z_space or None,
+            c_space=[len(d.values) for d in cat] or None,
+            population_size=size,
+            mean=np.array(mean) if mean else None,
+            sigma=CMA_SIGMA_BEST if at_best else CMA_SIGMA_WIDE,
+            cat_param=cat_param,
+            seed=int(rng.integers(2**31 - 1)),
+        )
+        self.cma_kinds = (cont, grid, cat)
+
+    def _decode(self, sol: Any) -> dict[str, Any]:
+        cont, grid, cat = self.cma_kinds
+        out: dict[str, Any] = {}
+        for i, d in enumerate(cont):
+            if d.name != "__none__":
+                out[d.name] = d.decode(sol.x[i])
+        for i, d in enumerate(grid):
+            out[d.name] = d.decode(sol.z[i])
+        for i, d in enumerate(cat):
+            out[d.name] = d.values[int(np.argmax(sol.c[i, : len(d.values)]))]
+        return out
