@@ -14,8 +14,12 @@ ratios batch / tpe of trials per second and of evaluations per second. The numbe
 the machine's load: only the ratios of one run mean something (``uptime`` is printed with
 them).
 
-Run ``python -m experiments.bench_setup [--time S] [--scenes A B ...] [--threads N]``
-(``--quick``: 2 s per run). Units: s.
+``--quality``: instead, whether each strategy solves each scene within ``--time`` seconds
+(the default set-up, planner included, stopping at the first solved trial) and the seconds to
+that first solution, the same seed for both; ``--scenes all`` is the 9 benchmark scenes.
+
+Run ``python -m experiments.bench_setup [--time S] [--scenes A B ...] [--threads N]
+[--quality]`` (``--quick``: 2 s per run). Units: s.
 """
 
 from __future__ import annotations
@@ -30,6 +34,7 @@ import armbox_gym.sim.evaluation as evaluation
 from agents.setup import SetupSettings, setup_scene
 from armbox_gym.scene.generate import generate
 from armbox_gym.scene.model import Scene
+from experiments.benchmark_scenes import BENCHMARK_SCENES
 from experiments.common import experiment_parser, markdown_table
 from experiments.setup_benchmark import load
 
@@ -114,6 +119,32 @@ def run(scene: Scene, strategy: str, seconds: float, seed: int, threads: int | N
     return Timing(len(result.trials), wall, total[0], result.evaluations, result.solved)
 
 
+def quality(specs: list[str], seconds: float, seed: int, threads: int | None) -> int:
+    """Print, per scene and strategy, solved or not and the seconds to the first solution."""
+    rows = []
+    for spec in specs:
+        scene = scene_of(spec)
+        for strategy in ("tpe", "batch"):
+            settings = SetupSettings(
+                budget=None, time_limit=seconds, seed=seed, strategy=strategy,  # type: ignore[arg-type]
+                stop_when_solved=True, threads=threads,
+            )  # fmt: skip
+            r = setup_scene(scene, settings=settings)
+            first = r.trials[r.first_solved] if r.first_solved is not None else None
+            rows.append([spec, strategy, r.solved, None if first is None else first.elapsed,
+                         None if first is None else first.number + 1, len(r.trials),
+                         r.best_trial.score])  # fmt: skip
+            print(markdown_table(["scene", "strategy", "solved", "s to first", "trials to first",
+                                  "trials", "best score"], rows[-1:]), flush=True)  # fmt: skip
+    print(f"{seconds:g} s per scene; uptime: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
+    print(markdown_table(["scene", "strategy", "solved", "s to first", "trials to first",
+                          "trials", "best score"], rows))  # fmt: skip
+    for strategy in ("tpe", "batch"):
+        solved = [r for r in rows if r[1] == strategy and r[2]]
+        print(f"{strategy}: {len(solved)} of {len(specs)} solved")
+    return 0
+
+
 def main(argv: list[str] | None = None) -> int:
     """Run the benchmark and print its table."""
     parser = experiment_parser(NAME, __doc__)
@@ -124,8 +155,13 @@ def main(argv: list[str] | None = None) -> int:
     )  # fmt: skip
     parser.add_argument("--seed", type=int, default=0, help="the set-ups' seed")
     parser.add_argument("--threads", type=int, default=1, help="numba threads (default 1)")
+    parser.add_argument("--quality", action="store_true", help="solved and time to solution")
     args = parser.parse_args(argv)
     seconds = 2.0 if args.quick else args.time
+    if args.scenes == ["all"]:
+        args.scenes = list(BENCHMARK_SCENES)
+    if args.quality:
+        return quality(args.scenes, seconds, args.seed, args.threads)
     rows = []
     ratios = []
     for spec in args.scenes:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 from pathlib import Path
 
@@ -138,21 +139,32 @@ def test_same_seed_same_result(solved, baffle) -> None:
     assert again.scene == solved.scene
 
 
-def test_a_resumed_setup_ends_as_an_uninterrupted_one(baffle, tmp_path, monkeypatch) -> None:
-    settings = SetupSettings(budget=24, seed=3, plan=False)
+@pytest.mark.parametrize("strategy", ["tpe", "batch"])
+def test_a_resumed_setup_ends_as_an_uninterrupted_one(
+    baffle, tmp_path, monkeypatch, strategy
+) -> None:
+    settings = SetupSettings(budget=24, seed=3, plan=False, strategy=strategy, batch_size=8)
     whole = setup_scene(baffle, settings=settings, storage=tmp_path / "whole.sqlite")
     db = tmp_path / "cut.sqlite"
-    real = run_module._Evaluator.run
+    if strategy == "tpe":
+        owner, real = run_module._Evaluator, run_module._Evaluator.run
 
-    def interrupted(self, trial):
-        if trial.number == 13:  # mid-trial: trial 13 is left running in the storage
-            raise KeyboardInterrupt
-        return real(self, trial)
+        def interrupted(self, trial):
+            if trial.number == 13:  # mid-trial: trial 13 is left running in the storage
+                raise KeyboardInterrupt
+            return real(self, trial)
+    else:
+        owner, real = run_module.BatchEvaluator, run_module.BatchEvaluator.run
 
-    monkeypatch.setattr(run_module._Evaluator, "run", interrupted)
+        def interrupted(self, trials):
+            if trials and trials[0][0] == 16:  # mid-batch: the third batch is lost
+                raise KeyboardInterrupt
+            return real(self, trials)
+
+    monkeypatch.setattr(owner, "run", interrupted)
     with pytest.raises(KeyboardInterrupt):
         setup_scene(baffle, settings=settings, storage=db)
-    monkeypatch.setattr(run_module._Evaluator, "run", real)
+    monkeypatch.setattr(owner, "run", real)
     with pytest.raises(SetupError, match="resume"):
         setup_scene(baffle, settings=settings, storage=db)
     resumed = setup_scene(baffle, settings=settings, storage=db, resume=True)
@@ -161,8 +173,18 @@ def test_a_resumed_setup_ends_as_an_uninterrupted_one(baffle, tmp_path, monkeypa
     assert resumed.scene == whole.scene
     with pytest.raises(SetupError, match="nothing to resume"):
         setup_scene(
-            baffle, settings=SetupSettings(budget=24, seed=4, plan=False), storage=db, resume=True
+            baffle,
+            settings=dataclasses.replace(settings, seed=4),
+            storage=db,
+            resume=True,
         )
+    if strategy == "batch":  # a budget that ends mid-batch, resumed with a larger one
+        part = tmp_path / "part.sqlite"
+        setup_scene(baffle, settings=dataclasses.replace(settings, budget=20), storage=part)
+        more = setup_scene(baffle, settings=settings, storage=part, resume=True)
+        assert [(t.number, t.score, t.params, t.angles) for t in more.trials] == [
+            (t.number, t.score, t.params, t.angles) for t in whole.trials
+        ]
 
 
 def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
