@@ -114,8 +114,10 @@ def test_a_batch_equals_its_trials_one_at_a_time(space, baffle, solved, monkeypa
         assert score == ref.score
         assert {**attrs, "elapsed": 0} == {**ref_attrs, "elapsed": 0}
         states.add(attrs["state"])
-    assert "evaluated" in states and len(states) > 1
-    assert got[-1][1]["robust"] >= 0 and got[-1][0] < 1.0  # solved, robustness compared
+    assert "evaluated" in states
+    assert len(states) > 1
+    assert got[-1][1]["robust"] >= 0  # a success: robustness compared too
+    assert got[-1][0] < 1.0
 
 
 def test_batch_helpers_equal_their_one_pose_originals(baffle) -> None:
