@@ -124,6 +124,9 @@ def quality(specs: list[str], seconds: float, seed: int, threads: int | None) ->
     rows = []
     for spec in specs:
         scene = scene_of(spec)
+        for strategy in ("tpe", "batch"):  # warm-up: numba's compile or cache load, untimed
+            setup_scene(scene, settings=SetupSettings(budget=2, plan_samples=100,
+                                                      strategy=strategy))  # type: ignore[arg-type]  # fmt: skip
         for strategy in ("tpe", "batch"):
             settings = SetupSettings(
                 budget=None, time_limit=seconds, seed=seed, strategy=strategy,  # type: ignore[arg-type]

@@ -268,11 +268,8 @@ class BatchEvaluator:
             heading = names[min(nominal.targets_reached, len(names) - 1)]
             if nominal.outcome.completed:
                 heading = "done"
-            simulated = len(js) + sum(
-                lanes[j].robust.perturbations + lanes[j].robust.generation_size  # type: ignore[union-attr]
-                for j in js
-                if lanes[j].robust is not None
-            )
+            checked = [r for r in (lanes[j].robust for j in js) if r is not None]
+            simulated = len(js) + sum(r.perturbations + r.generation_size for r in checked)
             record(
                 i, ln.score, "evaluated", nominal.message, ev=nominal, prog=ln.progress,
                 heading=heading, robust=ln.robust, angles=angles[best], simulated=simulated,

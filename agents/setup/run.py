@@ -2,18 +2,34 @@
 
 The paper finds the repelling-field strengths "using repeated trial trajectories" and notes that
 they go with the initial orientation (section 3). :func:`setup_scene` automates that, with the
-route: an Optuna study (a seeded TPE sampler, ask and tell, one trial at a time) proposes
-:class:`~agents.setup.space.Setting` s, each is evaluated by the compiled evaluator (the
-nominal start and its perturbations in one batch, then the first generation of two-link
-permutations for a nominal success) and scored by the shaped objective of
-:mod:`agents.setup.objective`, which ranks failures by how far along the test trajectory they
-got, so the search climbs toward success, and successes by COAR02 (eq. 26).
+route: trials propose :class:`~agents.setup.space.Setting` s, each is evaluated by the compiled
+evaluator (the nominal start and its neighbour poses, then the perturbed starts and the first
+generation of two-link permutations for a nominal success) and scored by the shaped objective
+of :mod:`agents.setup.objective`, which ranks failures by how far along the test trajectory
+they got, so the search climbs toward success, and successes by COAR02 (eq. 26).
 
-Determinism and resumption: trial ``k`` is proposed by a sampler seeded with ``seed`` and
-``k`` (a fresh one per trial, so the proposal depends only on the seed and the trials before
-it), and every told trial is durable in Optuna's storage (SQLite with ``storage=PATH``) before
-the next is asked; a trial cut short by an interruption was never told, so a resumed set-up
-asks it again, with the same seed and the same history. So a resumed set-up ends as the
+Two strategies (:attr:`SetupSettings.strategy`):
+
+* ``"batch"`` (the default): batches of ``batch_size`` trials, proposed by CMA-ES over the mixed
+  space with a share of uniform draws (:mod:`agents.setup.propose`), each batch evaluated in one
+  compiled call with every trial's fields and poles as per-lane parameters
+  (:mod:`agents.setup.batch`; a trial's result equals its one-at-a-time evaluation, bit for
+  bit). About ten times the trials per second of the one-at-a-time set-up
+  (``python -m experiments.bench_setup``).
+* ``"tpe"``: the one-at-a-time set-up, an Optuna study (ask and tell, one trial at a time,
+  TPE on even trials and uniform draws on odd ones, a fresh seeded sampler per trial), each
+  trial's scene rebuilt and its start poses run in a call of their own.
+
+Determinism and resumption: the proposals depend only on the seed and the scores before them
+(``"tpe"``: trial ``k``'s sampler is seeded with ``seed`` and ``k``; ``"batch"``: each trial's
+uniform draws with the seed and its number, each CMA-ES run's with the seed and its index).
+With ``storage=PATH`` (SQLite) every finished trial is durable before the next is proposed
+(``"tpe"``: one trial at a time, as an Optuna trial; ``"batch"``: one batch at a time, the
+batch's trials in one user attribute of the study, :data:`BATCH_KEY`). A resumed set-up
+proposes again: ``"tpe"`` asks the trial cut short again, with the same seed and history;
+``"batch"`` replays the batches from the seed, takes the stored trials (checked to have the
+same parameters) and evaluates the rest, so the batch under way when it was interrupted is
+evaluated again (resumption at batch granularity). Either way a resumed set-up ends as the
 uninterrupted one does.
 
 Units: cm, rad (degrees in the trial parameters).
@@ -31,6 +47,7 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from importlib import import_module
 from pathlib import Path
 from typing import Any, Literal
 
@@ -48,7 +65,7 @@ from agents.setup.objective import (
     target_names,
     trial_score,
 )
-from agents.setup.propose import AnswerTrial, BatchProposer, Dim, trial_rng
+from agents.setup.propose import AnswerTrial, BatchProposer, trial_rng
 from agents.setup.space import (
     FieldMode,
     PoseMode,
@@ -316,6 +333,17 @@ def _optuna() -> Any:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     return optuna
+
+
+def _check_cmaes() -> None:
+    """The batched strategy's CMA-ES (the ``setup`` extra), or a :class:`SetupError`."""
+    try:
+        import_module("cmaes")
+    except ImportError:  # pragma: no cover - the extra is installed in the tests
+        raise SetupError(
+            "the batched set-up needs cmaes: pip install 'armbox[setup]' (or pip install "
+            "cmaes), or use strategy='tpe'"
+        ) from None
 
 
 def _sampler(optuna: Any, settings: SetupSettings, number: int) -> Any:
@@ -614,23 +642,28 @@ def _search_one_at_a_time(
         told(rec)
 
 
-def _distribution(optuna: Any, dim: Dim) -> Any:
-    """The Optuna distribution of a parameter the batched set-up asked for (for storage)."""
-    d = optuna.distributions
-    if dim.kind == "categorical":
-        return d.CategoricalDistribution(dim.values)
-    if dim.kind == "grid" and dim.integer:
-        return d.IntDistribution(int(dim.low), int(dim.high), step=int(dim.step))
-    if dim.kind == "grid":
-        return d.FloatDistribution(dim.low, dim.high, step=dim.step)
-    return d.FloatDistribution(dim.low, dim.high, log=dim.log)
+BATCH_KEY = "setup batch "
+"""The durable study's user attribute of a batch of the ``"batch"`` strategy (and its index):
+a list of {number, score, params, attrs} per trial, in order."""
+
+
+def _stored_batches(durable: Any) -> dict[int, tuple[TrialRecord, dict[str, Any]]]:
+    """The trials of the batches stored in the durable study (none without one), by number."""
+    out: dict[int, tuple[TrialRecord, dict[str, Any]]] = {}
+    if durable is None:
+        return out
+    attrs = durable.user_attrs
+    for key in sorted(k for k in attrs if k.startswith(BATCH_KEY)):
+        for e in attrs[key]:
+            rec = _record_from(int(e["number"]), float(e["score"]), e["attrs"], e["params"])
+            out[rec.number] = (rec, e)
+    return out
 
 
 def _search_batches(
-    optuna: Any,
     space: SearchSpace,
     evaluator: _Evaluator,
-    stored: dict[int, TrialRecord],
+    stored: dict[int, tuple[TrialRecord, dict[str, Any]]],
     durable: Any,
     more: Callable[[], bool],
     told: Callable[[TrialRecord], None],
@@ -638,10 +671,12 @@ def _search_batches(
     """The ``"batch"`` strategy: batches proposed by CMA-ES, each evaluated in one call.
 
     Resumption replays the batches: each is proposed again from the seed and the scores told
-    before it; its trials already in ``stored`` (the durable study) are taken from there,
+    before it; its trials already in ``stored`` (the durable study's) are taken from there,
     checked to have the same parameters, and only the others are evaluated. A batch is stored
-    once it is evaluated (its trials added in order), so an interruption loses at most the
-    batch under way, which a resumed set-up evaluates again, with the same result.
+    once it is evaluated, as one user attribute of the study (:data:`BATCH_KEY` and its
+    index: one row and one commit per batch; Optuna's trial rows cost a query per parameter
+    over all earlier trials), so an interruption loses at most the batch under way, which a
+    resumed set-up evaluates again, with the same result.
 
     Raises:
         SetupError: if a stored trial's parameters are not those the replay proposes (the
@@ -668,35 +703,25 @@ def _search_batches(
         for p in batch[:room]:
             rng = functools.partial(trial_rng, settings.seed, p.number)
             trial = AnswerTrial(p.number, p.values, rng)
-            asked.append((p, trial, space.suggest(trial)))
+            asked.append((p, trial, space.suggest(trial)))  # type: ignore[arg-type]
         fresh = [a for a in asked if a[0].number not in stored]
         results = batches.run([(p.number, setting) for p, _, setting in fresh])
-        new: dict[int, TrialRecord] = {}
-        frozen = []
         for (p, trial, _), (score, attrs) in zip(fresh, results, strict=True):
-            new[p.number] = _record_from(p.number, score, attrs, dict(trial.params))
-            if durable is not None:
-                frozen.append(
-                    optuna.trial.create_trial(
-                        params=dict(trial.params),
-                        distributions={k: _distribution(optuna, v) for k, v in trial.dims.items()},
-                        value=score,
-                        user_attrs={"setup": attrs},
-                    )
-                )
+            entry = {"number": p.number, "score": score, "params": dict(trial.params),
+                     "attrs": attrs}  # fmt: skip
+            stored[p.number] = (_record_from(p.number, score, attrs, dict(trial.params)), entry)
         recs = []
         for p, trial, _ in asked:
-            rec = stored.get(p.number)
-            if rec is None:
-                rec = new[p.number]
-            elif rec.params != trial.params:
+            rec = stored[p.number][0]
+            if rec.params != trial.params:
                 raise SetupError(
                     f"the stored trial {p.number} has parameters {rec.params}, not the "
                     f"{trial.params} this set-up proposes: not a study this version can resume"
                 )
             recs.append(rec)
-        if frozen:
-            durable.add_trials(frozen)
+        if durable is not None and fresh:  # the whole batch in one row, one commit
+            key = f"{BATCH_KEY}{proposer.batches:06d}"
+            durable.set_user_attr(key, [stored[p.number][1] for p, _, _ in asked])
         for rec in recs:
             told(rec)
         done += len(recs)
@@ -756,6 +781,8 @@ def setup_scene(
         )
     base = scene_for(scene, lengths)
     optuna = _optuna()
+    if settings.strategy == "batch":
+        _check_cmaes()
     try:  # the space's own checks (primitive names) before the planner's seconds
         SearchSpace(
             base,
@@ -816,7 +843,6 @@ def setup_scene(
         if not resume:
             durable.set_user_attr("scene", source)
             durable.set_user_attr("design", list(lengths))
-    State = optuna.trial.TrialState
     records: list[TrialRecord] = []
 
     def best_of(records: list[TrialRecord]) -> TrialRecord:
@@ -842,13 +868,8 @@ def setup_scene(
     evaluator = _Evaluator(space, lengths, settings)
     evaluator.start = t_start  # trials' elapsed times count the plan's
     if settings.strategy == "batch":
-        stored = {}
-        if durable is not None:
-            for t in durable.get_trials(deepcopy=False, states=(State.COMPLETE,)):
-                stored[t.number] = _record_from(
-                    t.number, float(t.value), t.user_attrs["setup"], t.params
-                )
-        _search_batches(optuna, space, evaluator, stored, durable, more, told)
+        stored = _stored_batches(durable)
+        _search_batches(space, evaluator, stored, durable, more, told)
     else:
         _search_one_at_a_time(optuna, space, evaluator, durable, more, told)
     if not records:

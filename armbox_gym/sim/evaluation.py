@@ -478,12 +478,12 @@ def evaluate_variants_lazily(
             lengths[sel, : lens.size] = lens
             start[sel, : lens.size] = reduce_angles(arr, starts[rows[sel]])
             out_i[sel, col.DOF] = lens.size
-        args = (lengths, start, index[rows], cs.arrays, cs.params, variants, out_i, out_f)
+        kernel_args = (lengths, start, index[rows], cs.arrays, cs.params, variants, out_i, out_f)
         if len(run) == 1 or threads == 1:
-            run_trajectories_variants_serial(*args)
+            run_trajectories_variants_serial(*kernel_args)
         else:
             with _numba_threads(threads):
-                run_trajectories_variants(*args)
+                run_trajectories_variants(*kernel_args)
         # the columns a score reads, as Python numbers (see LaneResult.from_row)
         cols = [out_i[:, c].tolist() for c in (col.OUTCOME, col.T0, col.T1, col.T2)]
         reached, contact = out_i[:, col.TARGET].tolist(), out_i[:, col.CONTACT].tolist()
