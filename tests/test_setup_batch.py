@@ -166,6 +166,27 @@ def test_the_proposer_is_deterministic_and_answers_in_range() -> None:
     assert search(2)[0] != a[0]
 
 
+def test_a_degenerate_cma_run_is_restarted(monkeypatch) -> None:
+    def failing(_solutions) -> None:
+        raise np.linalg.LinAlgError("Eigenvalues did not converge")
+
+    p = BatchProposer(0, 8)
+    batches = []
+    for _ in range(4):
+        batch = p.propose(8 * len(batches))
+        trials = []
+        for q in batch:
+            t = AnswerTrial(q.number, q.values, np.random.default_rng(q.number))
+            t.suggest_float("x", 0.0, 1.0)
+            trials.append(t)
+        if p.cma is not None:  # cmaes failing as it does on a non-positive-definite covariance
+            monkeypatch.setattr(p.cma, "tell", failing)
+        p.tell(batch, [1.0] * 8, [t.params for t in trials], [t.dims for t in trials])
+        batches.append(batch)
+    assert p.run >= 2  # restarted after each failure
+    assert all(len(b) == 8 for b in batches)
+
+
 def test_same_seed_same_batched_setup(baffle, solved) -> None:
     settings = SMALL
     one, two = solved, setup_scene(baffle, settings=settings)

@@ -28,6 +28,7 @@ from __future__ import annotations
 
 import functools
 import math
+import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -277,9 +278,14 @@ class BatchProposer:
             return out
         if self.cma is None or self._should_restart():
             self._restart()
-        for _ in range(self.cma.population_size):
-            sol = self.cma.ask()
+        sols = self._ask()
+        if sols is None:  # a degenerate distribution (see _ask): start afresh
+            self._restart()
+            sols = self._ask()
+        for sol in sols or ():
             out.append(Proposal(first + len(out), self._decode(sol), "cma", sol))
+        if sols is None:
+            self.cma = None  # this batch all uniform; the next one restarts
         while len(out) < self.batch_size:
             out.append(Proposal(first + len(out), {}, "random"))
         return out
@@ -309,15 +315,48 @@ class BatchProposer:
                 self.since_better = 0
             else:
                 self.since_better += 1
-            self.cma.tell(cma)
+            try:
+                with warnings.catch_warnings(), np.errstate(all="ignore"):
+                    warnings.simplefilter("ignore")
+                    self.cma.tell(cma)
+            except (np.linalg.LinAlgError, ValueError, AssertionError, FloatingPointError):
+                self.cma = None  # numerically degenerate: the next batch restarts
         self.batches += 1
 
     # ------------------------------------------------------------------ CMA-ES
 
+    def _ask(self) -> list[Any] | None:
+        """A population from the current CMA-ES, or None if its distribution degenerated.
+
+        ``cmaes`` can end with a covariance that is no longer positive definite (an
+        eigendecomposition that fails, non-finite samples) when the scores leave a coordinate
+        no signal; that run is then over.
+        """
+        sols = []
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                for _ in range(self.cma.population_size):
+                    sol = self.cma.ask()
+                    for part in (sol.x, sol.z):
+                        if part is not None and not np.all(np.isfinite(part)):
+                            return None
+                    sols.append(sol)
+        except (np.linalg.LinAlgError, ValueError, AssertionError, FloatingPointError):
+            return None
+        return sols
+
     def _should_restart(self) -> bool:
         if self.since_better >= self.stall:
             return True
-        return bool(self.cma.n_continuous + self.cma.n_integer and self.cma.should_stop())
+        if not self.cma.n_continuous + self.cma.n_integer:
+            return False
+        try:
+            with warnings.catch_warnings(), np.errstate(all="ignore"):
+                warnings.simplefilter("ignore")
+                return bool(self.cma.should_stop())
+        except (np.linalg.LinAlgError, ValueError, FloatingPointError):
+            return True
 
     def _restart(self) -> None:
         from cmaes import CatCMAwM
