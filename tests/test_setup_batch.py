@@ -195,3 +195,13 @@ def test_same_seed_same_batched_setup(baffle, solved) -> None:
     assert one.scene == two.scene
     other = setup_scene(baffle, settings=dataclasses.replace(settings, seed=3))
     assert [t.params for t in other.trials] != [t.params for t in one.trials]
+
+
+@pytest.mark.slow
+def test_bench_setup_runs(capsys) -> None:
+    from experiments.bench_setup import main as bench
+
+    assert bench(["--time", "0.3", "--scenes", "cabinet"]) == 0
+    out = capsys.readouterr().out
+    assert "trials/s batch / tpe" in out
+    assert "| cabinet | batch |" in out
