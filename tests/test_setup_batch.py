@@ -205,3 +205,14 @@ def test_bench_setup_runs(capsys) -> None:
     out = capsys.readouterr().out
     assert "trials/s batch / tpe" in out
     assert "| cabinet | batch |" in out
+
+
+def test_bad_batch_settings_get_clear_errors() -> None:
+    from agents.setup import SetupError
+
+    with pytest.raises(SetupError, match="strategy must be 'batch' or 'tpe'"):
+        SetupSettings(strategy="cma").check()  # type: ignore[arg-type]
+    with pytest.raises(SetupError, match="batch_size must be >= 4"):
+        SetupSettings(batch_size=2).check()
+    with pytest.raises(SetupError, match=r"explore must be in \[0, 1\)"):
+        SetupSettings(explore=1.0).check()

@@ -248,11 +248,12 @@ class BatchProposer:
         enqueued: Sequence[dict[str, Any]] = (),
         stall: int = 12,
     ) -> None:
-        if batch_size < 2:
-            raise ValueError(f"a batch needs at least 2 trials, got {batch_size}")
+        if batch_size < 4:
+            raise ValueError(f"a batch needs at least 4 trials, got {batch_size}")
         self.seed = seed
         self.batch_size = batch_size
-        self.random_count = max(1, min(batch_size - 1, round(explore * batch_size)))
+        # at least one uniform trial and a CMA-ES population of at least 2
+        self.random_count = max(1, min(batch_size - 2, round(explore * batch_size)))
         self.enqueued = [dict(v) for v in enqueued]
         self.stall = stall
         self.dims: dict[str, Dim] = {}
@@ -391,7 +392,7 @@ class BatchProposer:
                 if at_best and d.name in best:
                     cat_param[i, :k] = (1.0 - BEST_CHOICE) / (k - 1)
                     cat_param[i, d.index(best[d.name])] = BEST_CHOICE
-        size = max(self.batch_size - self.random_count, 2)
+        size = self.batch_size - self.random_count
         z_space = [[k / (len(d.values) - 1) for k in range(len(d.values))] for d in grid]
         self.cma = CatCMAwM(
             x_space=[[0.0, 1.0]] * len(cont) if cont else None,

@@ -186,8 +186,8 @@ class SetupSettings:
             raise SetupError("pose or route 'plan' needs the planner (plan=True)")
         if self.strategy not in ("batch", "tpe"):
             raise SetupError(f"strategy must be 'batch' or 'tpe', got {self.strategy!r}")
-        if isinstance(self.batch_size, bool) or self.batch_size < 2:
-            raise SetupError(f"batch_size must be >= 2 trials, got {self.batch_size}")
+        if isinstance(self.batch_size, bool) or self.batch_size < 4:
+            raise SetupError(f"batch_size must be >= 4 trials, got {self.batch_size}")
         if not 0.0 <= self.explore < 1.0:
             raise SetupError(f"explore must be in [0, 1), got {self.explore}")
         if self.threads is not None and (isinstance(self.threads, bool) or self.threads < 1):
