@@ -111,7 +111,7 @@ class SetupSettings:
             lower COAR02.
         patience: once solved, stop after this many trials without a lower score (None: spend
             the budget).
-        startup_trials: TPE's random trials before it models the results.
+        startup_trials: TPE's random trials before it models the results (``"tpe"``).
         poses_per_trial: start poses each trial runs in one batch (its coil and neighbours);
             the trial is scored by the best of them.
         primitives: names of the primitives whose fields are searched (None: all).
