@@ -95,18 +95,19 @@ def solved(baffle):
 
 
 def test_a_batch_equals_its_trials_one_at_a_time(space, baffle, solved, monkeypatch) -> None:
-    settings = SetupSettings(budget=10, seed=5, plan=False)
+    settings = dataclasses.replace(SMALL, budget=10)
     old = run_module._Evaluator(space, baffle.initial_design, settings)
     batch = BatchEvaluator(
-        space, baffle.initial_design, seed=5, poses_per_trial=settings.poses_per_trial,
+        space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
         threads=1, start=0.0,
     )  # fmt: skip
     # the one-at-a-time evaluator on the same poses is the reference
     monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
     trials = random_settings(space, 24, seed=7)
-    best = solved.best_trial.params  # a success: its robustness runs in the second call
-    trials.append((24, space.suggest(optuna.trial.FixedTrial(best, number=24)), best))
+    # the set-up's solved trial (its number, so its poses): robustness runs in the second call
+    best, number = solved.best_trial.params, solved.best_trial.number
+    trials.append((number, space.suggest(optuna.trial.FixedTrial(best, number=number)), best))
     got = batch.run([(k, s) for k, s, _ in trials])
     states = set()
     for (k, _, params), (score, attrs) in zip(trials, got, strict=True):

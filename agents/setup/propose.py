@@ -41,6 +41,8 @@ CMA_SIGMA_BEST = 0.15
 """Initial CMA-ES step of a restart at the best trial, in units of each parameter's range."""
 CMA_SIGMA_WIDE = 0.3
 """Initial step of a restart at a random point."""
+UNIFORMS = 48
+"""Uniform numbers drawn per trial for its parameters not proposed (then its own generator)."""
 BEST_CHOICE = 0.5
 """Probability a restart at the best trial gives that trial's choice of each categorical."""
 
@@ -90,6 +92,12 @@ class Dim:
                                  self.low), self.high))  # fmt: skip
         return float(rng.uniform(self.low, self.high))
 
+    def at(self, u: float) -> Any:
+        """The uniform draw at ``u`` in [0, 1): :meth:`uniform` from a given uniform number."""
+        if self.kind in ("categorical", "grid"):
+            return self.values[min(int(u * len(self.values)), len(self.values) - 1)]
+        return self.decode(u)
+
     def decode(self, u: float) -> Any:
         """The value at ``u`` in [0, 1] along the range (a grid's or categorical's index)."""
         u = min(max(float(u), 0.0), 1.0)
@@ -137,6 +145,7 @@ class AnswerTrial:
         values: the proposed values by name.
         rng: the trial's own generator (for the parameters not proposed), or a function that
             makes it.
+        uniforms: uniform numbers in [0, 1) used first for those draws, in order.
     """
 
     def __init__(
@@ -144,10 +153,13 @@ class AnswerTrial:
         number: int,
         values: dict[str, Any],
         rng: np.random.Generator | Callable[[], np.random.Generator],
+        uniforms: Sequence[float] = (),
     ) -> None:
         self.number = number
         self.values = values
         self._rng = rng
+        self._uniforms = uniforms
+        self._used = 0
         self.params: dict[str, Any] = {}
         self.dims: dict[str, Dim] = {}
 
@@ -162,7 +174,11 @@ class AnswerTrial:
             return self.params[dim.name]
         value = self.values.get(dim.name)
         if value is None or not dim.contains(value):
-            value = dim.uniform(self.rng())
+            if self._used < len(self._uniforms):  # the batch's pre-drawn uniform numbers first
+                value = dim.at(self._uniforms[self._used])
+                self._used += 1
+            else:
+                value = dim.uniform(self.rng())
         if dim.kind == "grid":
             value = dim.values[dim.index(value)]
         if dim.integer:
@@ -215,12 +231,14 @@ class Proposal:
         values: the proposed values by name (the rest drawn uniformly by the trial).
         source: ``"enqueued"``, ``"random"`` or ``"cma"``.
         solution: the CMA-ES solution (for its ``tell``), or None.
+        uniforms: uniform numbers in [0, 1) for the trial's parameters not proposed.
     """
 
     number: int
     values: dict[str, Any]
     source: str
     solution: Any = field(default=None, repr=False)
+    uniforms: list[float] = field(default_factory=list, repr=False)
 
 
 def trial_rng(seed: int, number: int) -> np.random.Generator:
@@ -269,7 +287,18 @@ class BatchProposer:
     # ------------------------------------------------------------------ the batches
 
     def propose(self, first: int) -> list[Proposal]:
-        """The next batch, its trials numbered from ``first``."""
+        """The next batch, its trials numbered from ``first``.
+
+        Each trial gets :data:`UNIFORMS` uniform numbers drawn for the whole batch at once
+        (seeded by the seed and the batch's index) for the parameters it is not proposed.
+        """
+        out = self._propose(first)
+        rng = np.random.default_rng([self.seed, self.batches, 0xB47])
+        for p, row in zip(out, rng.random((len(out), UNIFORMS)).tolist(), strict=True):
+            p.uniforms = row
+        return out
+
+    def _propose(self, first: int) -> list[Proposal]:
         out: list[Proposal] = []
         if self.batches == 0:
             for values in self.enqueued[: self.batch_size]:

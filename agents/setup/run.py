@@ -702,7 +702,7 @@ def _search_batches(
         asked = []
         for p in batch[:room]:
             rng = functools.partial(trial_rng, settings.seed, p.number)
-            trial = AnswerTrial(p.number, p.values, rng)
+            trial = AnswerTrial(p.number, p.values, rng, p.uniforms)
             asked.append((p, trial, space.suggest(trial)))  # type: ignore[arg-type]
         fresh = [a for a in asked if a[0].number not in stored]
         results = batches.run([(p.number, setting) for p, _, setting in fresh])
