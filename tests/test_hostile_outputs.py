@@ -633,6 +633,21 @@ def test_a_full_disk_under_setups_storage_is_one_line(
             "INSERT", {}, sqlite3.OperationalError("database or disk is full")
         )
 
+    from agents.setup.run import BATCH_KEY
+
+    real = optuna.study.Study.set_user_attr
+
+    def failing(error: object) -> object:
+        # the batched set-up stores a batch as one user attribute of the study (the first
+        # write of a trial), the one-at-a-time set-up a trial with add_trial
+        def set_user_attr(self: object, key: str, value: object) -> None:
+            if key.startswith(BATCH_KEY):
+                error()  # type: ignore[operator]
+            real(self, key, value)  # type: ignore[arg-type]
+
+        return set_user_attr
+
+    monkeypatch.setattr(optuna.study.Study, "set_user_attr", failing(full))
     monkeypatch.setattr(optuna.study.Study, "add_trial", full)
     db = tmp_path / "s.sqlite"
     code, _, err = run(capsys, "setup", "figure7", "--budget", "1", "--quiet", "--db", str(db))
@@ -641,6 +656,7 @@ def test_a_full_disk_under_setups_storage_is_one_line(
     def oserror(*args: object, **kwargs: object) -> None:
         raise OSError(errno.ENOSPC, "No space left on device")
 
+    monkeypatch.setattr(optuna.study.Study, "set_user_attr", failing(oserror))
     monkeypatch.setattr(optuna.study.Study, "add_trial", oserror)
     db2 = tmp_path / "s2.sqlite"
     code, _, err = run(capsys, "setup", "figure7", "--budget", "1", "--quiet", "--db", str(db2))
