@@ -35,11 +35,12 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 
 from armbox_gym.core.geometry import links_in_contact
-from armbox_gym.core.kinematics import forward_kinematics, reduce_design
+from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.scene.hardware import joint_limits_rad
 from armbox_gym.scene.model import Scene
@@ -52,6 +53,7 @@ __all__ = [
     "pose_violations",
     "progress",
     "solved_score",
+    "progress_along",
     "target_names",
     "trial_score",
 ]
@@ -62,6 +64,24 @@ INFEASIBLE = 10.0
 """The score of a setting whose start pose or route does not exist (plus how badly)."""
 POSE_MARGIN = 1.0
 """A start pose keeps this much more than d_abort (points) and the link radius (links), cm."""
+
+
+class Scored(Protocol):
+    """What the objective reads of an evaluation.
+
+    An :class:`Evaluation`, or a kernel row's :class:`~armbox_gym.sim.evaluation.LaneResult`.
+    """
+
+    @property
+    def outcome(self) -> Outcome: ...  # noqa: D102
+    @property
+    def targets_reached(self) -> int: ...  # noqa: D102
+    @property
+    def target_distance(self) -> float: ...  # noqa: D102
+    @property
+    def contact_steps(self) -> int: ...  # noqa: D102
+    @property
+    def coar(self) -> float: ...  # noqa: D102
 
 
 @dataclass(frozen=True)
@@ -113,9 +133,9 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     one = arr.ndim == 1
     arr = np.atleast_2d(arr)
     # eq. (1) of the reduced arm (zero-length links removed, as the test trajectory does)
-    pts = np.array(
-        [forward_kinematics(*reduce_design(scene.initial_design, a), scene.base) for a in arr]
-    )
+    design = scene.initial_design
+    lengths, _ = reduce_design(design, np.zeros(len(design)))
+    pts = forward_kinematics_many(lengths, reduce_angles(design, arr), scene.base)
     m = pts.shape[1] - 1
     bad = np.zeros(len(arr), dtype=np.int64)
     wa = np.array([w.a for w in scene.walls], float).reshape(-1, 2)
@@ -127,7 +147,11 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
         checked = pts[:, min(2, m) :].reshape(-1, 2)
         near = segment_clearance(checked, checked, wa, wb).min(axis=1).reshape(len(arr), -1)
         bad += np.sum(near < scene.d_abort + POSE_MARGIN, axis=1)
-    bad += np.array([scene.beyond_gate(p[-1]) for p in pts], dtype=np.int64)
+    frame = scene.gate_frame
+    if frame is not None:  # Scene.beyond_gate of every end effector
+        ax, ay, nx, ny = frame
+        ee = pts[:, -1]
+        bad += ((ee[:, 0] - ax) * nx + (ee[:, 1] - ay) * ny > 0.0).astype(np.int64)
     if scene.self_collision == "crash" and m >= 3:
         bad += np.sum(links_in_contact(pts, scene.link_radius), axis=1)
     limits = joint_limits_rad(scene.hardware, m)
@@ -155,18 +179,32 @@ def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
         ev: its evaluation (``targets_reached``, ``target_distance``).
         start: (2,) the end effector's start position, cm.
     """
+    targets = np.vstack([scene.route, scene.target.subgoals()])
+    return progress_along(targets, len(scene.route), scene.goal_radius, ev, start)
+
+
+def progress_along(
+    targets: FloatArray, poles: int, goal_radius: float, ev: Scored, start: FloatArray
+) -> float:
+    """:func:`progress` given the trajectory's targets (poles, then subgoals).
+
+    Args:
+        targets: (T, 2) the route's poles, then the target's subgoals, cm.
+        poles: how many of ``targets`` are poles.
+        goal_radius: the scene's goal radius, cm.
+        ev: the evaluation.
+        start: (2,) the end effector's start position, cm.
+    """
     if ev.outcome is Outcome.UNREACHABLE:
         return 0.0
-    targets = np.vstack([scene.route, scene.target.subgoals()])
     n_total = len(targets)
     k = int(ev.targets_reached)
     if k >= n_total or ev.outcome.completed:
         return 1.0
     prev = np.asarray(start, float) if k == 0 else targets[k - 1]
-    leg = max(float(np.hypot(*(targets[k] - prev))), scene.goal_radius)
+    leg = max(float(np.hypot(*(targets[k] - prev))), goal_radius)
     dist = ev.target_distance
-    frac = min(max(1.0 - (dist - scene.goal_radius) / leg, 0.0), 1.0)
-    poles = len(scene.route)
+    frac = min(max(1.0 - (dist - goal_radius) / leg, 0.0), 1.0)
     subgoals = n_total - poles
     if k < poles:
         return 0.5 * (k + frac) / poles
@@ -174,7 +212,7 @@ def progress(scene: Scene, ev: Evaluation, start: FloatArray) -> float:
 
 
 def trial_score(
-    ev: Evaluation, prog: float, robustness: Robustness | None, robust_fraction: float
+    ev: Scored, prog: float, robustness: Robustness | None, robust_fraction: float
 ) -> float:
     """The shaped objective of a trial (lower is better; see the module docstring).
 

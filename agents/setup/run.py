@@ -2,18 +2,34 @@
 
 The paper finds the repelling-field strengths "using repeated trial trajectories" and notes that
 they go with the initial orientation (section 3). :func:`setup_scene` automates that, with the
-route: an Optuna study (a seeded TPE sampler, ask and tell, one trial at a time) proposes
-:class:`~agents.setup.space.Setting` s, each is evaluated by the compiled evaluator (the
-nominal start and its perturbations in one batch, then the first generation of two-link
-permutations for a nominal success) and scored by the shaped objective of
-:mod:`agents.setup.objective`, which ranks failures by how far along the test trajectory they
-got, so the search climbs toward success, and successes by COAR02 (eq. 26).
+route: trials propose :class:`~agents.setup.space.Setting` s, each is evaluated by the compiled
+evaluator (the nominal start and its neighbour poses, then the perturbed starts and the first
+generation of two-link permutations for a nominal success) and scored by the shaped objective
+of :mod:`agents.setup.objective`, which ranks failures by how far along the test trajectory
+they got, so the search climbs toward success, and successes by COAR02 (eq. 26).
 
-Determinism and resumption: trial ``k`` is proposed by a sampler seeded with ``seed`` and
-``k`` (a fresh one per trial, so the proposal depends only on the seed and the trials before
-it), and every told trial is durable in Optuna's storage (SQLite with ``storage=PATH``) before
-the next is asked; a trial cut short by an interruption was never told, so a resumed set-up
-asks it again, with the same seed and the same history. So a resumed set-up ends as the
+Two strategies (:attr:`SetupSettings.strategy`):
+
+* ``"batch"`` (the default): batches of ``batch_size`` trials, proposed by CMA-ES over the mixed
+  space with a share of uniform draws (:mod:`agents.setup.propose`), each batch evaluated in one
+  compiled call with every trial's fields and poles as per-lane parameters
+  (:mod:`agents.setup.batch`; a trial's result equals its one-at-a-time evaluation, bit for
+  bit). About ten times the trials per second of the one-at-a-time set-up
+  (``python -m experiments.bench_setup``).
+* ``"tpe"``: the one-at-a-time set-up, an Optuna study (ask and tell, one trial at a time,
+  TPE on even trials and uniform draws on odd ones, a fresh seeded sampler per trial), each
+  trial's scene rebuilt and its start poses run in a call of their own.
+
+Determinism and resumption: the proposals depend only on the seed and the scores before them
+(``"tpe"``: trial ``k``'s sampler is seeded with ``seed`` and ``k``; ``"batch"``: each trial's
+uniform draws with the seed and its number, each CMA-ES run's with the seed and its index).
+With ``storage=PATH`` (SQLite) every finished trial is durable before the next is proposed
+(``"tpe"``: one trial at a time, as an Optuna trial; ``"batch"``: one batch at a time, the
+batch's trials in one user attribute of the study, :data:`BATCH_KEY`). A resumed set-up
+proposes again: ``"tpe"`` asks the trial cut short again, with the same seed and history;
+``"batch"`` replays the batches from the seed, takes the stored trials (checked to have the
+same parameters) and evaluates the rest, so the batch under way when it was interrupted is
+evaluated again (resumption at batch granularity). Either way a resumed set-up ends as the
 uninterrupted one does.
 
 Units: cm, rad (degrees in the trial parameters).
@@ -22,6 +38,7 @@ Units: cm, rad (degrees in the trial parameters).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import hashlib
 import json
 import math
@@ -30,12 +47,14 @@ import time
 import warnings
 from collections.abc import Callable, Sequence
 from dataclasses import asdict, dataclass, field
+from importlib import import_module
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
 from agents.permutations import two_link_permutations
+from agents.setup.batch import ROBUSTNESS_CHECKS, BatchEvaluator, trial_attrs
 from agents.setup.from_plan import PlanStep, plan_budget, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
@@ -46,6 +65,7 @@ from agents.setup.objective import (
     target_names,
     trial_score,
 )
+from agents.setup.propose import AnswerTrial, BatchProposer, trial_rng
 from agents.setup.space import (
     FieldMode,
     PoseMode,
@@ -64,8 +84,8 @@ from armbox_gym.sim.evaluation import evaluate_designs
 __all__ = ["SetupError", "SetupResult", "SetupSettings", "TrialRecord", "setup_scene"]
 
 
-ROBUSTNESS_CHECKS = 3
-"""At most this many of a trial's nominal successes (lowest COAR02 first) get robustness runs."""
+Strategy = Literal["batch", "tpe"]
+"""How a set-up proposes settings (:attr:`SetupSettings.strategy`)."""
 
 
 class SetupError(ValueError):
@@ -91,7 +111,7 @@ class SetupSettings:
             lower COAR02.
         patience: once solved, stop after this many trials without a lower score (None: spend
             the budget).
-        startup_trials: TPE's random trials before it models the results.
+        startup_trials: TPE's random trials before it models the results (``"tpe"``).
         poses_per_trial: start poses each trial runs in one batch (its coil and neighbours);
             the trial is scored by the best of them.
         primitives: names of the primitives whose fields are searched (None: all).
@@ -100,6 +120,14 @@ class SetupSettings:
         plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``), or with
             no time limit 20,000 samples, deterministic); part of ``time_limit``.
         plan_samples: the planner's budget of checked poses (deterministic), or None.
+        strategy: how settings are proposed: ``"batch"`` (batches of ``batch_size`` trials,
+            CMA-ES with uniform draws, :mod:`agents.setup.propose`, each batch evaluated in
+            one compiled call, :mod:`agents.setup.batch`) or ``"tpe"`` (the one-at-a-time
+            set-up: Optuna's TPE, every other trial uniform, one trial per call).
+        batch_size: trials per batch (``"batch"``).
+        explore: share of each batch drawn uniformly (``"batch"``).
+        threads: numba threads of the compiled calls (1: one core, as the benchmarks run;
+            None: numba's setting); results do not depend on it.
     """
 
     budget: int | None = 300
@@ -120,6 +148,10 @@ class SetupSettings:
     plan: bool = True
     plan_time: float | None = None
     plan_samples: int | None = None
+    strategy: Strategy = "batch"
+    batch_size: int = 32
+    explore: float = 0.5
+    threads: int | None = 1
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -152,12 +184,23 @@ class SetupSettings:
             raise SetupError(f"the planner's samples must be >= 1, got {self.plan_samples}")
         if not self.plan and "plan" in (self.pose, self.route):
             raise SetupError("pose or route 'plan' needs the planner (plan=True)")
+        if self.strategy not in ("batch", "tpe"):
+            raise SetupError(f"strategy must be 'batch' or 'tpe', got {self.strategy!r}")
+        if isinstance(self.batch_size, bool) or self.batch_size < 4:
+            raise SetupError(f"batch_size must be >= 4 trials, got {self.batch_size}")
+        if not 0.0 <= self.explore < 1.0:
+            raise SetupError(f"explore must be in [0, 1), got {self.explore}")
+        if self.threads is not None and (isinstance(self.threads, bool) or self.threads < 1):
+            raise SetupError(f"threads must be None or >= 1, got {self.threads}")
 
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
         d = asdict(self)
-        for key in ("budget", "time_limit", "stop_when_solved", "patience", "plan_time"):
+        for key in ("budget", "time_limit", "stop_when_solved", "patience", "plan_time", "threads"):
             d.pop(key)
+        if self.strategy == "tpe":  # the one-at-a-time set-up's studies keep their names
+            for key in ("strategy", "batch_size", "explore"):
+                d.pop(key)
         return d
 
 
@@ -293,6 +336,17 @@ def _optuna() -> Any:
     optuna.logging.set_verbosity(optuna.logging.WARNING)
     warnings.filterwarnings("ignore", category=optuna.exceptions.ExperimentalWarning)
     return optuna
+
+
+def _check_cmaes() -> None:
+    """The batched strategy's CMA-ES (the ``setup`` extra), or a :class:`SetupError`."""
+    try:
+        import_module("cmaes")
+    except ImportError:  # pragma: no cover - the extra is installed in the tests
+        raise SetupError(
+            "the batched set-up needs cmaes: pip install 'armbox[setup]' (or pip install "
+            "cmaes), or use strategy='tpe'"
+        ) from None
 
 
 def _sampler(optuna: Any, settings: SetupSettings, number: int) -> Any:
@@ -519,21 +573,11 @@ class _Evaluator:
         angles: FloatArray | None = None,
         simulated: int = 0,
     ) -> tuple[TrialRecord, dict[str, Any]]:
-        attrs: dict[str, Any] = {
-            "evaluations": simulated,
-            "angles": None if angles is None else [float(v) for v in angles],
-            "state": state,
-            "outcome": None if ev is None else ev.outcome.value,
-            "message": message,
-            "steps": 0 if ev is None else int(ev.steps),
-            "progress": float(prog),
-            "heading_for": heading,
-            "coar": None if ev is None or not math.isfinite(ev.coar) else float(ev.coar),
-            "robust": -1 if robust is None else robust.perturbed,
-            "generation": -1 if robust is None else robust.generation,
-            "generation_size": len(self.generation) if robust is not None else 0,
-            "elapsed": time.perf_counter() - self.start,
-        }
+        attrs = trial_attrs(
+            state=state, message=message, start=self.start,
+            generation_size=len(self.generation), ev=ev, prog=prog, heading=heading,
+            robust=robust, angles=angles, simulated=simulated,
+        )  # fmt: skip
         return _record_from(number, score, attrs, dict(params)), attrs
 
 
@@ -562,6 +606,132 @@ def _record_from(
 
 
 # --------------------------------------------------------------------------- the search
+
+
+def _search_one_at_a_time(
+    optuna: Any,
+    space: SearchSpace,
+    evaluator: _Evaluator,
+    durable: Any,
+    more: Callable[[], bool],
+    told: Callable[[TrialRecord], None],
+) -> None:
+    """The ``"tpe"`` strategy: one trial per ask, tell and evaluation (see the module doc)."""
+    settings = evaluator.settings
+    study = optuna.create_study(storage=optuna.storages.InMemoryStorage(), direction="minimize")
+    State = optuna.trial.TrialState
+    if durable is not None:
+        done = durable.get_trials(deepcopy=True, states=(State.COMPLETE,))
+        study.add_trials(sorted(done, key=lambda t: t.number))
+    if not study.get_trials(deepcopy=False):
+        opening = space.plan_params()  # the plan's start and poles with the scene's fields
+        if opening is not None:
+            study.enqueue_trial(opening)
+        enqueue = space.scene_params()
+        if enqueue:
+            study.enqueue_trial(enqueue)
+    for t in study.get_trials(deepcopy=False, states=(State.COMPLETE,)):
+        told(_record_from(t.number, float(t.value), t.user_attrs["setup"], t.params))
+    count = len(study.get_trials(deepcopy=False, states=(State.COMPLETE,)))
+    while more():
+        study.sampler = _sampler(optuna, settings, count)
+        trial = study.ask()
+        rec, attrs = evaluator.run(trial)
+        trial.set_user_attr("setup", attrs)  # one attribute: one row per trial in the file
+        study.tell(trial, rec.score)
+        if durable is not None:
+            durable.add_trial(study.get_trials(deepcopy=False)[-1])
+        count += 1
+        told(rec)
+
+
+BATCH_KEY = "setup batch "
+"""The durable study's user attribute of a batch of the ``"batch"`` strategy (and its index):
+a list of {number, score, params, attrs} per trial, in order."""
+
+
+def _stored_batches(durable: Any) -> dict[int, tuple[TrialRecord, dict[str, Any]]]:
+    """The trials of the batches stored in the durable study (none without one), by number."""
+    out: dict[int, tuple[TrialRecord, dict[str, Any]]] = {}
+    if durable is None:
+        return out
+    attrs = durable.user_attrs
+    for key in sorted(k for k in attrs if k.startswith(BATCH_KEY)):
+        for e in attrs[key]:
+            rec = _record_from(int(e["number"]), float(e["score"]), e["attrs"], e["params"])
+            out[rec.number] = (rec, e)
+    return out
+
+
+def _search_batches(
+    space: SearchSpace,
+    evaluator: _Evaluator,
+    stored: dict[int, tuple[TrialRecord, dict[str, Any]]],
+    durable: Any,
+    more: Callable[[], bool],
+    told: Callable[[TrialRecord], None],
+) -> None:
+    """The ``"batch"`` strategy: batches proposed by CMA-ES, each evaluated in one call.
+
+    Resumption replays the batches: each is proposed again from the seed and the scores told
+    before it; its trials already in ``stored`` (the durable study's) are taken from there,
+    checked to have the same parameters, and only the others are evaluated. A batch is stored
+    once it is evaluated, as one user attribute of the study (:data:`BATCH_KEY` and its
+    index: one row and one commit per batch; Optuna's trial rows cost a query per parameter
+    over all earlier trials), so an interruption loses at most the batch under way, which a
+    resumed set-up evaluates again, with the same result.
+
+    Raises:
+        SetupError: if a stored trial's parameters are not those the replay proposes (the
+            study was written by another version of the set-up).
+    """
+    settings = evaluator.settings
+    batches = BatchEvaluator(
+        space, evaluator.design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
+        noise=evaluator.noise, generation=evaluator.generation,
+        robust_fraction=settings.robust_fraction, threads=settings.threads,
+        start=evaluator.start,
+    )  # fmt: skip
+    enqueued = [p for p in (space.plan_params(), space.scene_params()) if p]
+    proposer = BatchProposer(
+        settings.seed, settings.batch_size, explore=settings.explore, enqueued=enqueued
+    )
+    done = 0
+    while more():
+        batch = proposer.propose(done)
+        room = len(batch)
+        if settings.budget is not None:
+            room = min(room, settings.budget - done)
+        asked = []
+        for p in batch[:room]:
+            rng = functools.partial(trial_rng, settings.seed, p.number)
+            trial = AnswerTrial(p.number, p.values, rng, p.uniforms)
+            asked.append((p, trial, space.suggest(trial)))  # type: ignore[arg-type]
+        fresh = [a for a in asked if a[0].number not in stored]
+        results = batches.run([(p.number, setting) for p, _, setting in fresh])
+        for (p, trial, _), (score, attrs) in zip(fresh, results, strict=True):
+            entry = {"number": p.number, "score": score, "params": dict(trial.params),
+                     "attrs": attrs}  # fmt: skip
+            stored[p.number] = (_record_from(p.number, score, attrs, dict(trial.params)), entry)
+        recs = []
+        for p, trial, _ in asked:
+            rec = stored[p.number][0]
+            if rec.params != trial.params:
+                raise SetupError(
+                    f"the stored trial {p.number} has parameters {rec.params}, not the "
+                    f"{trial.params} this set-up proposes: not a study this version can resume"
+                )
+            recs.append(rec)
+        if durable is not None and fresh:  # the whole batch in one row, one commit
+            key = f"{BATCH_KEY}{proposer.batches:06d}"
+            durable.set_user_attr(key, [stored[p.number][1] for p, _, _ in asked])
+        for rec in recs:
+            told(rec)
+        done += len(recs)
+        if room < len(batch):
+            break
+        scores = [r.score for r in recs]
+        proposer.tell(batch, scores, [t.params for _, t, _ in asked], [t.dims for _, t, _ in asked])
 
 
 ProgressCallback = Callable[[TrialRecord, TrialRecord, int], None]
@@ -617,6 +787,8 @@ def setup_scene(
         )
     base = scene_for(scene, lengths)
     optuna = _optuna()
+    if settings.strategy == "batch":
+        _check_cmaes()
     try:  # the space's own checks (primitive names) before the planner's seconds
         SearchSpace(
             base,
@@ -681,30 +853,10 @@ def setup_scene(
         if not resume:
             durable.set_user_attr("scene", source)
             durable.set_user_attr("design", list(lengths))
-    study = optuna.create_study(storage=optuna.storages.InMemoryStorage(), direction="minimize")
-    State = optuna.trial.TrialState
-    if durable is not None:
-        done = durable.get_trials(deepcopy=True, states=(State.COMPLETE,))
-        study.add_trials(sorted(done, key=lambda t: t.number))
-    evaluator = _Evaluator(space, lengths, settings)
-    evaluator.start = t_start  # trials' elapsed times count the plan's
-    if not study.get_trials(deepcopy=False):
-        opening = space.plan_params()  # the plan's start and poles with the scene's fields
-        if opening is not None:
-            study.enqueue_trial(opening)
-        enqueue = space.scene_params()
-        if enqueue:
-            study.enqueue_trial(enqueue)
+    records: list[TrialRecord] = []
 
     def best_of(records: list[TrialRecord]) -> TrialRecord:
         return min(records, key=lambda r: (r.score, r.number))
-
-    records = [
-        _record_from(t.number, float(t.value), t.user_attrs["setup"], t.params)
-        for t in study.get_trials(deepcopy=False, states=(State.COMPLETE,))
-    ]
-
-    resumed = len(records)  # a resume's earlier trials: this call's seconds do not cover them
 
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
@@ -718,17 +870,23 @@ def setup_scene(
             return False
         return settings.patience is None or records[-1].number - best.number < settings.patience
 
-    while more():
-        study.sampler = _sampler(optuna, settings, len(records))
-        trial = study.ask()
-        rec, attrs = evaluator.run(trial)
-        trial.set_user_attr("setup", attrs)  # one attribute: one row per trial in the file
-        study.tell(trial, rec.score)
-        if durable is not None:
-            durable.add_trial(study.get_trials(deepcopy=False)[-1])
+    def told(rec: TrialRecord) -> None:
         records.append(rec)
         if callback is not None:
             callback(rec, best_of(records), len(records))
+
+    evaluator = _Evaluator(space, lengths, settings)
+    evaluator.start = t_start  # trials' elapsed times count the plan's
+    # a resume's earlier trials, read back: this call's seconds do not cover them
+    if settings.strategy == "batch":
+        stored = _stored_batches(durable)
+        resumed = len(stored)
+        _search_batches(space, evaluator, stored, durable, more, told)
+    else:
+        complete = (optuna.trial.TrialState.COMPLETE,)
+        resumed = 0 if durable is None else len(durable.get_trials(False, states=complete))
+        _search_one_at_a_time(optuna, space, evaluator, durable, more, told)
+    resumed = min(resumed, len(records))
     if not records:
         raise SetupError("no trial was run (a time limit too short?)")
     best = best_of(records)
