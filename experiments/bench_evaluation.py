@@ -268,11 +268,12 @@ def _time_controller(lengths, angles, xd, lam, active, reps):  # pragma: no cove
     jo = np.empty((2, n))
     td = np.empty(n)
     null = np.empty(n)
+    off = np.zeros(5)  # no self-avoidance (the paper's controller)
     for _ in range(reps):
         for s in range(angles.shape[0]):
             step_into_kernel(
                 lengths, angles[s], xd[s], lam[s], active[s], False, spts, jp, jinv, g, ginv,
-                td, null, jo,
+                td, null, jo, off,
             )  # fmt: skip
             coar_of_jacobian_kernel(td, jp, jinv)
 

@@ -147,11 +147,12 @@ def test_controller_scratch_kernels_are_the_kernels() -> None:
         active = rng.random(n - 2) < 0.6
         bufs = [np.empty((n + 1, 2)), np.empty((2, n)), np.empty((n, 2))]
         more = [np.empty((2, n)), np.empty((n, 2)), np.empty(n), np.empty(n)]
-        ref = step_kernel(lengths, angles, x_dot, lam, active, False, *bufs, *more)
+        off = np.zeros(5)
+        ref = step_kernel(lengths, angles, x_dot, lam, active, False, *bufs, *more, off)
         td_ref = more[2].copy()
         c_ref = coar_kernel(lengths, angles, td_ref, *(np.empty_like(x) for x in bufs))
         got = step_into_kernel(
-            lengths, angles, x_dot, lam, active, False, *bufs, *more, np.empty((2, n))
+            lengths, angles, x_dot, lam, active, False, *bufs, *more, np.empty((2, n)), off
         )
         assert got == ref
         assert np.array_equal(more[2], td_ref)

@@ -15,6 +15,11 @@ pointing into free space; a negative angle leans toward the reverse tangent:
 
 so 90 degrees pushes straight away from the wall and 0 degrees pushes along it. With a goal in a
 primitive the paper sets the angles to 90 degrees (note to its Fig. 8).
+
+Self-avoidance (beyond the paper, :class:`SelfAvoidance`, off by default): the paper repels the
+arm from the walls only, so nothing keeps its links apart; with a self-avoidance field every
+pair of non-neighbour links nearer than its thickness is pushed apart through the null space
+(:func:`~armbox_gym.core.kernels.self_repel_kernel`), the end effector's motion unchanged.
 """
 
 from __future__ import annotations
@@ -212,6 +217,47 @@ class ControlStep:
     min_rank: int
 
 
+@dataclass(frozen=True)
+class SelfAvoidance:
+    """A self-avoidance field (beyond the paper): non-neighbour links pushed apart.
+
+    A scene's optional ``self_avoidance = {thickness = ..., strength = ..., exponent = ...}``.
+    For a pair of non-neighbour links whose capsules are ``gap`` cm apart (centre-line distance
+    minus twice the link radius), the pair's closest points are commanded apart at
+    K = strength * V_e * [1 - (max(gap, 0) / thickness)^exponent] while gap < thickness,
+    through the null space of the end effector (:func:`~armbox_gym.core.kernels.self_repel_kernel`).
+
+    Attributes:
+        thickness: t, the gap below which a pair is pushed, cm (> 0).
+        strength: V, the push at contact as a fraction of V_e (>= 0; 0: no push).
+        exponent: E of the field's shape (> 0; default 1, linear).
+    """
+
+    thickness: float
+    strength: float
+    exponent: float = 1.0
+
+
+OFF_FIELD = np.zeros(5)
+"""The ``self_field`` of a controller without self-avoidance (strength 0)."""
+OFF_FIELD.setflags(write=False)
+
+
+def self_field(avoidance: SelfAvoidance | None, link_radius: float, ee_speed: float) -> FloatArray:
+    """The (5,) ``self_field`` array the kernels read: r (cm), t (cm), V, E, V_e (cm per step).
+
+    All zeros (off) for ``None``.
+    """
+    if avoidance is None:
+        return OFF_FIELD
+    out = np.array(
+        [link_radius, avoidance.thickness, avoidance.strength, avoidance.exponent, ee_speed],
+        dtype=np.float64,
+    )
+    out.setflags(write=False)
+    return out
+
+
 def _f64(a: FloatArray) -> FloatArray:
     """``a`` as a contiguous float64 array, without a copy when it already is one."""
     if type(a) is np.ndarray and a.dtype == np.float64 and a.flags.c_contiguous:
@@ -232,10 +278,19 @@ class NullSpaceController:
         d_abort: crash distance d_ABORT, cm.
         ee_speed: end-effector speed V_e, cm per step (scales K_j, eq. 24).
         law: ``"multipoint"`` (eq. 20) or ``"single"`` (eq. 19 on the nearest point).
+        self_avoidance: a self-avoidance field (beyond the paper), or None (the paper's law).
+        link_radius: the links' radius, cm (read by self-avoidance only).
     """
 
     def __init__(
-        self, lengths: FloatArray, d_abort: float, ee_speed: float, law: Law = "multipoint"
+        self,
+        lengths: FloatArray,
+        d_abort: float,
+        ee_speed: float,
+        law: Law = "multipoint",
+        *,
+        self_avoidance: SelfAvoidance | None = None,
+        link_radius: float = 0.0,
     ) -> None:
         self.lengths = validate_lengths(lengths)
         if np.any(self.lengths == 0):
@@ -245,6 +300,7 @@ class NullSpaceController:
         self.d_abort = float(d_abort)
         self.ee_speed = float(ee_speed)
         self.law: Law = law
+        self.self_field = self_field(self_avoidance, float(link_radius), self.ee_speed)
         n = self.lengths.size
         self.n = n
         self.n_obstacle_points = max(n - 2, 0)
@@ -374,6 +430,7 @@ class NullSpaceController:
             self._Ginv,
             theta_dot,
             self._null,
+            self.self_field,
         )
         return ControlStep(theta_dot, float(coar), lam, active, bool(damped), int(min_rank))
 
@@ -408,6 +465,11 @@ def controller_step(
     d_abort: float,
     ee_speed: float,
     law: Law = "multipoint",
+    self_avoidance: SelfAvoidance | None = None,
+    link_radius: float = 0.0,
 ) -> ControlStep:
     """One step of eq. (20) as a function (builds a :class:`NullSpaceController` each call)."""
-    return NullSpaceController(lengths, d_abort, ee_speed, law).step(angles, x_dot_e, obstacles)
+    ctrl = NullSpaceController(
+        lengths, d_abort, ee_speed, law, self_avoidance=self_avoidance, link_radius=link_radius
+    )
+    return ctrl.step(angles, x_dot_e, obstacles)

@@ -10,6 +10,12 @@ wall indices, boolean masks).
 Conventions as in :mod:`armbox_gym.core.kinematics` (units: cm, rad, control steps): an arm of n
 links has points 0..n (base, joints, end effector); the obstacle-avoidance points of eq. (20)
 are points 2..n-1 (N = n - 2 of them).
+
+Self-avoidance (beyond the paper, off unless a scene's ``self_avoidance`` key turns it on):
+:func:`self_repel_kernel` adds, for every pair of non-neighbour links nearer than a field
+thickness, a null-space term that pushes the pair's closest points apart, as eq. (20) pushes an
+obstacle-avoidance point away from a wall; :func:`step_into_kernel` takes its field as
+``self_field`` (strength 0: off, the paper's controller to the last bit).
 """
 
 from __future__ import annotations
@@ -35,6 +41,8 @@ __all__ = [
     "pinv_kernel",
     "repel_kernel",
     "repel_points_kernel",
+    "segment_closest_kernel",
+    "self_repel_kernel",
     "step_into_kernel",
     "step_kernel",
     "truncated_pinv_kernel",
@@ -485,6 +493,7 @@ def step_kernel(
     Ginv,
     theta_dot,
     null,
+    self_field,
 ):  # pragma: no cover - compiled
     """One step of the multi-point null-space law, eq. (20) (eq. (19) when ``single``), in place.
 
@@ -506,22 +515,27 @@ def step_kernel(
         Ginv: (n, 2) scratch for G_i^#.
         theta_dot: (n,) written: joint velocities, rad per step.
         null: (n,) written: their null-space part, rad per step.
+        self_field: (5,) the self-avoidance field (beyond the paper; :func:`self_repel_kernel`):
+            link radius (cm), thickness (cm), strength V (dimensionless), exponent E and the
+            end-effector speed V_e (cm per step); a strength of 0 turns it off.
 
     Returns:
-        (coar, damped, min_rank): COAR of eq. (22), whether J_e^# was damped, and the lowest
-        numerical rank of the active G_i (2 when none is active).
+        (coar, damped, min_rank): COAR of eq. (22) (the self-avoidance term counted in the
+        null-space part), whether J_e^# was damped, and the lowest numerical rank of the active
+        G_i (2 when none is active).
     """
     return step_into_kernel(
         lengths, angles, x_dot, lam, active, single, pts, Jp, Jinv, G, Ginv, theta_dot, null,
-        np.empty((2, lengths.shape[0])),
+        np.empty((2, lengths.shape[0])), self_field,
     )  # fmt: skip
 
 
 @nb.njit(cache=True, fastmath=False)
 def step_into_kernel(
     lengths, angles, x_dot, lam, active, single, pts, Jp, Jinv, G, Ginv, theta_dot, null, Jo,
+    self_field,
 ):  # fmt: skip  # pragma: no cover - compiled
-    """Eq. (20) as :func:`step_kernel`, with its last scratch array given: no allocation.
+    """Eq. (20) as :func:`step_kernel`, with its scratch array ``Jo`` given: no allocation.
 
     ``Jo`` is (2, n) scratch for the obstacle-avoidance points' Jacobians; the other arguments
     and the result are :func:`step_kernel`'s. On return ``pts``, ``Jp`` and ``Jinv`` hold the
@@ -570,6 +584,8 @@ def step_into_kernel(
             l1 -= m10 * x_dot[0] + m11 * x_dot[1]
         for i in range(n):
             null[i] += Ginv[i, 0] * l0 + Ginv[i, 1] * l1
+    if self_field[2] > 0.0:  # self-avoidance (beyond the paper), G as scratch
+        self_repel_kernel(pts, Jp, Jinv, self_field, G, null)
     null_norm2 = 0.0
     for i in range(n):
         theta_dot[i] += null[i]
@@ -579,6 +595,142 @@ def step_into_kernel(
     else:
         coar = 0.0
     return coar, damped, min_rank
+
+
+@nb.njit(cache=True, fastmath=False)
+def segment_closest_kernel(ax, ay, bx, by, cx, cy, dx, dy):  # pragma: no cover - compiled
+    """The closest points of segments a-b and c-d (Ericson's closed form), non-degenerate.
+
+    Both segments must have non-zero length (links of the reduced arm).
+
+    Args:
+        ax: x of the first segment's end a, cm.
+        ay: y of a, cm.
+        bx: x of its other end b, cm.
+        by: y of b, cm.
+        cx: x of the second segment's end c, cm.
+        cy: y of c, cm.
+        dx: x of its other end d, cm.
+        dy: y of d, cm.
+
+    Returns:
+        (distance, s, u): the least distance, cm (0 where they cross), and the closest points'
+        parameters, a + s (b - a) and c + u (d - c), s and u in [0, 1].
+    """
+    d1x = bx - ax
+    d1y = by - ay
+    d2x = dx - cx
+    d2y = dy - cy
+    rx = ax - cx
+    ry = ay - cy
+    aa = d1x * d1x + d1y * d1y
+    ee = d2x * d2x + d2y * d2y
+    ff = d2x * rx + d2y * ry
+    cc = d1x * rx + d1y * ry
+    bb = d1x * d2x + d1y * d2y
+    denom = aa * ee - bb * bb
+    s = 0.0
+    if denom > 0.0:
+        s = min(max((bb * ff - cc * ee) / denom, 0.0), 1.0)
+    u = (bb * s + ff) / ee
+    if u < 0.0:
+        u = 0.0
+        s = min(max(-cc / aa, 0.0), 1.0)
+    elif u > 1.0:
+        u = 1.0
+        s = min(max((bb - cc) / aa, 0.0), 1.0)
+    px = ax + s * d1x - (cx + u * d2x)
+    py = ay + s * d1y - (cy + u * d2y)
+    return math.sqrt(px * px + py * py), s, u
+
+
+@nb.njit(cache=True, fastmath=False)
+def self_repel_kernel(pts, Jp, Jinv, self_field, scratch, null):  # pragma: no cover - compiled
+    """Self-avoidance (beyond the paper): link pairs pushed apart through the null space, in place.
+
+    For every pair of non-neighbour links (i, j), i + 2 <= j, whose surfaces (capsules of
+    radius r about the centre lines) are less than the thickness t apart, with closest
+    centre-line points c_i, c_j at distance d > 0 and unit direction n = (c_j - c_i) / d:
+
+    * the pair's distance rate is d_dot = J_d theta_dot with J_d = n^T (J_cj - J_ci), the
+      closest points' Jacobians (eq. 2 for a point on a link; by the envelope theorem this is
+      the gradient of the distance);
+    * the commanded rate is K = V V_e [1 - (max(d - 2 r, 0) / t)^E] (eq. 24's shape, the gap
+      d - 2 r in place of d - d_ABORT), V_e the end-effector speed;
+    * like an obstacle-avoidance point of eq. (20), it enters through the end effector's null
+      space: null += g^# K with g = J_d (I - J_e^# J_e), a row, g^# = g^T / (g g^T), skipped
+      (rank 0) when |g| <= RANK_RCOND |J_d|. The end effector's velocity is unchanged.
+
+    Only the joints between the two links, i+1..j, move c_j relative to c_i, so J_d is zero in
+    columns 0..i. Crossing centre lines (d = 0) have no direction and are skipped.
+
+    Args:
+        pts: (n+1, 2) the arm's points, cm (any base: distances do not depend on it).
+        Jp: (2, n) J_e at the pose, cm/rad.
+        Jinv: (n, 2) J_e^#, rad/cm.
+        self_field: (5,) link radius r (cm), thickness t (cm, > 0), strength V, exponent E,
+            end-effector speed V_e (cm per step).
+        scratch: (2, n) scratch (rows J_d and g).
+        null: (n,) the null-space velocity, rad per step, added to.
+
+    Returns:
+        The number of pairs pushed.
+    """
+    n = pts.shape[0] - 1
+    radius = self_field[0]
+    thick = self_field[1]
+    strength = self_field[2]
+    expo = self_field[3]
+    speed = self_field[4]
+    reach = 2.0 * radius + thick
+    pushed = 0
+    for i in range(n - 2):
+        ax, ay, bx, by = pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1]
+        for j in range(i + 2, n):
+            cx, cy, dx, dy = pts[j, 0], pts[j, 1], pts[j + 1, 0], pts[j + 1, 1]
+            if (
+                min(ax, bx) - max(cx, dx) > reach
+                or min(cx, dx) - max(ax, bx) > reach
+                or min(ay, by) - max(cy, dy) > reach
+                or min(cy, dy) - max(ay, by) > reach
+            ):
+                continue
+            dist, s, u = segment_closest_kernel(ax, ay, bx, by, cx, cy, dx, dy)
+            gap = dist - 2.0 * radius
+            if gap > thick or not dist > 0.0:
+                continue
+            pix = ax + s * (bx - ax)
+            piy = ay + s * (by - ay)
+            pjx = cx + u * (dx - cx)
+            pjy = cy + u * (dy - cy)
+            nx = (pjx - pix) / dist
+            ny = (pjy - piy) / dist
+            ratio = gap / thick if gap > 0.0 else 0.0
+            k = strength * speed * (1.0 - ratio**expo)
+            # J_d: column m is n . (z x (c_j - p_m)) for i < m <= j, else 0
+            jj = 0.0
+            q0 = 0.0
+            q1 = 0.0
+            for m in range(n):
+                v = 0.0
+                if i < m <= j:
+                    v = ny * (pjx - pts[m, 0]) - nx * (pjy - pts[m, 1])
+                scratch[0, m] = v
+                jj += v * v
+                q0 += v * Jinv[m, 0]
+                q1 += v * Jinv[m, 1]
+            gg = 0.0
+            for m in range(n):
+                g = scratch[0, m] - (q0 * Jp[0, m] + q1 * Jp[1, m])
+                scratch[1, m] = g
+                gg += g * g
+            if not gg > (RANK_RCOND * RANK_RCOND) * jj:
+                continue
+            f = k / gg
+            for m in range(n):
+                null[m] += scratch[1, m] * f
+            pushed += 1
+    return pushed
 
 
 @nb.njit(cache=True, fastmath=False)

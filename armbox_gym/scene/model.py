@@ -17,8 +17,10 @@ The parts (fields, walls, the primitives and their file format, the target) are 
 problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
 
 The optional top-level keys ``link_crossing`` (a link crossing a wall: ``"crash"`` or, as the
-paper counted it, ``"minor_hit"``) and ``self_collision`` (two non-neighbour links touching:
-``"crash"`` or, as the paper, ``"ignore"``) are :class:`Scene`'s attributes of those names.
+paper counted it, ``"minor_hit"``), ``self_collision`` (two non-neighbour links touching:
+``"crash"`` or, as the paper, ``"ignore"``) and ``self_avoidance`` (beyond the paper: a field
+that pushes non-neighbour links apart, ``{thickness = t, strength = V, exponent = E}``; left
+out, the paper's controller) are :class:`Scene`'s attributes of those names.
 
 The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
 ``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
@@ -39,6 +41,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
 from armbox_gym.scene.hardware import Hardware, check_design_built, check_hardware
@@ -76,6 +79,7 @@ from armbox_gym.scene.validation import (
     check_link_crossing,
     check_reach,
     check_scalar,
+    check_self_avoidance,
     check_self_collision,
     check_walls,
     gate_inward,
@@ -141,6 +145,9 @@ class Scene(ArrayEq):
         hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
             cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
             :meth:`content_hash` at its default, like ``link_crossing``.
+        self_avoidance: the controller's self-avoidance field (beyond the paper: non-neighbour
+            links pushed apart, :class:`~armbox_gym.core.controller.SelfAvoidance`), or None
+            (the default, the paper's controller; left out of :meth:`content_hash`).
     """
 
     name: str
@@ -162,6 +169,7 @@ class Scene(ArrayEq):
     link_crossing: str = LINK_CROSSING_MODES[0]
     hardware: Hardware = Hardware()
     self_collision: str = SELF_COLLISION_MODES[0]
+    self_avoidance: SelfAvoidance | None = None
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -285,6 +293,7 @@ def build_scene(
     link_crossing: str = LINK_CROSSING_MODES[0],
     hardware: Hardware = Hardware(),  # noqa: B008 (frozen, so safe to share)
     self_collision: str = SELF_COLLISION_MODES[0],
+    self_avoidance: SelfAvoidance | None = None,
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -317,6 +326,7 @@ def build_scene(
         hardware: the arm as built (checked by the caller); the initial design must obey its
             ``min_link_length``.
         self_collision: ``"crash"`` (a checked start pose has no links touching) or ``"ignore"``.
+        self_avoidance: the controller's self-avoidance field (checked by the caller), or None.
 
     Raises:
         SceneError: naming the key and the problem.
@@ -364,6 +374,7 @@ def build_scene(
         link_crossing=link_crossing,
         hardware=hardware,
         self_collision=self_collision,
+        self_avoidance=self_avoidance,
     )
 
 
@@ -397,6 +408,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         link_crossing=check_link_crossing(c, s.link_crossing),
         hardware=check_hardware(c, s.hardware),
         self_collision=check_self_collision(c, s.self_collision),
+        self_avoidance=check_self_avoidance(c, s.self_avoidance),
     )
 
 
@@ -427,6 +439,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_hardware(c, s.hardware)
         elif key == "self_collision":
             new[key] = check_self_collision(c, s.self_collision)
+        elif key == "self_avoidance":
+            new[key] = check_self_avoidance(c, s.self_avoidance)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

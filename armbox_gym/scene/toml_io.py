@@ -58,6 +58,7 @@ from armbox_gym.scene.validation import (
     check_lengths,
     check_link_crossing,
     check_scalar,
+    check_self_avoidance,
     check_self_collision,
     join,
     readonly,
@@ -99,6 +100,7 @@ _TOP_KEYS = (
     "target",
     "link_crossing",
     "self_collision",
+    "self_avoidance",
     *HARDWARE_KEYS,
 )
 _TARGET_KEYS = ("path", "region", "spacing")
@@ -177,6 +179,7 @@ def _parse(
         link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
         hardware=read_hardware(c, d),
         self_collision=check_self_collision(c, d.get("self_collision", SELF_COLLISION_MODES[0])),
+        self_avoidance=check_self_avoidance(c, d.get("self_avoidance")),
     )
 
 
@@ -365,6 +368,13 @@ def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
         out.append(f"link_crossing = {toml_value(scene.link_crossing)}")
     if scene.self_collision != SELF_COLLISION_MODES[0]:
         out.append(f"self_collision = {toml_value(scene.self_collision)}")
+    if scene.self_avoidance is not None:  # beyond the paper: the controller pushes links apart
+        sa = scene.self_avoidance
+        out.append(
+            f"self_avoidance = {{ thickness = {toml_value(sa.thickness)}, strength = "
+            f"{toml_value(sa.strength)}, exponent = {toml_value(sa.exponent)} }}"
+            "  # cm, fraction of ee_speed, shape"
+        )
     default = Hardware()
     for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
         v = getattr(scene.hardware, key)

@@ -24,11 +24,13 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.geometry import point_in_polygon, segments_conflict, side_of_line
 from armbox_gym.core.kinematics import MAX_LENGTH, MAX_LINKS, validate_lengths
 from armbox_gym.core.types import FloatArray
 
 __all__ = [
+    "SELF_AVOIDANCE_KEYS",
     "EPS",
     "FIELD_KEYS",
     "GEOMETRY_KEYS",
@@ -54,6 +56,7 @@ __all__ = [
     "check_kind",
     "check_lengths",
     "check_link_crossing",
+    "check_self_avoidance",
     "check_self_collision",
     "check_reach",
     "check_scalar",
@@ -323,6 +326,32 @@ def check_self_collision(c: Checker, value: Any) -> str:
             "self_collision", f"expected one of {list(SELF_COLLISION_MODES)}, got {mode!r}"
         )
     return mode
+
+
+SELF_AVOIDANCE_KEYS = ("thickness", "strength", "exponent")
+"""Keys of a scene's optional ``self_avoidance`` table (``exponent`` optional, default 1)."""
+
+
+def check_self_avoidance(c: Checker, value: Any) -> SelfAvoidance | None:
+    """The ``self_avoidance`` key (beyond the paper): a field that pushes links apart, or None.
+
+    A table ``{thickness = t, strength = V, exponent = E}``: t > 0 cm (the capsules' gap below
+    which a pair of non-neighbour links is pushed apart), V >= 0 (the push at contact as a
+    fraction of the end-effector speed), E > 0 (optional, default 1); see
+    :class:`~armbox_gym.core.controller.SelfAvoidance`. ``None`` (the key left out) is off, the
+    paper's controller. A :class:`SelfAvoidance` is checked the same way.
+    """
+    if value is None:
+        return None
+    where = "self_avoidance"
+    if isinstance(value, SelfAvoidance):
+        value = {k: getattr(value, k) for k in SELF_AVOIDANCE_KEYS}
+    d = c.table(value, where)
+    c.keys(d, SELF_AVOIDANCE_KEYS, where)
+    t = c.number(c.get(d, "thickness", where), join(where, "thickness"), minimum=0.0, strict=True)
+    v = c.number(c.get(d, "strength", where), join(where, "strength"), minimum=0.0)
+    e = c.number(d.get("exponent", 1.0), join(where, "exponent"), minimum=0.0, strict=True)
+    return SelfAvoidance(thickness=t, strength=v, exponent=e)
 
 
 def check_lengths(c: Checker, value: Any, key: str = "initial_design") -> tuple[float, ...]:

@@ -168,6 +168,12 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     null = np.empty(n)
     xd = np.empty(2)
     prev = np.empty(n)
+    self_field = np.empty(5)  # the controller's self-avoidance (strength 0: off)
+    self_field[0] = params.link_radius
+    self_field[1] = params.self_thickness
+    self_field[2] = params.self_strength
+    self_field[3] = params.self_exponent
+    self_field[4] = ee_speed
     dlog = np.empty(max(max_steps, 1) * n)
     coar_log = np.empty(max(max_steps, 1))
     w_log = np.empty(max(max_steps, 1))
@@ -189,7 +195,21 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
             xd[0] = dx * f
             xd[1] = dy * f
         step_into_kernel(
-            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo
+            lengths,
+            angles,
+            xd,
+            lam,
+            active,
+            False,
+            spts,
+            jp,
+            jinv,
+            g,
+            ginv,
+            td,
+            null,
+            jo,
+            self_field,
         )
         # the step's measures at these angles, from the J_e and J_e^# just computed
         coar, w, _ = coar_of_jacobian_kernel(td, jp, jinv)

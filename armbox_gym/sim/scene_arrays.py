@@ -118,6 +118,10 @@ class SceneParams(NamedTuple):
         first_subgoal: index of the target path's first point in ``SceneArrays.targets``.
         wall_scale: the walls' largest absolute coordinate, cm (0 without walls), for the box
             culls' margin.
+        self_thickness: the controller's self-avoidance thickness, cm (beyond the paper;
+            ``self_avoidance``; 1 when off).
+        self_strength: its strength, fraction of ``ee_speed`` (0: off, the paper's controller).
+        self_exponent: its exponent (1 when off).
     """
 
     d_abort: float
@@ -132,6 +136,9 @@ class SceneParams(NamedTuple):
     self_collision: bool
     first_subgoal: int
     wall_scale: float
+    self_thickness: float = 1.0
+    self_strength: float = 0.0
+    self_exponent: float = 1.0
 
 
 @dataclass(frozen=True, eq=False)
@@ -194,6 +201,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
     wall_scale = 0.0
     if wall_a.size:
         wall_scale = float(max(np.abs(wall_a).max(), np.abs(wall_b).max()))
+    sa = scene.self_avoidance
     params = SceneParams(
         d_abort=float(scene.d_abort),
         ee_speed=float(scene.ee_speed),
@@ -207,6 +215,9 @@ def compile_scene(scene: Scene) -> CompiledScene:
         self_collision=scene.self_collision == "crash",
         first_subgoal=len(scene.route),
         wall_scale=wall_scale,
+        self_thickness=1.0 if sa is None else float(sa.thickness),
+        self_strength=0.0 if sa is None else float(sa.strength),
+        self_exponent=1.0 if sa is None else float(sa.exponent),
     )
     compiled = CompiledScene(
         scene=scene,

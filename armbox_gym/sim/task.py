@@ -189,7 +189,13 @@ class TestTrajectory:
             raise ValueError(
                 f"the world has {world.n_links} links but the design has {self.n} non-zero ones"
             )
-        self.controller = NullSpaceController(self.lengths, scene.d_abort, scene.ee_speed)
+        self.controller = NullSpaceController(
+            self.lengths,
+            scene.d_abort,
+            scene.ee_speed,
+            self_avoidance=scene.self_avoidance,
+            link_radius=scene.link_radius,
+        )
         n_obs = max(self.n - 2, 0)
         self._lam = np.zeros((n_obs, 2))
         self._active = np.zeros(n_obs, dtype=np.bool_)
