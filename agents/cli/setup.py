@@ -71,6 +71,7 @@ def cmd_setup(args: argparse.Namespace) -> int:
         primitives=primitives,
         plan=not args.no_plan,
         plan_time=args.plan_time,
+        self_avoidance=args.self_avoidance,
     )
     bar = _bar(budget, quiet=args.quiet)
     try:
@@ -216,6 +217,15 @@ def add_commands(sub: Any) -> None:
         default=defaults.route,
         help="the scene's poles, a planned route, either (auto), or the motion plan's poles "
         "(plan; its start pose then a choice too)",
+    )
+    s.add_argument(
+        "--self-avoidance",
+        choices=("auto", "search", "on", "off"),
+        default=defaults.self_avoidance,
+        help="the controller's self-avoidance, beyond the paper (scene key self_avoidance: "
+        "non-neighbour links pushed apart): searched on or off (search; auto: where the scene "
+        "ends a run on self-collision), always on with its field searched (on), or the scene's "
+        "(off)",
     )
     s.add_argument(
         "--plan-time",

@@ -51,6 +51,7 @@ from agents.setup.space import (
     PoseMode,
     RouteMode,
     SearchSpace,
+    SelfAvoidMode,
     Setting,
     coil_angles,
     scene_for,
@@ -100,6 +101,11 @@ class SetupSettings:
         plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``), or with
             no time limit 20,000 samples, deterministic); part of ``time_limit``.
         plan_samples: the planner's budget of checked poses (deterministic), or None.
+        self_avoidance: the controller's self-avoidance (beyond the paper, the scene key
+            ``self_avoidance``): ``"auto"`` (default) searches it on or off where the scene
+            ends a run on self-collision and the arm has non-neighbour links (3 or more), else
+            keeps the scene's; ``"search"``, ``"on"`` (always on, its field searched) or
+            ``"off"`` (the scene's kept) as :data:`~agents.setup.space.SelfAvoidMode`.
     """
 
     budget: int | None = 300
@@ -120,6 +126,7 @@ class SetupSettings:
     plan: bool = True
     plan_time: float | None = None
     plan_samples: int | None = None
+    self_avoidance: str = "auto"
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -133,6 +140,7 @@ class SetupSettings:
             ("fields", ("global", "per_primitive", "scene")),
             ("pose", ("search", "scene", "plan")),
             ("route", ("auto", "scene", "planned", "plan")),
+            ("self_avoidance", ("auto", "off", "search", "on")),
         ):
             if getattr(self, name) not in allowed:
                 raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -152,6 +160,13 @@ class SetupSettings:
             raise SetupError(f"the planner's samples must be >= 1, got {self.plan_samples}")
         if not self.plan and "plan" in (self.pose, self.route):
             raise SetupError("pose or route 'plan' needs the planner (plan=True)")
+
+    def self_avoid_mode(self, scene: Scene, n_links: int) -> SelfAvoidMode:
+        """The search space's self-avoidance mode for ``scene`` and a design of ``n_links``."""
+        if self.self_avoidance != "auto":
+            return self.self_avoidance  # type: ignore[return-value]
+        needed = scene.self_collision == "crash" and n_links >= 3
+        return "search" if needed else "off"
 
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
@@ -618,6 +633,7 @@ def setup_scene(
             pose="search" if settings.pose == "plan" else settings.pose,
             route="auto" if settings.route == "plan" else settings.route,
             primitives=settings.primitives,
+            self_avoidance=settings.self_avoid_mode(base, len(lengths)),
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
@@ -643,6 +659,7 @@ def setup_scene(
             route=settings.route,
             primitives=settings.primitives,
             plan=planned,
+            self_avoidance=settings.self_avoid_mode(base, len(lengths)),
         )
     except ValueError as exc:
         raise SetupError(f"{exc} (planner: {plan_line})") from None

@@ -27,6 +27,13 @@ tries ``poses_per_trial - 1`` later poses of the path before it passes the gate,
 spaced: valid poses outside the opening the planner checked, and often less singular for the
 controller than the first, which is the scene's straight pose when it has one).
 
+Self-avoidance (beyond the paper; the scene key ``self_avoidance``,
+:class:`~armbox_gym.core.controller.SelfAvoidance`): with ``self_avoidance="search"`` the trial
+chooses it on or off (``self_avoid``) and, on, its thickness and strength
+(``self_thickness``, ``self_strength``); with ``"on"`` it is always on, its thickness and
+strength searched; ``"off"`` keeps the scene's. Its field holds no joint angle, so the search's
+other designs use the same scene.
+
 Units: cm, degrees in the trial parameters, radians in the scene.
 """
 
@@ -41,6 +48,7 @@ import numpy as np
 
 from agents.plan.planner import PlanResult
 from agents.plan.route import planned_poles
+from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Primitive, Scene
 from armbox_gym.scene.route import Route, RouteError, plan_route, route_poles
@@ -52,6 +60,7 @@ __all__ = [
     "FieldMode",
     "PoseMode",
     "RouteMode",
+    "SelfAvoidMode",
     "SearchSpace",
     "Setting",
     "coil_angles",
@@ -68,6 +77,9 @@ RouteMode = Literal["auto", "scene", "planned", "plan"]
 """The route: searched between the scene's and a planned one, the scene's, planned
 (:func:`~armbox_gym.scene.route.plan_route`), or the motion plan's poles (then its start pose
 is a choice of a searched pose too)."""
+
+SelfAvoidMode = Literal["off", "search", "on"]
+"""Self-avoidance (beyond the paper): the scene's kept, searched on or off, or always on."""
 
 STRENGTH_RANGE = (0.02, 2.0)
 """V_j searched on a log scale (fraction of V_e at the wall)."""
@@ -87,6 +99,10 @@ SPACING_RANGE = (2.0, 8.0)
 """Spacing of the motion plan's poles, goal radii (searched in steps of 0.5)."""
 PLAN_SPACING = 4.0
 """The first trial's spacing of the motion plan's poles, goal radii."""
+SELF_THICKNESS_RANGE = (1.0, 20.0)
+"""The self-avoidance field's thickness searched on a log scale, cm (capsule gap)."""
+SELF_STRENGTH_RANGE = (0.05, 2.0)
+"""Its strength searched on a log scale (fraction of V_e at contact)."""
 
 
 def coil_angles(n: int, heading: float, bend: float, curl_a: float, curl_b: float) -> FloatArray:
@@ -121,6 +137,8 @@ class Setting:
         coil: (heading, bend, curl_a, curl_b) of the start pose, rad (heading absolute), or
             None when the scene's pose is kept.
         from_plan: the start pose is the motion plan's first pose.
+        self_avoidance: the controller's self-avoidance field (beyond the paper), None: off;
+            ``keep`` the scene's (not searched).
     """
 
     angles: FloatArray
@@ -130,6 +148,8 @@ class Setting:
     route_clearance: float | None = None
     coil: tuple[float, float, float, float] | None = None
     from_plan: bool = False
+    self_avoidance: SelfAvoidance | None = None
+    keep_self_avoidance: bool = True
 
 
 class SearchSpace:
@@ -144,6 +164,7 @@ class SearchSpace:
             walls that do not hold the target); the others keep the scene's angle.
         plan: the motion planner's result for the scene's design (its start pose and route
             become choices when it found a path), or None.
+        self_avoidance: :data:`SelfAvoidMode` (default ``"off"``: the scene's kept).
 
     Raises:
         ValueError: for a primitive name the scene does not have (naming the ones it has),
@@ -159,7 +180,13 @@ class SearchSpace:
         route: RouteMode,
         primitives: tuple[str, ...] | None = None,
         plan: PlanResult | None = None,
+        self_avoidance: SelfAvoidMode = "off",
     ) -> None:
+        if self_avoidance not in ("off", "search", "on"):
+            raise ValueError(
+                f"self_avoidance must be 'off', 'search' or 'on', got {self_avoidance!r}"
+            )
+        self.self_avoidance: SelfAvoidMode = self_avoidance
         self.scene = scene
         self.fields = fields
         self.pose = pose
@@ -264,7 +291,22 @@ class SearchSpace:
                 if planned is None:
                     return f"no collision-free route keeps {clearance:g} cm from the walls"
                 poles = route_poles(planned)
-        return Setting(angles, defaults, per, poles, clearance, coil, start == "plan")
+        avoid = self.suggest_self_avoidance(trial)
+        return Setting(
+            angles, defaults, per, poles, clearance, coil, start == "plan",
+            self_avoidance=avoid, keep_self_avoidance=self.self_avoidance == "off",
+        )  # fmt: skip
+
+    def suggest_self_avoidance(self, trial: optuna.trial.BaseTrial) -> SelfAvoidance | None:
+        """The trial's self-avoidance field (None: off; the scene's when not searched)."""
+        if self.self_avoidance == "off":
+            return self.scene.self_avoidance
+        if self.self_avoidance == "search":
+            if not trial.suggest_categorical("self_avoid", (False, True)):
+                return None
+        t = trial.suggest_float("self_thickness", *SELF_THICKNESS_RANGE, log=True)
+        v = trial.suggest_float("self_strength", *SELF_STRENGTH_RANGE, log=True)
+        return SelfAvoidance(thickness=t, strength=v)
 
     def plan_starts(self, count: int) -> list[FloatArray]:
         """``count`` start poses along the plan before the gate (t0), evenly spaced, rad.
@@ -319,6 +361,16 @@ class SearchSpace:
             out["route"] = "scene"
         if self.pose == "search" and self.plan is not None:
             out["start"] = "coil"
+        if self.self_avoidance == "search":
+            out["self_avoid"] = self.scene.self_avoidance is not None
+        if self.self_avoidance != "off" and self.scene.self_avoidance is not None:
+            sa = self.scene.self_avoidance
+            out["self_thickness"] = min(
+                max(sa.thickness, SELF_THICKNESS_RANGE[0]), SELF_THICKNESS_RANGE[1]
+            )
+            out["self_strength"] = min(
+                max(sa.strength, SELF_STRENGTH_RANGE[0]), SELF_STRENGTH_RANGE[1]
+            )
         return out
 
     def plan_params(self) -> dict[str, Any] | None:
@@ -372,10 +424,14 @@ class SearchSpace:
                         spec=(("pole", np.asarray(pole, float)),),
                     )
                 )
+        extra: dict[str, Any] = {}
+        if not setting.keep_self_avoidance:
+            extra["self_avoidance"] = setting.self_avoidance
         return scene.replace(
             primitives=tuple(prims),
             fields=setting.fields,
             initial_angles=np.asarray(setting.angles, float),
+            **extra,
         )
 
 

@@ -20,7 +20,9 @@ The optional top-level keys ``link_crossing`` (a link crossing a wall: ``"crash"
 paper counted it, ``"minor_hit"``), ``self_collision`` (two non-neighbour links touching:
 ``"crash"`` or, as the paper, ``"ignore"``) and ``self_avoidance`` (beyond the paper: a field
 that pushes non-neighbour links apart, ``{thickness = t, strength = V, exponent = E}``; left
-out, the paper's controller) are :class:`Scene`'s attributes of those names.
+out, the paper's controller) and ``avoid_points`` (beyond the paper: ``"all_joints"`` or
+``"midpoints"`` add obstacle-avoidance points; default ``"paper"``) are :class:`Scene`'s
+attributes of those names.
 
 The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
 ``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
@@ -73,6 +75,7 @@ from armbox_gym.scene.validation import (
     SceneError,
     SceneWarning,
     check_angles,
+    check_avoid_points,
     check_base_outside_target,
     check_field,
     check_lengths,
@@ -148,6 +151,11 @@ class Scene(ArrayEq):
         self_avoidance: the controller's self-avoidance field (beyond the paper: non-neighbour
             links pushed apart, :class:`~armbox_gym.core.controller.SelfAvoidance`), or None
             (the default, the paper's controller; left out of :meth:`content_hash`).
+        avoid_points: the controller's obstacle-avoidance points: ``"paper"`` (the default,
+            joints 3 on), or beyond the paper ``"all_joints"`` (joint 2 too) or
+            ``"midpoints"`` (joint 2 and every link's midpoint), see
+            :mod:`armbox_gym.core.avoid_kernels`; left out of :meth:`content_hash` at its
+            default.
     """
 
     name: str
@@ -170,6 +178,7 @@ class Scene(ArrayEq):
     hardware: Hardware = Hardware()
     self_collision: str = SELF_COLLISION_MODES[0]
     self_avoidance: SelfAvoidance | None = None
+    avoid_points: str = "paper"
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -294,6 +303,7 @@ def build_scene(
     hardware: Hardware = Hardware(),  # noqa: B008 (frozen, so safe to share)
     self_collision: str = SELF_COLLISION_MODES[0],
     self_avoidance: SelfAvoidance | None = None,
+    avoid_points: str = "paper",
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -327,6 +337,7 @@ def build_scene(
             ``min_link_length``.
         self_collision: ``"crash"`` (a checked start pose has no links touching) or ``"ignore"``.
         self_avoidance: the controller's self-avoidance field (checked by the caller), or None.
+        avoid_points: the controller's obstacle-avoidance points (checked by the caller).
 
     Raises:
         SceneError: naming the key and the problem.
@@ -375,6 +386,7 @@ def build_scene(
         hardware=hardware,
         self_collision=self_collision,
         self_avoidance=self_avoidance,
+        avoid_points=avoid_points,
     )
 
 
@@ -409,6 +421,7 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         hardware=check_hardware(c, s.hardware),
         self_collision=check_self_collision(c, s.self_collision),
         self_avoidance=check_self_avoidance(c, s.self_avoidance),
+        avoid_points=check_avoid_points(c, s.avoid_points),
     )
 
 
@@ -441,6 +454,8 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_self_collision(c, s.self_collision)
         elif key == "self_avoidance":
             new[key] = check_self_avoidance(c, s.self_avoidance)
+        elif key == "avoid_points":
+            new[key] = check_avoid_points(c, s.avoid_points)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

@@ -297,13 +297,15 @@ def build_primitive(
 def _default_crossing(value: Any, name: str) -> bool:
     """Whether ``name`` is a scene's optional field at its default (left out of the hash).
 
-    The optional fields: ``link_crossing``, ``self_collision``, ``self_avoidance`` and
-    ``hardware`` (the arm as built).
+    The optional fields: ``link_crossing``, ``self_collision``, ``self_avoidance``,
+    ``avoid_points`` and ``hardware`` (the arm as built).
     """
     if name == "hardware":
         return value.hardware == type(value.hardware)()
     if name == "self_avoidance":  # left out when off: the model before the key existed
         return value.self_avoidance is None
+    if name == "avoid_points":
+        return bool(value.avoid_points == "paper")
     if name == "self_collision":  # left out when "ignore": the model before the key existed
         return bool(value.self_collision == SELF_COLLISION_MODES[1])
     return name == "link_crossing" and value.link_crossing == LINK_CROSSING_MODES[0]

@@ -52,6 +52,7 @@ from armbox_gym.scene.validation import (
     SELF_COLLISION_MODES,
     Checker,
     check_angles,
+    check_avoid_points,
     check_field,
     check_geometry,
     check_kind,
@@ -101,6 +102,7 @@ _TOP_KEYS = (
     "link_crossing",
     "self_collision",
     "self_avoidance",
+    "avoid_points",
     *HARDWARE_KEYS,
 )
 _TARGET_KEYS = ("path", "region", "spacing")
@@ -180,6 +182,7 @@ def _parse(
         hardware=read_hardware(c, d),
         self_collision=check_self_collision(c, d.get("self_collision", SELF_COLLISION_MODES[0])),
         self_avoidance=check_self_avoidance(c, d.get("self_avoidance")),
+        avoid_points=check_avoid_points(c, d.get("avoid_points", "paper")),
     )
 
 
@@ -375,6 +378,8 @@ def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
             f"{toml_value(sa.strength)}, exponent = {toml_value(sa.exponent)} }}"
             "  # cm, fraction of ee_speed, shape"
         )
+    if scene.avoid_points != "paper":  # beyond the paper: more obstacle-avoidance points
+        out.append(f"avoid_points = {toml_value(scene.avoid_points)}")
     default = Hardware()
     for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
         v = getattr(scene.hardware, key)

@@ -24,6 +24,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import AVOID_POINTS
 from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.geometry import point_in_polygon, segments_conflict, side_of_line
 from armbox_gym.core.kinematics import MAX_LENGTH, MAX_LINKS, validate_lengths
@@ -56,6 +57,7 @@ __all__ = [
     "check_kind",
     "check_lengths",
     "check_link_crossing",
+    "check_avoid_points",
     "check_self_avoidance",
     "check_self_collision",
     "check_reach",
@@ -330,6 +332,19 @@ def check_self_collision(c: Checker, value: Any) -> str:
 
 SELF_AVOIDANCE_KEYS = ("thickness", "strength", "exponent")
 """Keys of a scene's optional ``self_avoidance`` table (``exponent`` optional, default 1)."""
+
+
+def check_avoid_points(c: Checker, value: Any) -> str:
+    """The ``avoid_points`` key (beyond the paper): the controller's obstacle-avoidance points.
+
+    One of :data:`~armbox_gym.core.avoid_kernels.AVOID_POINTS`: ``"paper"`` (the default: the
+    joints from the third on), ``"all_joints"`` (joint 2 too) or ``"midpoints"`` (joint 2 and
+    every link's midpoint).
+    """
+    mode = c.string(value, "avoid_points")
+    if mode not in AVOID_POINTS:
+        raise c.fail("avoid_points", f"expected one of {list(AVOID_POINTS)}, got {mode!r}")
+    return mode
 
 
 def check_self_avoidance(c: Checker, value: Any) -> SelfAvoidance | None:

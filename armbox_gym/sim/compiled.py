@@ -64,6 +64,7 @@ import math
 import numba as nb
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import extra_avoid_kernel
 from armbox_gym.core.kernels import (
     coar_of_jacobian_kernel,
     pairwise_sum_kernel,
@@ -211,6 +212,11 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
             jo,
             self_field,
         )
+        if params.avoid_mode:  # the extra obstacle-avoidance points (beyond the paper)
+            extra_avoid_kernel(
+                params.avoid_mode, spts, base, wall_a, wall_b, wall_n, wall_t, fields,
+                params.d_abort, ee_speed, params.max_distance, jp, jinv, td, null,
+            )  # fmt: skip
         # the step's measures at these angles, from the J_e and J_e^# just computed
         coar, w, _ = coar_of_jacobian_kernel(td, jp, jinv)
         for i in range(n):

@@ -20,6 +20,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import avoid_mode
 from armbox_gym.core.controller import FieldTables, field_tables
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import wall_boxes, wall_normals
@@ -122,6 +123,9 @@ class SceneParams(NamedTuple):
             ``self_avoidance``; 1 when off).
         self_strength: its strength, fraction of ``ee_speed`` (0: off, the paper's controller).
         self_exponent: its exponent (1 when off).
+        avoid_mode: the extra obstacle-avoidance points (``avoid_points``, beyond the paper):
+            0 none (the paper's), 1 joint 2, 2 joint 2 and the links' midpoints
+            (:mod:`armbox_gym.core.avoid_kernels`).
     """
 
     d_abort: float
@@ -139,6 +143,7 @@ class SceneParams(NamedTuple):
     self_thickness: float = 1.0
     self_strength: float = 0.0
     self_exponent: float = 1.0
+    avoid_mode: int = 0
 
 
 @dataclass(frozen=True, eq=False)
@@ -218,6 +223,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
         self_thickness=1.0 if sa is None else float(sa.thickness),
         self_strength=0.0 if sa is None else float(sa.strength),
         self_exponent=1.0 if sa is None else float(sa.exponent),
+        avoid_mode=avoid_mode(scene.avoid_points),
     )
     compiled = CompiledScene(
         scene=scene,

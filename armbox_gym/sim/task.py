@@ -25,6 +25,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import avoid_mode, extra_avoid_kernel
 from armbox_gym.core.controller import NullSpaceController, end_effector_velocity
 from armbox_gym.core.geometry import self_colliding_pair
 from armbox_gym.core.kernels import fk_kernel
@@ -34,6 +35,7 @@ from armbox_gym.core.sweep import step_sweep_kernel
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome, Trajectory
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim.codes import APPROACH, DONE, STUCK_PROGRESS, STUCK_WINDOW, WORKSPACE
+from armbox_gym.sim.scene_arrays import compile_scene
 from armbox_gym.sim.world import World
 
 __all__ = [
@@ -211,6 +213,12 @@ class TestTrajectory:
         self._reach = scene.link_radius + world.wall_radius
         self._crossing_crashes = scene.link_crossing == "crash"
         self._self_collision = scene.self_collision == "crash"
+        # Extra obstacle-avoidance points (beyond the paper): the closed-form nearest wall on
+        # the compiled evaluator's arrays, so that both paths steer them alike.
+        self._avoid_mode = avoid_mode(scene.avoid_points)
+        if self._avoid_mode:
+            self._avoid_arrays = compile_scene(scene).arrays
+            self._avoid_range = compile_scene(scene).params.max_distance
         self._wall_names = [
             f"wall {i} ({scene.primitives[w.primitive].name})" for i, w in enumerate(scene.walls)
         ]
@@ -355,9 +363,18 @@ class TestTrajectory:
     def baseline_velocity(self) -> FloatArray:
         """The null-space controller's joint velocity at this state, eq. (20), rad per step."""
         # The repelling velocities of this pose were computed once, in _update_pose.
-        return self.controller.step_with_repel(
+        step = self.controller.step_with_repel(
             self.angles, self.desired_ee_velocity(), self._lam, self._active
-        ).theta_dot
+        )
+        if self._avoid_mode:  # the extra obstacle-avoidance points (beyond the paper)
+            a = self._avoid_arrays
+            ctrl = self.controller
+            extra_avoid_kernel(
+                self._avoid_mode, ctrl._pts, a.base, a.wall_a, a.wall_b, a.wall_n, a.wall_t,
+                a.fields, self.scene.d_abort, ctrl.ee_speed, self._avoid_range, ctrl._Jp,
+                ctrl._Jinv, step.theta_dot, ctrl._null,
+            )  # fmt: skip
+        return step.theta_dot
 
     # ------------------------------------------------------------------ stepping
 
