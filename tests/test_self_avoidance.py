@@ -170,3 +170,67 @@ def test_the_compiled_evaluator_is_the_reference_with_self_avoidance() -> None:
     reference = evaluate_designs(on, design, engine="pymunk")[0]
     assert compiled == reference
     assert compiled.outcome.value == "success"
+
+
+def test_a_set_up_turns_self_avoidance_on_where_the_scene_needs_it() -> None:
+    """unibody's pose and fields kept: only the self-avoidance switch can solve it."""
+    from agents.setup import SetupSettings, setup_scene
+
+    scene = load_scene("unibody").replace(self_collision="crash")
+    common = dict(
+        budget=6, seed=0, fields="scene", pose="scene", route="scene", plan=False,
+        avoid_points="off", perturbations=4, step=0.0,
+    )  # fmt: skip
+    off = setup_scene(scene, settings=SetupSettings(self_avoidance="off", **common))  # type: ignore[arg-type]
+    assert not off.solved
+    assert {t.outcome for t in off.trials} == {"self_collision"}
+    on = setup_scene(scene, settings=SetupSettings(self_avoidance="on", **common))  # type: ignore[arg-type]
+    assert on.solved
+    assert on.scene.self_avoidance is not None
+    written = parse_scene(tomllib.loads(scene_to_toml(on.scene)), source="written")
+    assert written.self_avoidance == on.scene.self_avoidance
+
+
+def test_the_set_up_settings_and_space_refuse_bad_modes() -> None:
+    from agents.setup import SetupError, SetupSettings
+    from agents.setup.space import SearchSpace
+
+    with pytest.raises(SetupError, match="self_avoidance must be one of"):
+        SetupSettings(self_avoidance="yes").check()
+    with pytest.raises(SetupError, match="avoid_points must be one of"):
+        SetupSettings(avoid_points="all").check()
+    with pytest.raises(SetupError, match="margin must be >= 0"):
+        SetupSettings(plan_margin=-1.0).check()
+    scene = load_scene("unibody")
+    with pytest.raises(ValueError, match="avoid_points must be 'off' or 'search'"):
+        SearchSpace(scene, fields="scene", pose="scene", route="scene", avoid_points="on")
+    assert SetupSettings().self_avoid_mode(scene, 3) == "off"  # the paper's scene ignores it
+    crash = scene.replace(self_collision="crash")
+    assert SetupSettings().self_avoid_mode(crash, 3) == "search"
+    assert SetupSettings().self_avoid_mode(crash, 2) == "off"  # no non-neighbour links
+
+
+def test_the_planner_start_is_a_clear_coil_outside_the_opening() -> None:
+    from agents.setup.objective import pose_violations
+    from agents.setup.run import coil_start
+
+    scene = load_scene("example1").replace(self_collision="crash")
+    pose = coil_start(scene, 0)
+    assert pose is not None
+    assert int(pose_violations(scene, pose)) == 0
+    assert np.any(np.abs(pose[1:]) > 0.05)  # not the straight pose
+    assert np.array_equal(pose, coil_start(scene, 0))  # seeded
+
+
+@pytest.mark.parametrize("mode", ["all_joints", "midpoints"])
+def test_avoid_points_round_trip_and_validation(mode: str) -> None:
+    scene = load_scene(SA_SCENE)
+    on = scene.replace(avoid_points=mode)
+    assert on.source_hash != scene.source_hash
+    back = parse_scene(tomllib.loads(scene_to_toml(on)), source="back")
+    assert back.avoid_points == mode
+    assert back.source_hash == on.source_hash
+    data = tomllib.loads(scene_to_toml(scene))
+    data["avoid_points"] = "joints"
+    with pytest.raises(SceneError, match="avoid_points: expected one of"):
+        parse_scene(data, source="s.toml")

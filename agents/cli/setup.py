@@ -72,6 +72,7 @@ def cmd_setup(args: argparse.Namespace) -> int:
         plan=not args.no_plan,
         plan_time=args.plan_time,
         self_avoidance=args.self_avoidance,
+        avoid_points=args.avoid_points,
     )
     bar = _bar(budget, quiet=args.quiet)
     try:
@@ -226,6 +227,14 @@ def add_commands(sub: Any) -> None:
         "non-neighbour links pushed apart): searched on or off (search; auto: where the scene "
         "ends a run on self-collision), always on with its field searched (on), or the scene's "
         "(off)",
+    )
+    s.add_argument(
+        "--avoid-points",
+        choices=("search", "off"),
+        default=defaults.avoid_points,
+        help="the controller's obstacle-avoidance points, beyond the paper (scene key "
+        "avoid_points): each trial chooses the paper's (joints 3 on), joint 2 too, or joint 2 "
+        "and every link's midpoint (search), or the scene's are kept (off)",
     )
     s.add_argument(
         "--plan-time",

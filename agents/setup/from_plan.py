@@ -23,6 +23,7 @@ Without ``ompl`` installed the set-up runs as before and says so once. Units: cm
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 from agents.plan.planner import PlanResult
@@ -83,6 +84,8 @@ def run_plan(
     seed: int,
     time_limit: float,
     max_samples: int | None,
+    margin: float = 0.0,
+    start: Sequence[float] | None = None,
 ) -> PlanStep:
     """Plan ``design`` in ``scene`` once (module docstring); None result without ``ompl``.
 
@@ -92,11 +95,27 @@ def run_plan(
         seed: the planner's seed (the set-up's).
         time_limit: the planner's budget, s.
         max_samples: a deterministic budget of checked poses, or None (time only).
+        margin: clearance the path keeps beyond the evaluator's rules, cm (a path the
+            controller can follow keeps away from the walls).
+        start: the path's start pose, rad (a pose the controller can leave), or None (the
+            scene's, else sampled).
     """
     try:
         from agents.plan import plan
 
-        result = plan(scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples)
+        try:
+            result = plan(
+                scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples,
+                margin=margin, start=start,
+            )  # fmt: skip
+        except ValueError:
+            if start is None:
+                raise
+            # the start is not valid under the planner's margin: its own start instead
+            result = plan(
+                scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples,
+                margin=margin,
+            )  # fmt: skip
     except ImportError:
         return PlanStep(None, f"not installed, so the set-up runs without a plan ({PLAN_HINT})")
     return PlanStep(result, result.verdict)

@@ -101,11 +101,18 @@ class SetupSettings:
         plan_time: the planner's seconds (None: min(10 s, a third of ``time_limit``), or with
             no time limit 20,000 samples, deterministic); part of ``time_limit``.
         plan_samples: the planner's budget of checked poses (deterministic), or None.
+        plan_margin: with ``route`` or ``pose`` ``"plan"``, the clearance the planned path
+            keeps beyond the evaluator's rules, cm (``agents.plan.plan(margin=...)``), and its
+            start is a coil (:func:`coil_start`) the controller can leave, not the scene's
+            (often straight) pose. Default 1 cm.
         self_avoidance: the controller's self-avoidance (beyond the paper, the scene key
             ``self_avoidance``): ``"auto"`` (default) searches it on or off where the scene
             ends a run on self-collision and the arm has non-neighbour links (3 or more), else
             keeps the scene's; ``"search"``, ``"on"`` (always on, its field searched) or
             ``"off"`` (the scene's kept) as :data:`~agents.setup.space.SelfAvoidMode`.
+        avoid_points: the controller's extra obstacle-avoidance points (beyond the paper, the
+            scene key ``avoid_points``): ``"search"`` (default: each trial chooses the paper's,
+            joint 2 too, or joint 2 and the links' midpoints) or ``"off"`` (the scene's).
     """
 
     budget: int | None = 300
@@ -127,6 +134,8 @@ class SetupSettings:
     plan_time: float | None = None
     plan_samples: int | None = None
     self_avoidance: str = "auto"
+    avoid_points: str = "search"
+    plan_margin: float = 1.0
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -141,6 +150,7 @@ class SetupSettings:
             ("pose", ("search", "scene", "plan")),
             ("route", ("auto", "scene", "planned", "plan")),
             ("self_avoidance", ("auto", "off", "search", "on")),
+            ("avoid_points", ("search", "off")),
         ):
             if getattr(self, name) not in allowed:
                 raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -156,6 +166,8 @@ class SetupSettings:
             raise SetupError(f"step must be >= 0 cm, got {self.step}")
         if self.plan_time is not None and not self.plan_time > 0:
             raise SetupError(f"the planner's time must be > 0 s, got {self.plan_time}")
+        if not self.plan_margin >= 0:
+            raise SetupError(f"the planner's margin must be >= 0 cm, got {self.plan_margin}")
         if self.plan_samples is not None and self.plan_samples < 1:
             raise SetupError(f"the planner's samples must be >= 1, got {self.plan_samples}")
         if not self.plan and "plan" in (self.pose, self.route):
@@ -576,6 +588,38 @@ def _record_from(
 # --------------------------------------------------------------------------- the search
 
 
+COIL_DRAWS = 512
+"""Coils drawn by :func:`coil_start`."""
+
+
+def coil_start(scene: Scene, seed: int) -> FloatArray | None:
+    """A start pose for the planner that the controller can leave: a clear coil, rad.
+
+    :data:`COIL_DRAWS` coils (:func:`~agents.setup.space.coil_angles`, seeded) are drawn
+    around the direction from the base to the gate; of those clear of the walls and outside the
+    opening (:func:`~agents.setup.objective.pose_violations` 0) the one whose end effector is
+    nearest the gate's midpoint (the target's first point without an opening). The scene's
+    own pose is often straight, a singular start for eq. (20). None if no coil is clear.
+    """
+    n = len(scene.initial_design)
+    space = SearchSpace(scene, fields="scene", pose="search", route="scene")
+    rng = np.random.default_rng([seed, 24])
+    draws = rng.uniform(-1.0, 1.0, (COIL_DRAWS, 4)) * np.radians([150.0, 175.0, 90.0, 90.0])
+    poses = np.array(
+        [coil_angles(n, space.reference + h, b, a, c) for h, b, a, c in draws], dtype=float
+    )
+    ok = np.flatnonzero(pose_violations(scene, poses) == 0)
+    if not ok.size:
+        return None
+    aim = scene.target.path[0] if scene.gate is None else 0.5 * (scene.gate[0] + scene.gate[1])
+    dist = []
+    for k in ok:
+        lengths, reduced = reduce_design(scene.initial_design, poses[k])
+        ee = forward_kinematics(lengths, reduced, scene.base)[-1]
+        dist.append(float(np.hypot(*(ee - aim))))
+    return poses[int(ok[int(np.argmin(dist))])]
+
+
 ProgressCallback = Callable[[TrialRecord, TrialRecord, int], None]
 """Called after each trial with (the trial, the best so far, trials done)."""
 
@@ -634,6 +678,7 @@ def setup_scene(
             route="auto" if settings.route == "plan" else settings.route,
             primitives=settings.primitives,
             self_avoidance=settings.self_avoid_mode(base, len(lengths)),
+            avoid_points=settings.avoid_points,
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
@@ -644,7 +689,12 @@ def setup_scene(
         seconds, samples = plan_budget(
             settings.time_limit, settings.plan_time, settings.plan_samples
         )
-        step = run_plan(base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples)
+        follow = "plan" in (settings.pose, settings.route)  # a plan the controller follows
+        step = run_plan(
+            base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples,
+            margin=settings.plan_margin if follow else 0.0,
+            start=coil_start(base, settings.seed) if follow else None,
+        )  # fmt: skip
         plan_line = step.line
         planned = step.result
         if planned is not None and planned.proven_impossible:
@@ -660,6 +710,7 @@ def setup_scene(
             primitives=settings.primitives,
             plan=planned,
             self_avoidance=settings.self_avoid_mode(base, len(lengths)),
+            avoid_points=settings.avoid_points,
         )
     except ValueError as exc:
         raise SetupError(f"{exc} (planner: {plan_line})") from None

@@ -32,7 +32,9 @@ Self-avoidance (beyond the paper; the scene key ``self_avoidance``,
 chooses it on or off (``self_avoid``) and, on, its thickness and strength
 (``self_thickness``, ``self_strength``); with ``"on"`` it is always on, its thickness and
 strength searched; ``"off"`` keeps the scene's. Its field holds no joint angle, so the search's
-other designs use the same scene.
+other designs use the same scene. Likewise the extra obstacle-avoidance points (the scene key
+``avoid_points``, :mod:`armbox_gym.core.avoid_kernels`): with ``avoid_points="search"`` the
+trial chooses among ``paper``, ``all_joints`` and ``midpoints`` (``avoid_points``).
 
 Units: cm, degrees in the trial parameters, radians in the scene.
 """
@@ -48,6 +50,7 @@ import numpy as np
 
 from agents.plan.planner import PlanResult
 from agents.plan.route import planned_poles
+from armbox_gym.core.avoid_kernels import AVOID_POINTS
 from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Primitive, Scene
@@ -139,6 +142,7 @@ class Setting:
         from_plan: the start pose is the motion plan's first pose.
         self_avoidance: the controller's self-avoidance field (beyond the paper), None: off;
             ``keep`` the scene's (not searched).
+        avoid_points: the scene's ``avoid_points`` (beyond the paper), None: the scene's kept.
     """
 
     angles: FloatArray
@@ -150,6 +154,7 @@ class Setting:
     from_plan: bool = False
     self_avoidance: SelfAvoidance | None = None
     keep_self_avoidance: bool = True
+    avoid_points: str | None = None
 
 
 class SearchSpace:
@@ -165,6 +170,7 @@ class SearchSpace:
         plan: the motion planner's result for the scene's design (its start pose and route
             become choices when it found a path), or None.
         self_avoidance: :data:`SelfAvoidMode` (default ``"off"``: the scene's kept).
+        avoid_points: ``"search"`` (chosen per trial) or ``"off"`` (default: the scene's).
 
     Raises:
         ValueError: for a primitive name the scene does not have (naming the ones it has),
@@ -181,7 +187,11 @@ class SearchSpace:
         primitives: tuple[str, ...] | None = None,
         plan: PlanResult | None = None,
         self_avoidance: SelfAvoidMode = "off",
+        avoid_points: str = "off",
     ) -> None:
+        if avoid_points not in ("off", "search"):
+            raise ValueError(f"avoid_points must be 'off' or 'search', got {avoid_points!r}")
+        self.avoid_points = avoid_points
         if self_avoidance not in ("off", "search", "on"):
             raise ValueError(
                 f"self_avoidance must be 'off', 'search' or 'on', got {self_avoidance!r}"
@@ -295,6 +305,10 @@ class SearchSpace:
         return Setting(
             angles, defaults, per, poles, clearance, coil, start == "plan",
             self_avoidance=avoid, keep_self_avoidance=self.self_avoidance == "off",
+            avoid_points=(
+                str(trial.suggest_categorical("avoid_points", AVOID_POINTS))
+                if self.avoid_points == "search" else None
+            ),
         )  # fmt: skip
 
     def suggest_self_avoidance(self, trial: optuna.trial.BaseTrial) -> SelfAvoidance | None:
@@ -361,6 +375,8 @@ class SearchSpace:
             out["route"] = "scene"
         if self.pose == "search" and self.plan is not None:
             out["start"] = "coil"
+        if self.avoid_points == "search":
+            out["avoid_points"] = self.scene.avoid_points
         if self.self_avoidance == "search":
             out["self_avoid"] = self.scene.self_avoidance is not None
         if self.self_avoidance != "off" and self.scene.self_avoidance is not None:
@@ -427,6 +443,8 @@ class SearchSpace:
         extra: dict[str, Any] = {}
         if not setting.keep_self_avoidance:
             extra["self_avoidance"] = setting.self_avoidance
+        if setting.avoid_points is not None:
+            extra["avoid_points"] = setting.avoid_points
         return scene.replace(
             primitives=tuple(prims),
             fields=setting.fields,
