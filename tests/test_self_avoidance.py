@@ -10,6 +10,7 @@ Units: cm, rad, control steps.
 from __future__ import annotations
 
 import math
+import sys
 
 import numpy as np
 import pytest
@@ -20,10 +21,10 @@ from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.toml_io import parse_scene, scene_to_toml
 
-try:
+if sys.version_info >= (3, 11):
     import tomllib
-except ModuleNotFoundError:  # pragma: no cover - Python 3.10
-    import tomli as tomllib  # type: ignore[no-redef]
+else:  # pragma: no cover
+    import tomli as tomllib
 
 
 def seg_dist(a: np.ndarray, b: np.ndarray, c: np.ndarray, d: np.ndarray) -> float:
@@ -219,7 +220,9 @@ def test_the_planner_start_is_a_clear_coil_outside_the_opening() -> None:
     assert pose is not None
     assert int(pose_violations(scene, pose)) == 0
     assert np.any(np.abs(pose[1:]) > 0.05)  # not the straight pose
-    assert np.array_equal(pose, coil_start(scene, 0))  # seeded
+    again = coil_start(scene, 0)
+    assert again is not None
+    assert np.array_equal(pose, again)  # seeded
 
 
 @pytest.mark.parametrize("mode", ["all_joints", "midpoints"])

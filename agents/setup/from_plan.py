@@ -27,7 +27,7 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 from agents.plan.planner import PlanResult
-from armbox_gym.core.types import Design
+from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import Scene
 
 __all__ = ["PLAN_HINT", "PLAN_SAMPLES", "PLAN_TIME", "PlanStep", "plan_budget", "run_plan"]
@@ -85,7 +85,7 @@ def run_plan(
     time_limit: float,
     max_samples: int | None,
     margin: float = 0.0,
-    start: Sequence[float] | None = None,
+    start: Sequence[float] | FloatArray | None = None,
 ) -> PlanStep:
     """Plan ``design`` in ``scene`` once (module docstring); None result without ``ompl``.
 
@@ -106,7 +106,7 @@ def run_plan(
         try:
             result = plan(
                 scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples,
-                margin=margin, start=start,
+                margin=margin, start=None if start is None else [float(v) for v in start],
             )  # fmt: skip
         except ValueError:
             if start is None:

@@ -104,7 +104,8 @@ class SetupSettings:
         plan_margin: with ``route`` or ``pose`` ``"plan"``, the clearance the planned path
             keeps beyond the evaluator's rules, cm (``agents.plan.plan(margin=...)``), and its
             start is a coil (:func:`coil_start`) the controller can leave, not the scene's
-            (often straight) pose. Default 1 cm.
+            (often straight) pose; when that finds no path in the budget, the plain plan (the
+            scene's start, no margin) is asked for once more. Default 1 cm.
         self_avoidance: the controller's self-avoidance (beyond the paper, the scene key
             ``self_avoidance``): ``"auto"`` (default) searches it on or off where the scene
             ends a run on self-collision and the arm has non-neighbour links (3 or more), else
@@ -695,6 +696,11 @@ def setup_scene(
             margin=settings.plan_margin if follow else 0.0,
             start=coil_start(base, settings.seed) if follow else None,
         )  # fmt: skip
+        if follow and step.result is not None and not step.result.found:
+            # no followable plan in the budget: the plain one (the scene's start, no margin)
+            step = run_plan(
+                base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples
+            )
         plan_line = step.line
         planned = step.result
         if planned is not None and planned.proven_impossible:
