@@ -76,15 +76,59 @@ def run_one(spec: str, budget: int, time_limit: float | None, plan_time: float) 
     return row
 
 
+def compare(before: list[dict[str, Any]], after: list[dict[str, Any]]) -> str:
+    """A markdown table of two runs' rows, scene by scene.
+
+    Planner-feasible where either run's planner found a path (a proof); solved before and
+    after; the best attempts' outcomes.
+    """
+    old = {r["scene"]: r for r in before}
+    lines = [
+        "| scene | planner-feasible | before | after | before: best outcome | after: best "
+        "outcome |",
+        "|---|---|---|---|---|---|",
+    ]
+    n = feasible = solved_b = solved_a = fb = fa = 0
+    for r in after:
+        b = old.get(r["scene"])
+        if b is None:
+            continue
+        ok = bool(r.get("feasible")) or bool(b.get("feasible"))
+        n += 1
+        feasible += ok
+        solved_b += bool(b["solved"])
+        solved_a += bool(r["solved"])
+        fb += ok and bool(b["solved"])
+        fa += ok and bool(r["solved"])
+        lines.append(
+            f"| `{r['scene']}` | {'yes' if ok else 'no path found'} | "
+            f"{'**solved**' if b['solved'] else 'no'} | {'**solved**' if r['solved'] else 'no'} | "
+            f"{b['outcome']} | {r['outcome']} |"
+        )
+    lines.append(
+        f"| **total** | {feasible}/{n} | {solved_b}/{n} ({fb}/{feasible} feasible) | "
+        f"{solved_a}/{n} ({fa}/{feasible} feasible) | | |"
+    )
+    return "\n".join(lines)
+
+
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Run the table (module docstring)."""
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    p.add_argument(
+        "--compare", nargs=2, type=Path, metavar=("BEFORE", "AFTER"),
+        help="print the markdown table of two runs' JSON rows instead of running",
+    )  # fmt: skip
     p.add_argument("scenes", nargs="*", default=DEFAULT, help="scene files or FAMILY:LEVEL:SEED")
     p.add_argument("--budget", type=int, default=500, help="set-up trials per scene")
     p.add_argument("--time", type=float, default=None, help="set-up seconds per scene")
     p.add_argument("--plan-time", type=float, default=10.0, help="planner seconds per scene")
     p.add_argument("--out", type=Path, default=None, help="JSON file for the rows")
     args = p.parse_args(argv)
+    if args.compare:
+        before, after = (json.loads(f.read_text()) for f in args.compare)
+        print(compare(before, after))
+        return []
     rows = []
     for spec in args.scenes:
         row = run_one(spec, args.budget, args.time, args.plan_time)

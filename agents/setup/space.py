@@ -140,8 +140,9 @@ class Setting:
         coil: (heading, bend, curl_a, curl_b) of the start pose, rad (heading absolute), or
             None when the scene's pose is kept.
         from_plan: the start pose is the motion plan's first pose.
-        self_avoidance: the controller's self-avoidance field (beyond the paper), None: off;
-            ``keep`` the scene's (not searched).
+        self_avoidance: the controller's self-avoidance field (beyond the paper), None: off.
+        keep_self_avoidance: the scene's self-avoidance is kept (not searched), whatever
+            ``self_avoidance`` says.
         avoid_points: the scene's ``avoid_points`` (beyond the paper), None: the scene's kept.
     """
 
