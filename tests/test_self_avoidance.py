@@ -237,3 +237,25 @@ def test_avoid_points_round_trip_and_validation(mode: str) -> None:
     data["avoid_points"] = "joints"
     with pytest.raises(SceneError, match="avoid_points: expected one of"):
         parse_scene(data, source="s.toml")
+
+
+def test_the_search_space_writes_its_switches_into_the_scene() -> None:
+    import optuna
+
+    from agents.setup.space import SearchSpace
+
+    scene = load_scene("unibody").replace(self_collision="crash")
+    space = SearchSpace(
+        scene, fields="scene", pose="scene", route="scene", self_avoidance="search",
+        avoid_points="search",
+    )  # fmt: skip
+    params = {"self_avoid": True, "self_thickness": 4.0, "self_strength": 0.3}
+    setting = space.suggest(optuna.trial.FixedTrial({**params, "avoid_points": "midpoints"}))
+    assert not isinstance(setting, str)
+    built = space.apply(setting)
+    assert built.self_avoidance == SelfAvoidance(4.0, 0.3)
+    assert built.avoid_points == "midpoints"
+    off = space.suggest(optuna.trial.FixedTrial({"self_avoid": False, "avoid_points": "paper"}))
+    assert not isinstance(off, str)
+    assert space.apply(off).self_avoidance is None
+    assert space.scene_params()["self_avoid"] is False  # the first trial: the scene's own

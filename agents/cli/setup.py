@@ -234,7 +234,7 @@ def add_commands(sub: Any) -> None:
         default=defaults.avoid_points,
         help="the controller's obstacle-avoidance points, beyond the paper (scene key "
         "avoid_points): each trial chooses the paper's (joints 3 on), joint 2 too, or joint 2 "
-        "and every link's midpoint (search), or the scene's are kept (off)",
+        "and every link's midpoint (search), or the scene's are kept (off, the default)",
     )
     s.add_argument(
         "--plan-time",

@@ -112,8 +112,9 @@ class SetupSettings:
             keeps the scene's; ``"search"``, ``"on"`` (always on, its field searched) or
             ``"off"`` (the scene's kept) as :data:`~agents.setup.space.SelfAvoidMode`.
         avoid_points: the controller's extra obstacle-avoidance points (beyond the paper, the
-            scene key ``avoid_points``): ``"search"`` (default: each trial chooses the paper's,
-            joint 2 too, or joint 2 and the links' midpoints) or ``"off"`` (the scene's).
+            scene key ``avoid_points``): ``"search"`` (each trial chooses the paper's, joint 2
+            too, or joint 2 and the links' midpoints) or ``"off"`` (default: the scene's; on
+            the scenes measured the search solved none more and diluted the trial budget).
     """
 
     budget: int | None = 300
@@ -135,7 +136,7 @@ class SetupSettings:
     plan_time: float | None = None
     plan_samples: int | None = None
     self_avoidance: str = "auto"
-    avoid_points: str = "search"
+    avoid_points: str = "off"
     plan_margin: float = 1.0
 
     def check(self) -> None:
