@@ -79,8 +79,9 @@ def run_one(spec: str, budget: int, time_limit: float | None, plan_time: float) 
 def compare(before: list[dict[str, Any]], after: list[dict[str, Any]]) -> str:
     """A markdown table of two runs' rows, scene by scene.
 
-    Planner-feasible where either run's planner found a path (a proof); solved before and
-    after; the best attempts' outcomes.
+    Planner-feasible where either run's planner found a path or either set-up solved the
+    scene (each a proof that a collision-free way exists); solved before and after; the best
+    attempts' outcomes.
     """
     old = {r["scene"]: r for r in before}
     lines = [
@@ -93,7 +94,7 @@ def compare(before: list[dict[str, Any]], after: list[dict[str, Any]]) -> str:
         b = old.get(r["scene"])
         if b is None:
             continue
-        ok = bool(r.get("feasible")) or bool(b.get("feasible"))
+        ok = any(bool(x.get(k)) for x in (r, b) for k in ("feasible", "solved"))
         n += 1
         feasible += ok
         solved_b += bool(b["solved"])
