@@ -17,12 +17,9 @@ The parts (fields, walls, the primitives and their file format, the target) are 
 problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
 
 The optional top-level keys ``link_crossing`` (a link crossing a wall: ``"crash"`` or, as the
-paper counted it, ``"minor_hit"``), ``self_collision`` (two non-neighbour links touching:
-``"crash"`` or, as the paper, ``"ignore"``) and ``self_avoidance`` (beyond the paper: a field
-that pushes non-neighbour links apart, ``{thickness = t, strength = V, exponent = E}``; left
-out, the paper's controller) and ``avoid_points`` (beyond the paper: ``"all_joints"`` or
-``"midpoints"`` add obstacle-avoidance points; default ``"paper"``) are :class:`Scene`'s
-attributes of those names.
+paper counted it, ``"minor_hit"``), ``self_collision`` (``"crash"`` or, as the paper,
+``"ignore"``) and the controller's ``self_avoidance`` and ``avoid_points`` (beyond the paper, off
+by default) are :class:`Scene`'s attributes of those names.
 
 The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
 ``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
@@ -148,14 +145,10 @@ class Scene(ArrayEq):
         hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
             cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
             :meth:`content_hash` at its default, like ``link_crossing``.
-        self_avoidance: the controller's self-avoidance field (beyond the paper: non-neighbour
-            links pushed apart, :class:`~armbox_gym.core.controller.SelfAvoidance`), or None
-            (the default, the paper's controller; left out of :meth:`content_hash`).
-        avoid_points: the controller's obstacle-avoidance points: ``"paper"`` (the default,
-            joints 3 on), or beyond the paper ``"all_joints"`` (joint 2 too) or
-            ``"midpoints"`` (joint 2 and every link's midpoint), see
-            :mod:`armbox_gym.core.avoid_kernels`; left out of :meth:`content_hash` at its
-            default.
+        self_avoidance: links pushed apart (beyond the paper,
+            :class:`~armbox_gym.core.controller.SelfAvoidance`), or None (default, the paper's).
+        avoid_points: ``"paper"`` (default), ``"all_joints"`` or ``"midpoints"`` (beyond the
+            paper, :mod:`armbox_gym.core.avoid_kernels`); both out of the hash at defaults.
     """
 
     name: str
@@ -336,8 +329,8 @@ def build_scene(
         hardware: the arm as built (checked by the caller); the initial design must obey its
             ``min_link_length``.
         self_collision: ``"crash"`` (a checked start pose has no links touching) or ``"ignore"``.
-        self_avoidance: the controller's self-avoidance field (checked by the caller), or None.
-        avoid_points: the controller's obstacle-avoidance points (checked by the caller).
+        self_avoidance: the controller's self-avoidance or None (checked by the caller).
+        avoid_points: its obstacle-avoidance points (checked by the caller).
 
     Raises:
         SceneError: naming the key and the problem.
