@@ -217,3 +217,34 @@ def test_bad_batch_settings_get_clear_errors() -> None:
         SetupSettings(batch_size=2).check()
     with pytest.raises(SetupError, match=r"explore must be in \[0, 1\)"):
         SetupSettings(explore=1.0).check()
+
+
+def test_a_batch_with_the_controller_switches_searched_equals_one_at_a_time(
+    baffle, monkeypatch
+) -> None:
+    # self-avoidance and the extra avoidance points are scene scalars, not per-lane variants:
+    # the batch runs each switch setting on its own scene, and must equal the reference
+    space = SearchSpace(
+        baffle, fields="per_primitive", pose="search", route="auto",
+        self_avoidance="search", avoid_points="search",
+    )  # fmt: skip
+    settings = dataclasses.replace(SMALL, budget=10)
+    old = run_module._Evaluator(space, baffle.initial_design, settings)
+    batch = BatchEvaluator(
+        space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
+        noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
+        threads=1, start=0.0,
+    )  # fmt: skip
+    monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
+    trials = random_settings(space, 16, seed=3)
+    switches = {
+        (s.keep_self_avoidance or s.self_avoidance is None, s.avoid_points)
+        for _, s, _ in trials
+        if not isinstance(s, str)
+    }
+    assert len(switches) > 2  # the batch mixes switch settings
+    got = batch.run([(k, s) for k, s, _ in trials])
+    for (k, _, params), (score, attrs) in zip(trials, got, strict=True):
+        ref, ref_attrs = old.run(optuna.trial.FixedTrial(params, number=k))
+        assert score == ref.score
+        assert {**attrs, "elapsed": 0} == {**ref_attrs, "elapsed": 0}

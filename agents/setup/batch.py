@@ -39,7 +39,7 @@ from agents.setup.objective import (
 from agents.setup.space import SearchSpace, Setting
 from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
-from armbox_gym.scene.model import SceneError
+from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.sim.evaluation import evaluate_variants_lazily
 from armbox_gym.sim.scene_arrays import SceneVariants
 
@@ -179,11 +179,32 @@ class BatchEvaluator:
     ) -> list[tuple[float, dict[str, Any]]]:
         """Evaluate a batch: each trial's score and stored attributes, in order.
 
+        A variant carries fields and poles only; the controller's switches (self-avoidance,
+        extra avoidance points, beyond the paper) are the scene's scalars, so trials that set
+        them differently run in separate calls, each on the scene with its switches (as
+        :meth:`~agents.setup.space.SearchSpace.apply` sets them).
+
         Args:
             trials: (number, setting) of each trial; a setting that is a string is a route
                 that does not exist (why).
         """
-        scene = self.space.scene
+        groups: dict[tuple[Any, ...], list[int]] = {}
+        for i, (_, setting) in enumerate(trials):
+            groups.setdefault(_switches(setting), []).append(i)
+        out: list[tuple[float, dict[str, Any]]] = [(0.0, {})] * len(trials)
+        for key, members in groups.items():
+            scene = self.space.scene
+            if key:
+                scene = scene.replace(**dict(key))
+            results = self._run(scene, [trials[i] for i in members])
+            for i, r in zip(members, results, strict=True):
+                out[i] = r
+        return out
+
+    def _run(
+        self, scene: Scene, trials: Sequence[tuple[int, Setting | str]]
+    ) -> list[tuple[float, dict[str, Any]]]:
+        """:meth:`run` on trials that share ``scene``'s controller switches."""
         out: list[tuple[float, dict[str, Any]] | None] = [None] * len(trials)
         gsize = len(self.generation)
 
@@ -256,7 +277,7 @@ class BatchEvaluator:
             )
             checks += wins[:ROBUSTNESS_CHECKS]
         if checks:
-            self._robustness(checks, lanes, angles, variants, reach, variant_of)
+            self._robustness(scene, checks, lanes, angles, variants, reach, variant_of)
             for j in checks:
                 ln = lanes[j]
                 ln.score = trial_score(evs[j], ln.progress, ln.robust, self.robust_fraction)
@@ -278,6 +299,7 @@ class BatchEvaluator:
 
     def _robustness(
         self,
+        scene: Scene,
         checks: list[int],
         lanes: list[_Lane],
         angles: FloatArray,
@@ -301,7 +323,7 @@ class BatchEvaluator:
             starts += [a + d for d in self.noise] + [a] * g
             index += [v] * (p + g)
         evs = evaluate_variants_lazily(
-            self.space.scene, variants, reach, designs, np.array(starts).reshape(len(designs), -1),
+            scene, variants, reach, designs, np.array(starts).reshape(len(designs), -1),
             index, threads=self.threads,
         )  # fmt: skip
         for c, j in enumerate(checks):
@@ -312,3 +334,15 @@ class BatchEvaluator:
                 sum(e.outcome is Outcome.SUCCESS for e in block[p:]),
                 g,
             )
+
+
+def _switches(setting: Setting | str) -> tuple[tuple[str, Any], ...]:
+    """The scene keys a setting sets besides fields and poles (``SearchSpace.apply``'s)."""
+    if isinstance(setting, str):
+        return ()
+    keys: list[tuple[str, Any]] = []
+    if not setting.keep_self_avoidance:
+        keys.append(("self_avoidance", setting.self_avoidance))
+    if setting.avoid_points is not None:
+        keys.append(("avoid_points", setting.avoid_points))
+    return tuple(keys)

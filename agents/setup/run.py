@@ -71,6 +71,7 @@ from agents.setup.space import (
     PoseMode,
     RouteMode,
     SearchSpace,
+    SelfAvoidMode,
     Setting,
     coil_angles,
     scene_for,
@@ -128,6 +129,20 @@ class SetupSettings:
         explore: share of each batch drawn uniformly (``"batch"``).
         threads: numba threads of the compiled calls (1: one core, as the benchmarks run;
             None: numba's setting); results do not depend on it.
+        plan_margin: with ``route`` or ``pose`` ``"plan"``, the clearance the planned path
+            keeps beyond the evaluator's rules, cm (``agents.plan.plan(margin=...)``), and its
+            start is a coil (:func:`coil_start`) the controller can leave, not the scene's
+            (often straight) pose; when that finds no path in the budget, the plain plan (the
+            scene's start, no margin) is asked for once more. Default 1 cm.
+        self_avoidance: the controller's self-avoidance (beyond the paper, the scene key
+            ``self_avoidance``): ``"auto"`` (default) searches it on or off where the scene
+            ends a run on self-collision and the arm has non-neighbour links (3 or more), else
+            keeps the scene's; ``"search"``, ``"on"`` (always on, its field searched) or
+            ``"off"`` (the scene's kept) as :data:`~agents.setup.space.SelfAvoidMode`.
+        avoid_points: the controller's extra obstacle-avoidance points (beyond the paper, the
+            scene key ``avoid_points``): ``"search"`` (each trial chooses the paper's, joint 2
+            too, or joint 2 and the links' midpoints) or ``"off"`` (default: the scene's; on
+            the scenes measured the search solved none more and diluted the trial budget).
     """
 
     budget: int | None = 300
@@ -152,6 +167,9 @@ class SetupSettings:
     batch_size: int = 32
     explore: float = 0.5
     threads: int | None = 1
+    self_avoidance: str = "auto"
+    avoid_points: str = "off"
+    plan_margin: float = 1.0
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -165,6 +183,8 @@ class SetupSettings:
             ("fields", ("global", "per_primitive", "scene")),
             ("pose", ("search", "scene", "plan")),
             ("route", ("auto", "scene", "planned", "plan")),
+            ("self_avoidance", ("auto", "off", "search", "on")),
+            ("avoid_points", ("search", "off")),
         ):
             if getattr(self, name) not in allowed:
                 raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -180,6 +200,8 @@ class SetupSettings:
             raise SetupError(f"step must be >= 0 cm, got {self.step}")
         if self.plan_time is not None and not self.plan_time > 0:
             raise SetupError(f"the planner's time must be > 0 s, got {self.plan_time}")
+        if not self.plan_margin >= 0:
+            raise SetupError(f"the planner's margin must be >= 0 cm, got {self.plan_margin}")
         if self.plan_samples is not None and self.plan_samples < 1:
             raise SetupError(f"the planner's samples must be >= 1, got {self.plan_samples}")
         if not self.plan and "plan" in (self.pose, self.route):
@@ -192,6 +214,13 @@ class SetupSettings:
             raise SetupError(f"explore must be in [0, 1), got {self.explore}")
         if self.threads is not None and (isinstance(self.threads, bool) or self.threads < 1):
             raise SetupError(f"threads must be None or >= 1, got {self.threads}")
+
+    def self_avoid_mode(self, scene: Scene, n_links: int) -> SelfAvoidMode:
+        """The search space's self-avoidance mode for ``scene`` and a design of ``n_links``."""
+        if self.self_avoidance != "auto":
+            return self.self_avoidance  # type: ignore[return-value]
+        needed = scene.self_collision == "crash" and n_links >= 3
+        return "search" if needed else "off"
 
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
@@ -734,6 +763,38 @@ def _search_batches(
         proposer.tell(batch, scores, [t.params for _, t, _ in asked], [t.dims for _, t, _ in asked])
 
 
+COIL_DRAWS = 512
+"""Coils drawn by :func:`coil_start`."""
+
+
+def coil_start(scene: Scene, seed: int) -> FloatArray | None:
+    """A start pose for the planner that the controller can leave: a clear coil, rad.
+
+    :data:`COIL_DRAWS` coils (:func:`~agents.setup.space.coil_angles`, seeded) are drawn
+    around the direction from the base to the gate; of those clear of the walls and outside the
+    opening (:func:`~agents.setup.objective.pose_violations` 0) the one whose end effector is
+    nearest the gate's midpoint (the target's first point without an opening). The scene's
+    own pose is often straight, a singular start for eq. (20). None if no coil is clear.
+    """
+    n = len(scene.initial_design)
+    space = SearchSpace(scene, fields="scene", pose="search", route="scene")
+    rng = np.random.default_rng([seed, 24])
+    draws = rng.uniform(-1.0, 1.0, (COIL_DRAWS, 4)) * np.radians([150.0, 175.0, 90.0, 90.0])
+    poses = np.array(
+        [coil_angles(n, space.reference + h, b, a, c) for h, b, a, c in draws], dtype=float
+    )
+    ok = np.flatnonzero(pose_violations(scene, poses) == 0)
+    if not ok.size:
+        return None
+    aim = scene.target.path[0] if scene.gate is None else 0.5 * (scene.gate[0] + scene.gate[1])
+    dist = []
+    for k in ok:
+        lengths, reduced = reduce_design(scene.initial_design, poses[k])
+        ee = forward_kinematics(lengths, reduced, scene.base)[-1]
+        dist.append(float(np.hypot(*(ee - aim))))
+    return poses[int(ok[int(np.argmin(dist))])]
+
+
 ProgressCallback = Callable[[TrialRecord, TrialRecord, int], None]
 """Called after each trial with (the trial, the best so far, trials done)."""
 
@@ -796,6 +857,8 @@ def setup_scene(
             pose="search" if settings.pose == "plan" else settings.pose,
             route="auto" if settings.route == "plan" else settings.route,
             primitives=settings.primitives,
+            self_avoidance=settings.self_avoid_mode(base, len(lengths)),
+            avoid_points=settings.avoid_points,
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
@@ -808,9 +871,17 @@ def setup_scene(
             seconds, samples = plan_budget(
                 settings.time_limit, settings.plan_time, settings.plan_samples
             )
+            follow = "plan" in (settings.pose, settings.route)  # a plan the controller follows
             step = run_plan(
-                base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples
-            )
+                base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples,
+                margin=settings.plan_margin if follow else 0.0,
+                start=coil_start(base, settings.seed) if follow else None,
+            )  # fmt: skip
+            if follow and step.result is not None and not step.result.found:
+                # no followable plan in the budget: the plain one (the scene's start, no margin)
+                step = run_plan(
+                    base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples
+                )
         plan_line = step.line
         planned = step.result
         if planned is not None and planned.proven_impossible:
@@ -825,6 +896,8 @@ def setup_scene(
             route=settings.route,
             primitives=settings.primitives,
             plan=planned,
+            self_avoidance=settings.self_avoid_mode(base, len(lengths)),
+            avoid_points=settings.avoid_points,
         )
     except ValueError as exc:
         raise SetupError(f"{exc} (planner: {plan_line})") from None

@@ -17,10 +17,11 @@ The parts (fields, walls, the primitives and their file format, the target) are 
 problem (and :meth:`Scene.replace` the same errors, naming the modified scene).
 
 Optional top-level keys, left out of :meth:`Scene.content_hash` at their defaults:
-``link_crossing``, ``self_collision``, ``base_region`` and ``setup_status`` (the
-:class:`Scene` attributes of those names; the last two :mod:`~armbox_gym.scene.setup_keys`'s),
-and the arm as built (beyond the paper): ``min_link_length`` (cm), ``gravity`` (cm/s²),
-``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg), ``dt_s`` (s) in :attr:`Scene.hardware`.
+``link_crossing``, ``self_collision``, the controller's ``self_avoidance`` and ``avoid_points``
+(beyond the paper, off by default), ``base_region`` and ``setup_status`` (the :class:`Scene`
+attributes of those names; the last two :mod:`~armbox_gym.scene.setup_keys`'s), and the arm as
+built (beyond the paper): ``min_link_length`` (cm), ``gravity`` (cm/s²), ``link_mass_per_cm``
+(kg/cm), ``payload_kg`` (kg), ``dt_s`` (s) in :attr:`Scene.hardware`.
 """
 
 from __future__ import annotations
@@ -36,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
 from armbox_gym.scene.hardware import Hardware, check_design_built, check_hardware
@@ -68,12 +70,14 @@ from armbox_gym.scene.validation import (
     SceneError,
     SceneWarning,
     check_angles,
+    check_avoid_points,
     check_base_outside_target,
     check_field,
     check_lengths,
     check_link_crossing,
     check_reach,
     check_scalar,
+    check_self_avoidance,
     check_self_collision,
     check_walls,
     gate_inward,
@@ -134,8 +138,12 @@ class Scene(ArrayEq):
         self_collision: ``"crash"`` (default: non-neighbour links touching end a trajectory,
             outcome ``self_collision``, beyond the paper) or ``"ignore"`` (the paper's model).
         hardware: the arm as built (:class:`~armbox_gym.scene.hardware.Hardware`).
+        self_avoidance: links pushed apart (beyond the paper,
+            :class:`~armbox_gym.core.controller.SelfAvoidance`), or None (default, the paper's).
+        avoid_points: ``"paper"`` (default), ``"all_joints"`` or ``"midpoints"`` (beyond the
+            paper, :mod:`armbox_gym.core.avoid_kernels`).
         base_region, setup_status: ``armbox setup``'s keys (:mod:`.setup_keys`), cm; or None, "".
-            These five are optional in a file and left out of :meth:`content_hash` at their
+            These seven are optional in a file and left out of :meth:`content_hash` at their
             defaults (``self_collision`` when ``"ignore"``: the model before the key existed).
     """
 
@@ -160,6 +168,8 @@ class Scene(ArrayEq):
     self_collision: str = SELF_COLLISION_MODES[0]
     base_region: FloatArray | None = None
     setup_status: str = ""
+    self_avoidance: SelfAvoidance | None = None
+    avoid_points: str = "paper"
 
     @cached_property
     def walls(self) -> tuple[Wall, ...]:
@@ -283,6 +293,8 @@ def build_scene(
     link_crossing: str = LINK_CROSSING_MODES[0],
     hardware: Hardware = Hardware(),  # noqa: B008 (frozen, so safe to share)
     self_collision: str = SELF_COLLISION_MODES[0],
+    self_avoidance: SelfAvoidance | None = None,
+    avoid_points: str = "paper",
 ) -> Scene:
     """Build a :class:`Scene` from checked values, running the scene's geometry checks.
 
@@ -316,6 +328,8 @@ def build_scene(
         hardware: the arm as built (checked by the caller); the initial design must obey its
             ``min_link_length``.
         self_collision: ``"crash"`` (a checked start pose has no links touching) or ``"ignore"``.
+        self_avoidance: the controller's self-avoidance or None (checked by the caller).
+        avoid_points: its obstacle-avoidance points (checked by the caller).
 
     Raises:
         SceneError: naming the key and the problem.
@@ -364,6 +378,8 @@ def build_scene(
         link_crossing=link_crossing,
         hardware=hardware,
         self_collision=self_collision,
+        self_avoidance=self_avoidance,
+        avoid_points=avoid_points,
     )
 
 
@@ -397,6 +413,8 @@ def rechecked(s: Scene, c: Checker) -> Scene:
         link_crossing=check_link_crossing(c, s.link_crossing),
         hardware=check_hardware(c, s.hardware),
         self_collision=check_self_collision(c, s.self_collision),
+        self_avoidance=check_self_avoidance(c, s.self_avoidance),
+        avoid_points=check_avoid_points(c, s.avoid_points),
     )
 
 
@@ -427,6 +445,10 @@ def _rechecked_values(s: Scene, c: Checker, changed: AbstractSet[str]) -> Scene:
             new[key] = check_hardware(c, s.hardware)
         elif key == "self_collision":
             new[key] = check_self_collision(c, s.self_collision)
+        elif key == "self_avoidance":
+            new[key] = check_self_avoidance(c, s.self_avoidance)
+        elif key == "avoid_points":
+            new[key] = check_avoid_points(c, s.avoid_points)
     design = s.initial_design
     if "initial_design" in changed:
         design = new["initial_design"] = check_lengths(c, plain(design), "initial_design")

@@ -53,12 +53,14 @@ from armbox_gym.scene.validation import (
     SELF_COLLISION_MODES,
     Checker,
     check_angles,
+    check_avoid_points,
     check_field,
     check_geometry,
     check_kind,
     check_lengths,
     check_link_crossing,
     check_scalar,
+    check_self_avoidance,
     check_self_collision,
     join,
     readonly,
@@ -100,6 +102,8 @@ _TOP_KEYS = (
     "target",
     "link_crossing",
     "self_collision",
+    "self_avoidance",
+    "avoid_points",
     *HARDWARE_KEYS,
     "base_region",
     "setup_status",
@@ -180,6 +184,8 @@ def _parse(
         link_crossing=check_link_crossing(c, d.get("link_crossing", LINK_CROSSING_MODES[0])),
         hardware=read_hardware(c, d),
         self_collision=check_self_collision(c, d.get("self_collision", SELF_COLLISION_MODES[0])),
+        self_avoidance=check_self_avoidance(c, d.get("self_avoidance")),
+        avoid_points=check_avoid_points(c, d.get("avoid_points", "paper")),
     )
     region = check_base_region(c, d.get("base_region"), base)
     status = check_setup_status(c, d.get("setup_status", ""))
@@ -380,6 +386,15 @@ def scene_to_toml(scene: Scene, *, start_pose: bool = True) -> str:
         out.append(f"base_region = {toml_value(scene.base_region)}  # cm")
     if scene.setup_status:
         out.append(f"setup_status = {toml_value(scene.setup_status)}")
+    if scene.self_avoidance is not None:  # beyond the paper: the controller pushes links apart
+        sa = scene.self_avoidance
+        out.append(
+            f"self_avoidance = {{ thickness = {toml_value(sa.thickness)}, strength = "
+            f"{toml_value(sa.strength)}, exponent = {toml_value(sa.exponent)} }}"
+            "  # cm, fraction of ee_speed, shape"
+        )
+    if scene.avoid_points != "paper":  # beyond the paper: more obstacle-avoidance points
+        out.append(f"avoid_points = {toml_value(scene.avoid_points)}")
     default = Hardware()
     for key in HARDWARE_KEYS:  # the arm as built: only the keys given, with their units
         v = getattr(scene.hardware, key)

@@ -24,11 +24,14 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import AVOID_POINTS
+from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.geometry import point_in_polygon, segments_conflict, side_of_line
 from armbox_gym.core.kinematics import MAX_LENGTH, MAX_LINKS, validate_lengths
 from armbox_gym.core.types import FloatArray
 
 __all__ = [
+    "SELF_AVOIDANCE_KEYS",
     "EPS",
     "FIELD_KEYS",
     "GEOMETRY_KEYS",
@@ -55,6 +58,8 @@ __all__ = [
     "check_kind",
     "check_lengths",
     "check_link_crossing",
+    "check_avoid_points",
+    "check_self_avoidance",
     "check_self_collision",
     "check_reach",
     "check_scalar",
@@ -328,6 +333,45 @@ def check_self_collision(c: Checker, value: Any) -> str:
             "self_collision", f"expected one of {list(SELF_COLLISION_MODES)}, got {mode!r}"
         )
     return mode
+
+
+SELF_AVOIDANCE_KEYS = ("thickness", "strength", "exponent")
+"""Keys of a scene's optional ``self_avoidance`` table (``exponent`` optional, default 1)."""
+
+
+def check_avoid_points(c: Checker, value: Any) -> str:
+    """The ``avoid_points`` key (beyond the paper): the controller's obstacle-avoidance points.
+
+    One of :data:`~armbox_gym.core.avoid_kernels.AVOID_POINTS`: ``"paper"`` (the default: the
+    joints from the third on), ``"all_joints"`` (joint 2 too) or ``"midpoints"`` (joint 2 and
+    every link's midpoint).
+    """
+    mode = c.string(value, "avoid_points")
+    if mode not in AVOID_POINTS:
+        raise c.fail("avoid_points", f"expected one of {list(AVOID_POINTS)}, got {mode!r}")
+    return mode
+
+
+def check_self_avoidance(c: Checker, value: Any) -> SelfAvoidance | None:
+    """The ``self_avoidance`` key (beyond the paper): a field that pushes links apart, or None.
+
+    A table ``{thickness = t, strength = V, exponent = E}``: t > 0 cm (the capsules' gap below
+    which a pair of non-neighbour links is pushed apart), V >= 0 (the push at contact as a
+    fraction of the end-effector speed), E > 0 (optional, default 1); see
+    :class:`~armbox_gym.core.controller.SelfAvoidance`. ``None`` (the key left out) is off, the
+    paper's controller. A :class:`SelfAvoidance` is checked the same way.
+    """
+    if value is None:
+        return None
+    where = "self_avoidance"
+    if isinstance(value, SelfAvoidance):
+        value = {k: getattr(value, k) for k in SELF_AVOIDANCE_KEYS}
+    d = c.table(value, where)
+    c.keys(d, SELF_AVOIDANCE_KEYS, where)
+    t = c.number(c.get(d, "thickness", where), join(where, "thickness"), minimum=0.0, strict=True)
+    v = c.number(c.get(d, "strength", where), join(where, "strength"), minimum=0.0)
+    e = c.number(d.get("exponent", 1.0), join(where, "exponent"), minimum=0.0, strict=True)
+    return SelfAvoidance(thickness=t, strength=v, exponent=e)
 
 
 def check_lengths(c: Checker, value: Any, key: str = "initial_design") -> tuple[float, ...]:

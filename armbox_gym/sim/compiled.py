@@ -64,6 +64,7 @@ import math
 import numba as nb
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import extra_avoid_kernel
 from armbox_gym.core.kernels import (
     coar_of_jacobian_kernel,
     pairwise_sum_kernel,
@@ -178,6 +179,12 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     null = np.empty(n)
     xd = np.empty(2)
     prev = np.empty(n)
+    self_field = np.empty(5)  # the controller's self-avoidance (strength 0: off)
+    self_field[0] = params.link_radius
+    self_field[1] = params.self_thickness
+    self_field[2] = params.self_strength
+    self_field[3] = params.self_exponent
+    self_field[4] = ee_speed
     dlog = np.empty(max(max_steps, 1) * n)
     coar_log = np.empty(max(max_steps, 1))
     w_log = np.empty(max(max_steps, 1))
@@ -199,8 +206,27 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
             xd[0] = dx * f
             xd[1] = dy * f
         step_into_kernel(
-            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo
+            lengths,
+            angles,
+            xd,
+            lam,
+            active,
+            False,
+            spts,
+            jp,
+            jinv,
+            g,
+            ginv,
+            td,
+            null,
+            jo,
+            self_field,
         )
+        if params.avoid_mode:  # the extra obstacle-avoidance points (beyond the paper)
+            extra_avoid_kernel(
+                params.avoid_mode, spts, base, wall_a, wall_b, wall_n, wall_t, fields,
+                params.d_abort, ee_speed, params.max_distance, jp, jinv, td, null,
+            )  # fmt: skip
         # the step's measures at these angles, from the J_e and J_e^# just computed
         coar, w, _ = coar_of_jacobian_kernel(td, jp, jinv)
         for i in range(n):
@@ -325,6 +351,7 @@ def _variant(v, scene, params, variants):  # pragma: no cover - compiled
         params.link_radius, params.wall_radius, params.max_joint_speed,
         variants.max_distance[v], params.crossing_crashes, params.self_collision,
         params.joint_limits, variants.first_subgoal[v], params.wall_scale,
+        params.self_thickness, params.self_strength, params.self_exponent, params.avoid_mode,
     )  # fmt: skip
     return arrays, scalars
 

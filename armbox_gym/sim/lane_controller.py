@@ -21,6 +21,7 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import extra_avoid_kernel
 from armbox_gym.core.kernels import step_into_kernel
 from armbox_gym.sim.codes import DISTANCE, DOF, OUTCOME, TARGET
 from armbox_gym.sim.step import _pose_update, scratch_slack
@@ -67,6 +68,12 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
     goal_radius = params.goal_radius
     ee_speed = params.ee_speed
     xd = np.empty(2)
+    self_field = np.empty(5)  # the controller's self-avoidance, as compiled._trajectory's
+    self_field[0] = params.link_radius
+    self_field[1] = params.self_thickness
+    self_field[2] = params.self_strength
+    self_field[3] = params.self_exponent
+    self_field[4] = ee_speed
     # the buffers of an arm of `size` links, made again only when a lane's DOF differs from
     # the last one's (lanes mostly share one design)
     size = lanes.lengths.shape[1]
@@ -104,8 +111,14 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
             xd[0] = (targets[k, 0] - pts[n, 0]) * f
             xd[1] = (targets[k, 1] - pts[n, 1]) * f
         step_into_kernel(
-            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo
-        )
+            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo,
+            self_field,
+        )  # fmt: skip
+        if params.avoid_mode:  # the extra obstacle-avoidance points (beyond the paper)
+            extra_avoid_kernel(
+                params.avoid_mode, spts, base, wall_a, wall_b, wall_n, wall_t, fields,
+                params.d_abort, ee_speed, params.max_distance, jp, jinv, td, null,
+            )  # fmt: skip
         # ArmBoxEnv.action_for, then NullSpacePolicy.action's test: np.max(|a|) > 1, where a
         # NaN makes the max NaN and the test False
         row = actions[lane]

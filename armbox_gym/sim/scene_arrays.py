@@ -21,6 +21,7 @@ from typing import NamedTuple
 
 import numpy as np
 
+from armbox_gym.core.avoid_kernels import avoid_mode
 from armbox_gym.core.controller import FieldTables, field_tables
 from armbox_gym.core.kinematics import MAX_LINKS
 from armbox_gym.core.types import FloatArray
@@ -149,6 +150,13 @@ class SceneParams(NamedTuple):
         first_subgoal: index of the target path's first point in ``SceneArrays.targets``.
         wall_scale: the walls' largest absolute coordinate, cm (0 without walls), for the box
             culls' margin.
+        self_thickness: the controller's self-avoidance thickness, cm (beyond the paper;
+            ``self_avoidance``; 1 when off).
+        self_strength: its strength, fraction of ``ee_speed`` (0: off, the paper's controller).
+        self_exponent: its exponent (1 when off).
+        avoid_mode: the extra obstacle-avoidance points (``avoid_points``, beyond the paper):
+            0 none (the paper's), 1 joint 2, 2 joint 2 and the links' midpoints
+            (:mod:`armbox_gym.core.avoid_kernels`).
     """
 
     d_abort: float
@@ -164,6 +172,10 @@ class SceneParams(NamedTuple):
     joint_limits: bool
     first_subgoal: int
     wall_scale: float
+    self_thickness: float = 1.0
+    self_strength: float = 0.0
+    self_exponent: float = 1.0
+    avoid_mode: int = 0
 
 
 class SceneVariants(NamedTuple):
@@ -272,6 +284,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
     wall_scale = 0.0
     if wall_a.size:
         wall_scale = float(max(np.abs(wall_a).max(), np.abs(wall_b).max()))
+    sa = scene.self_avoidance
     params = SceneParams(
         d_abort=float(scene.d_abort),
         ee_speed=float(scene.ee_speed),
@@ -286,6 +299,10 @@ def compile_scene(scene: Scene) -> CompiledScene:
         joint_limits=scene.hardware.joint_limits_deg is not None,
         first_subgoal=len(scene.route),
         wall_scale=wall_scale,
+        self_thickness=1.0 if sa is None else float(sa.thickness),
+        self_strength=0.0 if sa is None else float(sa.strength),
+        self_exponent=1.0 if sa is None else float(sa.exponent),
+        avoid_mode=avoid_mode(scene.avoid_points),
     )
     compiled = CompiledScene(
         scene=scene,
