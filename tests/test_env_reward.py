@@ -1,5 +1,6 @@
-"""ArmBox-v0's reward: a crash never pays more than standing still, and its scale is the
-baseline's (about 1 per step) under random actions too."""
+"""ArmBox-v0's ``"paper"`` reward: a crash never pays more than standing still, and its scale is
+the baseline's (about 1 per step) under random actions too (the default ``"progress"`` reward:
+``tests/test_env_reward_progress.py``)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,7 @@ HORIZON = 120
 
 def still_return(scene: str, seed: int, steps: int) -> float:
     """The return of ``steps`` zero actions from the start that ``seed`` draws."""
-    env = gym.make("ArmBox-v0", scene=scene, max_episode_steps=-1)
+    env = gym.make("ArmBox-v0", scene=scene, max_episode_steps=-1, reward="paper")
     env.reset(seed=seed)
     zero = np.zeros(env.action_space.shape, dtype=np.float32)
     total = 0.0
@@ -31,7 +32,7 @@ def still_return(scene: str, seed: int, steps: int) -> float:
 
 def run(scene: str, seed: int, actions: np.ndarray, hold: int) -> tuple[float, int, str | None]:
     """Return, steps and outcome of ``actions`` (each held ``hold`` steps) from ``seed``."""
-    env = gym.make("ArmBox-v0", scene=scene, max_episode_steps=-1)
+    env = gym.make("ArmBox-v0", scene=scene, max_episode_steps=-1, reward="paper")
     env.reset(seed=seed)
     n = env.action_space.shape[0]
     total, t, outcome = 0.0, 0, None
@@ -63,7 +64,7 @@ def test_a_crash_never_pays_more_than_standing_still(
 
 def test_holding_joint_2_into_the_wall_pays_less_than_nothing() -> None:
     # example1: joint 2 at full -1 speed crashes; it returned +17.8 against 0 for doing nothing.
-    env = gym.make("ArmBox-v0", scene="example1", angle_noise=0.0)
+    env = gym.make("ArmBox-v0", scene="example1", angle_noise=0.0, reward="paper")
     env.reset(seed=0)
     action = np.zeros(5, dtype=np.float32)
     action[1] = -1.0
@@ -80,7 +81,7 @@ def test_holding_joint_2_into_the_wall_pays_less_than_nothing() -> None:
 
 @pytest.mark.parametrize("scene", ["figure7", "hyperredundant"])
 def test_random_action_rewards_are_of_the_baselines_order(scene: str) -> None:
-    env = gym.make("ArmBox-v0", scene=scene)
+    env = gym.make("ArmBox-v0", scene=scene, reward="paper")
     obs, _ = env.reset(seed=0)
     policy = NullSpacePolicy(env)
     baseline, done = [], False

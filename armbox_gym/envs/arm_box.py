@@ -32,6 +32,8 @@ from armbox_gym.core.kinematics import (
 from armbox_gym.core.types import FloatArray, Outcome
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.scene.model import Scene
+from armbox_gym.sim.codes import PAPER_REWARD, REWARD_MODES, SPARSE_REWARD
+from armbox_gym.sim.compiled_step import route_potential, route_remaining
 from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
 from armbox_gym.sim.world import World
@@ -246,7 +248,32 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
     Per step ``r = reward_progress + reward_subgoal + reward_complete + reward_depth
-    + reward_minor_hit + reward_crash`` (the six ``info`` keys), with
+    + reward_minor_hit + reward_crash`` (the six ``info`` keys). Three variants, by the
+    ``reward`` argument (:data:`~armbox_gym.sim.codes.REWARD_MODES`), all written once in
+    :func:`~armbox_gym.sim.compiled_step.reward_kernel`:
+
+    ``reward="progress"`` (the default): the sparse reward plus potential-based shaping on the
+    test trajectory's progress (Ng, Harada & Russell 1999),
+
+    * ``reward_progress`` = ``Phi(s') - Phi(s)``, with ``Phi(s) = -w_progress * (|ee - t_k| +
+      rem_k) / V_e`` (:func:`~armbox_gym.sim.compiled_step.route_potential`): minus the route
+      still to travel, the end effector's distance to its current target ``t_k`` plus the
+      length of the route of poles and subgoals beyond it, in steps at the baseline's speed
+      V_e (the scene's ``ee_speed``); 0 once every target is reached. Over an episode the terms
+      sum to ``Phi(s_T) - Phi(s_0)``: the return is the sparse reward's plus that, so the
+      shaping pays progress but cannot be farmed (moving back and forth earns nothing), and a
+      completed episode (``Phi(s_T) = 0``) gains the same ``-Phi(s_0)`` whatever its path;
+      the potential is kept on the last state (not zeroed, as Ng et al.'s exact invariance
+      would need), so a crash or a time-out keeps the progress made rather than losing it;
+    * ``reward_subgoal`` = 0;
+    * ``reward_complete``, ``reward_depth``, ``reward_minor_hit`` as below;
+    * ``reward_crash`` = ``-w_crash`` on the crash step, else 0: a constant, independent of
+      anything before it.
+
+    ``reward="sparse"``: the same without the shaping (``reward_progress`` = 0).
+
+    ``reward="paper"`` (before issue 26 the only one): a crash takes back everything the
+    episode gained, which PPO learns to avoid by standing still,
 
     * ``reward_progress`` = ``w_progress * clip(progress / V_e, -1, 1)``: progress (cm) is the
       end effector's approach to its current target this step and V_e the scene's ``ee_speed``,
@@ -263,10 +290,10 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
       step included) and ``r_still = -w_depth * field_depth(s_0) - w_minor_hit * [contact at
       s_0]`` the reward of a zero action at the start ``s_0``.
 
-    A crash never pays more than standing still. Zero actions keep the pose, so every step of
-    theirs earns exactly ``r_still`` (no progress, no target, the same depth and contacts; no
-    crash from a clear start, no completion, and the env has no stuck verdict), and ``T`` of
-    them return ``T r_still``. A crashed episode returns
+    With ``"paper"`` a crash never pays more than standing still. Zero actions keep the pose,
+    so every step of theirs earns exactly ``r_still`` (no progress, no target, the same depth
+    and contacts; no crash from a clear start, no completion, and the env has no stuck
+    verdict), and ``T`` of them return ``T r_still``. A crashed episode returns
     ``G_T + reward_crash <= G_T - w_crash - (G_T - T r_still) = T r_still - w_crash``, which
     is at most ``T r_still`` for ``w_crash >= 0``. Per-step rewards other than the crash lie in
     ``[-w_progress - w_depth N - w_minor_hit, w_progress + w_subgoal k + w_complete]`` for N
@@ -331,13 +358,15 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `minor_hit_weight` | **float**       | `1.0`        | w_minor_hit, per step a link touches   |
     | `crash_weight`     | **float**       | `10.0`       | w_crash, once on a crash               |
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
+    | `reward`           | **str**         | `'progress'` | `"progress"`, `"sparse"` or `"paper"`  |
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
     break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
     links (zeros remove a DOF); other sizes go through ``pad_to`` and ``reset(options=...)``.
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version; issue 26 added ``reward`` (default ``"progress"``; ``"paper"`` is
+      the reward before it).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
@@ -356,8 +385,11 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         minor_hit_weight: float = 1.0,
         crash_weight: float = 10.0,
         angle_noise: float = DEFAULT_ANGLE_NOISE,
+        reward: str = "progress",
     ) -> None:
         self.scene = load_env_scene(scene)
+        if reward not in REWARD_MODES:
+            raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
         if pad_to is not None:
@@ -402,6 +434,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self.minor_hit_weight = float(minor_hit_weight)
         self.crash_weight = float(crash_weight)
         self.angle_noise = float(angle_noise)
+        self.reward = str(reward)
+        self.reward_mode = REWARD_MODES.index(self.reward)
+        """The reward variant's code (index into :data:`~armbox_gym.sim.codes.REWARD_MODES`)."""
 
         n = self.n_slots
         padded = self.pad_to is not None
@@ -417,6 +452,10 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
 
         self._default_task = self._make_task(design, self.scene.initial_angles)
+        self.route_remaining = route_remaining(self._default_task.targets)
+        """(T,) the route's length beyond each target, cm (every design's: the scene's)."""
+        self.potential_scale = self.progress_weight / float(self.scene.ee_speed)
+        """``w_progress / V_e``, the route potential's scale, 1/cm."""
         self._default_start = reduce_design(design, self.scene.initial_angles)[1]
         """The default design's start angles (its reduced arm's), rad: every plain reset's."""
         self.task = self._default_task
@@ -524,7 +563,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         return self._observation(), self._reset_info()
 
     def _start_reward_bookkeeping(self, touching: bool | None = None) -> None:
-        """r_still of the task's start and G = 0, for the crash term (class docstring, Rewards).
+        """r_still of the task's start, G = 0 and Phi of the start (class docstring, Rewards).
 
         Args:
             touching: whether a link touches a wall at the start, if known (None asks the world).
@@ -537,6 +576,26 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             float(touching)
         )
         self._gain = 0.0
+        self._potential = self.route_potential()
+
+    def route_potential(self) -> float:
+        """Phi of the current state, the ``"progress"`` reward's potential (<= 0).
+
+        :func:`~armbox_gym.sim.compiled_step.route_potential` of the end effector and the
+        current target, the function the vector env's kernel calls.
+        """
+        task = self.task
+        ee = task.points[-1]
+        return float(
+            route_potential(
+                task.targets,
+                self.route_remaining,
+                int(task.target_index),
+                float(ee[0]),
+                float(ee[1]),
+                self.potential_scale,
+            )
+        )
 
     def _noisy_start(self, task: TestTrajectory, start: FloatArray) -> None:
         """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
@@ -613,18 +672,29 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """Apply one action (see the class docstring); never truncates."""
         report = self.task.step(self.joint_velocity(action))
         completed = report.outcome is not None and report.outcome.completed
-        pace = report.progress / self.scene.ee_speed
+        paper = self.reward_mode == PAPER_REWARD
+        if paper:
+            pace = report.progress / self.scene.ee_speed
+            progress = self.progress_weight * min(max(pace, -1.0), 1.0)
+            subgoal = self.subgoal_weight * report.targets_reached
+        else:  # "progress": F = Phi(s') - Phi(s) (reward_kernel); "sparse": no shaping
+            potential = self.route_potential()
+            progress = 0.0 if self.reward_mode == SPARSE_REWARD else potential - self._potential
+            subgoal = 0.0
+            self._potential = potential
         terms = {
-            "reward_progress": self.progress_weight * min(max(pace, -1.0), 1.0),
-            "reward_subgoal": self.subgoal_weight * report.targets_reached,
+            "reward_progress": progress,
+            "reward_subgoal": subgoal,
             "reward_complete": self.complete_weight * float(completed),
             "reward_depth": -self.depth_weight * report.field_depth,
             "reward_minor_hit": -self.minor_hit_weight * float(report.minor_hit),
         }
         self._gain += sum(terms.values())
         crash = 0.0
-        if report.crashed:  # take back all the episode gained over standing still, then w_crash
+        if report.crashed and paper:  # take back all gained over standing still, then w_crash
             crash = -self.crash_weight - max(0.0, self._gain - self.task.steps * self._still_reward)
+        elif report.crashed:  # a constant: independent of the episode's history
+            crash = -self.crash_weight
         terms["reward_crash"] = crash
         reward = float(sum(terms.values()))
         info: dict[str, Any] = {

@@ -169,6 +169,9 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
                     first.crash_weight,
                 ]
             ),
+            reward_mode=int(first.reward_mode),
+            remaining=first.route_remaining,
+            potential_scale=float(first.potential_scale),
             neumaier=NEUMAIER_SUM,
             sin=slices["sin"].start,
             cos=slices["cos"].start,
@@ -250,6 +253,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             "gain": env._gain,
             "still_reward": env._still_reward,
             "inv_total": env._inv_total,
+            "potential": env._potential,
         }
         lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
         lanes.angles_log[i, 0, :n] = task.angles

@@ -28,6 +28,7 @@ __all__ = [
     "MEASURES",
     "NEUMAIER_SUM",
     "OUTCOME_CODES",
+    "REWARD_MODES",
     "REWARD_TERMS",
     "STUCK_PROGRESS",
     "STUCK_WINDOW",
@@ -123,10 +124,16 @@ INT_FIELDS = ARM_INTS
 FLOAT_FIELDS = ARM_FLOATS + MEASURES
 """Columns of the evaluator's float rows: the state's floats, then the measures."""
 
-LANE_FLOATS = ("gain", "still_reward", "inv_total")
+LANE_FLOATS = ("gain", "still_reward", "inv_total", "potential")
 """Columns of a vector-env lane's reward bookkeeping: G so far and r_still (the crash term of
-``ArmBox-v0``'s reward) and 1 / the arm's total length (1/cm)."""
-GAIN, STILL, INV_TOTAL = range(len(LANE_FLOATS))
+``ArmBox-v0``'s ``"paper"`` reward), 1 / the arm's total length (1/cm) and the route potential
+Phi of the lane's current state (the ``"progress"`` reward's shaping)."""
+GAIN, STILL, INV_TOTAL, POTENTIAL = range(len(LANE_FLOATS))
+
+REWARD_MODES = ("paper", "progress", "sparse")
+"""``ArmBox-v0``'s reward variants (its ``reward`` argument), by code: index into this tuple.
+``"progress"`` (the default) is ``"sparse"`` plus potential-based shaping on the route."""
+PAPER_REWARD, PROGRESS_REWARD, SPARSE_REWARD = range(len(REWARD_MODES))
 
 REWARD_TERMS = (
     "reward_progress",

@@ -29,7 +29,7 @@ from typing import NamedTuple
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.kernels import coar_kernel
+from armbox_gym.core.kernels import coar_kernel, hypot_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.sim.codes import (
     ARM_FLOATS,
@@ -48,8 +48,11 @@ from armbox_gym.sim.codes import (
     LANE_FLOATS,
     MINOR_HIT,
     OUTCOME,
+    PAPER_REWARD,
     PHASE,
+    POTENTIAL,
     REWARD_TERMS,
+    SPARSE_REWARD,
     STEP_INFO_FLAGS,
     STEP_INFO_FLOATS,
     STEP_INFO_INTS,
@@ -66,6 +69,8 @@ __all__ = [
     "StepOutputs",
     "observe_kernel",
     "reward_kernel",
+    "route_potential",
+    "route_remaining",
     "step_lanes",
     "step_lanes_parallel",
 ]
@@ -79,6 +84,10 @@ class EnvParams(NamedTuple):
         n_slots: link slots of the action and observation layout.
         max_speed: the env's ``max_joint_speed``, rad/step.
         weights: (6,) w_progress, w_subgoal, w_complete, w_depth, w_minor_hit, w_crash.
+        reward_mode: the reward variant, an index into
+            :data:`~armbox_gym.sim.codes.REWARD_MODES`.
+        remaining: (T,) :func:`route_remaining` of the scene's targets, cm.
+        potential_scale: ``w_progress / V_e``, the route potential's scale, 1/cm.
         neumaier: reproduce Python >= 3.12's compensated ``sum``
             (:data:`~armbox_gym.sim.codes.NEUMAIER_SUM`).
         sin: first index of the observation's ``sin`` block.
@@ -95,6 +104,9 @@ class EnvParams(NamedTuple):
     n_slots: int
     max_speed: float
     weights: FloatArray
+    reward_mode: int
+    remaining: FloatArray
+    potential_scale: float
     neumaier: bool
     sin: int
     cos: int
@@ -242,11 +254,55 @@ def _py_sum(terms, count, neumaier):  # pragma: no cover - compiled
     return total
 
 
+def route_remaining(targets: FloatArray) -> FloatArray:
+    """The route's length left after each target: ``rem[k] = sum_{j>=k} |t_{j+1} - t_j|``, cm.
+
+    Args:
+        targets: (T, 2) the task's targets in order (route poles, then subgoals), cm.
+
+    Returns:
+        (T,) float64; ``rem[T-1] = 0``. The one array both envs' route potential reads.
+    """
+    t = np.asarray(targets, dtype=np.float64)
+    rem = np.zeros(t.shape[0])
+    for k in range(t.shape[0] - 2, -1, -1):
+        rem[k] = rem[k + 1] + hypot_kernel(t[k + 1, 0] - t[k, 0], t[k + 1, 1] - t[k, 1])
+    return rem
+
+
+@nb.njit(cache=True, fastmath=False)
+def route_potential(targets, remaining, index, x, y, scale):  # pragma: no cover - compiled
+    """Phi(s), the potential of the ``"progress"`` reward's shaping (Ng et al. 1999).
+
+    ``Phi = -scale * (|ee - t_k| + rem[k])``: minus the route still to travel, the end
+    effector's distance to its current target ``t_k`` plus the route beyond it (the phase is in
+    ``k``: route poles, then the target workspace's subgoals), in units of ``1 / scale``; 0 once
+    every target is reached (``k >= T``). Reaching ``t_k`` changes Phi by at most
+    ``2 * goal_radius * scale`` (the triangle inequality), so Phi is continuous along a
+    trajectory up to that. The single env calls this function too (one source).
+
+    Args:
+        targets: (T, 2) the targets, cm.
+        remaining: (T,) :func:`route_remaining` of ``targets``, cm.
+        index: the current target's index (``targets_reached``).
+        x: the end effector's x, cm.
+        y: its y, cm.
+        scale: ``w_progress / V_e``, 1/cm.
+
+    Returns:
+        Phi, <= 0.
+    """
+    if index >= targets.shape[0]:
+        return 0.0
+    d = hypot_kernel(targets[index, 0] - x, targets[index, 1] - y)
+    return -scale * (d + remaining[index])
+
+
 @nb.njit(cache=True, fastmath=False, inline="always")
 def reward_kernel(
-    codes, outcome, steps, ee_speed, weights, neumaier, bookkeeping, terms
+    codes, outcome, steps, ee_speed, weights, neumaier, bookkeeping, terms, mode, potential
 ):  # pragma: no cover
-    """``ArmBox-v0``'s reward of a step (the env docstring's Rewards).
+    """``ArmBox-v0``'s reward of a step (the env docstring's Rewards), for every variant.
 
     The oracle is :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.step`.
 
@@ -257,23 +313,34 @@ def reward_kernel(
         ee_speed: the scene's end-effector speed, cm per step (the progress term's scale).
         weights: (6,) :attr:`EnvParams.weights`.
         neumaier: :attr:`EnvParams.neumaier`.
-        bookkeeping: (len(LANE_FLOATS),) the lane's G and r_still (G updated).
+        bookkeeping: (len(LANE_FLOATS),) the lane's G, r_still and Phi (G and Phi updated).
         terms: (6,) written: the reward terms (:data:`~armbox_gym.sim.codes.REWARD_TERMS`).
+        mode: the variant (:data:`~armbox_gym.sim.codes.REWARD_MODES`).
+        potential: :func:`route_potential` of the state after the step (read unless "paper").
 
     Returns:
         The reward, the terms' sum.
     """
     completed = outcome == SUCCESS or outcome == MINOR_HIT
-    pace = codes.progress / ee_speed
-    terms[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
-    terms[1] = weights[1] * float(codes.targets_reached)
+    if mode == PAPER_REWARD:
+        pace = codes.progress / ee_speed
+        terms[0] = weights[0] * _py_min(_py_max(pace, -1.0), 1.0)
+        terms[1] = weights[1] * float(codes.targets_reached)
+    else:
+        # "progress": F = Phi(s') - Phi(s), potential-based (its sum telescopes); "sparse": none
+        terms[0] = 0.0 if mode == SPARSE_REWARD else potential - bookkeeping[POTENTIAL]
+        terms[1] = 0.0
+        bookkeeping[POTENTIAL] = potential
     terms[2] = weights[2] * (1.0 if completed else 0.0)
     terms[3] = -weights[3] * codes.field_depth
     terms[4] = -weights[4] * (1.0 if codes.minor_hit else 0.0)
     bookkeeping[GAIN] += _py_sum(terms, 5, neumaier)
     terms[5] = 0.0
-    if codes.crashed:  # take back all the episode gained over standing still, then w_crash
-        terms[5] = -weights[5] - _py_max(0.0, bookkeeping[GAIN] - steps * bookkeeping[STILL])
+    if codes.crashed:
+        if mode == PAPER_REWARD:  # take back all the episode gained over standing still
+            terms[5] = -weights[5] - _py_max(0.0, bookkeeping[GAIN] - steps * bookkeeping[STILL])
+        else:  # a constant: no hidden history
+            terms[5] = -weights[5]
     return _py_sum(terms, 6, neumaier)
 
 
@@ -409,9 +476,15 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
         steps += 1
         outcome = li[OUTCOME]
         bookkeeping = rewards[lane]
+        potential = 0.0
+        if env.reward_mode != PAPER_REWARD:
+            potential = route_potential(
+                targets, env.remaining, li[TARGET], pts[n, 0], pts[n, 1], env.potential_scale
+            )
         reward[lane] = reward_kernel(
-            codes, outcome, steps, params.ee_speed, weights, env.neumaier, bookkeeping, terms
-        )
+            codes, outcome, steps, params.ee_speed, weights, env.neumaier, bookkeeping, terms,
+            env.reward_mode, potential,
+        )  # fmt: skip
         terminated[lane] = outcome >= 0
         truncated[lane] = steps >= max_episode_steps
         ended[lane] = outcome >= 0 or steps >= max_episode_steps
