@@ -10,6 +10,10 @@ always exactly one ``TimeLimit``, and ``env.spec.max_episode_steps`` is the limi
 ``ArmBoxDesign-v0`` (:class:`~armbox_gym.envs.design.ArmBoxDesignEnv`): the design search,
 50 moves per episode.
 
+The ladder (:mod:`armbox_gym.envs.ladder`): ``ArmBoxOpenBox-v0`` (easy),
+``ArmBoxExample1-v0``, ``ArmBoxUnibody-v0``, ``ArmBoxHyperredundant-v0``, each ``ArmBox-v0``
+on one scene, with both entry points (``make_vec`` gives the native vector env).
+
 ``armbox/ArmBox-v0`` (:class:`~armbox_gym.envs.vector.ArmBoxVectorEnv`): ``ArmBox-v0`` as a
 native vector env, N arms stepped in one compiled call, equal to ``SyncVectorEnv`` of
 ``ArmBox-v0`` for the same seeds and actions; vector only (``gymnasium.make_vec``). It is an id of
@@ -41,9 +45,10 @@ from __future__ import annotations
 from gymnasium.envs.registration import WrapperSpec, register, registry
 
 from armbox_gym.envs.arm_box import ArmBoxEnv, scene_time_limit
+from armbox_gym.envs.ladder import LADDER, register_ladder
 from armbox_gym.envs.vector import ArmBoxVectorEnv
 
-__all__ = ["ArmBoxEnv", "ArmBoxVectorEnv", "scene_time_limit"]
+__all__ = ["LADDER", "ArmBoxEnv", "ArmBoxVectorEnv", "scene_time_limit"]
 
 SCENE_TIME_LIMIT = WrapperSpec(
     name="SceneTimeLimit",
@@ -71,3 +76,5 @@ if "armbox/ArmBox-v0" not in registry:
         id="armbox/ArmBox-v0",
         vector_entry_point="armbox_gym.envs.vector:ArmBoxVectorEnv",
     )
+
+register_ladder()  # the ladder's ids, ArmBoxOpenBox-v0 .. (armbox_gym.envs.ladder)
