@@ -54,6 +54,9 @@ class ControlComparisonConfig:
     """Shipped scenes; each runs its own initial design."""
     angle_noise: float = 0.05
     """Std of the Gaussian noise on each initial joint angle, rad, in training and evaluation."""
+    reward: str = "paper"
+    """``ArmBox-v0``'s reward variant: the committed results predate the ``"progress"`` default
+    (issue 26; that one's figures: ``experiments.benchmark_rl``)."""
     ppo_timesteps: int = 200_000
     """Training steps of PPO from scratch (control steps, summed over its envs)."""
     ppo_vectorization: str = "native"
@@ -137,7 +140,7 @@ def run_job(cfg: ControlComparisonConfig, scene: str, method: str, seed: int, mo
 
     overrides: dict[str, Any] = {
         **cfg.hyper,
-        "env_kwargs": {"scene": scene, "angle_noise": cfg.angle_noise},
+        "env_kwargs": {"scene": scene, "angle_noise": cfg.angle_noise, "reward": cfg.reward},
     }
     timesteps = cfg.ppo_timesteps
     if method == "ppo":
@@ -167,10 +170,10 @@ def run_baseline(cfg: ControlComparisonConfig, scene: str) -> dict[str, Any]:
     """The null-space controller on the same seeded starts (no training)."""
     from agents.rl import evaluate_baseline
 
-    kwargs = {"scene": scene, "angle_noise": cfg.angle_noise}
+    kwargs = {"scene": scene, "angle_noise": cfg.angle_noise, "reward": cfg.reward}
     started = time.perf_counter()
     noisy = evaluate_baseline(kwargs, cfg.n_eval_episodes, cfg.eval_seed)
-    nominal = evaluate_baseline({"scene": scene, "angle_noise": 0.0}, 1, cfg.eval_seed)
+    nominal = evaluate_baseline({**kwargs, "angle_noise": 0.0}, 1, cfg.eval_seed)
     return {
         "scene": scene,
         "method": "null_space",
