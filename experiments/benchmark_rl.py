@@ -594,12 +594,17 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "design_ppo": True if args.design_ppo else None,
         "design": False if args.no_design else None,
     }
+    if args.task_steps is not None:
+        given["task_steps"] = _task_steps(args.task_steps)
     cfg = replace(cfg, **{k: v for k, v in given.items() if v is not None})
     out = Output(NAME, args.out, quick=args.quick)
     given_argv = sys.argv[1:] if argv is None else list(argv)
     command = " ".join(["python -m experiments.benchmark_rl", *given_argv])
-    # --quick: the heuristic search in this process (a pool's start-up costs seconds)
-    result = run_benchmark(cfg, workers=1 if args.quick else args.workers)
+    if args.merge:
+        result, cfg, command = merge(args.merge)
+    else:
+        # --quick: the heuristic search in this process (a pool's start-up costs seconds)
+        result = run_benchmark(cfg, workers=1 if args.quick else args.workers)
     tables = report(result, cfg, command)
     out.save_config(cfg, seeds=cfg.seeds, argv=argv)
     out.write_json("results.json", {**result, "command": command})
