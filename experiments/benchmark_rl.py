@@ -70,7 +70,15 @@ def _ppo_defaults() -> dict[str, Any]:
 
 
 def _sac_defaults() -> dict[str, Any]:
-    return {"learning_starts": 5_000, "batch_size": 256, "gamma": 0.99, "train_freq": 1}
+    # one update of 8 gradient steps per vector step: 1 gradient step per 4 env steps at 32
+    # sub-envs (SB3's 1 per vector step would be 1 per 32)
+    return {
+        "learning_starts": 5_000,
+        "batch_size": 256,
+        "gamma": 0.99,
+        "train_freq": 1,
+        "gradient_steps": 8,
+    }
 
 
 @dataclass(frozen=True)
