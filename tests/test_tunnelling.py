@@ -200,7 +200,9 @@ def test_soak_no_point_ends_beyond_a_wall_without_a_crash(name: str) -> None:
             obs, _ = env.reset()
             lead = int(rng.integers(0, 80))
     env.close()
-    if name != "figure7":  # figure7 has no enclosure to cross
+    # figure7 has no enclosure to cross; open_box (the RL ladder's easy rung) has far walls and
+    # slow joints (0.1 rad/step), so its random steps crash at d_abort before a chord crosses
+    if name not in ("figure7", "open_box"):
         assert crossings > 0  # the soak does exercise fast crossings
 
 
