@@ -18,6 +18,10 @@ refuse with the ``vector_entry_point``; ``max_episode_steps=k`` still adds Gymna
 ``armbox/ArmBox-v0``: an alias of ``ArmBox-v0`` (the same entry points), kept for code written
 when the native vector env had an id of its own.
 
+The ladder (:mod:`armbox_gym.envs.ladder`): ``ArmBoxOpenBox-v0`` (easy),
+``ArmBoxExample1-v0``, ``ArmBoxUnibody-v0``, ``ArmBoxHyperredundant-v0``, each ``ArmBox-v0``
+on one scene, with both entry points (``make_vec`` gives the native vector env).
+
 A fresh interpreter that never imported armbox (SB3's ``SubprocVecEnv`` with forkserver,
 CleanRL's ``--env-id``, RL Zoo) finds the envs as ``"armbox_gym:ArmBox-v0"`` (also
 ``"armbox_gym:ArmBoxDesign-v0"``): Gymnasium imports the module named before the colon first.
@@ -46,9 +50,10 @@ from __future__ import annotations
 from gymnasium.envs.registration import register, registry
 
 from armbox_gym.envs.arm_box import ArmBoxEnv
+from armbox_gym.envs.ladder import LADDER, register_ladder
 from armbox_gym.envs.vector import ArmBoxVectorEnv
 
-__all__ = ["ARM_BOX_ENTRY_POINTS", "ArmBoxEnv", "ArmBoxVectorEnv"]
+__all__ = ["ARM_BOX_ENTRY_POINTS", "LADDER", "ArmBoxEnv", "ArmBoxVectorEnv"]
 
 ARM_BOX_ENTRY_POINTS = {
     "entry_point": "armbox_gym.envs.arm_box:ArmBoxEnv",
@@ -67,3 +72,5 @@ if "ArmBoxDesign-v0" not in registry:
         entry_point="armbox_gym.envs.design:ArmBoxDesignEnv",
         max_episode_steps=50,
     )
+
+register_ladder()  # the ladder's ids, ArmBoxOpenBox-v0 .. (armbox_gym.envs.ladder)

@@ -50,8 +50,22 @@ from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.scene.hardware import first_past_limit, joint_limits_rad
 from armbox_gym.scene.model import Scene
 from armbox_gym.sim import codes as col
-from armbox_gym.sim.codes import NEUMAIER_SUM, OUTCOME_CODES, STEP_INFO_FLOATS
-from armbox_gym.sim.compiled_step import EnvParams, LaneState, StepOutputs, step_lanes
+from armbox_gym.sim.codes import (
+    NEUMAIER_SUM,
+    OUTCOME_CODES,
+    PAPER_REWARD,
+    REWARD_MODES,
+    SPARSE_REWARD,
+    STEP_INFO_FLOATS,
+)
+from armbox_gym.sim.compiled_step import (
+    EnvParams,
+    LaneState,
+    StepOutputs,
+    route_potential,
+    route_remaining,
+    step_lanes,
+)
 from armbox_gym.sim.evaluation import design_max_manipulability
 from armbox_gym.sim.scene_arrays import SceneParams, compile_scene
 from armbox_gym.sim.task import APPROACH, DONE, TestTrajectory
@@ -309,7 +323,32 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     ## Rewards
     Per step ``r = reward_progress + reward_subgoal + reward_complete + reward_depth
-    + reward_minor_hit + reward_crash`` (the six ``info`` keys), with
+    + reward_minor_hit + reward_crash`` (the six ``info`` keys). Three variants, by the
+    ``reward`` argument (:data:`~armbox_gym.sim.codes.REWARD_MODES`), all written once in
+    :func:`~armbox_gym.sim.compiled_step.reward_kernel`:
+
+    ``reward="progress"`` (the default): the sparse reward plus potential-based shaping on the
+    test trajectory's progress (Ng, Harada & Russell 1999),
+
+    * ``reward_progress`` = ``Phi(s') - Phi(s)``, with ``Phi(s) = -w_progress * (|ee - t_k| +
+      rem_k) / V_e`` (:func:`~armbox_gym.sim.compiled_step.route_potential`): minus the route
+      still to travel, the end effector's distance to its current target ``t_k`` plus the
+      length of the route of poles and subgoals beyond it, in steps at the baseline's speed
+      V_e (the scene's ``ee_speed``); 0 once every target is reached. Over an episode the terms
+      sum to ``Phi(s_T) - Phi(s_0)``: the return is the sparse reward's plus that, so the
+      shaping pays progress but cannot be farmed (moving back and forth earns nothing), and a
+      completed episode (``Phi(s_T) = 0``) gains the same ``-Phi(s_0)`` whatever its path;
+      the potential is kept on the last state (not zeroed, as Ng et al.'s exact invariance
+      would need), so a crash or a time-out keeps the progress made rather than losing it;
+    * ``reward_subgoal`` = 0;
+    * ``reward_complete``, ``reward_depth``, ``reward_minor_hit`` as below;
+    * ``reward_crash`` = ``-w_crash`` on the crash step, else 0: a constant, independent of
+      anything before it.
+
+    ``reward="sparse"``: the same without the shaping (``reward_progress`` = 0).
+
+    ``reward="paper"`` (before issue 26 the only one): a crash takes back everything the
+    episode gained, which PPO learns to avoid by standing still,
 
     * ``reward_progress`` = ``w_progress * clip(progress / V_e, -1, 1)``: progress (cm) is the
       end effector's approach to its current target this step and V_e the scene's ``ee_speed``,
@@ -326,10 +365,10 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
       step included) and ``r_still = -w_depth * field_depth(s_0) - w_minor_hit * [contact at
       s_0]`` the reward of a zero action at the start ``s_0``.
 
-    A crash never pays more than standing still. Zero actions keep the pose, so every step of
-    theirs earns exactly ``r_still`` (no progress, no target, the same depth and contacts; no
-    crash from a clear start, no completion, and the env has no stuck verdict), and ``T`` of
-    them return ``T r_still``. A crashed episode returns
+    With ``"paper"`` a crash never pays more than standing still. Zero actions keep the pose,
+    so every step of theirs earns exactly ``r_still`` (no progress, no target, the same depth
+    and contacts; no crash from a clear start, no completion, and the env has no stuck
+    verdict), and ``T`` of them return ``T r_still``. A crashed episode returns
     ``G_T + reward_crash <= G_T - w_crash - (G_T - T r_still) = T r_still - w_crash``, which
     is at most ``T r_still`` for ``w_crash >= 0``. Per-step rewards other than the crash lie in
     ``[-w_progress - w_depth N - w_minor_hit, w_progress + w_subgoal k + w_complete]`` for N
@@ -407,6 +446,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `angle_noise`      | **float**       | `0.05`       | Std of noise on initial angles, rad    |
     | `engine`           | **str**         | `'compiled'` | Step by `"compiled"` or `"pymunk"`     |
     | `max_steps`        | **int or None** | `None`       | Steps, then truncated (None: scene's)  |
+    | `reward`           | **str**         | `'progress'` | `"progress"`, `"sparse"` or `"paper"`  |
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
     break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
@@ -424,7 +464,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     compiled step is tested against, value for value. Resets run in Python either way.
 
     ## Version History
-    * v0: Initial version.
+    * v0: Initial version; issue 26 added ``reward`` (default ``"progress"``; ``"paper"`` is
+      the reward before it).
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
@@ -460,6 +501,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         angle_noise: float = DEFAULT_ANGLE_NOISE,
         engine: EnvEngine = "compiled",
         max_steps: int | None = None,
+        reward: str = "progress",
     ) -> None:
         if engine not in ENV_ENGINES:
             raise ValueError(f"unknown engine {engine!r}; choose one of {ENV_ENGINES}")
@@ -469,6 +511,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """The env's own step limit: ``step`` truncates after this many steps of an episode."""
         self._elapsed = 0
         """Steps taken in this episode (the truncation counter)."""
+        if reward not in REWARD_MODES:
+            raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
         if pad_to is not None:
@@ -510,6 +554,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """The reward weights in :data:`REWARD_WEIGHTS`' order; the compiled lane reads this
         array itself (:meth:`lane_params`), so a weight set later acts at the next step."""
         self.angle_noise = float(angle_noise)
+        self.reward = str(reward)
+        self.reward_mode = REWARD_MODES.index(self.reward)
+        """The reward variant's code (index into :data:`~armbox_gym.sim.codes.REWARD_MODES`)."""
 
         n = self.n_slots
         padded = self.pad_to is not None
@@ -525,6 +572,10 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self.action_space = spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
 
         self._default_task = self._make_task(design, self.scene.initial_angles)
+        self.route_remaining = route_remaining(self._default_task.targets)
+        """(T,) the route's length beyond each target, cm (every design's: the scene's)."""
+        self.potential_scale = self.progress_weight / float(self.scene.ee_speed)
+        """``w_progress / V_e``, the route potential's scale, 1/cm."""
         self._default_start = reduce_design(design, self.scene.initial_angles)[1]
         """The default design's start angles (its reduced arm's), rad: every plain reset's."""
         self._task = self._default_task
@@ -665,7 +716,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         return self._observation(), self._reset_info()
 
     def _start_reward_bookkeeping(self, touching: bool | None = None) -> None:
-        """r_still of the task's start and G = 0, for the crash term (class docstring, Rewards).
+        """r_still of the task's start, G = 0 and Phi of the start (class docstring, Rewards).
 
         Args:
             touching: whether a link touches a wall at the start, if known (None asks the world).
@@ -678,6 +729,26 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             float(touching)
         )
         self._gain = 0.0
+        self._potential = self.route_potential()
+
+    def route_potential(self) -> float:
+        """Phi of the current state, the ``"progress"`` reward's potential (<= 0).
+
+        :func:`~armbox_gym.sim.compiled_step.route_potential` of the end effector and the
+        current target, the function the vector env's kernel calls.
+        """
+        task = self.task
+        ee = task.points[-1]
+        return float(
+            route_potential(
+                task.targets,
+                self.route_remaining,
+                int(task.target_index),
+                float(ee[0]),
+                float(ee[1]),
+                self.potential_scale,
+            )
+        )
 
     def _noisy_start(self, task: TestTrajectory, start: FloatArray) -> None:
         """Reset ``task`` to ``start`` plus noise, redrawn until the pose is clear of the walls.
@@ -831,20 +902,31 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """The step on the pymunk task (``engine="pymunk"``), the compiled step's reference."""
         report = self._task.step(self.joint_velocity(action))
         completed = report.outcome is not None and report.outcome.completed
-        pace = report.progress / self.scene.ee_speed
+        paper = self.reward_mode == PAPER_REWARD
+        if paper:
+            pace = report.progress / self.scene.ee_speed
+            progress = self.progress_weight * min(max(pace, -1.0), 1.0)
+            subgoal = self.subgoal_weight * report.targets_reached
+        else:  # "progress": F = Phi(s') - Phi(s) (reward_kernel); "sparse": no shaping
+            potential = self.route_potential()
+            progress = 0.0 if self.reward_mode == SPARSE_REWARD else potential - self._potential
+            subgoal = 0.0
+            self._potential = potential
         terms = {
-            "reward_progress": self.progress_weight * min(max(pace, -1.0), 1.0),
-            "reward_subgoal": self.subgoal_weight * report.targets_reached,
+            "reward_progress": progress,
+            "reward_subgoal": subgoal,
             "reward_complete": self.complete_weight * float(completed),
             "reward_depth": -self.depth_weight * report.field_depth,
             "reward_minor_hit": -self.minor_hit_weight * float(report.minor_hit),
         }
         self._gain += sum(terms.values())
         crash = 0.0
-        if report.crashed:  # take back all the episode gained over standing still, then w_crash
+        if report.crashed and paper:  # take back all gained over standing still, then w_crash
             crash = -self.crash_weight - max(
                 0.0, self._gain - self._task.steps * self._still_reward
             )
+        elif report.crashed:  # a constant: independent of the episode's history
+            crash = -self.crash_weight
         terms["reward_crash"] = crash
         reward = float(sum(terms.values()))
         info: dict[str, Any] = {
@@ -883,6 +965,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             n_slots=int(self.n_slots),
             max_speed=float(self.max_joint_speed),
             weights=self._weights,  # the env's own array: a weight set later acts at once
+            reward_mode=int(self.reward_mode),
+            remaining=self.route_remaining,
+            potential_scale=float(self.potential_scale),
             neumaier=NEUMAIER_SUM,
             sin=slices["sin"].start,
             cos=slices["cos"].start,
@@ -943,6 +1028,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             "gain": self._gain,
             "still_reward": self._still_reward,
             "inv_total": self._inv_total,
+            "potential": self._potential,
         }
         lanes.rewards[i] = [rewards[k] for k in col.LANE_FLOATS]
         lanes.angles_log[i, 0, :n] = task.angles
