@@ -166,7 +166,9 @@ def with_joint_limits(scene: Scene, pair: list[float] | None) -> Scene:
     if pair is None:
         return scene
     try:
-        hardware = dataclasses.replace(scene.hardware, joint_limits_deg=(tuple(pair),))
+        hardware = dataclasses.replace(
+            scene.hardware, joint_limits_deg=((float(pair[0]), float(pair[1])),)
+        )
         out = scene.replace(hardware=hardware)
         check_start_within_limits(
             Checker(f"{scene.name} with --joint-limits-deg"), "initial_angles",

@@ -594,10 +594,12 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """Raise ValueError if ``options['angles']`` put a joint outside ``joint_limits_deg``."""
         _, reduced = reduce_design(design, angles)
         limits = joint_limits_rad(self.scene.hardware, reduced.size)
-        past = None if limits is None else first_past_limit(limits, reduced)
+        if limits is None:
+            return
+        past = first_past_limit(limits, reduced)
         if past is not None:
             k = past[0]
-            lo, hi = np.degrees(limits[k])  # type: ignore[index]
+            lo, hi = np.degrees(limits[k])
             raise ValueError(
                 f"options['angles'] put joint {k + 1} (of the reduced arm) at "
                 f"{math.degrees(reduced[k]):.6g} deg, outside the scene's joint_limits_deg "

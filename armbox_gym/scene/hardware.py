@@ -268,7 +268,9 @@ def check_start_within_limits(
     """
     _, reduced = reduce_design(design, angles)
     limits = joint_limits_rad(hardware, reduced.size)
-    past = None if limits is None else first_past_limit(limits, reduced)
+    if limits is None:
+        return
+    past = first_past_limit(limits, reduced)
     if past is not None:
         k, _ = past
         lo, hi = np.degrees(limits[k])
