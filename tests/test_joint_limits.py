@@ -14,6 +14,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -21,7 +22,8 @@ import pytest
 import tomllib
 
 import armbox_gym  # noqa: F401  (registers the envs)
-from agents.heuristic_search import SearchSettings, heuristic_search
+from agents.cli import main
+from agents.heuristic_search import SearchSettings, heuristic_search, load_result
 from agents.plan import plan
 from agents.setup.objective import pose_violations
 from armbox_gym.core.types import Outcome
@@ -336,3 +338,26 @@ def test_planner_keeps_to_the_scenes_limits() -> None:
     got = plan(limited, time_limit=60.0, seed=0, max_samples=4000)
     assert got.found
     assert np.degrees(np.abs(got.path)).max() <= 100.0
+
+
+def test_cli_search_and_export_take_joint_limits(
+    capsys: pytest.CaptureFixture[str], tmp_path: Path
+) -> None:
+    db = tmp_path / "runs.sqlite"
+    base = ["search", "example1", "--budget", "2", "--workers", "1", "--db", str(db), "--quiet"]
+    assert main([*base, "--joint-limits-deg", "-150", "150"]) == 0
+    result = load_result(db)
+    assert result.records[0].evaluation.outcome is Outcome.JOINT_LIMIT
+    capsys.readouterr()
+    # the start pose (joint 1 at -30 deg) outside: a one-line error naming the flag
+    assert main([*base, "--joint-limits-deg", "-20", "20"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1
+    assert "joint 1 is at -30 deg, outside --joint-limits-deg [-20, 20]" in err[0]
+    urdf = tmp_path / "arm.urdf"
+    design = ["--design", "100,110,75,60,50", "--format", "urdf", "--out", str(urdf)]
+    assert main(["export", str(db), *design]) == 2  # the run's scene had limits: say so
+    assert "not the scene run" in capsys.readouterr().err
+    assert main(["export", str(db), *design, "--joint-limits-deg", "-150", "150"]) == 0
+    lower = [float(x) for x in re.findall(r'<limit lower="([^"]+)"', urdf.read_text())]
+    np.testing.assert_allclose(lower, [-5 * math.pi / 6] * 5)
