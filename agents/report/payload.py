@@ -49,6 +49,9 @@ PACKAGES = ("numpy", "numba", "pymunk", "gymnasium")
 TABLE_OUTCOMES = (Outcome.SUCCESS, Outcome.MINOR_HIT)
 """The outcomes the report's table can list (minor hits only on request)."""
 
+_CRASH_EVENTS = frozenset(o.value for o in Outcome if o.crashed)
+"""Trajectory events drawn as crash marks: a wall crash, a self-collision, a joint limit."""
+
 
 def _finite(x: float) -> float | None:
     """A measure for JSON: the float itself, ``None`` for NaN (undefined)."""
@@ -102,7 +105,7 @@ def _trajectory(rec: DesignRecord, ev: Evaluation, scene: Scene) -> dict[str, An
         "t1": ev.t1,
         "t2": ev.t2,
         "coar02": _finite(ev.coar),
-        "events": [[int(s), kind] for s, kind, _ in tr.events if kind == "crash"],
+        "events": [[int(s), kind] for s, kind, _ in tr.events if kind in _CRASH_EVENTS],
         "takeaways": _takeaways(scene, ev),
     }
 
