@@ -21,9 +21,10 @@ paper counted it, ``"minor_hit"``) and ``self_collision`` (two non-neighbour lin
 ``"crash"`` or, as the paper, ``"ignore"``) are :class:`Scene`'s attributes of those names.
 
 The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
-``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
-as :attr:`Scene.hardware` (:class:`~armbox_gym.scene.hardware.Hardware`, whose module
-documents them); left out of :meth:`Scene.content_hash` at their defaults.
+``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg), ``dt_s`` (s) and
+``joint_limits_deg`` (deg, the outcome ``joint_limit``), held as :attr:`Scene.hardware`
+(:class:`~armbox_gym.scene.hardware.Hardware`, whose module documents them); left out of
+:meth:`Scene.content_hash` at their defaults.
 """
 
 from __future__ import annotations
@@ -144,8 +145,9 @@ class Scene(ArrayEq):
         self_collision: ``"crash"`` (default: non-neighbour links touching end a trajectory,
             outcome ``self_collision``, beyond the paper) or ``"ignore"`` (the paper's model).
         hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
-            cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
-            :meth:`content_hash` at its default, like ``link_crossing``.
+            cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s,
+            ``joint_limits_deg`` deg); left out of :meth:`content_hash` at its default, like
+            ``link_crossing``.
     """
 
     name: str
