@@ -29,7 +29,7 @@ from pathlib import Path
 
 from agents.heuristic_search import SearchSettings, heuristic_search
 from armbox_gym.core.geometry import self_colliding_pair
-from armbox_gym.core.kinematics import forward_kinematics, reduce_design
+from armbox_gym.core.kinematics import MAX_LINKS, forward_kinematics, reduce_design
 from armbox_gym.scene.hardware import first_past_limit, joint_limits_rad
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -88,7 +88,10 @@ def effect(
         on = _with_limits(scene, (tuple(joint_limits_deg),))
         lo, hi = joint_limits_deg
         rule = f"joint limits [{lo:g}, {hi:g}] deg (self_collision = {scene.self_collision!r})"
-    settings = SearchSettings(budget=budget)
+    # a 10-link arm cannot gain a link (MAX_LINKS): no added-link design when the initial fails
+    settings = SearchSettings(
+        budget=budget, add_link_if_initial_fails=len(scene.initial_design) < MAX_LINKS
+    )
     result = heuristic_search(off, settings, progress=False)
     designs = [r.design for r in result.records]
     before = [r.evaluation.outcome for r in result.records]
