@@ -28,6 +28,7 @@ from armbox_gym.core.geometry import (
 )
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import FloatArray
+from armbox_gym.scene.hardware import Hardware, check_start_within_limits
 from armbox_gym.scene.validation import EPS, Checker, Segment
 
 __all__ = [
@@ -187,9 +188,13 @@ def check_initial_pose(
     angles: FloatArray,
     obs: Obstacles,
     d_abort: float,
+    hardware: Hardware | None = None,
     radius: float | None = None,
 ) -> None:
     """The initial pose: no link across a wall, no checked point within ``d_abort``.
+
+    And, with ``hardware``, its joints within ``joint_limits_deg``
+    (:func:`~armbox_gym.scene.hardware.check_start_within_limits`).
 
     A link through a wall crashes after a few steps; an obstacle-avoidance point (the joints
     from the third on) or the end effector closer than ``d_abort`` to a wall crashes at the
@@ -205,9 +210,12 @@ def check_initial_pose(
         angles: (n,) relative joint angles, rad.
         obs: the enclosure (:func:`obstacles`).
         d_abort: the crash distance, cm.
+        hardware: the arm as built (its joint limits), or None.
         radius: the links' radius (cm) when self-collision is checked
             (:func:`check_initial_self_collision`), else None.
     """
+    if hardware is not None:
+        check_start_within_limits(c, key, design, angles, hardware)
     if radius is not None:
         check_initial_self_collision(c, key, base, design, angles, radius)
     kept = [j for j, length in enumerate(design) if length > 0.0]

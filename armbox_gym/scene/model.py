@@ -21,10 +21,9 @@ paper counted it, ``"minor_hit"``) and ``self_collision`` (two non-neighbour lin
 ``"crash"`` or, as the paper, ``"ignore"``) are :class:`Scene`'s attributes of those names.
 
 The arm as built (beyond the paper): the optional top-level keys ``min_link_length`` (cm),
-``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg), ``dt_s`` (s) and
-``joint_limits_deg`` (deg, the outcome ``joint_limit``), held as :attr:`Scene.hardware`
-(:class:`~armbox_gym.scene.hardware.Hardware`, whose module documents them); left out of
-:meth:`Scene.content_hash` at their defaults.
+``gravity`` (cm/s²), ``link_mass_per_cm`` (kg/cm), ``payload_kg`` (kg) and ``dt_s`` (s), held
+as :attr:`Scene.hardware` (:class:`~armbox_gym.scene.hardware.Hardware`, whose module
+documents them); left out of :meth:`Scene.content_hash` at their defaults.
 """
 
 from __future__ import annotations
@@ -42,12 +41,7 @@ import numpy as np
 
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene import clearance
-from armbox_gym.scene.hardware import (
-    Hardware,
-    check_design_built,
-    check_hardware,
-    check_start_within_limits,
-)
+from armbox_gym.scene.hardware import Hardware, check_design_built, check_hardware
 from armbox_gym.scene.parts import (
     ArrayEq,
     Field,
@@ -145,9 +139,8 @@ class Scene(ArrayEq):
         self_collision: ``"crash"`` (default: non-neighbour links touching end a trajectory,
             outcome ``self_collision``, beyond the paper) or ``"ignore"`` (the paper's model).
         hardware: the arm as built (optional keys: ``min_link_length`` cm, ``gravity``
-            cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s,
-            ``joint_limits_deg`` deg); left out of :meth:`content_hash` at its default, like
-            ``link_crossing``.
+            cm/s², ``link_mass_per_cm`` kg/cm, ``payload_kg`` kg, ``dt_s`` s); left out of
+            :meth:`content_hash` at its default, like ``link_crossing``.
     """
 
     name: str
@@ -301,8 +294,7 @@ def build_scene(
     of the walls and of a ledge's shelf, no path point or subgoal within ``d_abort`` of a wall
     (:func:`~armbox_gym.scene.clearance.check_target_clear`); and, if ``check_start``, the
     initial pose clear (:func:`~armbox_gym.scene.clearance.check_initial_pose`: no link on a
-    wall, no obstacle-avoidance point or end effector within ``d_abort``; its joints within
-    ``joint_limits_deg``). An opening's omitted
+    wall, no point within ``d_abort``, joints within their limits). An opening's omitted
     pole lies ``pole_depth`` cm (default a quarter of the gap) inside the gap's midpoint.
 
     Args:
@@ -347,9 +339,8 @@ def build_scene(
     obs = clearance.obstacles([p.kind for p in primitives], segs, [p.name for p in primitives])
     d_abort = float(scalars["d_abort"])
     if check_start:
-        check_start_within_limits(c, angles_key, initial_design, initial_angles, hardware)
         clearance.check_initial_pose(
-            c, angles_key, base, initial_design, initial_angles, obs, d_abort,
+            c, angles_key, base, initial_design, initial_angles, obs, d_abort, hardware,
             float(scalars["link_radius"]) if self_collision == SELF_COLLISION_MODES[0] else None,
         )  # fmt: skip
     clearance.check_target_clear(c, target, obs, d_abort)
