@@ -188,10 +188,13 @@ def check_initial_pose(
     angles: FloatArray,
     obs: Obstacles,
     d_abort: float,
-    radius: float | None = None,
     hardware: Hardware | None = None,
+    radius: float | None = None,
 ) -> None:
-    """The initial pose: within the joint limits, no link across a wall, no point within d_abort.
+    """The initial pose: no link across a wall, no checked point within ``d_abort``.
+
+    And, with ``hardware``, its joints within ``joint_limits_deg``
+    (:func:`~armbox_gym.scene.hardware.check_start_within_limits`).
 
     A link through a wall crashes after a few steps; an obstacle-avoidance point (the joints
     from the third on) or the end effector closer than ``d_abort`` to a wall crashes at the
@@ -207,10 +210,9 @@ def check_initial_pose(
         angles: (n,) relative joint angles, rad.
         obs: the enclosure (:func:`obstacles`).
         d_abort: the crash distance, cm.
+        hardware: the arm as built (its joint limits), or None.
         radius: the links' radius (cm) when self-collision is checked
             (:func:`check_initial_self_collision`), else None.
-        hardware: the arm as built, whose ``joint_limits_deg`` the joints must be within
-            (:func:`~armbox_gym.scene.hardware.check_start_within_limits`); None: no limits.
     """
     if hardware is not None:
         check_start_within_limits(c, key, design, angles, hardware)

@@ -304,9 +304,8 @@ def build_scene(
     of the walls and of a ledge's shelf, no path point or subgoal within ``d_abort`` of a wall
     (:func:`~armbox_gym.scene.clearance.check_target_clear`); and, if ``check_start``, the
     initial pose clear (:func:`~armbox_gym.scene.clearance.check_initial_pose`: no link on a
-    wall, no obstacle-avoidance point or end effector within ``d_abort``; its joints within
-    ``joint_limits_deg``). An opening's omitted pole lies ``pole_depth`` cm (default a quarter
-    of the gap) inside the gap's midpoint.
+    wall, no point within ``d_abort``, joints within their limits). An opening's omitted
+    pole lies ``pole_depth`` cm (default a quarter of the gap) inside the gap's midpoint.
 
     Args:
         c: the checker naming the source in errors.
@@ -353,9 +352,8 @@ def build_scene(
     d_abort = float(scalars["d_abort"])
     if check_start:
         clearance.check_initial_pose(
-            c, angles_key, base, initial_design, initial_angles, obs, d_abort,
+            c, angles_key, base, initial_design, initial_angles, obs, d_abort, hardware,
             float(scalars["link_radius"]) if self_collision == SELF_COLLISION_MODES[0] else None,
-            hardware,
         )  # fmt: skip
     clearance.check_target_clear(c, target, obs, d_abort)
     return Scene(
