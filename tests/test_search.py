@@ -549,3 +549,15 @@ def test_the_old_backends_module_re_exports_the_executors() -> None:
     for name in agents.executors.__all__:
         assert getattr(agents.backends, name) is getattr(agents.executors, name)
     assert agents.backends.ProcessPoolBackend is InItsModule
+
+
+def test_a_failing_initial_design_of_the_most_links_gets_no_added_link() -> None:
+    # hyperredundant's 10-link initial design self-collides under the rule: the search may not
+    # add an 11th link (more than any design may have), it stops with the initial design
+    from armbox_gym.scene.library import load_scene
+
+    scene = load_scene("hyperredundant").replace(self_collision="crash")
+    result = heuristic_search(scene, SearchSettings(), progress=False)
+    assert len(result.records) == 1
+    assert result.records[0].evaluation.outcome is Outcome.SELF_COLLISION
+    assert result.stop_reason == "exhausted"

@@ -32,6 +32,7 @@ from agents.search.runs import opened_store, start_run
 from agents.search.settings import SearchSettings, check_for_design
 from agents.store import DesignRecord, ResultStore, StoredRow, StoreError, stored_record
 from armbox_gym.core.design_space import format_design
+from armbox_gym.core.kinematics import MAX_LINKS
 from armbox_gym.core.types import Design, Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
@@ -519,7 +520,12 @@ class _Search:
                     if child not in seen:  # eliminated before testing (section 4)
                         seen.add(child)
                         order.append((child, seq, g + 1))
-            elif seq == 0 and self.settings.add_link_if_initial_fails and limit > 1:
+            elif (
+                seq == 0
+                and self.settings.add_link_if_initial_fails
+                and limit > 1
+                and len(self.initial) < MAX_LINKS  # an arm of MAX_LINKS gets no link more
+            ):
                 added = add_link(self.initial)
                 # tested as a child of the initial design, generation 0 (unless too short)
                 if added not in seen and obeys_min_link_length(added, self.settings.link_rule):
