@@ -59,7 +59,7 @@ class BenchmarkConfig:
 
     scenes: tuple[str, ...] = (*BENCHMARK_SCENES, *list_scenes())
     time_limit: float = 60.0
-    budget: int = 5000
+    budget: int = 20000
     patience: int = 300
     seed: int = 0
     search_budget: int = 3000
