@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from armbox_gym.core.metrics import SCORE_COLUMNS, performance_scores, trajectory_measures
-from tests.paper_table1 import TABLE1, table1_columns
+from tests.support.paper_table1 import TABLE1, table1_columns
 
 
 def test_trajectory_measures_by_hand():

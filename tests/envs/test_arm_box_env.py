@@ -20,7 +20,7 @@ from armbox_gym.envs.arm_box import (
     observation_slices,
     observation_table,
 )
-from tests.references import scales_exactly
+from tests.support.references import scales_exactly
 
 FAST = "figure7"  # the quickest shipped scene
 

@@ -15,7 +15,7 @@ import armbox_gym  # noqa: F401  (registers the envs)
 from armbox_gym import NullSpacePolicy, evaluate_design, list_scenes, load_scene
 from armbox_gym.core.design_space import move_pairs
 from armbox_gym.envs.design import ArmBoxDesignEnv
-from tests.references import scales_exactly
+from tests.support.references import scales_exactly
 
 MINOR_HIT_DESIGN = (110.0, 110.0, 65.0, 50.0, 60.0)  # example1: completes, a link touches
 MINOR_HIT_PARENT = (100.0, 110.0, 75.0, 50.0, 60.0)  # one move (10 cm from link 3 to 1) away

@@ -23,7 +23,7 @@ from gymnasium.envs.registration import EnvSpec
 import armbox_gym
 from armbox_gym.scene.library import SCENE_DIR
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 
 
 def test_gymnasium_has_no_plugin_entry_point() -> None:

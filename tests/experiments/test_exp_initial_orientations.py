@@ -6,7 +6,7 @@ import json
 
 import numpy as np
 import pytest
-from _experiments import run_quick
+from tests.support.quick_runs import run_quick
 
 PNG = b"\x89PNG\r\n\x1a\n"
 A, B, C, D = (

@@ -9,7 +9,7 @@ import json
 import math
 
 import pytest
-from _experiments import run_quick
+from tests.support.quick_runs import run_quick
 
 from agents.permutations import two_link_permutations
 from agents.store import DesignRecord

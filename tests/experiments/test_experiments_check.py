@@ -19,7 +19,7 @@ from experiments.common import (
     compare_summaries,
     experiment_parser,
 )
-from tests._experiments import ROOT
+from tests.support.quick_runs import ROOT
 
 
 @pytest.fixture

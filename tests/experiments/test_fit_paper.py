@@ -12,7 +12,7 @@ import pytest
 from armbox_gym.scene.library import list_scenes, load_scene
 from experiments import fit_paper as fp
 
-RESULTS = Path(__file__).resolve().parents[1] / "experiments" / "results" / "fit_paper"
+RESULTS = Path(__file__).resolve().parents[2] / "experiments" / "results" / "fit_paper"
 
 
 def test_objective_is_zero_exactly_at_the_papers_counts():
@@ -97,7 +97,7 @@ def test_the_fitted_scenes_give_their_reported_counts(name):
 
 
 def test_fit_paper_quick(tmp_path):
-    from _experiments import run_quick
+    from tests.support.quick_runs import run_quick
 
     config = run_quick("fit_paper", tmp_path)
     assert config["settings"]["trials"] == {"example1": 3, "unibody": 3}

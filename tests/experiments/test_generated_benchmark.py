@@ -8,7 +8,7 @@ import sys
 from types import SimpleNamespace
 
 import pytest
-from _experiments import run_quick
+from tests.support.quick_runs import run_quick
 
 from armbox_gym.scene.generate import FAMILIES, LEVELS
 from experiments.generated_benchmark import QUICK, load_planner, rates, run_all, scene_specs

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import json
 
-from _experiments import run_quick
+from tests.support.quick_runs import run_quick
 
 
 def test_setup_benchmark_quick(tmp_path):

@@ -30,7 +30,7 @@ pytest.importorskip("pygame")
 from armbox_gym import render  # noqa: E402
 from armbox_gym.render.arena import ArenaRenderer  # noqa: E402
 
-REPO = Path(__file__).resolve().parent.parent
+REPO = Path(__file__).resolve().parents[2]
 
 BOX_TOML = """
 name = "testbox"

@@ -34,7 +34,7 @@ from armbox_gym.scene.model import Scene
 if TYPE_CHECKING:
     from armbox_gym.render.arena import ArenaRenderer
 
-RENDER = Path(__file__).resolve().parent.parent / "armbox_gym" / "render"
+RENDER = Path(__file__).resolve().parents[2] / "armbox_gym" / "render"
 
 
 @pytest.fixture(scope="module")

@@ -33,7 +33,7 @@ from armbox_gym.scene.toml_io import MAX_SCENE_BYTES, read_scene
 from armbox_gym.scene.validation import EPS, Checker, check_walls, wall_pairs
 from experiments.bench_scale import scene_with_walls
 
-BENCH = Path(__file__).resolve().parents[1] / "experiments" / "scenes"
+BENCH = Path(__file__).resolve().parents[2] / "experiments" / "scenes"
 SCENES = [*list_scenes(), *sorted(str(p) for p in BENCH.glob("*.toml"))]
 
 

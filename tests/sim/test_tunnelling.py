@@ -26,7 +26,7 @@ from armbox_gym.scene.toml_io import parse_scene, scene_to_toml
 from armbox_gym.sim.evaluation import evaluate_design
 from armbox_gym.sim.task import TestTrajectory
 
-SHIPPED = Path(__file__).resolve().parents[1] / "armbox_gym" / "scene" / "shipped"
+SHIPPED = Path(__file__).resolve().parents[2] / "armbox_gym" / "scene" / "shipped"
 
 
 # ------------------------------------------------------------------ constructed steps

@@ -14,7 +14,7 @@ from hypothesis import strategies as st
 from armbox_gym.core.geometry import point_segment_distance, segment_distance
 from armbox_gym.scene.library import list_scenes, load_scene
 from armbox_gym.sim.world import World
-from tests.references import clearance_reference, link_contacts_reference, wall_ends
+from tests.support.references import clearance_reference, link_contacts_reference, wall_ends
 
 
 @pytest.fixture(scope="module")
@@ -304,7 +304,7 @@ def test_compiled_equals_pymunk_where_walls_tie() -> None:
     a success against a crash)."""
     from armbox_gym.sim.evaluation import evaluate_design
 
-    scene = load_scene(Path(__file__).parent / "data" / "tied_walls_duct.toml")
+    scene = load_scene(Path(__file__).resolve().parents[1] / "data" / "tied_walls_duct.toml")
     compiled = evaluate_design(scene, scene.initial_design)
     reference = evaluate_design(scene, scene.initial_design, engine="pymunk")
     assert compiled == reference

@@ -1,27 +1,23 @@
 """Test helpers: a closed-form fake evaluator, a fake scene, and a search entry point.
 
 The fake's outcome is a deterministic function of the link lengths, so the heuristic search's
-result can be checked against an independent reference BFS. The module is importable by worker
-processes (spawned pool workers inherit ``sys.path``; Ray workers get ``PYTHONPATH``), and it
-puts the repository root on ``sys.path`` so ``agents`` and ``armbox_gym`` import from a source
-checkout.
+result can be checked against an independent reference BFS. Worker processes import it as
+``tests.support.fake_evaluator`` from the repository root (spawned pool workers inherit
+``sys.path``; Ray workers and subprocesses get :data:`REPO_ROOT` on ``PYTHONPATH``).
 """
 
 from __future__ import annotations
 
 import hashlib
 import math
-import sys
 import time
 from dataclasses import dataclass
 from pathlib import Path
 
-TESTS_DIR = Path(__file__).resolve().parent
-REPO_ROOT = TESTS_DIR.parent
-if str(REPO_ROOT) not in sys.path:
-    sys.path.insert(0, str(REPO_ROOT))
+from armbox_gym.core.types import Design, Evaluation, Outcome
 
-from armbox_gym.core.types import Design, Evaluation, Outcome  # noqa: E402
+REPO_ROOT = Path(__file__).resolve().parents[2]
+"""The repository root: on ``PYTHONPATH``, ``tests.support.fake_evaluator`` imports in any process."""
 
 INITIAL = (100.0, 110.0, 75.0, 30.0, 80.0)
 """The fake scene's initial design, cm (total length 395 cm, as the paper's example 1)."""

@@ -20,7 +20,7 @@ import pytest
 from agents.cli import main
 from agents.heuristic_search import load_result
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
 BUDGET = 25
 DESIGN_ERROR = (

@@ -34,7 +34,7 @@ from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.names import NAME_LIMIT
 from armbox_gym.scene.toml_io import toml_string, write_scene
 
-REPO = Path(__file__).resolve().parents[1]
+REPO = Path(__file__).resolve().parents[3]
 SHIPPED = REPO / "armbox_gym" / "scene" / "shipped"
 BUDGET = 12
 SEARCH = ["--budget", str(BUDGET), "--workers", "1", "--quiet"]

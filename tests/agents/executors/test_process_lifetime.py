@@ -46,7 +46,7 @@ def _alive(pid: int) -> bool:
 
 
 def test_workers_and_tracker_exit_when_the_search_is_killed(tmp_path):
-    root = Path(__file__).resolve().parents[1]
+    root = Path(__file__).resolve().parents[3]
     env = {**os.environ, "PYTHONPATH": str(root)}
     cmd = [sys.executable, "-m", "agents.cli", "search", "hyperredundant", "--workers", "2"]
     cmd += ["--db", str(tmp_path / "r.db"), "--quiet", "--budget", "1000000"]

@@ -19,7 +19,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from _report_store import small_search
+from tests.support.report_store import small_search
 
 from agents.cli import main
 from agents.report import (
@@ -43,7 +43,7 @@ if sys.version_info >= (3, 11):
 else:  # pragma: no cover
     import tomli as tomllib
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[3]
 MAX_BYTES = 3_000_000
 """The report's size limit for a full example1 search (issue 14)."""
 

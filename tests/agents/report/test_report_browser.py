@@ -22,7 +22,7 @@ from typing import Any
 
 import numpy as np
 import pytest
-from _report_store import small_search
+from tests.support.report_store import small_search
 
 from agents.report import load_run, write_report
 from agents.search.result import SearchResult

@@ -7,7 +7,7 @@ rule.
 
 import itertools
 
-import _fake_evaluator as fake
+from tests.support import fake_evaluator as fake
 import numpy as np
 import pytest
 

@@ -1,6 +1,5 @@
 import math
 
-import _fake_evaluator  # noqa: F401  (puts the repository root on sys.path)
 import pytest
 from hypothesis import given
 from hypothesis import strategies as st

@@ -8,7 +8,7 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-import _fake_evaluator as fake
+from tests.support import fake_evaluator as fake
 import numpy as np
 import pytest
 
@@ -288,7 +288,7 @@ def test_ctrl_c_keeps_committed_results_and_resumes(tmp_path, capsys):
 def _env():
     env = dict(os.environ)
     env["PYTHONPATH"] = os.pathsep.join(
-        [str(fake.REPO_ROOT), str(fake.TESTS_DIR), env.get("PYTHONPATH", "")]
+        [str(fake.REPO_ROOT), env.get("PYTHONPATH", "")]
     )
     return env
 
@@ -306,7 +306,7 @@ def _count(db):
 
 def test_sigkill_then_resume_equals_uninterrupted(tmp_path):
     db = tmp_path / "killed.sqlite"
-    code = f"import _fake_evaluator as f; f.run_search({str(db)!r}, delay=0.01)"
+    code = f"from tests.support import fake_evaluator as f; f.run_search({str(db)!r}, delay=0.01)"
     proc = subprocess.Popen([sys.executable, "-c", code], env=_env())
     try:
         deadline = time.monotonic() + 60

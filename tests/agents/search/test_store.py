@@ -1,7 +1,7 @@
 import math
 import sqlite3
 
-import _fake_evaluator as fake
+from tests.support import fake_evaluator as fake
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st

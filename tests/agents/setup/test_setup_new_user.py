@@ -21,7 +21,7 @@ from armbox_gym.core.types import Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.sim.evaluation import evaluate_design
 
-DATA = Path(__file__).resolve().parent / "data" / "new_user"
+DATA = Path(__file__).resolve().parents[2] / "data" / "new_user"
 
 pytestmark = pytest.mark.slow
 
