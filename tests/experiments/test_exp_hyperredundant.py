@@ -6,6 +6,7 @@ import json
 from collections import Counter
 
 import pytest
+
 from tests.support.quick_runs import run_quick
 
 PNG = b"\x89PNG\r\n\x1a\n"

@@ -6,6 +6,7 @@ import json
 
 import numpy as np
 import pytest
+
 from tests.support.quick_runs import run_quick
 
 PNG = b"\x89PNG\r\n\x1a\n"

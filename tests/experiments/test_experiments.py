@@ -9,11 +9,11 @@ import json
 import math
 
 import pytest
-from tests.support.quick_runs import run_quick
 
 from agents.permutations import two_link_permutations
 from agents.store import DesignRecord
 from armbox_gym.core.types import Evaluation, Outcome
+from tests.support.quick_runs import run_quick
 
 
 def _csv(path):

@@ -8,10 +8,10 @@ import sys
 from types import SimpleNamespace
 
 import pytest
-from tests.support.quick_runs import run_quick
 
 from armbox_gym.scene.generate import FAMILIES, LEVELS
 from experiments.generated_benchmark import QUICK, load_planner, rates, run_all, scene_specs
+from tests.support.quick_runs import run_quick
 
 TIMING = ("seconds", "first_seconds", "plan_seconds")
 

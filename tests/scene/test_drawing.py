@@ -19,7 +19,6 @@ pytest.importorskip("svgelements")
 pytest.importorskip("shapely")
 
 import ezdxf  # noqa: E402
-from tests.support.drawing_writers import attractor_poles, write_dxf, write_svg  # noqa: E402
 
 from armbox_gym.scene import import_drawing  # noqa: E402
 from armbox_gym.scene.drawing import (  # noqa: E402
@@ -31,6 +30,7 @@ from armbox_gym.scene.drawing import (  # noqa: E402
 )
 from armbox_gym.scene.model import Scene  # noqa: E402
 from armbox_gym.scene.toml_io import load_scene_bytes, read_scene  # noqa: E402
+from tests.support.drawing_writers import attractor_poles, write_dxf, write_svg  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[2]
 SCENE_FILES = sorted((ROOT / "armbox_gym" / "scene" / "shipped").glob("*.toml")) + sorted(

@@ -9,7 +9,6 @@ link lying across a wall: a crash by default, a minor hit with ``link_crossing =
 from __future__ import annotations
 
 import math
-from pathlib import Path
 
 import gymnasium as gym
 import numpy as np
@@ -21,13 +20,10 @@ from armbox_gym.core.geometry import point_in_polygon, segment_distance
 from armbox_gym.core.types import Outcome
 from armbox_gym.envs.policies import NullSpacePolicy
 from armbox_gym.scene.library import list_scenes, load_scene
-from armbox_gym.scene.model import Scene
 from armbox_gym.scene.toml_io import parse_scene, scene_to_toml
 from armbox_gym.sim.evaluation import evaluate_design
 from armbox_gym.sim.task import TestTrajectory
-
-SHIPPED = Path(__file__).resolve().parents[2] / "armbox_gym" / "scene" / "shipped"
-
+from tests.support.scenes import post_scene
 
 # ------------------------------------------------------------------ constructed steps
 
@@ -210,30 +206,9 @@ def test_soak_no_point_ends_beyond_a_wall_without_a_crash(name: str) -> None:
 
 # ------------------------------------------------------------------ a link across a wall
 
-POST = """
-[[primitive]]
-kind = "wall"
-name = "post"
-from = [-69.77, 129.84]
-to = [-73.63, 134.44]
-pole = false
-thickness = 1.0
-"""
-"""A 6 cm post outside example1's box, 50 cm from the base: the initial design's first link
-(base to joint 1, whose ends are never obstacle-avoidance points) lies across it for many
-steps while every joint passes far from it."""
-
-
-def _post_scene(link_crossing: str | None) -> Scene:
-    text = (SHIPPED / "example1.toml").read_text().replace("[target]", POST + "\n[target]")
-    data = tomllib.loads(text)
-    if link_crossing is not None:
-        data["link_crossing"] = link_crossing
-    return parse_scene(data)
-
 
 def test_link_across_a_wall_is_a_crash_by_default() -> None:
-    scene = _post_scene(None)
+    scene = post_scene(None)
     assert scene.link_crossing == "crash"
     ev = evaluate_design(scene, scene.initial_design)
     assert ev.outcome is Outcome.CRASH
@@ -243,7 +218,7 @@ def test_link_across_a_wall_is_a_crash_by_default() -> None:
 
 
 def test_link_across_a_wall_is_a_minor_hit_with_the_option() -> None:
-    scene = _post_scene("minor_hit")
+    scene = post_scene("minor_hit")
     ev = evaluate_design(scene, scene.initial_design)
     assert ev.outcome is Outcome.MINOR_HIT
     assert ev.minor_hits == ev.contact_steps > 20
@@ -252,7 +227,7 @@ def test_link_across_a_wall_is_a_minor_hit_with_the_option() -> None:
     back = parse_scene(tomllib.loads(scene_to_toml(scene)))
     assert back.link_crossing == "minor_hit"
     assert back.source_hash == scene.source_hash
-    assert _post_scene(None).source_hash != scene.source_hash
+    assert post_scene(None).source_hash != scene.source_hash
 
 
 def test_shipped_scenes_keep_their_identity_without_the_key() -> None:

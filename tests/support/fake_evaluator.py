@@ -17,7 +17,7 @@ from pathlib import Path
 from armbox_gym.core.types import Design, Evaluation, Outcome
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
-"""The repository root: on ``PYTHONPATH``, ``tests.support.fake_evaluator`` imports in any process."""
+"""The repository root: with it on ``PYTHONPATH``, any process imports this module."""
 
 INITIAL = (100.0, 110.0, 75.0, 30.0, 80.0)
 """The fake scene's initial design, cm (total length 395 cm, as the paper's example 1)."""

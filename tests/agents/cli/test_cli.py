@@ -19,6 +19,7 @@ import pytest
 
 from agents.cli import main
 from agents.heuristic_search import load_result
+from tests.support.cli import assert_one_line_error, run
 
 REPO = Path(__file__).resolve().parents[3]
 PNG_MAGIC = b"\x89PNG\r\n\x1a\n"
@@ -28,21 +29,6 @@ DESIGN_ERROR = (
     "got '100;110'"
 )
 ZERO_WEIGHTS = "dof=0,coar=0,joint_displacement=0,manipulability=0,steps=0"
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
-
-
-def assert_one_line_error(code: int, err: str, *needles: str) -> None:
-    assert code == 2, err
-    lines = err.splitlines()
-    assert len(lines) == 1, f"expected one stderr line, got:\n{err}"
-    assert lines[0].startswith("armbox: error:"), lines[0]
-    for needle in needles:
-        assert needle in lines[0], (needle, lines[0])
 
 
 def rows(db: Path) -> list[tuple]:

@@ -10,8 +10,8 @@ ezdxf = pytest.importorskip("ezdxf")
 pytest.importorskip("shapely")
 pytest.importorskip("svgelements")
 
-from agents.cli import main  # noqa: E402
 from armbox_gym.scene.toml_io import read_scene  # noqa: E402
+from tests.support.cli import run  # noqa: E402
 
 
 def drawing(path: Path, *, units: int = 4, opening: bool = True, layer: str = "WALLS") -> Path:
@@ -28,12 +28,6 @@ def drawing(path: Path, *, units: int = 4, opening: bool = True, layer: str = "W
     msp.add_text("note", dxfattribs={"layer": "NOTES"})
     doc.saveas(path)
     return path
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def test_import_writes_a_scene_ready_for_setup(

@@ -7,17 +7,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from agents.cli import main
 from armbox_gym.render.preview import draw_preview, preview_caption
 from armbox_gym.scene.generate import generate
 from armbox_gym.scene.library import has_start_pose, load_scene
 from armbox_gym.scene.toml_io import read_scene
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
+from tests.support.cli import run
 
 
 def test_generate_writes_the_scene_with_a_header_and_no_start_pose(capsys, tmp_path):

@@ -9,7 +9,7 @@ import pytest
 
 from agents.cli import main
 from agents.search.runs import stored_runs
-from tests.test_cli import assert_one_line_error, run
+from tests.support.cli import assert_one_line_error, run
 
 SEARCH = ["--budget", "3", "--workers", "1", "--quiet"]
 

@@ -33,18 +33,13 @@ from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.names import NAME_LIMIT
 from armbox_gym.scene.toml_io import toml_string, write_scene
+from tests.support.cli import run
 
 REPO = Path(__file__).resolve().parents[3]
 SHIPPED = REPO / "armbox_gym" / "scene" / "shipped"
 BUDGET = 12
 SEARCH = ["--budget", str(BUDGET), "--workers", "1", "--quiet"]
 HOSTILE_NAMES = ["../../x", "/abs/olute", "$\\frac{1}{$", "a $b$ c", "\N{GRINNING FACE} box", ""]
-
-
-def run(capsys: pytest.CaptureFixture[str], *argv: str) -> tuple[int, str, str]:
-    code = main(list(argv))
-    out, err = capsys.readouterr()
-    return code, out, err
 
 
 def one_line_error(code: int, err: str, *needles: str) -> str:

@@ -19,7 +19,6 @@ from pathlib import Path
 
 import numpy as np
 import pytest
-from tests.support.report_store import small_search
 
 from agents.cli import main
 from agents.report import (
@@ -37,6 +36,7 @@ from agents.store import ResultStore
 from armbox_gym.core.metrics import SCORE_COLUMNS, performance_scores
 from armbox_gym.core.types import Outcome
 from armbox_gym.scene.library import load_scene
+from tests.support.report_store import small_search
 
 if sys.version_info >= (3, 11):
     import tomllib

@@ -22,12 +22,12 @@ from typing import Any
 
 import numpy as np
 import pytest
-from tests.support.report_store import small_search
 
 from agents.report import load_run, write_report
 from agents.search.result import SearchResult
 from armbox_gym.core.metrics import SCORE_COLUMNS, performance_scores
 from experiments.report_screenshot import CHROMIUM_ARGS
+from tests.support.report_store import small_search
 
 CHROMIUM = os.environ.get("ARMBOX_CHROMIUM") or shutil.which("chromium") or "/usr/bin/chromium"
 """The browser: ``$ARMBOX_CHROMIUM`` if set, else the system chromium."""

@@ -7,7 +7,6 @@ rule.
 
 import itertools
 
-from tests.support import fake_evaluator as fake
 import numpy as np
 import pytest
 
@@ -19,6 +18,7 @@ from armbox_gym.core.types import Outcome
 from armbox_gym.scene.hardware import Hardware
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import SceneError
+from tests.support import fake_evaluator as fake
 
 COMPLETED = (Outcome.SUCCESS, Outcome.MINOR_HIT)
 

@@ -8,7 +8,6 @@ import time
 from dataclasses import dataclass
 from pathlib import Path
 
-from tests.support import fake_evaluator as fake
 import numpy as np
 import pytest
 
@@ -24,6 +23,7 @@ from agents.heuristic_search import SearchSettings, heuristic_search, load_resul
 from agents.permutations import add_link
 from agents.store import ResultStore, StoreError
 from armbox_gym.core.types import Outcome
+from tests.support import fake_evaluator as fake
 
 SCENE = fake.FakeScene()
 COMPLETED = (Outcome.SUCCESS, Outcome.MINOR_HIT)
@@ -287,9 +287,7 @@ def test_ctrl_c_keeps_committed_results_and_resumes(tmp_path, capsys):
 
 def _env():
     env = dict(os.environ)
-    env["PYTHONPATH"] = os.pathsep.join(
-        [str(fake.REPO_ROOT), env.get("PYTHONPATH", "")]
-    )
+    env["PYTHONPATH"] = os.pathsep.join([str(fake.REPO_ROOT), env.get("PYTHONPATH", "")])
     return env
 
 

@@ -1,7 +1,6 @@
 import math
 import sqlite3
 
-from tests.support import fake_evaluator as fake
 import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
@@ -9,6 +8,7 @@ from hypothesis import strategies as st
 from agents.store import APPLICATION_ID, ResultStore, StoreError, canonical_json, design_json
 from armbox_gym.core.design_space import normalize
 from armbox_gym.core.types import Evaluation, Outcome
+from tests.support import fake_evaluator as fake
 
 HASH = "ab" * 32
 

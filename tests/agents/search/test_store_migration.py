@@ -15,7 +15,7 @@ from agents.search.settings import SearchSettings
 from agents.store import APPLICATION_ID, SCHEMA_VERSION, ResultStore
 from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.sim.evaluation import evaluate_design
-from tests.test_tunnelling import _post_scene
+from tests.support.scenes import post_scene
 
 SCHEMA_V1 = """
 CREATE TABLE meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
@@ -88,7 +88,7 @@ def test_a_schema_1_database_is_migrated_in_place(tmp_path: Path) -> None:
 
 def test_contact_measures_survive_the_store_and_the_exports(tmp_path: Path) -> None:
     """A link lying across a wall for many steps (``link_crossing = "minor_hit"``)."""
-    scene = _post_scene("minor_hit")
+    scene = post_scene("minor_hit")
     ev = evaluate_design(scene, scene.initial_design)
     assert ev.outcome is Outcome.MINOR_HIT
     assert ev.contact_steps > 20

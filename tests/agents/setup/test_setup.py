@@ -18,66 +18,7 @@ from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import SceneError
 from armbox_gym.sim.evaluation import evaluate_design, evaluate_designs
-
-# A box behind a baffle hanging from the ceiling: the target is behind it, the way goes under
-# it. No start pose is given: the set-up searches it.
-BAFFLE = """
-name = "baffle"
-description = "A box behind a baffle: the way to the target goes under it (test scene)."
-base = [-60.0, 50.0]
-initial_design = [26.0, 26.0, 26.0, 26.0, 26.0, 26.0, 26.0, 26.0]
-d_abort = 2.0
-ee_speed = 4.0
-goal_radius = 3.0
-max_steps = 300
-link_radius = 1.0
-# the paper's model: with self-collision on, a budget of 40 trials finds no working setting here
-self_collision = "ignore"
-
-[fields]
-thickness = 10.0
-strength = 0.3
-angle_deg = 90.0
-exponent = 1.0
-
-[[primitive]]
-kind = "opening"
-name = "door"
-from = [0.0, 20.0]
-to = [0.0, 80.0]
-stub = 20.0
-
-[[primitive]]
-kind = "corner"
-name = "baffle"
-from = [0.0, 100.0]
-vertex = [45.0, 100.0]
-to = [45.0, BAFFLE_BOTTOM]
-
-[[primitive]]
-kind = "wall"
-name = "floor"
-from = [0.0, 0.0]
-to = [100.0, 0.0]
-
-[[primitive]]
-kind = "corner"
-name = "back"
-from = [100.0, 0.0]
-vertex = [100.0, 100.0]
-to = [45.0, 100.0]
-holds_target = true
-
-[target]
-path = [[85.0, 50.0], [85.0, 80.0]]
-spacing = 5.0
-"""
-
-
-def write(tmp_path: Path, bottom: float, name: str) -> Path:
-    path = tmp_path / f"{name}.toml"
-    path.write_text(BAFFLE.replace("BAFFLE_BOTTOM", f"{bottom:.1f}").replace("baffle", name, 1))
-    return path
+from tests.support.scenes import write_baffle
 
 
 @pytest.fixture(scope="module")
@@ -87,13 +28,13 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def baffle(folder: Path):
-    return load_scene(write(folder, 60.0, "baffle"), check_start=False)
+    return load_scene(write_baffle(folder, 60.0, "baffle"), check_start=False)
 
 
 @pytest.fixture(scope="module")
 def walled(folder: Path):
     """The baffle down to 0.5 cm above the floor: the target is walled off."""
-    return load_scene(write(folder, 0.5, "walled"), check_start=False)
+    return load_scene(write_baffle(folder, 0.5, "walled"), check_start=False)
 
 
 SMALL = SetupSettings(budget=40, seed=0, plan=False)  # today's search, without the planner

@@ -24,7 +24,7 @@ from armbox_gym.core.kinematics import (
 from armbox_gym.scene.library import load_scene
 from armbox_gym.sim.evaluation import evaluate_designs, evaluate_variants, scene_variants
 from armbox_gym.sim.scene_arrays import compile_scene
-from tests.test_setup import BAFFLE
+from tests.support.scenes import BAFFLE
 
 
 @pytest.fixture(scope="module")

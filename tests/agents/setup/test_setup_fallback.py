@@ -33,7 +33,7 @@ from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import SceneError
 from armbox_gym.scene.toml_io import parse_scene, scene_to_toml, write_scene
-from tests.test_setup import BAFFLE
+from tests.support.scenes import BAFFLE
 
 if sys.version_info >= (3, 11):
     import tomllib

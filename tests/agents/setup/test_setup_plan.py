@@ -18,9 +18,7 @@ from agents.setup import SetupError, SetupSettings, setup_scene
 from agents.setup.objective import pose_violations
 from armbox_gym.core.kinematics import forward_kinematics
 from armbox_gym.scene.library import load_scene
-
-sys.path.insert(0, str(Path(__file__).parent))
-from test_setup import write  # noqa: E402  (the baffle scene of the set-up's tests)
+from tests.support.scenes import write_baffle
 
 SAMPLES = 4000
 """The planner's sample budget in these tests (the baffle's plan needs about 2,000)."""
@@ -36,7 +34,7 @@ def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
 
 @pytest.fixture(scope="module")
 def baffle(folder: Path):
-    return load_scene(write(folder, 60.0, "baffle"), check_start=False)
+    return load_scene(write_baffle(folder, 60.0, "baffle"), check_start=False)
 
 
 @pytest.fixture(scope="module")
