@@ -25,11 +25,6 @@ from tests.support.references import scales_exactly
 FAST = "figure7"  # the quickest shipped scene
 
 
-@pytest.fixture(autouse=True)
-def _headless(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-
-
 def run_policy(env: gym.Env, seed: int = 0) -> tuple[dict, int, bool, bool]:
     obs, info = env.reset(seed=seed)
     policy = NullSpacePolicy(env)

@@ -84,11 +84,6 @@ def rollout(env: gym.Env, seed: int, steps: int) -> list[tuple[Any, ...]]:
     return out
 
 
-@pytest.fixture(autouse=True)
-def _headless(monkeypatch: pytest.MonkeyPatch) -> None:
-    monkeypatch.setenv("SDL_VIDEODRIVER", "dummy")
-
-
 def test_some_armbox_env_is_registered() -> None:
     assert "ArmBox-v0" in ENV_IDS
 

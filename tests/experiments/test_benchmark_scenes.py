@@ -37,7 +37,8 @@ MARGIN = 1.1
 
 
 @pytest.fixture(scope="module", params=BENCHMARK_SCENES)
-def scene(request):
+def benchmark(request):
+    """Each benchmark scene of experiments/scenes, loaded with warnings as errors."""
     with warnings.catch_warnings():
         warnings.simplefilter("error")  # a SceneWarning (or any other) fails the load
         return load_benchmark_scene(request.param)
@@ -53,67 +54,69 @@ def test_unknown_name_is_refused():
         benchmark_scene_path("example1")
 
 
-def test_loads_with_no_warning(scene):
-    assert scene.name == scene.path.stem
-    assert scene.path == benchmark_scene_path(scene.name)
-    assert load_scene(str(scene.path)) == scene  # the path works wherever a scene name goes
+def test_loads_with_no_warning(benchmark):
+    assert benchmark.name == benchmark.path.stem
+    assert benchmark.path == benchmark_scene_path(benchmark.name)
+    assert load_scene(str(benchmark.path)) == benchmark  # the path works wherever a scene name goes
 
 
-def test_not_a_shipped_scene(scene):
-    assert scene.name not in list_scenes()
-    assert SCENE_DIR not in scene.path.resolve().parents
+def test_not_a_shipped_scene(benchmark):
+    assert benchmark.name not in list_scenes()
+    assert SCENE_DIR not in benchmark.path.resolve().parents
     shipped = {read_scene(p).source_hash for p in SCENE_DIR.glob("*.toml")}
-    assert scene.source_hash not in shipped
+    assert benchmark.source_hash not in shipped
 
 
-def test_naive_set_up(scene):
+def test_naive_set_up(benchmark):
     """An opening whose default pole is the whole route; 5-10 DOF; a straight start pose."""
-    assert scene.gate is not None
-    assert [p.kind for p in scene.primitives].count("attractor") == 0
-    assert len(scene.route) == 1
-    opening = next(p for p in scene.primitives if p.kind == "opening")
+    assert benchmark.gate is not None
+    assert [p.kind for p in benchmark.primitives].count("attractor") == 0
+    assert len(benchmark.route) == 1
+    opening = next(p for p in benchmark.primitives if p.kind == "opening")
     assert "pole" not in dict(opening.spec)
-    assert 5 <= len(scene.initial_design) <= 10
-    assert np.all(scene.initial_angles[1:] == 0.0)
+    assert 5 <= len(benchmark.initial_design) <= 10
+    assert np.all(benchmark.initial_angles[1:] == 0.0)
 
 
-def test_base_outside_and_clear_of_the_walls(scene):
-    assert not scene.beyond_gate(scene.base)
-    assert all(scene.beyond_gate(p) for p in target_points(scene))
-    nearest = min(point_segment_distance(*scene.base, w.a, w.b) for w in scene.walls)
-    assert nearest > scene.link_radius + scene.d_abort
+def test_base_outside_and_clear_of_the_walls(benchmark):
+    assert not benchmark.beyond_gate(benchmark.base)
+    assert all(benchmark.beyond_gate(p) for p in target_points(benchmark))
+    nearest = min(point_segment_distance(*benchmark.base, w.a, w.b) for w in benchmark.walls)
+    assert nearest > benchmark.link_radius + benchmark.d_abort
 
 
-def test_start_pose_has_every_link_clear_of_every_wall(scene):
-    segments = [[(w.a, w.b) for w in p.walls] for p in scene.primitives]
+def test_start_pose_has_every_link_clear_of_every_wall(benchmark):
+    segments = [[(w.a, w.b) for w in p.walls] for p in benchmark.primitives]
     obs = clearance.obstacles(
-        [p.kind for p in scene.primitives], segments, [p.name for p in scene.primitives]
+        [p.kind for p in benchmark.primitives], segments, [p.name for p in benchmark.primitives]
     )
     # The loader's own check (links across walls, joints within d_abort), run again.
     clearance.check_initial_pose(
-        Checker(scene.name),
+        Checker(benchmark.name),
         "initial_angles",
-        scene.base,
-        scene.initial_design,
-        scene.initial_angles,
+        benchmark.base,
+        benchmark.initial_design,
+        benchmark.initial_angles,
         obs,
-        scene.d_abort,
+        benchmark.d_abort,
     )
     # And stricter: every link's surface clear of every wall by d_abort.
-    pts = forward_kinematics(np.asarray(scene.initial_design), scene.initial_angles, scene.base)
+    pts = forward_kinematics(
+        np.asarray(benchmark.initial_design), benchmark.initial_angles, benchmark.base
+    )
     for k in range(len(pts) - 1):
-        for w in scene.walls:
+        for w in benchmark.walls:
             d = segment_distance(pts[k], pts[k + 1], w.a, w.b)
-            assert d > scene.link_radius + scene.d_abort, (k + 1, w.primitive)
+            assert d > benchmark.link_radius + benchmark.d_abort, (k + 1, w.primitive)
 
 
-def test_design_long_enough_for_the_way_in(scene):
-    bound = gate_lower_bound(scene)
-    assert bound >= scene.reach_required() - 1e-9  # a path through the gate is no shorter
-    assert scene.total_length > MARGIN * bound
-    free = free_path_length(scene)
+def test_design_long_enough_for_the_way_in(benchmark):
+    bound = gate_lower_bound(benchmark)
+    assert bound >= benchmark.reach_required() - 1e-9  # a path through the gate is no shorter
+    assert benchmark.total_length > MARGIN * bound
+    free = free_path_length(benchmark)
     assert bound - 1e-6 <= free < math.inf
-    assert scene.total_length > MARGIN * free
+    assert benchmark.total_length > MARGIN * free
 
 
 def test_gate_lower_bound_against_closed_forms():

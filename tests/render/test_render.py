@@ -92,7 +92,8 @@ PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
 
 @pytest.fixture(scope="module")
-def scene(tmp_path_factory: pytest.TempPathFactory) -> Scene:
+def box(tmp_path_factory: pytest.TempPathFactory) -> Scene:
+    """The test box of :data:`BOX_TOML`, read from a file."""
     path = tmp_path_factory.mktemp("scene") / "testbox.toml"
     path.write_text(BOX_TOML)
     return read_scene(path)
@@ -158,68 +159,68 @@ def assert_png(path: Path) -> None:
 
 
 @pytest.mark.parametrize("kind", ["success", "crash", "no_trajectory", "unreachable"])
-def test_draw_evaluation_writes_png(scene: Scene, tmp_path: Path, kind: str) -> None:
+def test_draw_evaluation_writes_png(box: Scene, tmp_path: Path, kind: str) -> None:
     if kind == "success":
-        ev = synthetic(scene, [0, 10, -20, -60, -40])
+        ev = synthetic(box, [0, 10, -20, -60, -40])
     elif kind == "crash":
-        ev = synthetic(scene, [10, 0, -60, -20, -20], steps=60, crash=True)
+        ev = synthetic(box, [10, 0, -60, -20, -20], steps=60, crash=True)
     elif kind == "no_trajectory":
-        ev = Evaluation(scene.initial_design, Outcome.STUCK, 40, dof=5, message="local minimum")
+        ev = Evaluation(box.initial_design, Outcome.STUCK, 40, dof=5, message="local minimum")
     else:
         ev = Evaluation((10.0, 10.0, 0.0, 10.0, 10.0), Outcome.UNREACHABLE, 0, dof=4)
-    out = render.draw_evaluation(scene, ev, tmp_path / "sub" / f"{kind}.png")
+    out = render.draw_evaluation(box, ev, tmp_path / "sub" / f"{kind}.png")
     assert out == tmp_path / "sub" / f"{kind}.png"
     assert_png(out)
 
 
-def test_draw_gallery_writes_png(scene: Scene, tmp_path: Path) -> None:
+def test_draw_gallery_writes_png(box: Scene, tmp_path: Path) -> None:
     evs = [
-        synthetic(scene, [0, 10, -20, -60, -40]),
-        synthetic(scene, [10, 0, -60, -20, -20], steps=60, crash=True),
-        Evaluation(scene.initial_design, Outcome.STUCK, 0, dof=5),
+        synthetic(box, [0, 10, -20, -60, -40]),
+        synthetic(box, [10, 0, -60, -20, -20], steps=60, crash=True),
+        Evaluation(box.initial_design, Outcome.STUCK, 0, dof=5),
     ]
-    out = render.draw_gallery(scene, evs, tmp_path / "gallery.png", columns=2, scores=[1.9, 2, 3])
+    out = render.draw_gallery(box, evs, tmp_path / "gallery.png", columns=2, scores=[1.9, 2, 3])
     assert_png(out)
-    titled = render.draw_gallery(scene, evs[:2], tmp_path / "t.png", titles=["a", "b"])
+    titled = render.draw_gallery(box, evs[:2], tmp_path / "t.png", titles=["a", "b"])
     assert_png(titled)
     with pytest.raises(ValueError, match="titles"):
-        render.draw_gallery(scene, evs, tmp_path / "x.png", titles=["only one"])
+        render.draw_gallery(box, evs, tmp_path / "x.png", titles=["only one"])
 
 
-def test_draw_trajectory_returns_figure_or_path(scene: Scene, tmp_path: Path) -> None:
+def test_draw_trajectory_returns_figure_or_path(box: Scene, tmp_path: Path) -> None:
     from matplotlib.figure import Figure
 
-    ev = synthetic(scene, [0, 10, -20, -60, -40])
-    fig = render.draw_trajectory(scene, ev, every=10)
+    ev = synthetic(box, [0, 10, -20, -60, -40])
+    fig = render.draw_trajectory(box, ev, every=10)
     assert isinstance(fig, Figure)
     assert len(fig.axes) == 1
     ax = fig.axes[0]
     assert ax.get_aspect() == 1.0
     assert "S_{02}" in ax.get_title(loc="left")
-    out = render.draw_trajectory(scene, ev, tmp_path / "traj.png")
+    out = render.draw_trajectory(box, ev, tmp_path / "traj.png")
     assert_png(out)
 
 
-def test_plot_coar_and_draw_scene(scene: Scene, tmp_path: Path) -> None:
-    ev = synthetic(scene, [0, 10, -20, -60, -40])
+def test_plot_coar_and_draw_scene(box: Scene, tmp_path: Path) -> None:
+    ev = synthetic(box, [0, 10, -20, -60, -40])
     ax = render.plot_coar(ev)
     # One vertical line per milestone, plus the mean COAR02 line and the COAR curve.
     assert len(ax.lines) == 3 + 1 + 1
     assert_png(render.plot_coar(ev, tmp_path / "coar.png"))
-    ax = render.draw_scene(scene, labels=True)
+    ax = render.draw_scene(box, labels=True)
     assert ax.get_xlabel() == "x (cm)"
-    render.draw_arm(ax, forward_kinematics(scene.initial_design, scene.initial_angles, scene.base))
+    render.draw_arm(ax, forward_kinematics(box.initial_design, box.initial_angles, box.base))
     ax.figure.savefig(tmp_path / "scene.png")
     assert_png(tmp_path / "scene.png")
 
 
-def test_no_figures_leak(scene: Scene, tmp_path: Path) -> None:
+def test_no_figures_leak(box: Scene, tmp_path: Path) -> None:
     import matplotlib.pyplot as plt
 
     before = len(plt.get_fignums())
-    ev = synthetic(scene, [0, 10, -20, -60, -40])
-    render.draw_evaluation(scene, ev, tmp_path / "e.png")
-    render.draw_gallery(scene, [ev, ev], tmp_path / "g.png")
+    ev = synthetic(box, [0, 10, -20, -60, -40])
+    render.draw_evaluation(box, ev, tmp_path / "e.png")
+    render.draw_gallery(box, [ev, ev], tmp_path / "g.png")
     assert len(plt.get_fignums()) == before
 
 
@@ -236,29 +237,29 @@ def test_core_import_needs_no_drawing_library() -> None:
 # --------------------------------------------------------------------------- pygame
 
 
-def test_arena_rgb_array(scene: Scene) -> None:
-    r = ArenaRenderer(scene, width=320, height=240)
-    a0 = np.asarray(scene.initial_angles)
-    p0 = forward_kinematics(scene.initial_design, a0, scene.base)
-    p1 = forward_kinematics(scene.initial_design, a0 + 0.3, scene.base)
-    img0 = r.render(p0, scene.route[0], mode="rgb_array", info_text="step 0\nphase 0")
-    img1 = r.render(p1, scene.route[0], mode="rgb_array", trail=p1[:, :])
+def test_arena_rgb_array(box: Scene) -> None:
+    r = ArenaRenderer(box, width=320, height=240)
+    a0 = np.asarray(box.initial_angles)
+    p0 = forward_kinematics(box.initial_design, a0, box.base)
+    p1 = forward_kinematics(box.initial_design, a0 + 0.3, box.base)
+    img0 = r.render(p0, box.route[0], mode="rgb_array", info_text="step 0\nphase 0")
+    img1 = r.render(p1, box.route[0], mode="rgb_array", trail=p1[:, :])
     assert img0 is not None
     assert img1 is not None
     assert img0.shape == (240, 320, 3)
     assert img0.dtype == np.uint8
     assert float(np.var(img0)) > 0.0
     assert not np.array_equal(img0, img1)
-    again = r.render(p0, scene.route[0], mode="rgb_array", info_text="step 0\nphase 0")
+    again = r.render(p0, box.route[0], mode="rgb_array", info_text="step 0\nphase 0")
     assert np.array_equal(img0, again)
     with pytest.raises(ValueError, match="render mode"):
         r.render(p0, None, mode="ansi")
     r.close()
 
 
-def test_arena_maps_scene_into_view(scene: Scene) -> None:
-    r = ArenaRenderer(scene)
-    corners = np.vstack([np.vstack([w.a, w.b]) for w in scene.walls] + [scene.base[None]])
+def test_arena_maps_scene_into_view(box: Scene) -> None:
+    r = ArenaRenderer(box)
+    corners = np.vstack([np.vstack([w.a, w.b]) for w in box.walls] + [box.base[None]])
     px = r.to_pixels(corners)
     assert np.all(px >= 0)
     assert np.all(px[:, 0] <= r.width)
@@ -268,11 +269,11 @@ def test_arena_maps_scene_into_view(scene: Scene) -> None:
     assert top[1] < bottom[1]
 
 
-def test_arena_human_mode_under_dummy_driver(scene: Scene) -> None:
-    r = ArenaRenderer(scene, width=200, height=200, fps=1000)
-    pts = forward_kinematics(scene.initial_design, scene.initial_angles, scene.base)
+def test_arena_human_mode_under_dummy_driver(box: Scene) -> None:
+    r = ArenaRenderer(box, width=200, height=200, fps=1000)
+    pts = forward_kinematics(box.initial_design, box.initial_angles, box.base)
     for _ in range(3):
-        assert r.render(pts, scene.route[0], mode="human", info_text="human") is None
+        assert r.render(pts, box.route[0], mode="human", info_text="human") is None
     r.close()
     r.close()  # idempotent
 

@@ -28,18 +28,12 @@ from armbox_gym.render import style
 from armbox_gym.render.captions import measures_text
 from armbox_gym.render.shading import field_alpha, field_intensity, target_mask
 from armbox_gym.render.view import PixelView, initial_points, scene_points, view_limits
-from armbox_gym.scene.library import load_scene
 from armbox_gym.scene.model import Scene
 
 if TYPE_CHECKING:
     from armbox_gym.render.arena import ArenaRenderer
 
 RENDER = Path(__file__).resolve().parents[2] / "armbox_gym" / "render"
-
-
-@pytest.fixture(scope="module")
-def scene() -> Scene:
-    return load_scene("example1")
 
 
 def eq24(scene: Scene, x: float, y: float) -> float:
@@ -61,12 +55,12 @@ def eq24(scene: Scene, x: float, y: float) -> float:
 # --------------------------------------------------------------------------- shading
 
 
-def test_field_intensity_matches_eq24_by_hand(scene: Scene) -> None:
+def test_field_intensity_matches_eq24_by_hand(example1: Scene) -> None:
     xs = np.linspace(-60.0, 300.0, 37)
     ys = np.linspace(-40.0, 240.0, 29)
-    k, edge = field_intensity(scene, xs, ys)
+    k, edge = field_intensity(example1, xs, ys)
     assert k.shape == edge.shape == (ys.size, xs.size)
-    want = np.array([[eq24(scene, float(x), float(y)) for x in xs] for y in ys])
+    want = np.array([[eq24(example1, float(x), float(y)) for x in xs] for y in ys])
     np.testing.assert_allclose(k, want, atol=1e-12)
     assert np.all((k >= 0.0) & (k <= 1.0))
     assert np.all(k[edge > 1.0] == 0.0)
@@ -86,17 +80,17 @@ def test_field_alpha_has_a_floor_inside_and_nothing_outside() -> None:
 
 
 @pytest.fixture(scope="module")
-def arena(scene: Scene) -> Iterator[ArenaRenderer]:
+def arena(example1: Scene) -> Iterator[ArenaRenderer]:
     pytest.importorskip("pygame")
     from armbox_gym.render.arena import ArenaRenderer
 
-    r = ArenaRenderer(scene, width=180, height=140)
+    r = ArenaRenderer(example1, width=180, height=140)
     yield r
     r.close()
 
 
 def test_arena_field_intensity_is_field_intensity_at_pixel_centres(
-    scene: Scene, arena: ArenaRenderer
+    example1: Scene, arena: ArenaRenderer
 ) -> None:
     k, edge = arena.field_intensity()
     assert k.shape == (arena.height, arena.width)
@@ -104,7 +98,7 @@ def test_arena_field_intensity_is_field_intensity_at_pixel_centres(
     # PixelView.pixel_centres.
     cols = arena.view.to_scene(np.stack([np.arange(arena.width) + 0.5, np.zeros(arena.width)], 1))
     rows = arena.view.to_scene(np.stack([np.zeros(arena.height), np.arange(arena.height) + 0.5], 1))
-    want_k, want_edge = field_intensity(scene, cols[:, 0], rows[:, 1])
+    want_k, want_edge = field_intensity(example1, cols[:, 0], rows[:, 1])
     np.testing.assert_array_equal(k, want_k)
     np.testing.assert_array_equal(edge, want_edge)
     # Zero outside all fields, by eq. (24) by hand on a sample of pixels.
@@ -112,16 +106,16 @@ def test_arena_field_intensity_is_field_intensity_at_pixel_centres(
     for i, j in zip(
         rng.integers(0, arena.height, 60), rng.integers(0, arena.width, 60), strict=True
     ):
-        assert k[i, j] == pytest.approx(eq24(scene, cols[j, 0], rows[i, 1]), abs=1e-12)
+        assert k[i, j] == pytest.approx(eq24(example1, cols[j, 0], rows[i, 1]), abs=1e-12)
     assert np.all(k[edge > 1.0] == 0.0)
 
 
-def test_arena_background_is_the_figures_blend(scene: Scene, arena: ArenaRenderer) -> None:
+def test_arena_background_is_the_figures_blend(example1: Scene, arena: ArenaRenderer) -> None:
     img = arena.background_pixels()
     assert img.shape == (arena.height, arena.width, 3)
     k, edge = arena.field_intensity()
     xs, ys = arena.view.pixel_centres()
-    inside = target_mask(scene, xs, ys)
+    inside = target_mask(example1, xs, ys)
     a = field_alpha(k, edge)[..., None]
     white, field = np.array(style.rgb255(style.BACKGROUND)), np.array(style.rgb255(style.FIELD))
     want = white * (1 - a) + field * a
@@ -133,7 +127,7 @@ def test_arena_background_is_the_figures_blend(scene: Scene, arena: ArenaRendere
 
 
 def test_both_backends_draw_walls_and_fields_in_the_palette(
-    scene: Scene, arena: ArenaRenderer
+    example1: Scene, arena: ArenaRenderer
 ) -> None:
     pytest.importorskip("matplotlib")
     from matplotlib.colors import to_hex
@@ -141,12 +135,12 @@ def test_both_backends_draw_walls_and_fields_in_the_palette(
     from armbox_gym.render import draw_scene
 
     # pygame: the middle of the longest wall is drawn in the wall colour.
-    w = max(scene.walls, key=lambda w: float(np.hypot(*(w.b - w.a))))
-    frame = arena.render(initial_points(scene), None, mode="rgb_array")
+    w = max(example1.walls, key=lambda w: float(np.hypot(*(w.b - w.a))))
+    frame = arena.render(initial_points(example1), None, mode="rgb_array")
     x, y = np.round(arena.to_pixels((w.a + w.b) / 2)).astype(int)
     assert tuple(frame[y, x]) == style.rgb255(style.WALL)
     # matplotlib: the same wall's line and the field image's colour.
-    ax = draw_scene(scene)
+    ax = draw_scene(example1)
     walls = [ln for ln in ax.lines if ln.get_linewidth() == pytest.approx(3.2)]
     assert walls
     assert {to_hex(ln.get_color()) for ln in walls} == {style.WALL}
@@ -190,9 +184,9 @@ def test_rgb_conversions_agree() -> None:
 # --------------------------------------------------------------------------- framing and texts
 
 
-def test_pixel_view_round_trip_and_fit(scene: Scene) -> None:
-    view = PixelView.of_scene(scene, 300, 200)
-    pts = np.vstack([scene_points(scene), initial_points(scene)])
+def test_pixel_view_round_trip_and_fit(example1: Scene) -> None:
+    view = PixelView.of_scene(example1, 300, 200)
+    pts = np.vstack([scene_points(example1), initial_points(example1)])
     np.testing.assert_allclose(view.to_scene(view.to_pixels(pts)), pts, atol=1e-9)
     lo, hi = view_limits(pts)
     corners = view.to_pixels(np.array([[lo[0], hi[1]], [hi[0], lo[1]]]))

@@ -18,12 +18,13 @@ def test_the_expected_scenes_are_shipped():
 
 
 @pytest.fixture(scope="module", params=SHIPPED)
-def scene(request):
+def shipped(request):
+    """Each shipped scene."""
     return load_scene(request.param)
 
 
-def test_initial_design_succeeds(scene):
-    ev = evaluate_design(scene, scene.initial_design)
+def test_initial_design_succeeds(shipped):
+    ev = evaluate_design(shipped, shipped.initial_design)
     assert ev.outcome is Outcome.SUCCESS, ev.message
     assert ev.t0 is not None
     assert ev.t1 is not None
@@ -31,25 +32,25 @@ def test_initial_design_succeeds(scene):
     assert np.isfinite(ev.coar)
 
 
-def test_initial_pose_is_outside(scene):
+def test_initial_pose_is_outside(shipped):
     from armbox_gym.core.kinematics import forward_kinematics
 
-    if scene.name == "figure7":
+    if shipped.name == "figure7":
         pytest.skip("figure7 has no enclosure to be outside of")
-    pts = forward_kinematics(scene.initial_design, scene.initial_angles, scene.base)
+    pts = forward_kinematics(shipped.initial_design, shipped.initial_angles, shipped.base)
     assert np.all(pts[:, 0] < 0.0)
 
 
-def test_evaluation_is_deterministic(scene):
-    a = evaluate_design(scene, scene.initial_design)
-    b = evaluate_design(scene, scene.initial_design)
+def test_evaluation_is_deterministic(shipped):
+    a = evaluate_design(shipped, shipped.initial_design)
+    b = evaluate_design(shipped, shipped.initial_design)
     assert a == b
 
 
-def test_a_design_too_short_is_unreachable(scene):
-    n = len(scene.initial_design)
-    short = (scene.reach_required() * 0.9 / n,) * n
-    ev = evaluate_design(scene, short)
+def test_a_design_too_short_is_unreachable(shipped):
+    n = len(shipped.initial_design)
+    short = (shipped.reach_required() * 0.9 / n,) * n
+    ev = evaluate_design(shipped, short)
     assert ev.outcome is Outcome.UNREACHABLE
     assert ev.steps == 0
 

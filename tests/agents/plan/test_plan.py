@@ -120,11 +120,6 @@ def check_path(scene, design, result: PlanResult, step=1.0, fine=4):
 
 
 @pytest.fixture(scope="module")
-def example1():
-    return load_scene("example1")
-
-
-@pytest.fixture(scope="module")
 def example1_plan(example1):
     return plan(example1, time_limit=120.0, seed=0, max_samples=BUDGET)
 

@@ -47,7 +47,8 @@ path = [[100.0, 20.0]]
 
 
 @pytest.fixture(scope="module")
-def scene(tmp_path_factory: pytest.TempPathFactory):
+def small(tmp_path_factory: pytest.TempPathFactory):
+    """The small 3-link scene of :data:`SCENE`, loaded from a file."""
     path = Path(tmp_path_factory.mktemp("small")) / "small.toml"
     path.write_text(SCENE)
     return load_scene(path)
@@ -72,14 +73,14 @@ def neighbours(design):
     return out
 
 
-def test_search_reaches_what_enumeration_says(scene) -> None:
-    table = {d: evaluate_design(scene, d).outcome for d in all_designs()}
+def test_search_reaches_what_enumeration_says(small) -> None:
+    table = {d: evaluate_design(small, d).outcome for d in all_designs()}
     assert len(table) == 136
     assert Outcome.SUCCESS in table.values()  # the space is not trivially empty...
     assert any(not o.completed for o in table.values())  # ...nor trivially full
     expand = {Outcome.SUCCESS, Outcome.MINOR_HIT}
 
-    initial = tuple(scene.initial_design)
+    initial = tuple(small.initial_design)
     seen, generation, expected = {initial}, [initial], [initial]
     g = 0
     while True:
@@ -97,7 +98,7 @@ def test_search_reaches_what_enumeration_says(scene) -> None:
         generation, g = nxt, g + 1
         expected += nxt
 
-    result = heuristic_search(scene, SearchSettings(step=10.0), progress=False)
+    result = heuristic_search(small, SearchSettings(step=10.0), progress=False)
     tested = [r.design for r in result.records]
     assert set(tested) == set(expected)
     assert len(tested) == len(expected)  # nothing tested twice

@@ -22,16 +22,6 @@ from tests.support.scenes import write_baffle
 
 
 @pytest.fixture(scope="module")
-def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return Path(tmp_path_factory.mktemp("setup"))
-
-
-@pytest.fixture(scope="module")
-def baffle(folder: Path):
-    return load_scene(write_baffle(folder, 60.0, "baffle"), check_start=False)
-
-
-@pytest.fixture(scope="module")
 def walled(folder: Path):
     """The baffle down to 0.5 cm above the floor: the target is walled off."""
     return load_scene(write_baffle(folder, 0.5, "walled"), check_start=False)
@@ -165,7 +155,7 @@ def test_diagnosis_of_a_walled_off_target(walled, folder, capsys) -> None:
     assert Path(f"{out}.png").stat().st_size > 0
 
 
-def test_cli_writes_a_scene_that_loads_and_succeeds(folder, capsys) -> None:
+def test_cli_writes_a_scene_that_loads_and_succeeds(baffle, folder, capsys) -> None:
     out = folder / "baffle-setup.toml"
     code = main(["setup", str(folder / "baffle.toml"), "--budget", "40", "--quiet", "--no-plan",
                  "--out", str(out)])  # fmt: skip

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import dataclasses
-from pathlib import Path
 
 import numpy as np
 import optuna
@@ -21,17 +20,8 @@ from armbox_gym.core.kinematics import (
     reduce_angles,
     reduce_design,
 )
-from armbox_gym.scene.library import load_scene
 from armbox_gym.sim.evaluation import evaluate_designs, evaluate_variants, scene_variants
 from armbox_gym.sim.scene_arrays import compile_scene
-from tests.support.scenes import BAFFLE
-
-
-@pytest.fixture(scope="module")
-def baffle(tmp_path_factory: pytest.TempPathFactory):
-    path = Path(tmp_path_factory.mktemp("batch")) / "baffle.toml"
-    path.write_text(BAFFLE.replace("BAFFLE_BOTTOM", "60.0"))
-    return load_scene(path, check_start=False)
 
 
 @pytest.fixture(scope="module")

@@ -10,15 +10,10 @@ import pytest
 
 from agents.setup.calibrate import apply_fields, calibrate
 from armbox_gym.core.types import Outcome
-from armbox_gym.scene.library import SCENE_DIR, load_scene, read_scene
+from armbox_gym.scene.library import SCENE_DIR, read_scene
 from armbox_gym.sim.evaluation import evaluate_design
 
 GRID = dict(strengths=(0.2, 0.3, 0.5), exponents=(1.0, 2.0))
-
-
-@pytest.fixture(scope="module")
-def example1():
-    return load_scene("example1")
 
 
 @pytest.fixture(scope="module")

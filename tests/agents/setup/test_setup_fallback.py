@@ -44,7 +44,8 @@ REPO = Path(__file__).resolve().parents[3]
 
 
 @pytest.fixture(scope="module")
-def baffle(tmp_path_factory: pytest.TempPathFactory):
+def baffle_bases(tmp_path_factory: pytest.TempPathFactory):
+    """The baffle box (as the ``baffle`` fixture) with a ``base_region`` to move the base in."""
     path = Path(tmp_path_factory.mktemp("fallback")) / "baffle.toml"
     text = BAFFLE.replace("BAFFLE_BOTTOM", "60.0")
     text = text.replace('self_collision = "ignore"', 'self_collision = "ignore"\n'
@@ -60,45 +61,45 @@ def read_back(text: str):
     return parse_scene(tomllib.loads(text), check_start=False)
 
 
-def test_scene_keys_are_checked_and_read_back(baffle, tmp_path) -> None:
-    assert baffle.base_region.tolist() == [[-80.0, 20.0], [-40.0, 80.0]]
-    text = scene_to_toml(baffle.replace(setup_status="unsolved: best trial 3 crash at 40%"))
+def test_scene_keys_are_checked_and_read_back(baffle_bases, tmp_path) -> None:
+    assert baffle_bases.base_region.tolist() == [[-80.0, 20.0], [-40.0, 80.0]]
+    text = scene_to_toml(baffle_bases.replace(setup_status="unsolved: best trial 3 crash at 40%"))
     assert "base_region = [[-80.0, 20.0], [-40.0, 80.0]]" in text
     assert 'setup_status = "unsolved: best trial 3 crash at 40%"' in text
-    plain = baffle.replace(base_region=None)
-    assert plain.source_hash != baffle.source_hash
+    plain = baffle_bases.replace(base_region=None)
+    assert plain.source_hash != baffle_bases.source_hash
     # absent keys leave the hash as it was before they existed: the same as the file
     # without the key read back (the text has neither key)
     bare = tmp_path / "bare.toml"
     bare.write_text(BAFFLE.replace("BAFFLE_BOTTOM", "60.0"))
     assert load_scene(bare, check_start=False).source_hash == plain.source_hash
     assert "base_region" not in scene_to_toml(plain)
-    assert read_back(text).source_hash == baffle.replace(setup_status="unsolved: best trial 3 "
-                                                         "crash at 40%").source_hash  # fmt: skip
+    unsolved = baffle_bases.replace(setup_status="unsolved: best trial 3 crash at 40%")
+    assert read_back(text).source_hash == unsolved.source_hash
     with pytest.raises(SceneError, match="base_region: the rectangle .* does not contain"):
-        baffle.replace(base=np.array([-100.0, 50.0]))
+        baffle_bases.replace(base=np.array([-100.0, 50.0]))
     with pytest.raises(SceneError, match="base_region: expected .*min <= max"):
-        baffle.replace(base_region=np.array([[-40.0, 20.0], [-80.0, 80.0]]))
+        baffle_bases.replace(base_region=np.array([[-40.0, 20.0], [-80.0, 80.0]]))
     with pytest.raises(SceneError, match='setup_status: expected "solved" or "unsolved'):
-        baffle.replace(setup_status="great")
+        baffle_bases.replace(setup_status="great")
     with pytest.raises(SceneError, match="setup_status: expected one line"):
-        baffle.replace(setup_status="unsolved:\nno")
+        baffle_bases.replace(setup_status="unsolved:\nno")
 
 
 # ------------------------------------------------------------------ naming
 
 
-def test_parameters_are_named_by_primitive(baffle) -> None:
-    assert primitive_labels(baffle) == ["door", "baffle", "floor", "back"]
+def test_parameters_are_named_by_primitive(baffle_bases) -> None:
+    assert primitive_labels(baffle_bases) == ["door", "baffle", "floor", "back"]
     # angle_k is the k-th primitive in file order: the holds_target one (back) is not skipped
-    assert param_label(baffle, "angle_2") == "floor.angle"
-    assert param_label(baffle, "factor_1") == "baffle.factor"
-    assert param_label(baffle, "thickness") == "thickness"
-    twins = baffle.replace(
-        primitives=tuple(dataclasses.replace(p, name="wall") for p in baffle.primitives)
+    assert param_label(baffle_bases, "angle_2") == "floor.angle"
+    assert param_label(baffle_bases, "factor_1") == "baffle.factor"
+    assert param_label(baffle_bases, "thickness") == "thickness"
+    twins = baffle_bases.replace(
+        primitives=tuple(dataclasses.replace(p, name="wall") for p in baffle_bases.primitives)
     )
     assert primitive_labels(twins) == ["opening_1", "corner_1", "wall_1", "corner_2"]
-    rows = readable_params(baffle, {"factor_2": 1.0, "angle_0": 90, "strength": 0.3})
+    rows = readable_params(baffle_bases, {"factor_2": 1.0, "angle_0": 90, "strength": 0.3})
     assert [k for k, _ in rows] == ["strength", "door.angle", "floor.factor"]
 
 
@@ -165,9 +166,9 @@ def fake_plan(blocked: set[tuple[float, ...]]):
     return plan
 
 
-def test_the_fallback_tries_checked_changes_in_order(baffle, monkeypatch) -> None:
-    design = tuple(baffle.initial_design)
-    changes = fallback.changes_to_try(baffle, design)
+def test_the_fallback_tries_checked_changes_in_order(baffle_bases, monkeypatch) -> None:
+    design = tuple(baffle_bases.initial_design)
+    changes = fallback.changes_to_try(baffle_bases, design)
     kinds = [c.kind for c in changes]
     assert kinds == ["longer links", "one link more"] + ["base moved"] * fallback.MAX_BASES
     assert changes[0].design == tuple(round(v * fallback.SCALE, 3) for v in design)
@@ -178,14 +179,14 @@ def test_the_fallback_tries_checked_changes_in_order(baffle, monkeypatch) -> Non
     assert all(-80 <= b[0] <= -40 and 20 <= b[1] <= 80 for b in bases)
     # on the axis (y = 50), nearest the door first; the scene's own base (-60, 50) left out
     assert [b.tolist() for b in bases] == [[-40.0, 50.0], [-50.0, 50.0], [-70.0, 50.0]]
-    assert not any(np.allclose(b, baffle.base) for b in bases)
+    assert not any(np.allclose(b, baffle_bases.base) for b in bases)
     # the longer design has no path: the planner rules it out before the controller
     # spends anything; one link more runs but fails; the first moved base solves
     target = (design, (float(bases[0][0]), float(bases[0][1])))
     fake = FakeSetup({target})
     monkeypatch.setattr(fallback, "setup_scene", fake)
     monkeypatch.setattr(fallback, "run_plan", fake_plan({changes[0].design}))
-    found = fallback.setup_with_fallback(baffle, settings=SetupSettings(budget=40))
+    found = fallback.setup_with_fallback(baffle_bases, settings=SetupSettings(budget=40))
     assert [a.change.kind for a in found.attempts] == [
         "initial", "longer links", "one link more", "base moved",
     ]  # fmt: skip
@@ -199,7 +200,7 @@ def test_the_fallback_tries_checked_changes_in_order(baffle, monkeypatch) -> Non
     assert [c[2].budget for c in fake.calls] == [40, 20, 20]
 
 
-def test_the_time_limit_is_shared(baffle, monkeypatch) -> None:
+def test_the_time_limit_is_shared(baffle_bases, monkeypatch) -> None:
     clock = [0.0]
     fake = FakeSetup(set())
 
@@ -210,10 +211,12 @@ def test_the_time_limit_is_shared(baffle, monkeypatch) -> None:
     monkeypatch.setattr(fallback, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
     monkeypatch.setattr(fallback, "setup_scene", spends)
     monkeypatch.setattr(fallback, "run_plan", fake_plan(set()))
-    found = fallback.setup_with_fallback(baffle, settings=SetupSettings(budget=None, time_limit=60))
+    found = fallback.setup_with_fallback(
+        baffle_bases, settings=SetupSettings(budget=None, time_limit=60)
+    )
     limits = [c[2].time_limit for c in fake.calls]
     assert limits[0] == pytest.approx(30.0)
-    n = len(fallback.changes_to_try(baffle, tuple(baffle.initial_design)))
+    n = len(fallback.changes_to_try(baffle_bases, tuple(baffle_bases.initial_design)))
     assert len(limits) == 1 + n
     # each change gets an equal share of what is left
     assert limits[1:] == pytest.approx([30.0 / n] * n)
@@ -224,7 +227,7 @@ def test_the_time_limit_is_shared(baffle, monkeypatch) -> None:
 
 
 def test_no_path_for_the_initial_design_leaves_more_time_for_the_changes(
-    baffle, monkeypatch
+    baffle_bases, monkeypatch
 ) -> None:
     clock = [0.0]
     fake = FakeSetup(set())
@@ -235,8 +238,8 @@ def test_no_path_for_the_initial_design_leaves_more_time_for_the_changes(
 
     monkeypatch.setattr(fallback, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
     monkeypatch.setattr(fallback, "setup_scene", spends)
-    monkeypatch.setattr(fallback, "run_plan", fake_plan({tuple(baffle.initial_design)}))
-    fallback.setup_with_fallback(baffle, settings=SetupSettings(budget=None, time_limit=60))
+    monkeypatch.setattr(fallback, "run_plan", fake_plan({tuple(baffle_bases.initial_design)}))
+    fallback.setup_with_fallback(baffle_bases, settings=SetupSettings(budget=None, time_limit=60))
     limits = [c[2].time_limit for c in fake.calls]
     assert limits[0] == pytest.approx(60.0 * fallback.NO_PATH_SHARE)
     # the five changes share the 45 s left; the moved bases (the same design: no path in the
@@ -244,7 +247,7 @@ def test_no_path_for_the_initial_design_leaves_more_time_for_the_changes(
     assert limits[1:] == pytest.approx([9.0, 9.0])
 
 
-def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle, monkeypatch) -> None:
+def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle_bases, monkeypatch) -> None:
     fake = FakeSetup(set())
     monkeypatch.setattr(fallback, "run_plan", fake_plan(set()))
 
@@ -255,22 +258,22 @@ def test_a_design_too_short_is_an_attempt_not_a_dead_end(baffle, monkeypatch) ->
 
     monkeypatch.setattr(fallback, "setup_scene", setup)
     short = (20.0, 20.0, 20.0)
-    found = fallback.setup_with_fallback(baffle, short, SetupSettings(budget=10))
+    found = fallback.setup_with_fallback(baffle_bases, short, SetupSettings(budget=10))
     assert found.attempts[0].result is None
     assert "cannot reach the task" in found.attempts[0].why
     # the way in: base (-60, 50) through the door (x = 0, y in [20, 80]) to (85, 80): the
     # shortest such way is the straight line (it crosses x = 0 at y = 50 + 30 * 60 / 145)
     need = math.hypot(145.0, 30.0)
-    assert fallback.length_needed(baffle) == pytest.approx(need, abs=0.31)  # 60 cm / 200
-    assert fallback.length_needed(baffle) <= need
+    assert fallback.length_needed(baffle_bases) == pytest.approx(need, abs=0.31)  # 60 cm / 200
+    assert fallback.length_needed(baffle_bases) <= need
     # a gate off the straight line: the way bends at the gate's near end (closed form)
-    high = baffle.replace(base=np.array([-60.0, -40.0]), base_region=None)
+    high = baffle_bases.replace(base=np.array([-60.0, -40.0]), base_region=None)
     bent = math.hypot(60.0, 60.0) + math.hypot(85.0, 60.0)  # via the door's end (0, 20)
     assert fallback.length_needed(high) == pytest.approx(bent, abs=0.31)
     longer = found.attempts[1].change.design
-    assert sum(longer) == pytest.approx(1.05 * fallback.length_needed(baffle), abs=0.01)
+    assert sum(longer) == pytest.approx(1.05 * fallback.length_needed(baffle_bases), abs=0.01)
     more = found.attempts[2].change.design  # a fourth link, all scaled to the length needed
-    k = 1.05 * fallback.length_needed(baffle) / 80.0
+    k = 1.05 * fallback.length_needed(baffle_bases) / 80.0
     assert more == pytest.approx((20.0 * k,) * 4, abs=1e-3)
     assert found.chosen is not None
     assert found.attempts[found.chosen].result is not None
@@ -302,7 +305,7 @@ def constructed(baffle, trials: list[TrialRecord], **kw: Any) -> SetupResult:
     return SetupResult(**values)
 
 
-def test_crashes_are_counted_over_all_crashes_by_primitive(baffle) -> None:
+def test_crashes_are_counted_over_all_crashes_by_primitive(baffle_bases) -> None:
     trials = (
         [record(k, "crash", "joint 3 within d_abort of wall 1 (baffle)") for k in range(5)]
         + [record(5 + k, "crash", "link 4 crosses wall 0 (door)") for k in range(3)]
@@ -311,7 +314,7 @@ def test_crashes_are_counted_over_all_crashes_by_primitive(baffle) -> None:
         + [record(11, "stuck", "joint 3 within d_abort of wall 2 (floor)", score=5.0,
                   progress=0.55, heading_for="the target path's first point (t1)")]
     )  # fmt: skip
-    d = diagnose(constructed(baffle, trials))
+    d = diagnose(constructed(baffle_bases, trials))
     assert d.crashes == 9
     assert d.walls == (("'baffle' (corner)", 5), ("'door' (opening)", 3))
     text = d.text()
@@ -356,9 +359,9 @@ def test_a_completed_best_attempt_says_why_it_is_not_solved() -> None:
     assert "heading for pole of 'door': link 4 crosses" in body
 
 
-def test_after_a_resume_trials_and_seconds_cover_the_same_span(baffle) -> None:
+def test_after_a_resume_trials_and_seconds_cover_the_same_span(baffle_bases) -> None:
     trials = [record(k, "crash", "link 4 crosses wall 0 (door)") for k in range(10)]
-    text = report(constructed(baffle, trials, resumed=6, seconds=2.0))
+    text = report(constructed(baffle_bases, trials, resumed=6, seconds=2.0))
     assert "10 trials (6 stored before this run, 4 in this run's 2.0 s)" in text.splitlines()[1]
 
 
@@ -407,12 +410,12 @@ def test_search_runs_on_an_unsolved_scene_with_one_warning(tmp_path, capsys) -> 
     assert "found no working setting" in err
 
 
-def test_the_bases_go_first_when_links_1_and_2_cross_the_walls(baffle) -> None:
+def test_the_bases_go_first_when_links_1_and_2_cross_the_walls(baffle_bases) -> None:
     crossing = [record(k, "crash", "link 2 crosses wall 0 (door)") for k in range(3)]
     others = [record(3 + k, "stuck", "no progress") for k in range(9)]
-    assert fallback.base_first(constructed(baffle, crossing + others))  # 3 of 12: a quarter
-    assert not fallback.base_first(constructed(baffle, crossing[:2] + others))
+    assert fallback.base_first(constructed(baffle_bases, crossing + others))  # 3 of 12: a quarter
+    assert not fallback.base_first(constructed(baffle_bases, crossing[:2] + others))
     assert not fallback.base_first(None)
-    kinds = [c.kind for c in fallback.changes_to_try(baffle, baffle.initial_design,
+    kinds = [c.kind for c in fallback.changes_to_try(baffle_bases, baffle_bases.initial_design,
                                                      bases_first=True)]  # fmt: skip
     assert kinds == ["base moved"] * fallback.MAX_BASES + ["longer links", "one link more"]

@@ -7,7 +7,6 @@ from __future__ import annotations
 
 import re
 import sys
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -17,24 +16,12 @@ from agents.plan import plan
 from agents.setup import SetupError, SetupSettings, setup_scene
 from agents.setup.objective import pose_violations
 from armbox_gym.core.kinematics import forward_kinematics
-from armbox_gym.scene.library import load_scene
-from tests.support.scenes import write_baffle
 
 SAMPLES = 4000
 """The planner's sample budget in these tests (the baffle's plan needs about 2,000)."""
 
 PLANNED = SetupSettings(budget=3, seed=0, plan_samples=SAMPLES, plan_time=120.0, route="plan")
 """The plan's route asked for (in ``auto`` the plan gives its verdict only)."""
-
-
-@pytest.fixture(scope="module")
-def folder(tmp_path_factory: pytest.TempPathFactory) -> Path:
-    return Path(tmp_path_factory.mktemp("setup_plan"))
-
-
-@pytest.fixture(scope="module")
-def baffle(folder: Path):
-    return load_scene(write_baffle(folder, 60.0, "baffle"), check_start=False)
 
 
 @pytest.fixture(scope="module")
