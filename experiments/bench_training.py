@@ -5,7 +5,7 @@ Trains the shipped PPO config (``agents/hyperparams/ppo.toml``, ``[ArmBox-v0]``:
 ``vectorization = "sync"`` and ``"native"``, interleaved ``--repeat`` times, and prints the
 wall times, their ratio, and how much of a sync run the env steps take (the rest is PPO's own
 work: the policy's forward passes and the updates, which no env can speed up). The two runs
-train the same parameters (``tests/test_rl_vector.py``); this script checks it again.
+train the same parameters (``tests/agents/rl/test_rl_vector.py``); this script checks it again.
 
 Usage: PYTHONPATH=. python -m experiments.bench_training [--timesteps 200000] [--repeat 1]
        [--scene example1]

@@ -2,7 +2,7 @@
 
 :func:`controller_step_reference` is eq. (20) of the paper written with ``numpy.linalg.pinv``:
 the obviously-right, slow version of :class:`armbox_gym.core.controller.NullSpaceController`,
-the oracle of ``tests/test_controller.py`` and the ``reference`` row of
+the oracle of ``tests/core/test_controller.py`` and the ``reference`` row of
 ``experiments/bench_controller.py``. It lives here, not in ``tests``, because nothing shipped
 or in ``experiments`` imports the tests (an import-linter contract in pyproject.toml).
 

@@ -31,7 +31,8 @@ CHROMIUM_ARGS = (
     "--disable-sync",
     "--no-first-run",
 )
-"""Headless chromium that asks nothing of the network (as tests/test_report_browser.py)."""
+"""Headless chromium that asks nothing of the network (as in
+tests/agents/report/test_report_browser.py)."""
 
 
 def screenshot(

@@ -13,7 +13,7 @@ the same observations (float32), rewards (float32, as DummyVecEnv buffers them),
 reset options given through SB3 (``VecEnv.seed``, ``set_options``) reach the vector env's next
 reset as a list of seeds and one options dict. For ``ArmBoxVectorEnv``, which equals
 ``SyncVectorEnv`` of ``ArmBox-v0`` step for step, PPO therefore trains the same parameters on
-either (``tests/test_rl_vector.py``).
+either (``tests/agents/rl/test_rl_vector.py``).
 """
 
 from __future__ import annotations

@@ -812,7 +812,7 @@ def hypot_kernel(x, y):  # pragma: no cover - compiled
     distances with Python's, so the compiled evaluator uses this transcription of CPython's
     ``vector_norm`` (lossless scaling by a power of two, Veltkamp splitting, compensated sums
     and one differential correction). CPython 3.12 changed the algorithm (to fused
-    multiply-adds); ``tests/test_compiled.py`` checks the two agree on the running interpreter.
+    multiply-adds); ``tests/sim/test_compiled.py`` checks the two agree on the running interpreter.
 
     Args:
         x: first coordinate (of a 2-vector (x, y)).

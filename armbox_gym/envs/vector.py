@@ -4,7 +4,7 @@
 ``ArmBox-v0`` envs sharing one scene. Its trajectories are those of
 ``gymnasium.vector.SyncVectorEnv`` over N ``gymnasium.make("ArmBox-v0", ...)`` envs with the same
 keyword arguments: the same seeds give the same observations, rewards, ``terminated``,
-``truncated`` and ``info``, value for value (``tests/test_env_native_vector.py``).
+``truncated`` and ``info``, value for value (``tests/envs/test_env_native_vector.py``).
 
 Resets run in Python, one :class:`~armbox_gym.envs.arm_box.ArmBoxEnv` per sub-env doing its own
 :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.reset` (its designs, reset options, noisy starts and

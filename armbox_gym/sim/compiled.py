@@ -46,7 +46,7 @@ runs the unculled sweep (``step_sweep_kernel``), the controller's ``step_kernel`
 difference in ``python -m experiments.compare_backends`` and the bit-for-bit tests. Both paths
 share the scene's arrays (:mod:`armbox_gym.sim.scene_arrays`: wall ends, field tables,
 clearance range, targets), forward kinematics (``fk_kernel``), eqs. (23)-(24)
-(``repel_kernel``) and the controller's pseudo-inverse, which ``tests/test_kernels.py``
+(``repel_kernel``) and the controller's pseudo-inverse, which ``tests/core/test_kernels.py``
 checks against closed forms and NumPy instead.
 
 Designs run one per lane of a ``numba.prange`` loop (:func:`run_trajectories`); a lane shares

@@ -8,7 +8,7 @@ observation (:func:`observe_kernel`)}. ``ArmBox-v0`` steps one lane of it
 (:class:`~armbox_gym.envs.arm_box.ArmBoxEnv`, ``engine="compiled"``, the default), its native
 vector env N. The reward and the observation are written here once;
 ``ArmBoxEnv(engine="pymunk")``'s step (Python, on the pymunk task) is their oracle, and
-``tests/test_env_engines.py`` and ``tests/test_env_native_vector.py`` pin the two equal, step
+``tests/envs/test_env_engines.py`` and ``test_env_native_vector.py`` pin the two equal, step
 for step and bit for bit: sums of reward terms are formed in the order CPython's ``sum`` forms
 them (Neumaier's compensated sum from Python 3.12), and the observation's offsets and clips
 come from the env's one layout (:data:`~armbox_gym.envs.arm_box.OBSERVATION_LAYOUT`, handed in

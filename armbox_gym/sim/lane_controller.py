@@ -11,7 +11,7 @@ the end effector's desired velocity toward the current target, then eq. (20)
 (:func:`~armbox_gym.core.kernels.step_into_kernel`); the evaluator and the task agree on these
 to the last bit (``python -m experiments.compare_backends``), so the actions are those the
 policy computes on ``SyncVectorEnv`` of ``ArmBox-v0`` from the same states
-(``tests/test_lane_controller.py``).
+(``tests/envs/test_lane_controller.py``).
 
 Units: cm, rad, control steps.
 """

@@ -36,7 +36,7 @@ def test_every_kernel_is_public_and_documented() -> None:
 
 
 # The layering (no private name across folders, core without pymunk, gymnasium or the scene)
-# is tests/test_layers.py's, through the import-linter contracts.
+# is tests/house/test_layers.py's, through the import-linter contracts.
 
 
 def test_field_tables_have_the_sentinel_row_and_the_scene_weights() -> None:

@@ -1,7 +1,7 @@
 """ArmBoxDesign-v0: the arm-design search as a Gymnasium env (armbox_gym/envs/design.py).
 
 The registry-wide contract (checkers, seeding, pickling, vector envs) already runs for this id
-in tests/test_envs_registry.py, which parametrizes over every registered "ArmBox*" id; the
+in tests/envs/test_envs_registry.py, which parametrizes over every registered "ArmBox*" id; the
 checks here are the design env's own semantics plus the checkers with warnings as errors.
 """
 

@@ -1,6 +1,6 @@
 """ArmBox-v0's ``"paper"`` reward: a crash never pays more than standing still, and its scale is
 the baseline's (about 1 per step) under random actions too (the default ``"progress"`` reward:
-``tests/test_env_reward_progress.py``)."""
+``tests/envs/test_env_reward_progress.py``)."""
 
 from __future__ import annotations
 

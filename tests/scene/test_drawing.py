@@ -1,8 +1,8 @@
 """Importing DXF and SVG drawings as scenes: round trips of every scene, geometry, bad drawings.
 
 References are independent of the importer: the drawings are written by ezdxf's entity API or
-by hand (tests/drawing_writers.py), geometry is checked with a plain point-to-segment distance
-written here, and curves against their closed forms (a chord's sagitta r (1 - cos(a/2))).
+by hand (tests/support/drawing_writers.py), geometry is checked with a plain point-to-segment
+distance written here, and curves against their closed forms (a chord's sagitta r (1 - cos(a/2))).
 """
 
 from __future__ import annotations

@@ -1,7 +1,7 @@
 """The search report without a browser: its payload, its page, its size, its command.
 
 The page's behaviour in a browser (sorting, eq. (25) sliders, the animation) is tested in
-tests/test_report_browser.py.
+tests/agents/report/test_report_browser.py.
 """
 
 from __future__ import annotations
