@@ -6,12 +6,14 @@ Every test module lives in a folder of ``tests/`` named after the package it tes
 ``tests/experiments`` for ``experiments``), or in ``tests/house`` (the repository's rules) or
 ``tests/support`` (the helpers, imported as ``tests.support.<name>``). Imports are read with
 :mod:`ast`, so a test module importing another is caught whatever the spelling (``tests.x.test_y``,
-``test_y`` off ``sys.path``, or relative).
+``test_y`` off ``sys.path``, or relative). Every ``tests/...py`` path the code, the docs and
+the CI script mention exists.
 """
 
 from __future__ import annotations
 
 import ast
+import re
 from collections import Counter
 from pathlib import Path
 
@@ -120,6 +122,35 @@ def test_test_module_names_are_unique_across_tests() -> None:
     assert duplicate_test_names(TESTS) == []
 
 
+TEXT_FOLDERS = ("armbox_gym", "agents", "experiments", "docs", "tests")
+TEXT_FILES = ("README.md", "pyproject.toml", ".ci/run")
+TESTS_PATH = re.compile(r"\btests/[\w/]+\.py\b")
+ELSEWHERE = {
+    ("tests/envs/test_envs_registry.py", "tests/envs/test_envs.py"),  # Gymnasium's own file
+}
+"""(file, mention) of tests files of other repositories."""
+
+
+def dangling_tests_paths(root: Path) -> list[str]:
+    """``file: tests/...py`` for every mention of a tests file that does not exist."""
+    texts = [root / name for name in TEXT_FILES]
+    for folder in TEXT_FOLDERS:
+        texts += [p for p in (root / folder).rglob("*") if p.suffix in (".py", ".md", ".toml")]
+    found = []
+    for text in sorted(t for t in texts if t.is_file() and "__pycache__" not in t.parts):
+        name = str(text.relative_to(root))
+        if name == "tests/house/test_tests_layout.py":  # its constructed trees' paths
+            continue
+        for mention in sorted(set(TESTS_PATH.findall(text.read_text(errors="replace")))):
+            if not (root / mention).is_file() and (name, mention) not in ELSEWHERE:
+                found.append(f"{name}: {mention}")
+    return found
+
+
+def test_every_tests_path_in_the_code_and_docs_exists() -> None:
+    assert dangling_tests_paths(ROOT) == []
+
+
 def test_the_checks_catch_what_they_claim(tmp_path: Path) -> None:
     """Each check fails on a tree with its fault, and passes on the same tree without it."""
     tests = tmp_path / "tests"
@@ -156,3 +187,6 @@ def test_the_checks_catch_what_they_claim(tmp_path: Path) -> None:
     assert folders_without_init(tests) == ["tests/sim"]
     assert folders_mirroring_nothing(tests, tmp_path) == ["tests/sim"]
     assert duplicate_test_names(tests) == ["test_a.py"]
+
+    (tmp_path / "README.md").write_text("see tests/core/test_a.py and tests/test_gone.py\n")
+    assert dangling_tests_paths(tmp_path) == ["README.md: tests/test_gone.py"]
