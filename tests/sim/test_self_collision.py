@@ -165,7 +165,7 @@ def test_compiled_and_reference_agree_and_the_reference_pose_shows_the_contact()
     scene = _coiling_scene("crash")
     design = scene.initial_design
     fast = evaluate_design(scene, design)
-    slow = evaluate_design(scene, design, backend="pymunk")
+    slow = evaluate_design(scene, design, engine="pymunk")
     assert fast.outcome is Outcome.SELF_COLLISION
     assert (slow.outcome, slow.steps, slow.message) == (fast.outcome, fast.steps, fast.message)
     assert fast.outcome.crashed
