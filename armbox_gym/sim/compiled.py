@@ -64,11 +64,9 @@ import math
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.avoid_kernels import extra_avoid_kernel
 from armbox_gym.core.kernels import (
     coar_of_jacobian_kernel,
     pairwise_sum_kernel,
-    step_into_kernel,
 )
 from armbox_gym.scene.hardware import limit_deg
 from armbox_gym.sim.codes import (
@@ -107,6 +105,7 @@ from armbox_gym.sim.codes import (
     TARGET,
     W12,
 )
+from armbox_gym.sim.control import control_buffers, controller_velocity, self_field_of
 from armbox_gym.sim.scene_arrays import (
     CompiledScene,
     SceneArrays,
@@ -148,8 +147,6 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     """
     n = lengths.shape[0]
     max_steps = params.max_steps
-    goal_radius = params.goal_radius
-    ee_speed = params.ee_speed
     targets = scene.targets
     n_targets = targets.shape[0]
     first = min(2, n)
@@ -169,22 +166,9 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     chord_w = np.empty(k_q, dtype=np.int64)
     scratch = Scratch(slack, old, qd, qn, qt, qw, lam, active, chord_d, chord_w, True)
     arm = ArmState(lengths, angles, pts, out_i, out_f)
-    spts = np.empty((n + 1, 2))
-    jp = np.empty((2, n))
-    jo = np.empty((2, n))
-    jinv = np.empty((n, 2))
-    g = np.empty((2, n))
-    ginv = np.empty((n, 2))
-    td = np.empty(n)
-    null = np.empty(n)
-    xd = np.empty(2)
+    spts, jp, jinv, g, ginv, td, null, jo, xd = control_buffers(n)
     prev = np.empty(n)
-    self_field = np.empty(5)  # the controller's self-avoidance (strength 0: off)
-    self_field[0] = params.link_radius
-    self_field[1] = params.self_thickness
-    self_field[2] = params.self_strength
-    self_field[3] = params.self_exponent
-    self_field[4] = ee_speed
+    self_field = self_field_of(params)  # the controller's self-avoidance (strength 0: off)
     dlog = np.empty(max(max_steps, 1) * n)
     coar_log = np.empty(max(max_steps, 1))
     w_log = np.empty(max(max_steps, 1))
@@ -192,41 +176,14 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
     begin(arm, scene, params, scratch)
     wall_a, wall_b, wall_n, wall_t, boxes, fields, targets, gate, base, joint_limits = scene
     while True:
-        # baseline_velocity: end_effector_velocity toward the target, then eq. (20); the
-        # target distance at this pose is the state's (a hypot of the same differences)
-        dist = out_f[DISTANCE]
+        # baseline_velocity (sim/control.py); the target distance at this pose is the state's
+        # (a hypot of the same differences)
         k = min(out_i[TARGET], n_targets - 1)
-        dx = targets[k, 0] - pts[n, 0]
-        dy = targets[k, 1] - pts[n, 1]
-        if dist <= goal_radius:
-            xd[0] = 0.0
-            xd[1] = 0.0
-        else:
-            f = min(ee_speed, dist) / dist
-            xd[0] = dx * f
-            xd[1] = dy * f
-        step_into_kernel(
-            lengths,
-            angles,
-            xd,
-            lam,
-            active,
-            False,
-            spts,
-            jp,
-            jinv,
-            g,
-            ginv,
-            td,
-            null,
-            jo,
-            self_field,
-        )
-        if params.avoid_mode:  # the extra obstacle-avoidance points (beyond the paper)
-            extra_avoid_kernel(
-                params.avoid_mode, spts, base, wall_a, wall_b, wall_n, wall_t, fields,
-                params.d_abort, ee_speed, params.max_distance, jp, jinv, td, null,
-            )  # fmt: skip
+        controller_velocity(
+            lengths, angles, pts[n], targets[k], out_f[DISTANCE], lam, active, wall_a, wall_b,
+            wall_n, wall_t, fields, base, params, self_field, spts, jp, jinv, g, ginv, td, null,
+            jo, xd,
+        )  # fmt: skip
         # the step's measures at these angles, from the J_e and J_e^# just computed
         coar, w, _ = coar_of_jacobian_kernel(td, jp, jinv)
         for i in range(n):

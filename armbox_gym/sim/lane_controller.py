@@ -7,8 +7,8 @@ the env's action (:meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.action_for`) for eve
 :class:`~armbox_gym.envs.vector.ArmBoxVectorEnv` from the state its compiled step advances.
 Per lane it takes the compiled evaluator's path (:func:`armbox_gym.sim.compiled._trajectory`):
 eqs. (23)-(24) at the lane's pose (:func:`~armbox_gym.sim.step._pose_update` with ``repel``),
-the end effector's desired velocity toward the current target, then eq. (20)
-(:func:`~armbox_gym.core.kernels.step_into_kernel`); the evaluator and the task agree on these
+then the controller's velocity, eq. (20), by the evaluator's own function
+(:func:`~armbox_gym.sim.control.controller_velocity`); the evaluator and the task agree on these
 to the last bit (``python -m experiments.compare_backends``), so the actions are those the
 policy computes on ``SyncVectorEnv`` of ``ArmBox-v0`` from the same states
 (``tests/test_lane_controller.py``).
@@ -21,9 +21,8 @@ from __future__ import annotations
 import numba as nb
 import numpy as np
 
-from armbox_gym.core.avoid_kernels import extra_avoid_kernel
-from armbox_gym.core.kernels import step_into_kernel
 from armbox_gym.sim.codes import DISTANCE, DOF, OUTCOME, TARGET
+from armbox_gym.sim.control import control_buffers, controller_velocity, self_field_of
 from armbox_gym.sim.step import _pose_update, scratch_slack
 
 __all__ = ["baseline_lanes"]
@@ -31,13 +30,11 @@ __all__ = ["baseline_lanes"]
 
 @nb.njit(cache=True, fastmath=False)
 def _buffers(n):  # pragma: no cover - compiled
-    """The work arrays of an ``n``-link arm: its pose's, eqs. (23)-(24)'s and eq. (20)'s."""
+    """The work arrays of an ``n``-link arm: its pose's and eqs. (23)-(24)'s."""
     k_q = n + 1 - min(2, n)
     return (
         np.empty((n + 1, 2)), np.empty(k_q), np.empty((k_q, 2)), np.empty((k_q, 2)),
         np.empty(k_q, dtype=np.int64), np.zeros((k_q - 1, 2)), np.zeros(k_q - 1, dtype=np.bool_),
-        np.empty((n + 1, 2)), np.empty((2, n)), np.empty((n, 2)), np.empty((2, n)),
-        np.empty((n, 2)), np.empty(n), np.empty(n), np.empty((2, n)),
     )  # fmt: skip
 
 
@@ -65,19 +62,12 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
     boxes, fields, targets, base = scene.boxes, scene.fields, scene.targets, scene.base
     n_targets = targets.shape[0]
     max_speed = env.max_speed
-    goal_radius = params.goal_radius
-    ee_speed = params.ee_speed
-    xd = np.empty(2)
-    self_field = np.empty(5)  # the controller's self-avoidance, as compiled._trajectory's
-    self_field[0] = params.link_radius
-    self_field[1] = params.self_thickness
-    self_field[2] = params.self_strength
-    self_field[3] = params.self_exponent
-    self_field[4] = ee_speed
+    self_field = self_field_of(params)  # the controller's self-avoidance, as the evaluator's
     # the buffers of an arm of `size` links, made again only when a lane's DOF differs from
     # the last one's (lanes mostly share one design)
     size = lanes.lengths.shape[1]
-    pts, qd, qn, qt, qw, lam, active, spts, jp, jinv, g, ginv, td, null, jo = _buffers(size)
+    pts, qd, qn, qt, qw, lam, active = _buffers(size)
+    spts, jp, jinv, g, ginv, td, null, jo, xd = control_buffers(size)
     for lane in range(actions.shape[0]):
         for j in range(actions.shape[1]):
             actions[lane, j] = 0.0
@@ -90,7 +80,8 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
         live = lanes.live[lane]
         if n != size:
             size = n
-            pts, qd, qn, qt, qw, lam, active, spts, jp, jinv, g, ginv, td, null, jo = _buffers(n)
+            pts, qd, qn, qt, qw, lam, active = _buffers(n)
+            spts, jp, jinv, g, ginv, td, null, jo, xd = control_buffers(n)
         for p in range(lam.shape[0]):
             lam[p, 0] = 0.0
             lam[p, 1] = 0.0
@@ -100,25 +91,13 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
             lengths, angles, pts, wall_a, wall_b, wall_n, wall_t, boxes, fields, base, params,
             scratch_slack(lengths, scene, params), qd, qn, qt, qw, lam, active, True,
         )  # fmt: skip
-        # desired_ee_velocity: toward the current target at ee_speed, 0 within goal_radius
-        dist = lanes.floats[lane, DISTANCE]
+        # baseline_velocity, as the evaluator's loop computes it (sim/control.py)
         k = min(li[TARGET], n_targets - 1)
-        if dist <= goal_radius:
-            xd[0] = 0.0
-            xd[1] = 0.0
-        else:
-            f = min(ee_speed, dist) / dist
-            xd[0] = (targets[k, 0] - pts[n, 0]) * f
-            xd[1] = (targets[k, 1] - pts[n, 1]) * f
-        step_into_kernel(
-            lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo,
-            self_field,
+        controller_velocity(
+            lengths, angles, pts[n], targets[k], lanes.floats[lane, DISTANCE], lam, active,
+            wall_a, wall_b, wall_n, wall_t, fields, base, params, self_field, spts, jp, jinv, g,
+            ginv, td, null, jo, xd,
         )  # fmt: skip
-        if params.avoid_mode:  # the extra obstacle-avoidance points (beyond the paper)
-            extra_avoid_kernel(
-                params.avoid_mode, spts, base, wall_a, wall_b, wall_n, wall_t, fields,
-                params.d_abort, ee_speed, params.max_distance, jp, jinv, td, null,
-            )  # fmt: skip
         # ArmBoxEnv.action_for, then NullSpacePolicy.action's test: np.max(|a|) > 1, where a
         # NaN makes the max NaN and the test False
         row = actions[lane]
