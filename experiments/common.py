@@ -31,7 +31,6 @@ import dataclasses
 import json
 import math
 import os
-import platform
 import re
 import subprocess
 import sys
@@ -41,6 +40,7 @@ from collections.abc import Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
+from agents.versions import RL, package_versions
 from armbox_gym.core.metrics import format_measure
 
 RESULTS_DIR = Path(__file__).resolve().parent / "results"
@@ -158,24 +158,7 @@ def experiment_parser(name: str, doc: str | None) -> argparse.ArgumentParser:
 
 def versions() -> dict[str, str]:
     """Python and the versions of the packages an experiment's numbers depend on."""
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"python": platform.python_version()}
-    for pkg in (
-        "armbox",
-        "numpy",
-        "pymunk",
-        "gymnasium",
-        "numba",
-        "stable-baselines3",
-        "sb3-contrib",
-        "torch",
-    ):
-        try:
-            out[pkg] = version(pkg)
-        except PackageNotFoundError:
-            pass
-    return out
+    return package_versions(("armbox", "numpy", "pymunk", "gymnasium", "numba", *RL))
 
 
 def _git(*args: str) -> str | None:

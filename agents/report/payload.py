@@ -18,11 +18,9 @@ from __future__ import annotations
 
 import json
 import math
-import platform
 from collections import Counter
 from collections.abc import Mapping
 from datetime import datetime, timezone
-from importlib.metadata import PackageNotFoundError, version
 from pathlib import Path
 from typing import Any
 
@@ -30,6 +28,7 @@ import numpy as np
 
 from agents.search.result import SearchResult
 from agents.store import DesignRecord, RunInfo, armbox_version
+from agents.versions import NUMERIC, package_versions
 from armbox_gym.core.metrics import SCORE_COLUMNS, score_weights
 from armbox_gym.core.types import Evaluation, Outcome
 from armbox_gym.render import style
@@ -43,7 +42,7 @@ __all__ = ["DEFAULT_TOP", "PACKAGES", "record_trajectories", "report_payload"]
 DEFAULT_TOP = 50
 """How many of the best designs (by P) get a recorded trajectory to animate."""
 
-PACKAGES = ("numpy", "numba", "pymunk", "gymnasium")
+PACKAGES = NUMERIC
 """The packages whose versions the report lists, besides armbox and Python."""
 
 TABLE_OUTCOMES = (Outcome.SUCCESS, Outcome.MINOR_HIT)
@@ -138,13 +137,8 @@ def _history(result: SearchResult) -> list[dict[str, Any]]:
 
 def _versions() -> dict[str, str]:
     """armbox, Python and :data:`PACKAGES` versions as installed now."""
-    found = {"armbox": armbox_version(), "python": platform.python_version()}
-    for name in PACKAGES:
-        try:
-            found[name] = version(name)
-        except PackageNotFoundError:
-            found[name] = "not installed"
-    return found
+    found = package_versions(PACKAGES, missing="not installed")
+    return {"armbox": armbox_version(), **found}
 
 
 def _run(result: SearchResult, run: RunInfo | None) -> dict[str, Any]:

@@ -24,6 +24,7 @@ from agents.rl.config import (
     algo_class,
 )
 from agents.rl.envs import make_env
+from agents.versions import RL, package_versions
 
 
 def _make_vec_env(config: AgentConfig, monitor_dir: Path | None) -> Any:
@@ -203,16 +204,7 @@ def train(
 
 
 def _versions() -> dict[str, str]:
-    import platform
-    from importlib.metadata import PackageNotFoundError, version
-
-    out = {"python": platform.python_version()}
-    for pkg in ("armbox", "numpy", "gymnasium", "stable-baselines3", "sb3-contrib", "torch"):
-        try:
-            out[pkg] = version(pkg)
-        except PackageNotFoundError:
-            pass
-    return out
+    return package_versions(("armbox", "numpy", "gymnasium", *RL))
 
 
 def save_agent(agent: Agent, folder: str | Path) -> Path:
