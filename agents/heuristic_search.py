@@ -12,13 +12,14 @@ as it arrives, so an interrupted search (Ctrl-C, a killed process) resumes where
 (``resume=True``) and ends with exactly the records of an uninterrupted one, provided the
 evaluator is deterministic.
 
-This module is the public entry point; the work is split by job in :mod:`agents.search`
-(settings, algorithm, runs and store handling, result and ranking, tables).
+The public face is :mod:`agents.search` (the work split by job in its modules: settings,
+algorithm, runs and store handling, result and ranking, tables); this module re-exports it,
+its older and still supported home.
 
 Example (``"example1"`` stands for any scene name or file ``load_scene`` accepts, or a loaded
 ``Scene``)::
 
-    from agents.heuristic_search import SearchSettings, heuristic_search
+    from agents.search import SearchSettings, heuristic_search
     from agents.executors import ProcessPoolBackend
 
     with ProcessPoolBackend(workers=8) as backend:
@@ -29,12 +30,16 @@ Example (``"example1"`` stands for any scene name or file ``load_scene`` accepts
 
 from __future__ import annotations
 
-from agents.search.algorithm import ALREADY_FINISHED, SceneLike, heuristic_search
-from agents.search.result import SearchResult
-from agents.search.runs import load_result
-from agents.search.settings import SearchSettings
-from agents.search.tables import RankedDesign
-from agents.store import DesignRecord
+from agents.search import (
+    ALREADY_FINISHED,
+    DesignRecord,
+    RankedDesign,
+    SceneLike,
+    SearchResult,
+    SearchSettings,
+    heuristic_search,
+    load_result,
+)
 
 __all__ = [
     "ALREADY_FINISHED",
