@@ -40,14 +40,16 @@ import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from armbox_gym.envs.arm_box import ArmBoxEnv
+from armbox_gym.envs.arm_box import START_TRIES, ArmBoxEnv
 from armbox_gym.envs.lane import call_compiled, lane_measures
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import OUTCOME_CODES, STEP_INFO_FLOATS
 from armbox_gym.sim.compiled_step import (
+    LaneStart,
     LaneState,
     StepOutputs,
+    start_lanes,
     step_lanes,
     step_lanes_parallel,
 )
@@ -57,6 +59,10 @@ from armbox_gym.sim.scene_arrays import compile_scene
 __all__ = ["ArmBoxVectorEnv"]
 
 _OUTCOME_NAMES = tuple(o.value for o in OUTCOME_CODES)
+_OUTCOME_OBJECTS = np.array(_OUTCOME_NAMES, dtype=object)
+"""``info["outcome"]`` of each outcome code, indexable by an array of codes."""
+_COMPLETED_CODES = np.array([o.completed for o in OUTCOME_CODES], dtype=np.bool_)
+"""Whether each outcome code completes the trajectory (its episode measures exist)."""
 _STEP_KEYS = STEP_INFO_FLOATS
 """The ``info`` keys of a step only (not of a reset), in the single env's order."""
 _RESET_KEYS = (
@@ -219,6 +225,22 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self._clear = out.clear
         self._autoreset = out.ended
         self._autoreset_any = False
+        # the autoresets' compiled starts (_start_lanes): the default design, as every sub-env's
+        # plain reset loads it, and the candidates' buffers
+        task = first._default_task
+        dof = int(task.n)
+        lengths = np.zeros(self.n_slots)
+        lengths[:dof] = task.lengths
+        live = np.zeros(self.n_slots, dtype=np.int64)
+        live[:dof] = first.live_slots
+        self._first = LaneStart(lengths, live, first._template.copy(), float(first._inv_total), dof)
+        self._first_mask = first.point_mask
+        self._first_start = first._default_start.copy()
+        self._fast_starts = len(task.design) == len(scene.initial_angles)
+        """A plain reset of the default design needs no ``angles`` option (else it raises)."""
+        self._candidates = np.zeros((n, self.n_slots))
+        self._todo = np.zeros(n, dtype=np.bool_)
+        self._accepted = np.zeros(n, dtype=np.bool_)
         self._entries: dict[Any, Any] = {}
         """Each kernel's compiled entry point for this env's argument types (see _call)."""
         self._has_reset = False
@@ -344,8 +366,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
                 raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
         reset_infos: list[tuple[int, dict[str, Any]]] = []
         if some_reset:
-            for i in np.flatnonzero(resets).tolist():
-                reset_infos.append((i, self.reset_lane(i, None, None)))
+            reset_infos = self._autoresets(resets)
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
         # so its logs (max_episode_steps long) never overflow.
         args = (run, a, self._cs.arrays, self._scene_params, self._env_params, self._lanes,
@@ -373,6 +394,54 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             infos,
         )
 
+    def _autoresets(self, resets: np.ndarray) -> list[tuple[int, dict[str, Any]]]:
+        """Reset the sub-envs of ``resets`` as their own ``reset()`` would; the Python ones' infos.
+
+        A sub-env on its default design with a noisy start (``angle_noise > 0``), the usual
+        case, is started in compiled code (:func:`~armbox_gym.sim.compiled_step.start_lanes`):
+        its ``_noisy_start`` draws are made here from its own ``np_random``, one candidate per
+        sub-env per round, and the kernel tests them all and loads the clear ones with their
+        reset observation and ``info``; the same draws, the same tests and the same lane as
+        :meth:`reset_lane`'s, which the others (another design since the last reset, no noise)
+        take. Those have their ``info`` returned as (sub-env, info) pairs; the compiled ones'
+        are in the step's outputs.
+        """
+        infos: list[tuple[int, dict[str, Any]]] = []
+        todo = self._todo
+        todo[:] = False
+        start = self._first_start
+        dof = start.shape[0]
+        candidates = self._candidates
+        for i in np.flatnonzero(resets).tolist():
+            env = self.envs[i]
+            if self._fast_starts and env._task is env._default_task and env.angle_noise > 0.0:
+                candidates[i, :dof] = start + env.np_random.normal(0.0, env.angle_noise, dof)
+                todo[i] = True
+            else:
+                infos.append((i, self.reset_lane(i, None, None)))
+        if not todo.any():
+            return infos
+        started = todo.copy()
+        args = (todo, candidates, self._first, self._cs.arrays, self._scene_params,
+                self._env_params, self._lanes, self._out, self._accepted)  # fmt: skip
+        for attempt in range(1, START_TRIES + 1):
+            self._call(start_lanes, args)
+            todo &= ~self._accepted
+            if not todo.any():
+                break
+            for i in np.flatnonzero(todo).tolist() if attempt < START_TRIES else ():
+                env = self.envs[i]  # drawn again, as _noisy_start draws
+                candidates[i, :dof] = start + env.np_random.normal(0.0, env.angle_noise, dof)
+        else:
+            i = int(np.flatnonzero(todo)[0])
+            raise ValueError(
+                f"no start clear of the walls in {START_TRIES} draws of angle_noise="
+                f"{self.envs[i].angle_noise} rad around {np.round(start, 3).tolist()} (scene "
+                f"{self.scene.name!r}); lower angle_noise or move the initial pose"
+            )
+        self._point_mask[started] = self._first_mask
+        return infos
+
     def _call(self, kernel: Any, args: tuple[Any, ...]) -> int:
         """``kernel(*args)``, through its compiled entry point once the types are known.
 
@@ -399,71 +468,75 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'.
 
         Stepped sub-envs report the step's keys; the reset ones (``resets``, any of them when
-        ``some_reset``) only their reset ``info`` (``reset_infos``: (sub-env, info) pairs, their
-        entries written as ``VectorEnv._add_info`` writes them, one by one); an entry a sub-env does
-        not report is 0 (None, False) with mask False, and a key no sub-env reports is absent.
-        Each value and mask is its own array (rows of a few fresh blocks, allocated once per
-        step; the kernel wrote the stepped sub-envs' entries into the ``_info_*`` blocks).
+        ``some_reset``) only their reset ``info`` (the compiled starts' entries written by
+        :func:`~armbox_gym.sim.compiled_step.start_lanes` into the outputs, the others'
+        given as ``reset_infos``, (sub-env, info) pairs, written as ``VectorEnv._add_info``
+        writes them); an entry a sub-env does not report is 0 (None, False) with mask False,
+        and a key no sub-env reports is absent. Each value and mask is its own array (rows of a
+        few fresh blocks, allocated once per step, from the blocks the kernels wrote); the
+        work is a fixed number of NumPy operations, whatever N, but for the episode measures
+        of completed episodes (:func:`~armbox_gym.envs.lane.lane_measures`, one each).
         """
         n = self.num_envs
-        any_run = not some_reset or bool(run.any())
-        masks = np.ones((len(_STEP_KEYS) + len(_RESET_KEYS), n), dtype=np.bool_)
         infos: dict[str, Any] = {}
-        if any_run:
-            floats = self._info_f.copy()
-            if some_reset:
-                floats[:, resets] = 0.0
-                masks[: len(_STEP_KEYS), resets] = False
-            # a step's measure that is not finite (COAR where it does not exist) is absent
-            # from the single env's info: here masked, placeholder 0, the key gone if no
-            # sub-env reports it
-            bad = ~np.isfinite(floats)
-            if bad.any():
-                floats[bad] = 0.0
-                masks[: len(_STEP_KEYS)][bad] = False
-            for k, (key, mask_key) in enumerate(_STEP_MASK_KEYS):
-                if masks[k].any():
-                    infos[key] = floats[k]
-                    infos[mask_key] = masks[k]
+        floats = self._info_f.copy()
+        # a step's measure that is not finite (COAR where it does not exist) is absent from
+        # the single env's info: here masked, placeholder 0, the key gone if no sub-env has it
+        fmask = np.isfinite(floats)
+        if some_reset:
+            fmask[:, resets] = False
+        np.copyto(floats, 0.0, where=~fmask)
+        present = fmask.any(axis=1).tolist()
+        for (key, mask_key), has, value, mask in zip(
+            _STEP_MASK_KEYS, present, floats, fmask, strict=True
+        ):
+            if has:
+                infos[key] = value
+                infos[mask_key] = mask
         # a stepped sub-env ended iff it terminated; a reset one did not (its reset says so)
         ended = self._terminated
         any_ended = bool(ended.any())
         names = np.empty(n, dtype=object)  # None throughout
         if any_ended:
-            outcome = self._lanes.ints[:, col.OUTCOME]
-            for i in np.flatnonzero(ended).tolist():
-                names[i] = _OUTCOME_NAMES[outcome[i]]
+            idx = np.flatnonzero(ended)
+            outcome = self._lanes.ints[idx, col.OUTCOME]
+            names[idx] = _OUTCOME_OBJECTS[outcome]
         counters = self._info_i.copy()
         flags = self._info_b.copy()
-        values = {
-            "clearances": self._clear.copy(),  # as ArmBoxEnv's (observe_kernel)
-            "clearance_mask": self._point_mask.copy(),
-            "phase": counters[col.INFO_PHASE],
-            "outcome": names,
-            "target_index": counters[col.INFO_TARGET_INDEX],
-            "is_success": flags[col.INFO_IS_SUCCESS],
-            "completed": flags[col.INFO_COMPLETED],
-        }
-        for k, (key, mask_key) in enumerate(_RESET_MASK_KEYS, start=len(_STEP_KEYS)):
-            value = values[key]
-            for i, info in reset_infos:  # the reset sub-envs' entries, as their reset info has
+        masks = np.ones((len(_RESET_KEYS), n), dtype=np.bool_)
+        values = (
+            self._clear.copy(),  # as ArmBoxEnv's (observe_kernel)
+            self._point_mask.copy(),
+            counters[col.INFO_PHASE],
+            names,
+            counters[col.INFO_TARGET_INDEX],
+            flags[col.INFO_IS_SUCCESS],
+            flags[col.INFO_COMPLETED],
+        )
+        for (key, mask_key), value, mask in zip(_RESET_MASK_KEYS, values, masks, strict=True):
+            for i, info in reset_infos:  # the Python resets' entries, as their reset info has
                 value[i] = info[key]
             infos[key] = value
-            infos[mask_key] = masks[k]
+            infos[mask_key] = mask
         if any_ended:
-            rows = {i: lane_measures(self._lanes, i) for i in np.flatnonzero(ended).tolist()}
-            for key in ("s02", "r02", "coar02", "w12", "dof"):
-                # a measure that does not exist (not finite) is absent from the single env's
-                # info: masked here, placeholder 0
-                value = np.zeros(n, dtype=int if key == "dof" else float)
-                mask = np.zeros(n, dtype=np.bool_)
-                for i, row in rows.items():
-                    if math.isfinite(row[key]):
-                        value[i] = row[key]
-                        mask[i] = True
-                if mask.any():
-                    infos[key] = value
-                    infos[f"_{key}"] = mask
+            # dof always; the other measures exist (are finite) only for completed episodes
+            done = idx[_COMPLETED_CODES[outcome]].tolist()
+            if done:
+                rows = {i: lane_measures(self._lanes, i) for i in done}
+                for key in ("s02", "r02", "coar02", "w12"):
+                    value = np.zeros(n)
+                    mask = np.zeros(n, dtype=np.bool_)
+                    for i, row in rows.items():
+                        if math.isfinite(row[key]):
+                            value[i] = row[key]
+                            mask[i] = True
+                    if mask.any():
+                        infos[key] = value
+                        infos[f"_{key}"] = mask
+            dof = np.zeros(n, dtype=int)
+            dof[idx] = self._lanes.ints[idx, col.DOF]
+            infos["dof"] = dof
+            infos["_dof"] = ended.copy()
         return infos
 
     # ------------------------------------------------------------------ rendering, attributes

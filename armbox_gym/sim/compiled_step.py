@@ -32,6 +32,7 @@ import numba as nb
 import numpy as np
 
 from armbox_gym.core.kernels import coar_kernel, hypot_kernel
+from armbox_gym.core.sweep import link_depth_kernel, self_collision_kernel
 from armbox_gym.core.types import FloatArray
 from armbox_gym.sim.codes import (
     ARM_FLOATS,
@@ -63,16 +64,18 @@ from armbox_gym.sim.codes import (
     SUCCESS,
     TARGET,
 )
-from armbox_gym.sim.step import ArmState, _advance, scratch_slack
+from armbox_gym.sim.step import ArmState, Scratch, _advance, begin, scratch_slack
 
 __all__ = [
     "EnvParams",
+    "LaneStart",
     "LaneState",
     "StepOutputs",
     "observe_kernel",
     "reward_kernel",
     "route_potential",
     "route_remaining",
+    "start_lanes",
     "step_lanes",
     "step_lanes_parallel",
 ]
@@ -175,6 +178,27 @@ class LaneState(NamedTuple):
     def capacity(self) -> int:
         """Steps the logs hold."""
         return int(self.coar_log.shape[1])
+
+
+class LaneStart(NamedTuple):
+    """The design a lane starts an autoreset episode with (the env's default design).
+
+    What :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.write_lane` writes of the design after a
+    plain reset (no options): the same for every lane of a vector env.
+
+    Attributes:
+        lengths: (m,) the reduced design's link lengths, zero-padded, cm.
+        live: (m,) int64, the action / observation slot of each of its joints, zero-padded.
+        template: (obs,) float32, the observation's constant part.
+        inv_total: 1 / the arm's total length, 1/cm (the env's ``_inv_total``).
+        dof: the reduced design's degrees of freedom.
+    """
+
+    lengths: FloatArray
+    live: np.ndarray
+    template: np.ndarray
+    inv_total: float
+    dof: int
 
 
 class StepOutputs(NamedTuple):
@@ -565,4 +589,130 @@ def step_lanes_parallel(chunks, run, action, scene, params, env, lanes, out):  #
         count += _step_chunk(
             c * n // chunks, (c + 1) * n // chunks, run, action, scene, params, env, lanes, out
         )
+    return count
+
+
+@nb.njit(cache=True, fastmath=False)
+def start_lanes(todo, start, first, scene, params, env, lanes, out, accepted):  # pragma: no cover
+    """Start an episode in every lane with ``todo[i]`` from the pose ``start[i]``, if it is clear.
+
+    The compiled part of an autoreset, :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.reset` with
+    no options and a noisy start (``angle_noise > 0``): the caller draws the candidate angles
+    from the sub-env's own ``np_random`` (its ``_noisy_start``'s draw, default start plus
+    noise); here the candidate is tested as ``_noisy_start`` tests it and, if clear, loaded
+    as :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.write_lane` loads the reset episode, with
+    the reset's observation and ``info`` written into ``out`` as :func:`step_lanes` writes a
+    step's (reward 0, not ended).
+
+    Clear: every obstacle-avoidance point and the end effector at least d_ABORT from the
+    walls (the pose's clearances, :func:`~armbox_gym.sim.step.begin`), no link touching a wall
+    (centre lines closer than ``link_radius + wall_radius``, as
+    :meth:`~armbox_gym.sim.world.World.link_contacts`), no two non-neighbour links colliding
+    when the scene says so, every joint within its limits when the scene has them.
+
+    Args:
+        todo: (N,) bool, the lanes to start.
+        start: (N, m) the candidate relative angles (first ``first.dof`` used), rad.
+        first: the design (:class:`LaneStart`).
+        scene: the scene's arrays (:class:`~armbox_gym.sim.scene_arrays.SceneArrays`).
+        params: its scalars (:class:`~armbox_gym.sim.scene_arrays.SceneParams`).
+        env: the env's settings (:class:`EnvParams`).
+        lanes: the lanes' state (:class:`LaneState`), written for the lanes started.
+        out: the outputs (:class:`StepOutputs`), written for the lanes started.
+        accepted: (N,) bool out: the lanes started (False for a candidate not clear, whose
+            lane is left half-written: the caller draws again).
+
+    Returns:
+        How many lanes were started.
+    """
+    m = lanes.lengths.shape[1]
+    n = first.dof
+    full = (
+        np.empty((m + 1, 2)), np.empty(m + 1), np.empty((m + 1, 2)), np.empty((m + 1, 2)),
+        np.empty(m + 1, dtype=np.int64), np.zeros((m + 1, 2)), np.zeros(m + 1, dtype=np.bool_),
+        np.empty(m + 1), np.empty(m + 1, dtype=np.int64), np.empty((m + 1, 2)), np.empty(2 * m),
+        np.empty((m, 2)), np.empty(m),
+    )  # fmt: skip
+    old, qd, qn, qt, qw, lam, active, chord_d, chord_w, _, _, _, _ = _views(n, full)
+    link_d = np.empty(n)
+    link_w = np.empty(n, dtype=np.int64)
+    lens_row = first.lengths
+    obs, reward, terminated, truncated, ended, info_f, info_i, info_b, clear = out
+    thickness = scene.fields[0]
+    targets = scene.targets
+    weights = env.weights
+    d_abort = params.d_abort
+    reach = params.link_radius + params.wall_radius
+    slack = scratch_slack(lens_row[:n], scene, params)
+    count = 0
+    for lane in range(todo.shape[0]):
+        accepted[lane] = False
+        if not todo[lane]:
+            continue
+        for j in range(m):
+            lanes.lengths[lane, j] = lens_row[j]
+            lanes.angles[lane, j] = start[lane, j] if j < n else 0.0
+            lanes.live[lane, j] = first.live[j]
+        for j in range(m + 1):
+            lanes.points[lane, j, 0] = 0.0
+            lanes.points[lane, j, 1] = 0.0
+        lens = lanes.lengths[lane, :n]
+        ang = lanes.angles[lane, :n]
+        pts = lanes.points[lane, : n + 1]
+        li = lanes.ints[lane]
+        lf = lanes.floats[lane]
+        arm = ArmState(lens, ang, pts, li, lf)
+        scratch = Scratch(slack, old, qd, qn, qt, qw, lam, active, chord_d, chord_w, False)
+        depth = begin(arm, scene, params, scratch)
+        # _noisy_start's test of the pose
+        k_q = qd.shape[0]
+        ok = True
+        for p in range(k_q - 1):
+            if not qd[p] >= d_abort:
+                ok = False
+        if not qd[k_q - 1] >= d_abort:
+            ok = False
+        if ok:
+            link_depth_kernel(pts, scene.wall_a, scene.wall_b, link_d, link_w)
+            for i in range(n):
+                if link_d[i] < reach:
+                    ok = False
+        if ok and params.self_collision:
+            pair_a, _ = self_collision_kernel(pts, pts, params.link_radius)
+            if pair_a >= 0:
+                ok = False
+        if ok and params.joint_limits:
+            for i in range(n):
+                if ang[i] < scene.joint_limits[i, 0] or ang[i] > scene.joint_limits[i, 1]:
+                    ok = False
+        if not ok:
+            continue
+        accepted[lane] = True
+        count += 1
+        for j in range(lanes.template.shape[1]):
+            lanes.template[lane, j] = first.template[j]
+        for i in range(n):
+            lanes.angles_log[lane, 0, i] = ang[i]
+        # the reward's bookkeeping (ArmBoxEnv._start_reward_bookkeeping, touching False)
+        bookkeeping = lanes.rewards[lane]
+        bookkeeping[GAIN] = 0.0
+        bookkeeping[STILL] = -weights[3] * depth - weights[4] * 0.0
+        bookkeeping[INV_TOTAL] = first.inv_total
+        bookkeeping[POTENTIAL] = route_potential(
+            targets, env.remaining, li[TARGET], pts[n, 0], pts[n, 1], env.potential_scale
+        )
+        reward[lane] = 0.0
+        terminated[lane] = False
+        truncated[lane] = False
+        ended[lane] = False
+        for k in range(info_f.shape[0]):
+            info_f[k, lane] = 0.0
+        info_i[INFO_PHASE, lane] = li[PHASE]
+        info_i[INFO_TARGET_INDEX, lane] = li[TARGET]
+        info_b[INFO_IS_SUCCESS, lane] = False
+        info_b[INFO_COMPLETED, lane] = False
+        observe_kernel(
+            arm, lanes.live[lane], lanes.template[lane], first.inv_total, targets, thickness, qd,
+            qn, qw, env, obs[lane], clear[lane],
+        )  # fmt: skip
     return count
