@@ -120,8 +120,9 @@ def vector_parts(cfg: BenchConfig, n: int = 64) -> dict[str, float]:
 
     Steps the native ``ArmBox-v0`` of ``n`` sub-envs under random actions (autoresets included)
     with its parts wrapped in timers: ``kernel`` (the numba call of
-    :func:`~armbox_gym.sim.compiled_step.step_lanes`), ``reset`` (the autoresets: the single
-    env's reset and the loading of its lane), ``info`` (the batched ``info``), ``sample`` (the
+    :func:`~armbox_gym.sim.compiled_step.step_lanes`), ``reset`` (the autoresets: the draws
+    of the noisy starts and :func:`~armbox_gym.sim.compiled_step.start_lanes`, or a sub-env's
+    own reset where that is not compiled), ``info`` (the batched ``info``), ``sample`` (the
     batch's ``action_space.sample()``, which :func:`time_vector_env` counts too) and ``other``
     (the rest of ``step``), and ``total``.
     """
@@ -148,7 +149,7 @@ def vector_parts(cfg: BenchConfig, n: int = 64) -> dict[str, float]:
         venv.step(venv.action_space.sample())
     kernel = vector_module.step_lanes
     vector_module.step_lanes = timed(kernel, "kernel")  # type: ignore[assignment]
-    venv.reset_lane = timed(venv.reset_lane, "reset")  # type: ignore[method-assign]
+    venv._autoresets = timed(venv._autoresets, "reset")  # type: ignore[method-assign]
     venv._step_infos = timed(venv._step_infos, "info")
     sample = timed(venv.action_space.sample, "sample")
     try:

@@ -15,6 +15,7 @@ Units: cm, rad, control steps.
 from __future__ import annotations
 
 import math
+import threading
 from collections.abc import Callable
 from typing import Any
 
@@ -32,6 +33,7 @@ from armbox_gym.sim.task import TestTrajectory
 
 __all__ = [
     "NEVER_TRUNCATE",
+    "LanePool",
     "call_compiled",
     "lane_measures",
     "sync_task",
@@ -135,3 +137,108 @@ def sync_task(task: TestTrajectory, cs: CompiledScene, lanes: LaneState, i: int)
         lanes.coar_log[i, first:steps],
         lanes.w_log[i, first:steps],
     )
+
+
+class LanePool:
+    """Worker threads that step blocks of lanes beside the calling thread (the GIL released).
+
+    :meth:`run` splits the lanes into blocks; the caller and the workers claim blocks one at a
+    time from a shared counter until none is left, each block one call of a ``nogil`` kernel
+    (:func:`~armbox_gym.sim.compiled_step.step_lanes_chunk`). The caller never waits for a
+    worker that has not started: on a loaded machine, where a sleeping thread may wait
+    milliseconds for a core, the caller steps every block itself (a step costs what a serial
+    one does, plus a few microseconds), and waits only for blocks a worker is stepping. A
+    barrier-synchronised ``prange`` (numba's OpenMP layer) waits for every thread of its team
+    at every call instead, up to a scheduler time slice each.
+
+    Results do not depend on which thread steps a block (lanes share nothing).
+
+    Args:
+        workers: threads besides the caller's (>= 1).
+    """
+
+    def __init__(self, workers: int) -> None:
+        self._lock = threading.Lock()
+        self._wake = threading.Condition(self._lock)
+        self._idle = threading.Condition(self._lock)
+        self._generation = 0
+        self._job: tuple[Callable[..., int], tuple[Any, ...], list[tuple[int, int]]] | None = None
+        self._next = 0
+        self._busy = 0
+        self._ended = 0
+        self._closed = False
+        self._error: BaseException | None = None
+        self._threads = [
+            threading.Thread(target=self._work, name=f"armbox-lanes-{k}", daemon=True)
+            for k in range(int(workers))
+        ]
+        for thread in self._threads:
+            thread.start()
+
+    def run(
+        self, kernel: Callable[..., int], args: tuple[Any, ...], blocks: list[tuple[int, int]]
+    ) -> int:
+        """``sum(kernel(lo, hi, *args) for lo, hi in blocks)``, the blocks shared out."""
+        lock = self._lock
+        with lock:
+            self._job = (kernel, args, blocks)
+            self._next = 0
+            self._ended = 0
+            self._generation += 1
+            self._wake.notify_all()
+        total = 0
+        count = len(blocks)
+        while True:
+            with lock:
+                k = self._next
+                if k >= count:
+                    break
+                self._next = k + 1
+            lo, hi = blocks[k]
+            total += int(kernel(lo, hi, *args))
+        with lock:
+            while self._busy:
+                self._idle.wait()
+            total += self._ended
+            self._job = None
+            error, self._error = self._error, None
+        if error is not None:
+            raise error
+        return total
+
+    def _work(self) -> None:
+        """A worker: wait for a job, step its blocks while any is left, wait again."""
+        seen = 0
+        lock = self._lock
+        with lock:
+            while True:
+                while self._generation == seen and not self._closed:
+                    self._wake.wait()
+                if self._closed:
+                    return
+                seen = self._generation
+                while self._job is not None and self._next < len(self._job[2]):
+                    kernel, args, blocks = self._job
+                    lo, hi = blocks[self._next]
+                    self._next += 1
+                    self._busy += 1
+                    lock.release()
+                    ended = 0
+                    try:
+                        ended = int(kernel(lo, hi, *args))
+                    except BaseException as exc:  # handed to the caller (run raises it)
+                        self._error = exc
+                    finally:
+                        lock.acquire()
+                    self._ended += ended
+                    self._busy -= 1
+                    if not self._busy:
+                        self._idle.notify_all()
+
+    def close(self) -> None:
+        """Stop the workers (they exit at their next wake-up)."""
+        with self._lock:
+            self._closed = True
+            self._wake.notify_all()
+        for thread in self._threads:
+            thread.join(timeout=1.0)

@@ -32,16 +32,16 @@ Units: cm, rad, control steps.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Any
 
 import gymnasium as gym
-import numba as nb
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
 from armbox_gym.envs.arm_box import START_TRIES, ArmBoxEnv
-from armbox_gym.envs.lane import call_compiled, lane_measures
+from armbox_gym.envs.lane import LanePool, call_compiled, lane_measures
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import OUTCOME_CODES, STEP_INFO_FLOATS
@@ -51,7 +51,7 @@ from armbox_gym.sim.compiled_step import (
     StepOutputs,
     start_lanes,
     step_lanes,
-    step_lanes_parallel,
+    step_lanes_chunk,
 )
 from armbox_gym.sim.lane_controller import baseline_lanes
 from armbox_gym.sim.scene_arrays import compile_scene
@@ -128,8 +128,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             ``TimeLimit`` would each sub-env); the limit is the sub-envs' ``max_steps``
             (default: the scene's) otherwise. :attr:`max_episode_steps` is the limit in force.
         render_mode: None or ``"rgb_array"``.
-        threads: numba threads of a step (lanes split in that many blocks); 1 runs the
-            serial kernel. Results do not depend on it.
+        threads: threads of a step; 1 (the default) runs the serial kernel, more split the
+            lanes into blocks of :func:`~armbox_gym.sim.compiled_step.step_lanes_chunk` shared
+            by the calling thread and ``threads - 1`` workers
+            (:class:`~armbox_gym.envs.lane.LanePool`). Results do not depend on it.
         **kwargs: the keyword arguments of :class:`~armbox_gym.envs.arm_box.ArmBoxEnv`
             (``scene``, ``lengths``, ``pad_to``, the weights, ``angle_noise``, ...).
 
@@ -164,7 +166,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             )
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ValueError(f"threads must be an int >= 1, got {threads!r}")
-        self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+        self.threads = int(threads)
         engine = kwargs.pop("engine", "compiled")
         if engine != "compiled":
             raise ValueError(
@@ -243,6 +245,12 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self._accepted = np.zeros(n, dtype=np.bool_)
         self._entries: dict[Any, Any] = {}
         """Each kernel's compiled entry point for this env's argument types (see _call)."""
+        # threads > 1: the lanes in 2 blocks a thread (at most one a lane), shared by a pool
+        k = min(2 * self.threads, n)
+        self._blocks = [(b * n // k, (b + 1) * n // k) for b in range(k)]
+        self._pool = LanePool(self.threads - 1) if self.threads > 1 else None
+        if self._pool is not None:  # the workers stop with the env, closed or not
+            weakref.finalize(self, self._pool.close)
         self._has_reset = False
 
     # ------------------------------------------------------------------ lanes
@@ -357,10 +365,12 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             raise ValueError(f"actions must have shape {shape}, got {a.shape}")
         resets = self._autoreset.copy()
         run = ~resets
-        # the kernel checks the actions of the sub-envs to step first (and then steps none
-        # if one is not finite), but autoresets come first: check before resetting
+        # the serial kernel checks the actions of the sub-envs to step first (and then steps
+        # none if one is not finite), but autoresets come first, and the threads' blocks do
+        # not check: check here then
         some_reset = self._autoreset_any
-        if some_reset and not math.isfinite(float(a.sum())):
+        threaded = self._pool is not None
+        if (some_reset or threaded) and not math.isfinite(float(a.sum())):
             bad = np.flatnonzero(run & ~np.isfinite(a).all(axis=1))
             if bad.size:
                 raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
@@ -371,13 +381,8 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         # so its logs (max_episode_steps long) never overflow.
         args = (run, a, self._cs.arrays, self._scene_params, self._env_params, self._lanes,
                 self._out)  # fmt: skip
-        if self.threads > 1:
-            before = nb.get_num_threads()
-            nb.set_num_threads(self.threads)
-            try:
-                ended = self._call(step_lanes_parallel, (self.threads, *args))
-            finally:
-                nb.set_num_threads(before)
+        if threaded:
+            ended = self._run_blocks(args)
         else:
             ended = self._call(step_lanes, args)
         if ended < 0:
@@ -441,6 +446,15 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             )
         self._point_mask[started] = self._first_mask
         return infos
+
+    def _run_blocks(self, args: tuple[Any, ...]) -> int:
+        """:func:`step_lanes` (actions checked) in blocks shared by :attr:`threads` threads."""
+        assert self._pool is not None
+        entry = self._entries.get(step_lanes_chunk)
+        if entry is None:
+            _, entry = call_compiled(step_lanes_chunk, (0, 0, *args))  # no lane: compiles
+            self._entries[step_lanes_chunk] = entry = entry or step_lanes_chunk
+        return self._pool.run(entry, args, self._blocks)
 
     def _call(self, kernel: Any, args: tuple[Any, ...]) -> int:
         """``kernel(*args)``, through its compiled entry point once the types are known.
@@ -652,7 +666,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             self._scene_params, self._env_params = self.envs[0].lane_params(self.max_episode_steps)
 
     def close_extras(self, **kwargs: Any) -> None:
-        """Close the sub-envs and the renderer."""
+        """Close the sub-envs, the renderer and the threads."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
         for env in self.envs:
             env.close()
         if self._renderer is not None:

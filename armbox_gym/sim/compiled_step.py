@@ -77,7 +77,7 @@ __all__ = [
     "route_remaining",
     "start_lanes",
     "step_lanes",
-    "step_lanes_parallel",
+    "step_lanes_chunk",
 ]
 
 
@@ -573,23 +573,18 @@ def step_lanes(run, action, scene, params, env, lanes, out):  # pragma: no cover
     return _step_chunk(0, run.shape[0], run, action, scene, params, env, lanes, out)
 
 
-@nb.njit(cache=True, fastmath=False, parallel=True)
-def step_lanes_parallel(chunks, run, action, scene, params, env, lanes, out):  # pragma: no cover
-    """:func:`step_lanes` in ``chunks`` contiguous blocks of lanes, one ``prange`` lane each.
+@nb.njit(cache=True, fastmath=False, nogil=True)
+def step_lanes_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma: no cover
+    """:func:`step_lanes` of lanes ``lo..hi-1``, without the GIL and without the action check.
 
-    Lanes share nothing, so the results are those of :func:`step_lanes` whatever the number
-    of threads.
+    The block a thread of the native vector env's :class:`~armbox_gym.envs.lane.LanePool`
+    steps; the caller has checked that the actions of the lanes to run are finite. Lanes share
+    nothing, so the blocks' results are those of :func:`step_lanes` whatever the split.
+
+    Returns:
+        How many lanes of the block ended.
     """
-    bad = _first_nonfinite(run, action)
-    if bad >= 0:
-        return -1 - bad
-    n = run.shape[0]
-    count = 0
-    for c in nb.prange(chunks):
-        count += _step_chunk(
-            c * n // chunks, (c + 1) * n // chunks, run, action, scene, params, env, lanes, out
-        )
-    return count
+    return _step_chunk(lo, hi, run, action, scene, params, env, lanes, out)
 
 
 @nb.njit(cache=True, fastmath=False)
