@@ -175,3 +175,32 @@ def test_pickled_mid_episode_continues_alike() -> None:
     for _ in range(5):
         assert_equal(twin.step(np.full(5, -0.01)), env.step(np.full(5, -0.01)), "after pickling")
     np.testing.assert_array_equal(twin.task.angles, env.task.angles)
+
+
+def test_progress_weight_set_mid_episode_rescales_the_potential_on_either_engine() -> None:
+    # potential_scale follows progress_weight: after the step that mixes the two scales, the
+    # shaping term is exactly twice that of an env left at w_progress = 1 (the scale doubles,
+    # exactly, and Phi with it), on both engines alike; an env at 1 is the baseline.
+    envs = {e: ArmBoxEnv(scene="figure7", engine=e) for e in ("compiled", "pymunk")}
+    base = ArmBoxEnv(scene="figure7")
+    for env in (*envs.values(), base):
+        env.reset(seed=3)
+    rng = np.random.default_rng(0)
+    doubled = 0
+    for t in range(25):
+        if t == 4:
+            for env in envs.values():
+                env.progress_weight = 2.0
+            assert envs["compiled"].potential_scale == 2.0 * base.potential_scale
+        action = rng.uniform(-0.3, 0.3, size=5)
+        got, want, ref = (e.step(action) for e in (envs["compiled"], envs["pymunk"], base))
+        assert_equal(got, want, f"step {t}")
+        progress, ref_progress = got[4]["reward_progress"], ref[4]["reward_progress"]
+        if t > 4:
+            assert progress == 2.0 * ref_progress, t
+            doubled += progress != 0.0
+        elif t < 4:
+            assert progress == ref_progress, t
+        if got[2]:
+            break
+    assert doubled > 0

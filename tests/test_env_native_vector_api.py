@@ -126,6 +126,33 @@ def test_set_attr_of_a_weight_acts_on_the_next_step_as_sync() -> None:
     assert native.get_attr("crash_weight") == (3.0, 3.0, 3.0)
 
 
+def test_set_attr_of_progress_weight_rescales_the_progress_reward_as_sync() -> None:
+    # the "progress" reward's scale follows progress_weight: from the step after the one that
+    # mixes the two scales, reward_progress is exactly twice an unchanged env's, as in sync
+    native, sync = pair(3)
+    base = gym.make_vec("ArmBox-v0", 3, **KW)
+    for env in (native, sync, base):
+        env.reset(seed=4)
+    native.action_space.seed(2)
+    doubled = 0
+    for t in range(40):
+        if t == 5:
+            for env in (native, sync):
+                env.set_attr("progress_weight", 2.0)
+        actions = native.action_space.sample()
+        got, want, ref = native.step(actions), sync.step(actions), base.step(actions)
+        np.testing.assert_array_equal(got[1], want[1], err_msg=f"reward, step {t}")
+        if t > 5 and "reward_progress" in ref[4]:
+            mask = ref[4]["_reward_progress"]
+            np.testing.assert_array_equal(
+                got[4]["reward_progress"][mask], 2.0 * ref[4]["reward_progress"][mask]
+            )
+            doubled += int((ref[4]["reward_progress"][mask] != 0.0).sum())
+    assert doubled > 0
+    with pytest.raises(ValueError, match="progress_weight"):
+        native.set_attr("potential_scale", 1.0)
+
+
 def test_set_attr_of_angle_noise_acts_at_the_next_reset_as_sync() -> None:
     native, sync = pair(2)
     for env in (native, sync):

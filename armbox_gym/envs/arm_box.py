@@ -276,6 +276,8 @@ class _RewardWeight:
         if self.name == "crash_weight" and value < 0:
             raise ValueError(f"crash_weight must be >= 0 (a crash is never paid), got {value}")
         env._weights[self.index] = value
+        if self.name == "progress_weight":  # the "progress" reward's scale follows it
+            env._rescale_potential()
 
 
 class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
@@ -575,7 +577,9 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self.route_remaining = route_remaining(self._default_task.targets)
         """(T,) the route's length beyond each target, cm (every design's: the scene's)."""
         self.potential_scale = self.progress_weight / float(self.scene.ee_speed)
-        """``w_progress / V_e``, the route potential's scale, 1/cm."""
+        """``w_progress / V_e``, the route potential's scale, 1/cm: set with ``progress_weight``
+        (at the next step, on either engine; that step's shaping term is then the new-scale
+        Phi of the new state less the old-scale Phi of the old one)."""
         self._default_start = reduce_design(design, self.scene.initial_angles)[1]
         """The default design's start angles (its reduced arm's), rad: every plain reset's."""
         self._task = self._default_task
@@ -1053,6 +1057,14 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
                            self._out)  # fmt: skip
         self._entry = None
         self._load_lane()
+
+    def _rescale_potential(self) -> None:
+        """``potential_scale`` from ``progress_weight``, in the compiled lane's settings too."""
+        self.potential_scale = self.progress_weight / float(self.scene.ee_speed)
+        args = getattr(self, "_lane_args", None)
+        if args is not None:  # the settings keep their types: the compiled entry point serves
+            env_params = args[4]._replace(potential_scale=float(self.potential_scale))
+            self._lane_args = (*args[:4], env_params, *args[5:])
 
     def _load_lane(self) -> None:
         """Load the episode's start into the env's lane (after a reset)."""

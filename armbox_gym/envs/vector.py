@@ -6,13 +6,19 @@
 keyword arguments: the same seeds give the same observations, rewards, ``terminated``,
 ``truncated`` and ``info``, value for value (``tests/test_env_native_vector.py``).
 
-Resets run in Python, one :class:`~armbox_gym.envs.arm_box.ArmBoxEnv` per sub-env doing its own
+Resets (:meth:`ArmBoxVectorEnv.reset`) run in Python, one
+:class:`~armbox_gym.envs.arm_box.ArmBoxEnv` per sub-env doing its own
 :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.reset` (its designs, reset options, noisy starts and
 their draws from its ``np_random``); the task's state at the start is then loaded into the
 sub-env's *lane*. Steps never touch those envs: one call of
 :func:`armbox_gym.sim.compiled_step.step_lanes` advances every lane (the action's joint
-velocity, the task's step, the rewards, the observation), and ``info`` is assembled from its
-arrays as the vector env's base class would batch the single envs' ``info`` dicts.
+velocity, the task's step, the rewards, the observation, the step's ``info`` rows), and
+``info`` is assembled from its arrays in a fixed number of NumPy operations, as the vector env's
+base class would batch the single envs' ``info`` dicts. The autoresets of a step are compiled
+too (:func:`armbox_gym.sim.compiled_step.start_lanes`: the single env's start tests and lane,
+with the noisy start's draws taken from each sub-env's own ``np_random``), but for a sub-env
+whose last reset chose another design or that starts without noise, which resets itself.
+With ``threads > 1`` the lanes are stepped in blocks by a :class:`~armbox_gym.envs.lane.LanePool`.
 
 What differs from ``SyncVectorEnv``:
 
@@ -624,8 +630,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         """Set ``name`` on the sub-envs, as ``SyncVectorEnv.set_attr`` (a list: one value each).
 
         A reward weight (``progress_weight`` .. ``crash_weight``) takes effect at the next step,
-        as in the single env; the compiled step shares one value, so the sub-envs must get the
-        same one. The settings that fix the lanes' layout (``scene``, ``pad_to``,
+        as in the single env (``progress_weight`` with the ``"progress"`` reward's
+        ``potential_scale``, which follows it); the compiled step shares one value, so the
+        sub-envs must get the same one; ``potential_scale`` itself is refused (set
+        ``progress_weight``). The settings that fix the lanes' layout (``scene``, ``pad_to``,
         ``max_joint_speed``, ``max_steps``, ``render_mode``, the spaces) cannot change, nor can
         the step-time state :meth:`call` refuses. Other attributes (``angle_noise``, ...) act
         at each sub-env's next reset, as in ``SyncVectorEnv``.
@@ -649,6 +657,11 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             raise ValueError(
                 f"{name!r} is fixed when the native ArmBox-v0 vector env is made (its lanes' "
                 f"layout); make a new one with {name}=..."
+            )
+        if name == "potential_scale":
+            raise ValueError(
+                "potential_scale follows progress_weight (w_progress / V_e, as in the single "
+                "env): set progress_weight"
             )
         if name in _SHARED:
             first = float(values[0])
