@@ -251,6 +251,8 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self._accepted = np.zeros(n, dtype=np.bool_)
         self._entries: dict[Any, Any] = {}
         """Each kernel's compiled entry point for this env's argument types (see _call)."""
+        # the autoresets' kernel loaded (or compiled) now, not at a step: no lane to start
+        self._call(start_lanes, self._start_args())
         # threads > 1: the lanes in 2 blocks a thread (at most one a lane), shared by a pool
         k = min(2 * self.threads, n)
         self._blocks = [(b * n // k, (b + 1) * n // k) for b in range(k)]
@@ -433,8 +435,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         if not todo.any():
             return infos
         started = todo.copy()
-        args = (todo, candidates, self._first, self._cs.arrays, self._scene_params,
-                self._env_params, self._lanes, self._out, self._accepted)  # fmt: skip
+        args = self._start_args()
         for attempt in range(1, START_TRIES + 1):
             self._call(start_lanes, args)
             todo &= ~self._accepted
@@ -452,6 +453,11 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             )
         self._point_mask[started] = self._first_mask
         return infos
+
+    def _start_args(self) -> tuple[Any, ...]:
+        """:func:`~armbox_gym.sim.compiled_step.start_lanes`' arguments (the lanes of ``_todo``)."""
+        return (self._todo, self._candidates, self._first, self._cs.arrays, self._scene_params,
+                self._env_params, self._lanes, self._out, self._accepted)  # fmt: skip
 
     def _run_blocks(self, args: tuple[Any, ...]) -> int:
         """:func:`step_lanes` (actions checked) in blocks shared by :attr:`threads` threads."""
