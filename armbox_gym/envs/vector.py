@@ -6,13 +6,19 @@
 keyword arguments: the same seeds give the same observations, rewards, ``terminated``,
 ``truncated`` and ``info``, value for value (``tests/envs/test_env_native_vector.py``).
 
-Resets run in Python, one :class:`~armbox_gym.envs.arm_box.ArmBoxEnv` per sub-env doing its own
+Resets (:meth:`ArmBoxVectorEnv.reset`) run in Python, one
+:class:`~armbox_gym.envs.arm_box.ArmBoxEnv` per sub-env doing its own
 :meth:`~armbox_gym.envs.arm_box.ArmBoxEnv.reset` (its designs, reset options, noisy starts and
 their draws from its ``np_random``); the task's state at the start is then loaded into the
 sub-env's *lane*. Steps never touch those envs: one call of
 :func:`armbox_gym.sim.compiled_step.step_lanes` advances every lane (the action's joint
-velocity, the task's step, the rewards, the observation), and ``info`` is assembled from its
-arrays as the vector env's base class would batch the single envs' ``info`` dicts.
+velocity, the task's step, the rewards, the observation, the step's ``info`` rows), and
+``info`` is assembled from its arrays in a fixed number of NumPy operations, as the vector env's
+base class would batch the single envs' ``info`` dicts. The autoresets of a step are compiled
+too (:func:`armbox_gym.sim.compiled_step.start_lanes`: the single env's start tests and lane,
+with the noisy start's draws taken from each sub-env's own ``np_random``), but for a sub-env
+whose last reset chose another design or that starts without noise, which resets itself.
+With ``threads > 1`` the lanes are stepped in blocks by a :class:`~armbox_gym.envs.lane.LanePool`.
 
 What differs from ``SyncVectorEnv``:
 
@@ -32,24 +38,26 @@ Units: cm, rad, control steps.
 from __future__ import annotations
 
 import math
+import weakref
 from typing import Any
 
 import gymnasium as gym
-import numba as nb
 import numpy as np
 from gymnasium.vector import AutoresetMode, VectorEnv
 from gymnasium.vector.utils import batch_space
 
-from armbox_gym.envs.arm_box import ArmBoxEnv
-from armbox_gym.envs.lane import call_compiled, lane_measures
+from armbox_gym.envs.arm_box import START_TRIES, ArmBoxEnv
+from armbox_gym.envs.lane import LanePool, call_compiled, lane_measures
 from armbox_gym.envs.specs import JsonableSpec, load_env_scene
 from armbox_gym.sim import codes as col
 from armbox_gym.sim.codes import OUTCOME_CODES, STEP_INFO_FLOATS
 from armbox_gym.sim.compiled_step import (
+    LaneStart,
     LaneState,
     StepOutputs,
+    start_lanes,
     step_lanes,
-    step_lanes_parallel,
+    step_lanes_chunk,
 )
 from armbox_gym.sim.lane_controller import baseline_lanes
 from armbox_gym.sim.scene_arrays import compile_scene
@@ -57,6 +65,10 @@ from armbox_gym.sim.scene_arrays import compile_scene
 __all__ = ["ArmBoxVectorEnv"]
 
 _OUTCOME_NAMES = tuple(o.value for o in OUTCOME_CODES)
+_OUTCOME_OBJECTS = np.array(_OUTCOME_NAMES, dtype=object)
+"""``info["outcome"]`` of each outcome code, indexable by an array of codes."""
+_COMPLETED_CODES = np.array([o.completed for o in OUTCOME_CODES], dtype=np.bool_)
+"""Whether each outcome code completes the trajectory (its episode measures exist)."""
 _STEP_KEYS = STEP_INFO_FLOATS
 """The ``info`` keys of a step only (not of a reset), in the single env's order."""
 _RESET_KEYS = (
@@ -122,8 +134,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             ``TimeLimit`` would each sub-env); the limit is the sub-envs' ``max_steps``
             (default: the scene's) otherwise. :attr:`max_episode_steps` is the limit in force.
         render_mode: None or ``"rgb_array"``.
-        threads: numba threads of a step (lanes split in that many blocks); 1 runs the
-            serial kernel. Results do not depend on it.
+        threads: threads of a step; 1 (the default) runs the serial kernel, more split the
+            lanes into blocks of :func:`~armbox_gym.sim.compiled_step.step_lanes_chunk` shared
+            by the calling thread and ``threads - 1`` workers
+            (:class:`~armbox_gym.envs.lane.LanePool`). Results do not depend on it.
         **kwargs: the keyword arguments of :class:`~armbox_gym.envs.arm_box.ArmBoxEnv`
             (``scene``, ``lengths``, ``pad_to``, the weights, ``angle_noise``, ...).
 
@@ -158,7 +172,7 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             )
         if isinstance(threads, bool) or not isinstance(threads, int | np.integer) or threads < 1:
             raise ValueError(f"threads must be an int >= 1, got {threads!r}")
-        self.threads = min(int(threads), int(nb.config.NUMBA_NUM_THREADS))  # type: ignore[attr-defined]
+        self.threads = int(threads)
         engine = kwargs.pop("engine", "compiled")
         if engine != "compiled":
             raise ValueError(
@@ -219,8 +233,32 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         self._clear = out.clear
         self._autoreset = out.ended
         self._autoreset_any = False
+        # the autoresets' compiled starts (_start_lanes): the default design, as every sub-env's
+        # plain reset loads it, and the candidates' buffers
+        task = first._default_task
+        dof = int(task.n)
+        lengths = np.zeros(self.n_slots)
+        lengths[:dof] = task.lengths
+        live = np.zeros(self.n_slots, dtype=np.int64)
+        live[:dof] = first.live_slots
+        self._first = LaneStart(lengths, live, first._template.copy(), float(first._inv_total), dof)
+        self._first_mask = first.point_mask
+        self._first_start = first._default_start.copy()
+        self._fast_starts = len(task.design) == len(scene.initial_angles)
+        """A plain reset of the default design needs no ``angles`` option (else it raises)."""
+        self._candidates = np.zeros((n, self.n_slots))
+        self._todo = np.zeros(n, dtype=np.bool_)
+        self._accepted = np.zeros(n, dtype=np.bool_)
         self._entries: dict[Any, Any] = {}
         """Each kernel's compiled entry point for this env's argument types (see _call)."""
+        # the autoresets' kernel loaded (or compiled) now, not at a step: no lane to start
+        self._call(start_lanes, self._start_args())
+        # threads > 1: the lanes in 2 blocks a thread (at most one a lane), shared by a pool
+        k = min(2 * self.threads, n)
+        self._blocks = [(b * n // k, (b + 1) * n // k) for b in range(k)]
+        self._pool = LanePool(self.threads - 1) if self.threads > 1 else None
+        if self._pool is not None:  # the workers stop with the env, closed or not
+            weakref.finalize(self, self._pool.close)
         self._has_reset = False
 
     # ------------------------------------------------------------------ lanes
@@ -335,28 +373,24 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             raise ValueError(f"actions must have shape {shape}, got {a.shape}")
         resets = self._autoreset.copy()
         run = ~resets
-        # the kernel checks the actions of the sub-envs to step first (and then steps none
-        # if one is not finite), but autoresets come first: check before resetting
+        # the serial kernel checks the actions of the sub-envs to step first (and then steps
+        # none if one is not finite), but autoresets come first, and the threads' blocks do
+        # not check: check here then
         some_reset = self._autoreset_any
-        if some_reset and not math.isfinite(float(a.sum())):
+        threaded = self._pool is not None
+        if (some_reset or threaded) and not math.isfinite(float(a.sum())):
             bad = np.flatnonzero(run & ~np.isfinite(a).all(axis=1))
             if bad.size:
                 raise ValueError(f"actions must be finite, got {a[bad[0]]} for sub-env {bad[0]}")
         reset_infos: list[tuple[int, dict[str, Any]]] = []
         if some_reset:
-            for i in np.flatnonzero(resets).tolist():
-                reset_infos.append((i, self.reset_lane(i, None, None)))
+            reset_infos = self._autoresets(resets)
         # A lane that reaches max_episode_steps truncates and is reset before it steps again,
         # so its logs (max_episode_steps long) never overflow.
         args = (run, a, self._cs.arrays, self._scene_params, self._env_params, self._lanes,
                 self._out)  # fmt: skip
-        if self.threads > 1:
-            before = nb.get_num_threads()
-            nb.set_num_threads(self.threads)
-            try:
-                ended = self._call(step_lanes_parallel, (self.threads, *args))
-            finally:
-                nb.set_num_threads(before)
+        if threaded:
+            ended = self._run_blocks(args)
         else:
             ended = self._call(step_lanes, args)
         if ended < 0:
@@ -372,6 +406,67 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             self._truncated.copy(),
             infos,
         )
+
+    def _autoresets(self, resets: np.ndarray) -> list[tuple[int, dict[str, Any]]]:
+        """Reset the sub-envs of ``resets`` as their own ``reset()`` would; the Python ones' infos.
+
+        A sub-env on its default design with a noisy start (``angle_noise > 0``), the usual
+        case, is started in compiled code (:func:`~armbox_gym.sim.compiled_step.start_lanes`):
+        its ``_noisy_start`` draws are made here from its own ``np_random``, one candidate per
+        sub-env per round, and the kernel tests them all and loads the clear ones with their
+        reset observation and ``info``; the same draws, the same tests and the same lane as
+        :meth:`reset_lane`'s, which the others (another design since the last reset, no noise)
+        take. Those have their ``info`` returned as (sub-env, info) pairs; the compiled ones'
+        are in the step's outputs.
+        """
+        infos: list[tuple[int, dict[str, Any]]] = []
+        todo = self._todo
+        todo[:] = False
+        start = self._first_start
+        dof = start.shape[0]
+        candidates = self._candidates
+        for i in np.flatnonzero(resets).tolist():
+            env = self.envs[i]
+            if self._fast_starts and env._task is env._default_task and env.angle_noise > 0.0:
+                candidates[i, :dof] = start + env.np_random.normal(0.0, env.angle_noise, dof)
+                todo[i] = True
+            else:
+                infos.append((i, self.reset_lane(i, None, None)))
+        if not todo.any():
+            return infos
+        started = todo.copy()
+        args = self._start_args()
+        for attempt in range(1, START_TRIES + 1):
+            self._call(start_lanes, args)
+            todo &= ~self._accepted
+            if not todo.any():
+                break
+            for i in np.flatnonzero(todo).tolist() if attempt < START_TRIES else ():
+                env = self.envs[i]  # drawn again, as _noisy_start draws
+                candidates[i, :dof] = start + env.np_random.normal(0.0, env.angle_noise, dof)
+        else:
+            i = int(np.flatnonzero(todo)[0])
+            raise ValueError(
+                f"no start clear of the walls in {START_TRIES} draws of angle_noise="
+                f"{self.envs[i].angle_noise} rad around {np.round(start, 3).tolist()} (scene "
+                f"{self.scene.name!r}); lower angle_noise or move the initial pose"
+            )
+        self._point_mask[started] = self._first_mask
+        return infos
+
+    def _start_args(self) -> tuple[Any, ...]:
+        """:func:`~armbox_gym.sim.compiled_step.start_lanes`' arguments (the lanes of ``_todo``)."""
+        return (self._todo, self._candidates, self._first, self._cs.arrays, self._scene_params,
+                self._env_params, self._lanes, self._out, self._accepted)  # fmt: skip
+
+    def _run_blocks(self, args: tuple[Any, ...]) -> int:
+        """:func:`step_lanes` (actions checked) in blocks shared by :attr:`threads` threads."""
+        assert self._pool is not None
+        entry = self._entries.get(step_lanes_chunk)
+        if entry is None:
+            _, entry = call_compiled(step_lanes_chunk, (0, 0, *args))  # no lane: compiles
+            self._entries[step_lanes_chunk] = entry = entry or step_lanes_chunk
+        return self._pool.run(entry, args, self._blocks)
 
     def _call(self, kernel: Any, args: tuple[Any, ...]) -> int:
         """``kernel(*args)``, through its compiled entry point once the types are known.
@@ -399,71 +494,75 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         """The batched ``info``: as ``VectorEnv._add_info`` would stack the single envs'.
 
         Stepped sub-envs report the step's keys; the reset ones (``resets``, any of them when
-        ``some_reset``) only their reset ``info`` (``reset_infos``: (sub-env, info) pairs, their
-        entries written as ``VectorEnv._add_info`` writes them, one by one); an entry a sub-env does
-        not report is 0 (None, False) with mask False, and a key no sub-env reports is absent.
-        Each value and mask is its own array (rows of a few fresh blocks, allocated once per
-        step; the kernel wrote the stepped sub-envs' entries into the ``_info_*`` blocks).
+        ``some_reset``) only their reset ``info`` (the compiled starts' entries written by
+        :func:`~armbox_gym.sim.compiled_step.start_lanes` into the outputs, the others'
+        given as ``reset_infos``, (sub-env, info) pairs, written as ``VectorEnv._add_info``
+        writes them); an entry a sub-env does not report is 0 (None, False) with mask False,
+        and a key no sub-env reports is absent. Each value and mask is its own array (rows of a
+        few fresh blocks, allocated once per step, from the blocks the kernels wrote); the
+        work is a fixed number of NumPy operations, whatever N, but for the episode measures
+        of completed episodes (:func:`~armbox_gym.envs.lane.lane_measures`, one each).
         """
         n = self.num_envs
-        any_run = not some_reset or bool(run.any())
-        masks = np.ones((len(_STEP_KEYS) + len(_RESET_KEYS), n), dtype=np.bool_)
         infos: dict[str, Any] = {}
-        if any_run:
-            floats = self._info_f.copy()
-            if some_reset:
-                floats[:, resets] = 0.0
-                masks[: len(_STEP_KEYS), resets] = False
-            # a step's measure that is not finite (COAR where it does not exist) is absent
-            # from the single env's info: here masked, placeholder 0, the key gone if no
-            # sub-env reports it
-            bad = ~np.isfinite(floats)
-            if bad.any():
-                floats[bad] = 0.0
-                masks[: len(_STEP_KEYS)][bad] = False
-            for k, (key, mask_key) in enumerate(_STEP_MASK_KEYS):
-                if masks[k].any():
-                    infos[key] = floats[k]
-                    infos[mask_key] = masks[k]
+        floats = self._info_f.copy()
+        # a step's measure that is not finite (COAR where it does not exist) is absent from
+        # the single env's info: here masked, placeholder 0, the key gone if no sub-env has it
+        fmask = np.isfinite(floats)
+        if some_reset:
+            fmask[:, resets] = False
+        np.copyto(floats, 0.0, where=~fmask)
+        present = fmask.any(axis=1).tolist()
+        for (key, mask_key), has, value, mask in zip(
+            _STEP_MASK_KEYS, present, floats, fmask, strict=True
+        ):
+            if has:
+                infos[key] = value
+                infos[mask_key] = mask
         # a stepped sub-env ended iff it terminated; a reset one did not (its reset says so)
         ended = self._terminated
         any_ended = bool(ended.any())
         names = np.empty(n, dtype=object)  # None throughout
         if any_ended:
-            outcome = self._lanes.ints[:, col.OUTCOME]
-            for i in np.flatnonzero(ended).tolist():
-                names[i] = _OUTCOME_NAMES[outcome[i]]
+            idx = np.flatnonzero(ended)
+            outcome = self._lanes.ints[idx, col.OUTCOME]
+            names[idx] = _OUTCOME_OBJECTS[outcome]
         counters = self._info_i.copy()
         flags = self._info_b.copy()
-        values = {
-            "clearances": self._clear.copy(),  # as ArmBoxEnv's (observe_kernel)
-            "clearance_mask": self._point_mask.copy(),
-            "phase": counters[col.INFO_PHASE],
-            "outcome": names,
-            "target_index": counters[col.INFO_TARGET_INDEX],
-            "is_success": flags[col.INFO_IS_SUCCESS],
-            "completed": flags[col.INFO_COMPLETED],
-        }
-        for k, (key, mask_key) in enumerate(_RESET_MASK_KEYS, start=len(_STEP_KEYS)):
-            value = values[key]
-            for i, info in reset_infos:  # the reset sub-envs' entries, as their reset info has
+        masks = np.ones((len(_RESET_KEYS), n), dtype=np.bool_)
+        values = (
+            self._clear.copy(),  # as ArmBoxEnv's (observe_kernel)
+            self._point_mask.copy(),
+            counters[col.INFO_PHASE],
+            names,
+            counters[col.INFO_TARGET_INDEX],
+            flags[col.INFO_IS_SUCCESS],
+            flags[col.INFO_COMPLETED],
+        )
+        for (key, mask_key), value, mask in zip(_RESET_MASK_KEYS, values, masks, strict=True):
+            for i, info in reset_infos:  # the Python resets' entries, as their reset info has
                 value[i] = info[key]
             infos[key] = value
-            infos[mask_key] = masks[k]
+            infos[mask_key] = mask
         if any_ended:
-            rows = {i: lane_measures(self._lanes, i) for i in np.flatnonzero(ended).tolist()}
-            for key in ("s02", "r02", "coar02", "w12", "dof"):
-                # a measure that does not exist (not finite) is absent from the single env's
-                # info: masked here, placeholder 0
-                value = np.zeros(n, dtype=int if key == "dof" else float)
-                mask = np.zeros(n, dtype=np.bool_)
-                for i, row in rows.items():
-                    if math.isfinite(row[key]):
-                        value[i] = row[key]
-                        mask[i] = True
-                if mask.any():
-                    infos[key] = value
-                    infos[f"_{key}"] = mask
+            # dof always; the other measures exist (are finite) only for completed episodes
+            done = idx[_COMPLETED_CODES[outcome]].tolist()
+            if done:
+                rows = {i: lane_measures(self._lanes, i) for i in done}
+                for key in ("s02", "r02", "coar02", "w12"):
+                    value = np.zeros(n)
+                    mask = np.zeros(n, dtype=np.bool_)
+                    for i, row in rows.items():
+                        if math.isfinite(row[key]):
+                            value[i] = row[key]
+                            mask[i] = True
+                    if mask.any():
+                        infos[key] = value
+                        infos[f"_{key}"] = mask
+            dof = np.zeros(n, dtype=int)
+            dof[idx] = self._lanes.ints[idx, col.DOF]
+            infos["dof"] = dof
+            infos["_dof"] = ended.copy()
         return infos
 
     # ------------------------------------------------------------------ rendering, attributes
@@ -537,8 +636,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
         """Set ``name`` on the sub-envs, as ``SyncVectorEnv.set_attr`` (a list: one value each).
 
         A reward weight (``progress_weight`` .. ``crash_weight``) takes effect at the next step,
-        as in the single env; the compiled step shares one value, so the sub-envs must get the
-        same one. The settings that fix the lanes' layout (``scene``, ``pad_to``,
+        as in the single env (``progress_weight`` with the ``"progress"`` reward's
+        ``potential_scale``, which follows it); the compiled step shares one value, so the
+        sub-envs must get the same one; ``potential_scale`` itself is refused (set
+        ``progress_weight``). The settings that fix the lanes' layout (``scene``, ``pad_to``,
         ``max_joint_speed``, ``max_steps``, ``render_mode``, the spaces) cannot change, nor can
         the step-time state :meth:`call` refuses. Other attributes (``angle_noise``, ...) act
         at each sub-env's next reset, as in ``SyncVectorEnv``.
@@ -563,6 +664,11 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
                 f"{name!r} is fixed when the native ArmBox-v0 vector env is made (its lanes' "
                 f"layout); make a new one with {name}=..."
             )
+        if name == "potential_scale":
+            raise ValueError(
+                "potential_scale follows progress_weight (w_progress / V_e, as in the single "
+                "env): set progress_weight"
+            )
         if name in _SHARED:
             first = float(values[0])
             if not all(float(v) == first for v in values) or not math.isfinite(first):
@@ -579,7 +685,10 @@ class ArmBoxVectorEnv(JsonableSpec, VectorEnv):
             self._scene_params, self._env_params = self.envs[0].lane_params(self.max_episode_steps)
 
     def close_extras(self, **kwargs: Any) -> None:
-        """Close the sub-envs and the renderer."""
+        """Close the sub-envs, the renderer and the threads."""
+        if self._pool is not None:
+            self._pool.close()
+            self._pool = None
         for env in self.envs:
             env.close()
         if self._renderer is not None:
