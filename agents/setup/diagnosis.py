@@ -23,7 +23,7 @@ import numpy as np
 
 from agents.setup.naming import readable_params
 from agents.setup.run import SetupResult, TrialRecord
-from agents.setup.space import SearchSpace
+from agents.setup.space import SearchSpace, base_link_entry
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation
 from armbox_gym.scene.model import Scene
@@ -253,6 +253,7 @@ def _findings(result: SetupResult, space: SearchSpace, counts: Counter[str]) -> 
             f"{wins} trials completed from their nominal start but not robustly (their "
             "perturbed starts, or the first generation all or none)"
         )
+    out += _entry_findings(result, scene)
     base_links = sum(1 for t in result.trials if re.match(r"link [12] crosses", t.message or ""))
     if base_links:
         off = gate_offset(scene)
@@ -262,6 +263,36 @@ def _findings(result: SetupResult, space: SearchSpace, counts: Counter[str]) -> 
             f"from the third on, so those links pass by geometry alone){where}"
         )
     return out
+
+
+def _entry_findings(result: SetupResult, scene: Scene) -> list[str]:
+    """Whether link 1 cannot swing into the opening, and the trials that started it outside.
+
+    :func:`~agents.setup.space.base_link_entry`; a trial whose start has link 1 outside the
+    opening is then a dead end, whatever its fields and route.
+    """
+    entry = base_link_entry(scene, float(result.design[0]))
+    if entry is None:
+        return []
+    gate = next((p for p in scene.primitives if p.gate is not None), None)
+    name = "the opening" if gate is None else f"{gate.name!r}"
+    out = [entry.text(name)]
+    started = [t.angles[0] for t in result.trials if t.state == "evaluated" and t.angles]
+    if started:
+        outside = sum(
+            not any(lo - 1e-9 <= _unwrap(a, lo) <= hi + 1e-9 for lo, hi in entry.arcs)
+            for a in started
+        )
+        out.append(
+            f"{outside} of the {len(started)} evaluated trials started with link 1 outside "
+            f"{name}, so none of them could succeed"
+        )
+    return out
+
+
+def _unwrap(angle: float, low: float) -> float:
+    """``angle`` (rad) shifted by whole turns into [low, low + 2 pi)."""
+    return low + (float(angle) - low) % (2.0 * math.pi)
 
 
 def report(result: SetupResult, *, top: int | None = None) -> str:

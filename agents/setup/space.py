@@ -54,7 +54,7 @@ from armbox_gym.core.avoid_kernels import AVOID_POINTS
 from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import REPELLING_ANGLES_DEG, Field, Primitive, Scene
-from armbox_gym.scene.route import Route, RouteError, plan_route, route_poles
+from armbox_gym.scene.route import Route, RouteError, plan_route, route_poles, segments_clear
 
 if TYPE_CHECKING:  # pragma: no cover
     import optuna
@@ -66,6 +66,8 @@ __all__ = [
     "SelfAvoidMode",
     "SearchSpace",
     "Setting",
+    "BaseLinkEntry",
+    "base_link_entry",
     "coil_angles",
     "scene_for",
 ]
@@ -125,6 +127,99 @@ def coil_angles(n: int, heading: float, bend: float, curl_a: float, curl_b: floa
     out[2:k] = curl_a
     out[k:] = curl_b
     return out
+
+
+ENTRY_STEP_DEG = 0.25
+"""The angle step of :func:`base_link_entry`'s sweep of link 1, degrees."""
+
+
+@dataclass(frozen=True)
+class BaseLinkEntry:
+    """Link 1 cannot swing into the opening from outside (:func:`base_link_entry`).
+
+    Attributes:
+        length: link 1's length, cm.
+        distance: the base's distance from the gate line, cm.
+        arcs: the free arcs of link 1 through the gap, (low, high) absolute angles, rad
+            (low <= high, possibly beyond pi): link 1 can be there, but only from a start
+            already there.
+    """
+
+    length: float
+    distance: float
+    arcs: tuple[tuple[float, float], ...]
+
+    def text(self, gate_name: str) -> str:
+        """One line for the diagnosis."""
+        return (
+            f"link 1 ({self.length:g} cm, the base {self.distance:.1f} cm from the gate line) "
+            f"cannot swing into {gate_name} from outside: every turn of it from outside to "
+            f"through the gap takes it across a wall or closer than the link radius (link 1 "
+            f"swept in {ENTRY_STEP_DEG:g} degree steps); so no start pose with link 1 outside "
+            "the opening (the file's, the planner's or a searched coil) can lead to a success; "
+            f"a link 1 of at most {self.distance:.1f} cm, or the base at least "
+            f"{self.length:g} cm from the gate line, removes this obstacle"
+        )
+
+
+def base_link_entry(scene: Scene, length: float) -> BaseLinkEntry | None:
+    """Whether link 1 of ``length`` cm, turning about the fixed base, can enter the opening.
+
+    Link 1 is swept through every angle (:data:`ENTRY_STEP_DEG` steps); an angle is *free*
+    when the link keeps the link radius from every wall (closer is a contact, a link across a
+    wall a crash) and *through* when the link crosses the gate segment (the gap) with joint 2
+    beyond the gate line. Link 1 moves only within the free arc it starts in. If some free arc
+    holds both through and other angles, link 1 can enter from outside: None. None too without
+    an opening, with the base not outside it, or with no through angle (link 1 never enters,
+    the later links do). Else the through arcs are returned: link 1 can be through the gap
+    only if the start pose already has it there (a pure fact of geometry, whatever the
+    controller; ``engine_bay`` and ``shaft`` of ``experiments/scenes`` are such scenes).
+    """
+    frame = scene.gate_frame
+    gate = scene.gate
+    if frame is None or gate is None or not scene.walls or not length > 0:
+        return None
+    ax, ay, nx, ny = frame
+    base = np.asarray(scene.base, float)
+    d0 = (base[0] - ax) * nx + (base[1] - ay) * ny
+    if not d0 < 0.0 or length <= -d0:
+        return None
+    phi = np.radians(np.arange(0.0, 360.0, ENTRY_STEP_DEG))
+    tip = base + length * np.column_stack([np.cos(phi), np.sin(phi)])
+    wa = np.array([w.a for w in scene.walls], float)
+    wb = np.array([w.b for w in scene.walls], float)
+    free = segments_clear(np.broadcast_to(base, tip.shape), tip, wa, wb, scene.link_radius)
+    d1 = (tip[:, 0] - ax) * nx + (tip[:, 1] - ay) * ny
+    t = np.clip(-d0 / np.where(d1 > d0, d1 - d0, 1.0), 0.0, 1.0)
+    cross = base + t[:, None] * (tip - base)
+    along = gate[1] - gate[0]
+    u = ((cross - gate[0]) @ along) / float(along @ along)
+    through = (d1 > 0.0) & (u >= 0.0) & (u <= 1.0)
+    if not np.any(free & through):
+        return None
+    m = len(phi)
+    if np.all(free):
+        return None  # one free circle holding through angles and, as the base is outside, others
+    start = int(np.flatnonzero(~free)[0])  # walk the circle from a blocked angle
+    arcs: list[tuple[float, float]] = []
+    k = 0
+    while k < m:
+        i = (start + k) % m
+        if not free[i]:
+            k += 1
+            continue
+        run = []
+        while k < m and free[(start + k) % m]:
+            run.append((start + k) % m)
+            k += 1
+        kinds = through[run]
+        if kinds.any() and not kinds.all():
+            return None
+        if kinds.all():
+            lo = float(phi[run[0]])
+            hi = lo + math.radians(ENTRY_STEP_DEG) * (len(run) - 1)
+            arcs.append((lo, hi))
+    return BaseLinkEntry(float(length), float(-d0), tuple(arcs))
 
 
 @dataclass(frozen=True)
