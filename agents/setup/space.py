@@ -156,7 +156,7 @@ class BaseLinkEntry:
             f"cannot swing into {gate_name} from outside: every turn of it from outside to "
             f"through the gap takes it across a wall or closer than the link radius (link 1 "
             f"swept in {ENTRY_STEP_DEG:g} degree steps); so no start pose with link 1 outside "
-            "the opening (the file's, the planner's or a searched coil) can lead to a success; "
+            "the opening can lead to a success, nor a planned path from one; "
             f"a link 1 of at most {self.distance:.1f} cm, or the base at least "
             f"{self.length:g} cm from the gate line, removes this obstacle"
         )
