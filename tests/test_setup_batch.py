@@ -48,21 +48,33 @@ def random_settings(space: SearchSpace, count: int, seed: int = 0):
     return out
 
 
-def test_variant_rows_are_the_compiled_scene_of_the_applied_setting(space) -> None:
+@pytest.mark.parametrize("switches", [False, True])
+def test_variant_rows_are_the_compiled_scene_of_the_applied_setting(space, switches) -> None:
+    if switches:  # self-avoidance and the extra avoidance points searched as well
+        space = SearchSpace(
+            space.scene, fields="per_primitive", pose="search", route="auto",
+            self_avoidance="search", avoid_points="search",
+        )  # fmt: skip
     rows = VariantRows(space)
     routes = set()
+    controllers = set()
     for _, setting, params in random_settings(space, 40):
         if isinstance(setting, str):
             continue
         routes.add(params.get("route"))
         cs = compile_scene(space.apply(setting))
-        (fields, targets, first, distance), route = rows.row(setting)
+        (fields, targets, first, distance, controller), route = rows.row(setting)
         np.testing.assert_array_equal(fields, cs.arrays.fields)
         np.testing.assert_array_equal(targets, cs.arrays.targets)
         assert first == cs.params.first_subgoal
         assert distance == cs.params.max_distance
+        p = cs.params
+        assert controller.tolist() == [p.self_thickness, p.self_strength, p.self_exponent,
+                                       p.avoid_mode]  # fmt: skip
+        controllers.add(tuple(controller))
         assert route.reach == space.apply(setting).reach_required()
     assert routes == {"scene", "planned"}  # both kinds of route were compared
+    assert (len(controllers) > 5) == switches  # the switches' values compared when searched
 
 
 def test_variant_lanes_equal_per_scene_evaluation_and_the_pymunk_reference(baffle) -> None:
@@ -222,8 +234,8 @@ def test_bad_batch_settings_get_clear_errors() -> None:
 def test_a_batch_with_the_controller_switches_searched_equals_one_at_a_time(
     baffle, monkeypatch
 ) -> None:
-    # self-avoidance and the extra avoidance points are scene scalars, not per-lane variants:
-    # the batch runs each switch setting on its own scene, and must equal the reference
+    # self-avoidance and the extra avoidance points are per-lane variants too: the batch runs
+    # every switch setting in one call, and must equal the reference (each trial's own scene)
     space = SearchSpace(
         baffle, fields="per_primitive", pose="search", route="auto",
         self_avoidance="search", avoid_points="search",

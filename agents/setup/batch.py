@@ -41,7 +41,7 @@ from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, r
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.sim.evaluation import evaluate_variants_lazily
-from armbox_gym.sim.scene_arrays import SceneVariants
+from armbox_gym.sim.scene_arrays import SceneVariants, VariantRow
 
 __all__ = ["ROBUSTNESS_CHECKS", "BatchEvaluator", "coil_rows", "trial_attrs"]
 
@@ -179,32 +179,21 @@ class BatchEvaluator:
     ) -> list[tuple[float, dict[str, Any]]]:
         """Evaluate a batch: each trial's score and stored attributes, in order.
 
-        A variant carries fields and poles only; the controller's switches (self-avoidance,
-        extra avoidance points, beyond the paper) are the scene's scalars, so trials that set
-        them differently run in separate calls, each on the scene with its switches (as
-        :meth:`~agents.setup.space.SearchSpace.apply` sets them).
+        A variant carries each trial's fields, poles and controller switches (self-avoidance,
+        extra avoidance points, beyond the paper; as
+        :meth:`~agents.setup.space.SearchSpace.apply` sets them), so the whole batch runs in
+        one call on the scene set up (the start-pose rules do not read the switches).
 
         Args:
             trials: (number, setting) of each trial; a setting that is a string is a route
                 that does not exist (why).
         """
-        groups: dict[tuple[Any, ...], list[int]] = {}
-        for i, (_, setting) in enumerate(trials):
-            groups.setdefault(_switches(setting), []).append(i)
-        out: list[tuple[float, dict[str, Any]]] = [(0.0, {})] * len(trials)
-        for key, members in groups.items():
-            scene = self.space.scene
-            if key:
-                scene = scene.replace(**dict(key))
-            results = self._run(scene, [trials[i] for i in members])
-            for i, r in zip(members, results, strict=True):
-                out[i] = r
-        return out
+        return self._run(self.space.scene, trials)
 
     def _run(
         self, scene: Scene, trials: Sequence[tuple[int, Setting | str]]
     ) -> list[tuple[float, dict[str, Any]]]:
-        """:meth:`run` on trials that share ``scene``'s controller switches."""
+        """:meth:`run` in ``scene`` (the scene set up)."""
         out: list[tuple[float, dict[str, Any]] | None] = [None] * len(trials)
         gsize = len(self.generation)
 
@@ -223,7 +212,7 @@ class BatchEvaluator:
         stacked = np.vstack(poses) if poses else np.empty((0, len(self.design)))
         bad = pose_violations(scene, stacked) if len(stacked) else np.zeros(0, np.int64)
         clear: list[FloatArray] = []
-        variant_rows: list[tuple[FloatArray, FloatArray, int, float]] = []
+        variant_rows: list[VariantRow] = []
         routes: list[Route] = []
         variant_of: dict[int, int] = {}
         offset = 0
@@ -334,15 +323,3 @@ class BatchEvaluator:
                 sum(e.outcome is Outcome.SUCCESS for e in block[p:]),
                 g,
             )
-
-
-def _switches(setting: Setting | str) -> tuple[tuple[str, Any], ...]:
-    """The scene keys a setting sets besides fields and poles (``SearchSpace.apply``'s)."""
-    if isinstance(setting, str):
-        return ()
-    keys: list[tuple[str, Any]] = []
-    if not setting.keep_self_avoidance:
-        keys.append(("self_avoidance", setting.self_avoidance))
-    if setting.avoid_points is not None:
-        keys.append(("avoid_points", setting.avoid_points))
-    return tuple(keys)

@@ -1,7 +1,8 @@
 """The compiled variant of a setting's scene, without building the scene.
 
 A set-up trial's scene (:meth:`agents.setup.space.SearchSpace.apply`) differs from the scene
-set up only in its fields and its route's poles; the batched set-up
+set up only in its fields, its route's poles and the controller's switches (self-avoidance,
+extra avoidance points; beyond the paper); the batched set-up
 (:mod:`agents.setup.batch`) runs a whole batch of trials in one compiled call, each in its
 variant of the scene (:class:`~armbox_gym.sim.scene_arrays.SceneVariants`). :class:`VariantRows`
 gives a setting's variant directly: the route's part (targets, the reach it needs, how a report
@@ -18,6 +19,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +28,7 @@ from agents.setup.space import SearchSpace, Setting
 from armbox_gym.core.controller import field_tables
 from armbox_gym.core.types import FloatArray
 from armbox_gym.scene.model import SceneError
-from armbox_gym.sim.scene_arrays import compile_scene, field_block
+from armbox_gym.sim.scene_arrays import VariantRow, compile_scene, controller_row, field_block
 
 __all__ = ["Route", "VariantRows"]
 
@@ -72,6 +74,7 @@ class VariantRows:
         self._template = field_block(field_tables([], [], [], []))
         self._template = np.repeat(self._template, len(walls) + 1, axis=1)
         self._weights: dict[float, tuple[float, float]] = {}
+        self._controllers: dict[tuple[Any, str], FloatArray] = {}
 
     def route(self, setting: Setting) -> Route:
         """The route part of ``setting``'s scene (built once per route through ``apply``).
@@ -130,7 +133,22 @@ class VariantRows:
             thick = max(thick, f.thickness)
         return block, float(thick + self.scene.d_abort + 1.0)
 
-    def row(self, setting: Setting) -> tuple[tuple[FloatArray, FloatArray, int, float], Route]:
+    def controller(self, setting: Setting) -> FloatArray:
+        """(4,) the controller switches of ``setting``'s scene (beyond the paper).
+
+        Its self-avoidance and ``avoid_points`` as :meth:`SearchSpace.apply` sets them (the
+        scene's where the setting keeps them), as
+        :func:`~armbox_gym.sim.scene_arrays.controller_row` writes them.
+        """
+        sa = self.scene.self_avoidance if setting.keep_self_avoidance else setting.self_avoidance
+        avoid = self.scene.avoid_points if setting.avoid_points is None else setting.avoid_points
+        key = (sa, avoid)
+        hit = self._controllers.get(key)
+        if hit is None:
+            hit = self._controllers[key] = controller_row(sa, avoid)
+        return hit
+
+    def row(self, setting: Setting) -> tuple[VariantRow, Route]:
         """``setting``'s row of :meth:`SceneVariants.stack` and its route.
 
         Raises:
@@ -138,4 +156,4 @@ class VariantRows:
         """
         route = self.route(setting)
         block, distance = self.fields(setting)
-        return (block, route.targets, route.poles, distance), route
+        return (block, route.targets, route.poles, distance, self.controller(setting)), route

@@ -334,7 +334,9 @@ def run_trajectories_serial(
 
 @nb.njit(cache=True, fastmath=False)
 def _variant(v, scene, params, variants):  # pragma: no cover - compiled
-    """Variant ``v``'s arrays and scalars: the scene's, with the variant's fields and targets.
+    """Variant ``v``'s arrays and scalars: the scene's, with the variant's own parts.
+
+    Its fields, targets and controller switches (self-avoidance, extra avoidance points).
 
     Every other array is the scene's own (the same objects); the targets are copied out of the
     padded block (C-contiguous, as :func:`~armbox_gym.sim.scene_arrays.compile_scene` builds
@@ -351,7 +353,8 @@ def _variant(v, scene, params, variants):  # pragma: no cover - compiled
         params.link_radius, params.wall_radius, params.max_joint_speed,
         variants.max_distance[v], params.crossing_crashes, params.self_collision,
         params.joint_limits, variants.first_subgoal[v], params.wall_scale,
-        params.self_thickness, params.self_strength, params.self_exponent, params.avoid_mode,
+        variants.controller[v, 0], variants.controller[v, 1], variants.controller[v, 2],
+        int(variants.controller[v, 3]),
     )  # fmt: skip
     return arrays, scalars
 

@@ -307,7 +307,8 @@ def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVarian
     and each one's :meth:`~armbox_gym.scene.model.Scene.reach_required`.
 
     Raises:
-        ValueError: if a variant differs from ``scene`` in more than its fields and poles.
+        ValueError: if a variant differs from ``scene`` in more than its fields, poles and
+            controller switches (self-avoidance, extra avoidance points).
     """
     cs = compile_scene(scene)
     rows = []
@@ -317,7 +318,8 @@ def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVarian
             np.array_equal(getattr(cs.arrays, k), getattr(cv.arrays, k))
             for k in ("wall_a", "wall_b", "wall_n", "wall_t", "boxes", "gate", "base")
         )
-        keep = ("max_distance", "first_subgoal")
+        keep = ("max_distance", "first_subgoal", "self_thickness", "self_strength",
+                "self_exponent", "avoid_mode")  # fmt: skip
         if not same or any(
             getattr(cs.params, k) != getattr(cv.params, k)
             for k in cs.params._fields
@@ -325,7 +327,7 @@ def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVarian
         ):
             raise ValueError(
                 f"scene {v.name!r} is not a variant of {scene.name!r}: a variant may differ "
-                "only in its fields and poles"
+                "only in its fields, poles and controller switches"
             )
         rows.append(variant_rows(cv))
     reach = np.array([v.reach_required() for v in variants], dtype=np.float64)

@@ -22,7 +22,7 @@ from typing import NamedTuple
 import numpy as np
 
 from armbox_gym.core.avoid_kernels import avoid_mode
-from armbox_gym.core.controller import FieldTables, field_tables
+from armbox_gym.core.controller import FieldTables, SelfAvoidance, field_tables
 from armbox_gym.core.kinematics import MAX_LINKS
 from armbox_gym.core.types import FloatArray
 from armbox_gym.core.wall_kernels import wall_boxes, wall_normals
@@ -35,8 +35,10 @@ __all__ = [
     "SceneParams",
     "SceneVariants",
     "clear_compiled",
+    "VariantRow",
     "clearance_range",
     "compile_scene",
+    "controller_row",
     "field_block",
     "fields_clearance_range",
     "scene_field_tables",
@@ -178,15 +180,37 @@ class SceneParams(NamedTuple):
     avoid_mode: int = 0
 
 
+VariantRow = tuple[FloatArray, FloatArray, int, float, FloatArray]
+"""One variant's row of :meth:`SceneVariants.stack`: fields (5, W+1), targets (T, 2, cm),
+first_subgoal, max_distance (cm) and its controller switches (4,) (:func:`controller_row`)."""
+
+
+def controller_row(self_avoidance: SelfAvoidance | None, avoid_points: str) -> FloatArray:
+    """(4,) a scene's controller switches as :attr:`SceneVariants.controller` holds them.
+
+    The self-avoidance field's thickness (cm), strength and exponent (1, 0, 1 when off) and
+    the ``avoid_points`` mode, as :func:`compile_scene` writes them into
+    :class:`SceneParams` (beyond the paper).
+    """
+    sa = self_avoidance
+    if sa is None:
+        return np.array([1.0, 0.0, 1.0, float(avoid_mode(avoid_points))])
+    return np.array(
+        [float(sa.thickness), float(sa.strength), float(sa.exponent), avoid_mode(avoid_points)],
+        dtype=np.float64,
+    )
+
+
 class SceneVariants(NamedTuple):
-    """S variants of one scene that differ only in their fields and route (poles).
+    """S variants of one scene that differ only in their fields, route and controller switches.
 
     The walls, gate, base and every other scalar are the scene's (its :class:`SceneArrays`
     and :class:`SceneParams`); a variant replaces the field tables, the targets (its route's
-    poles, then the target's subgoals) and the two scalars that follow from them, so that a
-    batch of set-up trials runs in one compiled call
+    poles, then the target's subgoals), the two scalars that follow from them and the
+    controller's switches (self-avoidance and extra avoidance points, beyond the paper), so
+    that a batch of set-up trials runs in one compiled call
     (:func:`armbox_gym.sim.compiled.run_trajectories_variants`). Variant ``v`` of a scene is
-    exactly the compiled scene of the scene with those fields and poles
+    exactly the compiled scene of the scene with those fields, poles and switches
     (:func:`variant_rows` gives its rows).
 
     Attributes:
@@ -195,6 +219,9 @@ class SceneVariants(NamedTuple):
         n_targets: (S,) int64, the targets of each variant (rows of ``targets`` used).
         first_subgoal: (S,) int64, each variant's :attr:`SceneParams.first_subgoal`.
         max_distance: (S,) each variant's clearance query range (:func:`clearance_range`), cm.
+        controller: (S, 4) each variant's :attr:`SceneParams.self_thickness` (cm),
+            ``self_strength``, ``self_exponent`` and ``avoid_mode`` (a float holding the int),
+            as :func:`controller_row` gives them.
     """
 
     fields: FloatArray
@@ -202,10 +229,11 @@ class SceneVariants(NamedTuple):
     n_targets: np.ndarray
     first_subgoal: np.ndarray
     max_distance: FloatArray
+    controller: FloatArray
 
     @classmethod
-    def stack(cls, rows: list[tuple[FloatArray, FloatArray, int, float]]) -> SceneVariants:
-        """Variants from rows of (fields (5, W+1), targets (T, 2), first_subgoal, max_distance)."""
+    def stack(cls, rows: Sequence[VariantRow]) -> SceneVariants:
+        """Variants from rows of (fields, targets, first_subgoal, max_distance, controller)."""
         if not rows:
             raise ValueError("scene variants need at least one variant")
         t_max = max(max(r[1].shape[0] for r in rows), 1)
@@ -218,12 +246,18 @@ class SceneVariants(NamedTuple):
             n_targets=np.array([r[1].shape[0] for r in rows], dtype=np.int64),
             first_subgoal=np.array([r[2] for r in rows], dtype=np.int64),
             max_distance=np.array([r[3] for r in rows], dtype=np.float64),
+            controller=np.ascontiguousarray(np.stack([r[4] for r in rows]), dtype=np.float64),
         )
 
 
-def variant_rows(cs: CompiledScene) -> tuple[FloatArray, FloatArray, int, float]:
+def variant_rows(cs: CompiledScene) -> VariantRow:
     """A compiled scene's row of :meth:`SceneVariants.stack`: fields, targets and scalars."""
-    return cs.arrays.fields, cs.arrays.targets, cs.params.first_subgoal, cs.params.max_distance
+    p = cs.params
+    controller = np.array(
+        [p.self_thickness, p.self_strength, p.self_exponent, float(p.avoid_mode)],
+        dtype=np.float64,
+    )
+    return cs.arrays.fields, cs.arrays.targets, p.first_subgoal, p.max_distance, controller
 
 
 @dataclass(frozen=True, eq=False)
@@ -284,7 +318,7 @@ def compile_scene(scene: Scene) -> CompiledScene:
     wall_scale = 0.0
     if wall_a.size:
         wall_scale = float(max(np.abs(wall_a).max(), np.abs(wall_b).max()))
-    sa = scene.self_avoidance
+    controller = controller_row(scene.self_avoidance, scene.avoid_points)
     params = SceneParams(
         d_abort=float(scene.d_abort),
         ee_speed=float(scene.ee_speed),
@@ -299,10 +333,10 @@ def compile_scene(scene: Scene) -> CompiledScene:
         joint_limits=scene.hardware.joint_limits_deg is not None,
         first_subgoal=len(scene.route),
         wall_scale=wall_scale,
-        self_thickness=1.0 if sa is None else float(sa.thickness),
-        self_strength=0.0 if sa is None else float(sa.strength),
-        self_exponent=1.0 if sa is None else float(sa.exponent),
-        avoid_mode=avoid_mode(scene.avoid_points),
+        self_thickness=float(controller[0]),
+        self_strength=float(controller[1]),
+        self_exponent=float(controller[2]),
+        avoid_mode=int(controller[3]),
     )
     compiled = CompiledScene(
         scene=scene,
