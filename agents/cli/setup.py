@@ -50,6 +50,7 @@ from agents.setup.calibrate import calibrate
 from agents.setup.diagnosis import diagnose, draw_best, recorded_best, report
 from agents.setup.fallback import FallbackResult, setup_with_fallback
 from agents.setup.run import SetupResult, TrialRecord
+from agents.setup.warmup import announce_warm_up
 from agents.store import sqlite_problem
 from armbox_gym.core.files import atomic_write_text
 from armbox_gym.scene.model import SceneError
@@ -116,6 +117,8 @@ def cmd_setup(args: argparse.Namespace) -> int:
         self_avoidance=args.self_avoidance,
         avoid_points=args.avoid_points,
     )
+    if not args.quiet:  # numba's first compile, said and timed before the --time clock
+        announce_warm_up(scene, settings.threads, plan=settings.plan)
     bar = _bar(budget, quiet=args.quiet)
     try:
         found = setup_with_fallback(

@@ -76,6 +76,7 @@ from agents.setup.space import (
     coil_angles,
     scene_for,
 )
+from agents.setup.warmup import warm_up
 from agents.store import APPLICATION_ID
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
@@ -862,6 +863,7 @@ def setup_scene(
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
+    warm_up(base, settings.threads, plan=settings.plan)  # numba's compile: not in the time
     t_start = time.perf_counter()  # the plan's time is part of the time limit
     planned = None
     plan_line = "not run (--no-plan)"
