@@ -39,12 +39,11 @@ from typing import Protocol
 
 import numpy as np
 
-from armbox_gym.core.geometry import links_in_contact
-from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
+from armbox_gym.core.kinematics import reduce_angles, reduce_design
+from armbox_gym.core.pose_kernels import pose_violations_kernel
 from armbox_gym.core.types import Evaluation, FloatArray, Outcome
 from armbox_gym.scene.hardware import joint_limits_rad
 from armbox_gym.scene.model import Scene
-from armbox_gym.scene.route import segment_clearance
 
 __all__ = [
     "INFEASIBLE",
@@ -132,31 +131,27 @@ def pose_violations(scene: Scene, angles: FloatArray | list[FloatArray]) -> np.n
     arr = np.asarray(angles, dtype=float)
     one = arr.ndim == 1
     arr = np.atleast_2d(arr)
-    # eq. (1) of the reduced arm (zero-length links removed, as the test trajectory does)
+    # eq. (1) of the reduced arm (zero-length links removed, as the test trajectory does),
+    # every pose in one compiled pass
     design = scene.initial_design
     lengths, _ = reduce_design(design, np.zeros(len(design)))
-    pts = forward_kinematics_many(lengths, reduce_angles(design, arr), scene.base)
-    m = pts.shape[1] - 1
-    bad = np.zeros(len(arr), dtype=np.int64)
+    m = lengths.size
+    reduced = np.ascontiguousarray(reduce_angles(design, arr), dtype=np.float64)
     wa = np.array([w.a for w in scene.walls], float).reshape(-1, 2)
     wb = np.array([w.b for w in scene.walls], float).reshape(-1, 2)
-    if len(wa):
-        a, b = pts[:, :-1].reshape(-1, 2), pts[:, 1:].reshape(-1, 2)
-        links = segment_clearance(a, b, wa, wb).min(axis=1).reshape(len(arr), m)
-        bad += np.sum(links < scene.link_radius + POSE_MARGIN, axis=1)
-        checked = pts[:, min(2, m) :].reshape(-1, 2)
-        near = segment_clearance(checked, checked, wa, wb).min(axis=1).reshape(len(arr), -1)
-        bad += np.sum(near < scene.d_abort + POSE_MARGIN, axis=1)
+    gate = np.zeros(5)
     frame = scene.gate_frame
     if frame is not None:  # Scene.beyond_gate of every end effector
-        ax, ay, nx, ny = frame
-        ee = pts[:, -1]
-        bad += ((ee[:, 0] - ax) * nx + (ee[:, 1] - ay) * ny > 0.0).astype(np.int64)
-    if scene.self_collision == "crash" and m >= 3:
-        bad += np.sum(links_in_contact(pts, scene.link_radius), axis=1)
+        gate[0] = 1.0
+        gate[1:] = frame
+    self_limit = 2.0 * scene.link_radius if scene.self_collision == "crash" else -1.0
+    bad = np.empty(len(arr), dtype=np.int64)
+    pose_violations_kernel(
+        lengths, reduced, np.asarray(scene.base, dtype=np.float64), wa, wb,
+        scene.link_radius + POSE_MARGIN, scene.d_abort + POSE_MARGIN, self_limit, gate, bad,
+    )  # fmt: skip
     limits = joint_limits_rad(scene.hardware, m)
     if limits is not None:  # each joint outside joint_limits_deg (the reduced arm's, by index)
-        reduced = np.array([reduce_design(scene.initial_design, a)[1] for a in arr])
         bad += np.sum((reduced < limits[:, 0]) | (reduced > limits[:, 1]), axis=1)
     return bad[0] if one else bad
 

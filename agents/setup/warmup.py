@@ -1,9 +1,10 @@
 """The set-up's compiled kernels, compiled (or loaded from numba's cache) before its clock starts.
 
 The first set-up after an install (or after a change to the kernels) compiles the numba
-kernels it calls: the evaluator's (:func:`~armbox_gym.sim.compiled.run_trajectories_serial`,
-the batched set-up's :func:`~armbox_gym.sim.compiled.run_trajectories_variants_serial`, their
-parallel twins with more than one thread) and the motion planner's
+kernels it calls: the start poses' check (:func:`~agents.setup.objective.pose_violations`),
+the evaluator's (:func:`~armbox_gym.sim.compiled.run_trajectories_serial`, the batched
+set-up's :func:`~armbox_gym.sim.compiled.run_trajectories_variants_serial`, their parallel
+twins with more than one thread) and the motion planner's
 (:func:`agents.plan.validity.warm_up`). That takes tens of seconds, which a time limit of a
 set-up must not count: :func:`~agents.setup.run.setup_scene` calls :func:`warm_up` before it
 starts its clock (later calls in the same process cost a few microseconds), and ``armbox
@@ -22,6 +23,8 @@ from typing import Any
 
 import numpy as np
 
+from agents.setup.objective import pose_violations
+from armbox_gym.core.pose_kernels import pose_violations_kernel
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.sim import compiled
 from armbox_gym.sim.evaluation import evaluate_designs, evaluate_variants_lazily
@@ -35,7 +38,11 @@ WARM_STEPS = 2
 
 def _kernels(threads: int | None) -> list[Any]:
     """The dispatchers the set-up calls with ``threads`` numba threads."""
-    out = [compiled.run_trajectories_serial, compiled.run_trajectories_variants_serial]
+    out = [
+        compiled.run_trajectories_serial,
+        compiled.run_trajectories_variants_serial,
+        pose_violations_kernel,
+    ]
     if threads != 1:
         out += [compiled.run_trajectories, compiled.run_trajectories_variants]
     return out
@@ -76,6 +83,7 @@ def warm_up(scene: Scene, threads: int | None = 1, *, plan: bool = True) -> floa
         short = scene.replace(max_steps=WARM_STEPS)
         design = tuple(scene.initial_design)
         evaluate_designs(short, [design], threads=1)
+        pose_violations(short, np.array([short.initial_angles]))
         variants = SceneVariants.stack([variant_rows(compile_scene(short))] * 2)
         reach = np.zeros(2)
         angles = np.array([scene.initial_angles] * 2, dtype=np.float64)

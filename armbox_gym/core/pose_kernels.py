@@ -1,0 +1,86 @@
+"""Start poses checked in bulk: one compiled pass over many poses of one arm.
+
+:func:`pose_violations_kernel` counts, for each of k start poses of a reduced arm (no
+zero-length links), the parts that are not clear: each link whose centre line comes closer
+than ``link_limit`` to a wall (0 where it crosses one), each obstacle-avoidance point (the
+joints from the third on) and the end effector closer than ``point_limit``, an end effector
+already beyond the gate, and each pair of non-neighbour links in contact (centre lines closer
+than ``self_limit`` or touching; the self-collision rule of
+:func:`~armbox_gym.core.geometry.links_in_contact`). Distances are
+:func:`~armbox_gym.core.sweep.segment_distance_nb` (the one formula of the crash and contact
+tests) and the poses :func:`~armbox_gym.core.kernels.fk_kernel` (eq. 1), so the counts are
+those of the same tests written with NumPy over all pairs, without the (k, parts, walls)
+arrays: a part is counted at its first wall within the limit.
+
+Units: cm, rad.
+"""
+
+from __future__ import annotations
+
+import numba as nb
+import numpy as np
+
+from armbox_gym.core.kernels import fk_kernel
+from armbox_gym.core.sweep import segment_distance_nb
+
+__all__ = ["pose_violations_kernel"]
+
+
+@nb.njit(cache=True, fastmath=False)
+def pose_violations_kernel(
+    lengths, angles, base, wall_a, wall_b, link_limit, point_limit, self_limit, gate, out
+):  # pragma: no cover - compiled
+    """Count each pose's parts that are not clear (see the module docstring), in place.
+
+    Args:
+        lengths: (n,) link lengths of the reduced arm, cm (no zeros).
+        angles: (k, n) the poses' relative joint angles, rad.
+        base: (2,) the base, cm.
+        wall_a: (W, 2) first ends of the walls, cm.
+        wall_b: (W, 2) second ends, cm.
+        link_limit: a link closer than this to a wall counts, cm.
+        point_limit: an obstacle-avoidance point or the end effector closer than this counts,
+            cm.
+        self_limit: two non-neighbour links closer than this (or touching) count, cm; < 0:
+            self-collision not checked.
+        gate: (5,) has-gate flag, then the gate frame ax, ay, nx, ny (beyond it: > 0).
+        out: (k,) int64, written: each pose's count.
+    """
+    n = lengths.shape[0]
+    n_walls = wall_a.shape[0]
+    first = min(2, n)
+    pts = np.empty((n + 1, 2))
+    for p in range(angles.shape[0]):
+        fk_kernel(lengths, angles[p], base[0], base[1], pts)
+        bad = 0
+        for i in range(n):
+            ax, ay, bx, by = pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1]
+            for w in range(n_walls):
+                d = segment_distance_nb(
+                    ax, ay, bx, by, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+                )
+                if d < link_limit:
+                    bad += 1
+                    break
+        for i in range(first, n + 1):
+            x, y = pts[i, 0], pts[i, 1]
+            for w in range(n_walls):
+                d = segment_distance_nb(
+                    x, y, x, y, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
+                )
+                if d < point_limit:
+                    bad += 1
+                    break
+        if gate[0] != 0.0:
+            if (pts[n, 0] - gate[1]) * gate[3] + (pts[n, 1] - gate[2]) * gate[4] > 0.0:
+                bad += 1
+        if self_limit >= 0.0 and n >= 3:
+            for i in range(n):
+                for j in range(i + 2, n):
+                    d = segment_distance_nb(
+                        pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1],
+                        pts[j, 0], pts[j, 1], pts[j + 1, 0], pts[j + 1, 1],
+                    )  # fmt: skip
+                    if d < self_limit or d <= 0.0:
+                        bad += 1
+        out[p] = bad
