@@ -33,17 +33,23 @@ from agents.setup.objective import (
     INFEASIBLE,
     Robustness,
     pose_violations,
-    progress_along,
     trial_score,
 )
 from agents.setup.space import SearchSpace, Setting
 from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene, SceneError
-from armbox_gym.sim.evaluation import evaluate_variants_lazily
+from armbox_gym.sim.evaluation import LaneResult, evaluate_variants_lazily
 from armbox_gym.sim.scene_arrays import SceneVariants, VariantRow
 
-__all__ = ["ROBUSTNESS_CHECKS", "BatchEvaluator", "coil_rows", "trial_attrs"]
+__all__ = [
+    "ROBUSTNESS_CHECKS",
+    "BatchEvaluator",
+    "coil_rows",
+    "progress_many",
+    "scores_many",
+    "trial_attrs",
+]
 
 ROBUSTNESS_CHECKS = 3
 """At most this many of a trial's nominal successes (lowest COAR02 first) get robustness runs."""
@@ -52,6 +58,57 @@ JITTER_DEG = (20.0, 20.0, 12.0, 12.0)
 """A neighbour pose's jitter of the coil's heading, bend and two curls, degrees (uniform)."""
 JOINT_JITTER_DEG = 4.0
 """A neighbour pose's jitter of every joint, degrees (Gaussian)."""
+
+
+def progress_many(
+    variants: SceneVariants,
+    variant: np.ndarray,
+    goal_radius: float,
+    evs: Sequence[LaneResult],
+    start: FloatArray,
+) -> FloatArray:
+    """(L,) :func:`~agents.setup.objective.progress_along` of L lanes at once, in [0, 1].
+
+    Lane ``l`` ran in variant ``variant[l]`` (its targets: the route's poles, then the
+    target's subgoals) from the end effector's start ``start[l]`` (cm); the same arithmetic
+    as the scalar function, element by element, so the same numbers.
+    """
+    count = len(evs)
+    reached = np.array([e.targets_reached for e in evs], dtype=np.int64)
+    dist = np.array([e.target_distance for e in evs], dtype=np.float64)
+    codes = np.array([_DONE.get(e.outcome, 0) for e in evs], dtype=np.int64)
+    n_total = variants.n_targets[variant]
+    poles = variants.first_subgoal[variant]
+    k = np.minimum(reached, n_total - 1)
+    targets = variants.targets[variant, k]
+    prev = np.where((reached == 0)[:, None], start, variants.targets[variant, np.maximum(k - 1, 0)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        leg = np.maximum(np.hypot(targets[:, 0] - prev[:, 0], targets[:, 1] - prev[:, 1]),
+                         goal_radius)  # fmt: skip
+        frac = np.minimum(np.maximum(1.0 - (dist - goal_radius) / leg, 0.0), 1.0)
+        half = 0.5 * (poles > 0)
+        out = np.where(
+            reached < poles,
+            0.5 * (reached + frac) / poles,
+            half + (1.0 - half) * (reached - poles + frac) / (n_total - poles),
+        )
+    out = np.where((reached >= n_total) | (codes > 0), 1.0, out)
+    return np.where(codes < 0, 0.0, out) if count else np.zeros(0)
+
+
+def scores_many(evs: Sequence[LaneResult], prog: FloatArray) -> FloatArray:
+    """(L,) :func:`~agents.setup.objective.trial_score` of L lanes without robustness runs."""
+    out = 4.0 + 5.0 * (1.0 - np.asarray(prog, dtype=np.float64))
+    for j, e in enumerate(evs):
+        if e.outcome is Outcome.SUCCESS:
+            out[j] = 2.5
+        elif e.outcome is Outcome.MINOR_HIT:
+            out[j] = 3.0 + min(e.contact_steps, 50) / 50.0
+    return out
+
+
+_DONE = {Outcome.SUCCESS: 1, Outcome.MINOR_HIT: 1, Outcome.UNREACHABLE: -1}
+"""Completed outcomes (progress 1) and the unreachable one (progress 0)."""
 
 
 def coil_rows(
@@ -249,13 +306,13 @@ class BatchEvaluator:
             [variant_of[ln.trial] for ln in lanes], threads=self.threads,
         )  # fmt: skip
         ee = forward_kinematics_many(self.lengths, reduce_angles(self.design, angles), scene.base)
+        v_of = np.array([variant_of[ln.trial] for ln in lanes], dtype=np.int64)
+        prog = progress_many(variants, v_of, scene.goal_radius, evs, ee[:, -1])
+        scores = scores_many(evs, prog)
         by_trial: dict[int, list[int]] = {}
-        for j, (ln, ev) in enumerate(zip(lanes, evs, strict=True)):
-            route = routes[variant_of[ln.trial]]
-            ln.progress = progress_along(
-                route.targets, route.poles, scene.goal_radius, ev, ee[j, -1]
-            )
-            ln.score = trial_score(ev, ln.progress, None, 0.0)
+        for j, ln in enumerate(lanes):
+            ln.progress = float(prog[j])
+            ln.score = float(scores[j])
             by_trial.setdefault(ln.trial, []).append(j)
         # the nominal successes' robustness, all in one more call
         checks: list[int] = []

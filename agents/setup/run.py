@@ -933,12 +933,14 @@ def setup_scene(
     def best_of(records: list[TrialRecord]) -> TrialRecord:
         return min(records, key=lambda r: (r.score, r.number))
 
+    best_box: list[TrialRecord] = []  # the best so far, kept as trials are told
+
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
             return False
         if settings.time_limit is not None and time.perf_counter() - t_start >= settings.time_limit:
             return False
-        best = best_of(records) if records else None
+        best = best_box[0] if best_box else None
         if best is None or not best.solved:
             return True
         if settings.stop_when_solved:
@@ -947,8 +949,10 @@ def setup_scene(
 
     def told(rec: TrialRecord) -> None:
         records.append(rec)
+        if not best_box or (rec.score, rec.number) < (best_box[0].score, best_box[0].number):
+            best_box[:] = [rec]
         if callback is not None:
-            callback(rec, best_of(records), len(records))
+            callback(rec, best_box[0], len(records))
 
     evaluator = _Evaluator(space, lengths, settings)
     evaluator.start = t_start  # trials' elapsed times count the plan's
