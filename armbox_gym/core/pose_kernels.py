@@ -10,7 +10,8 @@ than ``self_limit`` or touching; the self-collision rule of
 :func:`~armbox_gym.core.sweep.segment_distance_nb` (the one formula of the crash and contact
 tests) and the poses :func:`~armbox_gym.core.kernels.fk_kernel` (eq. 1), so the counts are
 those of the same tests written with NumPy over all pairs, without the (k, parts, walls)
-arrays: a part is counted at its first wall within the limit.
+arrays: a part is counted at its first wall within the limit, and a wall whose bounding box
+lies beyond the limit from the part's is not measured (it cannot be within it).
 
 Units: cm, rad.
 """
@@ -50,12 +51,26 @@ def pose_violations_kernel(
     n_walls = wall_a.shape[0]
     first = min(2, n)
     pts = np.empty((n + 1, 2))
+    lo = np.empty((n_walls, 2))  # the walls' bounding boxes
+    hi = np.empty((n_walls, 2))
+    for w in range(n_walls):
+        for c in range(2):
+            lo[w, c] = min(wall_a[w, c], wall_b[w, c])
+            hi[w, c] = max(wall_a[w, c], wall_b[w, c])
+    # a wall whose box lies farther than the limit (plus far more than rounding) from the
+    # part's box cannot be within the limit: skipped, so a count is the unculled one
+    link_pad = link_limit * (1.0 + 1e-9) + 1e-9
+    point_pad = point_limit * (1.0 + 1e-9) + 1e-9
     for p in range(angles.shape[0]):
         fk_kernel(lengths, angles[p], base[0], base[1], pts)
         bad = 0
         for i in range(n):
             ax, ay, bx, by = pts[i, 0], pts[i, 1], pts[i + 1, 0], pts[i + 1, 1]
+            xlo, xhi = min(ax, bx) - link_pad, max(ax, bx) + link_pad
+            ylo, yhi = min(ay, by) - link_pad, max(ay, by) + link_pad
             for w in range(n_walls):
+                if lo[w, 0] > xhi or hi[w, 0] < xlo or lo[w, 1] > yhi or hi[w, 1] < ylo:
+                    continue
                 d = segment_distance_nb(
                     ax, ay, bx, by, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
                 )
@@ -65,6 +80,9 @@ def pose_violations_kernel(
         for i in range(first, n + 1):
             x, y = pts[i, 0], pts[i, 1]
             for w in range(n_walls):
+                if (lo[w, 0] > x + point_pad or hi[w, 0] < x - point_pad
+                        or lo[w, 1] > y + point_pad or hi[w, 1] < y - point_pad):  # fmt: skip
+                    continue
                 d = segment_distance_nb(
                     x, y, x, y, wall_a[w, 0], wall_a[w, 1], wall_b[w, 0], wall_b[w, 1]
                 )
