@@ -112,7 +112,7 @@ def test_a_batch_equals_its_trials_one_at_a_time(space, baffle, solved, monkeypa
     batch = BatchEvaluator(
         space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
-        threads=1, start=0.0,
+        threads=1, start=0.0, batch_size=settings.batch_size,
     )  # fmt: skip
     # the one-at-a-time evaluator on the same poses is the reference
     monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
@@ -245,7 +245,7 @@ def test_a_batch_with_the_controller_switches_searched_equals_one_at_a_time(
     batch = BatchEvaluator(
         space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
-        threads=1, start=0.0,
+        threads=1, start=0.0, batch_size=settings.batch_size,
     )  # fmt: skip
     monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
     trials = random_settings(space, 16, seed=3)

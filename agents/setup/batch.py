@@ -12,8 +12,9 @@ arrays, the same scoring (:func:`~agents.setup.objective.trial_score`), tested b
 
 A trial's start poses (:meth:`BatchEvaluator.candidates`) are its coil and
 ``poses_per_trial - 1`` jittered neighbours, as the one-at-a-time set-up draws them, from a
-generator seeded by the seed and the trial's number, drawn in one block (not pose by pose), so
-they differ from that set-up's draws while following the same law.
+generator seeded by the seed and the trial's batch, drawn for the whole batch in one block (not
+pose by pose, nor trial by trial), so they differ from that set-up's draws while following the
+same law.
 
 Units: cm, rad.
 """
@@ -183,6 +184,7 @@ class BatchEvaluator:
         robust_fraction: the share of perturbed starts that must succeed.
         threads: numba threads per compiled call (1: one core; None: numba's setting).
         start: the set-up's start (``time.perf_counter``), for the trials' elapsed times.
+        batch_size: the set-up's trials per batch (the neighbour poses are drawn per batch).
     """
 
     def __init__(
@@ -197,6 +199,7 @@ class BatchEvaluator:
         robust_fraction: float,
         threads: int | None,
         start: float,
+        batch_size: int = 32,
     ) -> None:
         self.space = space
         self.design = tuple(float(v) for v in design)
@@ -207,6 +210,8 @@ class BatchEvaluator:
         self.robust_fraction = robust_fraction
         self.threads = threads
         self.start = start
+        self.batch_size = batch_size
+        self._block: tuple[int, FloatArray, FloatArray] | None = None
         self.rows = VariantRows(space)
         self.lengths, _ = reduce_design(self.design, np.zeros(len(self.design)))
 
@@ -222,14 +227,28 @@ class BatchEvaluator:
             return first
         if setting.coil is None:
             return np.array(self.space.plan_starts(self.poses_per_trial), dtype=np.float64)
-        rng = np.random.default_rng([self.seed, number])
-        k = self.poses_per_trial - 1
+        d, joint = self._jitter(number)
         n = len(self.design)
-        d = rng.uniform(-1.0, 1.0, (k, 4)) * np.radians(JITTER_DEG)
-        joint = rng.normal(0.0, math.radians(JOINT_JITTER_DEG), (k, n))
         h, bend, a, b = setting.coil
         coils = coil_rows(n, h + d[:, 0], bend + d[:, 1], a + d[:, 2], b + d[:, 3])
         return np.vstack([first, coils + joint])
+
+    def _jitter(self, number: int) -> tuple[FloatArray, FloatArray]:
+        """Trial ``number``'s neighbour jitters: (k, 4) of the coil, (k, n) of the joints, rad.
+
+        Drawn for a whole batch of :attr:`batch_size` trials at once, from a generator seeded
+        by the seed and the batch's index (``number // batch_size``); trial ``number`` takes
+        row ``number % batch_size``. So a trial's poses depend only on the seed and its number.
+        """
+        b = number // self.batch_size
+        if self._block is None or self._block[0] != b:
+            rng = np.random.default_rng([self.seed, b, 0xC01])
+            k, size = self.poses_per_trial - 1, self.batch_size
+            d = rng.uniform(-1.0, 1.0, (size, k, 4)) * np.radians(JITTER_DEG)
+            joint = rng.normal(0.0, math.radians(JOINT_JITTER_DEG), (size, k, len(self.design)))
+            self._block = (b, d, joint)
+        j = number % self.batch_size
+        return self._block[1][j], self._block[2][j]
 
     def run(
         self, trials: Sequence[tuple[int, Setting | str]]

@@ -70,6 +70,13 @@ class VariantRows:
         self._columns = [
             (k, np.flatnonzero(walls == k)) for k in dict.fromkeys(self.wall_primitive)
         ]
+        self._wall_columns = np.concatenate(
+            [cols for _, cols in self._columns] or [np.zeros(0, np.int64)]
+        )
+        self._wall_group = np.concatenate(
+            [np.full(len(cols), g) for g, (_, cols) in enumerate(self._columns)]
+            or [np.zeros(0, np.int64)]
+        )
         # the sentinel column of field_tables (no wall near), the rest filled per setting
         self._template = field_block(field_tables([], [], [], []))
         self._template = np.repeat(self._template, len(walls) + 1, axis=1)
@@ -112,25 +119,24 @@ class VariantRows:
         degrees for a primitive holding the target (an attractor, which gets the defaults,
         has no walls); the search's values are in range, so the check changes nothing else.
         The tables are :func:`~armbox_gym.core.controller.field_tables`' (its sentinel
-        column, its repelling weights, computed once per angle), filled primitive by
-        primitive.
+        column, its repelling weights, computed once per angle), every wall's column taken
+        from its primitive's in one assignment.
         """
         prims = self.scene.primitives
         block = self._template.copy()
         thick = 0.0
-        for k, cols in self._columns:
+        values = []
+        for k, _ in self._columns:
             f = setting.primitive_fields[k]
             angle = 90.0 if prims[k].holds_target else float(f.angle_deg)
             w = self._weights.get(angle)
             if w is None:
                 t = field_tables([1.0], [0.0], [math.radians(angle)], [1.0])
                 w = self._weights[angle] = (float(t.w_tangent[0]), float(t.w_normal[0]))
-            block[0, cols] = f.thickness
-            block[1, cols] = f.strength
-            block[2, cols] = f.exponent
-            block[3, cols] = w[0]
-            block[4, cols] = w[1]
+            values.append((f.thickness, f.strength, f.exponent, w[0], w[1]))
             thick = max(thick, f.thickness)
+        if values:  # every wall's column from its primitive's, in one assignment
+            block[:, self._wall_columns] = np.array(values, dtype=np.float64).T[:, self._wall_group]
         return block, float(thick + self.scene.d_abort + 1.0)
 
     def controller(self, setting: Setting) -> FloatArray:

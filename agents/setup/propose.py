@@ -35,6 +35,8 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.core.types import FloatArray
+
 __all__ = ["AnswerTrial", "BatchProposer", "Dim", "Proposal", "trial_rng"]
 
 CMA_SIGMA_BEST = 0.15
@@ -107,6 +109,22 @@ class Dim:
             lo, hi = math.log(self.low), math.log(self.high)
             return float(min(max(math.exp(lo + u * (hi - lo)), self.low), self.high))
         return float(min(max(self.low + u * (self.high - self.low), self.low), self.high))
+
+    def decode_many(self, u: FloatArray) -> list[Any]:
+        """:meth:`decode` of many positions at once, in [0, 1] along the range.
+
+        With NumPy: a log scale's ``exp`` may differ from ``math.exp`` in the last bit.
+        """
+        u = np.clip(np.asarray(u, dtype=np.float64), 0.0, 1.0)
+        if self.kind in ("categorical", "grid"):
+            k = np.round(u * (len(self.values) - 1)).astype(np.int64).tolist()
+            return [self.values[i] for i in k]
+        if self.log:
+            lo, hi = math.log(self.low), math.log(self.high)
+            v = np.exp(lo + u * (hi - lo))
+        else:
+            v = self.low + u * (self.high - self.low)
+        return np.clip(v, self.low, self.high).tolist()
 
     def encode(self, value: Any) -> float:
         """Where ``value`` lies in [0, 1] along the range (inverse of :meth:`decode`)."""
@@ -312,8 +330,8 @@ class BatchProposer:
         if sols is None:  # a degenerate distribution (see _ask): start afresh
             self._restart()
             sols = self._ask()
-        for sol in sols or ():
-            out.append(Proposal(first + len(out), self._decode(sol), "cma", sol))
+        for sol, values in zip(sols or (), self._decode_all(sols or []), strict=True):
+            out.append(Proposal(first + len(out), values, "cma", sol))
         if sols is None:
             self.cma = None  # this batch all uniform; the next one restarts
         while len(out) < self.batch_size:
@@ -434,6 +452,32 @@ class BatchProposer:
             seed=int(rng.integers(2**31 - 1)),
         )
         self.cma_kinds = (cont, grid, cat)
+
+    def _decode_all(self, sols: Sequence[Any]) -> list[dict[str, Any]]:
+        """:meth:`_decode` of a whole population, column by column (one NumPy pass per dim)."""
+        out: list[dict[str, Any]] = [{} for _ in sols]
+        if not sols:
+            return out
+        cont, grid, cat = self.cma_kinds
+        columns: list[tuple[str, list[Any]]] = []
+        if cont:
+            xs = np.array([sol.x for sol in sols], dtype=np.float64).reshape(len(sols), -1)
+            for i, d in enumerate(cont):
+                if d.name != "__none__":
+                    columns.append((d.name, d.decode_many(xs[:, i])))
+        if grid:
+            zs = np.array([sol.z for sol in sols], dtype=np.float64).reshape(len(sols), -1)
+            for i, d in enumerate(grid):
+                columns.append((d.name, d.decode_many(zs[:, i])))
+        if cat:
+            cs = np.array([sol.c for sol in sols], dtype=np.float64)
+            for i, d in enumerate(cat):
+                picks = np.argmax(cs[:, i, : len(d.values)], axis=1).tolist()
+                columns.append((d.name, [d.values[k] for k in picks]))
+        for name, values in columns:
+            for row, v in zip(out, values, strict=True):
+                row[name] = v
+        return out
 
     def _decode(self, sol: Any) -> dict[str, Any]:
         cont, grid, cat = self.cma_kinds

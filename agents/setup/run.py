@@ -720,7 +720,7 @@ def _search_batches(
         space, evaluator.design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=evaluator.noise, generation=evaluator.generation,
         robust_fraction=settings.robust_fraction, threads=settings.threads,
-        start=evaluator.start,
+        start=evaluator.start, batch_size=settings.batch_size,
     )  # fmt: skip
     enqueued = [p for p in (space.plan_params(), space.scene_params()) if p]
     proposer = BatchProposer(
