@@ -18,8 +18,12 @@ them).
 (the default set-up, planner included, stopping at the first solved trial) and the seconds to
 that first solution, the same seed for both; ``--scenes all`` is the 9 benchmark scenes.
 
+``--strategies``: which set-ups, ``tpe``, ``batch`` or ``batch:N`` (N trials per batch; default
+``tpe batch``); the ratios are each one's against ``tpe``. Every set-up compiles (or loads) its
+kernels before its clock starts, so no run pays numba's compile.
+
 Run ``python -m experiments.bench_setup [--time S] [--scenes A B ...] [--threads N]
-[--quality]`` (``--quick``: 2 s per run). Units: s.
+[--strategies ...] [--quality]`` (``--quick``: 2 s per run). Units: s.
 """
 
 from __future__ import annotations
@@ -105,11 +109,23 @@ def scene_of(spec: str) -> Scene:
     return load(spec)
 
 
+def parse_strategy(spec: str) -> dict[str, Any]:
+    """A strategy's settings: ``tpe``, ``batch`` or ``batch:N`` (N trials per batch)."""
+    name, _, size = spec.partition(":")
+    if name not in ("tpe", "batch") or (size and (name != "batch" or not size.isdigit())):
+        raise SystemExit(f"bench_setup: a strategy is tpe, batch or batch:N, got {spec!r}")
+    return {"strategy": name, **({"batch_size": int(size)} if size else {})}
+
+
 def run(scene: Scene, strategy: str, seconds: float, seed: int, threads: int | None) -> Timing:
-    """One time-limited set-up of ``scene`` with a strategy, its kernels timed."""
+    """One time-limited set-up of ``scene`` with a strategy (:func:`parse_strategy`), timed.
+
+    The set-up compiles (or loads) its kernels before its clock starts
+    (:func:`agents.setup.warmup.warm_up`), so ``seconds`` are the trial loop's.
+    """
     settings = SetupSettings(
-        budget=None, time_limit=seconds, seed=seed, plan=False, strategy=strategy,  # type: ignore[arg-type]
-        threads=threads,
+        budget=None, time_limit=seconds, seed=seed, plan=False, threads=threads,
+        **parse_strategy(strategy),
     )  # fmt: skip
     total = [0.0]
     with kernel_clock(total):
@@ -119,18 +135,21 @@ def run(scene: Scene, strategy: str, seconds: float, seed: int, threads: int | N
     return Timing(len(result.trials), wall, total[0], result.evaluations, result.solved)
 
 
-def quality(specs: list[str], seconds: float, seed: int, threads: int | None) -> int:
+def quality(
+    specs: list[str],
+    seconds: float,
+    seed: int,
+    threads: int | None,
+    strategies: tuple[str, ...] = ("tpe", "batch"),
+) -> int:
     """Print, per scene and strategy, solved or not and the seconds to the first solution."""
     rows = []
     for spec in specs:
         scene = scene_of(spec)
-        for strategy in ("tpe", "batch"):  # warm-up: numba's compile or cache load, untimed
-            setup_scene(scene, settings=SetupSettings(budget=2, plan_samples=100,
-                                                      strategy=strategy))  # type: ignore[arg-type]  # fmt: skip
-        for strategy in ("tpe", "batch"):
+        for strategy in strategies:
             settings = SetupSettings(
-                budget=None, time_limit=seconds, seed=seed, strategy=strategy,  # type: ignore[arg-type]
-                stop_when_solved=True, threads=threads,
+                budget=None, time_limit=seconds, seed=seed, stop_when_solved=True,
+                threads=threads, **parse_strategy(strategy),
             )  # fmt: skip
             r = setup_scene(scene, settings=settings)
             first = r.trials[r.first_solved] if r.first_solved is not None else None
@@ -142,7 +161,7 @@ def quality(specs: list[str], seconds: float, seed: int, threads: int | None) ->
     print(f"{seconds:g} s per scene; uptime: {' '.join(f'{v:.2f}' for v in os.getloadavg())}")
     print(markdown_table(["scene", "strategy", "solved", "s to first", "trials to first",
                           "trials", "best score"], rows))  # fmt: skip
-    for strategy in ("tpe", "batch"):
+    for strategy in strategies:
         solved = [r for r in rows if r[1] == strategy and r[2]]
         print(f"{strategy}: {len(solved)} of {len(specs)} solved")
     return 0
@@ -159,26 +178,36 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--seed", type=int, default=0, help="the set-ups' seed")
     parser.add_argument("--threads", type=int, default=1, help="numba threads (default 1)")
     parser.add_argument("--quality", action="store_true", help="solved and time to solution")
+    parser.add_argument(
+        "--strategies", nargs="+", default=["tpe", "batch"],
+        help="tpe, batch or batch:N (N trials per batch); the ratios are each against tpe",
+    )  # fmt: skip
     args = parser.parse_args(argv)
     seconds = 2.0 if args.quick else args.time
     if args.scenes == ["all"]:
         args.scenes = list(BENCHMARK_SCENES)
+    strategies = tuple(args.strategies)
+    for strategy in strategies:
+        parse_strategy(strategy)
     if args.quality:
-        return quality(args.scenes, seconds, args.seed, args.threads)
+        return quality(args.scenes, seconds, args.seed, args.threads, strategies)
     rows = []
     ratios = []
     for spec in args.scenes:
         scene = scene_of(spec)
-        for strategy in ("tpe", "batch"):  # warm-up: numba's compile or cache load
+        for strategy in strategies:  # a first short run of each (Python's own warm-up)
             run(scene, strategy, 0.5, args.seed, args.threads)
-        got = {s: run(scene, s, seconds, args.seed, args.threads) for s in ("tpe", "batch")}
+        got = {s: run(scene, s, seconds, args.seed, args.threads) for s in strategies}
         for s, t in got.items():
             rows.append([spec, s, t.trials, t.trials / t.seconds, t.evaluations / t.seconds,
                          t.kernel, t.overhead, t.solved])  # fmt: skip
-        a, b = got["tpe"], got["batch"]
-        trial_ratio = (b.trials / b.seconds) / (a.trials / a.seconds)
-        eval_ratio = (b.evaluations / b.seconds) / (a.evaluations / a.seconds)
-        ratios.append([spec, trial_ratio, eval_ratio, a.overhead, b.overhead])
+        a = got.get("tpe")
+        for s, b in got.items():
+            if a is None or s == "tpe":
+                continue
+            trial_ratio = (b.trials / b.seconds) / (a.trials / a.seconds)
+            eval_ratio = (b.evaluations / b.seconds) / (a.evaluations / a.seconds)
+            ratios.append([spec, s, trial_ratio, eval_ratio, a.overhead, b.overhead])
     print(f"{seconds:g} s per run, {args.threads} numba thread(s); uptime: "
           f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}")  # fmt: skip
     print(markdown_table(
@@ -186,8 +215,8 @@ def main(argv: list[str] | None = None) -> int:
          "solved"], rows,
     ))  # fmt: skip
     print(markdown_table(
-        ["scene", "trials/s batch / tpe", "evaluations/s batch / tpe", "overhead tpe",
-         "overhead batch"], ratios,
+        ["scene", "strategy", "trials/s / tpe", "evaluations/s / tpe", "overhead tpe",
+         "overhead"], ratios,
     ))  # fmt: skip
     return 0
 

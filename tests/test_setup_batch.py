@@ -216,7 +216,7 @@ def test_bench_setup_runs(capsys) -> None:
 
     assert bench(["--time", "0.3", "--scenes", "cabinet"]) == 0
     out = capsys.readouterr().out
-    assert "trials/s batch / tpe" in out
+    assert "trials/s / tpe" in out
     assert "| cabinet | batch |" in out
 
 
