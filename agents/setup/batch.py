@@ -199,7 +199,7 @@ class BatchEvaluator:
         robust_fraction: float,
         threads: int | None,
         start: float,
-        batch_size: int = 32,
+        batch_size: int = 64,
     ) -> None:
         self.space = space
         self.design = tuple(float(v) for v in design)
