@@ -446,23 +446,30 @@ def evaluate_variants_lazily(
     reasons: dict[tuple[tuple[float, ...], int], str | None] = {}
     out: list[LaneResult | None] = [None] * count
     run: list[int] = []
-    seen: dict[int, tuple[float, ...]] = {}  # a design object given many times: keyed once
+    # a design object given many times is keyed and checked once (by its id, then its key)
+    seen: dict[int, tuple[tuple[float, ...], tuple[FloatArray, Design, FloatArray]]] = {}
+    verdicts: dict[tuple[int, int], str | None] = {}  # (id of the design, variant)
     lane_keys: list[tuple[float, ...]] = []
-    for k, d in enumerate(designs):
-        key = seen.get(id(d))
-        if key is None:
-            key = seen[id(d)] = tuple(float(v) for v in d)
+    lane_hits: list[tuple[FloatArray, Design, FloatArray]] = []
+    for k, (d, v) in enumerate(zip(designs, index.tolist(), strict=True)):
+        known = seen.get(id(d))
+        if known is None:
+            key = tuple(float(x) for x in d)
+            hit = checked.get(key)
+            if hit is None:
+                arr = _checked_design(scene, key)
+                lens, _ = reduce_design(arr, np.zeros(arr.size))
+                hit = checked[key] = (arr, key, lens)
+            known = seen[id(d)] = (key, hit)
+        key, hit = known
         lane_keys.append(key)
-        hit = checked.get(key)
-        if hit is None:
-            arr = _checked_design(scene, key)
-            lens, _ = reduce_design(arr, np.zeros(arr.size))
-            hit = checked[key] = (arr, key, lens)
+        lane_hits.append(hit)
         arr = hit[0]
-        v = int(index[k])
-        if (key, v) not in reasons:
-            reasons[key, v] = _unreachable(arr, float(need[v]))
-        why = reasons[key, v]
+        why = verdicts.get((id(d), v), "")
+        if why == "":
+            if (key, v) not in reasons:
+                reasons[key, v] = _unreachable(arr, float(need[v]))
+            why = verdicts[id(d), v] = reasons[key, v]
         if why is not None:
             ev = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
             out[k] = LaneResult.of(ev)
@@ -478,9 +485,14 @@ def evaluate_variants_lazily(
         out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         rows = np.array(run, dtype=np.int64)
         # reduce_design of every start at once, design by design (the same sums, in order)
-        for key in dict.fromkeys(keys):
+        unique = list(dict.fromkeys(keys))
+        for key in unique:
             arr, _, lens = checked[key]
-            sel = np.array([r for r, kk in enumerate(keys) if kk == key], dtype=np.int64)
+            sel = (
+                np.arange(len(keys), dtype=np.int64)
+                if len(unique) == 1
+                else np.array([r for r, kk in enumerate(keys) if kk == key], dtype=np.int64)
+            )
             lengths[sel, : lens.size] = lens
             start[sel, : lens.size] = reduce_angles(arr, starts[rows[sel]])
             out_i[sel, col.DOF] = lens.size
@@ -495,7 +507,7 @@ def evaluate_variants_lazily(
         reached, contact = out_i[:, col.TARGET].tolist(), out_i[:, col.CONTACT].tolist()
         closest, coar02 = out_f[:, col.CLOSEST].tolist(), out_f[:, col.COAR02].tolist()
         for row, k in enumerate(run):
-            _, design, lens = checked[keys[row]]
+            _, design, lens = lane_hits[k]
             args = (cs, design, lens, out_i[row], out_f[row])
             code = cols[0][row]
             if code < 0:  # the reference raises: the evaluation built now, for its error
