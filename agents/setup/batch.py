@@ -24,7 +24,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -158,17 +157,6 @@ def trial_attrs(
         "generation_size": generation_size if robust is not None else 0,
         "elapsed": time.perf_counter() - start,
     }
-
-
-@dataclass
-class _Lane:
-    """One start pose of a trial: its trial, its pose's row, its score and progress."""
-
-    trial: int
-    pose: int
-    score: float = math.inf
-    progress: float = 0.0
-    robust: Robustness | None = None
 
 
 class BatchEvaluator:
@@ -318,47 +306,44 @@ class BatchEvaluator:
             return [o for o in out if o is not None]
         variants = SceneVariants.stack(variant_rows)
         reach = np.array([r.reach for r in routes])
-        lanes = [_Lane(i, k) for i in variant_of for k in range(len(clear[i]))]
+        # the lanes: each evaluated trial's clear poses, trial after trial, in pose order
+        counts = [len(clear[i]) for i in variant_of]
+        bounds = np.cumsum([0, *counts]).tolist()
+        lane_variant = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
         angles = np.vstack([clear[i] for i in variant_of])
         evs = evaluate_variants_lazily(
-            scene, variants, reach, [self.design] * len(lanes), angles,
-            [variant_of[ln.trial] for ln in lanes], threads=self.threads,
+            scene, variants, reach, [self.design] * len(angles), angles, lane_variant,
+            threads=self.threads,
         )  # fmt: skip
         ee = forward_kinematics_many(self.lengths, reduce_angles(self.design, angles), scene.base)
-        v_of = np.array([variant_of[ln.trial] for ln in lanes], dtype=np.int64)
-        prog = progress_many(variants, v_of, scene.goal_radius, evs, ee[:, -1])
+        prog = progress_many(variants, lane_variant, scene.goal_radius, evs, ee[:, -1])
         scores = scores_many(evs, prog)
-        by_trial: dict[int, list[int]] = {}
-        for j, ln in enumerate(lanes):
-            ln.progress = float(prog[j])
-            ln.score = float(scores[j])
-            by_trial.setdefault(ln.trial, []).append(j)
-        # the nominal successes' robustness, all in one more call
+        # the nominal successes' robustness (lowest COAR02 first), all in one more call
         checks: list[int] = []
-        for _i, js in by_trial.items():
-            wins = sorted(
-                (j for j in js if evs[j].outcome is Outcome.SUCCESS),
-                key=lambda j: (evs[j].coar, lanes[j].pose),
-            )
+        for t in range(len(counts)):
+            wins = [j for j in range(bounds[t], bounds[t + 1]) if evs[j].outcome is Outcome.SUCCESS]
+            wins.sort(key=lambda j: (evs[j].coar, j))
             checks += wins[:ROBUSTNESS_CHECKS]
+        robust: dict[int, Robustness] = {}
         if checks:
-            self._robustness(scene, checks, lanes, angles, variants, reach, variant_of)
+            robust = self._robustness(scene, checks, lane_variant, angles, variants, reach)
             for j in checks:
-                ln = lanes[j]
-                ln.score = trial_score(evs[j], ln.progress, ln.robust, self.robust_fraction)
-        for i, js in by_trial.items():
-            best = min(js, key=lambda j: (lanes[j].score, lanes[j].pose))
-            ln = lanes[best]
+                scores[j] = trial_score(evs[j], float(prog[j]), robust[j], self.robust_fraction)
+        for t, i in enumerate(variant_of):
+            lo, hi = bounds[t], bounds[t + 1]
+            best = lo + int(np.argmin(scores[lo:hi]))  # the first of the lowest: (score, pose)
             nominal = evs[best].evaluation()
-            names = routes[variant_of[i]].names
+            names = routes[t].names
             heading = names[min(nominal.targets_reached, len(names) - 1)]
             if nominal.outcome.completed:
                 heading = "done"
-            checked = [r for r in (lanes[j].robust for j in js) if r is not None]
-            simulated = len(js) + sum(r.perturbations + r.generation_size for r in checked)
+            simulated = (hi - lo) + sum(
+                r.perturbations + r.generation_size for j, r in robust.items() if lo <= j < hi
+            )
             record(
-                i, ln.score, "evaluated", nominal.message, ev=nominal, prog=ln.progress,
-                heading=heading, robust=ln.robust, angles=angles[best], simulated=simulated,
+                i, float(scores[best]), "evaluated", nominal.message, ev=nominal,
+                prog=float(prog[best]), heading=heading, robust=robust.get(best),
+                angles=angles[best], simulated=simulated,
             )  # fmt: skip
         return [o for o in out if o is not None]
 
@@ -366,23 +351,20 @@ class BatchEvaluator:
         self,
         scene: Scene,
         checks: list[int],
-        lanes: list[_Lane],
+        lane_variant: np.ndarray,
         angles: FloatArray,
         variants: SceneVariants,
         reach: FloatArray,
-        variant_of: dict[int, int],
-    ) -> None:
+    ) -> dict[int, Robustness]:
         """The perturbed starts and the first generation of the lanes ``checks``, one call."""
         if not len(self.noise) and not self.generation:
-            for j in checks:
-                lanes[j].robust = Robustness(0, 0, 0, 0)
-            return
+            return {j: Robustness(0, 0, 0, 0) for j in checks}
         designs: list[Design] = []
         starts: list[FloatArray] = []
         index: list[int] = []
         p, g = len(self.noise), len(self.generation)
         for j in checks:
-            v = variant_of[lanes[j].trial]
+            v = int(lane_variant[j])
             a = angles[j]
             designs += [self.design] * p + self.generation
             starts += [a + d for d in self.noise] + [a] * g
@@ -391,11 +373,13 @@ class BatchEvaluator:
             scene, variants, reach, designs, np.array(starts).reshape(len(designs), -1),
             index, threads=self.threads,
         )  # fmt: skip
+        out = {}
         for c, j in enumerate(checks):
             block = evs[c * (p + g) : (c + 1) * (p + g)]
-            lanes[j].robust = Robustness(
+            out[j] = Robustness(
                 sum(e.outcome is Outcome.SUCCESS for e in block[:p]),
                 p,
                 sum(e.outcome is Outcome.SUCCESS for e in block[p:]),
                 g,
             )
+        return out
