@@ -485,13 +485,15 @@ def evaluate_variants_lazily(
         out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         rows = np.array(run, dtype=np.int64)
         # reduce_design of every start at once, design by design (the same sums, in order)
-        unique = list(dict.fromkeys(keys))
-        for key in unique:
+        groups: dict[tuple[float, ...], list[int]] = {}  # each design's rows, in one pass
+        for r, key in enumerate(keys):
+            groups.setdefault(key, []).append(r)
+        for key, members in groups.items():
             arr, _, lens = checked[key]
             sel = (
                 np.arange(len(keys), dtype=np.int64)
-                if len(unique) == 1
-                else np.array([r for r, kk in enumerate(keys) if kk == key], dtype=np.int64)
+                if len(groups) == 1
+                else np.array(members, dtype=np.int64)
             )
             lengths[sel, : lens.size] = lens
             start[sel, : lens.size] = reduce_angles(arr, starts[rows[sel]])
