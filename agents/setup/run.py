@@ -14,7 +14,7 @@ Two strategies (:attr:`SetupSettings.strategy`):
   space with a share of uniform draws (:mod:`agents.setup.propose`), each batch evaluated in one
   compiled call with every trial's fields and poles as per-lane parameters
   (:mod:`agents.setup.batch`; a trial's result equals its one-at-a-time evaluation, bit for
-  bit). About 15-20 times the trials per second of the one-at-a-time set-up
+  bit). About 11-19 times the trials per second of the one-at-a-time set-up
   (``python -m experiments.bench_setup``).
 * ``"tpe"``: the one-at-a-time set-up, an Optuna study (ask and tell, one trial at a time,
   TPE on even trials and uniform draws on odd ones, a fresh seeded sampler per trial), each
@@ -126,8 +126,8 @@ class SetupSettings:
             CMA-ES with uniform draws, :mod:`agents.setup.propose`, each batch evaluated in
             one compiled call, :mod:`agents.setup.batch`) or ``"tpe"`` (the one-at-a-time
             set-up: Optuna's TPE, every other trial uniform, one trial per call).
-        batch_size: trials per batch (``"batch"``; 64: against 32, more trials per second
-            and less of the set-up's own overhead, the same scenes solved,
+        batch_size: trials per batch (``"batch"``; 64: against 32, less of the set-up's own
+            overhead, the same scenes solved, trials per second within the runs' noise,
             ``python -m experiments.bench_setup --strategies tpe batch:32 batch:64``).
         explore: share of each batch drawn uniformly (``"batch"``).
         threads: numba threads of the compiled calls (1: one core, as the benchmarks run;
