@@ -4,12 +4,14 @@ The first set-up after an install (or after a change to the kernels) compiles th
 kernels it calls: the start poses' check (:func:`~agents.setup.objective.pose_violations`),
 the evaluator's (:func:`~armbox_gym.sim.compiled.run_trajectories_serial`, the batched
 set-up's :func:`~armbox_gym.sim.compiled.run_trajectories_variants_serial`, their parallel
-twins with more than one thread) and the motion planner's
-(:func:`agents.plan.validity.warm_up`). That takes tens of seconds, which a time limit of a
-set-up must not count: :func:`~agents.setup.run.setup_scene` calls :func:`warm_up` before it
-starts its clock (later calls in the same process cost a few microseconds), and ``armbox
-setup`` calls :func:`announce_warm_up` first, which says so when numba has to compile
-(:func:`needs_compiling`: the kernels' on-disk cache holds no entry for this source).
+twins with more than one thread), the route planner's and w_max's (eqs. 31-32), and the
+motion planner's (:func:`agents.plan.validity.warm_up`, its inverse kinematics). That takes
+minutes on a loaded machine, which a time limit of a set-up must not count:
+:func:`~agents.setup.run.setup_scene` calls :func:`warm_up` before it starts its clock (later
+calls in the same process cost little), and ``armbox setup`` calls :func:`announce_warm_up`
+first, which says so when numba has to compile (:func:`needs_compiling`: the kernels'
+on-disk cache holds no entry for this source). Kernels only a picture or a report calls
+(after the trials) are not warmed.
 
 Units: s.
 """
@@ -24,8 +26,12 @@ from typing import Any
 import numpy as np
 
 from agents.setup.objective import pose_violations
+from armbox_gym.core.kernels import gradient_ascent_kernel
+from armbox_gym.core.kinematics import max_manipulability
 from armbox_gym.core.pose_kernels import pose_violations_kernel
+from armbox_gym.core.sweep import pairwise_segment_distance_kernel, segments_clear_kernel
 from armbox_gym.scene.model import Scene, SceneError
+from armbox_gym.scene.route import segment_clearance, segments_clear
 from armbox_gym.sim import compiled
 from armbox_gym.sim.evaluation import evaluate_designs, evaluate_variants_lazily
 from armbox_gym.sim.scene_arrays import SceneVariants, compile_scene, variant_rows
@@ -42,6 +48,9 @@ def _kernels(threads: int | None) -> list[Any]:
         compiled.run_trajectories_serial,
         compiled.run_trajectories_variants_serial,
         pose_violations_kernel,
+        segments_clear_kernel,  # the planned routes (armbox_gym.scene.route)
+        pairwise_segment_distance_kernel,
+        gradient_ascent_kernel,  # w_max of a completed trajectory's design (eqs. 31-32)
     ]
     if threads != 1:
         out += [compiled.run_trajectories, compiled.run_trajectories_variants]
@@ -95,10 +104,17 @@ def warm_up(scene: Scene, threads: int | None = 1, *, plan: bool = True) -> floa
             )
     except (SceneError, ValueError):  # a scene the set-up itself refuses, with its own error
         pass
+    ends = np.array([[0.0, 0.0]]), np.array([[1.0, 1.0]])
+    segment_clearance(*ends, *ends)  # the route planner's kernels
+    segments_clear(*ends, *ends, 1.0)
+    max_manipulability(np.array([1.0, 1.0]))  # w_max (eqs. 31-32), for a completed trajectory
     if plan:
+        from agents.plan.ik import IK_ITERATIONS, IK_MAX_STEP, IK_TOLERANCE, ik_kernel
         from agents.plan.validity import warm_up as plan_warm_up
 
         plan_warm_up()
+        ik_kernel(np.ones(2), np.zeros(2), np.zeros(2), np.ones(2), IK_ITERATIONS, IK_TOLERANCE,
+                  IK_MAX_STEP)  # fmt: skip
     return time.perf_counter() - t
 
 

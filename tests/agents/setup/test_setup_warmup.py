@@ -60,3 +60,31 @@ def test_after_a_warm_up_nothing_needs_compiling(scene) -> None:
     for kernel in (warmup.compiled.run_trajectories_serial,
                    warmup.compiled.run_trajectories_variants_serial):  # fmt: skip
         assert kernel.signatures  # compiled or loaded in this process
+
+
+def _dispatchers() -> dict[str, int]:
+    """Every numba kernel of the packages, with how many signatures it has compiled."""
+    import sys
+
+    from numba.core.registry import CPUDispatcher
+
+    out = {}
+    for name, module in list(sys.modules.items()):
+        if module is None or not name.startswith(("armbox_gym", "agents")):
+            continue
+        for attr, value in vars(module).items():
+            if isinstance(value, CPUDispatcher):
+                out[f"{value.py_func.__module__}.{attr}"] = len(value.signatures)
+    return out
+
+
+def test_a_set_up_after_its_warm_up_compiles_nothing(scene) -> None:
+    settings = SetupSettings(budget=16, plan=False, batch_size=8, seed=0)
+    warmup.warm_up(scene, settings.threads, plan=False)
+    before = _dispatchers()
+    result = setup_scene(scene, settings=settings)  # planned routes, completed trajectories
+    assert any(t.outcome == "success" for t in result.trials)
+    assert any(t.params.get("route") == "planned" for t in result.trials)
+    after = _dispatchers()
+    grew = {k: (before.get(k, 0), v) for k, v in after.items() if v > before.get(k, 0)}
+    assert grew == {}  # every kernel the trials called was compiled before the clock
