@@ -11,7 +11,7 @@ import agents.setup.warmup as warmup
 from agents.setup import SetupSettings, setup_scene
 from armbox_gym.scene.library import load_scene
 
-SLOW = 3.0
+SLOW = 2.0
 """Seconds of the fake warm-up (longer than the set-up's time limit)."""
 
 
@@ -62,29 +62,46 @@ def test_after_a_warm_up_nothing_needs_compiling(scene) -> None:
         assert kernel.signatures  # compiled or loaded in this process
 
 
-def _dispatchers() -> dict[str, int]:
-    """Every numba kernel of the packages, with how many signatures it has compiled."""
-    import sys
+CHECK = """
+import sys
+from numba.core.registry import CPUDispatcher
+import agents.setup.warmup as warmup
+from agents.setup import SetupSettings, setup_scene
+from armbox_gym.scene.library import load_scene
 
-    from numba.core.registry import CPUDispatcher
-
+def dispatchers():
     out = {}
     for name, module in list(sys.modules.items()):
         if module is None or not name.startswith(("armbox_gym", "agents")):
             continue
         for attr, value in vars(module).items():
             if isinstance(value, CPUDispatcher):
-                out[f"{value.py_func.__module__}.{attr}"] = len(value.signatures)
+                out[f"{name}.{attr}"] = len(value.signatures)
     return out
 
+scene = load_scene("open_box")
+settings = SetupSettings(budget=16, plan=False, batch_size=8, seed=0)
+warmup.warm_up(scene, settings.threads, plan=False)
+before = dispatchers()
+result = setup_scene(scene, settings=settings)
+assert any(t.outcome == "success" for t in result.trials)
+assert any(t.params.get("route") == "planned" for t in result.trials)
+grew = {k: v for k, v in dispatchers().items() if v > before.get(k, 0)}
+print("compiled during the trials:", sorted(grew))
+"""
 
-def test_a_set_up_after_its_warm_up_compiles_nothing(scene) -> None:
-    settings = SetupSettings(budget=16, plan=False, batch_size=8, seed=0)
-    warmup.warm_up(scene, settings.threads, plan=False)
-    before = _dispatchers()
-    result = setup_scene(scene, settings=settings)  # planned routes, completed trajectories
-    assert any(t.outcome == "success" for t in result.trials)
-    assert any(t.params.get("route") == "planned" for t in result.trials)
-    after = _dispatchers()
-    grew = {k: (before.get(k, 0), v) for k, v in after.items() if v > before.get(k, 0)}
-    assert grew == {}  # every kernel the trials called was compiled before the clock
+
+@pytest.mark.slow
+def test_a_set_up_after_its_warm_up_compiles_nothing() -> None:
+    # a fresh process: in this one, earlier tests may have compiled what the warm-up missed
+    import subprocess
+    import sys
+    from pathlib import Path
+
+    root = Path(__file__).resolve().parents[3]
+    out = subprocess.run(
+        [sys.executable, "-c", CHECK], cwd=root, capture_output=True, text=True, timeout=600,
+        env={**__import__("os").environ, "PYTHONPATH": str(root)},
+    )  # fmt: skip
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "compiled during the trials: []" in out.stdout  # planned routes, successes: all warm
