@@ -105,14 +105,15 @@ def warm_up(scene: Scene, threads: int | None = 1, *, plan: bool = True) -> floa
     except (SceneError, ValueError):  # a scene the set-up itself refuses, with its own error
         pass
     # the route planner's kernels, on writable and read-only walls (a scene's own arrays)
-    ends = np.array([[0.0, 0.0], [1.0, 0.0]]), np.array([[1.0, 1.0], [2.0, 1.0]])
-    fixed = tuple(e.copy() for e in ends)
-    for e in fixed:
-        e.setflags(write=False)
-    for walls in (ends, fixed):
-        segment_clearance(*ends, *walls)
-        segments_clear(*ends, *walls, 1.0)
-        segments_clear(*ends, *walls, np.ones(2))
+    p = np.array([[0.0, 0.0], [1.0, 0.0]])
+    q = np.array([[1.0, 1.0], [2.0, 1.0]])
+    a, b = p.copy(), q.copy()
+    a.setflags(write=False)
+    b.setflags(write=False)
+    for wa, wb in ((p, q), (a, b)):
+        segment_clearance(p, q, wa, wb)
+        segments_clear(p, q, wa, wb, 1.0)
+        segments_clear(p, q, wa, wb, np.ones(2))
     max_manipulability(np.array([1.0, 1.0]))  # w_max (eqs. 31-32), for a completed trajectory
     if plan:
         from agents.plan.ik import IK_ITERATIONS, IK_MAX_STEP, IK_TOLERANCE, ik_kernel
