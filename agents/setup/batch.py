@@ -12,8 +12,9 @@ arrays, the same scoring (:func:`~agents.setup.objective.trial_score`), tested b
 
 A trial's start poses (:meth:`BatchEvaluator.candidates`) are its coil and
 ``poses_per_trial - 1`` jittered neighbours, as the one-at-a-time set-up draws them, from a
-generator seeded by the seed and the trial's number, drawn in one block (not pose by pose), so
-they differ from that set-up's draws while following the same law.
+generator seeded by the seed and the trial's batch, drawn for the whole batch in one block (not
+pose by pose, nor trial by trial), so they differ from that set-up's draws while following the
+same law.
 
 Units: cm, rad.
 """
@@ -23,7 +24,6 @@ from __future__ import annotations
 import math
 import time
 from collections.abc import Sequence
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -33,17 +33,23 @@ from agents.setup.objective import (
     INFEASIBLE,
     Robustness,
     pose_violations,
-    progress_along,
     trial_score,
 )
 from agents.setup.space import SearchSpace, Setting
 from armbox_gym.core.kinematics import forward_kinematics_many, reduce_angles, reduce_design
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene, SceneError
-from armbox_gym.sim.evaluation import evaluate_variants_lazily
-from armbox_gym.sim.scene_arrays import SceneVariants
+from armbox_gym.sim.evaluation import LaneResult, evaluate_variants_lazily
+from armbox_gym.sim.scene_arrays import SceneVariants, VariantRow
 
-__all__ = ["ROBUSTNESS_CHECKS", "BatchEvaluator", "coil_rows", "trial_attrs"]
+__all__ = [
+    "ROBUSTNESS_CHECKS",
+    "BatchEvaluator",
+    "coil_rows",
+    "progress_many",
+    "scores_many",
+    "trial_attrs",
+]
 
 ROBUSTNESS_CHECKS = 3
 """At most this many of a trial's nominal successes (lowest COAR02 first) get robustness runs."""
@@ -52,6 +58,57 @@ JITTER_DEG = (20.0, 20.0, 12.0, 12.0)
 """A neighbour pose's jitter of the coil's heading, bend and two curls, degrees (uniform)."""
 JOINT_JITTER_DEG = 4.0
 """A neighbour pose's jitter of every joint, degrees (Gaussian)."""
+
+
+def progress_many(
+    variants: SceneVariants,
+    variant: np.ndarray,
+    goal_radius: float,
+    evs: Sequence[LaneResult],
+    start: FloatArray,
+) -> FloatArray:
+    """(L,) :func:`~agents.setup.objective.progress_along` of L lanes at once, in [0, 1].
+
+    Lane ``l`` ran in variant ``variant[l]`` (its targets: the route's poles, then the
+    target's subgoals) from the end effector's start ``start[l]`` (cm); the same arithmetic
+    as the scalar function, element by element, so the same numbers.
+    """
+    count = len(evs)
+    reached = np.array([e.targets_reached for e in evs], dtype=np.int64)
+    dist = np.array([e.target_distance for e in evs], dtype=np.float64)
+    codes = np.array([_DONE.get(e.outcome, 0) for e in evs], dtype=np.int64)
+    n_total = variants.n_targets[variant]
+    poles = variants.first_subgoal[variant]
+    k = np.minimum(reached, n_total - 1)
+    targets = variants.targets[variant, k]
+    prev = np.where((reached == 0)[:, None], start, variants.targets[variant, np.maximum(k - 1, 0)])
+    with np.errstate(divide="ignore", invalid="ignore"):
+        leg = np.maximum(np.hypot(targets[:, 0] - prev[:, 0], targets[:, 1] - prev[:, 1]),
+                         goal_radius)  # fmt: skip
+        frac = np.minimum(np.maximum(1.0 - (dist - goal_radius) / leg, 0.0), 1.0)
+        half = 0.5 * (poles > 0)
+        out = np.where(
+            reached < poles,
+            0.5 * (reached + frac) / poles,
+            half + (1.0 - half) * (reached - poles + frac) / (n_total - poles),
+        )
+    out = np.where((reached >= n_total) | (codes > 0), 1.0, out)
+    return np.where(codes < 0, 0.0, out) if count else np.zeros(0)
+
+
+def scores_many(evs: Sequence[LaneResult], prog: FloatArray) -> FloatArray:
+    """(L,) :func:`~agents.setup.objective.trial_score` of L lanes without robustness runs."""
+    out = 4.0 + 5.0 * (1.0 - np.asarray(prog, dtype=np.float64))
+    for j, e in enumerate(evs):
+        if e.outcome is Outcome.SUCCESS:
+            out[j] = 2.5
+        elif e.outcome is Outcome.MINOR_HIT:
+            out[j] = 3.0 + min(e.contact_steps, 50) / 50.0
+    return out
+
+
+_DONE = {Outcome.SUCCESS: 1, Outcome.MINOR_HIT: 1, Outcome.UNREACHABLE: -1}
+"""Completed outcomes (progress 1) and the unreachable one (progress 0)."""
 
 
 def coil_rows(
@@ -102,17 +159,6 @@ def trial_attrs(
     }
 
 
-@dataclass
-class _Lane:
-    """One start pose of a trial: its trial, its pose's row, its score and progress."""
-
-    trial: int
-    pose: int
-    score: float = math.inf
-    progress: float = 0.0
-    robust: Robustness | None = None
-
-
 class BatchEvaluator:
     """Evaluates batches of settings: their start poses, then the successes' robustness.
 
@@ -126,6 +172,7 @@ class BatchEvaluator:
         robust_fraction: the share of perturbed starts that must succeed.
         threads: numba threads per compiled call (1: one core; None: numba's setting).
         start: the set-up's start (``time.perf_counter``), for the trials' elapsed times.
+        batch_size: the set-up's trials per batch (the neighbour poses are drawn per batch).
     """
 
     def __init__(
@@ -140,6 +187,7 @@ class BatchEvaluator:
         robust_fraction: float,
         threads: int | None,
         start: float,
+        batch_size: int = 64,
     ) -> None:
         self.space = space
         self.design = tuple(float(v) for v in design)
@@ -150,6 +198,8 @@ class BatchEvaluator:
         self.robust_fraction = robust_fraction
         self.threads = threads
         self.start = start
+        self.batch_size = batch_size
+        self._block: tuple[int, FloatArray, FloatArray] | None = None
         self.rows = VariantRows(space)
         self.lengths, _ = reduce_design(self.design, np.zeros(len(self.design)))
 
@@ -165,46 +215,49 @@ class BatchEvaluator:
             return first
         if setting.coil is None:
             return np.array(self.space.plan_starts(self.poses_per_trial), dtype=np.float64)
-        rng = np.random.default_rng([self.seed, number])
-        k = self.poses_per_trial - 1
+        d, joint = self._jitter(number)
         n = len(self.design)
-        d = rng.uniform(-1.0, 1.0, (k, 4)) * np.radians(JITTER_DEG)
-        joint = rng.normal(0.0, math.radians(JOINT_JITTER_DEG), (k, n))
         h, bend, a, b = setting.coil
         coils = coil_rows(n, h + d[:, 0], bend + d[:, 1], a + d[:, 2], b + d[:, 3])
         return np.vstack([first, coils + joint])
+
+    def _jitter(self, number: int) -> tuple[FloatArray, FloatArray]:
+        """Trial ``number``'s neighbour jitters: (k, 4) of the coil, (k, n) of the joints, rad.
+
+        Drawn for a whole batch of :attr:`batch_size` trials at once, from a generator seeded
+        by the seed and the batch's index (``number // batch_size``); trial ``number`` takes
+        row ``number % batch_size``. So a trial's poses depend only on the seed and its number.
+        """
+        b = number // self.batch_size
+        if self._block is None or self._block[0] != b:
+            rng = np.random.default_rng([self.seed, b, 0xC01])
+            k, size = self.poses_per_trial - 1, self.batch_size
+            d = rng.uniform(-1.0, 1.0, (size, k, 4)) * np.radians(JITTER_DEG)
+            joint = rng.normal(0.0, math.radians(JOINT_JITTER_DEG), (size, k, len(self.design)))
+            self._block = (b, d, joint)
+        j = number % self.batch_size
+        return self._block[1][j], self._block[2][j]
 
     def run(
         self, trials: Sequence[tuple[int, Setting | str]]
     ) -> list[tuple[float, dict[str, Any]]]:
         """Evaluate a batch: each trial's score and stored attributes, in order.
 
-        A variant carries fields and poles only; the controller's switches (self-avoidance,
-        extra avoidance points, beyond the paper) are the scene's scalars, so trials that set
-        them differently run in separate calls, each on the scene with its switches (as
-        :meth:`~agents.setup.space.SearchSpace.apply` sets them).
+        A variant carries each trial's fields, poles and controller switches (self-avoidance,
+        extra avoidance points, beyond the paper; as
+        :meth:`~agents.setup.space.SearchSpace.apply` sets them), so the whole batch runs in
+        one call on the scene set up (the start-pose rules do not read the switches).
 
         Args:
             trials: (number, setting) of each trial; a setting that is a string is a route
                 that does not exist (why).
         """
-        groups: dict[tuple[Any, ...], list[int]] = {}
-        for i, (_, setting) in enumerate(trials):
-            groups.setdefault(_switches(setting), []).append(i)
-        out: list[tuple[float, dict[str, Any]]] = [(0.0, {})] * len(trials)
-        for key, members in groups.items():
-            scene = self.space.scene
-            if key:
-                scene = scene.replace(**dict(key))
-            results = self._run(scene, [trials[i] for i in members])
-            for i, r in zip(members, results, strict=True):
-                out[i] = r
-        return out
+        return self._run(self.space.scene, trials)
 
     def _run(
         self, scene: Scene, trials: Sequence[tuple[int, Setting | str]]
     ) -> list[tuple[float, dict[str, Any]]]:
-        """:meth:`run` on trials that share ``scene``'s controller switches."""
+        """:meth:`run` in ``scene`` (the scene set up)."""
         out: list[tuple[float, dict[str, Any]] | None] = [None] * len(trials)
         gsize = len(self.generation)
 
@@ -223,7 +276,7 @@ class BatchEvaluator:
         stacked = np.vstack(poses) if poses else np.empty((0, len(self.design)))
         bad = pose_violations(scene, stacked) if len(stacked) else np.zeros(0, np.int64)
         clear: list[FloatArray] = []
-        variant_rows: list[tuple[FloatArray, FloatArray, int, float]] = []
+        variant_rows: list[VariantRow] = []
         routes: list[Route] = []
         variant_of: dict[int, int] = {}
         offset = 0
@@ -253,47 +306,44 @@ class BatchEvaluator:
             return [o for o in out if o is not None]
         variants = SceneVariants.stack(variant_rows)
         reach = np.array([r.reach for r in routes])
-        lanes = [_Lane(i, k) for i in variant_of for k in range(len(clear[i]))]
+        # the lanes: each evaluated trial's clear poses, trial after trial, in pose order
+        counts = [len(clear[i]) for i in variant_of]
+        bounds = np.cumsum([0, *counts]).tolist()
+        lane_variant = np.repeat(np.arange(len(counts), dtype=np.int64), counts)
         angles = np.vstack([clear[i] for i in variant_of])
         evs = evaluate_variants_lazily(
-            scene, variants, reach, [self.design] * len(lanes), angles,
-            [variant_of[ln.trial] for ln in lanes], threads=self.threads,
+            scene, variants, reach, [self.design] * len(angles), angles, lane_variant,
+            threads=self.threads,
         )  # fmt: skip
         ee = forward_kinematics_many(self.lengths, reduce_angles(self.design, angles), scene.base)
-        by_trial: dict[int, list[int]] = {}
-        for j, (ln, ev) in enumerate(zip(lanes, evs, strict=True)):
-            route = routes[variant_of[ln.trial]]
-            ln.progress = progress_along(
-                route.targets, route.poles, scene.goal_radius, ev, ee[j, -1]
-            )
-            ln.score = trial_score(ev, ln.progress, None, 0.0)
-            by_trial.setdefault(ln.trial, []).append(j)
-        # the nominal successes' robustness, all in one more call
+        prog = progress_many(variants, lane_variant, scene.goal_radius, evs, ee[:, -1])
+        scores = scores_many(evs, prog)
+        # the nominal successes' robustness (lowest COAR02 first), all in one more call
         checks: list[int] = []
-        for _i, js in by_trial.items():
-            wins = sorted(
-                (j for j in js if evs[j].outcome is Outcome.SUCCESS),
-                key=lambda j: (evs[j].coar, lanes[j].pose),
-            )
+        for t in range(len(counts)):
+            wins = [j for j in range(bounds[t], bounds[t + 1]) if evs[j].outcome is Outcome.SUCCESS]
+            wins.sort(key=lambda j: (evs[j].coar, j))
             checks += wins[:ROBUSTNESS_CHECKS]
+        robust: dict[int, Robustness] = {}
         if checks:
-            self._robustness(scene, checks, lanes, angles, variants, reach, variant_of)
+            robust = self._robustness(scene, checks, lane_variant, angles, variants, reach)
             for j in checks:
-                ln = lanes[j]
-                ln.score = trial_score(evs[j], ln.progress, ln.robust, self.robust_fraction)
-        for i, js in by_trial.items():
-            best = min(js, key=lambda j: (lanes[j].score, lanes[j].pose))
-            ln = lanes[best]
+                scores[j] = trial_score(evs[j], float(prog[j]), robust[j], self.robust_fraction)
+        for t, i in enumerate(variant_of):
+            lo, hi = bounds[t], bounds[t + 1]
+            best = lo + int(np.argmin(scores[lo:hi]))  # the first of the lowest: (score, pose)
             nominal = evs[best].evaluation()
-            names = routes[variant_of[i]].names
+            names = routes[t].names
             heading = names[min(nominal.targets_reached, len(names) - 1)]
             if nominal.outcome.completed:
                 heading = "done"
-            checked = [r for r in (lanes[j].robust for j in js) if r is not None]
-            simulated = len(js) + sum(r.perturbations + r.generation_size for r in checked)
+            simulated = (hi - lo) + sum(
+                r.perturbations + r.generation_size for j, r in robust.items() if lo <= j < hi
+            )
             record(
-                i, ln.score, "evaluated", nominal.message, ev=nominal, prog=ln.progress,
-                heading=heading, robust=ln.robust, angles=angles[best], simulated=simulated,
+                i, float(scores[best]), "evaluated", nominal.message, ev=nominal,
+                prog=float(prog[best]), heading=heading, robust=robust.get(best),
+                angles=angles[best], simulated=simulated,
             )  # fmt: skip
         return [o for o in out if o is not None]
 
@@ -301,23 +351,20 @@ class BatchEvaluator:
         self,
         scene: Scene,
         checks: list[int],
-        lanes: list[_Lane],
+        lane_variant: np.ndarray,
         angles: FloatArray,
         variants: SceneVariants,
         reach: FloatArray,
-        variant_of: dict[int, int],
-    ) -> None:
+    ) -> dict[int, Robustness]:
         """The perturbed starts and the first generation of the lanes ``checks``, one call."""
         if not len(self.noise) and not self.generation:
-            for j in checks:
-                lanes[j].robust = Robustness(0, 0, 0, 0)
-            return
+            return {j: Robustness(0, 0, 0, 0) for j in checks}
         designs: list[Design] = []
         starts: list[FloatArray] = []
         index: list[int] = []
         p, g = len(self.noise), len(self.generation)
         for j in checks:
-            v = variant_of[lanes[j].trial]
+            v = int(lane_variant[j])
             a = angles[j]
             designs += [self.design] * p + self.generation
             starts += [a + d for d in self.noise] + [a] * g
@@ -326,23 +373,13 @@ class BatchEvaluator:
             scene, variants, reach, designs, np.array(starts).reshape(len(designs), -1),
             index, threads=self.threads,
         )  # fmt: skip
+        out = {}
         for c, j in enumerate(checks):
             block = evs[c * (p + g) : (c + 1) * (p + g)]
-            lanes[j].robust = Robustness(
+            out[j] = Robustness(
                 sum(e.outcome is Outcome.SUCCESS for e in block[:p]),
                 p,
                 sum(e.outcome is Outcome.SUCCESS for e in block[p:]),
                 g,
             )
-
-
-def _switches(setting: Setting | str) -> tuple[tuple[str, Any], ...]:
-    """The scene keys a setting sets besides fields and poles (``SearchSpace.apply``'s)."""
-    if isinstance(setting, str):
-        return ()
-    keys: list[tuple[str, Any]] = []
-    if not setting.keep_self_avoidance:
-        keys.append(("self_avoidance", setting.self_avoidance))
-    if setting.avoid_points is not None:
-        keys.append(("avoid_points", setting.avoid_points))
-    return tuple(keys)
+        return out

@@ -14,7 +14,7 @@ Two strategies (:attr:`SetupSettings.strategy`):
   space with a share of uniform draws (:mod:`agents.setup.propose`), each batch evaluated in one
   compiled call with every trial's fields and poles as per-lane parameters
   (:mod:`agents.setup.batch`; a trial's result equals its one-at-a-time evaluation, bit for
-  bit). About ten times the trials per second of the one-at-a-time set-up
+  bit). About 11-19 times the trials per second of the one-at-a-time set-up
   (``python -m experiments.bench_setup``).
 * ``"tpe"``: the one-at-a-time set-up, an Optuna study (ask and tell, one trial at a time,
   TPE on even trials and uniform draws on odd ones, a fresh seeded sampler per trial), each
@@ -76,6 +76,7 @@ from agents.setup.space import (
     coil_angles,
     scene_for,
 )
+from agents.setup.warmup import warm_up
 from agents.store import APPLICATION_ID
 from armbox_gym.core.kinematics import forward_kinematics, reduce_design
 from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
@@ -125,7 +126,9 @@ class SetupSettings:
             CMA-ES with uniform draws, :mod:`agents.setup.propose`, each batch evaluated in
             one compiled call, :mod:`agents.setup.batch`) or ``"tpe"`` (the one-at-a-time
             set-up: Optuna's TPE, every other trial uniform, one trial per call).
-        batch_size: trials per batch (``"batch"``).
+        batch_size: trials per batch (``"batch"``; 64: against 32, less of the set-up's own
+            overhead, the same scenes solved, trials per second within the runs' noise,
+            ``python -m experiments.bench_setup --strategies tpe batch:32 batch:64``).
         explore: share of each batch drawn uniformly (``"batch"``).
         threads: numba threads of the compiled calls (1: one core, as the benchmarks run;
             None: numba's setting); results do not depend on it.
@@ -164,7 +167,7 @@ class SetupSettings:
     plan_time: float | None = None
     plan_samples: int | None = None
     strategy: Strategy = "batch"
-    batch_size: int = 32
+    batch_size: int = 64
     explore: float = 0.5
     threads: int | None = 1
     self_avoidance: str = "auto"
@@ -719,7 +722,7 @@ def _search_batches(
         space, evaluator.design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=evaluator.noise, generation=evaluator.generation,
         robust_fraction=settings.robust_fraction, threads=settings.threads,
-        start=evaluator.start,
+        start=evaluator.start, batch_size=settings.batch_size,
     )  # fmt: skip
     enqueued = [p for p in (space.plan_params(), space.scene_params()) if p]
     proposer = BatchProposer(
@@ -862,6 +865,7 @@ def setup_scene(
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
+    warm_up(base, settings.threads, plan=settings.plan)  # numba's compile: not in the time
     t_start = time.perf_counter()  # the plan's time is part of the time limit
     planned = None
     plan_line = "not run (--no-plan)"
@@ -931,12 +935,14 @@ def setup_scene(
     def best_of(records: list[TrialRecord]) -> TrialRecord:
         return min(records, key=lambda r: (r.score, r.number))
 
+    best_box: list[TrialRecord] = []  # the best so far, kept as trials are told
+
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
             return False
         if settings.time_limit is not None and time.perf_counter() - t_start >= settings.time_limit:
             return False
-        best = best_of(records) if records else None
+        best = best_box[0] if best_box else None
         if best is None or not best.solved:
             return True
         if settings.stop_when_solved:
@@ -945,8 +951,10 @@ def setup_scene(
 
     def told(rec: TrialRecord) -> None:
         records.append(rec)
+        if not best_box or (rec.score, rec.number) < (best_box[0].score, best_box[0].number):
+            best_box[:] = [rec]
         if callback is not None:
-            callback(rec, best_of(records), len(records))
+            callback(rec, best_box[0], len(records))
 
     evaluator = _Evaluator(space, lengths, settings)
     evaluator.start = t_start  # trials' elapsed times count the plan's

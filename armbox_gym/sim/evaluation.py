@@ -307,7 +307,8 @@ def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVarian
     and each one's :meth:`~armbox_gym.scene.model.Scene.reach_required`.
 
     Raises:
-        ValueError: if a variant differs from ``scene`` in more than its fields and poles.
+        ValueError: if a variant differs from ``scene`` in more than its fields, poles and
+            controller switches (self-avoidance, extra avoidance points).
     """
     cs = compile_scene(scene)
     rows = []
@@ -317,7 +318,8 @@ def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVarian
             np.array_equal(getattr(cs.arrays, k), getattr(cv.arrays, k))
             for k in ("wall_a", "wall_b", "wall_n", "wall_t", "boxes", "gate", "base")
         )
-        keep = ("max_distance", "first_subgoal")
+        keep = ("max_distance", "first_subgoal", "self_thickness", "self_strength",
+                "self_exponent", "avoid_mode")  # fmt: skip
         if not same or any(
             getattr(cs.params, k) != getattr(cv.params, k)
             for k in cs.params._fields
@@ -325,7 +327,7 @@ def scene_variants(scene: Scene, variants: Sequence[Scene]) -> tuple[SceneVarian
         ):
             raise ValueError(
                 f"scene {v.name!r} is not a variant of {scene.name!r}: a variant may differ "
-                "only in its fields and poles"
+                "only in its fields, poles and controller switches"
             )
         rows.append(variant_rows(cv))
     reach = np.array([v.reach_required() for v in variants], dtype=np.float64)
@@ -347,6 +349,10 @@ def evaluate_variants(
         scene, variants, reach, designs, angles, variant, threads=threads
     )
     return [r.evaluation() for r in lanes]
+
+
+_COMPLETED = frozenset({Outcome.SUCCESS, Outcome.MINOR_HIT})
+"""The completed outcomes (``Outcome.completed``, as a set: a lane's test costs a hash)."""
 
 
 class LaneResult:
@@ -440,23 +446,30 @@ def evaluate_variants_lazily(
     reasons: dict[tuple[tuple[float, ...], int], str | None] = {}
     out: list[LaneResult | None] = [None] * count
     run: list[int] = []
-    seen: dict[int, tuple[float, ...]] = {}  # a design object given many times: keyed once
+    # a design object given many times is keyed and checked once (by its id, then its key)
+    seen: dict[int, tuple[tuple[float, ...], tuple[FloatArray, Design, FloatArray]]] = {}
+    verdicts: dict[tuple[int, int], str | None] = {}  # (id of the design, variant)
     lane_keys: list[tuple[float, ...]] = []
-    for k, d in enumerate(designs):
-        key = seen.get(id(d))
-        if key is None:
-            key = seen[id(d)] = tuple(float(v) for v in d)
+    lane_hits: list[tuple[FloatArray, Design, FloatArray]] = []
+    for k, (d, v) in enumerate(zip(designs, index.tolist(), strict=True)):
+        known = seen.get(id(d))
+        if known is None:
+            key = tuple(float(x) for x in d)
+            hit = checked.get(key)
+            if hit is None:
+                arr = _checked_design(scene, key)
+                lens, _ = reduce_design(arr, np.zeros(arr.size))
+                hit = checked[key] = (arr, key, lens)
+            known = seen[id(d)] = (key, hit)
+        key, hit = known
         lane_keys.append(key)
-        hit = checked.get(key)
-        if hit is None:
-            arr = _checked_design(scene, key)
-            lens, _ = reduce_design(arr, np.zeros(arr.size))
-            hit = checked[key] = (arr, key, lens)
+        lane_hits.append(hit)
         arr = hit[0]
-        v = int(index[k])
-        if (key, v) not in reasons:
-            reasons[key, v] = _unreachable(arr, float(need[v]))
-        why = reasons[key, v]
+        why = verdicts.get((id(d), v), "")
+        if why == "":
+            if (key, v) not in reasons:
+                reasons[key, v] = _unreachable(arr, float(need[v]))
+            why = verdicts[id(d), v] = reasons[key, v]
         if why is not None:
             ev = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
             out[k] = LaneResult.of(ev)
@@ -472,9 +485,16 @@ def evaluate_variants_lazily(
         out_f = np.zeros((len(run), len(FLOAT_FIELDS)))
         rows = np.array(run, dtype=np.int64)
         # reduce_design of every start at once, design by design (the same sums, in order)
-        for key in dict.fromkeys(keys):
+        groups: dict[tuple[float, ...], list[int]] = {}  # each design's rows, in one pass
+        for r, key in enumerate(keys):
+            groups.setdefault(key, []).append(r)
+        for key, members in groups.items():
             arr, _, lens = checked[key]
-            sel = np.array([r for r, kk in enumerate(keys) if kk == key], dtype=np.int64)
+            sel = (
+                np.arange(len(keys), dtype=np.int64)
+                if len(groups) == 1
+                else np.array(members, dtype=np.int64)
+            )
             lengths[sel, : lens.size] = lens
             start[sel, : lens.size] = reduce_angles(arr, starts[rows[sel]])
             out_i[sel, col.DOF] = lens.size
@@ -489,7 +509,7 @@ def evaluate_variants_lazily(
         reached, contact = out_i[:, col.TARGET].tolist(), out_i[:, col.CONTACT].tolist()
         closest, coar02 = out_f[:, col.CLOSEST].tolist(), out_f[:, col.COAR02].tolist()
         for row, k in enumerate(run):
-            _, design, lens = checked[keys[row]]
+            _, design, lens = lane_hits[k]
             args = (cs, design, lens, out_i[row], out_f[row])
             code = cols[0][row]
             if code < 0:  # the reference raises: the evaluation built now, for its error
@@ -499,7 +519,7 @@ def evaluate_variants_lazily(
             timed = min(cols[1][row], cols[2][row], cols[3][row]) >= 0
             lane = LaneResult(
                 outcome, reached[row], closest[row], contact[row],
-                coar02[row] if outcome.completed and timed else math.nan,
+                coar02[row] if outcome in _COMPLETED and timed else math.nan,
             )  # fmt: skip
             lane._args = args
             out[k] = lane

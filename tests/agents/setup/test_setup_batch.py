@@ -38,21 +38,33 @@ def random_settings(space: SearchSpace, count: int, seed: int = 0):
     return out
 
 
-def test_variant_rows_are_the_compiled_scene_of_the_applied_setting(space) -> None:
+@pytest.mark.parametrize("switches", [False, True])
+def test_variant_rows_are_the_compiled_scene_of_the_applied_setting(space, switches) -> None:
+    if switches:  # self-avoidance and the extra avoidance points searched as well
+        space = SearchSpace(
+            space.scene, fields="per_primitive", pose="search", route="auto",
+            self_avoidance="search", avoid_points="search",
+        )  # fmt: skip
     rows = VariantRows(space)
     routes = set()
+    controllers = set()
     for _, setting, params in random_settings(space, 40):
         if isinstance(setting, str):
             continue
         routes.add(params.get("route"))
         cs = compile_scene(space.apply(setting))
-        (fields, targets, first, distance), route = rows.row(setting)
+        (fields, targets, first, distance, controller), route = rows.row(setting)
         np.testing.assert_array_equal(fields, cs.arrays.fields)
         np.testing.assert_array_equal(targets, cs.arrays.targets)
         assert first == cs.params.first_subgoal
         assert distance == cs.params.max_distance
+        p = cs.params
+        assert controller.tolist() == [p.self_thickness, p.self_strength, p.self_exponent,
+                                       p.avoid_mode]  # fmt: skip
+        controllers.add(tuple(controller))
         assert route.reach == space.apply(setting).reach_required()
     assert routes == {"scene", "planned"}  # both kinds of route were compared
+    assert (len(controllers) > 5) == switches  # the switches' values compared when searched
 
 
 def test_variant_lanes_equal_per_scene_evaluation_and_the_pymunk_reference(baffle) -> None:
@@ -90,7 +102,7 @@ def test_a_batch_equals_its_trials_one_at_a_time(space, baffle, solved, monkeypa
     batch = BatchEvaluator(
         space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
-        threads=1, start=0.0,
+        threads=1, start=0.0, batch_size=settings.batch_size,
     )  # fmt: skip
     # the one-at-a-time evaluator on the same poses is the reference
     monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
@@ -194,7 +206,7 @@ def test_bench_setup_runs(capsys) -> None:
 
     assert bench(["--time", "0.3", "--scenes", "cabinet"]) == 0
     out = capsys.readouterr().out
-    assert "trials/s batch / tpe" in out
+    assert "trials/s / tpe" in out
     assert "| cabinet | batch |" in out
 
 
@@ -212,8 +224,8 @@ def test_bad_batch_settings_get_clear_errors() -> None:
 def test_a_batch_with_the_controller_switches_searched_equals_one_at_a_time(
     baffle, monkeypatch
 ) -> None:
-    # self-avoidance and the extra avoidance points are scene scalars, not per-lane variants:
-    # the batch runs each switch setting on its own scene, and must equal the reference
+    # self-avoidance and the extra avoidance points are per-lane variants too: the batch runs
+    # every switch setting in one call, and must equal the reference (each trial's own scene)
     space = SearchSpace(
         baffle, fields="per_primitive", pose="search", route="auto",
         self_avoidance="search", avoid_points="search",
@@ -223,7 +235,7 @@ def test_a_batch_with_the_controller_switches_searched_equals_one_at_a_time(
     batch = BatchEvaluator(
         space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
-        threads=1, start=0.0,
+        threads=1, start=0.0, batch_size=settings.batch_size,
     )  # fmt: skip
     monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
     trials = random_settings(space, 16, seed=3)
