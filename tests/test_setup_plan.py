@@ -5,6 +5,7 @@ Small budgets throughout: the planner under a sample budget (deterministic), a f
 
 from __future__ import annotations
 
+import dataclasses
 import re
 import sys
 from pathlib import Path
@@ -26,7 +27,7 @@ SAMPLES = 4000
 """The planner's sample budget in these tests (the baffle's plan needs about 2,000)."""
 
 PLANNED = SetupSettings(budget=3, seed=0, plan_samples=SAMPLES, plan_time=120.0, route="plan")
-"""The plan's route asked for (in ``auto`` the plan gives its verdict only)."""
+"""The plan's route asked for (``auto`` takes it only from a plan kept off the walls)."""
 
 
 @pytest.fixture(scope="module")
@@ -136,11 +137,36 @@ def test_without_ompl_the_setup_runs_and_says_so(baffle, folder, capsys, monkeyp
     assert printed.count("not installed") == 1
 
 
-def test_in_auto_the_plan_gives_its_verdict_only(baffle) -> None:
+def test_in_auto_a_plan_that_hugs_the_walls_gives_its_verdict_only(baffle) -> None:
+    # the baffle's path with the 1 cm margin is not found in the budget: the plain plan's
+    # (clearance about 0) is the verdict, and auto keeps the scene's and planned routes
     result = setup_scene(baffle, settings=SetupSettings(budget=2, plan_samples=SAMPLES))
     assert result.plan_found
     assert result.plan.startswith("path found")
+    reference = plan(baffle, baffle.initial_design, seed=0, max_samples=SAMPLES, time_limit=120.0)
+    assert _no_seconds(result.plan) == _no_seconds(reference.verdict)
     assert all("start" not in t.params and t.params.get("route") != "plan" for t in result.trials)
+    assert result.space is not None
+    assert result.space.route == "auto"
+
+
+def test_in_auto_a_followable_plan_gives_the_route() -> None:
+    from armbox_gym.scene.generate import generate
+
+    drum = generate("drum", 2, "easy")
+    settings = SetupSettings(budget=3, plan_samples=SAMPLES, plan_time=120.0)
+    result = setup_scene(drum, settings=settings)
+    # planned with the margin from a clear coil: its clearance is the margin's
+    clearance = float(result.plan.split("least clearance ")[1].split(" cm")[0])
+    assert clearance >= settings.plan_margin
+    assert result.space is not None
+    assert result.space.route == "plan"
+    assert "route" not in result.trials[0].params  # the plan's poles, not a choice
+    assert result.trials[0].params["start"] == "plan"
+    assert all("pole_spacing" in t.params for t in result.trials)
+    # the same scene with the plan's route asked for runs the same trials
+    asked = setup_scene(drum, settings=dataclasses.replace(settings, route="plan"))
+    assert [t.params for t in asked.trials] == [t.params for t in result.trials]
 
 
 def test_no_plan_searches_as_before(baffle) -> None:

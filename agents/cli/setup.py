@@ -29,6 +29,7 @@ from __future__ import annotations
 
 import argparse
 import inspect
+import math
 import sqlite3
 import sys
 from pathlib import Path
@@ -65,6 +66,16 @@ def _positive_float(text: str) -> float:
         raise argparse.ArgumentTypeError(f"expected a number of seconds, got {text!r}") from None
     if not v > 0:
         raise argparse.ArgumentTypeError(f"must be > 0 s, got {text}")
+    return v
+
+
+def _margin_cm(text: str) -> float:
+    try:
+        v = float(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a clearance in cm, got {text!r}") from None
+    if not (v >= 0 and math.isfinite(v)):
+        raise argparse.ArgumentTypeError(f"must be a finite clearance >= 0 cm, got {text}")
     return v
 
 
@@ -113,6 +124,7 @@ def cmd_setup(args: argparse.Namespace) -> int:
         primitives=primitives,
         plan=not args.no_plan,
         plan_time=args.plan_time,
+        plan_margin=args.plan_margin,
         self_avoidance=args.self_avoidance,
         avoid_points=args.avoid_points,
     )
@@ -369,8 +381,9 @@ def add_commands(sub: Any) -> None:
         "--route",
         choices=("auto", "scene", "planned", "plan"),
         default=defaults.route,
-        help="the scene's poles, a planned route, either (auto), or the motion plan's poles "
-        "(plan; its start pose then a choice too)",
+        help="the scene's poles, a planned route, the motion plan's poles (plan; its start "
+        "pose then a choice too), or auto: the plan's when the planner finds a path kept "
+        "--plan-margin off the walls, else the scene's or a planned route",
     )
     s.add_argument(
         "--self-avoidance",
@@ -395,6 +408,14 @@ def add_commands(sub: Any) -> None:
         help="seconds for the motion planner before the search (default min(10, a third of "
         "--time); with --budget, 20,000 samples); its path gives a start pose and poles to "
         "search (the plan extra)",
+    )
+    s.add_argument(
+        "--plan-margin",
+        type=_margin_cm,
+        default=defaults.plan_margin,
+        help=f"cm the planned path keeps off the walls beyond the evaluator's rules, so the "
+        f"controller can follow its poles (default {defaults.plan_margin:g}; none found: the "
+        "plain plan, whose poles auto does not take)",
     )
     s.add_argument(
         "--no-plan", action="store_true", help="no motion planner: search as without a plan"

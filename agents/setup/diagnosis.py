@@ -268,9 +268,12 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
     """The set-up's report: the summary, the best setting, and the trials (all, or ``top``)."""
     best = result.best_trial
     s = result.settings
+    route: str = s.route
+    if route == "auto" and result.space is not None and result.space.route == "plan":
+        route = "auto: the plan's poles"  # a followable plan was found
     lines = [
         f"set-up of scene {result.source!r}, design {list(result.design)} "
-        f"(seed {s.seed}, fields {s.fields}, pose {s.pose}, route {s.route})",
+        f"(seed {s.seed}, fields {s.fields}, pose {s.pose}, route {route})",
         _summary(result),
         f"planner: {result.plan}",
         "outcomes: " + ", ".join(f"{n} {k}" for k, n in result.outcome_counts().items()),

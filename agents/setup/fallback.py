@@ -54,6 +54,7 @@ from agents.setup.run import (
     SetupError,
     SetupResult,
     SetupSettings,
+    follow_plan,
     setup_scene,
 )
 from agents.setup.space import scene_for
@@ -395,7 +396,10 @@ def _initial_plan(scene: Scene, design: Design, settings: SetupSettings) -> Plan
     seconds, samples = plan_budget(
         settings.time_limit * INITIAL_SHARE, settings.plan_time, settings.plan_samples
     )
-    return run_plan(planned, design, seed=settings.seed, time_limit=seconds, max_samples=samples)
+    return run_plan(
+        planned, design, seed=settings.seed, time_limit=seconds, max_samples=samples,
+        **follow_plan(planned, settings),
+    )  # fmt: skip
 
 
 def _choose(attempts: list[Attempt]) -> int | None:
@@ -433,8 +437,9 @@ def _try(
     if settings.plan:
         seconds, samples = plan_budget(share, settings.plan_time, settings.plan_samples)
         step = run_plan(
-            moved, change.design, seed=settings.seed, time_limit=seconds, max_samples=samples
-        )
+            moved, change.design, seed=settings.seed, time_limit=seconds, max_samples=samples,
+            **follow_plan(moved, settings),
+        )  # fmt: skip
         if step.result is not None and not step.result.found:
             return Attempt(change, step.line, None, f"ruled out by the planner: {step.line}")
     budget = settings.budget

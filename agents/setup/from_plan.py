@@ -9,9 +9,12 @@ from outside the opening through the gate to t1 and along the target path. Three
   (:func:`agents.plan.route.planned_poles`, at a searched spacing) are the route and its start
   pose a choice of the searched pose (``start = "plan"``); the first trial is both, with the
   scene's fields. The poles are task-space points, so the written scene stays usable by the
-  search's other designs. They are not choices of ``route="auto"``: measured on eight
-  enclosures (README, "Your own enclosure") they lost to the others everywhere and diluted
-  the search.
+  search's other designs. ``route="auto"`` takes the same route when the path is
+  *followable*: planned with a clearance margin beyond the evaluator's rules from a clear coil
+  the controller can leave (``margin``, ``start``). A path that hugs the walls (the plain
+  plan, clearance about 0 cm) draws the controller into them: measured on eight enclosures
+  (README, "Your own enclosure") its poles lost to the others everywhere, so ``auto`` keeps
+  its own routes then; with the margin they won on the generated scenes (README).
 * **a proof that no path exists** (a subgoal out of reach, the base on a wall): the set-up
   stops with the proof, since no setting of the controller can help.
 * **no path in the budget**: the set-up runs as without a plan, and its report and diagnosis
@@ -53,10 +56,13 @@ class PlanStep:
     Attributes:
         result: the planner's :class:`~agents.plan.PlanResult`, or None if it did not run.
         line: one line for the report: the verdict, or why the planner did not run.
+        followable: the path was planned with the margin (or the start) asked for: one the
+            controller can follow, whose poles ``route="auto"`` takes.
     """
 
     result: PlanResult | None
     line: str
+    followable: bool = False
 
 
 def plan_budget(
@@ -87,7 +93,11 @@ def run_plan(
     margin: float = 0.0,
     start: Sequence[float] | FloatArray | None = None,
 ) -> PlanStep:
-    """Plan ``design`` in ``scene`` once (module docstring); None result without ``ompl``.
+    """Plan ``design`` in ``scene`` (module docstring); None result without ``ompl``.
+
+    With a margin or a start (a path to follow), when no such path is found in the budget the
+    plain plan (the scene's start, no margin) is asked for once more, with the same budget:
+    its verdict is the geometry's, and a path found so is not ``followable``.
 
     Args:
         scene: the scene, its design already ``design``.
@@ -116,6 +126,13 @@ def run_plan(
                 scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples,
                 margin=margin,
             )  # fmt: skip
+        follow = margin > 0.0 or start is not None
+        if follow and not result.found:
+            # no followable plan (a proof under the margin may be the margin's): the plain one
+            plain = plan(
+                scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples
+            )  # fmt: skip
+            return PlanStep(plain, plain.verdict, followable=False)
     except ImportError:
         return PlanStep(None, f"not installed, so the set-up runs without a plan ({PLAN_HINT})")
-    return PlanStep(result, result.verdict)
+    return PlanStep(result, result.verdict, followable=follow and result.found)

@@ -129,11 +129,13 @@ class SetupSettings:
         explore: share of each batch drawn uniformly (``"batch"``).
         threads: numba threads of the compiled calls (1: one core, as the benchmarks run;
             None: numba's setting); results do not depend on it.
-        plan_margin: with ``route`` or ``pose`` ``"plan"``, the clearance the planned path
-            keeps beyond the evaluator's rules, cm (``agents.plan.plan(margin=...)``), and its
+        plan_margin: with ``route`` ``"auto"`` or ``"plan"`` or ``pose`` ``"plan"``
+            (:func:`follow_plan`), the clearance the planned path keeps beyond the evaluator's
+            rules, cm (``agents.plan.plan(margin=...)``), and its
             start is a coil (:func:`coil_start`) the controller can leave, not the scene's
             (often straight) pose; when that finds no path in the budget, the plain plan (the
-            scene's start, no margin) is asked for once more. Default 1 cm.
+            scene's start, no margin) is asked for once more. Default 2 cm (1 cm left two
+            generated scenes unsolved that 2 cm solves: README, "Your own enclosure").
         self_avoidance: the controller's self-avoidance (beyond the paper, the scene key
             ``self_avoidance``): ``"auto"`` (default) searches it on or off where the scene
             ends a run on self-collision and the arm has non-neighbour links (3 or more), else
@@ -169,7 +171,7 @@ class SetupSettings:
     threads: int | None = 1
     self_avoidance: str = "auto"
     avoid_points: str = "off"
-    plan_margin: float = 1.0
+    plan_margin: float = 2.0
 
     def check(self) -> None:
         """Raise :class:`SetupError` for settings that cannot run."""
@@ -767,6 +769,21 @@ COIL_DRAWS = 512
 """Coils drawn by :func:`coil_start`."""
 
 
+def follow_plan(scene: Scene, settings: SetupSettings) -> dict[str, Any]:
+    """The planner's margin and start for a set-up that may follow its path (``run_plan``).
+
+    A path is followed with ``route`` ``"plan"`` or ``"auto"`` (which takes the plan's poles
+    when the followable plan is found) or ``pose`` ``"plan"``: then the path keeps
+    ``settings.plan_margin`` cm beyond the evaluator's rules and starts from a clear coil
+    (:func:`coil_start`; the scene's pose when it is kept, ``pose="scene"``); otherwise the
+    plain plan (no margin, the scene's start).
+    """
+    if settings.route not in ("auto", "plan") and settings.pose != "plan":
+        return {"margin": 0.0, "start": None}
+    start = None if settings.pose == "scene" else coil_start(scene, settings.seed)
+    return {"margin": settings.plan_margin, "start": start}
+
+
 def coil_start(scene: Scene, seed: int) -> FloatArray | None:
     """A start pose for the planner that the controller can leave: a clear coil, rad.
 
@@ -864,6 +881,7 @@ def setup_scene(
         raise SetupError(str(exc)) from None
     t_start = time.perf_counter()  # the plan's time is part of the time limit
     planned = None
+    followable = False
     plan_line = "not run (--no-plan)"
     if settings.plan:
         step = plan_step
@@ -871,29 +889,25 @@ def setup_scene(
             seconds, samples = plan_budget(
                 settings.time_limit, settings.plan_time, settings.plan_samples
             )
-            follow = "plan" in (settings.pose, settings.route)  # a plan the controller follows
             step = run_plan(
                 base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples,
-                margin=settings.plan_margin if follow else 0.0,
-                start=coil_start(base, settings.seed) if follow else None,
+                **follow_plan(base, settings),
             )  # fmt: skip
-            if follow and step.result is not None and not step.result.found:
-                # no followable plan in the budget: the plain one (the scene's start, no margin)
-                step = run_plan(
-                    base, lengths, seed=settings.seed, time_limit=seconds, max_samples=samples
-                )
         plan_line = step.line
         planned = step.result
         if planned is not None and planned.proven_impossible:
             raise SetupError(
                 f"the planner proves design {list(lengths)} cannot do the task: {planned.verdict}"
             )
+        # auto with a followable plan: its poles, not a choice among routes (as a choice they
+        # diluted the search: README, "Your own enclosure")
+        followable = settings.route == "auto" and step.followable and planned is not None
     try:
         space = SearchSpace(
             base,
             fields=settings.fields,
             pose=settings.pose,
-            route=settings.route,
+            route="plan" if followable else settings.route,
             primitives=settings.primitives,
             plan=planned,
             self_avoidance=settings.self_avoid_mode(base, len(lengths)),
