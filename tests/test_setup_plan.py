@@ -175,3 +175,12 @@ def test_no_plan_searches_as_before(baffle) -> None:
     assert "start" not in result.trials[0].params
     with pytest.raises(SetupError, match="needs the planner"):
         setup_scene(baffle, settings=SetupSettings(budget=2, plan=False, route="plan"))
+
+
+def test_a_time_limit_spent_before_the_search_still_runs_one_batch(baffle) -> None:
+    # the planner (twice, under a margin) or a first compile may spend a short limit: the
+    # set-up still evaluates one batch rather than ending with no trial
+    settings = SetupSettings(budget=None, time_limit=1e-9, plan_samples=SAMPLES)
+    result = setup_scene(baffle, settings=settings)
+    assert len(result.trials) == settings.batch_size
+    assert result.seconds > settings.time_limit

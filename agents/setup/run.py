@@ -948,7 +948,10 @@ def setup_scene(
     def more() -> bool:
         if settings.budget is not None and len(records) >= settings.budget:
             return False
-        if settings.time_limit is not None and time.perf_counter() - t_start >= settings.time_limit:
+        spent = (
+            settings.time_limit is not None and time.perf_counter() - t_start >= settings.time_limit
+        )
+        if spent and records:  # the plan (two under a margin) may spend it: one batch still runs
             return False
         best = best_of(records) if records else None
         if best is None or not best.solved:
