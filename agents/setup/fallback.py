@@ -5,6 +5,9 @@ and base. When that finds no solved setting (or the design cannot reach the task
 planner proves it cannot pass), it tries, in this order, the changes a diagnosis would
 suggest, each *checked* rather than printed as advice:
 
+0. **its own routes** (:data:`OWN_ROUTES`), when the initial set-up followed the motion plan's
+   poles (``route="auto"`` with a followable path): the same design and base on the set-up's
+   own routes, the planner off;
 1. **longer links**: every link scaled by :data:`SCALE` (or, if more, by enough for
    :func:`length_needed` with 5% to spare: the farthest pole or target point, or the
    shortest way from the base through the gate to the farthest target point);
@@ -77,6 +80,19 @@ __all__ = [
 
 SCALE = 1.25
 """How much longer every link gets in the "longer links" change (at least)."""
+OWN_ROUTES = "own routes"
+"""The initial design and base again, on the set-up's own routes instead of the plan's poles.
+
+``route="auto"`` follows the motion plan's poles when the planner finds a followable path;
+that solves most generated enclosures the set-up's own routes do not, but not all (the 30°
+duct of the benchmark, a generated hatch): when the initial set-up followed the plan and
+failed, this is the first change tried, with the planner off (its verdict is the initial
+design's) and :data:`OWN_ROUTES_SHARE` of what is left.
+"""
+
+OWN_ROUTES_SHARE = 0.5
+"""The share of the time left (or of the trial budget) that :data:`OWN_ROUTES` gets."""
+
 MAX_BASES = 3
 """Most base positions tried within ``base_region``."""
 INITIAL_SHARE = 0.5
@@ -94,7 +110,8 @@ class Change:
     """A design and base to try.
 
     Attributes:
-        kind: ``"initial"``, ``"longer links"``, ``"one link more"`` or ``"base moved"``.
+        kind: ``"initial"``, :data:`OWN_ROUTES`, ``"longer links"``, ``"one link more"`` or
+            ``"base moved"``.
         design: link lengths, cm.
         base: (2,) the base, cm.
         label: how the report names it (the design and base, in words).
@@ -108,7 +125,7 @@ class Change:
     @property
     def changed(self) -> bool:
         """Whether this is a change of the scene's design or base."""
-        return self.kind != "initial"
+        return self.kind not in ("initial", OWN_ROUTES)
 
 
 @dataclass(frozen=True)
@@ -374,6 +391,14 @@ def setup_with_fallback(
         attempts.append(Attempt(initial, "", None, f"cannot be set up: {exc}"))
     if fallback and not attempts[0].solved:
         todo = changes_to_try(scene, lengths, bases_first=base_first(attempts[0].result))
+        if _followed_plan(attempts[0], settings):
+            own = Change(
+                OWN_ROUTES,
+                lengths,
+                scene.base,
+                f"the initial design {_design_text(lengths)} on the set-up's own routes",
+            )
+            todo.insert(0, own)
         for k, change in enumerate(todo):
             attempt = _try(scene, change, settings, t_start, len(todo) - k, callback)
             attempts.append(attempt)
@@ -402,6 +427,13 @@ def _initial_plan(scene: Scene, design: Design, settings: SetupSettings) -> Plan
     )  # fmt: skip
 
 
+def _followed_plan(attempt: Attempt, settings: SetupSettings) -> bool:
+    """Whether ``attempt``'s set-up took the plan's poles for ``route="auto"``."""
+    space = getattr(attempt.result, "space", None)
+    plan_route = space is not None and space.route == "plan"
+    return settings.route == "auto" and settings.pose != "plan" and plan_route
+
+
 def _choose(attempts: list[Attempt]) -> int | None:
     """The first solved attempt, else the one whose best trial scores lowest (first wins)."""
     ran = [k for k, a in enumerate(attempts) if a.result is not None]
@@ -423,10 +455,14 @@ def _try(
 ) -> Attempt:
     """Prove one change with the planner, then set it up with its share of the budget."""
     share: float | None = None
+    own_routes = change.kind == OWN_ROUTES
     if settings.time_limit is not None:
-        share = (settings.time_limit - (time.perf_counter() - t_start)) / max(left, 1)
+        rest = settings.time_limit - (time.perf_counter() - t_start)
+        share = rest * OWN_ROUTES_SHARE if own_routes else rest / max(left, 1)
         if share < MIN_SECONDS:
             return Attempt(change, "", None, "not tried: the time limit was spent")
+    if own_routes:  # the planner's verdict is the initial design's: no second plan
+        settings = dataclasses.replace(settings, plan=False)
     try:
         moved = scene if change.kind != "base moved" else scene.replace(base=change.base)
         moved = scene_for(moved, change.design)

@@ -200,6 +200,64 @@ def test_the_fallback_tries_checked_changes_in_order(baffle_bases, monkeypatch) 
     assert [c[2].budget for c in fake.calls] == [40, 20, 20]
 
 
+class PlanFollowingSetup(FakeSetup):
+    """FakeSetup whose set-ups with the planner on follow the plan's poles, and never solve."""
+
+    def __call__(self, scene, design, settings, **kw: Any) -> Any:
+        result = super().__call__(scene, design, settings, **kw)
+        result.space = SimpleNamespace(route="plan" if settings.plan else "auto")
+        result.solved = result.solved and not settings.plan
+        return result
+
+
+def test_a_failed_plan_route_is_followed_by_the_own_routes(baffle_bases, monkeypatch) -> None:
+    design = tuple(baffle_bases.initial_design)
+    base = (float(baffle_bases.base[0]), float(baffle_bases.base[1]))
+    fake = PlanFollowingSetup({(design, base)})
+    plans: list[tuple[float, ...]] = []
+    planner = fake_plan(set())
+
+    def counted(scene, design, **kw: Any) -> PlanStep:
+        plans.append(tuple(design))
+        return planner(scene, design, **kw)
+
+    monkeypatch.setattr(fallback, "setup_scene", fake)
+    monkeypatch.setattr(fallback, "run_plan", counted)
+    found = fallback.setup_with_fallback(baffle_bases, settings=SetupSettings(budget=40))
+    # the initial design followed the plan and failed; the same design and base on the
+    # set-up's own routes (the planner off) solve: not a change of the scene's design or base
+    assert [a.change.kind for a in found.attempts] == ["initial", fallback.OWN_ROUTES]
+    assert found.solved
+    assert not found.change.changed
+    assert [c[2].plan for c in fake.calls] == [True, False]
+    assert [c[2].budget for c in fake.calls] == [40, 20]
+    assert plans == []  # the fallback's planner ran for no change (the initial one is setup's)
+    # a set-up that did not follow the plan gets no second try of its own routes
+    plain = FakeSetup(set())
+    monkeypatch.setattr(fallback, "setup_scene", plain)
+    again = fallback.setup_with_fallback(baffle_bases, settings=SetupSettings(budget=40))
+    assert fallback.OWN_ROUTES not in [a.change.kind for a in again.attempts]
+
+
+def test_the_own_routes_get_half_the_time_left(baffle_bases, monkeypatch) -> None:
+    clock = [0.0]
+    fake = PlanFollowingSetup(set())
+
+    def spends(scene, design, settings, **kw: Any) -> Any:
+        clock[0] += settings.time_limit
+        return fake(scene, design, settings, **kw)
+
+    monkeypatch.setattr(fallback, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(fallback, "setup_scene", spends)
+    monkeypatch.setattr(fallback, "run_plan", fake_plan(set()))
+    fallback.setup_with_fallback(baffle_bases, settings=SetupSettings(budget=None, time_limit=60))
+    limits = [c[2].time_limit for c in fake.calls]
+    n = len(fallback.changes_to_try(baffle_bases, tuple(baffle_bases.initial_design)))
+    assert limits[:2] == pytest.approx([30.0, 30.0 * fallback.OWN_ROUTES_SHARE])
+    assert limits[2:] == pytest.approx([15.0 / n] * n)
+    assert sum(limits) == pytest.approx(60.0)
+
+
 def test_the_time_limit_is_shared(baffle_bases, monkeypatch) -> None:
     clock = [0.0]
     fake = FakeSetup(set())
