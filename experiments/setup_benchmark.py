@@ -50,7 +50,8 @@ class BenchmarkConfig:
     Attributes:
         scenes: the scenes: benchmark scene names, then shipped scene names.
         time_limit: the set-up's wall-time budget per scene, s.
-        budget: its trial budget per scene.
+        budget: its trial budget per scene: a cap so high that the time limit ends every run
+            (the batched set-up reached the old 20,000 in about 30 s).
         patience: once solved, trials without a better score before it stops.
         seed: the set-up's seed.
         search_budget: evaluations of the heuristic search from each solved set-up.
@@ -59,7 +60,7 @@ class BenchmarkConfig:
 
     scenes: tuple[str, ...] = (*BENCHMARK_SCENES, *list_scenes())
     time_limit: float = 60.0
-    budget: int = 20000
+    budget: int = 200000
     patience: int = 300
     seed: int = 0
     search_budget: int = 3000
