@@ -426,6 +426,17 @@ def observe_kernel(
     obs[env.phase + min(max(arm.ints[PHASE], 0), DONE)] = 1.0
 
 
+@nb.njit(cache=True, fastmath=False)
+def _full_scratch(m):  # pragma: no cover - compiled
+    """The scratch of an ``m``-slot lane at its full size; :func:`_views` cuts it to a DOF."""
+    return (
+        np.empty((m + 1, 2)), np.empty(m + 1), np.empty((m + 1, 2)), np.empty((m + 1, 2)),
+        np.empty(m + 1, dtype=np.int64), np.zeros((m + 1, 2)), np.zeros(m + 1, dtype=np.bool_),
+        np.empty(m + 1), np.empty(m + 1, dtype=np.int64), np.empty((m + 1, 2)), np.empty(2 * m),
+        np.empty((m, 2)), np.empty(m),
+    )  # fmt: skip
+
+
 @nb.njit(cache=True, fastmath=False, inline="always")
 def _views(size, full):  # pragma: no cover - compiled
     """The :class:`~armbox_gym.sim.step.Scratch` buffers of a ``size``-link arm, in its order.
@@ -448,12 +459,7 @@ def _step_chunk(lo, hi, run, action, scene, params, env, lanes, out):  # pragma:
     Each lane: {clip the action, :func:`~armbox_gym.sim.step.advance`, the reward, observe}.
     """
     m = lanes.lengths.shape[1]
-    full = (
-        np.empty((m + 1, 2)), np.empty(m + 1), np.empty((m + 1, 2)), np.empty((m + 1, 2)),
-        np.empty(m + 1, dtype=np.int64), np.zeros((m + 1, 2)), np.zeros(m + 1, dtype=np.bool_),
-        np.empty(m + 1), np.empty(m + 1, dtype=np.int64), np.empty((m + 1, 2)), np.empty(2 * m),
-        np.empty((m, 2)), np.empty(m),
-    )  # fmt: skip
+    full = _full_scratch(m)
     terms = np.empty(len(REWARD_TERMS))
     count = 0
     # the NamedTuples read once (see armbox_gym.sim.step._advance)
@@ -622,12 +628,7 @@ def start_lanes(todo, start, first, scene, params, env, lanes, out, accepted):  
     """
     m = lanes.lengths.shape[1]
     n = first.dof
-    full = (
-        np.empty((m + 1, 2)), np.empty(m + 1), np.empty((m + 1, 2)), np.empty((m + 1, 2)),
-        np.empty(m + 1, dtype=np.int64), np.zeros((m + 1, 2)), np.zeros(m + 1, dtype=np.bool_),
-        np.empty(m + 1), np.empty(m + 1, dtype=np.int64), np.empty((m + 1, 2)), np.empty(2 * m),
-        np.empty((m, 2)), np.empty(m),
-    )  # fmt: skip
+    full = _full_scratch(m)
     old, qd, qn, qt, qw, lam, active, chord_d, chord_w, _, _, _, _ = _views(n, full)
     link_d = np.empty(n)
     link_w = np.empty(n, dtype=np.int64)
