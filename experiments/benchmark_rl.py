@@ -10,8 +10,9 @@ per method, over several seeds:
   ``n_envs`` native sub-envs through :class:`agents.rl.vector.GymnasiumVecEnv`), trained for
   ``ppo_steps`` environment steps per seed, then evaluated deterministically;
 * ``sac``: SB3 SAC on the same vector env (``sac_steps``), when asked for (``--methods``);
-* ``residual_ppo``: PPO on :class:`agents.rl.ResidualWrapper` around the saturated controller
-  (sync sub-envs: the controller reads each sub-env), when asked for.
+* ``residual_ppo``: PPO whose action corrects the saturated controller's by at most
+  ``residual_scale`` (:class:`agents.rl.VectorResidualWrapper` on the native vector env; the
+  evaluation applies :class:`agents.rl.ResidualWrapper`, the same per env), when asked for.
 
 Every method of a seed is evaluated from the same starts (``reset(seed=10000 (s + 1) + i)``,
 ``episodes`` of them): success rate (``info["is_success"]``: clean successes), mean return,
@@ -267,15 +268,20 @@ def _native_vec(task: str, cfg: BenchmarkConfig, seed: int) -> Any:
 
 
 def _residual_vec(task: str, cfg: BenchmarkConfig, seed: int) -> Any:
+    """The residual learner's env: the native vector env under :class:`VectorResidualWrapper`.
+
+    The saturated controller's actions come from the lanes in one compiled call, so residual
+    PPO trains at PPO's speed (each lane applies what ``ResidualWrapper`` on a single env
+    would, which the evaluation uses).
+    """
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from agents.rl import ResidualWrapper
+    from agents.rl import VectorResidualWrapper
+    from agents.rl.vector import GymnasiumVecEnv
 
-    def make() -> Any:
-        return ResidualWrapper(gym.make(task, reward=cfg.reward), scale=cfg.residual_scale)
-
-    vec = VecMonitor(DummyVecEnv([make for _ in range(min(cfg.n_envs, 8))]))
+    venv = gym.make_vec(task, num_envs=cfg.n_envs, reward=cfg.reward)
+    vec = VecMonitor(GymnasiumVecEnv(VectorResidualWrapper(venv, scale=cfg.residual_scale)))
     vec.seed(seed)
     return VecNormalize(vec, gamma=float(cfg.ppo.get("gamma", 0.99)))
 
@@ -312,12 +318,14 @@ def train(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> tuple[Any,
                         "train_seconds": time.perf_counter() - t}  # fmt: skip
 
 
-def _learned(model: Any, vec: Any, residual: bool) -> Callable[[Any], Callable]:
+def _learned(model: Any, vec: Any, residual: float | None) -> Callable[[Any], Callable]:
+    """The chooser of a trained model: env -> (obs -> action), a residual if scaled."""
+
     def make(env: Any) -> Callable:
-        if residual:
+        if residual is not None:
             from agents.rl import ResidualWrapper
 
-            wrapped = ResidualWrapper(env, scale=residual_scale(vec))
+            wrapped = ResidualWrapper(env, scale=residual)
 
             def choose(obs: np.ndarray) -> np.ndarray:
                 a, _ = model.predict(vec.normalize_obs(obs), deterministic=True)
@@ -327,11 +335,6 @@ def _learned(model: Any, vec: Any, residual: bool) -> Callable[[Any], Callable]:
         return lambda obs: model.predict(vec.normalize_obs(obs), deterministic=True)[0]
 
     return make
-
-
-def residual_scale(vec: Any) -> float:
-    """The residual scale the training envs used."""
-    return float(vec.get_attr("scale")[0])
 
 
 # ----------------------------------------------------------------------------- the runs
@@ -348,7 +351,7 @@ def run_method(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> dict[
     else:
         model, vec, trained = train(task, method, cfg, seed)
         record.update(trained)
-        chooser = _learned(model, vec, residual=method == "residual_ppo")
+        chooser = _learned(model, vec, cfg.residual_scale if method == "residual_ppo" else None)
     record.update(evaluate(task, cfg, seed, chooser))
     record["seconds"] = time.perf_counter() - t
     print(

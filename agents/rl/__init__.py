@@ -60,7 +60,7 @@ from agents.rl.design import (
     run_design_agent,
     train_design_agent,
 )
-from agents.rl.envs import ResidualWrapper, make_env
+from agents.rl.envs import ResidualWrapper, VectorResidualWrapper, make_env
 from agents.rl.training import (
     Agent,
     evaluate_agent,
@@ -82,6 +82,7 @@ __all__ = [
     "DesignLog",
     "DesignLogWrapper",
     "ResidualWrapper",
+    "VectorResidualWrapper",
     "evaluate_agent",
     "evaluate_baseline",
     "load_agent",

@@ -16,7 +16,7 @@ import numpy as np
 
 from agents.rl.common import ConfigError, require
 
-__all__ = ["EnvSpec", "ResidualWrapper", "make_env"]
+__all__ = ["EnvSpec", "ResidualWrapper", "VectorResidualWrapper", "make_env"]
 
 
 class EnvSpec(Protocol):
@@ -72,6 +72,37 @@ class ResidualWrapper(gym.ActionWrapper):
         """The applied action for the agent's ``action`` (float64, in [-1, 1])."""
         residual = np.clip(np.asarray(action, dtype=np.float64), -1.0, 1.0)
         return np.clip(self.baseline.action() + self.scale * residual, -1.0, 1.0)
+
+
+class VectorResidualWrapper(gym.vector.VectorActionWrapper):
+    """:class:`ResidualWrapper` on a vector env: every sub-env's action corrects the controller.
+
+    The applied actions are ``clip(A_ns + scale * clip(A, -1, 1), -1, 1)``, row by row, with
+    ``A_ns`` the saturated null-space controller's actions at the sub-envs' current states
+    (:class:`~armbox_gym.envs.policies.NullSpacePolicy` of the vector env: on the native
+    ``ArmBox-v0`` vector env one compiled call over its lanes, on a ``SyncVectorEnv`` one
+    sub-env after another), so lane i sees exactly what a :class:`ResidualWrapper` around
+    sub-env i would apply.
+
+    Args:
+        env: an ``ArmBox-v0`` vector env held in this process (the native one, or sync).
+        scale: the residual's scale, in action units (> 0).
+    """
+
+    def __init__(self, env: gym.vector.VectorEnv, scale: float = 0.25) -> None:
+        from armbox_gym.envs.policies import NullSpacePolicy
+
+        super().__init__(env)
+        if not (math.isfinite(scale) and scale > 0):
+            raise ValueError(f"residual scale must be > 0, got {scale}")
+        self.scale = float(scale)
+        self.baseline = NullSpacePolicy(env)
+
+    def actions(self, actions: Any) -> np.ndarray:
+        """The applied actions for the agent's ``actions`` ((n_envs, n) float64 in [-1, 1])."""
+        residual = np.clip(np.asarray(actions, dtype=np.float64), -1.0, 1.0)
+        base, _ = self.baseline.predict(residual)
+        return np.clip(base + self.scale * residual, -1.0, 1.0)
 
 
 def make_env(config: EnvSpec, monitor_file: str | Path | None = None) -> gym.Env:
