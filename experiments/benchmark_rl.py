@@ -51,6 +51,8 @@ from experiments.common import Output, experiment_parser, markdown_table
 
 NAME = "benchmark_rl"
 METHODS = ("random", "paper", "saturated", "ppo", "sac", "residual_ppo")
+CRASH_OUTCOMES = ("crash", "self_collision", "joint_limit")
+"""The outcomes that end an episode as a crash (the env's crash reward)."""
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "benchmark_rl.md"
 
 
@@ -101,8 +103,8 @@ class BenchmarkConfig:
     ppo_steps: int = 1_000_000
     """PPO's (and residual PPO's) training steps per seed."""
     task_steps: dict[str, int] = field(default_factory=dict)
-    """Per-task override of the learners' training steps (PPO, residual PPO, SAC); 0 skips
-    the learners on that task."""
+    """Override of the learners' training steps: by task (``"ArmBoxOpenBox-v0"``: every learner
+    there) or by task and method (``"ArmBoxOpenBox-v0:sac"``, which wins); 0 skips."""
     ppo: dict[str, Any] = field(default_factory=_ppo_defaults)
     """PPO keyword arguments."""
     sac_steps: int = 100_000
@@ -146,6 +148,8 @@ QUICK = {
     "n_envs": 4,
     "ppo_steps": 512,
     "ppo": {**_ppo_defaults(), "n_steps": 32, "batch_size": 64, "n_epochs": 2},
+    "sac_steps": 256,
+    "sac": {**_sac_defaults(), "learning_starts": 64, "batch_size": 64, "gradient_steps": 1},
     "curve_every": 256,
     "design_budget": 8,
     "design_seeds": (0,),
@@ -173,7 +177,9 @@ def evaluate(
         make_chooser: env -> (obs -> action), the policy on that env.
 
     Returns:
-        success rate, completion rate, mean return, mean S02 and COAR02 over the completed
+        success rate, completion rate, mean return, crash rate (crash, self-collision, joint
+        limit), the mean share of the route's targets reached (poles and subgoals) when the
+        episode ended, mean S02 and COAR02 over the completed
         episodes (None if none), evaluation steps.
     """
     import gymnasium as gym
@@ -181,6 +187,8 @@ def evaluate(
     env = gym.make(task, reward=cfg.reward)
     choose = make_chooser(env)
     successes, completed, returns, s02, coar02, steps = 0, 0, [], [], [], 0
+    crashes, route = 0, []
+    n_targets = len(env.unwrapped.task.targets)
     for i in range(cfg.episodes):
         obs, _ = env.reset(seed=_eval_seed(seed, i))
         env.action_space.seed(_eval_seed(seed, i))
@@ -192,6 +200,8 @@ def evaluate(
             steps += 1
             done = terminated or truncated
         returns.append(total)
+        crashes += info.get("outcome") in CRASH_OUTCOMES
+        route.append(min(int(info["target_index"]), n_targets) / n_targets)
         successes += bool(info.get("is_success", False))
         if info.get("completed", False):
             completed += 1
@@ -204,6 +214,8 @@ def evaluate(
         "success": successes / cfg.episodes,
         "completed": completed / cfg.episodes,
         "return": float(np.mean(returns)),
+        "crash": crashes / cfg.episodes,
+        "route": float(np.mean(route)),
         "s02": float(np.mean(s02)) if s02 else None,
         "coar02": float(np.mean(coar02)) if coar02 else None,
         "eval_steps": steps,
@@ -290,8 +302,9 @@ def train_steps(task: str, method: str, cfg: BenchmarkConfig) -> int:
     """The training steps of learner ``method`` on ``task`` (0 for the baselines)."""
     if method in ("random", "paper", "saturated"):
         return 0
-    if task in cfg.task_steps:
-        return int(cfg.task_steps[task])
+    for key in (f"{task}:{method}", task):
+        if key in cfg.task_steps:
+            return int(cfg.task_steps[key])
     return cfg.sac_steps if method == "sac" else cfg.ppo_steps
 
 
@@ -371,6 +384,12 @@ def _mean_std(values: Sequence[float], digits: int = 2, percent: bool = False) -
     return f"{m:.{digits}f} ± {statistics.stdev(values) * scale:.{digits}f}{unit}"
 
 
+def _cell(rows: list[dict[str, Any]], key: str) -> str:
+    """A rate's mean over seeds in percent, "-" for rows from before it was recorded."""
+    vals = [r[key] for r in rows if key in r]
+    return f"{100 * statistics.fmean(vals):.0f}%" if vals else "-"
+
+
 def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
     vals = [r[key] for r in rows if r.get(key) is not None]
     return statistics.fmean(vals) if vals else None
@@ -378,8 +397,8 @@ def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
 
 def control_table(rows: list[dict[str, Any]], cfg: BenchmarkConfig) -> str:
     """One line per (task, method): success mean ± std over seeds and the rest."""
-    header = ["task", "method", "success", "completed", "return", "S02", "COAR02",
-              "train steps", "wall s"]  # fmt: skip
+    header = ["task", "method", "success", "completed", "crashed", "route", "return", "S02",
+              "COAR02", "train steps", "wall s"]  # fmt: skip
     lines = []
     for task in cfg.tasks:
         for method in cfg.methods:
@@ -392,6 +411,8 @@ def control_table(rows: list[dict[str, Any]], cfg: BenchmarkConfig) -> str:
                     method,
                     _mean_std([r["success"] for r in sel], 0, percent=True),
                     _mean_std([r["completed"] for r in sel], 0, percent=True),
+                    _cell(sel, "crash"),
+                    _cell(sel, "route"),
                     _mean_std([r["return"] for r in sel], 1),
                     _mean_of(sel, "s02"),
                     _mean_of(sel, "coar02"),
@@ -506,6 +527,9 @@ def report(result: dict[str, Any], cfg: BenchmarkConfig, command: str) -> str:
         f"Command: `{command}`. Reward `{cfg.reward}`; {len(cfg.seeds)} seeds, "
         f"{cfg.episodes} evaluation episodes per seed and method (the same starts for every "
         'method); success = clean success (`info["is_success"]`), mean ± std over seeds; '
+        "crashed: episodes ended by a crash (a wall, self-collision or a joint limit; the rest "
+        "of the uncompleted ones ran out of time); route: the share of the route's targets "
+        "(poles, then the target workspace's subgoals) reached when the episode ended; "
         "S02 and COAR02 are means over the completed episodes; wall time per seed (training "
         "and evaluation) on a shared 2-core machine.",
         control_table(result["rows"], cfg),
@@ -525,13 +549,18 @@ def report(result: dict[str, Any], cfg: BenchmarkConfig, command: str) -> str:
 
 
 def _task_steps(pairs: Sequence[str]) -> dict[str, int]:
-    """``["ID=STEPS", ...]`` as a dict; a clear error for a malformed pair."""
+    """``["ID[:METHOD]=STEPS", ...]`` as a dict; a clear error for a malformed pair."""
     out: dict[str, int] = {}
     for pair in pairs:
-        task, sep, steps = pair.partition("=")
+        key, sep, steps = pair.partition("=")
+        task, _, method = key.partition(":")
         if not sep or not steps.replace("e", "").replace(".", "").isdigit():
-            raise SystemExit(f"--task-steps wants ID=STEPS (e.g. ArmBoxOpenBox-v0=2e5): {pair!r}")
-        out[task] = int(float(steps))
+            raise SystemExit(
+                f"--task-steps wants ID[:METHOD]=STEPS (e.g. ArmBoxOpenBox-v0:sac=2e4): {pair!r}"
+            )
+        if method and method not in METHODS:
+            raise SystemExit(f"--task-steps {pair!r}: unknown method {method!r}; known: {METHODS}")
+        out[key] = int(float(steps))
     return out
 
 
@@ -581,7 +610,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         nargs="+",
         default=None,
         metavar="ID=STEPS",
-        help="per-task learner steps, e.g. ArmBoxExample1-v0=500000 (0: no learner there)",
+        help="learner steps per task or task:method, e.g. ArmBoxExample1-v0=500000 "
+        "ArmBoxOpenBox-v0:sac=20000 (0: not there)",
     )
     parser.add_argument(
         "--merge",
