@@ -10,8 +10,9 @@ per method, over several seeds:
   ``n_envs`` native sub-envs through :class:`agents.rl.vector.GymnasiumVecEnv`), trained for
   ``ppo_steps`` environment steps per seed, then evaluated deterministically;
 * ``sac``: SB3 SAC on the same vector env (``sac_steps``), when asked for (``--methods``);
-* ``residual_ppo``: PPO on :class:`agents.rl.ResidualWrapper` around the saturated controller
-  (sync sub-envs: the controller reads each sub-env), when asked for.
+* ``residual_ppo``: PPO whose action corrects the saturated controller's by at most
+  ``residual_scale`` (:class:`agents.rl.VectorResidualWrapper` on the native vector env; the
+  evaluation applies :class:`agents.rl.ResidualWrapper`, the same per env), when asked for.
 
 Every method of a seed is evaluated from the same starts (``reset(seed=10000 (s + 1) + i)``,
 ``episodes`` of them): success rate (``info["is_success"]``: clean successes), mean return,
@@ -50,6 +51,8 @@ from experiments.common import Output, experiment_parser, markdown_table
 
 NAME = "benchmark_rl"
 METHODS = ("random", "paper", "saturated", "ppo", "sac", "residual_ppo")
+CRASH_OUTCOMES = ("crash", "self_collision", "joint_limit")
+"""The outcomes that end an episode as a crash (the env's crash reward)."""
 DOCS = Path(__file__).resolve().parent.parent / "docs" / "benchmark_rl.md"
 
 
@@ -100,8 +103,8 @@ class BenchmarkConfig:
     ppo_steps: int = 1_000_000
     """PPO's (and residual PPO's) training steps per seed."""
     task_steps: dict[str, int] = field(default_factory=dict)
-    """Per-task override of the learners' training steps (PPO, residual PPO, SAC); 0 skips
-    the learners on that task."""
+    """Override of the learners' training steps: by task (``"ArmBoxOpenBox-v0"``: every learner
+    there) or by task and method (``"ArmBoxOpenBox-v0:sac"``, which wins); 0 skips."""
     ppo: dict[str, Any] = field(default_factory=_ppo_defaults)
     """PPO keyword arguments."""
     sac_steps: int = 100_000
@@ -145,6 +148,8 @@ QUICK = {
     "n_envs": 4,
     "ppo_steps": 512,
     "ppo": {**_ppo_defaults(), "n_steps": 32, "batch_size": 64, "n_epochs": 2},
+    "sac_steps": 256,
+    "sac": {**_sac_defaults(), "learning_starts": 64, "batch_size": 64, "gradient_steps": 1},
     "curve_every": 256,
     "design_budget": 8,
     "design_seeds": (0,),
@@ -172,7 +177,9 @@ def evaluate(
         make_chooser: env -> (obs -> action), the policy on that env.
 
     Returns:
-        success rate, completion rate, mean return, mean S02 and COAR02 over the completed
+        success rate, completion rate, mean return, crash rate (crash, self-collision, joint
+        limit), the mean share of the route's targets reached (poles and subgoals) when the
+        episode ended, mean S02 and COAR02 over the completed
         episodes (None if none), evaluation steps.
     """
     import gymnasium as gym
@@ -180,6 +187,8 @@ def evaluate(
     env = gym.make(task, reward=cfg.reward)
     choose = make_chooser(env)
     successes, completed, returns, s02, coar02, steps = 0, 0, [], [], [], 0
+    crashes, route = 0, []
+    n_targets = len(env.unwrapped.task.targets)
     for i in range(cfg.episodes):
         obs, _ = env.reset(seed=_eval_seed(seed, i))
         env.action_space.seed(_eval_seed(seed, i))
@@ -191,6 +200,8 @@ def evaluate(
             steps += 1
             done = terminated or truncated
         returns.append(total)
+        crashes += info.get("outcome") in CRASH_OUTCOMES
+        route.append(min(int(info["target_index"]), n_targets) / n_targets)
         successes += bool(info.get("is_success", False))
         if info.get("completed", False):
             completed += 1
@@ -203,6 +214,8 @@ def evaluate(
         "success": successes / cfg.episodes,
         "completed": completed / cfg.episodes,
         "return": float(np.mean(returns)),
+        "crash": crashes / cfg.episodes,
+        "route": float(np.mean(route)),
         "s02": float(np.mean(s02)) if s02 else None,
         "coar02": float(np.mean(coar02)) if coar02 else None,
         "eval_steps": steps,
@@ -267,15 +280,20 @@ def _native_vec(task: str, cfg: BenchmarkConfig, seed: int) -> Any:
 
 
 def _residual_vec(task: str, cfg: BenchmarkConfig, seed: int) -> Any:
+    """The residual learner's env: the native vector env under :class:`VectorResidualWrapper`.
+
+    The saturated controller's actions come from the lanes in one compiled call, so residual
+    PPO trains at PPO's speed (each lane applies what ``ResidualWrapper`` on a single env
+    would, which the evaluation uses).
+    """
     import gymnasium as gym
-    from stable_baselines3.common.vec_env import DummyVecEnv, VecMonitor, VecNormalize
+    from stable_baselines3.common.vec_env import VecMonitor, VecNormalize
 
-    from agents.rl import ResidualWrapper
+    from agents.rl import VectorResidualWrapper
+    from agents.rl.vector import GymnasiumVecEnv
 
-    def make() -> Any:
-        return ResidualWrapper(gym.make(task, reward=cfg.reward), scale=cfg.residual_scale)
-
-    vec = VecMonitor(DummyVecEnv([make for _ in range(min(cfg.n_envs, 8))]))
+    venv = gym.make_vec(task, num_envs=cfg.n_envs, reward=cfg.reward)
+    vec = VecMonitor(GymnasiumVecEnv(VectorResidualWrapper(venv, scale=cfg.residual_scale)))
     vec.seed(seed)
     return VecNormalize(vec, gamma=float(cfg.ppo.get("gamma", 0.99)))
 
@@ -284,8 +302,9 @@ def train_steps(task: str, method: str, cfg: BenchmarkConfig) -> int:
     """The training steps of learner ``method`` on ``task`` (0 for the baselines)."""
     if method in ("random", "paper", "saturated"):
         return 0
-    if task in cfg.task_steps:
-        return int(cfg.task_steps[task])
+    for key in (f"{task}:{method}", task):
+        if key in cfg.task_steps:
+            return int(cfg.task_steps[key])
     return cfg.sac_steps if method == "sac" else cfg.ppo_steps
 
 
@@ -312,12 +331,14 @@ def train(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> tuple[Any,
                         "train_seconds": time.perf_counter() - t}  # fmt: skip
 
 
-def _learned(model: Any, vec: Any, residual: bool) -> Callable[[Any], Callable]:
+def _learned(model: Any, vec: Any, residual: float | None) -> Callable[[Any], Callable]:
+    """The chooser of a trained model: env -> (obs -> action), a residual if scaled."""
+
     def make(env: Any) -> Callable:
-        if residual:
+        if residual is not None:
             from agents.rl import ResidualWrapper
 
-            wrapped = ResidualWrapper(env, scale=residual_scale(vec))
+            wrapped = ResidualWrapper(env, scale=residual)
 
             def choose(obs: np.ndarray) -> np.ndarray:
                 a, _ = model.predict(vec.normalize_obs(obs), deterministic=True)
@@ -327,11 +348,6 @@ def _learned(model: Any, vec: Any, residual: bool) -> Callable[[Any], Callable]:
         return lambda obs: model.predict(vec.normalize_obs(obs), deterministic=True)[0]
 
     return make
-
-
-def residual_scale(vec: Any) -> float:
-    """The residual scale the training envs used."""
-    return float(vec.get_attr("scale")[0])
 
 
 # ----------------------------------------------------------------------------- the runs
@@ -348,7 +364,7 @@ def run_method(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> dict[
     else:
         model, vec, trained = train(task, method, cfg, seed)
         record.update(trained)
-        chooser = _learned(model, vec, residual=method == "residual_ppo")
+        chooser = _learned(model, vec, cfg.residual_scale if method == "residual_ppo" else None)
     record.update(evaluate(task, cfg, seed, chooser))
     record["seconds"] = time.perf_counter() - t
     print(
@@ -368,6 +384,12 @@ def _mean_std(values: Sequence[float], digits: int = 2, percent: bool = False) -
     return f"{m:.{digits}f} ± {statistics.stdev(values) * scale:.{digits}f}{unit}"
 
 
+def _cell(rows: list[dict[str, Any]], key: str) -> str:
+    """A rate's mean over seeds in percent, "-" for rows from before it was recorded."""
+    vals = [r[key] for r in rows if key in r]
+    return f"{100 * statistics.fmean(vals):.0f}%" if vals else "-"
+
+
 def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
     vals = [r[key] for r in rows if r.get(key) is not None]
     return statistics.fmean(vals) if vals else None
@@ -375,8 +397,8 @@ def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
 
 def control_table(rows: list[dict[str, Any]], cfg: BenchmarkConfig) -> str:
     """One line per (task, method): success mean ± std over seeds and the rest."""
-    header = ["task", "method", "success", "completed", "return", "S02", "COAR02",
-              "train steps", "wall s"]  # fmt: skip
+    header = ["task", "method", "success", "completed", "crashed", "route", "return", "S02",
+              "COAR02", "train steps", "wall s"]  # fmt: skip
     lines = []
     for task in cfg.tasks:
         for method in cfg.methods:
@@ -389,6 +411,8 @@ def control_table(rows: list[dict[str, Any]], cfg: BenchmarkConfig) -> str:
                     method,
                     _mean_std([r["success"] for r in sel], 0, percent=True),
                     _mean_std([r["completed"] for r in sel], 0, percent=True),
+                    _cell(sel, "crash"),
+                    _cell(sel, "route"),
                     _mean_std([r["return"] for r in sel], 1),
                     _mean_of(sel, "s02"),
                     _mean_of(sel, "coar02"),
@@ -503,6 +527,9 @@ def report(result: dict[str, Any], cfg: BenchmarkConfig, command: str) -> str:
         f"Command: `{command}`. Reward `{cfg.reward}`; {len(cfg.seeds)} seeds, "
         f"{cfg.episodes} evaluation episodes per seed and method (the same starts for every "
         'method); success = clean success (`info["is_success"]`), mean ± std over seeds; '
+        "crashed: episodes ended by a crash (a wall, self-collision or a joint limit; the rest "
+        "of the uncompleted ones ran out of time); route: the share of the route's targets "
+        "(poles, then the target workspace's subgoals) reached when the episode ended; "
         "S02 and COAR02 are means over the completed episodes; wall time per seed (training "
         "and evaluation) on a shared 2-core machine.",
         control_table(result["rows"], cfg),
@@ -522,13 +549,18 @@ def report(result: dict[str, Any], cfg: BenchmarkConfig, command: str) -> str:
 
 
 def _task_steps(pairs: Sequence[str]) -> dict[str, int]:
-    """``["ID=STEPS", ...]`` as a dict; a clear error for a malformed pair."""
+    """``["ID[:METHOD]=STEPS", ...]`` as a dict; a clear error for a malformed pair."""
     out: dict[str, int] = {}
     for pair in pairs:
-        task, sep, steps = pair.partition("=")
+        key, sep, steps = pair.partition("=")
+        task, _, method = key.partition(":")
         if not sep or not steps.replace("e", "").replace(".", "").isdigit():
-            raise SystemExit(f"--task-steps wants ID=STEPS (e.g. ArmBoxOpenBox-v0=2e5): {pair!r}")
-        out[task] = int(float(steps))
+            raise SystemExit(
+                f"--task-steps wants ID[:METHOD]=STEPS (e.g. ArmBoxOpenBox-v0:sac=2e4): {pair!r}"
+            )
+        if method and method not in METHODS:
+            raise SystemExit(f"--task-steps {pair!r}: unknown method {method!r}; known: {METHODS}")
+        out[key] = int(float(steps))
     return out
 
 
@@ -578,7 +610,8 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         nargs="+",
         default=None,
         metavar="ID=STEPS",
-        help="per-task learner steps, e.g. ArmBoxExample1-v0=500000 (0: no learner there)",
+        help="learner steps per task or task:method, e.g. ArmBoxExample1-v0=500000 "
+        "ArmBoxOpenBox-v0:sac=20000 (0: not there)",
     )
     parser.add_argument(
         "--merge",
