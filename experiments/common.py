@@ -63,8 +63,9 @@ __all__ = [
 CHECK_FILE = "quick_summary.json"
 """The committed record of a script's ``--quick`` outputs, in its results folder."""
 
-VOLATILE = re.compile(r"seconds$")
-"""Keys of entries that vary from run to run (wall-clock times), skipped by ``--check``."""
+VOLATILE = re.compile(r"seconds$|^command$")
+"""Keys of entries that vary from run to run, skipped by ``--check``: wall-clock times, and a
+recorded command line (it names the temporary ``--out`` folder ``--check`` runs in)."""
 
 CHECK_RTOL = 1e-9
 """Relative tolerance of ``--check`` on numbers (the last bits may differ across machines)."""
@@ -208,7 +209,7 @@ def compare_summaries(got: Any, want: Any, where: str = "") -> list[str]:
     """The differences between two JSON values, one line each (empty: equal).
 
     Numbers are equal within :data:`CHECK_RTOL` (relative), ``bool`` and ``int`` exactly;
-    dict entries whose key matches :data:`VOLATILE` (wall-clock seconds) are skipped.
+    dict entries whose key matches :data:`VOLATILE` (wall-clock seconds, a command line) are skipped.
 
     >>> compare_summaries({"a": [1, 2.0], "seconds": 3}, {"a": [1, 2.5], "seconds": 9})
     ['a[1]: 2.0, committed 2.5']
