@@ -209,7 +209,8 @@ def compare_summaries(got: Any, want: Any, where: str = "") -> list[str]:
     """The differences between two JSON values, one line each (empty: equal).
 
     Numbers are equal within :data:`CHECK_RTOL` (relative), ``bool`` and ``int`` exactly;
-    dict entries whose key matches :data:`VOLATILE` (wall-clock seconds, a command line) are skipped.
+    dict entries whose key matches :data:`VOLATILE` (wall-clock seconds, a command line) are
+    skipped.
 
     >>> compare_summaries({"a": [1, 2.0], "seconds": 3}, {"a": [1, 2.5], "seconds": 9})
     ['a[1]: 2.0, committed 2.5']
