@@ -142,3 +142,10 @@ def test_check_of_a_real_script(tmp_path: Path) -> None:
     done = run("--check")
     assert done.returncode == 0, done.stderr
     assert "equals" in done.stdout
+
+
+def test_a_recorded_command_line_is_not_compared() -> None:
+    # benchmark_rl records its command, whose --out is the check's temporary folder
+    want = {"command": "python -m experiments.x --quick --out /tmp/a", "n": 1}
+    assert common.compare_summaries({**want, "command": "... --out /tmp/b"}, want) == []
+    assert common.compare_summaries({**want, "n": 2}, want) == ["n: 2, committed 1"]
