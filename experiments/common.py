@@ -67,6 +67,9 @@ VOLATILE = re.compile(r"seconds$|^command$")
 """Keys of entries that vary from run to run, skipped by ``--check``: wall-clock times, and a
 recorded command line (it names the temporary ``--out`` folder ``--check`` runs in)."""
 
+SECONDS_IN_TEXT = re.compile(r"\b\d+(?:\.\d+)? s\b")
+"""A duration in seconds inside a text (a diagnosis's "in 1.45 s"), masked by ``--check``."""
+
 CHECK_RTOL = 1e-9
 """Relative tolerance of ``--check`` on numbers (the last bits may differ across machines)."""
 
@@ -210,7 +213,8 @@ def compare_summaries(got: Any, want: Any, where: str = "") -> list[str]:
 
     Numbers are equal within :data:`CHECK_RTOL` (relative), ``bool`` and ``int`` exactly;
     dict entries whose key matches :data:`VOLATILE` (wall-clock seconds, a command line) are
-    skipped.
+    skipped, and texts are compared with their durations in seconds masked
+    (:data:`SECONDS_IN_TEXT`).
 
     >>> compare_summaries({"a": [1, 2.0], "seconds": 3}, {"a": [1, 2.5], "seconds": 9})
     ['a[1]: 2.0, committed 2.5']
@@ -244,6 +248,9 @@ def compare_summaries(got: Any, want: Any, where: str = "") -> list[str]:
         and (isinstance(got, float) or isinstance(want, float))
     ):
         if math.isclose(got, want, rel_tol=CHECK_RTOL, abs_tol=0.0):
+            return []
+    elif isinstance(got, str) and isinstance(want, str):
+        if SECONDS_IN_TEXT.sub("_ s", got) == SECONDS_IN_TEXT.sub("_ s", want):
             return []
     elif type(got) is type(want) and got == want:
         return []

@@ -149,3 +149,19 @@ def test_a_recorded_command_line_is_not_compared() -> None:
     want = {"command": "python -m experiments.x --quick --out /tmp/a", "n": 1}
     assert common.compare_summaries({**want, "command": "... --out /tmp/b"}, want) == []
     assert common.compare_summaries({**want, "n": 2}, want) == ["n: 2, committed 1"]
+
+
+def test_seconds_inside_a_text_are_masked_and_the_rest_compared() -> None:
+    want = {"diagnosis": "path found: 40 poses, in 1.45 s / 306 samples"}
+    assert (
+        common.compare_summaries(
+            {"diagnosis": "path found: 40 poses, in 1.47 s / 306 samples"}, want
+        )
+        == []
+    )
+    assert common.compare_summaries(
+        {"diagnosis": "path found: 41 poses, in 1.45 s / 306 samples"}, want
+    )
+    assert common.compare_summaries(
+        {"diagnosis": "path found: 40 poses, in 1.45 s / 307 samples"}, want
+    )
