@@ -49,7 +49,8 @@ class BenchmarkConfig:
 
     Attributes:
         scenes: the scenes: benchmark scene names, then shipped scene names.
-        time_limit: the set-up's wall-time budget per scene, s.
+        time_limit: the set-up's wall-time budget per scene, s (None: the trial budget only,
+            and the planner's a sample budget: the same results on any machine).
         budget: its trial budget per scene: a cap so high that the time limit ends every run
             (the batched set-up reached the old 20,000 in about 30 s).
         patience: once solved, trials without a better score before it stops.
@@ -59,7 +60,7 @@ class BenchmarkConfig:
     """
 
     scenes: tuple[str, ...] = (*BENCHMARK_SCENES, *list_scenes())
-    time_limit: float = 60.0
+    time_limit: float | None = 60.0
     budget: int = 200000
     patience: int = 300
     seed: int = 0
@@ -68,9 +69,15 @@ class BenchmarkConfig:
 
 
 QUICK = BenchmarkConfig(
-    scenes=("duct_30", "cabinet", "figure7"), time_limit=10.0, budget=60, patience=10,
+    scenes=("duct_30", "cabinet", "figure7"), time_limit=None, budget=60, patience=10,
     search_budget=60,
 )  # fmt: skip
+
+
+def _budget_text(cfg: BenchmarkConfig) -> str:
+    """``"60 s or 200000 trials"``, or the trials alone without a time limit."""
+    trials = f"{cfg.budget} trials"
+    return trials if cfg.time_limit is None else f"{cfg.time_limit:g} s or {trials}"
 
 
 def load(name: str) -> Scene:
@@ -183,7 +190,7 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
         r["solved"] and r["first_seconds"] is not None and r["first_seconds"] <= 60 for r in bench
     )
     head = (
-        f"Budget per scene: {cfg.time_limit:g} s or {cfg.budget} trials on one core "
+        f"Budget per scene: {_budget_text(cfg)} on one core "
         f"(patience {cfg.patience} trials once solved), seed {cfg.seed}. "
         f"**{solved} of {len(bench)} benchmark scenes solved**, {quick60} with the first solved "
         "trial within 60 s; the shipped scenes are set up from a searched start pose (their "
