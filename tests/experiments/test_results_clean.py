@@ -29,28 +29,27 @@ ROOT = Path(__file__).resolve().parents[2]
 RESULTS = ROOT / "experiments" / "results"
 
 RERUN_ON_CLEAN_TREE: tuple[str, ...] = (
+    "benchmark_rl",
     "design_search_comparison",
     "example_search_1",
     "example_search_2",
+    "generated_benchmark",
     "hyperredundant",
     "initial_orientations",
+    "setup_benchmark",
+    "setup_coar",
 )
 """Results folders rerun from a clean tree: their records must say so (extend this list)."""
 
 AWAITING_RERUN: tuple[str, ...] = (
-    "benchmark_rl",
     "control_comparison",
     "fit_paper",
-    "generated_benchmark",
-    "setup_benchmark",
-    "setup_coar",
 )
 """Results folders with a ``config.json`` not (yet) rerun from a clean tree, so not checked.
 
 ``fit_paper``: its committed fit is 2,000 + 150 trials of whole searches (about 50 min on two
 free cores, hours on a shared machine); ``control_comparison``: 12 PPO trainings of 200,000
-steps (about 33 min of one core, 2 h at the shared machine's pace); the others are rerun
-separately (issue 22)."""
+steps (about 33 min of one core, 2 h at the shared machine's pace)."""
 
 COMMIT = re.compile(r"[0-9a-f]{40}")
 
