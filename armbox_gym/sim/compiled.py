@@ -180,9 +180,9 @@ def _trajectory(lengths, angles, scene, params, out_i, out_f):  # pragma: no cov
         # (a hypot of the same differences)
         k = min(out_i[TARGET], n_targets - 1)
         controller_velocity(
-            lengths, angles, pts[n], targets[k], out_f[DISTANCE], lam, active, wall_a, wall_b,
-            wall_n, wall_t, fields, base, params, self_field, spts, jp, jinv, g, ginv, td, null,
-            jo, xd,
+            lengths, angles, targets[k, 0] - pts[n, 0], targets[k, 1] - pts[n, 1], out_f[DISTANCE],
+            lam, active, wall_a, wall_b, wall_n, wall_t, fields, base, params, self_field, spts,
+            jp, jinv, g, ginv, td, null, jo, xd,
         )  # fmt: skip
         # the step's measures at these angles, from the J_e and J_e^# just computed
         coar, w, _ = coar_of_jacobian_kernel(td, jp, jinv)

@@ -61,19 +61,20 @@ def control_buffers(n):  # pragma: no cover - compiled
 
 @nb.njit(cache=True, fastmath=False, inline="always")
 def controller_velocity(
-    lengths, angles, tip, target, dist, lam, active, wall_a, wall_b, wall_n, wall_t, fields,
-    base, params, self_field, spts, jp, jinv, g, ginv, td, null, jo, xd,
+    lengths, angles, dx, dy, dist, lam, active, wall_a, wall_b, wall_n, wall_t, fields, base,
+    params, self_field, spts, jp, jinv, g, ginv, td, null, jo, xd,
 ):  # fmt: skip  # pragma: no cover - compiled
     """The controller's joint velocity at the pose, eq. (20), written into ``td``.
 
-    Positional arrays, inlined, for the reason :func:`~armbox_gym.sim.step._advance` gives
-    (a NamedTuple read every step costs the loops a reference count per array).
+    Positional arrays and scalars, inlined, for the reason :func:`~armbox_gym.sim.step._advance`
+    gives (a NamedTuple read every step costs the loops a reference count per array; so does
+    a row view such as ``pts[n]``, hence the target's offset as two numbers).
 
     Args:
         lengths: (n,) link lengths, cm.
         angles: (n,) relative joint angles, rad.
-        tip: (2,) the end effector in the world, cm.
-        target: (2,) the current target, cm.
+        dx: the current target's x minus the end effector's, cm.
+        dy: the same in y, cm.
         dist: the end effector's distance to the target, cm (the state's).
         lam: (n-2, 2) the repelling velocities Lambda_dot_i of eqs. (23)-(24), cm per step.
         active: (n-2,) bool, the points inside a field.
@@ -103,8 +104,8 @@ def controller_velocity(
         xd[1] = 0.0
     else:
         f = min(ee_speed, dist) / dist
-        xd[0] = (target[0] - tip[0]) * f
-        xd[1] = (target[1] - tip[1]) * f
+        xd[0] = dx * f
+        xd[1] = dy * f
     step_into_kernel(
         lengths, angles, xd, lam, active, False, spts, jp, jinv, g, ginv, td, null, jo,
         self_field,

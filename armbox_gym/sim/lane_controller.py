@@ -94,9 +94,9 @@ def baseline_lanes(saturate, scene, params, env, lanes, actions):  # pragma: no 
         # baseline_velocity, as the evaluator's loop computes it (sim/control.py)
         k = min(li[TARGET], n_targets - 1)
         controller_velocity(
-            lengths, angles, pts[n], targets[k], lanes.floats[lane, DISTANCE], lam, active,
-            wall_a, wall_b, wall_n, wall_t, fields, base, params, self_field, spts, jp, jinv, g,
-            ginv, td, null, jo, xd,
+            lengths, angles, targets[k, 0] - pts[n, 0], targets[k, 1] - pts[n, 1],
+            lanes.floats[lane, DISTANCE], lam, active, wall_a, wall_b, wall_n, wall_t, fields,
+            base, params, self_field, spts, jp, jinv, g, ginv, td, null, jo, xd,
         )  # fmt: skip
         # ArmBoxEnv.action_for, then NullSpacePolicy.action's test: np.max(|a|) > 1, where a
         # NaN makes the max NaN and the test False
