@@ -30,6 +30,7 @@ RESULTS = ROOT / "experiments" / "results"
 
 RERUN_ON_CLEAN_TREE: tuple[str, ...] = (
     "benchmark_rl",
+    "control_comparison",
     "design_search_comparison",
     "example_search_1",
     "example_search_2",
@@ -41,15 +42,11 @@ RERUN_ON_CLEAN_TREE: tuple[str, ...] = (
 )
 """Results folders rerun from a clean tree: their records must say so (extend this list)."""
 
-AWAITING_RERUN: tuple[str, ...] = (
-    "control_comparison",
-    "fit_paper",
-)
+AWAITING_RERUN: tuple[str, ...] = ("fit_paper",)
 """Results folders with a ``config.json`` not (yet) rerun from a clean tree, so not checked.
 
 ``fit_paper``: its committed fit is 2,000 + 150 trials of whole searches (about 50 min on two
-free cores, hours on a shared machine); ``control_comparison``: 12 PPO trainings of 200,000
-steps (about 33 min of one core, 2 h at the shared machine's pace)."""
+free cores, hours on a shared machine)."""
 
 COMMIT = re.compile(r"[0-9a-f]{40}")
 
