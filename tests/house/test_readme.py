@@ -30,6 +30,13 @@ def test_readme_main_job_is_a_search_on_a_shipped_scene() -> None:
     assert scene in list_scenes()
 
 
+def test_the_main_jobs_install_holds_what_your_own_enclosure_runs() -> None:
+    # issue 24: `armbox setup`, `armbox plan` and `armbox import` work from the first install
+    main_cmd = next(b.strip() for b in code_blocks("bash") if "armbox search" in b)
+    extras = set(main_cmd.split('pip install -e ".[', 1)[1].split("]", 1)[0].split(","))
+    assert {"render", "setup", "plan", "drawing"} <= extras
+
+
 def test_readme_api_tour_runs(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     pytest.importorskip("matplotlib")
     monkeypatch.chdir(tmp_path)
