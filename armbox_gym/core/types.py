@@ -51,12 +51,15 @@ class Outcome(str, Enum):
     @property
     def completed(self) -> bool:
         """Whether the test trajectory was completed (success or minor hit)."""
-        return self in (Outcome.SUCCESS, Outcome.MINOR_HIT)
+        # identity, not a tuple's ==: members are singletons, and this runs once per lane
+        return self is Outcome.SUCCESS or self is Outcome.MINOR_HIT
 
     @property
     def crashed(self) -> bool:
         """Whether the trajectory ended in a crash (the enclosure, itself or a joint's stop)."""
-        return self in (Outcome.CRASH, Outcome.SELF_COLLISION, Outcome.JOINT_LIMIT)
+        return (
+            self is Outcome.CRASH or self is Outcome.SELF_COLLISION or self is Outcome.JOINT_LIMIT
+        )
 
     def __str__(self) -> str:
         return self.value

@@ -351,10 +351,6 @@ def evaluate_variants(
     return [r.evaluation() for r in lanes]
 
 
-_COMPLETED = frozenset({Outcome.SUCCESS, Outcome.MINOR_HIT})
-"""The completed outcomes (``Outcome.completed``, as a set: a lane's test costs a hash)."""
-
-
 class LaneResult:
     """A design's kernel row, read as far as asked: what a score needs, the evaluation later.
 
@@ -519,7 +515,7 @@ def evaluate_variants_lazily(
             timed = min(cols[1][row], cols[2][row], cols[3][row]) >= 0
             lane = LaneResult(
                 outcome, reached[row], closest[row], contact[row],
-                coar02[row] if outcome in _COMPLETED and timed else math.nan,
+                coar02[row] if outcome.completed and timed else math.nan,
             )  # fmt: skip
             lane._args = args
             out[k] = lane
