@@ -96,16 +96,21 @@ def solved(baffle):
     return result
 
 
-def test_a_batch_equals_its_trials_one_at_a_time(space, baffle, solved, monkeypatch) -> None:
-    settings = dataclasses.replace(SMALL, budget=10)
+def paired_evaluators(space, baffle, settings, monkeypatch):
+    """The one-at-a-time evaluator (the reference) and the batched one, on the same poses."""
     old = run_module._Evaluator(space, baffle.initial_design, settings)
     batch = BatchEvaluator(
         space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
         noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
         threads=1, start=0.0, batch_size=settings.batch_size,
     )  # fmt: skip
-    # the one-at-a-time evaluator on the same poses is the reference
     monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
+    return old, batch
+
+
+def test_a_batch_equals_its_trials_one_at_a_time(space, baffle, solved, monkeypatch) -> None:
+    settings = dataclasses.replace(SMALL, budget=10)
+    old, batch = paired_evaluators(space, baffle, settings, monkeypatch)
     trials = random_settings(space, 24, seed=7)
     # the set-up's solved trial (its number, so its poses): robustness runs in the second call
     best, number = solved.best_trial.params, solved.best_trial.number
@@ -231,13 +236,7 @@ def test_a_batch_with_the_controller_switches_searched_equals_one_at_a_time(
         self_avoidance="search", avoid_points="search",
     )  # fmt: skip
     settings = dataclasses.replace(SMALL, budget=10)
-    old = run_module._Evaluator(space, baffle.initial_design, settings)
-    batch = BatchEvaluator(
-        space, baffle.initial_design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
-        noise=old.noise, generation=old.generation, robust_fraction=settings.robust_fraction,
-        threads=1, start=0.0, batch_size=settings.batch_size,
-    )  # fmt: skip
-    monkeypatch.setattr(old, "candidates", lambda s, n: list(batch.candidates(s, n)))
+    old, batch = paired_evaluators(space, baffle, settings, monkeypatch)
     trials = random_settings(space, 16, seed=3)
     switches = {
         (s.keep_self_avoidance or s.self_avoidance is None, s.avoid_points)
