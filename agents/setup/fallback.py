@@ -429,7 +429,7 @@ def _initial_plan(scene: Scene, design: Design, settings: SetupSettings) -> Plan
 
 def _followed_plan(attempt: Attempt, settings: SetupSettings) -> bool:
     """Whether ``attempt``'s set-up took the plan's poles for ``route="auto"``."""
-    space = getattr(attempt.result, "space", None)
+    space = attempt.result.space if attempt.result is not None else None
     plan_route = space is not None and space.route == "plan"
     return settings.route == "auto" and settings.pose != "plan" and plan_route
 

@@ -153,7 +153,12 @@ class FakeSetup:
             score=0.5 if solved else 5.0 - 0.01 * len(self.calls),
         )  # fmt: skip
         return SimpleNamespace(
-            solved=solved, plan="path found", best_trial=best, trials=[best] * 4, seconds=0.1
+            solved=solved,
+            plan="path found",
+            best_trial=best,
+            trials=[best] * 4,
+            seconds=0.1,
+            space=None,
         )
 
 
