@@ -13,7 +13,10 @@ solved trial; the final COAR02 (eq. 26) and robustness (perturbed starts that su
 first generation of two-link permutations that succeed); and from each solved set-up a full
 heuristic design search (designs tested, successes, the best design by eq. 25 with all k = 1
 and its P, with a picture). An unsolved scene gets the diagnosis and a picture of its furthest
-attempt.
+attempt, and then what ``armbox setup`` does with it (:func:`agents.setup.setup_with_fallback`
+with the same budget: the initial design with its share, then the checked changes — a shorter
+link 1, longer links, one link more, moved bases): the change that works, if one does, or
+the planner's verdict on each.
 
 Run ``python -m experiments.setup_benchmark [--quick] [--out DIR] [--scenes A B ...]``; outputs
 go to ``experiments/results/setup_benchmark/``. Units: cm, rad, s.
@@ -31,6 +34,7 @@ from agents.heuristic_search import SearchSettings, heuristic_search
 from agents.setup import SetupSettings, setup_scene
 from agents.setup.calibrate import calibrate
 from agents.setup.diagnosis import diagnose, draw_best, recorded_best
+from agents.setup.fallback import setup_with_fallback
 from agents.setup.run import SetupResult
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.scene.library import list_scenes, load_scene
@@ -57,6 +61,7 @@ class BenchmarkConfig:
         seed: the set-up's seed.
         search_budget: evaluations of the heuristic search from each solved set-up.
         step: that search's permutation step, cm.
+        fallback: run ``armbox setup``'s fallback on each scene the set-up left unsolved.
     """
 
     scenes: tuple[str, ...] = (*BENCHMARK_SCENES, *list_scenes())
@@ -66,6 +71,7 @@ class BenchmarkConfig:
     seed: int = 0
     search_budget: int = 3000
     step: float = 10.0
+    fallback: bool = True
 
 
 QUICK = BenchmarkConfig(
@@ -125,6 +131,25 @@ def run_search(cfg: BenchmarkConfig, result: SetupResult) -> dict[str, Any]:
     }
 
 
+def run_fallback(cfg: BenchmarkConfig, scene: Scene, settings: SetupSettings) -> dict[str, Any]:
+    """``armbox setup``'s fallback on a scene the set-up left unsolved: what it tried and chose.
+
+    ``solved`` is True when a change of the design or base was solved (``change``, its label,
+    ``design`` and ``base``); ``tried`` has one line per attempt, the initial design's first.
+    """
+    found = setup_with_fallback(scene, settings=settings)
+    change = found.change
+    return {
+        "solved": found.solved,
+        "kind": None if change is None else change.kind,
+        "change": None if change is None else change.label,
+        "design": None if change is None else [float(v) for v in change.design],
+        "base": None if change is None else [float(v) for v in change.base],
+        "tried": found.tried(),
+        "seconds": found.seconds,
+    }
+
+
 def run_scene(cfg: BenchmarkConfig, out: Output, name: str) -> dict[str, Any]:
     """Set up one scene, calibrate it, search from it; pictures and the tuned scene written."""
     scene = load(name)
@@ -167,6 +192,8 @@ def run_scene(cfg: BenchmarkConfig, out: Output, name: str) -> dict[str, Any]:
         picture = out.path(f"{name}-furthest.png")
         draw_best(result, picture, ev)
         row["diagnosis"] = diagnose(result).text()
+        if cfg.fallback and name in BENCHMARK_SCENES:
+            row["fallback"] = run_fallback(cfg, scene, settings)
     compact_png(picture)
     print(
         f"{name}: {'solved' if result.solved else 'NOT solved'} in {len(result.trials)} trials "
@@ -186,6 +213,8 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
     """The report's sections: the set-up table, the search table, the diagnoses."""
     bench = [r for r in rows if r["scene"] in BENCHMARK_SCENES]
     solved = sum(r["solved"] for r in bench)
+    fell = [r for r in bench if "fallback" in r]
+    changed = sum(r["fallback"]["solved"] for r in fell)
     quick60 = sum(
         r["solved"] and r["first_seconds"] is not None and r["first_seconds"] <= 60 for r in bench
     )
@@ -193,7 +222,8 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
         f"Budget per scene: {_budget_text(cfg)} on one core "
         f"(patience {cfg.patience} trials once solved), seed {cfg.seed}. "
         f"**{solved} of {len(bench)} benchmark scenes solved**, {quick60} with the first solved "
-        "trial within 60 s; the shipped scenes are set up from a searched start pose (their "
+        f"trial within 60 s; {changed} more by `armbox setup` with a changed design or base "
+        "(its fallback, below); the shipped scenes are set up from a searched start pose (their "
         "files' hand-found poses are not used; the first trial tries each file's own fields, "
         "as for every scene). `calibrate` is today's grid (10 field settings) on the scene as "
         "written. Robust: successes among 8 starts perturbed by 0.03 rad per joint; generation: "
@@ -213,6 +243,18 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
             for r in rows
         ],
         digits=3,
+    )  # fmt: skip
+    fallback = markdown_table(
+        ["scene", "armbox setup", "the change it wrote", "s", "tried"],
+        [
+            [
+                f"`{r['scene']}`",
+                "**solved with a change**" if r["fallback"]["solved"] else "not solved",
+                r["fallback"]["change"] or "-", _fmt_s(r["fallback"]["seconds"]),
+                "<br>".join(r["fallback"]["tried"]),
+            ]
+            for r in fell
+        ],
     )  # fmt: skip
     searched = [r for r in rows if "search" in r]
     search = markdown_table(
@@ -238,6 +280,11 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
     return [
         head,
         "## Set-up and calibrate\n\n" + table,
+        f"## `armbox setup` on the unsolved benchmark scenes (its fallback, {_budget_text(cfg)})"
+        f"\n\n**{changed} of {len(fell)} solved with a changed design or base.** Each ran "
+        "the initial design again with its share of the budget, then the checked changes, each "
+        "proven by the motion planner first (a change with no path in its budget is ruled "
+        "out without the controller).\n\n" + (fallback if fell else "None unsolved."),
         f"## Heuristic search from each solved set-up ({cfg.search_budget} evaluations at most, "
         f"{cfg.step:g} cm moves; P by eq. 25, all k = 1)\n\n" + search,
         "## Diagnoses of the unsolved scenes\n\n" + (diagnoses or "None."),

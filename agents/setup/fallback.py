@@ -8,14 +8,20 @@ suggest, each *checked* rather than printed as advice:
 0. **its own routes** (:data:`OWN_ROUTES`), when the initial set-up followed the motion plan's
    poles (``route="auto"`` with a followable path): the same design and base on the set-up's
    own routes, the planner off;
-1. **longer links**: every link scaled by :data:`SCALE` (or, if more, by enough for
+1. **a shorter link 1** (:func:`shorter_first_link`), first of the changes, when link 1
+   cannot swing into the opening from outside (:func:`~agents.setup.space.base_link_entry`:
+   it is longer than the base's distance from the gate and its turn in is blocked): link 1
+   cut to :data:`FIRST_LINK_SHARE` of that distance, the length it loses shared by the other
+   links in proportion, so the total length (which the design search keeps constant) and the
+   taper are kept (given to link 2 alone, ``shaft``'s planner found no path in 30 s);
+2. **longer links**: every link scaled by :data:`SCALE` (or, if more, by enough for
    :func:`length_needed` with 5% to spare: the farthest pole or target point, or the
    shortest way from the base through the gate to the farthest target point);
-2. **one link more**: the last link split in two (:func:`agents.permutations.add_link`; the
+3. **one link more**: the last link split in two (:func:`agents.permutations.add_link`; the
    same reach, one joint more near the end effector), or, for a design shorter than
    :func:`length_needed`, a link of the mean length appended and every link scaled to that
    length with 5% to spare;
-3. **the base moved** within the scene's ``base_region`` (a rectangle, cm; see
+4. **the base moved** within the scene's ``base_region`` (a rectangle, cm; see
    :mod:`armbox_gym.scene.setup_keys`), at most :data:`MAX_BASES` positions of a 5 x 5 grid
    over it and of the grid's points moved onto the opening's axis (the line through the gate's
    midpoint along its normal), those nearest the axis first (then nearest the gate's midpoint).
@@ -60,7 +66,7 @@ from agents.setup.run import (
     follow_plan,
     setup_scene,
 )
-from agents.setup.space import scene_for
+from agents.setup.space import base_link_entry, scene_for
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.scene.setup_keys import region_contains
@@ -76,10 +82,15 @@ __all__ = [
     "changes_to_try",
     "length_needed",
     "setup_with_fallback",
+    "shorter_first_link",
 ]
 
 SCALE = 1.25
 """How much longer every link gets in the "longer links" change (at least)."""
+FIRST_LINK_SHARE = 0.9
+"""Link 1's length in the "shorter link 1" change, as a share of the base's distance from the
+gate line (a little room, so that joint 2 is not at the gate when link 1 points at it;
+``engine_bay`` of ``experiments/scenes``, 60 cm against 50 cm, is set up with 45 cm)."""
 OWN_ROUTES = "own routes"
 """The initial design and base again, on the set-up's own routes instead of the plan's poles.
 
@@ -110,8 +121,8 @@ class Change:
     """A design and base to try.
 
     Attributes:
-        kind: ``"initial"``, :data:`OWN_ROUTES`, ``"longer links"``, ``"one link more"`` or
-            ``"base moved"``.
+        kind: ``"initial"``, :data:`OWN_ROUTES`, ``"shorter link 1"``, ``"longer links"``,
+            ``"one link more"`` or ``"base moved"``.
         design: link lengths, cm.
         base: (2,) the base, cm.
         label: how the report names it (the design and base, in words).
@@ -224,6 +235,25 @@ def _longer(scene: Scene, design: Design) -> Design:
     return tuple(round(v * k, 3) for v in design)
 
 
+def shorter_first_link(scene: Scene, design: Design) -> Design | None:
+    """``design`` with link 1 short enough to swing into the opening, or None if it can.
+
+    When :func:`~agents.setup.space.base_link_entry` finds that link 1 cannot turn from
+    outside the opening into it (so no start with link 1 outside can succeed, and the
+    planner finds no path from one), link 1 becomes :data:`FIRST_LINK_SHARE` of the base's
+    distance from the gate line and links 2..n are scaled up by one factor to keep the total
+    length. None when link 1 can swing in, or the design has one link. Lengths in cm.
+    """
+    if len(design) < 2:
+        return None
+    entry = base_link_entry(scene, float(design[0]))
+    if entry is None:
+        return None
+    first = FIRST_LINK_SHARE * entry.distance
+    k = (sum(design) - first) / sum(design[1:])
+    return (round(first, 3), *(round(v * k, 3) for v in design[1:]))
+
+
 def _base_candidates(scene: Scene) -> list[FloatArray]:
     """Up to MAX_BASES bases of a 5 x 5 grid over ``base_region`` (not the scene's), cm.
 
@@ -275,10 +305,17 @@ def base_first(result: SetupResult | None) -> bool:
 def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -> list[Change]:
     """The changes :func:`setup_with_fallback` tries after the initial design, in order.
 
-    The design changes, then the bases; the bases first with ``bases_first``
-    (:func:`base_first`).
+    A shorter link 1 first when link 1 cannot swing in (:func:`shorter_first_link`), then the
+    design changes, then the bases; the bases first with ``bases_first`` (:func:`base_first`),
+    after the shorter link 1 (a base that cannot help is only moved by the grid's luck).
     """
-    out = [
+    out: list[Change] = []
+    short = shorter_first_link(scene, design)
+    if short is not None:
+        out.append(
+            Change("shorter link 1", short, scene.base, f"a shorter link 1 {_design_text(short)}")
+        )
+    out += [
         Change(
             "longer links",
             (longer := _longer(scene, design)),
@@ -306,8 +343,8 @@ def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -
         )
         if sum(1 for c in out if c.kind == "base moved") >= MAX_BASES:
             break
-    if bases_first:
-        out.sort(key=lambda c: c.kind != "base moved")  # stable: the bases' order is kept
+    if bases_first:  # stable: the bases' order is kept
+        out.sort(key=lambda c: (c.kind != "shorter link 1", c.kind != "base moved"))
     return out
 
 

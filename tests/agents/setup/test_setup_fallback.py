@@ -482,3 +482,28 @@ def test_the_bases_go_first_when_links_1_and_2_cross_the_walls(baffle_bases) -> 
     kinds = [c.kind for c in fallback.changes_to_try(baffle_bases, baffle_bases.initial_design,
                                                      bases_first=True)]  # fmt: skip
     assert kinds == ["base moved"] * fallback.MAX_BASES + ["longer links", "one link more"]
+
+
+def test_a_link_1_that_cannot_swing_in_is_shortened_first_at_the_same_length() -> None:
+    # engine_bay: link 1 is 60 cm, the base 50 cm above the hatch, whose stubs block its turn
+    scene = load_scene(REPO / "experiments/scenes/engine_bay.toml", check_start=False)
+    design = tuple(scene.initial_design)
+    short = fallback.shorter_first_link(scene, design)
+    assert short is not None
+    distance = scene.base[1] - 100.0  # the bonnet (the gate line) is y = 100
+    assert short[0] == pytest.approx(fallback.FIRST_LINK_SHARE * distance)
+    k = short[1] / design[1]  # links 2..n scaled by one factor: the total and taper kept
+    assert k > 1 and np.allclose(np.array(short[1:]) / design[1:], k, atol=1e-4)
+    assert sum(short) == pytest.approx(sum(design), abs=1e-2)
+    assert fallback.base_link_entry(scene, short[0]) is None  # now it can swing in
+    for bases_first in (False, True):
+        changes = fallback.changes_to_try(scene, design, bases_first=bases_first)
+        assert changes[0].kind == "shorter link 1" and changes[0].design == short
+        assert [c.kind for c in changes].count("shorter link 1") == 1
+
+
+def test_no_shorter_link_1_where_it_can_swing_in(baffle_bases) -> None:
+    design = tuple(baffle_bases.initial_design)
+    assert fallback.base_link_entry(baffle_bases, design[0]) is None
+    assert fallback.shorter_first_link(baffle_bases, design) is None
+    assert "shorter link 1" not in [c.kind for c in fallback.changes_to_try(baffle_bases, design)]
