@@ -21,3 +21,40 @@ def test_setup_benchmark_quick(tmp_path):
             assert r["search"]["tested"] >= 1
             assert (tmp_path / f"{r['scene']}-setup.toml").is_file()
     assert "Set-up and calibrate" in (tmp_path / "results.md").read_text()
+
+
+def _row(scene: str, solved: bool, fallback: dict | None = None) -> dict:
+    row = {
+        "scene": scene, "dof": 6, "solved": solved, "first_trial": 3 if solved else None,
+        "first_evaluations": None, "first_seconds": 1.0 if solved else None, "trials": 10,
+        "seconds": 2.0, "coar": None, "robust": None, "generation": None,
+        "calibrate": {"solved": False, "failure": "crash at step 9"},
+    }  # fmt: skip
+    if not solved:
+        row["diagnosis"] = "crashes"
+    if fallback is not None:
+        row["fallback"] = fallback
+    return row
+
+
+def test_the_report_counts_the_scenes_armbox_setup_solves_with_a_change():
+    from experiments.setup_benchmark import QUICK, report_sections
+
+    changed = {
+        "solved": True, "kind": "shorter link 1", "change": "a shorter link 1 [36, 55]",
+        "design": [36.0, 55.0], "base": [0.0, 0.0], "seconds": 50.0,
+        "tried": ["the initial design: not solved", "a shorter link 1 [36, 55]: solved"],
+    }  # fmt: skip
+    unchanged = dict(changed, solved=False, kind="initial", change="the initial design")
+    rows = [
+        _row("duct_30", True),
+        _row("shaft", False, changed),
+        _row("engine_bay", False, unchanged),
+    ]
+    head, _, fallback, *_ = report_sections(QUICK, rows)
+    assert "**1 of 3 benchmark scenes solved**" in head
+    assert "1 more by `armbox setup` with a changed design or base" in head
+    assert "**1 of 2 solved with a changed design or base.**" in fallback
+    assert "| `shaft` | **solved with a change** | a shorter link 1 [36, 55] |" in fallback
+    assert "| `engine_bay` | not solved |" in fallback
+    assert "a shorter link 1 [36, 55]: solved" in fallback
