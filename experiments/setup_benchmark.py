@@ -19,13 +19,16 @@ link 1, longer links, one link more, moved bases): the change that works, if one
 the planner's verdict on each.
 
 Run ``python -m experiments.setup_benchmark [--quick] [--out DIR] [--scenes A B ...]``; outputs
-go to ``experiments/results/setup_benchmark/``. Units: cm, rad, s.
+go to ``experiments/results/setup_benchmark/``. ``--generated N [--seed S ...]`` runs the
+generated enclosures instead (:mod:`experiments.generated_benchmark`, with the same flags).
+Units: cm, rad, s.
 """
 
 from __future__ import annotations
 
 import dataclasses
 import math
+import sys
 import time
 from dataclasses import dataclass
 from typing import Any
@@ -303,8 +306,20 @@ def run(cfg: BenchmarkConfig, out: Output, argv: list[str] | None = None) -> lis
 
 def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     """Parse the command line, run, and print where the outputs went."""
+    words = sys.argv[1:] if argv is None else list(argv)
+    if any(w == "--generated" or w.startswith("--generated=") for w in words):
+        from experiments.generated_benchmark import main as generated_main
+
+        return generated_main(words)  # the generated enclosures: their benchmark, same flags
     parser = experiment_parser(NAME, __doc__)
     parser.add_argument("--scenes", nargs="+", help="scene names (default: all)")
+    parser.add_argument(
+        "--generated",
+        type=int,
+        metavar="N",
+        help="instead, N generated enclosures: python -m experiments.generated_benchmark "
+        "with the same flags (--seed, --time, --planner, --workers...)",
+    )
     args = parser.parse_args(argv)
     cfg = QUICK if args.quick else BenchmarkConfig()
     if args.scenes:

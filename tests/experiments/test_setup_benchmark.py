@@ -58,3 +58,14 @@ def test_the_report_counts_the_scenes_armbox_setup_solves_with_a_change():
     assert "| `shaft` | **solved with a change** | a shorter link 1 [36, 55] |" in fallback
     assert "| `engine_bay` | not solved |" in fallback
     assert "a shorter link 1 [36, 55]: solved" in fallback
+
+
+def test_generated_runs_the_generated_benchmark_with_the_same_flags(monkeypatch):
+    import experiments.generated_benchmark as generated
+    from experiments.setup_benchmark import main
+
+    calls: list[list[str]] = []
+    monkeypatch.setattr(generated, "main", lambda argv: calls.append(argv) or [{"ok": 1}])
+    words = ["--generated", "100", "--seed", "7", "--planner", "--workers", "2"]
+    assert main(words) == [{"ok": 1}]
+    assert calls == [words]
