@@ -37,8 +37,9 @@ is the answer; when none is, the best attempt (lowest score of its best trial, t
 scale) is, and the caller writes it marked unsolved.
 
 The budget: with a time limit ``T`` the initial design gets :data:`INITIAL_SHARE` of ``T``
-(:data:`NO_PATH_SHARE` when the planner, asked first, found no path for it) and each change an
-equal share of what is left when it starts (its planner's seconds included);
+(:data:`NO_PATH_SHARE` when the planner, asked first, found no path for it, or when its link 1
+cannot swing in: :data:`SHORTER`) and each change an equal share of what is left when it
+starts (its planner's seconds included; :data:`OWN_ROUTES` and :data:`SHORTER` more);
 with a trial budget ``B`` (no time limit) the initial design gets ``B`` trials and each change
 ``max(MIN_TRIALS, B // 2)``. Same seed, same inputs, same attempts.
 
@@ -103,6 +104,18 @@ design's) and :data:`OWN_ROUTES_SHARE` of what is left.
 
 OWN_ROUTES_SHARE = 0.5
 """The share of the time left (or of the trial budget) that :data:`OWN_ROUTES` gets."""
+SHORTER = "shorter link 1"
+"""The change for a link 1 that cannot swing into the opening (:func:`shorter_first_link`).
+
+Its scene's initial design is a dead end from every start with link 1 outside the opening, a
+fact of geometry (:func:`~agents.setup.space.base_link_entry`): so the initial design gets
+:data:`NO_PATH_SHARE` without asking the planner (whose start has link 1 outside), and this
+change, tried first, gets :data:`SHORTER_SHARE` of what is left. The planner still runs for it
+(a followable path gives its poles) but rules it out only with a proof: it is the remedy the
+geometry names, and a path can take longer to find than its share gives (``shaft``: 5 to 15 s).
+"""
+SHORTER_SHARE = 0.75
+"""The share of the time left that :data:`SHORTER` gets."""
 
 MAX_BASES = 3
 """Most base positions tried within ``base_region``."""
@@ -114,6 +127,11 @@ MIN_TRIALS = 20
 """Fewest trials a change gets under a trial budget."""
 MIN_SECONDS = 1.0
 """A change left fewer seconds than this for its controller's set-up is not started, s."""
+DEAD_END = (
+    "link 1 cannot swing into the opening from outside, so there is no path from a start "
+    "with link 1 outside (a shorter link 1 is tried next)"
+)
+"""The initial design's planner line when its link 1 cannot swing in (:data:`SHORTER`)."""
 
 
 @dataclass(frozen=True)
@@ -312,9 +330,7 @@ def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -
     out: list[Change] = []
     short = shorter_first_link(scene, design)
     if short is not None:
-        out.append(
-            Change("shorter link 1", short, scene.base, f"a shorter link 1 {_design_text(short)}")
-        )
+        out.append(Change(SHORTER, short, scene.base, f"a shorter link 1 {_design_text(short)}"))
     out += [
         Change(
             "longer links",
@@ -344,7 +360,7 @@ def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -
         if sum(1 for c in out if c.kind == "base moved") >= MAX_BASES:
             break
     if bases_first:  # stable: the bases' order is kept
-        out.sort(key=lambda c: (c.kind != "shorter link 1", c.kind != "base moved"))
+        out.sort(key=lambda c: (c.kind != SHORTER, c.kind != "base moved"))
     return out
 
 
@@ -402,10 +418,13 @@ def setup_with_fallback(
     lengths = tuple(float(v) for v in (scene.initial_design if design is None else design))
     t_start = time.perf_counter()
     first, step = settings, None
+    dead_end = fallback and shorter_first_link(scene, lengths) is not None
+    if dead_end and settings.plan:
+        step = PlanStep(None, f"not run: {DEAD_END}")
     if fallback and settings.time_limit is not None:
-        step = _initial_plan(scene, lengths, settings)
+        step = step or _initial_plan(scene, lengths, settings)
         share = INITIAL_SHARE
-        if step is not None and step.result is not None and not step.result.found:
+        if dead_end or (step is not None and step.result is not None and not step.result.found):
             share = NO_PATH_SHARE
         limit = max(settings.time_limit * share - (time.perf_counter() - t_start), MIN_SECONDS)
         first = dataclasses.replace(settings, time_limit=limit)
@@ -495,7 +514,9 @@ def _try(
     own_routes = change.kind == OWN_ROUTES
     if settings.time_limit is not None:
         rest = settings.time_limit - (time.perf_counter() - t_start)
-        share = rest * OWN_ROUTES_SHARE if own_routes else rest / max(left, 1)
+        share = rest / max(left, 1)
+        if own_routes or change.kind == SHORTER:
+            share = rest * (OWN_ROUTES_SHARE if own_routes else SHORTER_SHARE)
         if share < MIN_SECONDS:
             return Attempt(change, "", None, "not tried: the time limit was spent")
     if own_routes:  # the planner's verdict is the initial design's: no second plan
@@ -513,7 +534,12 @@ def _try(
             moved, change.design, seed=settings.seed, time_limit=seconds, max_samples=samples,
             **follow_plan(moved, settings),
         )  # fmt: skip
-        if step.result is not None and not step.result.found:
+        verdict = step.result
+        if (
+            verdict is not None
+            and not verdict.found
+            and (change.kind != SHORTER or verdict.proven_impossible)
+        ):
             return Attempt(change, step.line, None, f"ruled out by the planner: {step.line}")
     budget = settings.budget
     if settings.time_limit is None and budget is not None:

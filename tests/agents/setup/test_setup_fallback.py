@@ -507,3 +507,45 @@ def test_no_shorter_link_1_where_it_can_swing_in(baffle_bases) -> None:
     assert fallback.base_link_entry(baffle_bases, design[0]) is None
     assert fallback.shorter_first_link(baffle_bases, design) is None
     assert "shorter link 1" not in [c.kind for c in fallback.changes_to_try(baffle_bases, design)]
+
+
+def test_a_dead_end_link_1_gives_the_shorter_link_1_the_time(monkeypatch) -> None:
+    scene = load_scene(REPO / "experiments/scenes/engine_bay.toml", check_start=False)
+    design = tuple(scene.initial_design)
+    short = fallback.shorter_first_link(scene, design)
+    clock = [0.0]
+    fake = FakeSetup(set())
+    steps: list[Any] = []
+
+    def spends(scene, design, settings, **kw: Any) -> Any:
+        clock[0] += settings.time_limit
+        steps.append(kw.get("plan_step"))
+        return fake(scene, design, settings, **kw)
+
+    planned: list[tuple[float, ...]] = []
+
+    def no_path(scene, design, **kw: Any) -> PlanStep:  # no path for any design in its budget
+        planned.append(tuple(design))
+        return fake_plan({tuple(design)})(scene, design, **kw)
+
+    monkeypatch.setattr(fallback, "time", SimpleNamespace(perf_counter=lambda: clock[0]))
+    monkeypatch.setattr(fallback, "setup_scene", spends)
+    monkeypatch.setattr(fallback, "run_plan", no_path)
+    found = fallback.setup_with_fallback(scene, settings=SetupSettings(budget=None, time_limit=60))
+    # the initial design: no planner (its start has link 1 outside), the dead end's share
+    assert planned[0] == short  # the first plan asked is the shorter link 1's
+    assert steps[0].result is None and steps[0].line == f"not run: {fallback.DEAD_END}"
+    assert [c[0] for c in fake.calls][:2] == [design, short]
+    limits = [c[2].time_limit for c in fake.calls]
+    assert limits[:2] == pytest.approx([15.0, 45.0 * fallback.SHORTER_SHARE])
+    # no path in its budget does not rule the shorter link 1 out; it does the other changes
+    assert found.attempts[1].change.kind == fallback.SHORTER
+    assert found.attempts[1].result is not None
+    assert all(a.result is None for a in found.attempts[2:])
+    # a proof that it cannot pass does rule it out
+    proven = PlanStep(SimpleNamespace(found=False, proven_impossible=True), "impossible: short")
+    monkeypatch.setattr(fallback, "run_plan", lambda scene, design, **kw: proven)
+    fake.calls.clear()
+    again = fallback.setup_with_fallback(scene, settings=SetupSettings(budget=None, time_limit=60))
+    assert again.attempts[1].result is None
+    assert "ruled out by the planner: impossible" in again.tried()[1]
