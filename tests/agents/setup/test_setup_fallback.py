@@ -493,12 +493,14 @@ def test_a_link_1_that_cannot_swing_in_is_shortened_first_at_the_same_length() -
     distance = scene.base[1] - 100.0  # the bonnet (the gate line) is y = 100
     assert short[0] == pytest.approx(fallback.FIRST_LINK_SHARE * distance)
     k = short[1] / design[1]  # links 2..n scaled by one factor: the total and taper kept
-    assert k > 1 and np.allclose(np.array(short[1:]) / design[1:], k, atol=1e-4)
+    assert k > 1
+    assert np.allclose(np.array(short[1:]) / design[1:], k, atol=1e-4)
     assert sum(short) == pytest.approx(sum(design), abs=1e-2)
     assert fallback.base_link_entry(scene, short[0]) is None  # now it can swing in
     for bases_first in (False, True):
         changes = fallback.changes_to_try(scene, design, bases_first=bases_first)
-        assert changes[0].kind == "shorter link 1" and changes[0].design == short
+        assert changes[0].kind == "shorter link 1"
+        assert changes[0].design == short
         assert [c.kind for c in changes].count("shorter link 1") == 1
 
 
@@ -534,7 +536,8 @@ def test_a_dead_end_link_1_gives_the_shorter_link_1_the_time(monkeypatch) -> Non
     found = fallback.setup_with_fallback(scene, settings=SetupSettings(budget=None, time_limit=60))
     # the initial design: no planner (its start has link 1 outside), the dead end's share
     assert planned[0] == short  # the first plan asked is the shorter link 1's
-    assert steps[0].result is None and steps[0].line == f"not run: {fallback.DEAD_END}"
+    assert steps[0].result is None
+    assert steps[0].line == f"not run: {fallback.DEAD_END}"
     assert [c[0] for c in fake.calls][:2] == [design, short]
     limits = [c[2].time_limit for c in fake.calls]
     assert limits[:2] == pytest.approx([15.0, 45.0 * fallback.SHORTER_SHARE])
