@@ -37,9 +37,10 @@ is the answer; when none is, the best attempt (lowest score of its best trial, t
 scale) is, and the caller writes it marked unsolved.
 
 The budget: with a time limit ``T`` the initial design gets :data:`INITIAL_SHARE` of ``T``
-(:data:`NO_PATH_SHARE` when the planner, asked first, found no path for it, or when its link 1
-cannot swing in: :data:`SHORTER`) and each change an equal share of what is left when it
-starts (its planner's seconds included; :data:`OWN_ROUTES` and :data:`SHORTER` more);
+(:data:`NO_PATH_SHARE` when the planner, asked first, found no path for it;
+:data:`DEAD_END_SHARE` when its link 1 cannot swing in: :data:`SHORTER`) and each change an
+equal share of what is left when it starts (its planner's seconds included; :data:`OWN_ROUTES`
+and :data:`SHORTER` more);
 with a trial budget ``B`` (no time limit) the initial design gets ``B`` trials and each change
 ``max(MIN_TRIALS, B // 2)``. Same seed, same inputs, same attempts.
 
@@ -109,11 +110,15 @@ SHORTER = "shorter link 1"
 
 Its scene's initial design is a dead end from every start with link 1 outside the opening, a
 fact of geometry (:func:`~agents.setup.space.base_link_entry`): so the initial design gets
-:data:`NO_PATH_SHARE` without asking the planner (whose start has link 1 outside), and this
-change, tried first, gets :data:`SHORTER_SHARE` of what is left. The planner still runs for it
-(a followable path gives its poles) but rules it out only with a proof: it is the remedy the
-geometry names, and a path can take longer to find than its share gives (``shaft``: 5 to 15 s).
+:data:`DEAD_END_SHARE` without asking the planner (whose start has link 1 outside), and this
+change, tried first, gets :data:`SHORTER_SHARE` of what is left. The planner is asked only for
+a path to follow (its poles), not for a verdict: it is the remedy the geometry names, and a
+path can take longer to find than its share gives (``shaft``: 5 to 15 s), so no path in the
+budget does not rule it out.
 """
+DEAD_END_SHARE = 0.1
+"""The initial design's share of the time limit when its link 1 cannot swing in (a start
+with link 1 already through the gap is all it has)."""
 SHORTER_SHARE = 0.75
 """The share of the time left that :data:`SHORTER` gets."""
 
@@ -423,8 +428,8 @@ def setup_with_fallback(
         step = PlanStep(None, f"not run: {DEAD_END}")
     if fallback and settings.time_limit is not None:
         step = step or _initial_plan(scene, lengths, settings)
-        share = INITIAL_SHARE
-        if dead_end or (step is not None and step.result is not None and not step.result.found):
+        share = DEAD_END_SHARE if dead_end else INITIAL_SHARE
+        if not dead_end and step is not None and step.result is not None and not step.result.found:
             share = NO_PATH_SHARE
         limit = max(settings.time_limit * share - (time.perf_counter() - t_start), MIN_SECONDS)
         first = dataclasses.replace(settings, time_limit=limit)
@@ -532,7 +537,7 @@ def _try(
         seconds, samples = plan_budget(share, settings.plan_time, settings.plan_samples)
         step = run_plan(
             moved, change.design, seed=settings.seed, time_limit=seconds, max_samples=samples,
-            **follow_plan(moved, settings),
+            **follow_plan(moved, settings), plain=change.kind != SHORTER,
         )  # fmt: skip
         verdict = step.result
         if (

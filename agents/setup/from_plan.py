@@ -92,6 +92,7 @@ def run_plan(
     max_samples: int | None,
     margin: float = 0.0,
     start: Sequence[float] | FloatArray | None = None,
+    plain: bool = True,
 ) -> PlanStep:
     """Plan ``design`` in ``scene`` (module docstring); None result without ``ompl``.
 
@@ -109,6 +110,8 @@ def run_plan(
             controller can follow keeps away from the walls).
         start: the path's start pose, rad (a pose the controller can leave), or None (the
             scene's, else sampled).
+        plain: ask the plain plan when no followable one is found (False: a path to follow
+            is all that is wanted; then no verdict, the result None and the line saying so).
     """
     try:
         from agents.plan import plan
@@ -127,12 +130,14 @@ def run_plan(
                 margin=margin,
             )  # fmt: skip
         follow = margin > 0.0 or start is not None
+        if follow and not result.found and not plain:
+            return PlanStep(None, f"no path to follow ({result.verdict}); no plain plan asked")
         if follow and not result.found:
             # no followable plan (a proof under the margin may be the margin's): the plain one
-            plain = plan(
+            geometry = plan(
                 scene, design, time_limit=time_limit, seed=seed, max_samples=max_samples
             )  # fmt: skip
-            return PlanStep(plain, plain.verdict, followable=False)
+            return PlanStep(geometry, geometry.verdict, followable=False)
     except ImportError:
         return PlanStep(None, f"not installed, so the set-up runs without a plan ({PLAN_HINT})")
     return PlanStep(result, result.verdict, followable=follow and result.found)

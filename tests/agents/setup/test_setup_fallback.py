@@ -540,7 +540,8 @@ def test_a_dead_end_link_1_gives_the_shorter_link_1_the_time(monkeypatch) -> Non
     assert steps[0].line == f"not run: {fallback.DEAD_END}"
     assert [c[0] for c in fake.calls][:2] == [design, short]
     limits = [c[2].time_limit for c in fake.calls]
-    assert limits[:2] == pytest.approx([15.0, 45.0 * fallback.SHORTER_SHARE])
+    first = 60.0 * fallback.DEAD_END_SHARE
+    assert limits[:2] == pytest.approx([first, (60.0 - first) * fallback.SHORTER_SHARE])
     # no path in its budget does not rule the shorter link 1 out; it does the other changes
     assert found.attempts[1].change.kind == fallback.SHORTER
     assert found.attempts[1].result is not None

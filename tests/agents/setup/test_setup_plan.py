@@ -169,3 +169,29 @@ def test_a_time_limit_spent_before_the_search_still_runs_one_batch(baffle) -> No
     result = setup_scene(baffle, settings=settings)
     assert len(result.trials) == settings.batch_size
     assert result.seconds > settings.time_limit
+
+
+def test_without_plain_a_missing_path_to_follow_is_no_verdict(monkeypatch) -> None:
+    from types import SimpleNamespace
+
+    import agents.plan as planning
+    from agents.setup.from_plan import run_plan
+
+    asked: list[float] = []
+
+    def fake(scene, design, *, margin: float = 0.0, **kw):
+        asked.append(margin)
+        return SimpleNamespace(found=False, verdict=f"no path found (margin {margin:g})")
+
+    monkeypatch.setattr(planning, "plan", fake)
+    kw = {"seed": 0, "time_limit": 1.0, "max_samples": None, "margin": 2.0, "start": None}
+    with_plain = run_plan(None, (1.0,), **kw)  # the followable plan, then the plain one
+    assert asked == [2.0, 0.0]
+    assert with_plain.result is not None
+    assert with_plain.line == "no path found (margin 0)"
+    asked.clear()
+    alone = run_plan(None, (1.0,), plain=False, **kw)  # a path to follow, or nothing
+    assert asked == [2.0]
+    assert alone.result is None
+    assert not alone.followable
+    assert alone.line == "no path to follow (no path found (margin 2)); no plain plan asked"
