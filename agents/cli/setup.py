@@ -427,7 +427,8 @@ def add_commands(sub: Any) -> None:
         "--no-fallback",
         action="store_true",
         help="set up only the given design and base (by default, when they cannot be set up, "
-        "longer links, one link more and bases within the scene's base_region are tried, "
+        "a shorter link 1 where it cannot swing into the opening, longer links, one link "
+        "more and bases within the scene's base_region are tried, "
         "each proven by the planner, with a share of the budget)",
     )
     s.add_argument("--primitives", help="comma-separated names: search only their fields")
