@@ -138,11 +138,14 @@ def run_fallback(cfg: BenchmarkConfig, scene: Scene, settings: SetupSettings) ->
     """``armbox setup``'s fallback on a scene the set-up left unsolved: what it tried and chose.
 
     ``solved`` is True when a change of the design or base was solved (``change``, its label,
-    ``design`` and ``base``); ``tried`` has one line per attempt, the initial design's first.
+    ``design`` and ``base``; ``search``, the heuristic search from it); ``tried`` has one line
+    per attempt, the initial design's first.
     """
     found = setup_with_fallback(scene, settings=settings)
     change = found.change
+    search = None if not found.solved or found.result is None else run_search(cfg, found.result)
     return {
+        "search": search,
         "solved": found.solved,
         "kind": None if change is None else change.kind,
         "change": None if change is None else change.label,
@@ -259,18 +262,21 @@ def report_sections(cfg: BenchmarkConfig, rows: list[dict[str, Any]]) -> list[st
             for r in fell
         ],
     )  # fmt: skip
-    searched = [r for r in rows if "search" in r]
+    searched = [(f"`{r['scene']}`", r["search"]) for r in rows if "search" in r] + [
+        (f"`{r['scene']}` ({r['fallback']['kind']})", r["fallback"]["search"])
+        for r in fell
+        if r["fallback"].get("search")
+    ]
     search = markdown_table(
         ["scene", "designs tested", "successes", "stop", "best design (cm)", "DOF", "P"],
         [
             [
-                f"`{r['scene']}`", r["search"]["tested"], r["search"]["successes"],
-                r["search"]["stop"],
-                "-" if r["search"]["best_design"] is None
-                else ", ".join(f"{v:g}" for v in r["search"]["best_design"]),
-                r["search"]["best_dof"], r["search"]["best_p"],
+                label, found["tested"], found["successes"], found["stop"],
+                "-" if found["best_design"] is None
+                else ", ".join(f"{v:g}" for v in found["best_design"]),
+                found["best_dof"], found["best_p"],
             ]
-            for r in searched
+            for label, found in searched
         ],
         digits=3,
     )  # fmt: skip

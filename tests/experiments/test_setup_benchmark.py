@@ -51,7 +51,12 @@ def test_the_report_counts_the_scenes_armbox_setup_solves_with_a_change():
         _row("shaft", False, changed),
         _row("engine_bay", False, unchanged),
     ]
-    head, _, fallback, *_ = report_sections(QUICK, rows)
+    changed["search"] = {
+        "tested": 40, "successes": 7, "stop": "budget", "best_design": [30.0, 61.0],
+        "best_dof": 2, "best_p": 2.5,
+    }  # fmt: skip
+    head, _, fallback, search, *_ = report_sections(QUICK, rows)
+    assert "| `shaft` (shorter link 1) | 40 | 7 | budget | 30, 61 | 2 | 2.500 |" in search
     assert "**1 of 3 benchmark scenes solved**" in head
     assert "1 more by `armbox setup` with a changed design or base" in head
     assert "**1 of 2 solved with a changed design or base.**" in fallback
