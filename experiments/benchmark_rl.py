@@ -46,6 +46,7 @@ from typing import Any
 
 import numpy as np
 
+from armbox_gym.envs.arm_box import OBSERVATION_MODES
 from armbox_gym.envs.ladder import LADDER
 from experiments.common import Output, experiment_parser, markdown_table
 
@@ -98,6 +99,9 @@ class BenchmarkConfig:
     """Evaluation episodes per seed and method."""
     reward: str = "progress"
     """The env's reward variant (``ArmBox-v0``'s ``reward``)."""
+    observation: str = "v0"
+    """The env's observation variant (``ArmBox-v0``'s ``observation``: ``"v0"``, or
+    ``"ee_clearance"`` with the end effector's clearance and wall normal)."""
     n_envs: int = 32
     """Native sub-envs the learners train on."""
     ppo_steps: int = 1_000_000
@@ -136,6 +140,10 @@ class BenchmarkConfig:
             raise ValueError(f"unknown tasks {bad}; the ladder: {sorted(ids)}")
         if not self.seeds:
             raise ValueError("need at least one seed")
+        if self.observation not in OBSERVATION_MODES:
+            raise ValueError(
+                f"unknown observation {self.observation!r}; known: {list(OBSERVATION_MODES)}"
+            )
         for name in ("episodes", "n_envs", "ppo_steps", "sac_steps", "curve_every"):
             if getattr(self, name) < 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)}")
@@ -184,7 +192,7 @@ def evaluate(
     """
     import gymnasium as gym
 
-    env = gym.make(task, reward=cfg.reward)
+    env = gym.make(task, reward=cfg.reward, observation=cfg.observation)
     choose = make_chooser(env)
     successes, completed, returns, s02, coar02, steps = 0, 0, [], [], [], 0
     crashes, route = 0, []
@@ -273,7 +281,7 @@ def _native_vec(task: str, cfg: BenchmarkConfig, seed: int) -> Any:
 
     from agents.rl.vector import GymnasiumVecEnv
 
-    venv = gym.make_vec(task, num_envs=cfg.n_envs, reward=cfg.reward)
+    venv = gym.make_vec(task, num_envs=cfg.n_envs, reward=cfg.reward, observation=cfg.observation)
     vec = VecMonitor(GymnasiumVecEnv(venv))
     vec.seed(seed)
     return VecNormalize(vec, gamma=float(cfg.ppo.get("gamma", 0.99)))
@@ -292,7 +300,7 @@ def _residual_vec(task: str, cfg: BenchmarkConfig, seed: int) -> Any:
     from agents.rl import VectorResidualWrapper
     from agents.rl.vector import GymnasiumVecEnv
 
-    venv = gym.make_vec(task, num_envs=cfg.n_envs, reward=cfg.reward)
+    venv = gym.make_vec(task, num_envs=cfg.n_envs, reward=cfg.reward, observation=cfg.observation)
     vec = VecMonitor(GymnasiumVecEnv(VectorResidualWrapper(venv, scale=cfg.residual_scale)))
     vec.seed(seed)
     return VecNormalize(vec, gamma=float(cfg.ppo.get("gamma", 0.99)))
@@ -356,7 +364,8 @@ def _learned(model: Any, vec: Any, residual: float | None) -> Callable[[Any], Ca
 def run_method(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> dict[str, Any]:
     """One (task, method, seed) row: train if a learner, then evaluate."""
     t = time.perf_counter()
-    record: dict[str, Any] = {"task": task, "method": method, "seed": seed, "train_steps": 0}
+    record: dict[str, Any] = {"task": task, "method": method, "seed": seed, "train_steps": 0,
+                              "observation": cfg.observation}  # fmt: skip
     if method == "random":
         chooser = _random
     elif method in ("paper", "saturated"):
@@ -395,32 +404,42 @@ def _mean_of(rows: list[dict[str, Any]], key: str) -> float | None:
     return statistics.fmean(vals) if vals else None
 
 
+def _observation(row: dict[str, Any]) -> str:
+    """The observation a row ran with (rows from before the option: ``"v0"``)."""
+    return str(row.get("observation", "v0"))
+
+
 def control_table(rows: list[dict[str, Any]], cfg: BenchmarkConfig) -> str:
-    """One line per (task, method): success mean ± std over seeds and the rest."""
-    header = ["task", "method", "success", "completed", "crashed", "route", "return", "S02",
-              "COAR02", "train steps", "wall s"]  # fmt: skip
+    """One line per (task, method, observation): success mean ± std over seeds and the rest."""
+    header = ["task", "method", "obs", "success", "completed", "crashed", "route", "return",
+              "S02", "COAR02", "train steps", "wall s"]  # fmt: skip
     lines = []
     for task in cfg.tasks:
         for method in cfg.methods:
-            sel = [r for r in rows if r["task"] == task and r["method"] == method]
-            if not sel:
-                continue
-            lines.append(
-                [
-                    f"`{task}`",
-                    method,
-                    _mean_std([r["success"] for r in sel], 0, percent=True),
-                    _mean_std([r["completed"] for r in sel], 0, percent=True),
-                    _cell(sel, "crash"),
-                    _cell(sel, "route"),
-                    _mean_std([r["return"] for r in sel], 1),
-                    _mean_of(sel, "s02"),
-                    _mean_of(sel, "coar02"),
-                    int(statistics.fmean([r["train_steps"] for r in sel])),
-                    statistics.fmean([r["seconds"] for r in sel]),
-                ]
-            )
+            for observation in OBSERVATION_MODES:
+                sel = [r for r in rows if r["task"] == task and r["method"] == method
+                       and _observation(r) == observation]  # fmt: skip
+                if sel:
+                    lines.append(_control_line(task, method, observation, sel))
     return markdown_table(header, lines, digits=1)
+
+
+def _control_line(task: str, method: str, observation: str, sel: list[dict[str, Any]]) -> list:
+    """One line of :func:`control_table`: the rows ``sel`` of one (task, method, observation)."""
+    return [
+        f"`{task}`",
+        method,
+        observation,
+        _mean_std([r["success"] for r in sel], 0, percent=True),
+        _mean_std([r["completed"] for r in sel], 0, percent=True),
+        _cell(sel, "crash"),
+        _cell(sel, "route"),
+        _mean_std([r["return"] for r in sel], 1),
+        _mean_of(sel, "s02"),
+        _mean_of(sel, "coar02"),
+        int(statistics.fmean([r["train_steps"] for r in sel])),
+        statistics.fmean([r["seconds"] for r in sel]),
+    ]
 
 
 def _steps(n: int) -> str:
@@ -438,8 +457,8 @@ def curve_table(rows: list[dict[str, Any]]) -> str:
     lines = []
     for r in learned:
         points = ", ".join(f"{_steps(p['steps'])}: {100 * p['success']:.0f}%" for p in r["curve"])
-        lines.append([f"`{r['task']}`", r["method"], r["seed"], points])
-    return markdown_table(["task", "method", "seed", "training success by steps"], lines)
+        lines.append([f"`{r['task']}`", r["method"], _observation(r), r["seed"], points])
+    return markdown_table(["task", "method", "obs", "seed", "training success by steps"], lines)
 
 
 # ----------------------------------------------------------------------------- design env
@@ -603,6 +622,12 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
     parser.add_argument("--sac-steps", type=float, default=None)
     parser.add_argument("--n-envs", type=int, default=None)
     parser.add_argument("--reward", default=None, help="progress (default), sparse or paper")
+    parser.add_argument(
+        "--observation",
+        default=None,
+        choices=OBSERVATION_MODES,
+        help="v0 (default) or ee_clearance (adds the end effector's clearance and wall normal)",
+    )
     parser.add_argument("--no-design", action="store_true", help="skip the design env")
     parser.add_argument("--design-ppo", action="store_true", help="add MaskablePPO (design)")
     parser.add_argument(
@@ -632,6 +657,7 @@ def main(argv: list[str] | None = None) -> dict[str, Any]:
         "sac_steps": None if args.sac_steps is None else int(args.sac_steps),
         "n_envs": args.n_envs,
         "reward": args.reward,
+        "observation": args.observation,
         "design_ppo": True if args.design_ppo else None,
         "design": False if args.no_design else None,
     }

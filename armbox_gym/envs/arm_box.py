@@ -76,6 +76,7 @@ __all__ = [
     "EE_CLIP",
     "ENV_ENGINES",
     "OBSERVATION_LAYOUT",
+    "OBSERVATION_MODES",
     "REWARD_WEIGHTS",
     "ArmBoxEnv",
     "ObservationSlot",
@@ -104,6 +105,12 @@ EnvEngine = Literal["compiled", "pymunk"]
 ENV_ENGINES: tuple[str, ...] = ("compiled", "pymunk")
 """The names ``ArmBoxEnv(engine=...)`` accepts; the first is the default."""
 
+OBSERVATION_MODES: tuple[str, ...] = ("v0", "ee_clearance")
+"""The names ``ArmBoxEnv(observation=...)`` accepts; the first is the default. ``"v0"``: the
+layout ``ArmBox-v0`` was published with; ``"ee_clearance"``: the same blocks plus the end
+effector's clearance and its wall's normal (issue 26: every crash of PPO on ``example1`` is
+the end effector hitting a wall, the one point the policy was not shown the walls of)."""
+
 
 class ObservationSlot(NamedTuple):
     """One block of the ``ArmBox-v0`` observation vector (a row of :data:`OBSERVATION_LAYOUT`).
@@ -121,6 +128,8 @@ class ObservationSlot(NamedTuple):
         description: what an entry holds, as printed in the docstring's table.
         fill: value of the entries of removed links and of padding.
         padded_only: the block exists only with ``pad_to``.
+        observation: the block exists only with this ``observation`` (one of
+            :data:`OBSERVATION_MODES`; None: in every one).
     """
 
     name: str
@@ -132,6 +141,7 @@ class ObservationSlot(NamedTuple):
     description: str
     fill: float = 0.0
     padded_only: bool = False
+    observation: str | None = None
 
 
 OBSERVATION_LAYOUT: tuple[ObservationSlot, ...] = (
@@ -164,6 +174,27 @@ OBSERVATION_LAYOUT: tuple[ObservationSlot, ...] = (
     ),
     ObservationSlot("lengths", 1, 0, 0.0, 1.0, "cm / cm", "link length i / total length"),
     ObservationSlot(
+        "ee_clearance",
+        0,
+        1,
+        0.0,
+        CLEARANCE_CLIP,
+        "cm / cm",
+        "clearance of the end effector, the same (ee_clearance)",
+        fill=CLEARANCE_CLIP,
+        observation="ee_clearance",
+    ),
+    ObservationSlot(
+        "ee_normal",
+        0,
+        2,
+        -1.0,
+        1.0,
+        "unitless",
+        "that wall's unit normal, x, y (ee_clearance)",
+        observation="ee_clearance",
+    ),
+    ObservationSlot(
         "mask",
         1,
         0,
@@ -178,16 +209,24 @@ OBSERVATION_LAYOUT: tuple[ObservationSlot, ...] = (
 of the indices the env writes and of the table in :class:`ArmBoxEnv`'s docstring."""
 
 
-def _layout(padded: bool) -> tuple[ObservationSlot, ...]:
-    return tuple(slot for slot in OBSERVATION_LAYOUT if padded or not slot.padded_only)
+def _layout(padded: bool, observation: str | None = "v0") -> tuple[ObservationSlot, ...]:
+    """The layout's blocks with or without ``pad_to``, for one observation (None: all)."""
+    return tuple(
+        slot
+        for slot in OBSERVATION_LAYOUT
+        if (padded or not slot.padded_only)
+        and (observation is None or slot.observation in (None, observation))
+    )
 
 
-def observation_slices(n_slots: int, padded: bool) -> dict[str, slice]:
+def observation_slices(n_slots: int, padded: bool, observation: str = "v0") -> dict[str, slice]:
     """Where each block of :data:`OBSERVATION_LAYOUT` sits in an observation.
 
     Args:
         n_slots: link slots (the design's links, or ``pad_to``).
         padded: whether the env pads (``pad_to`` given), which adds the mask block.
+        observation: the env's ``observation`` (:data:`OBSERVATION_MODES`), which may add
+            blocks.
 
     Returns:
         Block name -> slice of the observation vector, in layout order; the last slice's stop
@@ -195,10 +234,14 @@ def observation_slices(n_slots: int, padded: bool) -> dict[str, slice]:
 
     >>> observation_slices(5, False)["phase"]
     slice(27, 30, None)
+    >>> observation_slices(5, False, "ee_clearance")["ee_normal"]
+    slice(36, 38, None)
     """
+    if observation not in OBSERVATION_MODES:
+        raise ValueError(f"observation must be one of {OBSERVATION_MODES}, got {observation!r}")
     out: dict[str, slice] = {}
     start = 0
-    for slot in _layout(padded):
+    for slot in _layout(padded, observation):
         stop = start + slot.per_link * n_slots + slot.fixed
         out[slot.name] = slice(start, stop)
         start = stop
@@ -213,18 +256,19 @@ def _linear(a: int, b: int) -> str:
     return term if b == 0 else f"{term}{b:+d}"
 
 
-def observation_table(padded: bool = True) -> str:
+def observation_table(padded: bool = True, observation: str | None = None) -> str:
     """The Markdown table of the observation layout, as in :class:`ArmBoxEnv`'s docstring.
 
     Args:
         padded: include the blocks that exist only with ``pad_to``.
+        observation: the blocks of this ``observation`` only (None: every block, in order).
 
     Returns:
         The table, one line per block after the header and rule, without indentation.
     """
     rows = [("Index", "Observation", "Min", "Max", "Unit")]
     a = b = 0  # the block's first index, a n + b
-    for slot in _layout(padded):
+    for slot in _layout(padded, observation):
         a_end, b_end = a + slot.per_link, b + slot.fixed - 1
         first, last = _linear(a, b), _linear(a_end, b_end)
         if (slot.per_link, slot.fixed) == (0, 1):
@@ -304,24 +348,31 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     ## Observation Space
     ``Box(float32)`` of size ``6n + 5`` (``7n + 5`` with ``pad_to``), with ``n`` slots per link
-    as above; slots of removed links and of padding hold 0 (clearance: ``2`` and normal 0). The
-    table is :func:`observation_table` of :data:`OBSERVATION_LAYOUT`, from which the bounds and
-    the indices also come (:func:`observation_slices`):
+    as above, and 3 more with ``observation="ee_clearance"`` (``6n + 8``, ``7n + 8``); slots of
+    removed links and of padding hold 0 (clearance: ``2`` and normal 0). The table is
+    :func:`observation_table` of :data:`OBSERVATION_LAYOUT`, from which the bounds and the
+    indices also come (:func:`observation_slices`); the rows marked ``ee_clearance`` exist only
+    with ``observation="ee_clearance"``, and without them the mask starts at ``6n+5``:
 
-    | Index        | Observation                                          | Min | Max | Unit     |
-    |--------------|------------------------------------------------------|-----|-----|----------|
-    | 0 .. n-1     | sin of relative joint angle i                        | -1  | 1   | unitless |
-    | n .. 2n-1    | cos of relative joint angle i                        | -1  | 1   | unitless |
-    | 2n, 2n+1     | (end effector - current target) / total length, x, y | -2  | 2   | cm / cm  |
-    | 2n+2 .. 3n+1 | clearance of joint i to nearest wall / its field's t | 0   | 2   | cm / cm  |
-    | 3n+2 .. 5n+1 | that wall's unit normal into free space (x_i, y_i)   | -1  | 1   | unitless |
-    | 5n+2 .. 5n+4 | phase one-hot: approach, target workspace, done      | 0   | 1   | unitless |
-    | 5n+5 .. 6n+4 | link length i / total length                         | 0   | 1   | cm / cm  |
-    | 6n+5 .. 7n+4 | joint mask, 1 for a live joint (``pad_to`` only)     | 0   | 1   | unitless |
+    | Index        | Observation                                            | Min | Max | Unit     |
+    |--------------|--------------------------------------------------------|-----|-----|----------|
+    | 0 .. n-1     | sin of relative joint angle i                          | -1  | 1   | unitless |
+    | n .. 2n-1    | cos of relative joint angle i                          | -1  | 1   | unitless |
+    | 2n, 2n+1     | (end effector - current target) / total length, x, y   | -2  | 2   | cm / cm  |
+    | 2n+2 .. 3n+1 | clearance of joint i to nearest wall / its field's t   | 0   | 2   | cm / cm  |
+    | 3n+2 .. 5n+1 | that wall's unit normal into free space (x_i, y_i)     | -1  | 1   | unitless |
+    | 5n+2 .. 5n+4 | phase one-hot: approach, target workspace, done        | 0   | 1   | unitless |
+    | 5n+5 .. 6n+4 | link length i / total length                           | 0   | 1   | cm / cm  |
+    | 6n+5         | clearance of the end effector, the same (ee_clearance) | 0   | 2   | cm / cm  |
+    | 6n+6, 6n+7   | that wall's unit normal, x, y (ee_clearance)           | -1  | 1   | unitless |
+    | 6n+8 .. 7n+7 | joint mask, 1 for a live joint (``pad_to`` only)       | 0   | 1   | unitless |
 
     Joint i is the start of link i. Only obstacle-avoidance points (joints from the third on,
     counted on the reduced arm) have a clearance; other slots, and points farther than the
-    world's query range, read ``2`` with normal ``(0, 0)``.
+    world's query range, read ``2`` with normal ``(0, 0)``. The end effector's clearance
+    (``observation="ee_clearance"``) is the one the crash test reads (within d_ABORT of a wall
+    is a crash), normalised and clipped as the joints' (by the field thickness of its nearest
+    wall, at ``2``), with that wall's normal; ``2`` and ``(0, 0)`` beyond the query range.
 
     ## Rewards
     Per step ``r = reward_progress + reward_subgoal + reward_complete + reward_depth
@@ -449,6 +500,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | `engine`           | **str**         | `'compiled'` | Step by `"compiled"` or `"pymunk"`     |
     | `max_steps`        | **int or None** | `None`       | Steps, then truncated (None: scene's)  |
     | `reward`           | **str**         | `'progress'` | `"progress"`, `"sparse"` or `"paper"`  |
+    | `observation`      | **str**         | `'v0'`       | `"v0"` or `"ee_clearance"` (+3 entries)|
 
     ``scene`` may also be a ``pathlib.Path`` or a scene's TOML text (a string with a line
     break, the form ``env.spec`` stores a ``Scene`` in). ``lengths`` has the scene's number of
@@ -467,7 +519,10 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
 
     ## Version History
     * v0: Initial version; issue 26 added ``reward`` (default ``"progress"``; ``"paper"`` is
-      the reward before it).
+      the reward before it) and ``observation`` (default ``"v0"``, the layout as first
+      published; ``"ee_clearance"`` adds the end effector's clearance and wall normal). A
+      keyword with the old default rather than ``ArmBox-v1``: every published id keeps its
+      observation, and a benchmark task asks for the new one by name.
     """
 
     metadata: dict[str, Any] = {"render_modes": ["human", "rgb_array"], "render_fps": 30}
@@ -504,6 +559,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         engine: EnvEngine = "compiled",
         max_steps: int | None = None,
         reward: str = "progress",
+        observation: str = "v0",
     ) -> None:
         if engine not in ENV_ENGINES:
             raise ValueError(f"unknown engine {engine!r}; choose one of {ENV_ENGINES}")
@@ -515,6 +571,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         """Steps taken in this episode (the truncation counter)."""
         if reward not in REWARD_MODES:
             raise ValueError(f"reward must be one of {REWARD_MODES}, got {reward!r}")
+        if observation not in OBSERVATION_MODES:
+            raise ValueError(f"observation must be one of {OBSERVATION_MODES}, got {observation!r}")
         design = validate_lengths(self.scene.initial_design if lengths is None else lengths)
         n_links = int(design.size)
         if pad_to is not None:
@@ -560,14 +618,16 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self.reward_mode = REWARD_MODES.index(self.reward)
         """The reward variant's code (index into :data:`~armbox_gym.sim.codes.REWARD_MODES`)."""
 
+        self.observation = str(observation)
+        """The observation variant (:data:`OBSERVATION_MODES`)."""
         n = self.n_slots
         padded = self.pad_to is not None
-        self.obs_slices = observation_slices(n, padded)
+        self.obs_slices = observation_slices(n, padded, self.observation)
         """Block name of :data:`OBSERVATION_LAYOUT` -> its slice of the observation."""
         self._obs_size = max(sl.stop for sl in self.obs_slices.values())
         low = np.zeros(self._obs_size, dtype=np.float32)
         high = np.zeros(self._obs_size, dtype=np.float32)
-        for slot in _layout(padded):
+        for slot in _layout(padded, self.observation):
             low[self.obs_slices[slot.name]] = slot.low
             high[self.obs_slices[slot.name]] = slot.high
         self.observation_space = spaces.Box(low, high, dtype=np.float32)
@@ -981,6 +1041,8 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             clearance=slices["clearance"].start,
             normal=slices["normal"].start,
             phase=slices["phase"].start,
+            ee_clearance=slices["ee_clearance"].start if "ee_clearance" in slices else -1,
+            ee_normal=slices["ee_normal"].start if "ee_normal" in slices else -1,
             ee_clip=float(EE_CLIP),
             clearance_clip=float(CLEARANCE_CLIP),
             clearance_range=float(self._clear_range),
@@ -1142,9 +1204,11 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
         self._normal_x_idx = _index(start["normal"] + 2 * pts)
         self._normal_y_idx = _index(start["normal"] + 1 + 2 * pts)
         self._phase_idx = start["phase"]
+        self._ee_clear_idx = start.get("ee_clearance", -1)
+        self._ee_normal_idx = start.get("ee_normal", -1)
         self._has_clearance = pts.size > 0
         template = np.zeros(self._obs_size, dtype=np.float32)
-        for slot in _layout(self.pad_to is not None):
+        for slot in _layout(self.pad_to is not None, self.observation):
             if slot.fill != 0.0:
                 template[self.obs_slices[slot.name]] = slot.fill
         template[start["lengths"] + live] = self.task.lengths * self._inv_total
@@ -1168,6 +1232,11 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
             obs[self._clear_idx] = np.minimum(np.maximum(ratio, 0.0), CLEARANCE_CLIP)
             obs[self._normal_x_idx] = c.normal[:, 0]
             obs[self._normal_y_idx] = c.normal[:, 1]
+        if self._ee_clear_idx >= 0:  # the same reading for the end effector (no wall: 2, (0, 0))
+            ratio = task.ee_clearance / float(self._thickness[task.ee_wall])
+            obs[self._ee_clear_idx] = min(max(ratio, 0.0), CLEARANCE_CLIP)
+            obs[self._ee_normal_idx] = task.ee_normal[0]
+            obs[self._ee_normal_idx + 1] = task.ee_normal[1]
         obs[self._phase_idx + min(max(task.phase, APPROACH), DONE)] = 1.0
         return obs
 

@@ -95,7 +95,7 @@ _SHARED = frozenset(
 )
 """Sub-env attributes the compiled step shares (:meth:`ArmBoxVectorEnv.set_attr`: one value)."""
 _FIXED = frozenset(
-    {"scene", "pad_to", "n_slots", "max_joint_speed", "max_steps", "render_mode"}
+    {"scene", "pad_to", "n_slots", "max_joint_speed", "max_steps", "render_mode", "observation"}
     | {"observation_space", "action_space", "obs_slices", "live_slots"}
 )
 """Sub-env attributes fixed at construction (the lanes' layout and capacity)."""

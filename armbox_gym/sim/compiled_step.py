@@ -101,6 +101,9 @@ class EnvParams(NamedTuple):
         clearance: first index of its ``clearance`` block.
         normal: first index of its ``normal`` block.
         phase: first index of its ``phase`` block.
+        ee_clearance: first index of its ``ee_clearance`` block, -1 without it (the
+            observation ``"v0"``).
+        ee_normal: first index of its ``ee_normal`` block, -1 without it.
         ee_clip: the end-effector offset's clip (``EE_CLIP``), total lengths.
         clearance_clip: the normalised clearance's clip (``CLEARANCE_CLIP``).
         clearance_range: the cap of ``info["clearances"]``, cm: the world's query range
@@ -121,6 +124,8 @@ class EnvParams(NamedTuple):
     clearance: int
     normal: int
     phase: int
+    ee_clearance: int
+    ee_normal: int
     ee_clip: float
     clearance_clip: float
     clearance_range: float
@@ -423,6 +428,13 @@ def observe_kernel(
         obs[env.normal + 2 * slot] = qn[p, 0]
         obs[env.normal + 2 * slot + 1] = qn[p, 1]
         clear[slot] = _py_min(qd[p], env.clearance_range)  # inf (no wall in range): the range
+    if env.ee_clearance >= 0:  # the end effector, the last query point, read the same way
+        e = qd.shape[0] - 1
+        w = qw[e]
+        ratio = qd[e] / thickness[w if w >= 0 else sentinel]
+        obs[env.ee_clearance] = min(max(ratio, 0.0), env.clearance_clip)
+        obs[env.ee_normal] = qn[e, 0]
+        obs[env.ee_normal + 1] = qn[e, 1]
     obs[env.phase + min(max(arm.ints[PHASE], 0), DONE)] = 1.0
 
 

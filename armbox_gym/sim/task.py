@@ -301,6 +301,8 @@ class TestTrajectory:
         # effector (point n) is queried in the same call, for the crash test only.
         c = self.world.clearance(self.points[min(2, self.n) :])  # n = 1: the end effector only
         self.ee_clearance = float(c.distance[-1])
+        self.ee_wall = int(c.wall[-1])  # -1: no wall within the query range
+        self.ee_normal = c.normal[-1]  # (2,) that wall's unit normal into free space; (0, 0)
         self.clearance = PointClearance(c.distance[:-1], c.normal[:-1], c.tangent[:-1], c.wall[:-1])
         # Eqs. (23)-(24) at this pose, once: the baseline's repelling and the env's penalty.
         self._field_depth_now = self.controller.repel_walls(

@@ -445,20 +445,30 @@ def test_docstring_observation_table_is_the_layout() -> None:
     table = [line for line in section.splitlines() if line.startswith("|")]
     assert "\n".join(table) == observation_table()
     # The sizes quoted above the table are the layout's.
-    per_link = sum(s.per_link for s in OBSERVATION_LAYOUT if not s.padded_only)
-    fixed = sum(s.fixed for s in OBSERVATION_LAYOUT)
-    per_link_padded = sum(s.per_link for s in OBSERVATION_LAYOUT)
+    v0 = [s for s in OBSERVATION_LAYOUT if s.observation is None]
+    per_link = sum(s.per_link for s in v0 if not s.padded_only)
+    fixed = sum(s.fixed for s in v0)
+    per_link_padded = sum(s.per_link for s in v0)
+    extra = sum(s.fixed + s.per_link for s in OBSERVATION_LAYOUT if s.observation is not None)
     assert f"``{per_link}n + {fixed}``" in section
     assert f"``{per_link_padded}n + {fixed}`` with ``pad_to``" in section
+    assert f"``{per_link}n + {fixed + extra}``, ``{per_link_padded}n + {fixed + extra}``" in section
 
 
-@pytest.mark.parametrize("pad_to", [None, 10])
-def test_box_bounds_and_slices_come_from_the_layout(pad_to: int | None) -> None:
-    env = ArmBoxEnv(scene=FAST, pad_to=pad_to)
+@pytest.mark.parametrize(
+    ("pad_to", "observation"),
+    [(None, "v0"), (10, "v0"), (None, "ee_clearance"), (10, "ee_clearance")],
+)
+def test_box_bounds_and_slices_come_from_the_layout(pad_to: int | None, observation: str) -> None:
+    env = ArmBoxEnv(scene=FAST, pad_to=pad_to, observation=observation)
     n = env.n_slots
-    slices = observation_slices(n, pad_to is not None)
+    slices = observation_slices(n, pad_to is not None, observation)
     assert env.obs_slices == slices
-    names = [s.name for s in OBSERVATION_LAYOUT if pad_to is not None or not s.padded_only]
+    names = [
+        s.name
+        for s in OBSERVATION_LAYOUT
+        if (pad_to is not None or not s.padded_only) and s.observation in (None, observation)
+    ]
     assert list(slices) == names
     position = 0
     for slot in OBSERVATION_LAYOUT:

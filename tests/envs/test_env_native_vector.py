@@ -83,6 +83,7 @@ def run_both(
     [
         ("figure7", {}, 300),
         ("example1", {"angle_noise": 0.1}, 300),
+        ("example1", {"angle_noise": 0.1, "observation": "ee_clearance", "pad_to": 6}, 200),
         ("figure7", {"pad_to": 7, "depth_weight": 0.3, "max_joint_speed": 0.0625}, 200),
         # faster than the scene's max_joint_speed: no singular step (the env's own limit)
         ("figure7", {"max_joint_speed": 0.4}, 100),

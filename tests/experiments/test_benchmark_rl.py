@@ -27,6 +27,27 @@ def test_benchmark_rl_quick(tmp_path) -> None:
     assert all(r["success"] == 1.0 for r in paper)  # the open box is the baseline's
     assert all(r["curve"] for r in rows if r["method"] == "ppo")
     report = (tmp_path / "results.md").read_text()
-    assert "| `ArmBoxOpenBox-v0` | paper | 100 ± 0% |" in report
+    assert "| `ArmBoxOpenBox-v0` | paper | v0 | 100 ± 0% |" in report
     assert "best P @" in report
     assert {r["method"] for r in result["design"]} == {"heuristic", "random"}
+
+
+def test_rows_of_two_observations_get_a_line_each() -> None:
+    from experiments.benchmark_rl import BenchmarkConfig, control_table
+
+    def row(seed: int, observation: str | None, success: float) -> dict:
+        r = {"task": "ArmBoxExample1-v0", "method": "ppo", "seed": seed, "success": success,
+             "completed": success, "return": 1.0, "crash": 0.0, "route": 0.5, "s02": None,
+             "coar02": None, "train_steps": 10, "seconds": 1.0}  # fmt: skip
+        if observation is not None:  # rows from before the option carry none: "v0"
+            r["observation"] = observation
+        return r
+
+    rows = [row(0, None, 0.0), row(1, "v0", 0.0), row(0, "ee_clearance", 0.5),
+            row(1, "ee_clearance", 1.0)]  # fmt: skip
+    cfg = BenchmarkConfig(tasks=("ArmBoxExample1-v0",), methods=("ppo",))
+    table = control_table(rows, cfg)
+    assert "| `ArmBoxExample1-v0` | ppo | v0 | 0 ± 0% |" in table
+    assert "| `ArmBoxExample1-v0` | ppo | ee_clearance | 75 ± 35% |" in table
+    with pytest.raises(ValueError, match="unknown observation"):
+        BenchmarkConfig(observation="ee")
