@@ -339,8 +339,14 @@ def train(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> tuple[Any,
                         "train_seconds": time.perf_counter() - t}  # fmt: skip
 
 
-def _learned(model: Any, vec: Any, residual: float | None) -> Callable[[Any], Callable]:
-    """The chooser of a trained model: env -> (obs -> action), a residual if scaled."""
+def _learned(
+    model: Any, vec: Any, residual: float | None, deterministic: bool = True
+) -> Callable[[Any], Callable]:
+    """The chooser of a trained model: env -> (obs -> action), a residual if scaled.
+
+    ``deterministic``: the policy's mean action (as RL Zoo evaluates), else a sample of the
+    stochastic policy that trained.
+    """
 
     def make(env: Any) -> Callable:
         if residual is not None:
@@ -349,11 +355,11 @@ def _learned(model: Any, vec: Any, residual: float | None) -> Callable[[Any], Ca
             wrapped = ResidualWrapper(env, scale=residual)
 
             def choose(obs: np.ndarray) -> np.ndarray:
-                a, _ = model.predict(vec.normalize_obs(obs), deterministic=True)
+                a, _ = model.predict(vec.normalize_obs(obs), deterministic=deterministic)
                 return wrapped.action(a)
 
             return choose
-        return lambda obs: model.predict(vec.normalize_obs(obs), deterministic=True)[0]
+        return lambda obs: model.predict(vec.normalize_obs(obs), deterministic=deterministic)[0]
 
     return make
 
@@ -373,7 +379,12 @@ def run_method(task: str, method: str, cfg: BenchmarkConfig, seed: int) -> dict[
     else:
         model, vec, trained = train(task, method, cfg, seed)
         record.update(trained)
-        chooser = _learned(model, vec, cfg.residual_scale if method == "residual_ppo" else None)
+        scale = cfg.residual_scale if method == "residual_ppo" else None
+        chooser = _learned(model, vec, scale)
+        # the stochastic policy too, from the same starts (its samples seeded by the model's)
+        model.set_random_seed(seed)
+        sampled = evaluate(task, cfg, seed, _learned(model, vec, scale, deterministic=False))
+        record.update({f"stochastic_{k}": sampled[k] for k in ("success", "completed", "route")})
     record.update(evaluate(task, cfg, seed, chooser))
     record["seconds"] = time.perf_counter() - t
     print(
@@ -412,7 +423,7 @@ def _observation(row: dict[str, Any]) -> str:
 def control_table(rows: list[dict[str, Any]], cfg: BenchmarkConfig) -> str:
     """One line per (task, method, observation): success mean ± std over seeds and the rest."""
     header = ["task", "method", "obs", "success", "completed", "crashed", "route", "return",
-              "S02", "COAR02", "train steps", "wall s"]  # fmt: skip
+              "S02", "COAR02", "train steps", "wall s", "sampled: success / route"]  # fmt: skip
     lines = []
     for task in cfg.tasks:
         for method in cfg.methods:
@@ -439,7 +450,16 @@ def _control_line(task: str, method: str, observation: str, sel: list[dict[str, 
         _mean_of(sel, "coar02"),
         int(statistics.fmean([r["train_steps"] for r in sel])),
         statistics.fmean([r["seconds"] for r in sel]),
+        _sampled(sel),
     ]
+
+
+def _sampled(sel: list[dict[str, Any]]) -> str:
+    """The stochastic policy's success (mean ± std) and route, for learners evaluated so."""
+    if not all("stochastic_success" in r for r in sel):
+        return "-"
+    success = _mean_std([r["stochastic_success"] for r in sel], 0, percent=True)
+    return f"{success} / {_cell(sel, 'stochastic_route')}"
 
 
 def _steps(n: int) -> str:
