@@ -268,6 +268,8 @@ def _curve_callback(every: int) -> Any:
                 self.points.append(
                     {"steps": self.num_timesteps, "success": rate, "episodes": len(self._window)}
                 )
+                print(f"  {self.num_timesteps} steps: training success {rate:.2f} of "
+                      f"{len(self._window)} episodes", flush=True)  # fmt: skip
                 self._window = []
             return True
 
