@@ -55,6 +55,9 @@ class BenchConfig:
     """Single envs the vector envs are compared with: the first that can be made."""
     vector_threads: tuple[int, ...] = (1, 2)
     """Numba threads of the native vector env's step (its ``threads``; 1 is the default)."""
+    vector_observations: tuple[str, ...] = ("v0", "ee_clearance")
+    """Observations of the native vector env timed (its ``observation``; the others on one
+    thread only)."""
 
 
 def time_env(env: gym.Env, choose: Callable[[np.ndarray], np.ndarray], cfg: BenchConfig) -> float:
@@ -193,16 +196,21 @@ def bench_vector(cfg: BenchConfig) -> tuple[str, float, list[tuple[str, int, flo
 
     before = time_ref()
     rows: list[tuple[str, int, float]] = []
+    default = cfg.vector_observations[0] if cfg.vector_observations else "v0"
+    runs = [(threads, default) for threads in cfg.vector_threads]
+    runs += [(1, obs) for obs in cfg.vector_observations[1:]]
     for n in cfg.vector_sizes:
-        for threads in cfg.vector_threads:
+        for threads, observation in runs:
             venv = gym.make_vec(
                 "ArmBox-v0",
                 n,
                 vectorization_mode="vector_entry_point",
                 scene=cfg.vector_scene,
                 threads=threads,
+                observation=observation,
             )
             on = f", {threads} threads" if threads > 1 else ""
+            on += f", {observation}" if observation != "v0" else ""
             label = f"native ({cfg.vector_scene}{on})"
             rows.append((label, n, time_vector_env(venv, cfg)))
             venv.close()

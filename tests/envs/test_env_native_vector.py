@@ -246,8 +246,9 @@ def test_bench_vector_table_runs() -> None:
     table = bench_env.format_vector_rows(ref_id, ref_sps, rows)
     assert "native (figure7)" in table
     assert "native (figure7, 2 threads)" in table
+    assert "native (figure7, ee_clearance)" in table
     assert "SyncVectorEnv (figure7)" in table
-    assert [n for _, n, _ in rows] == [2, 2, 2]
+    assert [n for _, n, _ in rows] == [2, 2, 2, 2]
 
 
 def test_field_depth_is_repel_kernels_return() -> None:
