@@ -180,7 +180,7 @@ OBSERVATION_LAYOUT: tuple[ObservationSlot, ...] = (
         0.0,
         CLEARANCE_CLIP,
         "cm / cm",
-        "clearance of the end effector, the same (ee_clearance)",
+        "end effector's clearance / its wall's t (ee_clearance)",
         fill=CLEARANCE_CLIP,
         observation="ee_clearance",
     ),
@@ -363,7 +363,7 @@ class ArmBoxEnv(JsonableSpec, gym.Env[np.ndarray, np.ndarray]):
     | 3n+2 .. 5n+1 | that wall's unit normal into free space (x_i, y_i)     | -1  | 1   | unitless |
     | 5n+2 .. 5n+4 | phase one-hot: approach, target workspace, done        | 0   | 1   | unitless |
     | 5n+5 .. 6n+4 | link length i / total length                           | 0   | 1   | cm / cm  |
-    | 6n+5         | clearance of the end effector, the same (ee_clearance) | 0   | 2   | cm / cm  |
+    | 6n+5         | end effector's clearance / its wall's t (ee_clearance) | 0   | 2   | cm / cm  |
     | 6n+6, 6n+7   | that wall's unit normal, x, y (ee_clearance)           | -1  | 1   | unitless |
     | 6n+8 .. 7n+7 | joint mask, 1 for a live joint (``pad_to`` only)       | 0   | 1   | unitless |
 
