@@ -83,6 +83,7 @@ def run_both(
     [
         ("figure7", {}, 300),
         ("example1", {"angle_noise": 0.1}, 300),
+        ("example1", {"angle_noise": 0.1, "observation": "ee_clearance", "pad_to": 6}, 200),
         ("figure7", {"pad_to": 7, "depth_weight": 0.3, "max_joint_speed": 0.0625}, 200),
         # faster than the scene's max_joint_speed: no singular step (the env's own limit)
         ("figure7", {"max_joint_speed": 0.4}, 100),
@@ -245,8 +246,9 @@ def test_bench_vector_table_runs() -> None:
     table = bench_env.format_vector_rows(ref_id, ref_sps, rows)
     assert "native (figure7)" in table
     assert "native (figure7, 2 threads)" in table
+    assert "native (figure7, ee_clearance)" in table
     assert "SyncVectorEnv (figure7)" in table
-    assert [n for _, n, _ in rows] == [2, 2, 2]
+    assert [n for _, n, _ in rows] == [2, 2, 2, 2]
 
 
 def test_field_depth_is_repel_kernels_return() -> None:
