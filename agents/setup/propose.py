@@ -35,6 +35,7 @@ from typing import Any
 
 import numpy as np
 
+from agents.setup.catcma import ask_population, fast_integer_centering, supported
 from armbox_gym.core.types import FloatArray
 
 __all__ = ["AnswerTrial", "BatchProposer", "Dim", "Proposal", "trial_rng"]
@@ -380,18 +381,20 @@ class BatchProposer:
         eigendecomposition that fails, non-finite samples) when the scores leave a coordinate
         no signal; that run is then over.
         """
-        sols = []
+        size = self.cma.population_size
         try:
             with warnings.catch_warnings(), np.errstate(all="ignore"):
                 warnings.simplefilter("ignore")
-                for _ in range(self.cma.population_size):
-                    sol = self.cma.ask()
-                    for part in (sol.x, sol.z):
-                        if part is not None and not np.all(np.isfinite(part)):
-                            return None
-                    sols.append(sol)
+                if supported(self.cma):  # the library's solutions, the population at once
+                    sols = ask_population(self.cma, size)
+                else:
+                    sols = [self.cma.ask() for _ in range(size)]
         except (np.linalg.LinAlgError, ValueError, AssertionError, FloatingPointError):
             return None
+        for sol in sols:
+            for part in (sol.x, sol.z):
+                if part is not None and not np.all(np.isfinite(part)):
+                    return None
         return sols
 
     def _should_restart(self) -> bool:
@@ -451,6 +454,8 @@ class BatchProposer:
             cat_param=cat_param,
             seed=int(rng.integers(2**31 - 1)),
         )
+        if supported(self.cma):
+            fast_integer_centering(self.cma)
         self.cma_kinds = (cont, grid, cat)
 
     def _decode_all(self, sols: Sequence[Any]) -> list[dict[str, Any]]:
