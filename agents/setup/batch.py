@@ -221,6 +221,37 @@ class BatchEvaluator:
         coils = coil_rows(n, h + d[:, 0], bend + d[:, 1], a + d[:, 2], b + d[:, 3])
         return np.vstack([first, coils + joint])
 
+    def candidates_many(self, trials: Sequence[tuple[int, Setting | str]]) -> list[FloatArray]:
+        """:meth:`candidates` of every trial of a batch (none for a string), the same arrays.
+
+        The coils' neighbours are built for all the batch's coil trials in one pass: the same
+        sums, element by element, as :meth:`candidates` makes trial by trial.
+        """
+        n = len(self.design)
+        out: list[FloatArray] = [np.empty((0, n))] * len(trials)
+        coil: list[int] = []
+        for i, (number, setting) in enumerate(trials):
+            if isinstance(setting, str):
+                continue
+            if self.poses_per_trial > 1 and setting.coil is not None:
+                coil.append(i)
+            else:
+                out[i] = self.candidates(setting, number)
+        if coil:
+            jit = [self._jitter(trials[i][0]) for i in coil]
+            d = np.stack([j[0] for j in jit])  # (c, k, 4)
+            joint = np.stack([j[1] for j in jit])  # (c, k, n)
+            h, bend, a, b = np.array([trials[i][1].coil for i in coil]).T  # type: ignore[union-attr]
+            k = d.shape[1]
+            coils = coil_rows(
+                n, (h[:, None] + d[:, :, 0]).ravel(), (bend[:, None] + d[:, :, 1]).ravel(),
+                (a[:, None] + d[:, :, 2]).ravel(), (b[:, None] + d[:, :, 3]).ravel(),
+            ).reshape(len(coil), k, n) + joint  # fmt: skip
+            for c, i in enumerate(coil):
+                first = np.asarray(trials[i][1].angles, dtype=np.float64)[None, :]  # type: ignore[union-attr]
+                out[i] = np.vstack([first, coils[c]])
+        return out
+
     def _jitter(self, number: int) -> tuple[FloatArray, FloatArray]:
         """Trial ``number``'s neighbour jitters: (k, 4) of the coil, (k, n) of the joints, rad.
 
@@ -266,13 +297,7 @@ class BatchEvaluator:
                                          generation_size=gsize, **kw))  # fmt: skip
 
         # every trial's start poses, checked in one pass
-        poses: list[FloatArray] = []
-        for number, setting in trials:
-            poses.append(
-                np.empty((0, len(self.design)))
-                if isinstance(setting, str)
-                else self.candidates(setting, number)
-            )
+        poses = self.candidates_many(trials)
         stacked = np.vstack(poses) if poses else np.empty((0, len(self.design)))
         bad = pose_violations(scene, stacked) if len(stacked) else np.zeros(0, np.int64)
         clear: list[FloatArray] = []

@@ -447,30 +447,49 @@ def evaluate_variants_lazily(
     verdicts: dict[tuple[int, int], str | None] = {}  # (id of the design, variant)
     lane_keys: list[tuple[float, ...]] = []
     lane_hits: list[tuple[FloatArray, Design, FloatArray]] = []
-    for k, (d, v) in enumerate(zip(designs, index.tolist(), strict=True)):
-        known = seen.get(id(d))
-        if known is None:
-            key = tuple(float(x) for x in d)
-            hit = checked.get(key)
-            if hit is None:
-                arr = _checked_design(scene, key)
-                lens, _ = reduce_design(arr, np.zeros(arr.size))
-                hit = checked[key] = (arr, key, lens)
-            known = seen[id(d)] = (key, hit)
-        key, hit = known
-        lane_keys.append(key)
-        lane_hits.append(hit)
-        arr = hit[0]
-        why = verdicts.get((id(d), v), "")
-        if why == "":
-            if (key, v) not in reasons:
-                reasons[key, v] = _unreachable(arr, float(need[v]))
-            why = verdicts[id(d), v] = reasons[key, v]
-        if why is not None:
-            ev = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
-            out[k] = LaneResult.of(ev)
+    one = count > 0 and all(d is designs[0] for d in designs)
+    if one:  # one design object in every lane (the set-up's batches): checked once
+        key = tuple(float(x) for x in designs[0])
+        arr = _checked_design(scene, key)
+        lens, _ = reduce_design(arr, np.zeros(arr.size))
+        hit = checked[key] = (arr, key, lens)
+        lane_keys, lane_hits = [key] * count, [hit] * count
+        why_of = {v: _unreachable(arr, float(need[v])) for v in np.unique(index).tolist()}
+        if all(w is None for w in why_of.values()):
+            run = list(range(count))
         else:
-            run.append(k)
+            for k, v in enumerate(index.tolist()):
+                why = why_of[v]
+                if why is not None:
+                    ev = Evaluation(key, Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
+                    out[k] = LaneResult.of(ev)
+                else:
+                    run.append(k)
+    else:  # each design object keyed and checked once
+        for k, (d, v) in enumerate(zip(designs, index.tolist(), strict=True)):
+            known = seen.get(id(d))
+            if known is None:
+                key = tuple(float(x) for x in d)
+                hit = checked.get(key)
+                if hit is None:
+                    arr = _checked_design(scene, key)
+                    lens, _ = reduce_design(arr, np.zeros(arr.size))
+                    hit = checked[key] = (arr, key, lens)
+                known = seen[id(d)] = (key, hit)
+            key, hit = known
+            lane_keys.append(key)
+            lane_hits.append(hit)
+            arr = hit[0]
+            why = verdicts.get((id(d), v), "")
+            if why == "":
+                if (key, v) not in reasons:
+                    reasons[key, v] = _unreachable(arr, float(need[v]))
+                why = verdicts[id(d), v] = reasons[key, v]
+            if why is not None:
+                ev = Evaluation(hit[1], Outcome.UNREACHABLE, 0, dof=dof(arr), message=why)
+                out[k] = LaneResult.of(ev)
+            else:
+                run.append(k)
     if run:
         cs = compile_scene(scene)
         keys = [lane_keys[k] for k in run]
@@ -511,15 +530,18 @@ def evaluate_variants_lazily(
             if code < 0:  # the reference raises: the evaluation built now, for its error
                 out[k] = LaneResult.of(_evaluation(*args))
                 continue
-            outcome = OUTCOME_CODES[code]
             timed = min(cols[1][row], cols[2][row], cols[3][row]) >= 0
             lane = LaneResult(
-                outcome, reached[row], closest[row], contact[row],
-                coar02[row] if outcome.completed and timed else math.nan,
+                OUTCOME_CODES[code], reached[row], closest[row], contact[row],
+                coar02[row] if _COMPLETED_CODE[code] and timed else math.nan,
             )  # fmt: skip
             lane._args = args
             out[k] = lane
     return [e for e in out if e is not None]
+
+
+_COMPLETED_CODE = tuple(o.completed for o in OUTCOME_CODES)
+"""Whether each outcome code is a completed trajectory (:attr:`Outcome.completed`)."""
 
 
 def _evaluation(

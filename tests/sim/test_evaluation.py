@@ -105,3 +105,27 @@ def test_public_evaluation_functions_share_one_path() -> None:
         }
         assert not called & set(public), name
         assert called & {"_evaluate", "_evaluate_cached"}, name
+
+
+def test_one_design_object_in_every_lane_evaluates_as_distinct_equal_designs() -> None:
+    """evaluate_variants' check of one design object given for every lane (checked once, the
+    set-up's batches) against the same design given as a distinct object per lane."""
+    import dataclasses
+
+    from armbox_gym.sim.evaluation import evaluate_variants, scene_variants
+
+    scene = load_scene("example1")
+    weak = scene.replace(fields=dataclasses.replace(scene.fields, strength=0.05))
+    variants, reach = scene_variants(scene, [scene, scene, weak])
+    reach[1] = 1e4  # variant 1 needs more reach than the design has: unreachable
+    design = tuple(scene.initial_design)
+    rng = np.random.default_rng(1)
+    angles = np.asarray(scene.initial_angles) + rng.normal(0.0, 0.05, (6, len(design)))
+    index = [0, 1, 2, 2, 1, 0]
+    one = evaluate_variants(scene, variants, reach, [design] * 6, angles, index, threads=1)
+    each = [tuple(list(design)) for _ in range(6)]
+    assert len({id(d) for d in each}) == 6
+    distinct = evaluate_variants(scene, variants, reach, each, angles, index, threads=1)
+    assert one == distinct
+    assert [e.outcome.value for e in one].count("unreachable") == 2
+    assert {e.outcome.value for e in one} - {"unreachable"}  # the others simulated
