@@ -38,7 +38,15 @@ import numpy as np
 from agents.setup.catcma import ask_population, fast_integer_centering, supported
 from armbox_gym.core.types import FloatArray
 
-__all__ = ["AnswerTrial", "BatchProposer", "Dim", "Proposal", "trial_rng"]
+__all__ = [
+    "AnswerTrial",
+    "BatchProposer",
+    "Dim",
+    "Proposal",
+    "categorical_dim",
+    "float_dim",
+    "trial_rng",
+]
 
 CMA_SIGMA_BEST = 0.15
 """Initial CMA-ES step of a restart at the best trial, in units of each parameter's range."""
@@ -73,11 +81,18 @@ class Dim:
     values: tuple[Any, ...] = ()
     integer: bool = False
     step: float = 0.0
+    _log_low: float = field(default=0.0, init=False, repr=False, compare=False)
+    _log_high: float = field(default=0.0, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.kind == "float" and self.log:  # the log scale's ends, once
+            object.__setattr__(self, "_log_low", math.log(self.low))
+            object.__setattr__(self, "_log_high", math.log(self.high))
 
     def contains(self, value: Any) -> bool:
         """Whether ``value`` is one this parameter can take."""
         if self.kind == "categorical":
-            return any(value == c for c in self.values)
+            return value in self.values  # == or identity; the choices hold no NaN
         try:
             v = float(value)
         except (TypeError, ValueError):
@@ -104,10 +119,10 @@ class Dim:
     def decode(self, u: float) -> Any:
         """The value at ``u`` in [0, 1] along the range (a grid's or categorical's index)."""
         u = min(max(float(u), 0.0), 1.0)
-        if self.kind in ("categorical", "grid"):
+        if self.kind != "float":  # categorical or grid
             return self.values[round(u * (len(self.values) - 1))]
         if self.log:
-            lo, hi = math.log(self.low), math.log(self.high)
+            lo, hi = self._log_low, self._log_high
             return float(min(max(math.exp(lo + u * (hi - lo)), self.low), self.high))
         return float(min(max(self.low + u * (self.high - self.low), self.low), self.high))
 
@@ -189,28 +204,30 @@ class AnswerTrial:
         return self._rng
 
     def _answer(self, dim: Dim) -> Any:
-        if dim.name in self.params:
-            return self.params[dim.name]
-        value = self.values.get(dim.name)
+        name, params = dim.name, self.params
+        if name in params:
+            return params[name]
+        value = self.values.get(name)
         if value is None or not dim.contains(value):
-            if self._used < len(self._uniforms):  # the batch's pre-drawn uniform numbers first
-                value = dim.at(self._uniforms[self._used])
-                self._used += 1
+            used = self._used
+            if used < len(self._uniforms):  # the batch's pre-drawn uniform numbers first
+                value = dim.at(self._uniforms[used])
+                self._used = used + 1
             else:
                 value = dim.uniform(self.rng())
         if dim.kind == "grid":
             value = dim.values[dim.index(value)]
         if dim.integer:
             value = int(round(value))
-        self.params[dim.name] = value
-        self.dims[dim.name] = dim
+        params[name] = value
+        self.dims[name] = dim
         return value
 
     def suggest_float(
         self, name: str, low: float, high: float, *, step: float | None = None, log: bool = False
     ) -> float:
         """A float in [low, high] (on a grid of ``step``, or log-scaled)."""
-        return float(self._answer(_float_dim(name, low, high, step, log)))
+        return float(self._answer(float_dim(name, low, high, step, log)))
 
     def suggest_int(
         self, name: str, low: int, high: int, *, step: int = 1, log: bool = False
@@ -220,11 +237,12 @@ class AnswerTrial:
 
     def suggest_categorical(self, name: str, choices: Sequence[Any]) -> Any:
         """One of ``choices``."""
-        return self._answer(_categorical_dim(name, tuple(choices)))
+        return self._answer(categorical_dim(name, tuple(choices)))
 
 
 @functools.lru_cache(maxsize=4096)
-def _float_dim(name: str, low: float, high: float, step: float | None, log: bool) -> Dim:
+def float_dim(name: str, low: float, high: float, step: float | None, log: bool) -> Dim:
+    """The :class:`Dim` of ``suggest_float(name, low, high, step=step, log=log)`` (cached)."""
     if step is not None:
         return Dim(name, "grid", low, high, values=_grid(low, high, step), step=step)
     return Dim(name, "float", float(low), float(high), log=log)
@@ -237,7 +255,8 @@ def _int_dim(name: str, low: int, high: int, step: int) -> Dim:
 
 
 @functools.lru_cache(maxsize=4096)
-def _categorical_dim(name: str, choices: tuple[Any, ...]) -> Dim:
+def categorical_dim(name: str, choices: tuple[Any, ...]) -> Dim:
+    """The :class:`Dim` of ``suggest_categorical(name, choices)`` (cached)."""
     return Dim(name, "categorical", values=choices)
 
 

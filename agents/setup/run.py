@@ -736,11 +736,12 @@ def _search_batches(
         room = len(batch)
         if settings.budget is not None:
             room = min(room, settings.budget - done)
-        asked = []
-        for p in batch[:room]:
-            rng = functools.partial(trial_rng, settings.seed, p.number)
-            trial = AnswerTrial(p.number, p.values, rng, p.uniforms)
-            asked.append((p, trial, space.suggest(trial)))  # type: ignore[arg-type]
+        trials = [
+            AnswerTrial(p.number, p.values, functools.partial(trial_rng, settings.seed, p.number),
+                        p.uniforms)
+            for p in batch[:room]
+        ]  # fmt: skip
+        asked = list(zip(batch[:room], trials, space.suggest_many(trials), strict=True))
         fresh = [a for a in asked if a[0].number not in stored]
         results = batches.run([(p.number, setting) for p, _, setting in fresh])
         for (p, trial, _), (score, attrs) in zip(fresh, results, strict=True):

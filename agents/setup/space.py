@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Sequence
 from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any, Literal
 
@@ -50,6 +51,7 @@ import numpy as np
 
 from agents.plan.planner import PlanResult
 from agents.plan.route import planned_poles
+from agents.setup.propose import AnswerTrial, Dim, categorical_dim, float_dim
 from armbox_gym.core.avoid_kernels import AVOID_POINTS
 from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
@@ -406,6 +408,138 @@ class SearchSpace:
                 if self.avoid_points == "search" else None
             ),
         )  # fmt: skip
+
+    def suggest_many(self, trials: Sequence[AnswerTrial]) -> list[Setting | str]:
+        """``[self.suggest(t) for t in trials]`` for a batch's trials, parameter by parameter.
+
+        The same parameters are asked of each trial in the same order as :meth:`suggest`
+        asks them (so each trial answers them alike, its uniform numbers in the same order),
+        but one parameter at a time for the whole batch, without :meth:`suggest`'s per-call
+        layers; the settings are the same (a test holds the two together on every mode).
+        """
+        scene = self.scene
+        count = len(trials)
+        everyone = list(range(count))
+
+        def ask(dim: Dim, who: list[int]) -> list[Any]:  # suggest_categorical's answers
+            return [trials[i]._answer(dim) for i in who]
+
+        def ask_float(dim: Dim, who: list[int]) -> list[float]:  # suggest_float's
+            return [float(trials[i]._answer(dim)) for i in who]
+
+        if self.pose == "search" and self.plan is not None:
+            starts = ask(categorical_dim("start", ("coil", "plan")), everyone)
+            start = [str(v) for v in starts]
+        else:
+            start = ["plan" if self.pose == "plan" else "coil"] * count
+        angles: list[FloatArray] = [np.empty(0)] * count
+        coil: list[tuple[float, float, float, float] | None] = [None] * count
+        planned = {i for i in everyone if self.pose != "scene" and start[i] == "plan"}
+        for i in planned:
+            assert self.plan is not None
+            angles[i] = np.array(self.plan.start, dtype=float)
+        if self.pose == "search":
+            who = [i for i in everyone if start[i] != "plan"]
+            if who:
+                cols = [ask_float(float_dim(name, *r, None, False), who) for name, r in (
+                    ("heading_deg", HEADING_RANGE), ("bend_deg", BEND_RANGE),
+                    ("curl_a_deg", CURL_RANGE), ("curl_b_deg", CURL_RANGE),
+                )]  # fmt: skip
+                ref = self.reference
+                for j, i in enumerate(who):
+                    c = (ref + math.radians(cols[0][j]), math.radians(cols[1][j]),
+                         math.radians(cols[2][j]), math.radians(cols[3][j]))  # fmt: skip
+                    coil[i] = c
+                    angles[i] = coil_angles(self.n, *c)
+        else:
+            for i in everyone:
+                if i not in planned or self.pose == "scene":
+                    angles[i] = np.array(scene.initial_angles, dtype=float)
+        if self.fields == "scene":
+            defaults = [scene.fields] * count
+            per = [tuple(p.field for p in scene.primitives)] * count
+        else:
+            t = ask_float(float_dim("thickness", *self.thickness_range, None, True), everyone)
+            v = ask_float(float_dim("strength", *STRENGTH_RANGE, None, True), everyone)
+            e = ask_float(float_dim("exponent", *EXPONENT_RANGE, None, True), everyone)
+            fixed_angle = scene.fields.angle_deg
+            defaults = [Field(t[i], v[i], fixed_angle, e[i]) for i in everyone]
+            columns: list[list[Field]] = []
+            for k, p in enumerate(scene.primitives):
+                if k not in self.tunable:
+                    a = p.field.angle_deg
+                    columns.append([Field(t[i], v[i], a, e[i]) for i in everyone])
+                    continue
+                angle = ask(categorical_dim(f"angle_{k}", REPELLING_ANGLES_DEG), everyone)
+                factor = [1.0] * count
+                if self.fields == "per_primitive":
+                    dim = float_dim(f"factor_{k}", *FACTOR_RANGE, None, True)
+                    factor = ask_float(dim, everyone)
+                columns.append(
+                    [Field(t[i], v[i] * factor[i], float(angle[i]), e[i]) for i in everyone]
+                )
+            per = [tuple(col[i] for col in columns) for i in everyone]
+        poles: list[FloatArray | None] = [None] * count
+        clearance: list[float | None] = [None] * count
+        failed: dict[int, str] = {}
+        if self.route != "scene":
+            choice = [str(self.route)] * count
+            if self.route == "auto":
+                picks = ask(categorical_dim("route", self.route_choices), everyone)
+                choice = [str(c) for c in picks]
+            who = [i for i in everyone if choice[i] == "plan"]
+            if who:
+                spacing = ask_float(float_dim("pole_spacing", *SPACING_RANGE, 0.5, False), who)
+                for j, i in enumerate(who):
+                    poles[i] = self.plan_poles(spacing[j])
+            who = [i for i in everyone if choice[i] == "planned"]
+            if who:
+                dim = float_dim("route_clearance", *self.clearance_range, 1.0, False)
+                for i, gap in zip(who, ask_float(dim, who), strict=True):
+                    route = self.planned(gap)
+                    if route is None:
+                        failed[i] = f"no collision-free route keeps {gap:g} cm from the walls"
+                        continue
+                    clearance[i] = gap
+                    poles[i] = route_poles(route)
+        rest = [i for i in everyone if i not in failed]
+        avoid = self._self_avoidance_many(rest, ask, ask_float)
+        points: list[str | None] = [None] * count
+        if self.avoid_points == "search":
+            for i, a in zip(rest, ask(categorical_dim("avoid_points", AVOID_POINTS), rest),
+                            strict=True):  # fmt: skip
+                points[i] = str(a)
+        keep = self.self_avoidance == "off"
+        out: list[Setting | str] = []
+        for i in everyone:
+            if i in failed:
+                out.append(failed[i])
+                continue
+            out.append(Setting(
+                angles[i], defaults[i], per[i], poles[i], clearance[i], coil[i],
+                start[i] == "plan", self_avoidance=avoid[i], keep_self_avoidance=keep,
+                avoid_points=points[i],
+            ))  # fmt: skip
+        return out
+
+    def _self_avoidance_many(
+        self, who: list[int], ask: Any, ask_float: Any
+    ) -> dict[int, SelfAvoidance | None]:
+        """:meth:`suggest_self_avoidance` of the trials ``who``, parameter by parameter."""
+        if self.self_avoidance == "off":
+            return dict.fromkeys(who, self.scene.self_avoidance)
+        on = who
+        out: dict[int, SelfAvoidance | None] = {}
+        if self.self_avoidance == "search":
+            flags = ask(categorical_dim("self_avoid", (False, True)), who)
+            on = [i for i, f in zip(who, flags, strict=True) if f]
+            out = {i: None for i, f in zip(who, flags, strict=True) if not f}
+        if on:
+            t = ask_float(float_dim("self_thickness", *SELF_THICKNESS_RANGE, None, True), on)
+            v = ask_float(float_dim("self_strength", *SELF_STRENGTH_RANGE, None, True), on)
+            for i, a, b in zip(on, t, v, strict=True):
+                out[i] = SelfAvoidance(thickness=a, strength=b)
+        return out
 
     def suggest_self_avoidance(self, trial: optuna.trial.BaseTrial) -> SelfAvoidance | None:
         """The trial's self-avoidance field (None: off; the scene's when not searched)."""

@@ -452,8 +452,8 @@ def evaluate_variants_lazily(
         key = tuple(float(x) for x in designs[0])
         arr = _checked_design(scene, key)
         lens, _ = reduce_design(arr, np.zeros(arr.size))
-        hit = checked[key] = (arr, key, lens)
-        lane_keys, lane_hits = [key] * count, [hit] * count
+        checked[key] = (arr, key, lens)
+        lane_keys, lane_hits = [key] * count, [checked[key]] * count
         why_of = {v: _unreachable(arr, float(need[v])) for v in np.unique(index).tolist()}
         if all(w is None for w in why_of.values()):
             run = list(range(count))
