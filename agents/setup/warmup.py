@@ -27,8 +27,8 @@ import numpy as np
 
 from agents.setup.objective import pose_violations
 from armbox_gym.core.kernels import gradient_ascent_kernel
-from armbox_gym.core.kinematics import max_manipulability
-from armbox_gym.core.pose_kernels import pose_violations_kernel
+from armbox_gym.core.kinematics import forward_kinematics_many, max_manipulability
+from armbox_gym.core.pose_kernels import fk_rows_kernel, pose_violations_kernel
 from armbox_gym.core.sweep import pairwise_segment_distance_kernel, segments_clear_kernel
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.scene.route import segment_clearance, segments_clear
@@ -48,6 +48,7 @@ def _kernels(threads: int | None) -> list[Any]:
         compiled.run_trajectories_serial,
         compiled.run_trajectories_variants_serial,
         pose_violations_kernel,
+        fk_rows_kernel,  # the batches' start points (forward_kinematics_many)
         segments_clear_kernel,  # the planned routes (armbox_gym.scene.route)
         pairwise_segment_distance_kernel,
         gradient_ascent_kernel,  # w_max of a completed trajectory's design (eqs. 31-32)
@@ -115,6 +116,7 @@ def warm_up(scene: Scene, threads: int | None = 1, *, plan: bool = True) -> floa
         segments_clear(p, q, wa, wb, 1.0)
         segments_clear(p, q, wa, wb, np.ones(2))
     max_manipulability(np.array([1.0, 1.0]))  # w_max (eqs. 31-32), for a completed trajectory
+    forward_kinematics_many(np.ones(2), np.zeros((1, 2)))  # the batches' start points
     if plan:
         from agents.plan.ik import IK_ITERATIONS, IK_MAX_STEP, IK_TOLERANCE, ik_kernel
         from agents.plan.validity import warm_up as plan_warm_up

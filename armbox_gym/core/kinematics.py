@@ -37,6 +37,7 @@ from armbox_gym.core.kernels import (
     pinv_kernel,
     truncated_pinv_kernel,
 )
+from armbox_gym.core.pose_kernels import fk_rows_kernel
 from armbox_gym.core.types import FloatArray
 
 __all__ = [
@@ -223,9 +224,7 @@ def forward_kinematics_many(
     if rows.ndim != 2 or rows.shape[1] != lengths_a.size or not np.all(np.isfinite(rows)):
         raise ValueError(f"angles must be (k, {lengths_a.size}) finite angles (rad)")
     out = np.empty((rows.shape[0], lengths_a.size + 1, 2))
-    bx, by = float(base[0]), float(base[1])
-    for i in range(rows.shape[0]):
-        fk_kernel(lengths_a, np.ascontiguousarray(rows[i]), bx, by, out[i])
+    fk_rows_kernel(lengths_a, np.ascontiguousarray(rows), float(base[0]), float(base[1]), out)
     return out
 
 

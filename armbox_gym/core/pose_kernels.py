@@ -24,7 +24,22 @@ import numpy as np
 from armbox_gym.core.kernels import fk_kernel
 from armbox_gym.core.sweep import segment_distance_nb
 
-__all__ = ["pose_violations_kernel"]
+__all__ = ["fk_rows_kernel", "pose_violations_kernel"]
+
+
+@nb.njit(cache=True, fastmath=False)
+def fk_rows_kernel(lengths, angles, base_x, base_y, out):  # pragma: no cover - compiled
+    """:func:`~armbox_gym.core.kernels.fk_kernel` (eq. 1) of k poses of one arm, in place.
+
+    Args:
+        lengths: (n,) link lengths, cm.
+        angles: (k, n) the poses' relative joint angles, rad.
+        base_x: x of the base, cm.
+        base_y: y of the base, cm.
+        out: (k, n+1, 2) written: row i is pose i's points, cm.
+    """
+    for i in range(angles.shape[0]):
+        fk_kernel(lengths, angles[i], base_x, base_y, out[i])
 
 
 @nb.njit(cache=True, fastmath=False)
