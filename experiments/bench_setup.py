@@ -22,13 +22,24 @@ that first solution, the same seed for both; ``--scenes all`` is the 9 benchmark
 ``tpe batch``); the ratios are each one's against ``tpe``. Every set-up compiles (or loads) its
 kernels before its clock starts, so no run pays numba's compile.
 
+``--reference DIR``: also run each strategy with the code in DIR (another checkout of the
+project, e.g. ``git worktree add DIR COMMIT``), in a process of its own, just before this
+code's run of the same scene and strategy (so the two share the machine's load); its rows are
+marked ``(ref)`` and its ratios are against its own ``tpe``. The start-pose check
+(:func:`~armbox_gym.core.pose_kernels.pose_violations_kernel`, compiled too) is timed as
+well (``pose s``) and the overhead given both ways: outside the trajectory kernels
+(``overhead``) and outside every compiled kernel of the evaluation (``overhead excl. pose``).
+
 Run ``python -m experiments.bench_setup [--time S] [--scenes A B ...] [--threads N]
-[--strategies ...] [--quality]`` (``--quick``: 2 s per run). Units: s.
+[--strategies ...] [--reference DIR] [--quality]`` (``--quick``: 2 s per run). Units: s.
 """
 
 from __future__ import annotations
 
+import json
 import os
+import subprocess
+import sys
 import time
 from contextlib import contextmanager
 from dataclasses import dataclass
@@ -70,16 +81,44 @@ class Timing:
     kernel: float
     evaluations: int
     solved: bool
+    pose: float = 0.0
 
     @property
     def overhead(self) -> float:
-        """The set-up's own share of its time (outside the compiled kernels)."""
+        """The set-up's own share of its time (outside the compiled trajectory kernels)."""
         return 1.0 - self.kernel / self.seconds
+
+    @property
+    def overhead_excl_pose(self) -> float:
+        """The share outside every compiled kernel of the evaluation (the pose check too)."""
+        return 1.0 - (self.kernel + self.pose) / self.seconds
 
 
 @contextmanager
-def kernel_clock(total: list[float]) -> Any:
-    """Time every compiled-kernel call of the evaluation module into ``total[0]`` (s)."""
+def kernel_clock(total: list[float], pose: list[float] | None = None) -> Any:
+    """Time the evaluation's compiled kernels: trajectories into ``total[0]`` (s).
+
+    With ``pose``, the start-pose check's kernel too, into ``pose[0]`` (s).
+    """
+    if pose is not None:
+        import agents.setup.objective as objective
+
+        real_pose = objective.pose_violations_kernel
+
+        def checked(*args: Any) -> Any:
+            t = time.perf_counter()
+            try:
+                return real_pose(*args)
+            finally:
+                pose[0] += time.perf_counter() - t
+
+        objective.pose_violations_kernel = checked  # type: ignore[assignment]
+        try:
+            with kernel_clock(total):
+                yield
+        finally:
+            objective.pose_violations_kernel = real_pose
+        return
     real = {k: getattr(evaluation, k) for k in KERNELS}
 
     def timed(fn: Any) -> Any:
@@ -127,12 +166,43 @@ def run(scene: Scene, strategy: str, seconds: float, seed: int, threads: int | N
         budget=None, time_limit=seconds, seed=seed, plan=False, threads=threads,
         **parse_strategy(strategy),
     )  # fmt: skip
-    total = [0.0]
-    with kernel_clock(total):
+    total, pose = [0.0], [0.0]
+    with kernel_clock(total, pose):
         t = time.perf_counter()
         result = setup_scene(scene, settings=settings)
         wall = time.perf_counter() - t
-    return Timing(len(result.trials), wall, total[0], result.evaluations, result.solved)
+    return Timing(len(result.trials), wall, total[0], result.evaluations, result.solved, pose[0])
+
+
+REFERENCE_RUN = """
+import dataclasses, json, sys
+import experiments.bench_setup as b
+scene = b.scene_of(sys.argv[1])
+args = (sys.argv[2], float(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]))
+b.run(scene, args[0], 0.5, *args[2:])  # Python's own warm-up, as the main run does
+t = b.run(scene, *args)
+print(json.dumps({f: getattr(t, f, 0.0) for f in ("trials", "seconds", "kernel",
+                  "evaluations", "solved", "pose")}))
+"""
+"""What :func:`run_reference` runs in the reference checkout (its ``run`` may not time the
+pose check: then 0)."""
+
+
+def run_reference(
+    folder: str, spec: str, strategy: str, seconds: float, seed: int, threads: int | None
+) -> Timing:
+    """:func:`run` with the code of the checkout ``folder``, in a process of its own."""
+    env = {**os.environ, "PYTHONPATH": os.path.abspath(folder)}
+    out = subprocess.run(
+        [sys.executable, "-c", REFERENCE_RUN, spec, strategy, str(seconds), str(seed),
+         str(threads or 1)],
+        cwd=folder, env=env, capture_output=True, text=True, check=False,
+    )  # fmt: skip
+    if out.returncode != 0:
+        raise SystemExit(f"bench_setup: the reference in {folder} failed: {out.stderr[-2000:]}")
+    d = json.loads(out.stdout.strip().splitlines()[-1])
+    return Timing(int(d["trials"]), float(d["seconds"]), float(d["kernel"]),
+                  int(d["evaluations"]), bool(d["solved"]), float(d.get("pose", 0.0)))  # fmt: skip
 
 
 def quality(
@@ -182,7 +252,13 @@ def main(argv: list[str] | None = None) -> int:
         "--strategies", nargs="+", default=["tpe", "batch"],
         help="tpe, batch or batch:N (N trials per batch); the ratios are each against tpe",
     )  # fmt: skip
+    parser.add_argument(
+        "--reference", metavar="DIR", default=None,
+        help="also run each strategy with the code of the checkout DIR, just before this one",
+    )  # fmt: skip
     args = parser.parse_args(argv)
+    if args.reference is not None and not os.path.isdir(args.reference):
+        raise SystemExit(f"bench_setup: --reference {args.reference!r} is not a folder")
     seconds = 2.0 if args.quick else args.time
     if args.scenes == ["all"]:
         args.scenes = list(BENCHMARK_SCENES)
@@ -197,22 +273,31 @@ def main(argv: list[str] | None = None) -> int:
         scene = scene_of(spec)
         for strategy in strategies:  # a first short run of each (Python's own warm-up)
             run(scene, strategy, 0.5, args.seed, args.threads)
-        got = {s: run(scene, s, seconds, args.seed, args.threads) for s in strategies}
-        for s, t in got.items():
-            rows.append([spec, s, t.trials, t.trials / t.seconds, t.evaluations / t.seconds,
-                         t.kernel, t.overhead, t.solved])  # fmt: skip
-        a = got.get("tpe")
-        for s, b in got.items():
-            if a is None or s == "tpe":
-                continue
-            trial_ratio = (b.trials / b.seconds) / (a.trials / a.seconds)
-            eval_ratio = (b.evaluations / b.seconds) / (a.evaluations / a.seconds)
-            ratios.append([spec, s, trial_ratio, eval_ratio, a.overhead, b.overhead])
+        runs: dict[str, dict[str, Timing]] = {"": {}, " (ref)": {}}
+        for s in strategies:
+            if args.reference is not None:
+                runs[" (ref)"][s] = run_reference(
+                    args.reference, spec, s, seconds, args.seed, args.threads
+                )
+            runs[""][s] = run(scene, s, seconds, args.seed, args.threads)
+        for mark in (" (ref)", ""):
+            got = runs[mark]
+            for s, t in got.items():
+                rows.append([spec, s + mark, t.trials, t.trials / t.seconds,
+                             t.evaluations / t.seconds, t.kernel, t.pose, t.overhead,
+                             t.overhead_excl_pose, t.solved])  # fmt: skip
+            a = got.get("tpe")
+            for s, b in got.items():
+                if a is None or s == "tpe":
+                    continue
+                trial_ratio = (b.trials / b.seconds) / (a.trials / a.seconds)
+                eval_ratio = (b.evaluations / b.seconds) / (a.evaluations / a.seconds)
+                ratios.append([spec, s + mark, trial_ratio, eval_ratio, a.overhead, b.overhead])
     print(f"{seconds:g} s per run, {args.threads} numba thread(s); uptime: "
           f"{' '.join(f'{v:.2f}' for v in os.getloadavg())}")  # fmt: skip
     print(markdown_table(
-        ["scene", "strategy", "trials", "trials/s", "evaluations/s", "kernel s", "overhead",
-         "solved"], rows,
+        ["scene", "strategy", "trials", "trials/s", "evaluations/s", "kernel s", "pose s",
+         "overhead", "overhead excl. pose", "solved"], rows,
     ))  # fmt: skip
     print(markdown_table(
         ["scene", "strategy", "trials/s / tpe", "evaluations/s / tpe", "overhead tpe",
