@@ -175,17 +175,26 @@ def run(scene: Scene, strategy: str, seconds: float, seed: int, threads: int | N
 
 
 REFERENCE_RUN = """
-import dataclasses, json, sys
+import json, sys, time
+import agents.setup.objective as objective
 import experiments.bench_setup as b
 scene = b.scene_of(sys.argv[1])
 args = (sys.argv[2], float(sys.argv[3]), int(sys.argv[4]), int(sys.argv[5]))
 b.run(scene, args[0], 0.5, *args[2:])  # Python's own warm-up, as the main run does
+pose, real = [0.0], objective.pose_violations_kernel
+def checked(*a):
+    t = time.perf_counter()
+    try:
+        return real(*a)
+    finally:
+        pose[0] += time.perf_counter() - t
+objective.pose_violations_kernel = checked
 t = b.run(scene, *args)
-print(json.dumps({f: getattr(t, f, 0.0) for f in ("trials", "seconds", "kernel",
-                  "evaluations", "solved", "pose")}))
+print(json.dumps({**{f: getattr(t, f) for f in ("trials", "seconds", "kernel", "evaluations",
+                                                "solved")}, "pose": pose[0]}))
 """
-"""What :func:`run_reference` runs in the reference checkout (its ``run`` may not time the
-pose check: then 0)."""
+"""What :func:`run_reference` runs in the reference checkout: its own :func:`run`, the
+start-pose check's kernel timed around it (an older ``run`` does not time it)."""
 
 
 def run_reference(
