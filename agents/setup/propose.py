@@ -43,6 +43,7 @@ __all__ = [
     "BatchProposer",
     "Dim",
     "Proposal",
+    "answer_all",
     "categorical_dim",
     "float_dim",
     "trial_rng",
@@ -204,24 +205,7 @@ class AnswerTrial:
         return self._rng
 
     def _answer(self, dim: Dim) -> Any:
-        name, params = dim.name, self.params
-        if name in params:
-            return params[name]
-        value = self.values.get(name)
-        if value is None or not dim.contains(value):
-            used = self._used
-            if used < len(self._uniforms):  # the batch's pre-drawn uniform numbers first
-                value = dim.at(self._uniforms[used])
-                self._used = used + 1
-            else:
-                value = dim.uniform(self.rng())
-        if dim.kind == "grid":
-            value = dim.values[dim.index(value)]
-        if dim.integer:
-            value = int(round(value))
-        params[name] = value
-        self.dims[name] = dim
-        return value
+        return answer_all((self,), dim)[0]
 
     def suggest_float(
         self, name: str, low: float, high: float, *, step: float | None = None, log: bool = False
@@ -238,6 +222,56 @@ class AnswerTrial:
     def suggest_categorical(self, name: str, choices: Sequence[Any]) -> Any:
         """One of ``choices``."""
         return self._answer(categorical_dim(name, tuple(choices)))
+
+
+def answer_all(trials: Sequence[AnswerTrial], dim: Dim) -> list[Any]:
+    """Each trial's answer to the parameter ``dim`` (what its ``suggest_*`` call returns).
+
+    A parameter already answered keeps its answer; a proposed value within the range is taken
+    (a grid's snapped to the grid, an int's rounded); any other is :meth:`Dim.at` the trial's
+    next pre-drawn uniform number, or when they are used up :meth:`Dim.uniform` of its own
+    generator. Every answer is kept in the trial's ``params`` and its range in ``dims``. One
+    parameter for many trials at once (:meth:`~agents.setup.space.SearchSpace.suggest_many`),
+    :meth:`Dim.at` of a float inlined.
+    """
+    name, contains, at = dim.name, dim.contains, dim.at
+    grid, integer = dim.kind == "grid", dim.integer
+    low, high = dim.low, dim.high
+    if dim.kind == "float":  # Dim.at is Dim.decode: the same arithmetic, inlined
+        if dim.log:
+            lo, hi = dim._log_low, dim._log_high
+
+            def at(u: float) -> Any:
+                u = min(max(float(u), 0.0), 1.0)
+                return float(min(max(math.exp(lo + u * (hi - lo)), low), high))
+        else:
+
+            def at(u: float) -> Any:
+                u = min(max(float(u), 0.0), 1.0)
+                return float(min(max(low + u * (high - low), low), high))
+
+    out = []
+    for t in trials:
+        params = t.params
+        if name in params:
+            out.append(params[name])
+            continue
+        value = t.values.get(name)
+        if value is None or not contains(value):
+            used = t._used
+            if used < len(t._uniforms):  # the batch's pre-drawn uniform numbers first
+                value = at(t._uniforms[used])
+                t._used = used + 1
+            else:
+                value = dim.uniform(t.rng())
+        if grid:
+            value = dim.values[dim.index(value)]
+        if integer:
+            value = int(round(value))
+        params[name] = value
+        t.dims[name] = dim
+        out.append(value)
+    return out
 
 
 @functools.lru_cache(maxsize=4096)

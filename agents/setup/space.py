@@ -51,7 +51,7 @@ import numpy as np
 
 from agents.plan.planner import PlanResult
 from agents.plan.route import planned_poles
-from agents.setup.propose import AnswerTrial, Dim, categorical_dim, float_dim
+from agents.setup.propose import AnswerTrial, Dim, answer_all, categorical_dim, float_dim
 from armbox_gym.core.avoid_kernels import AVOID_POINTS
 from armbox_gym.core.controller import SelfAvoidance
 from armbox_gym.core.types import Design, FloatArray
@@ -422,10 +422,10 @@ class SearchSpace:
         everyone = list(range(count))
 
         def ask(dim: Dim, who: list[int]) -> list[Any]:  # suggest_categorical's answers
-            return [trials[i]._answer(dim) for i in who]
+            return answer_all(trials if len(who) == count else [trials[i] for i in who], dim)
 
         def ask_float(dim: Dim, who: list[int]) -> list[float]:  # suggest_float's
-            return [float(trials[i]._answer(dim)) for i in who]
+            return [float(v) for v in ask(dim, who)]
 
         if self.pose == "search" and self.plan is not None:
             starts = ask(categorical_dim("start", ("coil", "plan")), everyone)
