@@ -21,9 +21,11 @@ Units: cm, rad.
 
 from __future__ import annotations
 
+import gc
 import math
 import time
-from collections.abc import Sequence
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from typing import Any
 
 import numpy as np
@@ -46,6 +48,7 @@ __all__ = [
     "ROBUSTNESS_CHECKS",
     "BatchEvaluator",
     "coil_rows",
+    "no_full_collections",
     "progress_many",
     "scores_many",
     "trial_attrs",
@@ -109,6 +112,23 @@ def scores_many(evs: Sequence[LaneResult], prog: FloatArray) -> FloatArray:
 
 _DONE = {Outcome.SUCCESS: 1, Outcome.MINOR_HIT: 1, Outcome.UNREACHABLE: -1}
 """Completed outcomes (progress 1) and the unreachable one (progress 0)."""
+
+
+@contextmanager
+def no_full_collections() -> Iterator[None]:
+    """Python's automatic full garbage collections deferred while a set-up searches.
+
+    Each one rescans every object alive, the trial records kept so far among them, so their
+    cost grows with the trials (2% of a 10 s set-up's time); the young generations are still
+    collected as usual, and the thresholds are restored afterwards (the next full collection
+    then comes as it would have). Nothing computed depends on it.
+    """
+    old = gc.get_threshold()
+    gc.set_threshold(old[0], old[1], 2**31 - 1)
+    try:
+        yield
+    finally:
+        gc.set_threshold(*old)
 
 
 def coil_rows(

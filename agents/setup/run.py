@@ -54,7 +54,12 @@ from typing import Any, Literal
 import numpy as np
 
 from agents.permutations import two_link_permutations
-from agents.setup.batch import ROBUSTNESS_CHECKS, BatchEvaluator, trial_attrs
+from agents.setup.batch import (
+    ROBUSTNESS_CHECKS,
+    BatchEvaluator,
+    no_full_collections,
+    trial_attrs,
+)
 from agents.setup.from_plan import PlanStep, plan_budget, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
@@ -980,7 +985,8 @@ def setup_scene(
     if settings.strategy == "batch":
         stored = _stored_batches(durable)
         resumed = len(stored)
-        _search_batches(space, evaluator, stored, durable, more, told)
+        with no_full_collections():
+            _search_batches(space, evaluator, stored, durable, more, told)
     else:
         complete = (optuna.trial.TrialState.COMPLETE,)
         resumed = 0 if durable is None else len(durable.get_trials(False, states=complete))

@@ -115,3 +115,19 @@ def test_the_batchs_start_poses_are_the_trials_one_by_one(baffle) -> None:
         else:
             assert np.array_equal(poses, ev.candidates(setting, number))
             assert len(poses) == 6
+
+
+def test_full_collections_are_deferred_during_the_search_only() -> None:
+    import gc
+
+    from agents.setup.batch import no_full_collections
+
+    before = gc.get_threshold()
+    with no_full_collections():
+        inside = gc.get_threshold()
+    assert inside[:2] == before[:2]
+    assert inside[2] >= 2**31 - 1
+    assert gc.get_threshold() == before
+    with pytest.raises(RuntimeError), no_full_collections():
+        raise RuntimeError("a search cut short")
+    assert gc.get_threshold() == before
