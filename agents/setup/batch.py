@@ -164,7 +164,7 @@ def trial_attrs(
     """The user attributes a trial stores (what a :class:`~agents.setup.run.TrialRecord` reads)."""
     return {
         "evaluations": simulated,
-        "angles": None if angles is None else [float(v) for v in angles],
+        "angles": None if angles is None else np.asarray(angles, dtype=np.float64).tolist(),
         "state": state,
         "outcome": None if ev is None else ev.outcome.value,
         "message": message,

@@ -736,6 +736,7 @@ def _search_batches(
         settings.seed, settings.batch_size, explore=settings.explore, enqueued=enqueued
     )
     done = 0
+    resumed = set(stored)  # the trials read back (the others are evaluated here)
     while more():
         batch = proposer.propose(done)
         room = len(batch)
@@ -747,7 +748,7 @@ def _search_batches(
             for p in batch[:room]
         ]  # fmt: skip
         asked = list(zip(batch[:room], trials, space.suggest_many(trials), strict=True))
-        fresh = [a for a in asked if a[0].number not in stored]
+        fresh = [a for a in asked if a[0].number not in resumed]
         results = batches.run([(p.number, setting) for p, _, setting in fresh])
         for (p, trial, _), (score, attrs) in zip(fresh, results, strict=True):
             entry = {"number": p.number, "score": score, "params": dict(trial.params),
@@ -756,7 +757,7 @@ def _search_batches(
         recs = []
         for p, trial, _ in asked:
             rec = stored[p.number][0]
-            if rec.params != trial.params:
+            if p.number in resumed and rec.params != trial.params:
                 raise SetupError(
                     f"the stored trial {p.number} has parameters {rec.params}, not the "
                     f"{trial.params} this set-up proposes: not a study this version can resume"

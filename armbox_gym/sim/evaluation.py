@@ -388,7 +388,8 @@ class LaneResult:
     def evaluation(self) -> Evaluation:
         """The design's :class:`Evaluation`."""
         if self._ev is None:
-            self._ev = _evaluation(*self._args)
+            cs, design, lens, out_i, out_f, row = self._args
+            self._ev = _evaluation(cs, design, lens, out_i[row], out_f[row])
         return self._ev
 
 
@@ -520,22 +521,21 @@ def evaluate_variants_lazily(
             with _numba_threads(threads):
                 run_trajectories_variants(*kernel_args)
         # the columns a score reads, as Python numbers (see LaneResult.from_row)
-        cols = [out_i[:, c].tolist() for c in (col.OUTCOME, col.T0, col.T1, col.T2)]
+        codes = out_i[:, col.OUTCOME].tolist()
+        timed = (np.min(out_i[:, [col.T0, col.T1, col.T2]], axis=1) >= 0).tolist()
         reached, contact = out_i[:, col.TARGET].tolist(), out_i[:, col.CONTACT].tolist()
         closest, coar02 = out_f[:, col.CLOSEST].tolist(), out_f[:, col.COAR02].tolist()
         for row, k in enumerate(run):
             _, design, lens = lane_hits[k]
-            args = (cs, design, lens, out_i[row], out_f[row])
-            code = cols[0][row]
+            code = codes[row]
             if code < 0:  # the reference raises: the evaluation built now, for its error
-                out[k] = LaneResult.of(_evaluation(*args))
+                out[k] = LaneResult.of(_evaluation(cs, design, lens, out_i[row], out_f[row]))
                 continue
-            timed = min(cols[1][row], cols[2][row], cols[3][row]) >= 0
             lane = LaneResult(
                 OUTCOME_CODES[code], reached[row], closest[row], contact[row],
-                coar02[row] if _COMPLETED_CODE[code] and timed else math.nan,
+                coar02[row] if _COMPLETED_CODE[code] and timed[row] else math.nan,
             )  # fmt: skip
-            lane._args = args
+            lane._args = (cs, design, lens, out_i, out_f, row)  # the rows read when asked
             out[k] = lane
     return [e for e in out if e is not None]
 
