@@ -455,7 +455,11 @@ def evaluate_variants_lazily(
         lens, _ = reduce_design(arr, np.zeros(arr.size))
         checked[key] = (arr, key, lens)
         lane_keys, lane_hits = [key] * count, [checked[key]] * count
-        why_of = {v: _unreachable(arr, float(need[v])) for v in np.unique(index).tolist()}
+        total = float(np.sum(arr))  # _unreachable's test, its message only where it fails
+        why_of = {
+            v: _unreachable(arr, float(need[v])) if total < float(need[v]) else None
+            for v in np.unique(index).tolist()
+        }
         if all(w is None for w in why_of.values()):
             run = list(range(count))
         else:
