@@ -31,7 +31,13 @@ import numpy as np
 
 from armbox_gym.core.types import FloatArray
 
-__all__ = ["CHECKED_VERSIONS", "ask_population", "fast_integer_centering", "supported"]
+__all__ = [
+    "CHECKED_VERSIONS",
+    "ask_population",
+    "discretize",
+    "fast_integer_centering",
+    "supported",
+]
 
 CHECKED_VERSIONS = ("0.13.0", "0.13.1")
 """The ``cmaes`` versions whose ``CatCMAwM.ask`` and integer centering this module reproduces."""
@@ -52,7 +58,7 @@ def supported(cma: Any) -> bool:
     return type(cma).__name__ == "CatCMAwM" and _version() in CHECKED_VERSIONS
 
 
-def _discretize(cma: Any, v: FloatArray) -> FloatArray:
+def discretize(cma: Any, v: FloatArray) -> FloatArray:
     """(m, Nin) ``cma._discretization`` of m rows at once (the nearest grid value per column).
 
     ``np.searchsorted`` (side left) of a value in a column's sorted thresholds is the count
@@ -99,7 +105,7 @@ def ask_population(cma: Any, count: int) -> list[Any]:
                 x = np.where(x < lo, lo, x)
                 x = np.where(x > hi, hi, x)
         if cma._use_integer:
-            z = _discretize(cma, v_raw[:, cma._discrete_idx])
+            z = discretize(cma, v_raw[:, cma._discrete_idx])
     return [
         solution(
             None if x is None else x[i],
@@ -120,9 +126,9 @@ def _integer_centering(cma: Any, v_raw: FloatArray) -> FloatArray:
     """
     mu, idx = cma._mu, cma._discrete_idx
     v_old = np.copy(v_raw)
-    int_m = _discretize(cma, cma._mean[idx][None, :])[0]
+    int_m = discretize(cma, cma._mean[idx][None, :])[0]
     vin = v_raw[:mu][:, idx]
-    int_vin = _discretize(cma, vin)
+    int_vin = discretize(cma, vin)
     mutated = int_vin != int_m
     cma._int_succ = np.zeros(cma._Nin, dtype=bool) | np.any(mutated, axis=0)
     delta = int_vin - vin
@@ -142,8 +148,8 @@ def _integer_centering(cma: Any, v_raw: FloatArray) -> FloatArray:
         alphas[sel] = np.minimum(1, -bias[sel] / moves[sel])
 
     old = v_old[:mu][:, idx]
-    shift = _discretize(cma, old) - old
-    non_mutated = _discretize(cma, v_raw[:mu][:, idx]) == int_m
+    shift = discretize(cma, old) - old
+    non_mutated = discretize(cma, v_raw[:mu][:, idx]) == int_m
     indic = np.logical_and(bias * shift < 0, non_mutated)
     v_raw[:mu, idx] = v_raw[:mu][:, idx] + indic * alphas * shift
     return v_raw

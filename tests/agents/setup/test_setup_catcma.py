@@ -62,9 +62,9 @@ def test_a_population_and_its_updates_equal_the_librarys(space: tuple) -> None:
 
 
 def test_a_discretisation_of_a_nan_is_the_librarys() -> None:
-    from agents.setup.catcma import _discretize
+    from agents.setup.catcma import discretize
 
     cma = make(SPACES[1], 1)
     v = np.array([[np.nan, 0.3, -1.0], [0.25, np.nan, 2.0], [0.75, 1 / 14, 0.5]])
     want = np.array([cma._discretization(row) for row in v])  # type: ignore[attr-defined]
-    assert np.array_equal(_discretize(cma, v), want)
+    assert np.array_equal(discretize(cma, v), want)
