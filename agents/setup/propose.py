@@ -35,9 +35,19 @@ from typing import Any
 
 import numpy as np
 
+from agents.setup.catcma import ask_population, fast_integer_centering, supported
 from armbox_gym.core.types import FloatArray
 
-__all__ = ["AnswerTrial", "BatchProposer", "Dim", "Proposal", "trial_rng"]
+__all__ = [
+    "AnswerTrial",
+    "BatchProposer",
+    "Dim",
+    "Proposal",
+    "answer_all",
+    "categorical_dim",
+    "float_dim",
+    "trial_rng",
+]
 
 CMA_SIGMA_BEST = 0.15
 """Initial CMA-ES step of a restart at the best trial, in units of each parameter's range."""
@@ -72,11 +82,18 @@ class Dim:
     values: tuple[Any, ...] = ()
     integer: bool = False
     step: float = 0.0
+    _log_low: float = field(default=0.0, init=False, repr=False, compare=False)
+    _log_high: float = field(default=0.0, init=False, repr=False, compare=False)
+
+    def __post_init__(self) -> None:
+        if self.kind == "float" and self.log:  # the log scale's ends, once
+            object.__setattr__(self, "_log_low", math.log(self.low))
+            object.__setattr__(self, "_log_high", math.log(self.high))
 
     def contains(self, value: Any) -> bool:
         """Whether ``value`` is one this parameter can take."""
         if self.kind == "categorical":
-            return any(value == c for c in self.values)
+            return value in self.values  # == or identity; the choices hold no NaN
         try:
             v = float(value)
         except (TypeError, ValueError):
@@ -103,10 +120,10 @@ class Dim:
     def decode(self, u: float) -> Any:
         """The value at ``u`` in [0, 1] along the range (a grid's or categorical's index)."""
         u = min(max(float(u), 0.0), 1.0)
-        if self.kind in ("categorical", "grid"):
+        if self.kind != "float":  # categorical or grid
             return self.values[round(u * (len(self.values) - 1))]
         if self.log:
-            lo, hi = math.log(self.low), math.log(self.high)
+            lo, hi = self._log_low, self._log_high
             return float(min(max(math.exp(lo + u * (hi - lo)), self.low), self.high))
         return float(min(max(self.low + u * (self.high - self.low), self.low), self.high))
 
@@ -188,28 +205,13 @@ class AnswerTrial:
         return self._rng
 
     def _answer(self, dim: Dim) -> Any:
-        if dim.name in self.params:
-            return self.params[dim.name]
-        value = self.values.get(dim.name)
-        if value is None or not dim.contains(value):
-            if self._used < len(self._uniforms):  # the batch's pre-drawn uniform numbers first
-                value = dim.at(self._uniforms[self._used])
-                self._used += 1
-            else:
-                value = dim.uniform(self.rng())
-        if dim.kind == "grid":
-            value = dim.values[dim.index(value)]
-        if dim.integer:
-            value = int(round(value))
-        self.params[dim.name] = value
-        self.dims[dim.name] = dim
-        return value
+        return answer_all((self,), dim)[0]
 
     def suggest_float(
         self, name: str, low: float, high: float, *, step: float | None = None, log: bool = False
     ) -> float:
         """A float in [low, high] (on a grid of ``step``, or log-scaled)."""
-        return float(self._answer(_float_dim(name, low, high, step, log)))
+        return float(self._answer(float_dim(name, low, high, step, log)))
 
     def suggest_int(
         self, name: str, low: int, high: int, *, step: int = 1, log: bool = False
@@ -219,11 +221,62 @@ class AnswerTrial:
 
     def suggest_categorical(self, name: str, choices: Sequence[Any]) -> Any:
         """One of ``choices``."""
-        return self._answer(_categorical_dim(name, tuple(choices)))
+        return self._answer(categorical_dim(name, tuple(choices)))
+
+
+def answer_all(trials: Sequence[AnswerTrial], dim: Dim) -> list[Any]:
+    """Each trial's answer to the parameter ``dim`` (what its ``suggest_*`` call returns).
+
+    A parameter already answered keeps its answer; a proposed value within the range is taken
+    (a grid's snapped to the grid, an int's rounded); any other is :meth:`Dim.at` the trial's
+    next pre-drawn uniform number, or when they are used up :meth:`Dim.uniform` of its own
+    generator. Every answer is kept in the trial's ``params`` and its range in ``dims``. One
+    parameter for many trials at once (:meth:`~agents.setup.space.SearchSpace.suggest_many`),
+    :meth:`Dim.at` of a float inlined.
+    """
+    name, contains, at = dim.name, dim.contains, dim.at
+    grid, integer = dim.kind == "grid", dim.integer
+    low, high = dim.low, dim.high
+    if dim.kind == "float":  # Dim.at is Dim.decode: the same arithmetic, inlined
+        if dim.log:
+            lo, hi = dim._log_low, dim._log_high
+
+            def at(u: float) -> Any:
+                u = min(max(float(u), 0.0), 1.0)
+                return float(min(max(math.exp(lo + u * (hi - lo)), low), high))
+        else:
+
+            def at(u: float) -> Any:
+                u = min(max(float(u), 0.0), 1.0)
+                return float(min(max(low + u * (high - low), low), high))
+
+    out = []
+    for t in trials:
+        params = t.params
+        if name in params:
+            out.append(params[name])
+            continue
+        value = t.values.get(name)
+        if value is None or not contains(value):
+            used = t._used
+            if used < len(t._uniforms):  # the batch's pre-drawn uniform numbers first
+                value = at(t._uniforms[used])
+                t._used = used + 1
+            else:
+                value = dim.uniform(t.rng())
+        if grid:
+            value = dim.values[dim.index(value)]
+        if integer:
+            value = int(round(value))
+        params[name] = value
+        t.dims[name] = dim
+        out.append(value)
+    return out
 
 
 @functools.lru_cache(maxsize=4096)
-def _float_dim(name: str, low: float, high: float, step: float | None, log: bool) -> Dim:
+def float_dim(name: str, low: float, high: float, step: float | None, log: bool) -> Dim:
+    """The :class:`Dim` of ``suggest_float(name, low, high, step=step, log=log)`` (cached)."""
     if step is not None:
         return Dim(name, "grid", low, high, values=_grid(low, high, step), step=step)
     return Dim(name, "float", float(low), float(high), log=log)
@@ -236,7 +289,8 @@ def _int_dim(name: str, low: int, high: int, step: int) -> Dim:
 
 
 @functools.lru_cache(maxsize=4096)
-def _categorical_dim(name: str, choices: tuple[Any, ...]) -> Dim:
+def categorical_dim(name: str, choices: tuple[Any, ...]) -> Dim:
+    """The :class:`Dim` of ``suggest_categorical(name, choices)`` (cached)."""
     return Dim(name, "categorical", values=choices)
 
 
@@ -380,18 +434,20 @@ class BatchProposer:
         eigendecomposition that fails, non-finite samples) when the scores leave a coordinate
         no signal; that run is then over.
         """
-        sols = []
+        size = self.cma.population_size
         try:
             with warnings.catch_warnings(), np.errstate(all="ignore"):
                 warnings.simplefilter("ignore")
-                for _ in range(self.cma.population_size):
-                    sol = self.cma.ask()
-                    for part in (sol.x, sol.z):
-                        if part is not None and not np.all(np.isfinite(part)):
-                            return None
-                    sols.append(sol)
+                if supported(self.cma):  # the library's solutions, the population at once
+                    sols = ask_population(self.cma, size)
+                else:
+                    sols = [self.cma.ask() for _ in range(size)]
         except (np.linalg.LinAlgError, ValueError, AssertionError, FloatingPointError):
             return None
+        for sol in sols:
+            for part in (sol.x, sol.z):
+                if part is not None and not np.all(np.isfinite(part)):
+                    return None
         return sols
 
     def _should_restart(self) -> bool:
@@ -451,6 +507,8 @@ class BatchProposer:
             cat_param=cat_param,
             seed=int(rng.integers(2**31 - 1)),
         )
+        if supported(self.cma):
+            fast_integer_centering(self.cma)
         self.cma_kinds = (cont, grid, cat)
 
     def _decode_all(self, sols: Sequence[Any]) -> list[dict[str, Any]]:

@@ -54,7 +54,12 @@ from typing import Any, Literal
 import numpy as np
 
 from agents.permutations import two_link_permutations
-from agents.setup.batch import ROBUSTNESS_CHECKS, BatchEvaluator, trial_attrs
+from agents.setup.batch import (
+    ROBUSTNESS_CHECKS,
+    BatchEvaluator,
+    no_full_collections,
+    trial_attrs,
+)
 from agents.setup.from_plan import PlanStep, plan_budget, run_plan
 from agents.setup.objective import (
     INFEASIBLE,
@@ -731,17 +736,19 @@ def _search_batches(
         settings.seed, settings.batch_size, explore=settings.explore, enqueued=enqueued
     )
     done = 0
+    resumed = set(stored)  # the trials read back (the others are evaluated here)
     while more():
         batch = proposer.propose(done)
         room = len(batch)
         if settings.budget is not None:
             room = min(room, settings.budget - done)
-        asked = []
-        for p in batch[:room]:
-            rng = functools.partial(trial_rng, settings.seed, p.number)
-            trial = AnswerTrial(p.number, p.values, rng, p.uniforms)
-            asked.append((p, trial, space.suggest(trial)))  # type: ignore[arg-type]
-        fresh = [a for a in asked if a[0].number not in stored]
+        trials = [
+            AnswerTrial(p.number, p.values, functools.partial(trial_rng, settings.seed, p.number),
+                        p.uniforms)
+            for p in batch[:room]
+        ]  # fmt: skip
+        asked = list(zip(batch[:room], trials, space.suggest_many(trials), strict=True))
+        fresh = [a for a in asked if a[0].number not in resumed]
         results = batches.run([(p.number, setting) for p, _, setting in fresh])
         for (p, trial, _), (score, attrs) in zip(fresh, results, strict=True):
             entry = {"number": p.number, "score": score, "params": dict(trial.params),
@@ -750,7 +757,7 @@ def _search_batches(
         recs = []
         for p, trial, _ in asked:
             rec = stored[p.number][0]
-            if rec.params != trial.params:
+            if p.number in resumed and rec.params != trial.params:
                 raise SetupError(
                     f"the stored trial {p.number} has parameters {rec.params}, not the "
                     f"{trial.params} this set-up proposes: not a study this version can resume"
@@ -979,7 +986,8 @@ def setup_scene(
     if settings.strategy == "batch":
         stored = _stored_batches(durable)
         resumed = len(stored)
-        _search_batches(space, evaluator, stored, durable, more, told)
+        with no_full_collections():
+            _search_batches(space, evaluator, stored, durable, more, told)
     else:
         complete = (optuna.trial.TrialState.COMPLETE,)
         resumed = 0 if durable is None else len(durable.get_trials(False, states=complete))
