@@ -22,7 +22,7 @@ from pathlib import Path
 import numpy as np
 
 from agents.setup.naming import readable_params
-from agents.setup.run import SetupResult, TrialRecord
+from agents.setup.run import AUTO_POINTS, SetupResult, TrialRecord
 from agents.setup.space import SearchSpace, base_link_entry
 from armbox_gym.core.metrics import format_measure
 from armbox_gym.core.types import Evaluation
@@ -307,6 +307,7 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
         f"(seed {s.seed}, fields {s.fields}, pose {s.pose}, route {route})",
         _summary(result),
         f"planner: {result.plan}",
+        *_points_line(result),
         "outcomes: " + ", ".join(f"{n} {k}" for k, n in result.outcome_counts().items()),
         "",
         f"best trial {best.number}: score {best.score:.4f}, {best.outcome or best.state}, "
@@ -340,6 +341,17 @@ def report(result: SetupResult, *, top: int | None = None) -> str:
             f"{format_measure(t.coar, 3):>6} {rob:>6} {gen:>7}  {_where(t)}"
         )
     return "\n".join(lines) + "\n"
+
+
+def _points_line(result: SetupResult) -> list[str]:
+    """The line saying from which trial ``avoid_points="auto"`` switched the points on."""
+    if result.points_from is None:
+        return []
+    return [
+        f"avoidance points: joint 2 and every link's midpoint (avoid_points = "
+        f"\"{AUTO_POINTS}\", beyond the paper) from trial {result.points_from} on: a quarter "
+        "of the budget solved nothing and a third of the wall contacts were links'"
+    ]
 
 
 def _where(t: TrialRecord) -> str:

@@ -42,6 +42,7 @@ import functools
 import hashlib
 import json
 import math
+import re
 import sqlite3
 import time
 import warnings
@@ -83,7 +84,14 @@ from armbox_gym.core.types import Design, Evaluation, FloatArray, Outcome
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.sim.evaluation import evaluate_designs
 
-__all__ = ["SetupError", "SetupResult", "SetupSettings", "TrialRecord", "setup_scene"]
+__all__ = [
+    "SetupError",
+    "SetupResult",
+    "SetupSettings",
+    "TrialRecord",
+    "link_grazes",
+    "setup_scene",
+]
 
 
 Strategy = Literal["batch", "tpe"]
@@ -92,6 +100,38 @@ Strategy = Literal["batch", "tpe"]
 
 class SetupError(ValueError):
     """A set-up that cannot start: bad settings, a missing extra, nothing to resume."""
+
+
+AUTO_POINTS = "midpoints"
+"""The obstacle-avoidance points (beyond the paper, the scene key ``avoid_points``) that
+``avoid_points="auto"`` switches on: joint 2 and every link's midpoint."""
+AUTO_SHARE = 0.25
+"""Share of the trial budget or time limit after which ``avoid_points="auto"`` decides."""
+AUTO_GRAZES = 1.0 / 3.0
+"""Share of the trials' wall contacts made by a link at which ``"auto"`` switches the points on."""
+GRAZE = re.compile(r"link \d+ crosses|mid-link hit")
+"""A trial's message when a link (not a joint) crossed or touched a wall."""
+AUTO_KEY = "setup avoid_points from"
+"""The durable study's user attribute: the trial from which ``"auto"`` switched the points
+on (-1: it decided not to), so that a resumed set-up replays the same switch."""
+
+
+def link_grazes(trials: Sequence[TrialRecord]) -> bool:
+    """Whether the trials' wall contacts are mostly a link's (not a joint's): the points' cue.
+
+    Of the evaluated, unsolved trials that ended at a wall (a crash, or a completion with
+    mid-link hits), at least :data:`AUTO_GRAZES` end with a message :data:`GRAZE` matches (a
+    link across a wall, a link touching one): eq. (20) repels only the joints from the third
+    on, so those links pass an edge by geometry alone. Self-collisions and singular or stuck
+    runs are not wall contacts and do not count.
+    """
+    walls = [
+        t
+        for t in trials
+        if t.state == "evaluated" and not t.solved and t.outcome in ("crash", "minor_hit")
+    ]
+    grazes = sum(1 for t in walls if GRAZE.search(t.message or ""))
+    return bool(walls) and grazes >= AUTO_GRAZES * len(walls)
 
 
 @dataclass(frozen=True)
@@ -145,9 +185,14 @@ class SetupSettings:
             keeps the scene's; ``"search"``, ``"on"`` (always on, its field searched) or
             ``"off"`` (the scene's kept) as :data:`~agents.setup.space.SelfAvoidMode`.
         avoid_points: the controller's extra obstacle-avoidance points (beyond the paper, the
-            scene key ``avoid_points``): ``"search"`` (each trial chooses the paper's, joint 2
-            too, or joint 2 and the links' midpoints) or ``"off"`` (default: the scene's; on
-            the scenes measured the search solved none more and diluted the trial budget).
+            scene key ``avoid_points``): ``"auto"`` (default; the ``"batch"`` strategy, else
+            as ``"off"``) starts with the scene's and, if no trial is solved once
+            :data:`AUTO_SHARE` of the budget (trials or time) is spent and the trials' wall
+            contacts are mostly a link's, not a joint's (:func:`link_grazes`), runs the
+            rest with :data:`AUTO_POINTS` (joint 2 and the links' midpoints: eq. 20 repels
+            only joints 3 on), the same proposer going on; ``"search"`` (each trial chooses
+            the paper's, joint 2 too, or joint 2 and the links' midpoints) or ``"off"`` (the
+            scene's).
     """
 
     budget: int | None = 300
@@ -173,7 +218,7 @@ class SetupSettings:
     explore: float = 0.5
     threads: int | None = 1
     self_avoidance: str = "auto"
-    avoid_points: str = "off"
+    avoid_points: str = "auto"
     plan_margin: float = 2.0
 
     def check(self) -> None:
@@ -189,7 +234,7 @@ class SetupSettings:
             ("pose", ("search", "scene", "plan")),
             ("route", ("auto", "scene", "planned", "plan")),
             ("self_avoidance", ("auto", "off", "search", "on")),
-            ("avoid_points", ("search", "off")),
+            ("avoid_points", ("auto", "search", "off")),
         ):
             if getattr(self, name) not in allowed:
                 raise SetupError(f"{name} must be one of {allowed}, got {getattr(self, name)!r}")
@@ -226,6 +271,21 @@ class SetupSettings:
             return self.self_avoidance  # type: ignore[return-value]
         needed = scene.self_collision == "crash" and n_links >= 3
         return "search" if needed else "off"
+
+    def space_avoid_points(self) -> str:
+        """The search space's ``avoid_points`` mode (``"auto"`` starts with the scene's)."""
+        return "off" if self.avoid_points == "auto" else self.avoid_points
+
+    def auto_switch_due(self, trials: int, seconds: float) -> bool:
+        """Whether ``avoid_points="auto"`` decides now: :data:`AUTO_SHARE` of the budget spent.
+
+        Args:
+            trials: trials done (this study's).
+            seconds: this call's seconds so far, s.
+        """
+        by_trials = self.budget is not None and trials >= AUTO_SHARE * self.budget
+        by_time = self.time_limit is not None and seconds >= AUTO_SHARE * self.time_limit
+        return by_trials or by_time
 
     def identity(self) -> dict[str, Any]:
         """What makes two set-ups the same study (the budget and time limit do not)."""
@@ -307,6 +367,9 @@ class SetupResult:
         plan_found: whether the planner found a path (its start and poles were searched).
         resumed: trials read back from the stored study (a resume), before this call's;
             ``seconds`` counts this call only, so over ``trials[resumed:]``.
+        points_from: with ``avoid_points="auto"``, the first trial run with the
+            obstacle-avoidance points :data:`AUTO_POINTS` switched on (the scene's points
+            before it), or None (not switched on).
     """
 
     source: str
@@ -324,6 +387,7 @@ class SetupResult:
     plan: str = "not run"
     plan_found: bool = False
     resumed: int = 0
+    points_from: int | None = None
 
     @property
     def solved(self) -> bool:
@@ -704,8 +768,13 @@ def _search_batches(
     durable: Any,
     more: Callable[[], bool],
     told: Callable[[TrialRecord], None],
+    switch: Callable[[int], SearchSpace | None] | None = None,
 ) -> None:
     """The ``"batch"`` strategy: batches proposed by CMA-ES, each evaluated in one call.
+
+    ``switch`` (``avoid_points="auto"``), called after each batch with the trials done, may
+    return the space the following batches run in (the same parameters and proposer, the
+    scene's obstacle-avoidance points changed).
 
     Resumption replays the batches: each is proposed again from the seed and the scores told
     before it; its trials already in ``stored`` (the durable study's) are taken from there,
@@ -720,12 +789,16 @@ def _search_batches(
             study was written by another version of the set-up).
     """
     settings = evaluator.settings
-    batches = BatchEvaluator(
-        space, evaluator.design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
-        noise=evaluator.noise, generation=evaluator.generation,
-        robust_fraction=settings.robust_fraction, threads=settings.threads,
-        start=evaluator.start, batch_size=settings.batch_size,
-    )  # fmt: skip
+
+    def evaluator_in(space: SearchSpace) -> BatchEvaluator:
+        return BatchEvaluator(
+            space, evaluator.design, seed=settings.seed, poses_per_trial=settings.poses_per_trial,
+            noise=evaluator.noise, generation=evaluator.generation,
+            robust_fraction=settings.robust_fraction, threads=settings.threads,
+            start=evaluator.start, batch_size=settings.batch_size,
+        )  # fmt: skip
+
+    batches = evaluator_in(space)
     enqueued = [p for p in (space.plan_params(), space.scene_params()) if p]
     proposer = BatchProposer(
         settings.seed, settings.batch_size, explore=settings.explore, enqueued=enqueued
@@ -766,6 +839,10 @@ def _search_batches(
             break
         scores = [r.score for r in recs]
         proposer.tell(batch, scores, [t.params for _, t, _ in asked], [t.dims for _, t, _ in asked])
+        moved = None if switch is None else switch(done)
+        if moved is not None:
+            space = moved
+            batches = evaluator_in(space)
 
 
 COIL_DRAWS = 512
@@ -784,7 +861,27 @@ def follow_plan(scene: Scene, settings: SetupSettings) -> dict[str, Any]:
     if settings.route not in ("auto", "plan") and settings.pose != "plan":
         return {"margin": 0.0, "start": None}
     start = None if settings.pose == "scene" else coil_start(scene, settings.seed)
-    return {"margin": settings.plan_margin, "start": start}
+    return {"margin": gate_margin(scene, settings.plan_margin), "start": start}
+
+
+def gate_margin(scene: Scene, margin: float) -> float:
+    """The planner's margin, cm: ``margin``, or a quarter of the gate's free width if less.
+
+    The gate's free width is the gap less a link's diameter and ``d_abort`` on each side
+    (where a link's centre line may pass, under the evaluator's rules). A margin of half of it
+    or more leaves no way through the gate, so no path (the search would fall back to the
+    plain plan, which hugs the walls, after spending the planner's budget in vain): the
+    margin then keeps half the free width for the path (car_door's 10 cm slot: 4 cm free,
+    the 2 cm margin is 1 cm). Beyond the paper (the planner is). A scene without a gate keeps
+    ``margin``.
+    """
+    if scene.gate is None or margin <= 0.0:
+        return margin
+    gap = float(np.hypot(*(scene.gate[1] - scene.gate[0])))
+    free = gap - 2.0 * (scene.link_radius + scene.d_abort)
+    if margin < free / 2.0:
+        return margin
+    return max(free / 4.0, 0.0)
 
 
 def coil_start(scene: Scene, seed: int) -> FloatArray | None:
@@ -878,7 +975,7 @@ def setup_scene(
             route="auto" if settings.route == "plan" else settings.route,
             primitives=settings.primitives,
             self_avoidance=settings.self_avoid_mode(base, len(lengths)),
-            avoid_points=settings.avoid_points,
+            avoid_points=settings.space_avoid_points(),
         )
     except ValueError as exc:
         raise SetupError(str(exc)) from None
@@ -915,7 +1012,7 @@ def setup_scene(
             primitives=settings.primitives,
             plan=planned,
             self_avoidance=settings.self_avoid_mode(base, len(lengths)),
-            avoid_points=settings.avoid_points,
+            avoid_points=settings.space_avoid_points(),
         )
     except ValueError as exc:
         raise SetupError(f"{exc} (planner: {plan_line})") from None
@@ -975,11 +1072,50 @@ def setup_scene(
 
     evaluator = _Evaluator(space, lengths, settings)
     evaluator.start = t_start  # trials' elapsed times count the plan's
+    # avoid_points "auto": the trial from which the points were switched on (-1: not)
+    auto_from: list[int] = []
+    spaces = [space]
+
+    def switch(done: int) -> SearchSpace | None:
+        """At :data:`AUTO_SHARE` of the budget: the space with the points on, if grazes."""
+        if auto_from or base.avoid_points == AUTO_POINTS:
+            return None
+        known = None if durable is None else durable.user_attrs.get(AUTO_KEY)
+        if known is not None:  # a resume replays the stored decision
+            if known < 0:
+                auto_from.append(-1)
+            if known < 0 or done < known:
+                return None
+            on = True
+        else:
+            if not settings.auto_switch_due(len(records), time.perf_counter() - t_start):
+                return None
+            on = not best_box[0].solved and link_grazes(records)
+            if durable is not None:
+                durable.set_user_attr(AUTO_KEY, done if on else -1)
+        auto_from.append(done if on else -1)
+        if not on:
+            return None
+        spaces.append(
+            SearchSpace(
+                base.replace(avoid_points=AUTO_POINTS),
+                fields=space.fields,
+                pose=space.pose,
+                route=space.route,
+                primitives=settings.primitives,
+                plan=planned,
+                self_avoidance=space.self_avoidance,
+                avoid_points=space.avoid_points,
+            )
+        )
+        return spaces[-1]
+
     # a resume's earlier trials, read back: this call's seconds do not cover them
     if settings.strategy == "batch":
         stored = _stored_batches(durable)
         resumed = len(stored)
-        _search_batches(space, evaluator, stored, durable, more, told)
+        auto = settings.avoid_points == "auto"
+        _search_batches(space, evaluator, stored, durable, more, told, switch if auto else None)
     else:
         complete = (optuna.trial.TrialState.COMPLETE,)
         resumed = 0 if durable is None else len(durable.get_trials(False, states=complete))
@@ -989,6 +1125,9 @@ def setup_scene(
         raise SetupError("no trial was run (a time limit too short?)")
     best = best_of(records)
     best_index = records.index(best)
+    switched = auto_from[0] if auto_from and auto_from[0] >= 0 else None
+    if switched is not None and best.number >= switched:
+        space = spaces[-1]  # the best trial ran with the points on
     fixed = optuna.trial.FixedTrial(best.params, number=best.number)
     setting = space.suggest(fixed)
     if not isinstance(setting, str) and best.angles is not None:
@@ -1025,4 +1164,5 @@ def setup_scene(
         plan=plan_line,
         plan_found=planned is not None and planned.found,
         resumed=resumed,
+        points_from=switched,
     )
