@@ -403,10 +403,10 @@ def add_commands(sub: Any) -> None:
         default=defaults.avoid_points,
         help="the controller's obstacle-avoidance points, beyond the paper (scene key "
         "avoid_points): the scene's, then joint 2 and every link's midpoint for the rest of "
-        "the search if a quarter of it solved nothing and a third of its wall contacts are "
-        "links', not joints' (auto, the default); each trial chooses the paper's (joints 3 "
-        "on), joint 2 too, or joint 2 and every link's midpoint (search); or the scene's "
-        "kept (off)",
+        "the search if no trial of its first quarter succeeded and a third of its wall "
+        "contacts are links', not joints' (auto, the default); each trial chooses the "
+        "paper's (joints 3 on), joint 2 too, or joint 2 and every link's midpoint (search); "
+        "or the scene's kept (off)",
     )
     s.add_argument(
         "--plan-time",

@@ -349,8 +349,9 @@ def _points_line(result: SetupResult) -> list[str]:
         return []
     return [
         f"avoidance points: joint 2 and every link's midpoint (avoid_points = "
-        f"\"{AUTO_POINTS}\", beyond the paper) from trial {result.points_from} on: a quarter "
-        "of the budget solved nothing and a third of the wall contacts were links'"
+        f'"{AUTO_POINTS}", beyond the paper) from trial {result.points_from} on: no trial '
+        "of the first quarter of the budget succeeded and a third of their wall contacts "
+        "were links'"
     ]
 
 

@@ -91,6 +91,7 @@ __all__ = [
     "TrialRecord",
     "link_grazes",
     "setup_scene",
+    "switch_points_on",
 ]
 
 
@@ -114,6 +115,18 @@ GRAZE = re.compile(r"link \d+ crosses|mid-link hit")
 AUTO_KEY = "setup avoid_points from"
 """The durable study's user attribute: the trial from which ``"auto"`` switched the points
 on (-1: it decided not to), so that a resumed set-up replays the same switch."""
+
+
+def switch_points_on(trials: Sequence[TrialRecord]) -> bool:
+    """``avoid_points="auto"``'s decision: no trial succeeded and links graze the walls.
+
+    A trial that succeeded from its nominal start (robustly or not) shows the scene's points
+    already pass (``duct_60``: one at trial 3,776 of 15,000, solved at 14,347; switched on
+    there, none solved in 15,000), so the search keeps them; else :func:`link_grazes`.
+    """
+    if any(t.outcome == "success" for t in trials):
+        return False
+    return link_grazes(trials)
 
 
 def link_grazes(trials: Sequence[TrialRecord]) -> bool:
@@ -186,9 +199,9 @@ class SetupSettings:
             ``"off"`` (the scene's kept) as :data:`~agents.setup.space.SelfAvoidMode`.
         avoid_points: the controller's extra obstacle-avoidance points (beyond the paper, the
             scene key ``avoid_points``): ``"auto"`` (default; the ``"batch"`` strategy, else
-            as ``"off"``) starts with the scene's and, if no trial is solved once
-            :data:`AUTO_SHARE` of the budget (trials or time) is spent and the trials' wall
-            contacts are mostly a link's, not a joint's (:func:`link_grazes`), runs the
+            as ``"off"``) starts with the scene's and, if no trial has succeeded once
+            :data:`AUTO_SHARE` of the budget (trials or time) is spent and a third of the
+            trials' wall contacts are a link's, not a joint's (:func:`switch_points_on`), runs the
             rest with :data:`AUTO_POINTS` (joint 2 and the links' midpoints: eq. 20 repels
             only joints 3 on), the same proposer going on; ``"search"`` (each trial chooses
             the paper's, joint 2 too, or joint 2 and the links' midpoints) or ``"off"`` (the
@@ -1090,7 +1103,7 @@ def setup_scene(
         else:
             if not settings.auto_switch_due(len(records), time.perf_counter() - t_start):
                 return None
-            on = not best_box[0].solved and link_grazes(records)
+            on = switch_points_on(records)
             if durable is not None:
                 durable.set_user_attr(AUTO_KEY, done if on else -1)
         auto_from.append(done if on else -1)

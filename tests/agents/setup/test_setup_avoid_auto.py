@@ -163,3 +163,17 @@ def test_the_report_names_the_switch(short: Scene, monkeypatch: pytest.MonkeyPat
     assert f"from trial {TINY.batch_size} on" in report(on, top=3)
     monkeypatch.setattr(run_module, "link_grazes", lambda trials: False)
     assert "avoidance points" not in report(setup_scene(short, settings=TINY), top=3)
+
+
+def test_a_success_keeps_the_scenes_points() -> None:
+    from agents.setup.run import switch_points_on
+
+    grazing = [record(k, LINK) for k in range(20)]
+    assert switch_points_on(grazing)
+    # one nominal success (not robust: unsolved) shows the paper's points already pass
+    won = record(50, "completed", "success")
+    assert not switch_points_on([*grazing, won])
+    # a completion with mid-link hits is no success: a graze
+    hit = record(51, "completed with 2 mid-link hits", "minor_hit")
+    assert switch_points_on([*grazing, hit])
+    assert not switch_points_on([record(k, JOINT) for k in range(20)])
