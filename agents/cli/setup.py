@@ -420,8 +420,9 @@ def add_commands(sub: Any) -> None:
         type=_margin_cm,
         default=defaults.plan_margin,
         help=f"cm the planned path keeps off the walls beyond the evaluator's rules, so the "
-        f"controller can follow its poles (default {defaults.plan_margin:g}; none found: the "
-        "plain plan, whose poles auto does not take)",
+        f"controller can follow its poles (default {defaults.plan_margin:g}; at most a quarter "
+        "of the gate's free width when more leaves no way through it; none found: the plain "
+        "plan, whose poles auto does not take)",
     )
     s.add_argument(
         "--no-plan", action="store_true", help="no motion planner: search as without a plan"

@@ -187,7 +187,8 @@ class SetupSettings:
             None: numba's setting); results do not depend on it.
         plan_margin: with ``route`` ``"auto"`` or ``"plan"`` or ``pose`` ``"plan"``
             (:func:`follow_plan`), the clearance the planned path keeps beyond the evaluator's
-            rules, cm (``agents.plan.plan(margin=...)``), and its
+            rules, cm (``agents.plan.plan(margin=...)``; at most a quarter of the gate's free
+            width where it would leave no way through the gate, :func:`gate_margin`), and its
             start is a coil (:func:`coil_start`) the controller can leave, not the scene's
             (often straight) pose; when that finds no path in the budget, the plain plan (the
             scene's start, no margin) is asked for once more. Default 2 cm (1 cm left two
