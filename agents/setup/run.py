@@ -1089,13 +1089,16 @@ def setup_scene(
     # avoid_points "auto": the trial from which the points were switched on (-1: not)
     auto_from: list[int] = []
     spaces = [space]
+    # a resume replays the stored decision (read once: the attributes hold every batch)
+    known = None
+    if settings.avoid_points == "auto" and durable is not None:
+        known = durable.user_attrs.get(AUTO_KEY)
 
     def switch(done: int) -> SearchSpace | None:
         """At :data:`AUTO_SHARE` of the budget: the space with the points on, if grazes."""
         if auto_from or base.avoid_points == AUTO_POINTS:
             return None
-        known = None if durable is None else durable.user_attrs.get(AUTO_KEY)
-        if known is not None:  # a resume replays the stored decision
+        if known is not None:
             if known < 0:
                 auto_from.append(-1)
             if known < 0 or done < known:
