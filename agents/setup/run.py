@@ -108,6 +108,8 @@ AUTO_POINTS = "midpoints"
 ``avoid_points="auto"`` switches on: joint 2 and every link's midpoint."""
 AUTO_SHARE = 0.25
 """Share of the trial budget or time limit after which ``avoid_points="auto"`` decides."""
+AUTO_MIN_TRIALS = 4096
+"""Trials before ``"auto"`` decides under a time limit (a budget's share needs no floor)."""
 AUTO_GRAZES = 1.0 / 3.0
 """Share of the trials' wall contacts made by a link at which ``"auto"`` switches the points on."""
 GRAZE = re.compile(r"link \d+ crosses|mid-link hit")
@@ -121,8 +123,8 @@ def switch_points_on(trials: Sequence[TrialRecord]) -> bool:
     """``avoid_points="auto"``'s decision: no trial succeeded and links graze the walls.
 
     A trial that succeeded from its nominal start (robustly or not) shows the scene's points
-    already pass (``duct_60``: one at trial 3,776 of 15,000, solved at 14,347; switched on
-    there, none solved in 15,000), so the search keeps them; else :func:`link_grazes`.
+    already pass (``duct_60``: its first at trial 2,587, solved at 14,347; switched on at
+    3,776, none solved in 15,000), so the search keeps them; else :func:`link_grazes`.
     """
     if any(t.outcome == "success" for t in trials):
         return False
@@ -293,12 +295,20 @@ class SetupSettings:
     def auto_switch_due(self, trials: int, seconds: float) -> bool:
         """Whether ``avoid_points="auto"`` decides now: :data:`AUTO_SHARE` of the budget spent.
 
+        Of the trial budget; or of the time limit, once :data:`AUTO_MIN_TRIALS` trials ran (a
+        loaded machine's quarter minute holds fewer trials than the scene's points need to
+        show a success: ``duct_60``'s first at trial 2,587).
+
         Args:
             trials: trials done (this study's).
             seconds: this call's seconds so far, s.
         """
         by_trials = self.budget is not None and trials >= AUTO_SHARE * self.budget
-        by_time = self.time_limit is not None and seconds >= AUTO_SHARE * self.time_limit
+        by_time = (
+            self.time_limit is not None
+            and seconds >= AUTO_SHARE * self.time_limit
+            and trials >= AUTO_MIN_TRIALS
+        )
         return by_trials or by_time
 
     def identity(self) -> dict[str, Any]:

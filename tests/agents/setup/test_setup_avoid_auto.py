@@ -9,7 +9,7 @@ import pytest
 
 from agents.setup import SetupSettings, setup_scene
 from agents.setup import run as run_module
-from agents.setup.run import AUTO_POINTS, TrialRecord, link_grazes
+from agents.setup.run import AUTO_MIN_TRIALS, AUTO_POINTS, TrialRecord, link_grazes
 from armbox_gym.scene.model import Scene
 
 TINY = SetupSettings(
@@ -58,7 +58,11 @@ def test_the_decision_waits_for_a_quarter_of_the_budget() -> None:
     assert s.auto_switch_due(100, 0.0)
     t = SetupSettings(budget=None, time_limit=60.0)
     assert not t.auto_switch_due(10**6, 14.9)
-    assert t.auto_switch_due(0, 15.0)
+    assert t.auto_switch_due(AUTO_MIN_TRIALS, 15.0)
+    assert not t.auto_switch_due(AUTO_MIN_TRIALS - 1, 59.0)  # too few trials in the time
+    both = SetupSettings(budget=200_000, time_limit=60.0)  # the benchmarks' cap and limit
+    assert both.auto_switch_due(AUTO_MIN_TRIALS, 15.0)
+    assert both.auto_switch_due(50_000, 1.0)
     assert SetupSettings().avoid_points == "auto"
     assert SetupSettings(avoid_points="auto").space_avoid_points() == "off"
     assert SetupSettings(avoid_points="search").space_avoid_points() == "search"
