@@ -421,7 +421,7 @@ def add_commands(sub: Any) -> None:
         default=defaults.plan_margin,
         help=f"cm the planned path keeps off the walls beyond the evaluator's rules, so the "
         f"controller can follow its poles (default {defaults.plan_margin:g}; at most a quarter "
-        "of the gate's free width when more leaves no way through it; none found: the plain "
+        "of the gate's free width when more leaves only its centre line; none found: the plain "
         "plan, whose poles auto does not take)",
     )
     s.add_argument(

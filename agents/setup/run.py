@@ -190,11 +190,12 @@ class SetupSettings:
         plan_margin: with ``route`` ``"auto"`` or ``"plan"`` or ``pose`` ``"plan"``
             (:func:`follow_plan`), the clearance the planned path keeps beyond the evaluator's
             rules, cm (``agents.plan.plan(margin=...)``; at most a quarter of the gate's free
-            width where it would leave no way through the gate, :func:`gate_margin`), and its
-            start is a coil (:func:`coil_start`) the controller can leave, not the scene's
-            (often straight) pose; when that finds no path in the budget, the plain plan (the
-            scene's start, no margin) is asked for once more. Default 2 cm (1 cm left two
-            generated scenes unsolved that 2 cm solves: README, "Your own enclosure").
+            width where it would leave the path only the gate's centre line,
+            :func:`gate_margin`), and its start is a coil (:func:`coil_start`) the controller
+            can leave, not the scene's (often straight) pose; when that finds no path in the
+            budget, the plain plan (the scene's start, no margin) is asked for once more.
+            Default 2 cm (1 cm left two generated scenes unsolved that 2 cm solves: README,
+            "Your own enclosure").
         self_avoidance: the controller's self-avoidance (beyond the paper, the scene key
             ``self_avoidance``): ``"auto"`` (default) searches it on or off where the scene
             ends a run on self-collision and the arm has non-neighbour links (3 or more), else
@@ -893,11 +894,12 @@ def gate_margin(scene: Scene, margin: float) -> float:
 
     The gate's free width is the gap less a link's diameter and ``d_abort`` on each side
     (where a link's centre line may pass, under the evaluator's rules). A margin of half of it
-    or more leaves no way through the gate, so no path (the search would fall back to the
-    plain plan, which hugs the walls, after spending the planner's budget in vain): the
-    margin then keeps half the free width for the path (car_door's 10 cm slot: 4 cm free,
-    the 2 cm margin is 1 cm). Beyond the paper (the planner is). A scene without a gate keeps
-    ``margin``.
+    or more leaves the path at most the gate's centre line: rarely found in the planner's
+    budget (car_door: within 78,321 samples in one run, not within 20,000 in another, which
+    then falls back to the plain plan that hugs the walls), and no route to follow when found.
+    The margin then keeps half the free width for the path (car_door's 10 cm slot: 4 cm
+    free, the 2 cm margin is 1 cm, found in 12,361 samples). Beyond the paper (the planner
+    is). A scene without a gate keeps ``margin``.
     """
     if scene.gate is None or margin <= 0.0:
         return margin
