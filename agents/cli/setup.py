@@ -399,11 +399,14 @@ def add_commands(sub: Any) -> None:
     )
     s.add_argument(
         "--avoid-points",
-        choices=("search", "off"),
+        choices=("auto", "search", "off"),
         default=defaults.avoid_points,
         help="the controller's obstacle-avoidance points, beyond the paper (scene key "
-        "avoid_points): each trial chooses the paper's (joints 3 on), joint 2 too, or joint 2 "
-        "and every link's midpoint (search), or the scene's are kept (off, the default)",
+        "avoid_points): the scene's, then joint 2 and every link's midpoint for the rest of "
+        "the search if no trial of its first quarter succeeded and a third of its wall "
+        "contacts are links', not joints' (auto, the default); each trial chooses the "
+        "paper's (joints 3 on), joint 2 too, or joint 2 and every link's midpoint (search); "
+        "or the scene's kept (off)",
     )
     s.add_argument(
         "--plan-time",
@@ -417,8 +420,9 @@ def add_commands(sub: Any) -> None:
         type=_margin_cm,
         default=defaults.plan_margin,
         help=f"cm the planned path keeps off the walls beyond the evaluator's rules, so the "
-        f"controller can follow its poles (default {defaults.plan_margin:g}; none found: the "
-        "plain plan, whose poles auto does not take)",
+        f"controller can follow its poles (default {defaults.plan_margin:g}; at most a quarter "
+        "of the gate's free width when more leaves only its centre line; none found: the plain "
+        "plan, whose poles auto does not take)",
     )
     s.add_argument(
         "--no-plan", action="store_true", help="no motion planner: search as without a plan"
