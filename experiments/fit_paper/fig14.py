@@ -112,14 +112,30 @@ def _setup_paragraph(setup: list[dict[str, Any]]) -> str:
         parts.append(f"θ1 = {r['theta1_deg']:g} deg: {outcomes} (at step {at})")
     trials = sum(sum(r["outcomes"].values()) for r in setup)
     solved = sum(r["solved"] for r in setup)
+    stuck = [r for r in setup if set(r["outcomes"]) == {"singular"} and len(r["steps"]) == 1]
+    why = (
+        "ends singular at the same step, in the first steps of the approach, because the "
+        "straight-folded arm's Jacobian has rank 1 and its pseudo-inverse (eq. 5) commands "
+        "joint speeds above the limit"
+    )
+    if len(stuck) == len(setup):
+        verdict = (
+            "No field setting helps: every trial of a direction, whatever its fields and "
+            f"route, {why}."
+        )
+    else:
+        verdict = (
+            f"In {len(stuck)} of {len(setup)} directions every trial, whatever its fields and "
+            f"route, {why}; in the others some trials leave the fold and end otherwise (the "
+            "outcomes above)."
+        )
+    if solved == 0:
+        verdict += " None is solved: the limit decides, as the sweep above shows."
     return (
         "\n\n`armbox setup` with the contracted pose kept (`--keep-pose`) at example1's 0.125 "
         f"rad per step, searching fields per primitive and the route, {trials} trials in all, "
         f"solved {solved} of {len(setup)} directions: "
         + "; ".join(parts)
-        + f". Best trial's message: {setup[0]['best_message']}. No field setting helps: "
-        "every trial of a direction, whatever its fields and route, ends singular at the same "
-        "step, in the first steps of the approach, because the straight-folded arm's Jacobian "
-        "has rank 1 and its pseudo-inverse (eq. 5) commands joint speeds above the limit. "
-        "Only the limit decides, as the sweep above shows."
+        + f". Best trial's message: {setup[0]['best_message']}. "
+        + verdict
     )
