@@ -34,6 +34,7 @@ RERUN_ON_CLEAN_TREE: tuple[str, ...] = (
     "design_search_comparison",
     "example_search_1",
     "example_search_2",
+    "fit_paper",
     "generated_benchmark",
     "hyperredundant",
     "initial_orientations",
@@ -42,11 +43,9 @@ RERUN_ON_CLEAN_TREE: tuple[str, ...] = (
 )
 """Results folders rerun from a clean tree: their records must say so (extend this list)."""
 
-AWAITING_RERUN: tuple[str, ...] = ("fit_paper",)
-"""Results folders with a ``config.json`` not (yet) rerun from a clean tree, so not checked.
+AWAITING_RERUN: tuple[str, ...] = ()
+"""Results folders with a ``config.json`` not (yet) rerun from a clean tree, so not checked."""
 
-``fit_paper``: its committed fit is 2,000 + 150 trials of whole searches (about 50 min on two
-free cores, hours on a shared machine)."""
 
 COMMIT = re.compile(r"[0-9a-f]{40}")
 
