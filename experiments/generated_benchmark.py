@@ -4,7 +4,9 @@ N scenes from :func:`armbox_gym.scene.generate.generate`, cycling through every 
 level (``duct``/easy, ``bay``/easy, ..., ``drum``/hard, then again), each with its own seed
 drawn from ``np.random.default_rng(seed)``. Each scene is one task on the process pool
 (:class:`agents.pool.WorkerPool`): the planner's verdict when a planner is given
-(``--planner``: ``agents.plan.plan``, imported only then), then the set-up as
+(``--planner``: ``agents.plan.plan``, imported only then, on a budget of
+:data:`PLAN_LABEL_SAMPLES` checked poses, so that a label is the same on any machine, capped at
+``--plan-time`` s), then the set-up as
 ``armbox setup SCENE --time T`` runs it (:func:`agents.setup.setup_scene` with the command's
 defaults: per-primitive fields, a searched start pose, the automatic route, patience 300
 trials once solved), on one core. The table: family, level, seed, the planner's verdict
@@ -16,7 +18,8 @@ time limit the trials a scene gets depend on the machine's speed.
 ``generated_scenes.png``.
 
 Run ``python -m experiments.generated_benchmark [--quick] [--generated N] [--seed S]
-[--time T] [--budget B] [--planner] [--plan-time P] [--figure] [--workers K]``; outputs go to
+[--time T] [--budget B] [--planner] [--plan-samples N] [--plan-time P] [--figure]
+[--workers K]``; outputs go to
 ``experiments/results/generated_benchmark/``. Units: cm, s.
 """
 
@@ -41,6 +44,12 @@ Planner = Callable[[Any], Any]
 """A planner: ``(scene) -> PlanResult``-like (``found``, ``verdict``, ``seconds`` attributes)."""
 
 
+PLAN_LABEL_SAMPLES = 100_000
+"""The planner's sample budget for a scene's label: about what 10 s gave on an unloaded
+machine (the benchmark scenes' plans take 3,000-60,000 samples), without its load dependence
+(under load, 10 s once gave a duct 122 samples and no path)."""
+
+
 @dataclass(frozen=True)
 class GeneratedConfig:
     """The benchmark's settings.
@@ -53,7 +62,12 @@ class GeneratedConfig:
         setup_seed: the set-up's own seed (``armbox setup --seed``).
         patience: once solved, trials without a better score before it stops.
         planner: whether the planner labels each scene.
-        plan_time: the planner's time limit per scene, s.
+        plan_time: the planner's time per scene, s: a cap on the sample budget (the label
+            then the same on any machine, unless the cap ends it first, which the row says),
+            or its whole budget when ``plan_samples`` is None (a label that moves with the
+            machine's load).
+        plan_samples: the planner's budget of checked poses per scene (deterministic), or
+            None (time only).
         workers: pool processes (one task per scene).
     """
 
@@ -64,7 +78,8 @@ class GeneratedConfig:
     setup_seed: int = 0
     patience: int = 300
     planner: bool = False
-    plan_time: float = 10.0
+    plan_time: float = 120.0
+    plan_samples: int | None = PLAN_LABEL_SAMPLES
     workers: int = 2
 
 
@@ -122,10 +137,19 @@ def run_one(
     }
     if planner is not None:
         t = time.perf_counter()
-        verdict = planner(scene, time_limit=cfg.plan_time, seed=cfg.setup_seed)
+        verdict = planner(
+            scene, time_limit=cfg.plan_time, seed=cfg.setup_seed, max_samples=cfg.plan_samples
+        )
         row["feasible"] = bool(verdict.found)
         row["verdict"] = str(verdict.verdict)
         row["plan_seconds"] = time.perf_counter() - t
+        row["plan_samples"] = int(verdict.samples)
+        # the label is the sample budget's (deterministic) unless the time cap ended the plan
+        row["plan_timed_out"] = bool(
+            not verdict.found
+            and (cfg.plan_samples is None or verdict.samples < cfg.plan_samples)
+            and verdict.seconds >= cfg.plan_time
+        )
     settings = SetupSettings(
         budget=cfg.budget,
         time_limit=cfg.time_limit,
@@ -198,6 +222,18 @@ def totals(rows: Sequence[dict[str, Any]], key: str) -> list[list[Any]]:
     return out
 
 
+def _planner_text(cfg: GeneratedConfig) -> str:
+    """How the scenes were labelled: the planner and its budget."""
+    if cfg.plan_samples is None:
+        return (
+            f"`agents.plan.plan`, {cfg.plan_time:g} s each (a time budget: labels move with load)"
+        )
+    return (
+        f"`agents.plan.plan`, {cfg.plan_samples:,} samples each (deterministic), within "
+        f"{cfg.plan_time:g} s"
+    )
+
+
 def report_sections(cfg: GeneratedConfig, rows: Sequence[dict[str, Any]]) -> list[str]:
     """The report: the settings, the rates per family and level, every scene's row."""
     solved = sum(r["solved"] for r in rows)
@@ -206,7 +242,7 @@ def report_sections(cfg: GeneratedConfig, rows: Sequence[dict[str, Any]]) -> lis
         f"{len(rows)} generated scenes (seed {cfg.seed}), set up as `armbox setup --time "
         f"{cfg.time_limit:g}`{budget} each on one core (set-up seed {cfg.setup_seed}, patience "
         f"{cfg.patience}); planner: "
-        + (f"`agents.plan.plan`, {cfg.plan_time:g} s each" if cfg.planner else "none (n/a)")
+        + (_planner_text(cfg) if cfg.planner else "none (n/a)")
         + f". **{solved} of {len(rows)} solved.**"
     )
     if cfg.planner:
@@ -218,6 +254,12 @@ def report_sections(cfg: GeneratedConfig, rows: Sequence[dict[str, Any]]) -> lis
             f"the planner found none in {len(missed)} solved scene(s)"
             + (f" ({', '.join(missed)})." if missed else ".")
         )
+        capped = [r["scene"] for r in rows if r.get("plan_timed_out")]
+        if capped:
+            head += (
+                f" {len(capped)} label(s) ended by the {cfg.plan_time:g} s cap before the "
+                f"sample budget (these depend on the machine's load): {', '.join(capped)}."
+            )
     summary = markdown_table(
         ["family", "level", "scenes", "planner-feasible", "set-up solved", "solved of feasible"],
         rates(rows),
@@ -274,7 +316,18 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
     parser.add_argument("--time", type=float, help="set-up seconds per scene (default 60)")
     parser.add_argument("--budget", type=int, help="set-up trials per scene (default: none)")
     parser.add_argument("--planner", action="store_true", help="label with agents.plan.plan")
-    parser.add_argument("--plan-time", type=float, help="planner seconds per scene (default 10)")
+    parser.add_argument(
+        "--plan-time",
+        type=float,
+        help="planner seconds per scene: the cap on --plan-samples (default 120), or with "
+        "--plan-samples 0 the whole budget",
+    )
+    parser.add_argument(
+        "--plan-samples",
+        type=int,
+        help=f"planner samples per scene, deterministic (default {PLAN_LABEL_SAMPLES:,}; "
+        "0: time only)",
+    )
     parser.add_argument("--figure", action="store_true", help="draw the grid of scenes too")
     parser.add_argument("--figure-only", action="store_true", help="draw the grid, nothing else")
     args = parser.parse_args(argv)
@@ -285,11 +338,16 @@ def main(argv: list[str] | None = None) -> list[dict[str, Any]]:
         "time_limit": args.time,
         "budget": args.budget,
         "plan_time": args.plan_time,
+        "plan_samples": args.plan_samples,
         "workers": args.workers if args.workers != parser.get_default("workers") else None,
     }
     cfg = dataclasses.replace(
         cfg, planner=args.planner, **{k: v for k, v in changes.items() if v is not None}
     )
+    if args.plan_samples is not None and args.plan_samples < 0:
+        parser.error(f"--plan-samples must be >= 0, got {args.plan_samples}")
+    if cfg.plan_samples == 0:
+        cfg = dataclasses.replace(cfg, plan_samples=None)
     planner = load_planner() if cfg.planner and not args.figure_only else None
     out = Output.from_args(NAME, args)
     if args.figure or args.figure_only or args.quick:
