@@ -69,6 +69,7 @@ from agents.setup.run import (
     setup_scene,
 )
 from agents.setup.space import base_link_entry, scene_for
+from armbox_gym.core.kinematics import MAX_LINKS
 from armbox_gym.core.types import Design, FloatArray
 from armbox_gym.scene.model import Scene, SceneError
 from armbox_gym.scene.setup_keys import region_contains
@@ -103,6 +104,8 @@ failed, this is the first change tried, with the planner off (its verdict is the
 design's) and :data:`OWN_ROUTES_SHARE` of what is left.
 """
 
+OWN_ROUTES_PLAN = "not asked again (the initial design's verdict; the set-up's own routes)"
+"""The planner line of the :data:`OWN_ROUTES` attempt's report."""
 OWN_ROUTES_SHARE = 0.5
 """The share of the time left (or of the trial budget) that :data:`OWN_ROUTES` gets."""
 SHORTER = "shorter link 1"
@@ -346,12 +349,14 @@ def changes_to_try(scene: Scene, design: Design, *, bases_first: bool = False) -
     ]
     need = 1.05 * length_needed(scene)
     try:  # split the last link; if too short, append one and scale all to the length needed
+        if len(design) >= MAX_LINKS:
+            raise ValueError(f"a design has at most {MAX_LINKS} links")
         more = add_link(design)
         if sum(design) < need:
             grown = add_link(design, sum(design) / len(design))
             more = tuple(round(v * need / sum(grown), 3) for v in grown)
         out.append(Change("one link more", more, scene.base, f"one link more {_design_text(more)}"))
-    except ValueError:  # pragma: no cover - a design has a non-zero link
+    except ValueError:  # the most links already (or no non-zero link to split)
         pass
     for base in _base_candidates(scene):
         out.append(
@@ -524,14 +529,15 @@ def _try(
             share = rest * (OWN_ROUTES_SHARE if own_routes else SHORTER_SHARE)
         if share < MIN_SECONDS:
             return Attempt(change, "", None, "not tried: the time limit was spent")
+    step: PlanStep | None = None
     if own_routes:  # the planner's verdict is the initial design's: no second plan
         settings = dataclasses.replace(settings, plan=False)
+        step = PlanStep(None, OWN_ROUTES_PLAN)
     try:
         moved = scene if change.kind != "base moved" else scene.replace(base=change.base)
         moved = scene_for(moved, change.design)
     except SceneError as exc:
         return Attempt(change, "", None, f"not a valid scene: {exc}")
-    step: PlanStep | None = None
     t_plan = time.perf_counter()
     if settings.plan:
         seconds, samples = plan_budget(share, settings.plan_time, settings.plan_samples)

@@ -970,6 +970,7 @@ def setup_scene(
         callback: called after every trial (a progress bar).
         plan_step: the planner's answer for this scene and design, already asked (by
             :mod:`agents.setup.fallback`), used instead of planning again; None to plan.
+            With ``settings.plan`` False only its line is reported (why no plan was asked).
 
     Returns:
         The result; ``solved`` says whether a setting succeeded, robustly, with the first
@@ -1016,7 +1017,7 @@ def setup_scene(
     t_start = time.perf_counter()  # the plan's time is part of the time limit
     planned = None
     followable = False
-    plan_line = "not run (--no-plan)"
+    plan_line = "not run (--no-plan)" if plan_step is None else plan_step.line
     if settings.plan:
         step = plan_step
         if step is None:

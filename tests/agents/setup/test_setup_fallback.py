@@ -142,11 +142,13 @@ class FakeSetup:
     def __init__(self, solves: set[tuple[tuple[float, ...], tuple[float, float]]]) -> None:
         self.solves = solves
         self.calls: list[tuple[tuple[float, ...], tuple[float, float], Any]] = []
+        self.steps: list[Any] = []  # the plan_step each call was given
 
     def __call__(self, scene, design, settings, **kw: Any) -> Any:
         design = tuple(float(v) for v in design)
         base = (float(scene.base[0]), float(scene.base[1]))
         self.calls.append((design, base, settings))
+        self.steps.append(kw.get("plan_step"))
         solved = (design, base) in self.solves
         best = SimpleNamespace(
             number=3, outcome="crash", state="evaluated", progress=0.4, message="stuck",
@@ -235,6 +237,9 @@ def test_a_failed_plan_route_is_followed_by_the_own_routes(baffle_bases, monkeyp
     assert found.solved
     assert not found.change.changed
     assert [c[2].plan for c in fake.calls] == [True, False]
+    # its report says why no plan was asked, not "--no-plan" (a flag nobody passed)
+    assert fake.steps[1].result is None
+    assert fake.steps[1].line == fallback.OWN_ROUTES_PLAN
     assert [c[2].budget for c in fake.calls] == [40, 20]
     assert plans == []  # the fallback's planner ran for no change (the initial one is setup's)
     # a set-up that did not follow the plan gets no second try of its own routes
@@ -553,3 +558,14 @@ def test_a_dead_end_link_1_gives_the_shorter_link_1_the_time(monkeypatch) -> Non
     again = fallback.setup_with_fallback(scene, settings=SetupSettings(budget=None, time_limit=60))
     assert again.attempts[1].result is None
     assert "ruled out by the planner: impossible" in again.tried()[1]
+
+
+def test_no_link_more_for_a_design_with_the_most_links(baffle_bases) -> None:
+    from armbox_gym.core.kinematics import MAX_LINKS
+
+    most = (8.0,) * MAX_LINKS
+    kinds = [c.kind for c in fallback.changes_to_try(baffle_bases, most)]
+    assert "one link more" not in kinds
+    assert "longer links" in kinds
+    fewer = [c.kind for c in fallback.changes_to_try(baffle_bases, most[:-1])]
+    assert "one link more" in fewer
