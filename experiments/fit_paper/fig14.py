@@ -98,11 +98,16 @@ def fig14_section(rows: list[dict[str, Any]], setup: list[dict[str, Any]] | None
         "earlier). At the library's default 0.25 the contracted arm pointing 60 deg up or "
         "down reaches the goal and completes the task, at COAR02 0.53-0.60 against the "
         "calibrated start's 0.36: the paper's \"managed to reach the goal (but not with a "
-        'desirable trajectory)".' + _setup_paragraph(setup or [])
+        'desirable trajectory)".' + setup_paragraph(setup or [])
     )
 
 
-def _setup_paragraph(setup: list[dict[str, Any]]) -> str:
+def setup_paragraph(setup: list[dict[str, Any]]) -> str:
+    """Markdown: the contracted starts' set-ups, and only the conclusion their outcomes show.
+
+    "Every trial ends singular at the same step" is said of a direction only when all its
+    trials did; "none is solved" only when none was.
+    """
     if not setup:
         return ""
     parts = []
