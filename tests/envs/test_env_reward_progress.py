@@ -18,15 +18,9 @@ import pytest
 import armbox_gym  # noqa: F401  (registers the envs)
 from armbox_gym import NullSpacePolicy
 from armbox_gym.envs.vector import ArmBoxVectorEnv
+from armbox_gym.sim.codes import REWARD_TERMS
 
-TERMS = (
-    "reward_progress",
-    "reward_subgoal",
-    "reward_complete",
-    "reward_depth",
-    "reward_minor_hit",
-    "reward_crash",
-)
+TERMS = REWARD_TERMS  # reward_progress first, then the terms the variants share
 
 
 def reference_potential(env: Any) -> float:
